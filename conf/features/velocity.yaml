@@ -1,0 +1,5 @@
+# Ablation: 'velocity' per-landmark feature instead of the variance (see src/repro/features.py).
+kind: velocity
+normalise: zscore
+z_reference: camera
+min_valid_frames: 2

@@ -1,0 +1,3 @@
+silhouette_metric: euclidean
+timing_repeats: 5
+table2_videos: 4

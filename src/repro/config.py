@@ -1,0 +1,262 @@
+"""Structured-config schemas of every config group, registered in Hydra's ConfigStore.
+
+The dataclasses here are the schema: ``conf/<group>/*.yaml`` files are merged into them, so a
+misspelt key, a wrong type or an unknown choice (the ``Enum`` fields) fails when the config is
+composed, with Hydra's own message, before any work starts. Ranges that a type cannot express
+are checked by the stage that uses the value (:class:`repro.errors.ConfigError`).
+
+This module imports no Hydra at import time: the pipeline can build these dataclasses directly
+(``OmegaConf.to_object`` turns a composed config back into them). :func:`register` does the
+ConfigStore work for the command-line shell.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import Enum
+from typing import Any, List, Optional
+
+from repro.data.schema import DEFAULT_GESTURES
+from repro.synth.generate import GeneratorConfig
+
+__all__ = [
+    "DataSource", "FeatureKind", "Normalisation", "ZReference", "Backend", "CovarianceType",
+    "InitParams", "Granularity", "Mapping", "VotingRule", "ClaimRule",
+    "DataConfig", "FeatureConfig", "ModelConfig", "VotingConfig", "MetricsConfig",
+    "BaselineConfig", "ClaimSpec", "PaperConfig", "GenerateConfig", "RunConfig", "register",
+]
+
+
+class DataSource(Enum):
+    synthetic = "synthetic"
+    landmarks = "landmarks"
+
+
+class FeatureKind(Enum):
+    variance = "variance"
+    std = "std"
+    range = "range"
+    velocity = "velocity"
+    temporal = "temporal"
+
+
+class Normalisation(Enum):
+    zscore = "zscore"
+    none = "none"
+    log_zscore = "log_zscore"
+    robust = "robust"
+
+
+class ZReference(Enum):
+    camera = "camera"
+    """z is the depth in the camera frame (what an RGB-D camera gives)."""
+    wrist = "wrist"
+    """z relative to the wrist, as MediaPipe reports it (hides motion along the optical axis)."""
+
+
+class Backend(Enum):
+    paper = "paper"
+    sklearn = "sklearn"
+
+
+class CovarianceType(Enum):
+    full = "full"
+    diag = "diag"
+    spherical = "spherical"
+    tied = "tied"
+
+
+class InitParams(Enum):
+    kmeans = "kmeans"
+    kmeans_pp = "k-means++"
+    random = "random"
+    random_from_data = "random_from_data"
+
+
+class Granularity(Enum):
+    points = "points"
+    """Every landmark of every video is one point (the paper: 80 x 21 = 1680 points)."""
+    videos = "videos"
+    """One 21*d-dimensional vector per video."""
+
+
+class Mapping(Enum):
+    hungarian = "hungarian"
+    majority = "majority"
+
+
+class VotingRule(Enum):
+    majority = "majority"
+    sum_log_prob = "sum_log_prob"
+
+
+class ClaimRule(Enum):
+    within = "within"
+    """|reproduced - paper| <= tolerance."""
+    at_most = "at_most"
+    """reproduced <= paper value (e.g. a time per frame)."""
+    at_least = "at_least"
+    equals = "equals"
+    interval_overlap = "interval_overlap"
+    """The reproduced 95% interval overlaps the paper's interval."""
+    greater = "greater"
+    """metric > compare_to (a qualitative 'beats the baseline' claim)."""
+
+
+@dataclass
+class DataConfig:
+    """Where landmarks come from, and the rules every dataset must satisfy."""
+
+    source: DataSource = DataSource.synthetic
+    path: Optional[str] = None
+    """Landmark table (.csv, .csv.gz, .parquet) for ``source=landmarks``."""
+    gestures: List[str] = field(default_factory=lambda: list(DEFAULT_GESTURES))
+    min_valid_frames: int = 30
+    """A video with fewer frames in which the hand was detected is rejected."""
+    fps: float = 30.0
+    """Frame rate of imported tables (synthetic data uses ``synth.fps``)."""
+    test_person_fraction: float = 0.25
+    """Tables without a ``split`` column: the share of persons held out as ``test``."""
+    synth: GeneratorConfig = field(default_factory=GeneratorConfig)
+
+
+@dataclass
+class FeatureConfig:
+    """Per-landmark features of a clip and their normalisation (paper: variance, z-score)."""
+
+    kind: FeatureKind = FeatureKind.variance
+    normalise: Normalisation = Normalisation.zscore
+    z_reference: ZReference = ZReference.camera
+    min_valid_frames: int = 2
+    """A landmark seen in fewer frames of a video is an error naming the video."""
+    temporal_segments: int = 3
+    """Segments of the ``temporal`` feature (mean displacement from the first frame per segment)."""
+
+
+@dataclass
+class ModelConfig:
+    """Gaussian mixture fitted with EM; K defaults to the number of gestures."""
+
+    backend: Backend = Backend.paper
+    n_components: Optional[int] = None
+    covariance_type: CovarianceType = CovarianceType.full
+    reg_covar: float = 1e-6
+    tol: float = 1e-3
+    max_iter: int = 100
+    n_init: int = 1
+    init: InitParams = InitParams.kmeans
+    granularity: Granularity = Granularity.points
+    mapping: Mapping = Mapping.hungarian
+    seed: int = 0
+
+
+@dataclass
+class VotingConfig:
+    """How a video's 21 landmark decisions become one gesture (paper: majority, Table II)."""
+
+    rule: VotingRule = VotingRule.majority
+
+
+@dataclass
+class MetricsConfig:
+    silhouette_metric: str = "euclidean"
+    timing_repeats: int = 5
+    """Repetitions of the recognition-time measurement (the fastest is reported)."""
+    table2_videos: int = 4
+    """Test videos whose per-landmark responsibilities are kept (the paper's Table II)."""
+
+
+@dataclass
+class BaselineConfig:
+    """The paper's Silhouette baseline (Maharani et al. 2018: K-means + SVM) and a supervised
+    reference on the same features."""
+
+    enabled: bool = True
+    svm_kernel: str = "rbf"
+    svm_c: float = 1.0
+    reference: str = "logistic_regression"
+    seed: int = 0
+
+
+@dataclass
+class ClaimSpec:
+    """One number or statement of the paper and how a reproduction is judged against it."""
+
+    id: str = "?"
+    statement: str = ""
+    source: str = ""
+    """Where the paper says it (table, section)."""
+    metric: str = ""
+    """Key in results.json ``metrics``."""
+    rule: ClaimRule = ClaimRule.within
+    paper_value: Optional[float] = None
+    tolerance: float = 0.0
+    compare_to: Optional[str] = None
+    paper_interval: Optional[List[float]] = None
+    note: str = ""
+
+
+@dataclass
+class PaperConfig:
+    claims: List[ClaimSpec] = field(default_factory=list)
+
+
+@dataclass
+class OutputConfig:
+    table_format: str = "csv.gz"
+    """Landmark table format written by ``repro generate``: csv, csv.gz or parquet."""
+
+
+@dataclass
+class GenerateConfig:
+    """``repro generate``: synthetic data to a landmark table + manifest."""
+
+    seed: int = 0
+    data: DataConfig = field(default_factory=DataConfig)
+    output: OutputConfig = field(default_factory=OutputConfig)
+
+
+@dataclass
+class RunConfig:
+    """``repro run``: the paper's recognition experiment."""
+
+    seed: int = 0
+    data: DataConfig = field(default_factory=DataConfig)
+    features: FeatureConfig = field(default_factory=FeatureConfig)
+    model: ModelConfig = field(default_factory=ModelConfig)
+    voting: VotingConfig = field(default_factory=VotingConfig)
+    metrics: MetricsConfig = field(default_factory=MetricsConfig)
+    baseline: BaselineConfig = field(default_factory=BaselineConfig)
+    paper: PaperConfig = field(default_factory=PaperConfig)
+    experiment: Optional[str] = None
+    """Name of the experiment preset (set by conf/experiment/*.yaml)."""
+
+
+_registered = False
+
+
+def register() -> None:
+    """Store the schemas in Hydra's ConfigStore (idempotent)."""
+    global _registered
+    if _registered:
+        return
+    from hydra.core.config_store import ConfigStore
+
+    cs = ConfigStore.instance()
+    cs.store(name="base_run", node=RunConfig)
+    cs.store(name="base_generate", node=GenerateConfig)
+    _registered = True
+
+
+def as_plain(obj: Any) -> Any:
+    """A JSON-ready copy of a config dataclass / DictConfig (enums as their values)."""
+    from dataclasses import asdict, is_dataclass
+
+    if is_dataclass(obj) and not isinstance(obj, type):
+        obj = asdict(obj)
+    if isinstance(obj, dict):
+        return {k: as_plain(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [as_plain(v) for v in obj]
+    if isinstance(obj, Enum):
+        return obj.value
+    return obj

@@ -1,0 +1,52 @@
+"""Vocabulary shared by every stage: gestures, landmark order, table columns, coordinates.
+
+Coordinates are camera-frame metres, as a RealSense-class depth camera reports them after
+de-projection: x to the right of the image, y *down* the image (OpenCV / RealSense convention),
+z away from the camera (depth). The landmark order is MediaPipe's.
+"""
+from __future__ import annotations
+
+DEFAULT_GESTURES: tuple[str, ...] = ("wave", "pick", "stack", "push")
+"""The paper's four gestures, in the order of its Fig. 2."""
+
+GESTURE_TASKS: dict[str, str] = {
+    "wave": "initialise the gripper",
+    "pick": "pick up an object",
+    "stack": "stack the object on a box",
+    "push": "push an object",
+}
+"""The Kinova Gen3 task each gesture triggers (paper, Fig. 4)."""
+
+N_LANDMARKS = 21
+LANDMARK_NAMES: tuple[str, ...] = (
+    "wrist",
+    "thumb_cmc", "thumb_mcp", "thumb_ip", "thumb_tip",
+    "index_mcp", "index_pip", "index_dip", "index_tip",
+    "middle_mcp", "middle_pip", "middle_dip", "middle_tip",
+    "ring_mcp", "ring_pip", "ring_dip", "ring_tip",
+    "pinky_mcp", "pinky_pip", "pinky_dip", "pinky_tip",
+)
+FINGERS: dict[str, tuple[int, int, int, int]] = {
+    "thumb": (1, 2, 3, 4),
+    "index": (5, 6, 7, 8),
+    "middle": (9, 10, 11, 12),
+    "ring": (13, 14, 15, 16),
+    "pinky": (17, 18, 19, 20),
+}
+BONES: tuple[tuple[int, int], ...] = tuple(
+    pair
+    for chain in FINGERS.values()
+    for pair in zip((0,) + chain[:-1], chain)
+)
+"""(parent, child) landmark pairs of the hand skeleton: 20 bones, wrist-rooted."""
+
+AXES: tuple[str, ...] = ("x", "y", "z")
+SPLITS: tuple[str, ...] = ("train", "test", "people")
+"""train: fits the model; test: the paper's held-out videos (Table IV); people: the 50-person
+real-time test (its 48/50 accuracy claim)."""
+
+TABLE_COLUMNS: tuple[str, ...] = (
+    "video_id", "person_id", "gesture", "split", "frame", "landmark", "x", "y", "z",
+)
+"""Columns of the long landmark table, one row per (video, frame, landmark). ``split`` is optional."""
+OPTIONAL_COLUMNS: frozenset[str] = frozenset({"split"})

@@ -1,0 +1,102 @@
+"""The data stage: a :class:`~repro.config.DataConfig` -> a validated :class:`LandmarkSet`.
+
+Synthetic data is generated in memory; imported tables are read and validated. ``repro
+generate`` writes a generated dataset as a landmark table plus ``manifest.json``.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from pathlib import Path
+
+from repro import __version__
+from repro.config import DataConfig, DataSource, GenerateConfig, as_plain
+from repro.data.table import LandmarkSet, read_table, validate, write_table
+from repro.errors import ConfigError
+from repro.synth.generate import generate
+
+__all__ = ["load_landmarks", "write_generated", "manifest_of", "write_json_atomic"]
+
+
+def load_landmarks(cfg: DataConfig, *, seed: int) -> tuple[LandmarkSet, list[str]]:
+    """Generate or import the landmarks ``cfg`` describes; return them and any warnings."""
+    if cfg.min_valid_frames < 1:
+        raise ConfigError(f"data.min_valid_frames must be >= 1, got {cfg.min_valid_frames}")
+    if cfg.source == DataSource.synthetic:
+        cfg.synth.validate(cfg.gestures, prefix="data.synth")
+        data = generate(cfg.synth, seed=seed, gestures=cfg.gestures)
+    elif cfg.source == DataSource.landmarks:
+        if not cfg.path:
+            raise ConfigError("data=landmarks needs data.path=FILE (a .csv, .csv.gz or .parquet table)")
+        data = read_table(
+            cfg.path,
+            gestures=cfg.gestures,
+            min_valid_frames=cfg.min_valid_frames,
+            fps=cfg.fps,
+            test_person_fraction=cfg.test_person_fraction,
+            split_seed=seed,
+        )
+    else:  # pragma: no cover - the enum admits nothing else
+        raise ConfigError(f"data.source={cfg.source} is not supported")
+    warnings = validate(data, gestures=cfg.gestures, min_valid_frames=cfg.min_valid_frames)
+    return data, warnings
+
+
+def manifest_of(data: LandmarkSet, settings: GenerateConfig, table: Path) -> dict:
+    meta = data.meta
+    counts = {
+        split: {g: int(n) for g, n in group.groupby("gesture").size().items()}
+        for split, group in meta.groupby("split")
+    }
+    return {
+        "repro_version": __version__,
+        "seed": settings.seed,
+        "gestures": list(settings.data.gestures),
+        "generator": as_plain(settings.data.synth),
+        "n_videos": data.n_videos,
+        "n_frames": data.n_frames,
+        "fps": data.fps,
+        "counts": counts,
+        "persons": {split: int(g["person_id"].nunique()) for split, g in meta.groupby("split")},
+        "table": table.name,
+        "dataset_sha256": data.sha256(),
+        "file_sha256": _file_sha256(table),
+        "coordinates": "camera frame, metres: x right, y down, z away from the camera",
+    }
+
+
+def _file_sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def write_json_atomic(obj: dict, path: Path) -> None:
+    """Write JSON to a temporary file and rename it into place."""
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    try:
+        tmp.write_text(json.dumps(obj, indent=2, sort_keys=False, allow_nan=False) + "\n")
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def write_generated(settings: GenerateConfig, out_dir: Path) -> dict:
+    """Generate the dataset of ``settings`` and write ``landmarks.<fmt>`` + ``manifest.json``.
+
+    The manifest is written last: a directory with a manifest holds a complete dataset.
+    """
+    if settings.data.source != DataSource.synthetic:
+        raise ConfigError("repro generate needs data=synthetic (it writes generated data)")
+    fmt = settings.output.table_format
+    if fmt not in ("csv", "csv.gz", "parquet"):
+        raise ConfigError(f"output.table_format must be csv, csv.gz or parquet, got '{fmt}'")
+    data, _ = load_landmarks(settings.data, seed=settings.seed)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    table = write_table(data, out_dir / f"landmarks.{fmt}")
+    manifest = manifest_of(data, settings, table)
+    write_json_atomic(manifest, out_dir / "manifest.json")
+    return manifest

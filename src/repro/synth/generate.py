@@ -1,0 +1,239 @@
+"""Seeded, vectorised, chunked generation of synthetic landmark clips.
+
+The video plan (who performs which gesture in which split) is fixed by the config. Persons'
+traits come from one random stream; every chunk of ``chunk_size`` videos has its own stream
+``SeedSequence(seed, spawn_key=(1, chunk))``. Output therefore depends on the config and the
+seed only -- not on how many workers generate the chunks, nor in which order they finish.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable, Iterator, Sequence
+
+import numpy as np
+import pandas as pd
+
+from repro.data.schema import DEFAULT_GESTURES
+from repro.data.table import META_COLUMNS, LandmarkSet
+from repro.errors import ConfigError
+from repro.synth.gestures import BASE_DURATION_S, BASE_ORIENTATIONS, GESTURE_PROGRAMS
+from repro.synth.hand import forward_kinematics, rotation_matrices, to_frames
+from repro.synth.persons import PersonDistribution, sample_persons, sample_repetitions
+from repro.synth.sensor import SensorConfig, apply_sensor
+
+__all__ = ["SplitPlan", "GeneratorConfig", "plan_videos", "iter_chunks", "generate", "generate_features"]
+
+
+@dataclass
+class SplitPlan:
+    """How many persons and videos each split has (defaults follow the paper).
+
+    ``train``: ``train_videos_per_gesture`` videos of every gesture, spread evenly over
+    ``train_persons`` persons (paper: 20 per gesture, 80 in all). ``test``: ``test_videos_per_gesture``
+    per gesture from ``test_persons`` other persons (paper: 2 per gesture). ``people``:
+    ``people_persons`` further persons, each performing ``people_gestures_per_person`` gestures
+    once (the paper's 50-person real-time test; 4 = every gesture, 1 = one gesture each,
+    cycling through the vocabulary as in the paper's 50 tests).
+    """
+
+    train_persons: int = 5
+    train_videos_per_gesture: int = 20
+    test_persons: int = 2
+    test_videos_per_gesture: int = 2
+    people_persons: int = 50
+    people_gestures_per_person: int = 4
+
+    def validate(self, n_gestures: int, prefix: str = "splits") -> None:
+        for name in ("train_persons", "train_videos_per_gesture"):
+            if getattr(self, name) < 1:
+                raise ConfigError(f"{prefix}.{name} must be >= 1, got {getattr(self, name)}")
+        for name in ("test_persons", "test_videos_per_gesture", "people_persons"):
+            if getattr(self, name) < 0:
+                raise ConfigError(f"{prefix}.{name} must be >= 0, got {getattr(self, name)}")
+        if self.test_videos_per_gesture and not self.test_persons:
+            raise ConfigError(f"{prefix}.test_persons must be >= 1 when test videos are requested")
+        if self.people_persons and not 1 <= self.people_gestures_per_person <= n_gestures:
+            raise ConfigError(
+                f"{prefix}.people_gestures_per_person must be in 1..{n_gestures}, "
+                f"got {self.people_gestures_per_person}"
+            )
+
+
+@dataclass
+class GeneratorConfig:
+    """Everything that defines a synthetic dataset besides the gesture vocabulary and seed."""
+
+    n_frames: int = 150
+    fps: float = 30.0
+    difficulty: float = 1.0
+    """Common scale of all sensor noise levels and dropout/outlier probabilities."""
+    splits: SplitPlan = field(default_factory=SplitPlan)
+    persons: PersonDistribution = field(default_factory=PersonDistribution)
+    sensor: SensorConfig = field(default_factory=SensorConfig)
+    chunk_size: int = 256
+    """Videos per random stream and per vectorised batch; part of the dataset's identity."""
+
+    def validate(self, gestures: Sequence[str], prefix: str = "synth") -> None:
+        unknown = [g for g in gestures if g not in GESTURE_PROGRAMS]
+        if unknown:
+            raise ConfigError(
+                f"no motion program for gesture(s) {unknown}; the generator knows "
+                f"{sorted(GESTURE_PROGRAMS)} (use data=landmarks to import other gestures)"
+            )
+        if len(set(gestures)) != len(gestures) or not gestures:
+            raise ConfigError(f"gestures must be a non-empty list without repeats, got {list(gestures)}")
+        if self.n_frames < 2:
+            raise ConfigError(f"{prefix}.n_frames must be >= 2, got {self.n_frames}")
+        if self.fps <= 0:
+            raise ConfigError(f"{prefix}.fps must be > 0, got {self.fps}")
+        if self.difficulty < 0:
+            raise ConfigError(f"{prefix}.difficulty must be >= 0, got {self.difficulty}")
+        if self.chunk_size < 1:
+            raise ConfigError(f"{prefix}.chunk_size must be >= 1, got {self.chunk_size}")
+        self.splits.validate(len(gestures), f"{prefix}.splits")
+        self.persons.validate(f"{prefix}.persons")
+        self.sensor.validate(f"{prefix}.sensor")
+
+
+def plan_videos(cfg: GeneratorConfig, gestures: Sequence[str] = DEFAULT_GESTURES) -> pd.DataFrame:
+    """The video plan: one row per video with ``video_id, person_id, gesture, split`` and
+    ``person_index`` (row into the persons' traits)."""
+    s = cfg.splits
+    rows: list[tuple[str, int, str, str]] = []
+    person = 0
+
+    def spread(split: str, n_persons: int, per_gesture: int) -> None:
+        nonlocal person
+        for g in gestures:
+            for k in range(per_gesture):
+                p = person + k % n_persons
+                rows.append((split, p, g, f"r{k // n_persons:02d}"))
+        person += n_persons
+
+    spread("train", s.train_persons, s.train_videos_per_gesture)
+    if s.test_videos_per_gesture:
+        spread("test", s.test_persons, s.test_videos_per_gesture)
+    for i in range(s.people_persons):
+        for j in range(s.people_gestures_per_person):
+            g = gestures[(i * s.people_gestures_per_person + j) % len(gestures)]
+            rows.append(("people", person, g, "r00"))
+        person += 1
+    plan = pd.DataFrame(rows, columns=["split", "person_index", "gesture", "rep"])
+    plan["person_id"] = [f"P{p:04d}" for p in plan["person_index"]]
+    plan["video_id"] = plan["split"] + "-" + plan["person_id"] + "-" + plan["gesture"] + "-" + plan["rep"]
+    return plan[[*META_COLUMNS, "person_index"]]
+
+
+def _chunk_landmarks(
+    plan: pd.DataFrame, persons: dict, cfg: GeneratorConfig, rng: np.random.Generator
+) -> np.ndarray:
+    """Noisy landmarks ``(len(plan), n_frames, 21, 3)`` for one chunk of the plan."""
+    n, t = len(plan), cfg.n_frames
+    p = sample_repetitions(cfg.persons, persons, plan["person_index"].to_numpy(), rng)
+    gesture = plan["gesture"].to_numpy()
+    time = np.arange(t) / cfg.fps
+    clip_s = t / cfg.fps
+    base_duration = np.array([BASE_DURATION_S[g] for g in gesture])
+    duration = base_duration * p["tempo"]
+    onset = np.minimum(p["onset_s"], np.maximum(0.0, clip_s - duration - 0.1))
+    phase = np.clip((time[None, :] - onset[:, None]) / duration[:, None], 0.0, 1.0)
+    p["side"] = p["handedness"]
+    p["wave_cycles"] = np.round(p["wave_hz"] * duration * 2.0) / 2.0  # whole half-swings
+
+    offset = np.empty((n, t, 3))
+    rotvec = np.empty((n, t, 3))
+    curl = np.empty((n, t, 5))
+    base = np.empty((n, 3, 3))
+    for g in dict.fromkeys(gesture):
+        rows = gesture == g
+        sub = {k: v[rows] for k, v in p.items()}
+        motion = GESTURE_PROGRAMS[g](phase[rows], sub)
+        offset[rows], rotvec[rows], curl[rows] = motion.offset, motion.rotvec, motion.curl
+        base[rows] = BASE_ORIENTATIONS[g]
+
+    # A person's style tilts the whole motion; the resting hand is tilted per video.
+    # From here on arrays are time-last, (n, ..., t): numpy's inner loops then run over frames.
+    style = rotation_matrices(p["style"])  # (n, 3, 3)
+    offset = np.einsum("nij,ntj->nit", style, offset, optimize=True)
+    rest = rotation_matrices(p["tilt"]) @ base  # (n, 3, 3)
+    rotation = np.einsum(
+        "nikt,nkj->nijt", rotation_matrices(rotvec.transpose(0, 2, 1), axis=1), rest, optimize=True
+    )
+
+    wrist = p["start"][:, :, None] + offset
+    omega = 2.0 * np.pi * p["tremor_hz"][:, None, None] * time[None, None, :]
+    wrist += p["tremor_m"][:, None, None] * np.sin(omega + p["tremor_phase"][:, :, None])
+    for k in range(2):
+        sway = 2.0 * np.pi * p["sway_hz"][:, k, None, None] * time[None, None, :]
+        wrist += 0.5 * p["sway_m"][:, None, None] * np.sin(sway + p["sway_phase"][:, k][:, :, None])
+
+    points = forward_kinematics(
+        wrist,
+        rotation,
+        np.clip(curl.transpose(0, 2, 1), 0.0, 1.0),
+        scale=p["hand_scale"],
+        handedness=p["handedness"],
+    )
+    return to_frames(apply_sensor(points, cfg.sensor, cfg.difficulty, rng))
+
+
+def _persons_rng(seed: int) -> np.random.Generator:
+    return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(0,)))
+
+
+def _chunk_rng(seed: int, chunk: int) -> np.random.Generator:
+    return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(1, chunk)))
+
+
+def iter_chunks(
+    cfg: GeneratorConfig, *, seed: int, gestures: Sequence[str] = DEFAULT_GESTURES,
+    chunks: Sequence[int] | None = None,
+) -> Iterator[tuple[pd.DataFrame, np.ndarray]]:
+    """Yield ``(meta, landmarks)`` per chunk, in plan order (or for the given chunk indices)."""
+    gestures = list(gestures)
+    cfg.validate(gestures)
+    plan = plan_videos(cfg, gestures)
+    persons = sample_persons(cfg.persons, int(plan["person_index"].max()) + 1, _persons_rng(seed))
+    n_chunks = -(-len(plan) // cfg.chunk_size)
+    for c in range(n_chunks) if chunks is None else chunks:
+        part = plan.iloc[c * cfg.chunk_size : (c + 1) * cfg.chunk_size]
+        yield part[list(META_COLUMNS)].reset_index(drop=True), _chunk_landmarks(
+            part, persons, cfg, _chunk_rng(seed, c)
+        )
+
+
+def generate(cfg: GeneratorConfig, *, seed: int, gestures: Sequence[str] = DEFAULT_GESTURES) -> LandmarkSet:
+    """Generate the whole dataset in memory.
+
+    Returns
+    -------
+    LandmarkSet
+        ``landmarks`` of shape ``(n_videos, cfg.n_frames, 21, 3)`` in metres (camera frame:
+        x right, y down, z away from the camera), NaN for dropouts.
+    """
+    metas, arrays = zip(*iter_chunks(cfg, seed=seed, gestures=gestures))
+    return LandmarkSet(
+        np.concatenate(arrays), pd.concat(metas, ignore_index=True), fps=cfg.fps, source="synthetic"
+    )
+
+
+def generate_features(
+    cfg: GeneratorConfig,
+    featurize: Callable[[np.ndarray], np.ndarray],
+    *,
+    seed: int,
+    gestures: Sequence[str] = DEFAULT_GESTURES,
+    progress: Callable[[int], None] | None = None,
+) -> tuple[np.ndarray, pd.DataFrame]:
+    """Generate chunk by chunk and keep only ``featurize(landmarks)`` of each chunk.
+
+    Memory stays bounded by one chunk of frames however many videos are generated.
+    ``progress`` is called with the number of videos finished after every chunk.
+    """
+    feats, metas = [], []
+    for meta, landmarks in iter_chunks(cfg, seed=seed, gestures=gestures):
+        feats.append(featurize(landmarks))
+        metas.append(meta)
+        if progress is not None:
+            progress(len(meta))
+    return np.concatenate(feats), pd.concat(metas, ignore_index=True)

@@ -1,0 +1,125 @@
+"""Person-to-person and repetition-to-repetition variability.
+
+A person is sampled once (hand size, typical amplitude and tempo, start position, handedness,
+tremor, wave frequency, grasp style) and then performs several gestures; each repetition
+jitters the person's values a little. All distributions are configurable dataclasses.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields
+
+import numpy as np
+
+from repro.errors import ConfigError
+
+__all__ = ["Uniform", "PersonDistribution", "sample_persons", "sample_repetitions"]
+
+
+@dataclass
+class Uniform:
+    """Uniform distribution on ``[low, high]``."""
+
+    low: float
+    high: float
+
+    def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        return rng.uniform(self.low, self.high, size=n)
+
+
+@dataclass
+class PersonDistribution:
+    """Distributions of a person's traits and of repetition jitter.
+
+    Lengths in metres, times in seconds, angles in degrees.
+    """
+
+    hand_scale: Uniform = field(default_factory=lambda: Uniform(0.85, 1.15))
+    amplitude: Uniform = field(default_factory=lambda: Uniform(0.75, 1.25))
+    tempo: Uniform = field(default_factory=lambda: Uniform(0.8, 1.2))
+    """Duration factor of the active part of a gesture (larger = slower)."""
+    onset_s: Uniform = field(default_factory=lambda: Uniform(0.3, 1.0))
+    start_x: Uniform = field(default_factory=lambda: Uniform(-0.08, 0.08))
+    start_y: Uniform = field(default_factory=lambda: Uniform(-0.06, 0.06))
+    start_z: Uniform = field(default_factory=lambda: Uniform(0.45, 0.70))
+    left_handed_prob: float = 0.1
+    tremor_m: Uniform = field(default_factory=lambda: Uniform(0.0003, 0.0015))
+    tremor_hz: Uniform = field(default_factory=lambda: Uniform(8.0, 12.0))
+    sway_m: Uniform = field(default_factory=lambda: Uniform(0.002, 0.006))
+    wave_hz: Uniform = field(default_factory=lambda: Uniform(1.2, 2.2))
+    rest_curl: Uniform = field(default_factory=lambda: Uniform(0.05, 0.25))
+    grasp_curl: Uniform = field(default_factory=lambda: Uniform(0.65, 0.95))
+    style_deg: float = 12.0
+    """Spread of a person's personal tilt of the motion direction (normal s.d.)."""
+    tilt_deg: float = 8.0
+    """Spread of the hand's resting orientation around the gesture's base pose."""
+    repeat_jitter: float = 0.08
+    """Relative s.d. of amplitude and tempo between repetitions of one person."""
+    repeat_onset_s: float = 0.15
+    repeat_position_m: float = 0.01
+
+    def validate(self, prefix: str = "persons") -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, Uniform):
+                if not value.low <= value.high:
+                    raise ConfigError(
+                        f"{prefix}.{f.name}: low ({value.low}) must not exceed high ({value.high})"
+                    )
+        positive = ("hand_scale", "amplitude", "tempo", "tremor_hz", "wave_hz")
+        for name in positive:
+            if getattr(self, name).low <= 0:
+                raise ConfigError(f"{prefix}.{name}.low must be > 0, got {getattr(self, name).low}")
+        if not 0.0 <= self.left_handed_prob <= 1.0:
+            raise ConfigError(f"{prefix}.left_handed_prob must be in [0, 1], got {self.left_handed_prob}")
+        for name in ("style_deg", "tilt_deg", "repeat_jitter", "repeat_onset_s", "repeat_position_m"):
+            if getattr(self, name) < 0:
+                raise ConfigError(f"{prefix}.{name} must be >= 0, got {getattr(self, name)}")
+
+
+_PERSON_TRAITS = (
+    "hand_scale", "amplitude", "tempo", "onset_s", "start_x", "start_y", "start_z",
+    "tremor_m", "tremor_hz", "sway_m", "wave_hz", "rest_curl", "grasp_curl",
+)
+
+
+def sample_persons(dist: PersonDistribution, n: int, rng: np.random.Generator) -> dict[str, np.ndarray]:
+    """Traits of ``n`` persons, each an array of shape ``(n,)`` (``style`` is ``(n, 3)``)."""
+    traits = {name: getattr(dist, name).sample(rng, n) for name in _PERSON_TRAITS}
+    traits["handedness"] = np.where(rng.random(n) < dist.left_handed_prob, -1.0, 1.0)
+    traits["style"] = rng.normal(0.0, dist.style_deg * np.pi / 180.0, size=(n, 3))
+    return traits
+
+
+def sample_repetitions(
+    dist: PersonDistribution, persons: dict[str, np.ndarray], person_index: np.ndarray,
+    rng: np.random.Generator,
+) -> dict[str, np.ndarray]:
+    """Per-video parameters for videos performed by ``persons[person_index]``.
+
+    The draws are made for all videos at once, in a fixed order, so they do not depend on
+    which gestures the videos show.
+    """
+    n = len(person_index)
+    pick = {k: v[person_index] for k, v in persons.items()}
+    jitter = dist.repeat_jitter
+    out = {
+        "hand_scale": pick["hand_scale"],
+        "handedness": pick["handedness"],
+        "amplitude": pick["amplitude"] * np.exp(rng.normal(0.0, jitter, n)),
+        "tempo": pick["tempo"] * np.exp(rng.normal(0.0, jitter, n)),
+        "onset_s": np.maximum(0.0, pick["onset_s"] + rng.normal(0.0, dist.repeat_onset_s, n)),
+        "start": np.stack([pick["start_x"], pick["start_y"], pick["start_z"]], axis=1)
+        + rng.normal(0.0, dist.repeat_position_m, (n, 3)),
+        "tremor_m": pick["tremor_m"],
+        "tremor_hz": pick["tremor_hz"],
+        "tremor_phase": rng.uniform(0.0, 2.0 * np.pi, (n, 3)),
+        "sway_m": pick["sway_m"],
+        "sway_hz": rng.uniform(0.15, 0.6, (n, 2)),
+        "sway_phase": rng.uniform(0.0, 2.0 * np.pi, (n, 2, 3)),
+        "wave_hz": pick["wave_hz"] * np.exp(rng.normal(0.0, jitter, n)),
+        "rest_curl": pick["rest_curl"],
+        "grasp_curl": np.clip(pick["grasp_curl"] + rng.normal(0.0, 0.03, n), 0.0, 1.0),
+        "style": pick["style"] + rng.normal(0.0, 0.25 * dist.style_deg * np.pi / 180.0, (n, 3)),
+        "tilt": rng.normal(0.0, dist.tilt_deg * np.pi / 180.0, (n, 3)),
+    }
+    return out

@@ -1,0 +1,126 @@
+"""What a RealSense-class RGB-D camera plus a landmark detector make of the true hand.
+
+* x-y: the detector's pixel jitter, ``xy_noise_px`` pixels at focal length ``focal_px``,
+  i.e. ``xy_noise_px * z / focal_px`` metres (larger further away);
+* z: stereo depth noise growing with the square of the distance, ``depth_noise_coeff * z**2``
+  metres (about 1.4 mm at 0.6 m for the default), plus the detector's own 3-D jitter;
+* dropouts: a whole frame (hand not found) or a single landmark missing, written as NaN;
+* optional outlier frames: one landmark's depth jumps (a depth hole or edge pixel);
+* quantisation of the reported coordinates to ``quantum_m``.
+
+``difficulty`` multiplies every noise level and probability together (0 = a perfect sensor).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from repro.errors import ConfigError
+
+__all__ = ["SensorConfig", "apply_sensor"]
+
+
+@dataclass
+class SensorConfig:
+    """Noise model of the depth camera and landmark detector (see module docstring)."""
+
+    xy_noise_px: float = 1.5
+    focal_px: float = 615.0
+    depth_noise_coeff: float = 0.004
+    detector_jitter_m: float = 0.0015
+    frame_dropout: float = 0.01
+    landmark_dropout: float = 0.005
+    outlier_prob: float = 0.0
+    outlier_scale_m: float = 0.05
+    quantum_m: float = 1e-5
+
+    def validate(self, prefix: str = "sensor") -> None:
+        for name in ("xy_noise_px", "depth_noise_coeff", "detector_jitter_m", "outlier_scale_m", "quantum_m"):
+            if getattr(self, name) < 0:
+                raise ConfigError(f"{prefix}.{name} must be >= 0, got {getattr(self, name)}")
+        if self.focal_px <= 0:
+            raise ConfigError(f"{prefix}.focal_px must be > 0, got {self.focal_px}")
+        for name in ("frame_dropout", "landmark_dropout", "outlier_prob"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise ConfigError(f"{prefix}.{name} must be a probability in [0, 1], got {getattr(self, name)}")
+
+
+def apply_sensor(
+    points: np.ndarray, cfg: SensorConfig, difficulty: float, rng: np.random.Generator
+) -> np.ndarray:
+    """Noisy, partly missing observations of true landmarks.
+
+    Parameters
+    ----------
+    points : ndarray of shape (n, 21, 3, t)
+        True camera-frame landmarks in metres, time last (as
+        :func:`repro.synth.hand.forward_kinematics` returns them); modified in place.
+    cfg : SensorConfig
+    difficulty : float
+        Common multiplier of noise levels and probabilities (probabilities capped at 1).
+    rng : numpy Generator
+
+    Returns
+    -------
+    ndarray of shape (n, 21, 3, t)
+    """
+    if difficulty < 0:
+        raise ConfigError(f"difficulty must be >= 0, got {difficulty}")
+    n, l, _, t = points.shape
+    z2 = np.maximum(points[:, :, 2], 0.05)  # a point at the lens would divide by ~0
+    z2 *= z2
+    jitter2 = (difficulty * cfg.detector_jitter_m) ** 2
+    # float32 draws are faster and exact enough for millimetre noise; scaling in place
+    # avoids chunk-sized temporaries (their page faults cost more than the arithmetic).
+    noise = rng.standard_normal((n, l, 3, t), dtype=np.float32)
+    sigma = z2 * (difficulty * cfg.xy_noise_px / cfg.focal_px) ** 2
+    sigma += jitter2
+    np.sqrt(sigma, out=sigma)
+    noise[:, :, 0] *= sigma
+    noise[:, :, 1] *= sigma
+    np.multiply(z2, z2, out=sigma)
+    sigma *= (difficulty * cfg.depth_noise_coeff) ** 2
+    sigma += jitter2
+    np.sqrt(sigma, out=sigma)
+    noise[:, :, 2] *= sigma
+    points += noise
+
+    p_out = min(1.0, difficulty * cfg.outlier_prob)
+    if p_out > 0:
+        vi, ti = _bernoulli_positions(rng, (n, t), p_out)
+        which = rng.integers(0, l, size=vi.size)
+        points[vi, which, 2, ti] += rng.normal(0.0, cfg.outlier_scale_m, size=vi.size)
+
+    if cfg.quantum_m > 0:
+        # Dividing by the integer 1/quantum gives the double nearest the decimal value, so
+        # the table stores short numbers that still read back bit-identically.
+        steps = 1.0 / cfg.quantum_m
+        points *= steps
+        np.round(points, out=points)
+        points /= round(steps) if abs(steps - round(steps)) < 1e-9 else steps
+
+    p_frame = min(1.0, difficulty * cfg.frame_dropout)
+    p_landmark = min(1.0, difficulty * cfg.landmark_dropout)
+    if p_frame > 0:
+        vi, ti = _bernoulli_positions(rng, (n, t), p_frame)
+        points[vi, :, :, ti] = np.nan
+    if p_landmark > 0:
+        vi, li, ti = _bernoulli_positions(rng, (n, l, t), p_landmark)
+        points[vi, li, :, ti] = np.nan
+    return points
+
+
+def _bernoulli_positions(rng: np.random.Generator, shape: tuple[int, ...], p: float):
+    """Indices of the cells of ``shape`` hit by independent events of probability ``p``.
+
+    Drawing the number of hits and then their positions costs O(hits) instead of one uniform
+    per cell; positions are sampled without replacement, so this is exact Bernoulli sampling.
+    """
+    total = int(np.prod(shape))
+    if p >= 1.0:
+        flat = np.arange(total)
+    else:
+        count = rng.binomial(total, p)
+        flat = np.sort(rng.choice(total, size=count, replace=False)) if count else np.empty(0, np.int64)
+    return np.unravel_index(flat, shape)
