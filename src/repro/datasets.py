@@ -8,6 +8,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from repro import __version__
@@ -16,11 +17,30 @@ from repro.data.table import LandmarkSet, read_table, validate, write_table
 from repro.errors import ConfigError
 from repro.synth.generate import generate
 
-__all__ = ["load_landmarks", "write_generated", "manifest_of", "write_json_atomic"]
+__all__ = ["LoadedData", "load_landmarks", "write_generated", "manifest_of", "write_json_atomic"]
 
 
-def load_landmarks(cfg: DataConfig, *, seed: int) -> tuple[LandmarkSet, list[str]]:
-    """Generate or import the landmarks ``cfg`` describes; return them and any warnings."""
+@dataclass
+class LoadedData:
+    """What the data stage hands on.
+
+    Attributes
+    ----------
+    data : LandmarkSet
+    warnings : list of str
+        Non-fatal problems, copied into results.json.
+    metrics : dict of str to float
+        Measurements made while loading (e.g. a video backend's detection time per frame);
+        merged into results.json ``metrics``.
+    """
+
+    data: LandmarkSet
+    warnings: list[str] = field(default_factory=list)
+    metrics: dict[str, float] = field(default_factory=dict)
+
+
+def load_landmarks(cfg: DataConfig, *, seed: int) -> LoadedData:
+    """Generate or import the landmarks ``cfg`` describes."""
     if cfg.min_valid_frames < 1:
         raise ConfigError(f"data.min_valid_frames must be >= 1, got {cfg.min_valid_frames}")
     if cfg.source == DataSource.synthetic:
@@ -40,7 +60,7 @@ def load_landmarks(cfg: DataConfig, *, seed: int) -> tuple[LandmarkSet, list[str
     else:  # pragma: no cover - the enum admits nothing else
         raise ConfigError(f"data.source={cfg.source} is not supported")
     warnings = validate(data, gestures=cfg.gestures, min_valid_frames=cfg.min_valid_frames)
-    return data, warnings
+    return LoadedData(data, warnings)
 
 
 def manifest_of(data: LandmarkSet, settings: GenerateConfig, table: Path) -> dict:
@@ -94,7 +114,7 @@ def write_generated(settings: GenerateConfig, out_dir: Path) -> dict:
     fmt = settings.output.table_format
     if fmt not in ("csv", "csv.gz", "parquet"):
         raise ConfigError(f"output.table_format must be csv, csv.gz or parquet, got '{fmt}'")
-    data, _ = load_landmarks(settings.data, seed=settings.seed)
+    data = load_landmarks(settings.data, seed=settings.seed).data
     out_dir.mkdir(parents=True, exist_ok=True)
     table = write_table(data, out_dir / f"landmarks.{fmt}")
     manifest = manifest_of(data, settings, table)
