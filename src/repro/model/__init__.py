@@ -1,0 +1,1 @@
+"""The mixture model: the paper's EM (:mod:`repro.model.em`) and the estimator around it."""

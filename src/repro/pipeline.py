@@ -1,0 +1,437 @@
+"""The paper's recognition experiment, stage by stage, from a :class:`~repro.config.RunConfig`.
+
+data -> features -> normalisation -> GMM (fit on train) -> mapping -> voting -> metrics ->
+baselines -> claims -> files. Everything a later tool needs is written once, to the run
+directory; ``results.json`` is written last and atomically, so its presence means the run
+completed (a failed run leaves no results.json).
+
+Output contract (other tools read these names):
+
+``results.json``  metrics, claims, mapping, dataset_sha256, config, versions, predictions, ...
+``features.csv``  one row per (video, landmark): the normalised features the GMM saw, the
+                  argmax component of that point and the video's voted gesture
+``model.json``    the fitted classifier and normaliser (JSON, no pickle)
+``em_trace.csv``  mean log-likelihood per EM iteration
+``claims.md``     the claims table
+``config.yaml``   the resolved config
+"""
+from __future__ import annotations
+
+import logging
+import os
+import platform
+import time
+from dataclasses import dataclass
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from repro import __version__
+from repro.baselines import KMeansBaseline, fit_reference, fit_svm
+from repro.claims import claims_markdown, evaluate_claims
+from repro.config import RunConfig, as_plain
+from repro.data.schema import LANDMARK_NAMES, SPLITS
+from repro.datasets import LoadedData, load_landmarks, write_json_atomic
+from repro.errors import ConfigError
+from repro.features import PointNormaliser, VarianceFeatures, feature_names
+from repro.metrics import (
+    accuracy_with_interval,
+    best_time,
+    cluster_agreement,
+    confusion,
+    per_class_scores,
+    silhouette,
+)
+from repro.model.classifier import GestureGMMClassifier
+
+__all__ = ["run_pipeline", "TIMING_METRICS", "RESULT_FILES", "Experiment", "fit_experiment"]
+
+log = logging.getLogger("repro.pipeline")
+
+TIMING_METRICS = ("recognition_time_s_per_clip", "recognition_time_s_per_frame", "detection_time_s_per_frame")
+"""Metrics that are wall-clock measurements: they vary between runs; every other metric is
+bit-identical for the same config and seed."""
+
+RESULT_FILES = ("results.json", "features.csv", "model.json", "em_trace.csv", "claims.md", "config.yaml")
+
+_VERSIONED = ("numpy", "scipy", "scikit-learn", "pandas", "hydra-core", "omegaconf", "mlflow", "robosuite", "mujoco")
+
+
+def package_versions() -> dict[str, str]:
+    out = {"repro": __version__, "python": platform.python_version()}
+    for name in _VERSIONED:
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = "not installed"
+    return out
+
+
+@dataclass
+class Experiment:
+    """A fitted experiment: data, features, normaliser, classifier and their per-video decisions."""
+
+    loaded: LoadedData
+    features: np.ndarray  # (n_videos, 21, d) raw features
+    normalised: np.ndarray  # (n_videos, 21, d) what the GMM sees
+    extractor: VarianceFeatures
+    normaliser: PointNormaliser
+    classifier: GestureGMMClassifier
+    decision: dict[str, np.ndarray]
+    timings: dict[str, float]
+
+    @property
+    def meta(self) -> pd.DataFrame:
+        return self.loaded.data.meta
+
+    def mask(self, split: str) -> np.ndarray:
+        return self.meta["split"].to_numpy() == split
+
+    @property
+    def predicted(self) -> np.ndarray:
+        return self.classifier.classes_[self.decision["predicted"]]
+
+
+def _classifier(cfg: RunConfig, n_gestures: int) -> GestureGMMClassifier:
+    m = cfg.model
+    return GestureGMMClassifier(
+        n_components=m.n_components if m.n_components is not None else n_gestures,
+        backend=m.backend.value,
+        covariance_type=m.covariance_type.value,
+        reg_covar=m.reg_covar,
+        tol=m.tol,
+        max_iter=m.max_iter,
+        n_init=m.n_init,
+        init_params=m.init.value,
+        random_state=m.seed,
+        granularity=m.granularity.value,
+        mapping=m.mapping.value,
+        voting=cfg.voting.rule.value,
+    )
+
+
+def _timed(timings: dict, stage: str):
+    class _T:
+        def __enter__(self):
+            self.t = time.perf_counter()
+
+        def __exit__(self, *exc):
+            timings[stage] = time.perf_counter() - self.t
+            if exc[0] is None:
+                log.info("[%s] done in %.2f s", stage, timings[stage])
+
+    return _T()
+
+
+def fit_experiment(cfg: RunConfig, loaded: LoadedData | None = None) -> Experiment:
+    """Load (or take) the data, extract and normalise features, fit the GMM and decide every video."""
+    timings: dict[str, float] = {}
+    if cfg.model.n_components is not None and cfg.model.n_components < 1:
+        raise ConfigError(f"model.n_components must be >= 1 or null, got {cfg.model.n_components}")
+    with _timed(timings, "data"):
+        if loaded is None:
+            loaded = load_landmarks(cfg.data, seed=cfg.seed)
+    data = loaded.data
+    log.info("[data] %d videos x %d frames from %s", data.n_videos, data.n_frames, data.source)
+    meta = data.meta
+    train = meta["split"].to_numpy() == "train"
+    f = cfg.features
+    extractor = VarianceFeatures(
+        f.kind.value, z_reference=f.z_reference.value, min_valid_frames=f.min_valid_frames,
+        fps=data.fps, n_segments=f.temporal_segments,
+    )
+    with _timed(timings, "features"):
+        features = extractor.transform(data.landmarks, video_ids=list(meta["video_id"]), source=data.source)
+        normaliser = PointNormaliser(f.normalise.value).fit(features[train])
+        normalised = normaliser.transform(features)
+    clf = _classifier(cfg, len(cfg.data.gestures))
+    with _timed(timings, "model"):
+        clf.fit(normalised[train], meta["gesture"].to_numpy()[train])
+    log.info(
+        "[model] %s EM, K=%d, %s covariance: %d iterations, converged=%s, mean log-likelihood %.4f",
+        clf.backend, clf.n_components_, clf.covariance_type, clf.n_iter_, clf.converged_, clf.lower_bound_,
+    )
+    with _timed(timings, "voting"):
+        decision = clf.decide(normalised)
+    return Experiment(loaded, features, normalised, extractor, normaliser, clf, decision, timings)
+
+
+# --------------------------------------------------------------------------- metrics
+
+
+def _split_metrics(exp: Experiment, metrics: dict, undefined: dict, tables: dict, metric: str) -> None:
+    clf = exp.classifier
+    classes = [str(c) for c in clf.classes_]
+    meta = exp.meta
+    predicted = exp.predicted
+    truth = meta["gesture"].to_numpy()
+    components = exp.decision["components"]  # (n, voters)
+    n_voters = components.shape[1]
+    for split in SPLITS:
+        mask = exp.mask(split)
+        metrics[f"n_{split}_videos"] = int(mask.sum())
+        if not mask.any():
+            for key in (f"accuracy_{split}", f"silhouette_{split}", f"ari_{split}", f"nmi_{split}"):
+                metrics[key] = None
+                undefined[key] = f"no videos in split '{split}'"
+            continue
+        acc = accuracy_with_interval(truth[mask], predicted[mask])
+        metrics[f"accuracy_{split}"] = acc["accuracy"]
+        metrics[f"accuracy_{split}_correct"] = acc["correct"]
+        metrics[f"accuracy_{split}_ci_low"] = acc["ci_low"]
+        metrics[f"accuracy_{split}_ci_high"] = acc["ci_high"]
+        points = clf.points(exp.normalised[mask])
+        labels = components[mask].reshape(-1)
+        score, reason = silhouette(points, labels, metric=metric)
+        metrics[f"silhouette_{split}"] = score
+        if reason:
+            undefined[f"silhouette_{split}"] = f"{split}: {reason}"
+        agree = cluster_agreement(np.repeat(truth[mask], n_voters), labels)
+        metrics[f"ari_{split}"] = agree["ari"]
+        metrics[f"nmi_{split}"] = agree["nmi"]
+        tables["confusion"][split] = confusion(truth[mask], predicted[mask], classes)
+        tables["per_class"][split] = per_class_scores(truth[mask], predicted[mask], classes)
+    metrics["n_people_persons"] = int(meta.loc[exp.mask("people"), "person_id"].nunique())
+    metrics["n_train_points"] = int(exp.mask("train").sum() * n_voters)
+    metrics["n_frames"] = exp.loaded.data.n_frames
+    metrics["n_components"] = int(clf.n_components_)
+    metrics["em_n_iter"] = int(clf.n_iter_)
+    metrics["em_converged"] = int(bool(clf.converged_))
+    metrics["em_lower_bound"] = float(clf.lower_bound_)
+
+
+def _baseline_metrics(exp: Experiment, cfg: RunConfig, metrics: dict, undefined: dict, tables: dict) -> None:
+    b = cfg.baseline
+    keys = [f"baseline_silhouette_{s}" for s in ("train", "test")]
+    if not b.enabled:
+        for key in keys + ["baseline_accuracy_test", "baseline_accuracy_people"]:
+            metrics[key] = None
+            undefined[key] = "baseline disabled (baseline=none)"
+        return
+    clf = exp.classifier
+    classes = list(clf.classes_)
+    meta = exp.meta
+    truth = meta["gesture"].to_numpy()
+    class_index = {c: i for i, c in enumerate(classes)}
+    y_idx = np.array([class_index[g] for g in truth])
+    n_voters = exp.decision["components"].shape[1]
+    train = exp.mask("train")
+    points_train = clf.points(exp.normalised[train])
+    km = KMeansBaseline(clf.n_components_, seed=b.seed, mapping=clf.mapping).fit(
+        points_train, np.repeat(y_idx[train], n_voters), len(classes)
+    )
+    vectors = exp.normalised.reshape(len(meta), -1)  # one vector per video
+    svm = fit_svm(vectors[train], truth[train], kernel=b.svm_kernel, C=b.svm_c)
+    reference = fit_reference(vectors[train], truth[train], kind=b.reference, seed=b.seed)
+    for split in SPLITS:
+        mask = exp.mask(split)
+        if not mask.any():
+            for key in (f"baseline_silhouette_{split}", f"baseline_accuracy_{split}"):
+                metrics[key] = None
+                undefined[key] = f"no videos in split '{split}'"
+            continue
+        points = clf.points(exp.normalised[mask])
+        score, reason = km.silhouette(points, metric=cfg.metrics.silhouette_metric)
+        metrics[f"baseline_silhouette_{split}"] = score
+        if reason:
+            undefined[f"baseline_silhouette_{split}"] = f"{split}: {reason}"
+        clusters = km.clusters(points)
+        agree = cluster_agreement(np.repeat(truth[mask], n_voters), clusters)
+        metrics[f"baseline_ari_{split}"] = agree["ari"]
+        metrics[f"baseline_nmi_{split}"] = agree["nmi"]
+        km_pred = np.asarray(classes, dtype=object)[km.predict_videos(points, n_voters)]
+        for name, pred in (
+            ("baseline_kmeans", km_pred),
+            ("baseline", svm.predict(vectors[mask])),
+            ("reference", reference.predict(vectors[mask])),
+        ):
+            acc = accuracy_with_interval(truth[mask], pred)
+            metrics[f"{name}_accuracy_{split}"] = acc["accuracy"]
+            metrics[f"{name}_accuracy_{split}_ci_low"] = acc["ci_low"]
+            metrics[f"{name}_accuracy_{split}_ci_high"] = acc["ci_high"]
+            tables["confusion"][f"{name}_{split}"] = confusion(truth[mask], pred, [str(c) for c in classes])
+
+
+def _recognition_time(exp: Experiment, repeats: int) -> float | None:
+    """Seconds per clip to go from landmarks to a gesture: features, normalisation, vote."""
+    data = exp.loaded.data
+    mask = exp.mask("test") if exp.mask("test").any() else exp.mask("people")
+    if not mask.any():
+        return None
+    clips = data.landmarks[mask]
+    clf, norm, fx = exp.classifier, exp.normaliser, exp.extractor
+    total = best_time(lambda: clf.predict(norm.transform(fx.transform(clips))), repeats=repeats)
+    return total / len(clips)
+
+
+def _table2(exp: Experiment, n: int) -> list[dict[str, Any]]:
+    """The paper's Table II for a few test videos: per-landmark class probabilities and votes."""
+    clf = exp.classifier
+    meta = exp.meta
+    test = np.flatnonzero(exp.mask("test"))
+    if not len(test):
+        return []
+    chosen = []
+    for g in clf.classes_:  # one video per gesture first, then fill up
+        hits = [i for i in test if meta["gesture"].iloc[i] == g and i not in chosen]
+        if hits:
+            chosen.append(hits[0])
+    chosen += [i for i in test if i not in chosen]
+    chosen = sorted(chosen[:n])
+    class_prob = np.exp(clf.class_log_resp(exp.normalised[chosen]))
+    counts = exp.decision["counts"][chosen]
+    votes = clf.mapping_[exp.decision["components"][chosen]]
+    classes = [str(c) for c in clf.classes_]
+    out = []
+    for row, i in enumerate(chosen):
+        landmarks = []
+        for l in range(class_prob.shape[1]):
+            name = LANDMARK_NAMES[l] if class_prob.shape[1] == len(LANDMARK_NAMES) else "video"
+            landmarks.append(
+                {
+                    "landmark": name,
+                    "p": {c: float(p) for c, p in zip(classes, class_prob[row, l])},
+                    "vote": classes[votes[row, l]] if votes[row, l] >= 0 else None,
+                }
+            )
+        out.append(
+            {
+                "video_id": str(meta["video_id"].iloc[i]),
+                "gesture": str(meta["gesture"].iloc[i]),
+                "predicted": str(exp.predicted[i]),
+                "votes": {c: int(v) for c, v in zip(classes, counts[row])},
+                "landmarks": landmarks,
+            }
+        )
+    return out
+
+
+def evaluate(exp: Experiment, cfg: RunConfig) -> dict[str, Any]:
+    """Every metric, table and claim verdict of a fitted experiment (the results dict)."""
+    metrics: dict[str, Any] = {}
+    undefined: dict[str, str] = {}
+    tables: dict[str, Any] = {"confusion": {}, "per_class": {}}
+    t = exp.timings
+    with _timed(t, "metrics"):
+        _split_metrics(exp, metrics, undefined, tables, cfg.metrics.silhouette_metric)
+    with _timed(t, "baselines"):
+        _baseline_metrics(exp, cfg, metrics, undefined, tables)
+    per_clip = _recognition_time(exp, cfg.metrics.timing_repeats)
+    metrics["recognition_time_s_per_clip"] = per_clip
+    metrics["recognition_time_s_per_frame"] = None if per_clip is None else per_clip / exp.loaded.data.n_frames
+    metrics.update(exp.loaded.metrics)
+    for key, value in list(metrics.items()):
+        if isinstance(value, (float, np.floating)) and not np.isfinite(value):
+            raise ConfigError(f"metric '{key}' is {value}; refusing to write a non-finite result")
+    clf = exp.classifier
+    claims = evaluate_claims([as_plain(c) for c in cfg.paper.claims], metrics, undefined=undefined)
+    meta = exp.meta
+    predictions = [
+        {
+            "video_id": str(v), "person_id": str(p), "split": str(s), "gesture": str(g), "predicted": str(pr),
+            "votes": {str(c): int(n) for c, n in zip(clf.classes_, counts)},
+        }
+        for v, p, s, g, pr, counts in zip(
+            meta["video_id"], meta["person_id"], meta["split"], meta["gesture"], exp.predicted, exp.decision["counts"]
+        )
+    ]
+    return {
+        "metrics": metrics,
+        "undefined": undefined,
+        "claims": claims,
+        "mapping": {str(k): (str(clf.classes_[c]) if c >= 0 else None) for k, c in enumerate(clf.mapping_)},
+        "contingency": clf.contingency_.tolist(),
+        "classes": [str(c) for c in clf.classes_],
+        "confusion": tables["confusion"],
+        "per_class": tables["per_class"],
+        "table2": _table2(exp, cfg.metrics.table2_videos),
+        "em_trace": clf.log_likelihood_trace_.tolist(),
+        "predictions": predictions,
+        "dataset_sha256": exp.loaded.data.sha256(),
+        "warnings": list(exp.loaded.warnings),
+    }
+
+
+# --------------------------------------------------------------------------- files
+
+
+def _features_frame(exp: Experiment, n_segments: int) -> pd.DataFrame:
+    meta = exp.meta
+    n, L, d = exp.normalised.shape
+    names = feature_names(exp.extractor.kind, n_segments)
+    assert len(names) == d, (names, d)
+    rows = np.repeat(np.arange(n), L)
+    frame = {
+        "video_id": meta["video_id"].to_numpy()[rows],
+        "split": meta["split"].to_numpy()[rows],
+        "gesture": meta["gesture"].to_numpy()[rows],
+        "landmark": np.tile(np.arange(L), n),
+    }
+    flat = exp.normalised.reshape(n * L, d)
+    for j, name in enumerate(names):
+        frame[name] = flat[:, j]
+    components = exp.decision["components"]
+    frame["component"] = (
+        components.reshape(-1) if components.shape[1] == L else np.repeat(components[:, 0], L)
+    )
+    frame["predicted"] = exp.predicted[rows]
+    return pd.DataFrame(frame)
+
+
+def _write_text_atomic(text: str, path: Path) -> None:
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    try:
+        tmp.write_text(text)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def write_outputs(exp: Experiment, results: dict, cfg: RunConfig, out_dir: Path) -> None:
+    """Write the run directory; results.json goes last so it marks a complete run."""
+    import yaml
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    (out_dir / "results.json").unlink(missing_ok=True)  # a rerun into the same dir starts incomplete
+    _write_text_atomic(
+        _features_frame(exp, cfg.features.temporal_segments).to_csv(index=False, lineterminator="\n"),
+        out_dir / "features.csv",
+    )
+    model = {"classifier": exp.classifier.to_dict(), "normaliser": exp.normaliser.to_dict(),
+             "features": exp.extractor.get_params()}
+    write_json_atomic(model, out_dir / "model.json")
+    trace = pd.DataFrame({"iteration": np.arange(1, len(results["em_trace"]) + 1), "mean_log_likelihood": results["em_trace"]})
+    _write_text_atomic(trace.to_csv(index=False, lineterminator="\n"), out_dir / "em_trace.csv")
+    _write_text_atomic(claims_markdown(results["claims"]), out_dir / "claims.md")
+    _write_text_atomic(yaml.safe_dump(results["config"], sort_keys=False), out_dir / "config.yaml")
+    write_json_atomic(results, out_dir / "results.json")
+
+
+def run_pipeline(cfg: RunConfig, out_dir: str | os.PathLike) -> dict[str, Any]:
+    """Run the whole experiment and write its files to ``out_dir``; return the results dict."""
+    out_dir = Path(out_dir)
+    exp = fit_experiment(cfg)
+    results = evaluate(exp, cfg)
+    results["config"] = as_plain(cfg)
+    results["versions"] = package_versions()
+    results["timings"] = {k: round(v, 4) for k, v in exp.timings.items()}
+    write_outputs(exp, results, cfg, out_dir)
+    m = results["metrics"]
+    verdicts = [c["verdict"] for c in results["claims"]]
+    log.info(
+        "silhouette train %s / test %s (baseline %s / %s); accuracy test %s, people %s; claims: %d reproduced, "
+        "%d not reproduced, %d not applicable",
+        _short(m.get("silhouette_train")), _short(m.get("silhouette_test")),
+        _short(m.get("baseline_silhouette_train")), _short(m.get("baseline_silhouette_test")),
+        _short(m.get("accuracy_test")), _short(m.get("accuracy_people")),
+        verdicts.count("reproduced"), verdicts.count("not reproduced"), verdicts.count("not applicable"),
+    )
+    log.info("results in %s", out_dir)
+    return results
+
+
+def _short(v) -> str:
+    return "-" if v is None else f"{v:.4f}"
