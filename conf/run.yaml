@@ -9,17 +9,35 @@ defaults:
   - metrics: default
   - baseline: maharani
   - paper: claims
+  - eval: holdout
+  - tracking: mlflow
   - optional experiment: null
   - _self_
+  - override hydra/launcher: joblib   # `-m` runs 2 jobs at a time locally (docs/tracking.md)
 
 seed: 0
+
+cache:
+  enabled: true
+  dir: ${oc.env:REPRO_CACHE_DIR,${repro_root:}/.cache/repro}
+  verify: true
+sweep:
+  resume: true
 
 hydra:
   job:
     name: run
     chdir: false
   run:
-    dir: outputs/run/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}
+    # microseconds + process id: two processes never share a directory, even when started
+    # in the same second (Hydra's default pattern collides there).
+    dir: outputs/run/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}-${repro_pid:}
   sweep:
-    dir: multirun/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}
+    dir: multirun/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}-${repro_pid:}
     subdir: ${hydra.job.num}
+  launcher:
+    n_jobs: 2
+  callbacks:
+    sweep:
+      # Parent MLflow run per multirun, summary.csv / aggregate.csv, failure accounting.
+      _target_: repro.sweep.SweepCallback

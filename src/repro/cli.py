@@ -22,8 +22,12 @@ usage: repro <command> [overrides...]
 Hydra commands (accept Hydra overrides, --cfg job, --help, -m):
   generate    write a synthetic landmark table + manifest.json to the run directory
   run         the paper's recognition experiment: features, GMM, voting, metrics, claims
+              (tracked in MLflow; `repro run -m experiment=ablation_covariance` sweeps)
+  calibrate   tune the generator so the training silhouette matches Table III and
+              write conf/data/paper_calibrated.yaml
 
 Other commands:
+  cache       `repro cache info` / `repro cache clear [STAGE]`: the stage cache
   help        show this message
 
 Run `repro <command> --help` for the command's config groups and options.
@@ -84,7 +88,31 @@ def _hydra_command(config_name: str, task: Callable, command: str) -> int:
     app = hydra.main(version_base="1.3", config_path=str(conf_dir()), config_name=config_name)(
         _guard(task, command)
     )
-    app()
+    if command != "run":
+        app()
+        return 0
+    from repro import sweep
+
+    try:
+        app()
+    except BaseException as exc:
+        # Interrupted (Ctrl-C) or aborted (a launcher error) multirun: still write
+        # summary.csv / aggregate.csv of the jobs that reported and end the parent run.
+        outcome = sweep.finish_active(exc if not isinstance(exc, SystemExit) or exc.code else None)
+        if isinstance(exc, KeyboardInterrupt):
+            print(f"repro {command}: interrupted" + (f"; partial summary in {outcome['sweep_dir']}" if outcome else ""),
+                  file=sys.stderr)
+            return 130
+        raise
+    outcome = dict(sweep.LAST_SWEEP)
+    sweep.LAST_SWEEP.clear()
+    if outcome.get("n_bad"):
+        print(
+            f"repro {command}: {outcome['n_bad']} of {outcome['n_jobs']} jobs did not succeed; see "
+            f"{Path(outcome['sweep_dir']) / sweep.SUMMARY_FILE}",
+            file=sys.stderr,
+        )
+        return 1
     return 0
 
 
@@ -110,18 +138,53 @@ def generate_task(cfg) -> None:
 
 
 def run_task(cfg):
-    from repro.config import RunConfig
-    from repro.pipeline import run_pipeline
+    # Tracking, resume and job status live in repro.sweep; the pipeline itself is
+    # repro.pipeline.run_pipeline (see repro.sweep.run_job).
+    from repro.sweep import execute_run
 
-    settings = _to_object(cfg, RunConfig)
-    results = run_pipeline(settings, _output_dir())
-    return results["metrics"]
+    return execute_run(cfg)
+
+
+def calibrate_task(cfg):
+    from repro.calibrate import calibrate
+    from repro.config import CalibrateConfig
+
+    _to_object(cfg, CalibrateConfig)  # validate the whole config before the search starts
+    calibrate(cfg, _output_dir(), conf=conf_dir())  # candidates are derived from the DictConfig
 
 
 COMMANDS: dict[str, tuple[str, Callable]] = {
     "generate": ("generate", generate_task),
     "run": ("run", run_task),
+    "calibrate": ("calibrate", calibrate_task),
 }
+
+
+def cache_command(args: list[str]) -> int:
+    """``repro cache info|clear [STAGE] [--dir DIR]``."""
+    import argparse
+
+    from repro.cache import STAGES, StageCache
+
+    parser = argparse.ArgumentParser(prog="repro cache", description="Inspect or clear the stage cache.")
+    parser.add_argument("action", choices=["info", "clear"])
+    parser.add_argument("stage", nargs="?", choices=list(STAGES), help="only this stage (clear)")
+    parser.add_argument("--dir", help="cache directory (default: $REPRO_CACHE_DIR or <project>/.cache/repro)")
+    ns = parser.parse_args(args)
+    cache = StageCache(ns.dir)
+    if ns.action == "clear":
+        removed = cache.clear(ns.stage)
+        stale = cache.clean_stale()
+        print(f"removed {removed} entr{'y' if removed == 1 else 'ies'}"
+              f"{f' and {stale} stale temporary dir(s)' if stale else ''} from {cache.root}")
+        return 0
+    info = cache.info()
+    print(f"cache {info['root']}: {info['entries']} entries, {info['bytes'] / 1e6:.1f} MB")
+    for stage, s in info["stages"].items():
+        print(f"  {stage:<11} {s['entries']:>6} entries {s['bytes'] / 1e6:>9.1f} MB")
+    if info["stale_temp"]:
+        print(f"  {info['stale_temp']} temporary dir(s) of interrupted writers (`repro cache clear` removes them)")
+    return 0
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -130,6 +193,8 @@ def main(argv: list[str] | None = None) -> int:
         print(USAGE, end="")
         return 0
     command, rest = args[0], args[1:]
+    if command == "cache":
+        return cache_command(rest)
     if command not in COMMANDS:
         print(f"repro: error: unknown command '{command}'\n\n{USAGE}", file=sys.stderr, end="")
         return 2

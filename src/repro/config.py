@@ -23,6 +23,9 @@ __all__ = [
     "InitParams", "Granularity", "Mapping", "VotingRule", "ClaimRule",
     "DataConfig", "FeatureConfig", "ModelConfig", "VotingConfig", "MetricsConfig",
     "BaselineConfig", "ClaimSpec", "PaperConfig", "GenerateConfig", "RunConfig", "register",
+    "EvalMode", "EvalConfig", "TrackingConfig", "CacheConfig", "SweepConfig", "CalibrationSettings",
+    "CalibrateConfig",
+    "project_root", "register_resolvers", "RUN_KEY_EXCLUDE",
 ]
 
 
@@ -117,6 +120,11 @@ class DataConfig:
     test_person_fraction: float = 0.25
     """Tables without a ``split`` column: the share of persons held out as ``test``."""
     synth: GeneratorConfig = field(default_factory=GeneratorConfig)
+    calibrated_claims: List[str] = field(default_factory=list)
+    """Ids of paper claims whose metric this data preset was tuned to match (``repro
+    calibrate`` writes them into ``conf/data/paper_calibrated.yaml``). Their verdicts are
+    labelled ``calibrated`` -- agreement by construction -- and every other claim
+    ``out-of-sample``. Does not change the data."""
 
 
 @dataclass
@@ -200,6 +208,60 @@ class PaperConfig:
     claims: List[ClaimSpec] = field(default_factory=list)
 
 
+class EvalMode(Enum):
+    holdout = "holdout"
+    """The paper's protocol: fit on ``train``, report ``test`` and ``people``."""
+    lopo = "lopo"
+    """Additionally, leave-one-person-out cross-validation over the persons of ``eval.splits``."""
+
+
+@dataclass
+class EvalConfig:
+    """How generalisation is estimated (the hold-out metrics are always computed)."""
+
+    mode: EvalMode = EvalMode.holdout
+    splits: List[str] = field(default_factory=lambda: ["train", "test"])
+    """Splits whose persons form the leave-one-person-out pool (``mode=lopo``)."""
+
+
+@dataclass
+class TrackingConfig:
+    """MLflow tracking of ``repro run`` (``tracking=mlflow``, ``tracking=none``)."""
+
+    enabled: bool = True
+    uri: Optional[str] = None
+    """Tracking URI; ``None``: ``$MLFLOW_TRACKING_URI`` or ``sqlite:///<project>/mlruns.db``."""
+    experiment_name: str = "repro"
+    run_name: Optional[str] = None
+    """Readable prefix of the run name; ``None``: built from the overrides. A unique suffix
+    is always appended."""
+    log_artifacts: bool = True
+    """Upload the run directory's files (config, results, features, claims, model, figures)."""
+    sqlite_wal: bool = True
+    """SQLite stores: WAL journal + ``synchronous=NORMAL`` (10x cheaper commits, readers do
+    not block writers). Set false when the database is on a network file system."""
+
+
+@dataclass
+class CacheConfig:
+    """Content-hash cache of stage outputs (dataset, features, fitted model, evaluation)."""
+
+    enabled: bool = True
+    dir: Optional[str] = None
+    """Cache root; ``None``: ``$REPRO_CACHE_DIR`` or ``<project>/.cache/repro``."""
+    verify: bool = True
+    """Check every file of an entry against its recorded sha256 before using it."""
+
+
+@dataclass
+class SweepConfig:
+    """Multirun behaviour (``repro run -m``)."""
+
+    resume: bool = True
+    """Skip a job whose complete results already exist for the same run key (config hash +
+    code version); failed and missing jobs run again."""
+
+
 @dataclass
 class OutputConfig:
     table_format: str = "csv.gz"
@@ -229,21 +291,97 @@ class RunConfig:
     paper: PaperConfig = field(default_factory=PaperConfig)
     experiment: Optional[str] = None
     """Name of the experiment preset (set by conf/experiment/*.yaml)."""
+    eval: EvalConfig = field(default_factory=EvalConfig)
+    tracking: TrackingConfig = field(default_factory=TrackingConfig)
+    cache: CacheConfig = field(default_factory=CacheConfig)
+    sweep: SweepConfig = field(default_factory=SweepConfig)
+
+
+RUN_KEY_EXCLUDE = ("tracking", "cache", "sweep")
+"""Sections of :class:`RunConfig` that change how a run is recorded, not what it computes;
+they are left out of the run key (the config hash that resume and the cache match on)."""
+
+
+@dataclass
+class CalibrationSettings:
+    """What ``repro calibrate`` searches for (see :mod:`repro.calibrate`)."""
+
+    target: float = 0.6244
+    """Paper, Table III: training Silhouette score of the GMM."""
+    tolerance: float = 0.01
+    seeds: List[int] = field(default_factory=lambda: list(range(8)))
+    """Seeds the mean silhouette is taken over (common to every candidate, so candidates
+    differ by the knob only)."""
+    difficulty_grid: List[float] = field(default_factory=lambda: [0.0, 0.5, 1.0, 2.0, 4.0, 8.0])
+    """Where the response of the silhouette to ``data.synth.difficulty`` is measured first."""
+    variability_bounds: List[float] = field(default_factory=lambda: [0.0, 1.0])
+    """Search interval of the person-variability scale (1 = the generator's defaults), used
+    when difficulty alone cannot reach the target."""
+    max_evals: int = 20
+    """Bisection steps at most (each is one pipeline fit per seed)."""
+    output: Optional[str] = None
+    """Preset file to write; ``None``: ``<conf>/data/paper_calibrated.yaml``."""
+    calibrated_claims: List[str] = field(
+        default_factory=lambda: ["table3_silhouette_proposed", "table3_silhouette_baseline"]
+    )
+    """Claims the preset marks ``calibrated`` (Table III: measured on the data that was tuned)."""
+
+
+@dataclass
+class CalibrateConfig(RunConfig):
+    """``repro calibrate``: the run config being calibrated plus the search settings."""
+
+    calibrate: CalibrationSettings = field(default_factory=CalibrationSettings)
 
 
 _registered = False
 
 
+def project_root() -> str:
+    """The project directory (parent of ``conf/``; ``REPRO_CONF_DIR`` moves it)."""
+    import os
+    from pathlib import Path
+
+    env = os.environ.get("REPRO_CONF_DIR")
+    conf = Path(env).resolve() if env else Path(__file__).resolve().parents[2] / "conf"
+    return str(conf.parent)
+
+
+def _pid() -> int:
+    import os
+
+    return os.getpid()
+
+
+def register_resolvers() -> None:
+    """Add the ``repro_*`` OmegaConf resolvers (idempotent). Worker processes of a launcher
+    need them too, before they resolve a job's config: :mod:`repro.sweep` calls this on import,
+    and the launcher imports it when it unpickles the sweep callback."""
+    from omegaconf import OmegaConf
+
+    if not OmegaConf.has_resolver("repro_root"):
+        OmegaConf.register_new_resolver("repro_root", project_root)
+    if not OmegaConf.has_resolver("repro_pid"):
+        OmegaConf.register_new_resolver("repro_pid", _pid, use_cache=True)
+
+
 def register() -> None:
-    """Store the schemas in Hydra's ConfigStore (idempotent)."""
+    """Store the schemas in Hydra's ConfigStore and add the ``repro_*`` resolvers (idempotent).
+
+    Resolvers: ``${repro_root:}`` the project directory (absolute, so runs started from any
+    directory share one MLflow store and one cache); ``${repro_pid:}`` the process id, which
+    keeps output directories of processes started in the same microsecond apart.
+    """
     global _registered
     if _registered:
         return
     from hydra.core.config_store import ConfigStore
 
+    register_resolvers()
     cs = ConfigStore.instance()
     cs.store(name="base_run", node=RunConfig)
     cs.store(name="base_generate", node=GenerateConfig)
+    cs.store(name="base_calibrate", node=CalibrateConfig)
     _registered = True
 
 

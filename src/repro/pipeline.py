@@ -14,6 +14,11 @@ Output contract (other tools read these names):
 ``em_trace.csv``  mean log-likelihood per EM iteration
 ``claims.md``     the claims table
 ``config.yaml``   the resolved config
+``lopo.csv``      per-person folds (``eval=lopo`` only)
+
+With a :class:`~repro.cache.StageCache`, each stage (data, features, model, evaluation) is
+looked up by its content key before it is computed; results.json ``cache`` records the key of
+every stage and whether it was a hit. Timing metrics are always measured afresh.
 """
 from __future__ import annotations
 
@@ -21,7 +26,7 @@ import logging
 import os
 import platform
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from importlib import metadata
 from pathlib import Path
 from typing import Any
@@ -32,7 +37,8 @@ import pandas as pd
 from repro import __version__
 from repro.baselines import KMeansBaseline, fit_reference, fit_svm
 from repro.claims import claims_markdown, evaluate_claims
-from repro.config import RunConfig, as_plain
+from repro.cache import CacheEntry, StageCache, digest, file_sha256
+from repro.config import RUN_KEY_EXCLUDE, DataSource, EvalMode, RunConfig, as_plain
 from repro.data.schema import LANDMARK_NAMES, SPLITS
 from repro.datasets import LoadedData, load_landmarks, write_json_atomic
 from repro.errors import ConfigError
@@ -47,7 +53,7 @@ from repro.metrics import (
 )
 from repro.model.classifier import GestureGMMClassifier
 
-__all__ = ["run_pipeline", "TIMING_METRICS", "RESULT_FILES", "Experiment", "fit_experiment"]
+__all__ = ["run_pipeline", "TIMING_METRICS", "RESULT_FILES", "Experiment", "fit_experiment", "run_key"]
 
 log = logging.getLogger("repro.pipeline")
 
@@ -82,6 +88,8 @@ class Experiment:
     classifier: GestureGMMClassifier
     decision: dict[str, np.ndarray]
     timings: dict[str, float]
+    cache: dict[str, dict[str, Any]] = field(default_factory=dict)
+    """Per stage: ``key`` (None: not cacheable) and ``hit``."""
 
     @property
     def meta(self) -> pd.DataFrame:
@@ -126,14 +134,117 @@ def _timed(timings: dict, stage: str):
     return _T()
 
 
-def fit_experiment(cfg: RunConfig, loaded: LoadedData | None = None) -> Experiment:
-    """Load (or take) the data, extract and normalise features, fit the GMM and decide every video."""
+def _input_sha256(cfg: RunConfig) -> str | None:
+    """Content hash of the file a run reads, or None (synthetic data, or no readable file --
+    then the data stage raises its own clear error)."""
+    if cfg.data.source == DataSource.landmarks and cfg.data.path and os.path.isfile(cfg.data.path):
+        return file_sha256(cfg.data.path)
+    return None
+
+
+def run_key(cfg: RunConfig) -> str:
+    """Hash of everything that decides a run's results: the config (minus tracking, cache and
+    sweep settings), the input file's content and the code version of the whole package.
+    Resume skips a job whose run key already has complete results."""
+    from repro.cache import code_version
+
+    plain = {k: v for k, v in as_plain(cfg).items() if k not in RUN_KEY_EXCLUDE}
+    return digest("run", code_version("run"), plain, _input_sha256(cfg))
+
+
+def _data_stage(cfg: RunConfig, cache: StageCache, record: dict) -> LoadedData:
+    # Only sources whose identity is config + file content are cached (a video backend's
+    # detection timings, say, must be measured each time).
+    if cfg.data.source not in (DataSource.synthetic, DataSource.landmarks):
+        record["data"] = {"key": None, "hit": False}
+        return load_landmarks(cfg.data, seed=cfg.seed)
+    sha = _input_sha256(cfg)
+    if cfg.data.source == DataSource.landmarks and sha is None:
+        record["data"] = {"key": None, "hit": False}
+        return load_landmarks(cfg.data, seed=cfg.seed)  # raises the missing-file error
+    conf = {k: v for k, v in as_plain(cfg.data).items() if k != "calibrated_claims"}
+    key = cache.key("data", {"data": conf, "seed": cfg.seed}, {"file": sha} if sha else {})
+    entry = cache.load("data", key)
+    if entry is not None:
+        from repro.data.table import LandmarkSet
+
+        d = entry.data
+        loaded = LoadedData(
+            LandmarkSet(entry.arrays["landmarks"], entry.frames["meta"], fps=d["fps"], source=d["source"]),
+            list(d["warnings"]), dict(d["metrics"]),
+        )
+    else:
+        loaded = load_landmarks(cfg.data, seed=cfg.seed)
+        data = loaded.data
+        cache.store("data", key, CacheEntry(
+            arrays={"landmarks": data.landmarks}, frames={"meta": data.meta},
+            data={"fps": data.fps, "source": data.source, "warnings": loaded.warnings,
+                  "metrics": loaded.metrics, "sha256": data.sha256()},
+        ), describe={"seed": cfg.seed, "source": cfg.data.source.value})
+    record["data"] = {"key": key, "hit": entry is not None,
+                      "sha256": entry.data["sha256"] if entry is not None else None}
+    return loaded
+
+
+def _features_stage(cfg, extractor, data, train, cache: StageCache, record: dict):
+    data_key = record.get("data", {}).get("key")
+    key = cache.key("features", as_plain(cfg.features), {"data": data_key}) if data_key else None
+    entry = cache.load("features", key) if key else None
+    if entry is not None:
+        normaliser = PointNormaliser(entry.data["method"], eps=entry.data["eps"])
+        normaliser.center_ = entry.arrays["center"]
+        normaliser.scale_ = entry.arrays["scale"]
+        features, normalised = entry.arrays["features"], entry.arrays["normalised"]
+    else:
+        meta = data.meta
+        features = extractor.transform(data.landmarks, video_ids=list(meta["video_id"]), source=data.source)
+        normaliser = PointNormaliser(cfg.features.normalise.value).fit(features[train])
+        normalised = normaliser.transform(features)
+        if key:
+            cache.store("features", key, CacheEntry(
+                arrays={"features": features, "normalised": normalised,
+                        "center": normaliser.center_, "scale": normaliser.scale_},
+                data={"method": normaliser.method, "eps": normaliser.eps},
+            ))
+    record["features"] = {"key": key, "hit": entry is not None}
+    return features, normalised, normaliser
+
+
+def _model_stage(cfg, normalised, labels, cache: StageCache, record: dict) -> GestureGMMClassifier:
+    clf = _classifier(cfg, len(cfg.data.gestures))
+    features_key = record.get("features", {}).get("key")
+    # The voting rule only acts after the fit, so it is not part of the model's key.
+    conf = {"model": as_plain(cfg.model), "n_gestures": len(cfg.data.gestures)}
+    key = cache.key("model", conf, {"features": features_key}) if features_key else None
+    entry = cache.load("model", key) if key else None
+    if entry is not None:
+        clf = GestureGMMClassifier.from_dict(entry.data)
+        # from_dict recomputes the precision factors exactly as the fit does (same values and
+        # memory layout), so a cached model decides bit-identically to a fresh one.
+        clf.set_params(voting=cfg.voting.rule.value)
+    else:
+        clf.fit(normalised, labels)
+        if key:
+            cache.store("model", key, CacheEntry(data=clf.to_dict()))
+    record["model"] = {"key": key, "hit": entry is not None}
+    return clf
+
+
+def fit_experiment(cfg: RunConfig, loaded: LoadedData | None = None, cache: StageCache | None = None) -> Experiment:
+    """Load (or take) the data, extract and normalise features, fit the GMM and decide every video.
+
+    ``cache`` (optional) serves and stores the data, features and model stages by content key.
+    """
     timings: dict[str, float] = {}
+    record: dict[str, dict[str, Any]] = {}
+    cache = cache if cache is not None else StageCache(enabled=False)
     if cfg.model.n_components is not None and cfg.model.n_components < 1:
         raise ConfigError(f"model.n_components must be >= 1 or null, got {cfg.model.n_components}")
     with _timed(timings, "data"):
         if loaded is None:
-            loaded = load_landmarks(cfg.data, seed=cfg.seed)
+            loaded = _data_stage(cfg, cache, record)
+        else:
+            record["data"] = {"key": None, "hit": False}
     data = loaded.data
     log.info("[data] %d videos x %d frames from %s", data.n_videos, data.n_frames, data.source)
     meta = data.meta
@@ -144,19 +255,17 @@ def fit_experiment(cfg: RunConfig, loaded: LoadedData | None = None) -> Experime
         fps=data.fps, n_segments=f.temporal_segments,
     )
     with _timed(timings, "features"):
-        features = extractor.transform(data.landmarks, video_ids=list(meta["video_id"]), source=data.source)
-        normaliser = PointNormaliser(f.normalise.value).fit(features[train])
-        normalised = normaliser.transform(features)
-    clf = _classifier(cfg, len(cfg.data.gestures))
+        features, normalised, normaliser = _features_stage(cfg, extractor, data, train, cache, record)
     with _timed(timings, "model"):
-        clf.fit(normalised[train], meta["gesture"].to_numpy()[train])
+        clf = _model_stage(cfg, normalised[train], meta["gesture"].to_numpy()[train], cache, record)
     log.info(
-        "[model] %s EM, K=%d, %s covariance: %d iterations, converged=%s, mean log-likelihood %.4f",
+        "[model] %s EM, K=%d, %s covariance: %d iterations, converged=%s, mean log-likelihood %.4f%s",
         clf.backend, clf.n_components_, clf.covariance_type, clf.n_iter_, clf.converged_, clf.lower_bound_,
+        " (cached)" if record["model"]["hit"] else "",
     )
     with _timed(timings, "voting"):
         decision = clf.decide(normalised)
-    return Experiment(loaded, features, normalised, extractor, normaliser, clf, decision, timings)
+    return Experiment(loaded, features, normalised, extractor, normaliser, clf, decision, timings, record)
 
 
 # --------------------------------------------------------------------------- metrics
@@ -309,8 +418,33 @@ def _table2(exp: Experiment, n: int) -> list[dict[str, Any]]:
     return out
 
 
-def evaluate(exp: Experiment, cfg: RunConfig) -> dict[str, Any]:
-    """Every metric, table and claim verdict of a fitted experiment (the results dict)."""
+def _lopo(exp: Experiment, cfg: RunConfig, metrics: dict, undefined: dict) -> list[dict]:
+    from repro.crossval import leave_one_person_out
+
+    folds, lopo_metrics, lopo_undefined = leave_one_person_out(
+        exp.features, exp.meta, lambda: _classifier(cfg, len(cfg.data.gestures)),
+        splits=cfg.eval.splits, normalise=cfg.features.normalise.value,
+        silhouette_metric=cfg.metrics.silhouette_metric,
+    )
+    metrics.update(lopo_metrics)
+    undefined.update(lopo_undefined)
+    return folds
+
+
+def _evaluation_stage(exp: Experiment, cfg: RunConfig, cache: StageCache) -> tuple[dict, dict, dict, list]:
+    """The deterministic, expensive part of evaluation (silhouettes, baselines, folds), cached
+    under the model's key + everything else it reads."""
+    model_key = exp.cache.get("model", {}).get("key")
+    conf = {
+        "voting": as_plain(cfg.voting), "silhouette_metric": cfg.metrics.silhouette_metric,
+        "baseline": as_plain(cfg.baseline), "eval": as_plain(cfg.eval),
+    }
+    key = cache.key("evaluation", conf, {"model": model_key}) if model_key else None
+    entry = cache.load("evaluation", key) if key else None
+    if entry is not None:
+        d = entry.data
+        exp.cache["evaluation"] = {"key": key, "hit": True}
+        return d["metrics"], d["undefined"], d["tables"], d["lopo"]
     metrics: dict[str, Any] = {}
     undefined: dict[str, str] = {}
     tables: dict[str, Any] = {"confusion": {}, "per_class": {}}
@@ -319,6 +453,22 @@ def evaluate(exp: Experiment, cfg: RunConfig) -> dict[str, Any]:
         _split_metrics(exp, metrics, undefined, tables, cfg.metrics.silhouette_metric)
     with _timed(t, "baselines"):
         _baseline_metrics(exp, cfg, metrics, undefined, tables)
+    lopo: list[dict] = []
+    if cfg.eval.mode == EvalMode.lopo:
+        with _timed(t, "lopo"):
+            lopo = _lopo(exp, cfg, metrics, undefined)
+    if key:
+        cache.store("evaluation", key, CacheEntry(
+            data={"metrics": metrics, "undefined": undefined, "tables": tables, "lopo": lopo}))
+    exp.cache["evaluation"] = {"key": key, "hit": False}
+    return metrics, undefined, tables, lopo
+
+
+def evaluate(exp: Experiment, cfg: RunConfig, cache: StageCache | None = None) -> dict[str, Any]:
+    """Every metric, table and claim verdict of a fitted experiment (the results dict)."""
+    cache = cache if cache is not None else StageCache(enabled=False)
+    metrics, undefined, tables, lopo = _evaluation_stage(exp, cfg, cache)
+    metrics, undefined = dict(metrics), dict(undefined)
     per_clip = _recognition_time(exp, cfg.metrics.timing_repeats)
     metrics["recognition_time_s_per_clip"] = per_clip
     metrics["recognition_time_s_per_frame"] = None if per_clip is None else per_clip / exp.loaded.data.n_frames
@@ -327,7 +477,10 @@ def evaluate(exp: Experiment, cfg: RunConfig) -> dict[str, Any]:
         if isinstance(value, (float, np.floating)) and not np.isfinite(value):
             raise ConfigError(f"metric '{key}' is {value}; refusing to write a non-finite result")
     clf = exp.classifier
-    claims = evaluate_claims([as_plain(c) for c in cfg.paper.claims], metrics, undefined=undefined)
+    claims = evaluate_claims(
+        [as_plain(c) for c in cfg.paper.claims], metrics, undefined=undefined,
+        calibrated=cfg.data.calibrated_claims,
+    )
     meta = exp.meta
     predictions = [
         {
@@ -350,8 +503,11 @@ def evaluate(exp: Experiment, cfg: RunConfig) -> dict[str, Any]:
         "table2": _table2(exp, cfg.metrics.table2_videos),
         "em_trace": clf.log_likelihood_trace_.tolist(),
         "predictions": predictions,
-        "dataset_sha256": exp.loaded.data.sha256(),
+        # a cached dataset carries its hash (recomputing it would cost a third of a cached run)
+        "dataset_sha256": exp.cache.get("data", {}).get("sha256") or exp.loaded.data.sha256(),
         "warnings": list(exp.loaded.warnings),
+        "lopo": lopo,
+        "cache": exp.cache,
     }
 
 
@@ -406,15 +562,27 @@ def write_outputs(exp: Experiment, results: dict, cfg: RunConfig, out_dir: Path)
     trace = pd.DataFrame({"iteration": np.arange(1, len(results["em_trace"]) + 1), "mean_log_likelihood": results["em_trace"]})
     _write_text_atomic(trace.to_csv(index=False, lineterminator="\n"), out_dir / "em_trace.csv")
     _write_text_atomic(claims_markdown(results["claims"]), out_dir / "claims.md")
-    _write_text_atomic(yaml.safe_dump(results["config"], sort_keys=False), out_dir / "config.yaml")
+    dumper = getattr(yaml, "CSafeDumper", yaml.SafeDumper)  # libyaml: same text, 10x faster
+    _write_text_atomic(yaml.dump(results["config"], Dumper=dumper, sort_keys=False), out_dir / "config.yaml")
+    if results.get("lopo"):
+        _write_text_atomic(pd.DataFrame(results["lopo"]).to_csv(index=False, lineterminator="\n"), out_dir / "lopo.csv")
     write_json_atomic(results, out_dir / "results.json")
 
 
-def run_pipeline(cfg: RunConfig, out_dir: str | os.PathLike) -> dict[str, Any]:
-    """Run the whole experiment and write its files to ``out_dir``; return the results dict."""
+def run_pipeline(cfg: RunConfig, out_dir: str | os.PathLike, *, cache: StageCache | None = None) -> dict[str, Any]:
+    """Run the whole experiment and write its files to ``out_dir``; return the results dict.
+
+    Parameters
+    ----------
+    cfg : RunConfig
+    out_dir : path-like
+    cache : StageCache, optional
+        Stage cache to read and fill; ``None`` computes every stage.
+    """
     out_dir = Path(out_dir)
-    exp = fit_experiment(cfg)
-    results = evaluate(exp, cfg)
+    exp = fit_experiment(cfg, cache=cache)
+    results = evaluate(exp, cfg, cache=cache)
+    results["run_key"] = run_key(cfg)
     results["config"] = as_plain(cfg)
     results["versions"] = package_versions()
     results["timings"] = {k: round(v, 4) for k, v in exp.timings.items()}

@@ -1,0 +1,38 @@
+# `repro calibrate`: tune the synthetic data so the default pipeline's mean training silhouette
+# matches the paper's Table III (0.6244 within 0.01) and write conf/data/paper_calibrated.yaml.
+# The run being calibrated is composed exactly like `repro run` (same groups, same overrides);
+# `calibrate.*` sets the search (src/repro/calibrate.py). Example:
+#   repro calibrate calibrate.seeds='[0,1,2,3,4,5,6,7,8,9]'
+defaults:
+  - base_calibrate
+  - data: synthetic
+  - features: variance
+  - model: gmm
+  - voting: majority
+  - metrics: default
+  - baseline: maharani
+  - paper: claims
+  - eval: holdout
+  - tracking: none
+  - _self_
+
+seed: 0
+cache:
+  enabled: false
+  dir: ${oc.env:REPRO_CACHE_DIR,${repro_root:}/.cache/repro}
+calibrate:
+  target: 0.6244          # Table III, training Silhouette score of the GMM
+  tolerance: 0.01
+  seeds: [0, 1, 2, 3, 4, 5, 6, 7]
+  difficulty_grid: [0.0, 0.5, 1.0, 2.0, 4.0, 8.0]
+  variability_bounds: [0.0, 1.0]
+  max_evals: 20
+  output: null            # null: <conf>/data/paper_calibrated.yaml
+  calibrated_claims: [table3_silhouette_proposed, table3_silhouette_baseline]
+
+hydra:
+  job:
+    name: calibrate
+    chdir: false
+  run:
+    dir: outputs/calibrate/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}-${repro_pid:}

@@ -1,0 +1,11 @@
+# @package _global_
+# The main reproduction (`make reproduce`): one run of the paper's protocol -- 80 training
+# videos, 8 test videos, the 50-person real-time test, variance features, K = 4 full-covariance
+# GMM fitted with the paper's EM, majority vote -- on synthetic data calibrated to Table III's
+# training silhouette (conf/data/paper_calibrated.yaml, written by `repro calibrate`). Table III
+# is therefore labelled *calibrated*; Table IV, the real-time accuracy and the comparison with
+# the baseline are out-of-sample predictions. A single run, not a sweep.
+defaults:
+  - override /data: paper_calibrated
+  - override /eval: holdout
+experiment: paper_tables

@@ -1,0 +1,322 @@
+"""Content-hash cache of stage outputs: dataset, features, fitted model, evaluation.
+
+An entry's key is the sha256 of
+
+* the stage name and its *code version* -- a hash of the source files of the modules the stage
+  runs plus the versions of numpy/scipy/scikit-learn, so editing the generator invalidates
+  cached datasets without anyone remembering to bump a number;
+* the stage's resolved config (canonical JSON);
+* the keys of the stage's inputs (a feature entry names the dataset entry it was computed from,
+  a dataset read from a file names the file's sha256).
+
+So an ablation of the voting rule reuses the dataset, features and fitted GMM of the run
+before it, and only the voting-dependent part is recomputed.
+
+Layout: ``<root>/<stage>/<key[:2]>/<key>/`` holding ``*.npy`` arrays, ``*.parquet`` frames,
+``data.json`` and ``manifest.json`` (the sha256 and size of every file). No pickle anywhere:
+arrays are read with ``allow_pickle=False``. An entry is assembled in a temporary directory and
+renamed into place in one step, so a reader sees a complete entry or none; two processes that
+build the same entry at once both succeed and one copy wins. An entry that fails its manifest
+check (truncated, edited, half-deleted) is removed and rebuilt, with a warning.
+
+This module imports neither Hydra nor MLflow.
+"""
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import logging
+import os
+import shutil
+import time
+import uuid
+from dataclasses import dataclass, field
+from importlib import metadata
+from pathlib import Path
+from typing import Any, Iterable, Mapping
+
+import numpy as np
+
+__all__ = [
+    "STAGES",
+    "StageCache",
+    "CacheEntry",
+    "canonical_json",
+    "digest",
+    "code_version",
+    "file_sha256",
+    "default_cache_dir",
+]
+
+log = logging.getLogger("repro.cache")
+
+_SRC = Path(__file__).resolve().parent
+
+STAGES: dict[str, tuple[str, ...]] = {
+    # stage -> source files (relative to src/repro) whose code decides the stage's output
+    "data": ("synth", "data", "datasets.py", "config.py"),
+    "features": ("features.py",),
+    "model": ("model",),
+    "evaluation": ("metrics.py", "baselines.py", "crossval.py", "pipeline.py"),
+    "run": (".",),  # the whole package: a finished run is only reused by identical code
+}
+"""Stages and the code each depends on (directories are taken whole)."""
+
+_LIBRARIES = ("numpy", "scipy", "scikit-learn", "pandas")
+_code_versions: dict[str, str] = {}
+
+
+def canonical_json(obj: Any) -> str:
+    """JSON with sorted keys and no whitespace: equal configs give equal strings."""
+    return json.dumps(obj, sort_keys=True, separators=(",", ":"), allow_nan=False, default=str)
+
+
+def digest(*parts: Any) -> str:
+    """sha256 hex of the canonical JSON of ``parts``."""
+    return hashlib.sha256(canonical_json(list(parts)).encode()).hexdigest()
+
+
+def _source_files(names: Iterable[str]) -> list[Path]:
+    files: list[Path] = []
+    for name in names:
+        path = _SRC / name
+        if path.is_dir():
+            files += sorted(p for p in path.rglob("*.py") if "__pycache__" not in p.parts)
+        elif path.is_file():
+            files.append(path)
+    return sorted(set(files))
+
+
+def code_version(stage: str) -> str:
+    """Hash of the stage's source files and of the numerical libraries' versions (memoised)."""
+    if stage not in _code_versions:
+        h = hashlib.sha256()
+        for path in _source_files(STAGES[stage]):
+            h.update(str(path.relative_to(_SRC)).encode())
+            h.update(path.read_bytes())
+        for lib in _LIBRARIES:
+            try:
+                h.update(f"{lib}={metadata.version(lib)}".encode())
+            except metadata.PackageNotFoundError:
+                h.update(f"{lib}=none".encode())
+        _code_versions[stage] = h.hexdigest()[:16]
+    return _code_versions[stage]
+
+
+def file_sha256(path: str | os.PathLike) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def default_cache_dir() -> Path:
+    """``$REPRO_CACHE_DIR``, else ``<project>/.cache/repro``."""
+    env = os.environ.get("REPRO_CACHE_DIR")
+    if env:
+        return Path(env)
+    from repro.config import project_root
+
+    return Path(project_root()) / ".cache" / "repro"
+
+
+@dataclass
+class CacheEntry:
+    """What a stage stored: arrays, data frames and a JSON document."""
+
+    arrays: dict[str, np.ndarray] = field(default_factory=dict)
+    frames: dict[str, Any] = field(default_factory=dict)
+    data: dict[str, Any] = field(default_factory=dict)
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+class StageCache:
+    """Stage outputs on disk, addressed by content keys.
+
+    Parameters
+    ----------
+    root : path-like or None
+        Cache directory (``None``: :func:`default_cache_dir`).
+    enabled : bool
+        ``False``: every lookup misses and nothing is written (``cache.enabled=false``).
+    verify : bool
+        Check each file's sha256 against the manifest when loading (a size check is always made).
+    """
+
+    def __init__(self, root: str | os.PathLike | None = None, *, enabled: bool = True, verify: bool = True):
+        self.root = Path(root) if root is not None else default_cache_dir()
+        self.enabled = enabled
+        self.verify = verify
+        self.events: list[dict[str, Any]] = []
+        """One record per lookup in this process: stage, key, hit, seconds."""
+
+    # ------------------------------------------------------------------ keys
+
+    def key(self, stage: str, config: Any, inputs: Mapping[str, str] | None = None) -> str:
+        """Key of a stage's output: hash of stage, code version, config and input keys."""
+        if stage not in STAGES:
+            raise ValueError(f"unknown stage '{stage}'; known: {sorted(STAGES)}")
+        return digest(stage, code_version(stage), config, dict(inputs or {}))
+
+    def path(self, stage: str, key: str) -> Path:
+        return self.root / stage / key[:2] / key
+
+    # ------------------------------------------------------------------ read
+
+    def load(self, stage: str, key: str) -> CacheEntry | None:
+        """The entry, or ``None`` if absent, disabled or corrupt (a corrupt entry is removed)."""
+        if not self.enabled:
+            return None
+        start = time.perf_counter()
+        path = self.path(stage, key)
+        entry = None
+        if (path / "manifest.json").is_file():
+            try:
+                entry = self._read(path)
+            except Exception as exc:  # any defect means: do not trust it, rebuild it
+                log.warning("cache: %s entry %s is corrupt (%s); removing it and rebuilding", stage, key[:12], exc)
+                self._remove(path)
+                entry = None
+        self.events.append({"stage": stage, "key": key, "hit": entry is not None,
+                            "seconds": time.perf_counter() - start})
+        return entry
+
+    def _read(self, path: Path) -> CacheEntry:
+        manifest = json.loads((path / "manifest.json").read_text())
+        files = manifest["files"]
+        entry = CacheEntry()
+        for name, info in files.items():
+            # Each file is read once: the bytes that are checked are the bytes that are parsed.
+            raw = (path / name).read_bytes()
+            if len(raw) != info["bytes"]:
+                raise ValueError(f"{name} has {len(raw)} bytes, manifest says {info['bytes']}")
+            if self.verify and hashlib.sha256(raw).hexdigest() != info["sha256"]:
+                raise ValueError(f"{name} does not match its sha256")
+            stem, suffix = name.rsplit(".", 1)
+            if suffix == "npy":
+                entry.arrays[stem] = np.load(io.BytesIO(raw), allow_pickle=False)
+            elif suffix == "parquet":
+                import pandas as pd
+
+                entry.frames[stem] = pd.read_parquet(io.BytesIO(raw))
+            elif name == "data.json":
+                entry.data = json.loads(raw)
+        return entry
+
+    # ------------------------------------------------------------------ write
+
+    def store(self, stage: str, key: str, entry: CacheEntry, *, describe: Any = None) -> None:
+        """Write an entry atomically (temp directory + rename); a concurrent writer may win."""
+        if not self.enabled:
+            return
+        final = self.path(stage, key)
+        if (final / "manifest.json").is_file():
+            return
+        final.parent.mkdir(parents=True, exist_ok=True)
+        tmp = final.parent / f".tmp-{os.getpid()}-{uuid.uuid4().hex[:8]}"
+        tmp.mkdir()
+        try:
+            files: dict[str, dict[str, Any]] = {}
+            for name, arr in entry.arrays.items():
+                arr = np.asarray(arr)
+                if arr.dtype == object:
+                    raise TypeError(f"cache: array '{name}' has dtype object (would need pickle)")
+                np.save(tmp / f"{name}.npy", arr, allow_pickle=False)
+                files[f"{name}.npy"] = {}
+            for name, frame in entry.frames.items():
+                frame.to_parquet(tmp / f"{name}.parquet", index=False)
+                files[f"{name}.parquet"] = {}
+            (tmp / "data.json").write_text(json.dumps(entry.data, allow_nan=False))
+            files["data.json"] = {}
+            for name in files:
+                f = tmp / name
+                files[name] = {"bytes": f.stat().st_size, "sha256": file_sha256(f)}
+            manifest = {
+                "stage": stage, "key": key, "code_version": code_version(stage),
+                "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "files": files, "describe": describe,
+            }
+            # The manifest is written last: a directory without one is never read.
+            (tmp / "manifest.json").write_text(json.dumps(manifest, indent=1, default=str))
+            try:
+                os.rename(tmp, final)
+            except OSError:
+                if not (final / "manifest.json").is_file():
+                    # a corrupt leftover under the final name: replace it
+                    self._remove(final)
+                    os.rename(tmp, final)
+                # else another process stored the same entry first; keep theirs
+        finally:
+            if tmp.exists():
+                shutil.rmtree(tmp, ignore_errors=True)
+
+    def discard(self, stage: str, key: str) -> None:
+        """Remove one entry (e.g. a resume pointer whose run directory is gone)."""
+        self._remove(self.path(stage, key))
+
+    def _remove(self, path: Path) -> None:
+        # Rename first so that a half-removed entry is never visible under its key.
+        trash = path.parent / f".trash-{os.getpid()}-{uuid.uuid4().hex[:8]}"
+        try:
+            os.rename(path, trash)
+        except OSError:
+            return
+        shutil.rmtree(trash, ignore_errors=True)
+
+    # ------------------------------------------------------------------ inspect
+
+    def info(self) -> dict[str, Any]:
+        """Entries and bytes per stage, plus leftovers of killed writers."""
+        out: dict[str, Any] = {"root": str(self.root), "stages": {}, "stale_temp": 0}
+        for stage in STAGES:
+            d = self.root / stage
+            n = size = 0
+            if d.is_dir():
+                for entry in d.glob("*/*"):
+                    if entry.name.startswith((".tmp-", ".trash-")):
+                        out["stale_temp"] += 1
+                        continue
+                    if (entry / "manifest.json").is_file():
+                        n += 1
+                        size += sum(f.stat().st_size for f in entry.iterdir() if f.is_file())
+            out["stages"][stage] = {"entries": n, "bytes": size}
+        out["bytes"] = sum(s["bytes"] for s in out["stages"].values())
+        out["entries"] = sum(s["entries"] for s in out["stages"].values())
+        return out
+
+    def clean_stale(self) -> int:
+        """Remove temporary directories left by writers that died (their pid is gone)."""
+        removed = 0
+        for tmp in self.root.glob("*/*/.[tr][mr]*-*"):
+            parts = tmp.name.split("-")
+            try:
+                pid = int(parts[1])
+            except (IndexError, ValueError):
+                continue
+            if not _pid_alive(pid):
+                shutil.rmtree(tmp, ignore_errors=True)
+                removed += 1
+        return removed
+
+    def clear(self, stage: str | None = None) -> int:
+        """Delete every entry (of one stage); returns the number of entries removed."""
+        stages = [stage] if stage else list(STAGES)
+        removed = 0
+        for s in stages:
+            if s not in STAGES:
+                raise ValueError(f"unknown stage '{s}'; known: {sorted(STAGES)}")
+            d = self.root / s
+            if d.is_dir():
+                removed += sum(1 for e in d.glob("*/*") if (e / "manifest.json").is_file())
+                shutil.rmtree(d, ignore_errors=True)
+        return removed

@@ -1,0 +1,290 @@
+"""``repro calibrate``: tune the synthetic data so the training silhouette matches Table III.
+
+The paper reports one training Silhouette score (0.6244, Table III) for its GMM on its own
+recordings. Synthetic data has knobs the paper's data does not; calibrating one knob to that
+single number makes Table III agree *by construction* and leaves everything else -- Table IV,
+the real-time accuracy, the comparison with the baseline -- as out-of-sample predictions. The
+preset this writes says so (``calibrated_claims``), and results/claims.md label each claim
+``calibrated`` or ``out-of-sample``.
+
+Procedure (every step is measured, nothing assumed):
+
+1. Measure the mean training silhouette over ``calibrate.seeds`` on ``calibrate.difficulty_grid``
+   (the sensor noise scale, ``data.synth.difficulty``). If the target lies between two grid
+   points, bisect between them.
+2. If difficulty alone cannot reach the target, say so, and search the *person variability
+   scale* ``v`` instead: every person-to-person spread of the generator (the half-widths of
+   the uniform traits around their centres, the style and tilt angles, the repetition jitter)
+   multiplied by ``v`` (1 = the generator's defaults, 0 = identical persons). Bisect ``v``.
+3. Verify: run the full pipeline at the result for every seed and report its silhouette_train
+   (this, not the search objective, is what the preset's comment records).
+
+Every candidate uses the same seeds (common random numbers), so candidates differ only by the
+knob. The search objective is the mean over seeds, and the result is accepted only if it lies
+within ``calibrate.tolerance`` of the target.
+"""
+from __future__ import annotations
+
+import json
+import logging
+import time
+from dataclasses import fields
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+__all__ = ["calibrate", "variability_overrides", "training_silhouette"]
+
+log = logging.getLogger("repro.calibrate")
+
+_SCALED_SPREADS = ("style_deg", "tilt_deg", "repeat_jitter", "repeat_onset_s", "repeat_position_m")
+
+
+def variability_overrides(scale: float) -> dict[str, Any]:
+    """Person-distribution values with every spread multiplied by ``scale`` (centres kept).
+
+    Returns a nested dict for ``data.synth.persons`` (uniform traits as ``{low, high}``).
+    """
+    from repro.synth.persons import PersonDistribution, Uniform
+
+    default = PersonDistribution()
+    out: dict[str, Any] = {}
+    for f in fields(default):
+        value = getattr(default, f.name)
+        if isinstance(value, Uniform):
+            centre, half = (value.low + value.high) / 2, (value.high - value.low) / 2
+            out[f.name] = {"low": _round(centre - scale * half), "high": _round(centre + scale * half)}
+        elif f.name in _SCALED_SPREADS:
+            out[f.name] = _round(value * scale)
+    return out
+
+
+def _round(x: float) -> float:
+    return float(f"{x:.6g}")
+
+
+def training_silhouette(run_cfg) -> float:
+    """silhouette_train of the pipeline's model on ``run_cfg`` -- the same computation as
+    :func:`repro.pipeline._split_metrics`, without the other splits and baselines."""
+    from repro.metrics import silhouette
+    from repro.pipeline import fit_experiment
+
+    exp = fit_experiment(run_cfg)
+    train = exp.mask("train")
+    points = exp.classifier.points(exp.normalised[train])
+    labels = exp.decision["components"][train].reshape(-1)
+    score, reason = silhouette(points, labels, metric=run_cfg.metrics.silhouette_metric)
+    if score is None:
+        return float("nan")
+    return score
+
+
+def _bisect(f: Callable[[float], float], lo: float, hi: float, f_lo: float, f_hi: float, target: float,
+            tol: float, max_evals: int, trace: list) -> tuple[float, float] | None:
+    """Bisection for f(x) = target on [lo, hi] with f(lo), f(hi) on opposite sides."""
+    best = min(((lo, f_lo), (hi, f_hi)), key=lambda p: abs(p[1] - target))
+    for _ in range(max_evals):
+        if abs(best[1] - target) <= tol / 2:  # well inside the tolerance: stop
+            break
+        mid = (lo + hi) / 2
+        f_mid = f(mid)
+        trace.append((mid, f_mid))
+        if abs(f_mid - target) < abs(best[1] - target):
+            best = (mid, f_mid)
+        if (f_mid - target) * (f_lo - target) > 0:
+            lo, f_lo = mid, f_mid
+        else:
+            hi, f_hi = mid, f_mid
+    return best if abs(best[1] - target) <= tol else None
+
+
+def calibrate(cfg, out_dir: str | Path, *, conf: str | Path) -> dict[str, Any]:
+    """Run the search described in the module docstring; write the preset and ``calibration.json``.
+
+    Parameters
+    ----------
+    cfg : DictConfig
+        The composed ``calibrate`` config (a run config plus ``calibrate``).
+    out_dir : path-like
+        Run directory (``calibration.json``).
+    conf : path-like
+        The project's ``conf/`` (the preset goes to ``conf/data/paper_calibrated.yaml`` unless
+        ``calibrate.output`` says otherwise).
+    """
+    from omegaconf import OmegaConf
+
+    from repro.config import RunConfig
+    from repro.errors import ConfigError
+
+    s = OmegaConf.to_object(cfg.calibrate)
+    base = OmegaConf.create(OmegaConf.to_container(cfg, resolve=False))
+    with __import__("omegaconf").open_dict(base):
+        del base["calibrate"]
+        base.tracking.enabled = False
+        base.cache.enabled = False  # 100s of candidate datasets would only fill the disk
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    seeds = list(s.seeds)
+    if len(seeds) < 2:
+        raise ConfigError("calibrate.seeds needs at least 2 seeds (the target is a mean over seeds)")
+    started = time.time()
+    n_fits = 0
+
+    def run_config(seed: int, difficulty: float | None, variability: float | None) -> RunConfig:
+        c = base.copy()
+        c.seed = seed
+        if difficulty is not None:
+            c.data.synth.difficulty = difficulty
+        if variability is not None:
+            c.data.synth.persons = OmegaConf.merge(c.data.synth.persons, variability_overrides(variability))
+        obj = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(RunConfig), c))
+        return obj
+
+    def objective(difficulty: float | None = None, variability: float | None = None) -> tuple[float, list[float]]:
+        nonlocal n_fits
+        per_seed = [training_silhouette(run_config(seed, difficulty, variability)) for seed in seeds]
+        n_fits += len(per_seed)
+        mean = float(np.mean(per_seed))
+        log.info("calibrate: difficulty=%s variability=%s -> mean silhouette_train %.4f (seeds %s)",
+                 difficulty, variability, mean, np.round(per_seed, 3).tolist())
+        return mean, per_seed
+
+    target, tol = s.target, s.tolerance
+    report: dict[str, Any] = {"target": target, "tolerance": tol, "seeds": seeds}
+
+    # 1. difficulty
+    grid = sorted(s.difficulty_grid)
+    response = []
+    for d in grid:
+        mean, per_seed = objective(difficulty=d)
+        response.append({"difficulty": d, "mean": mean, "per_seed": per_seed})
+    report["difficulty_response"] = response
+    means = [r["mean"] for r in response]
+    knob, value, result = None, None, None
+    trace: list = []
+    for (d0, m0), (d1, m1) in zip(zip(grid, means), zip(grid[1:], means[1:])):
+        if (m0 - target) * (m1 - target) <= 0:
+            found = _bisect(lambda d: objective(difficulty=d)[0], d0, d1, m0, m1, target, tol, s.max_evals, trace)
+            if found:
+                knob, value, result = "difficulty", found[0], found[1]
+                break
+    report["difficulty_reaches_target"] = knob == "difficulty"
+    if knob is None:
+        note = (
+            f"data.synth.difficulty alone cannot reach {target}: over {grid} the mean training "
+            f"silhouette stays within [{min(means):.4f}, {max(means):.4f}] (sensor noise is small "
+            "next to person-to-person variation); searching the person variability scale instead"
+        )
+        log.warning("calibrate: %s", note)
+        report["note"] = note
+        # 2. person variability, at the config's own difficulty
+        lo, hi = s.variability_bounds
+        f_lo, _ = objective(variability=lo)
+        f_hi, _ = objective(variability=hi)
+        report["variability_bounds_response"] = {str(lo): f_lo, str(hi): f_hi}
+        if (f_lo - target) * (f_hi - target) > 0:
+            raise ConfigError(
+                f"calibrate: neither difficulty ({min(means):.4f}..{max(means):.4f}) nor the person "
+                f"variability scale on [{lo}, {hi}] ({f_lo:.4f}, {f_hi:.4f}) brackets the target "
+                f"{target}; widen calibrate.variability_bounds"
+            )
+        found = _bisect(lambda v: objective(variability=v)[0], lo, hi, f_lo, f_hi, target, tol, s.max_evals, trace)
+        if found is None:
+            raise ConfigError(
+                f"calibrate: bisection of the variability scale did not get within {tol} of {target} in "
+                f"{s.max_evals} steps (trace {trace}); the response is not smooth enough -- add seeds"
+            )
+        knob, value, result = "variability", found[0], found[1]
+    report["search_trace"] = [{"x": x, "mean": m} for x, m in trace]
+    report["knob"] = knob
+    report["value"] = value
+
+    # 3. verify with the full pipeline
+    from repro.pipeline import run_pipeline
+
+    difficulty = value if knob == "difficulty" else float(base.data.synth.difficulty)
+    variability = value if knob == "variability" else None
+    verify = []
+    for seed in seeds:
+        res = run_pipeline(run_config(seed, difficulty, variability), out_dir / f"verify_seed{seed}")
+        m = res["metrics"]
+        verify.append({k: m.get(k) for k in ("silhouette_train", "baseline_silhouette_train", "silhouette_test",
+                                               "baseline_silhouette_test", "accuracy_test", "accuracy_people")})
+        verify[-1]["seed"] = seed
+    sil = np.array([v["silhouette_train"] for v in verify], dtype=float)
+    report["verification"] = verify
+    report["silhouette_train_mean"] = float(sil.mean())
+    report["silhouette_train_sd"] = float(sil.std(ddof=1))
+    report["within_tolerance"] = bool(abs(sil.mean() - target) <= tol)
+    report["fits"] = n_fits + len(seeds)
+    report["seconds"] = round(time.time() - started, 1)
+    if not report["within_tolerance"]:
+        raise ConfigError(
+            f"calibrate: the full pipeline gives mean silhouette_train {sil.mean():.4f} at {knob}={value}, "
+            f"not within {tol} of {target}"
+        )
+    preset = _preset_text(report, difficulty, variability, list(s.calibrated_claims), base)
+    output = Path(s.output) if s.output else Path(conf) / "data" / "paper_calibrated.yaml"
+    output.parent.mkdir(parents=True, exist_ok=True)
+    tmp = output.with_name(f".{output.name}.tmp")
+    tmp.write_text(preset)
+    tmp.replace(output)
+    report["preset"] = str(output)
+    (out_dir / "calibration.json").write_text(json.dumps(report, indent=1) + "\n")
+    log.info("calibrate: %s=%.6g gives mean silhouette_train %.4f (sd %.4f, %d seeds); wrote %s",
+             knob, value, sil.mean(), sil.std(ddof=1), len(seeds), output)
+    return report
+
+
+def _preset_text(report: dict, difficulty: float, variability: float | None, claims: list[str], base) -> str:
+    import yaml
+
+    from repro.tracking import git_state
+
+    git = git_state()
+    body: dict[str, Any] = {"calibrated_claims": claims, "synth": {"difficulty": _round(difficulty)}}
+    if variability is not None:
+        body["synth"]["persons"] = variability_overrides(variability)
+    sil = report["verification"]
+    lines = [
+        "# Synthetic data calibrated to the paper's Table III -- WRITTEN BY `repro calibrate`, do not edit",
+        f"# by hand (rerun it). {time.strftime('%Y-%m-%d')}, commit {git['commit'][:12]}"
+        f"{' (dirty)' if git['dirty'] == 'true' else ''}.",
+        "#",
+        f"# Target: mean training silhouette {report['target']} +- {report['tolerance']} over seeds {report['seeds']}.",
+    ]
+    if report.get("note"):
+        lines += ["# " + line for line in _wrap(report["note"])]
+    lines += [
+        f"# Knob: {report['knob']} = {report['value']:.6g}"
+        + (" (every person-to-person spread of the generator times this; 1 = defaults)" if report["knob"] == "variability" else ""),
+        f"# Full pipeline at this preset: silhouette_train mean {report['silhouette_train_mean']:.4f}, "
+        f"sd {report['silhouette_train_sd']:.4f} over {len(sil)} seeds;",
+        "#   per seed " + ", ".join(f"{v['silhouette_train']:.3f}" for v in sil) + ".",
+        "# Claims listed in calibrated_claims are labelled 'calibrated' (agreement by construction:",
+        "# they were measured on the data this search tuned); every other claim -- Table IV, the",
+        "# real-time accuracy, proposed-vs-baseline -- is an out-of-sample prediction.",
+        "defaults:",
+        f"  - {_data_option(base)}",
+        "  - _self_",
+        "",
+    ]
+    return "\n".join(lines) + yaml.safe_dump(body, sort_keys=False)
+
+
+def _data_option(base) -> str:
+    from hydra.core.hydra_config import HydraConfig
+
+    try:
+        choice = HydraConfig.get().runtime.choices.get("data", "synthetic")
+    except Exception:
+        return "synthetic"
+    # a preset calibrated from itself would include itself
+    return "synthetic" if choice == "paper_calibrated" else choice
+
+
+def _wrap(text: str, width: int = 96) -> list[str]:
+    import textwrap
+
+    return textwrap.wrap(text, width)

@@ -1,0 +1,543 @@
+"""Runs and sweeps: the job side of ``repro run`` and the Hydra callback of ``repro run -m``.
+
+Job side (:func:`execute_run`, called by ``repro run`` for a single run and for every job of a
+multirun, in whatever process the launcher runs it):
+
+1. write ``job.json`` (status ``running``, pid, host) in the job's output directory;
+2. open the MLflow run (nested under the sweep's parent run when there is one);
+3. in a multirun with ``sweep.resume=true``: if a complete result with the same *run key*
+   (config hash + code version, :func:`repro.pipeline.run_key`) exists, copy it instead of
+   recomputing (status ``skipped``);
+4. otherwise run the pipeline with the stage cache, and register the result for resume;
+5. log metrics and artefacts, end the MLflow run FINISHED / FAILED / KILLED, and rewrite
+   ``job.json`` with the final status, the error text and the metrics.
+
+In a multirun a failing job does **not** raise: Hydra's basic sweeper stops at the first
+exception and never calls ``on_multirun_end``, so a failure is recorded (MLflow FAILED,
+``job.json``, ``error.txt``) and the job returns normally; the other jobs go on, and the
+command's exit status is 1 when any job failed. Ctrl-C / SIGTERM still stop the sweep.
+
+Sweep side (:class:`SweepCallback`, in ``conf/run.yaml``'s ``hydra.callbacks``):
+``on_multirun_start`` reaps runs of killed processes, opens the parent MLflow run and writes
+``sweep.json`` (parent run id, sweep id) into the sweep directory, where every job -- in any
+launcher's process or on any SLURM node sharing the file system -- reads it.
+``on_multirun_end`` reads every job's ``job.json`` and writes ``summary.csv`` (one row per
+job) and ``aggregate.csv`` (mean, std, 95 % t-interval and n of every metric, grouped by all
+overrides except ``seed``), logs both to the parent run and ends it.
+"""
+from __future__ import annotations
+
+import json
+import logging
+import math
+import os
+import shutil
+import signal
+import socket
+import time
+import traceback
+import uuid
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any, Iterator
+
+from hydra.experimental.callback import Callback
+
+from repro.config import register_resolvers
+
+# A launcher's worker process unpickles this module's callback before it resolves the job's
+# config, so registering here makes ${repro_root:} and ${repro_pid:} resolvable there.
+register_resolvers()
+
+__all__ = [
+    "JOB_FILE", "SWEEP_FILE", "SUMMARY_FILE", "AGGREGATE_FILE",
+    "execute_run", "SweepCallback", "collect_jobs", "write_summary", "aggregate_rows", "LAST_SWEEP",
+]
+
+log = logging.getLogger("repro.sweep")
+
+JOB_FILE = "job.json"
+SWEEP_FILE = "sweep.json"
+SUMMARY_FILE = "summary.csv"
+AGGREGATE_FILE = "aggregate.csv"
+_REUSED_FILES = ("features.csv", "model.json", "em_trace.csv", "claims.md", "config.yaml", "lopo.csv",
+                 "results.json")  # results.json last: its presence marks a complete copy
+
+LAST_SWEEP: dict[str, Any] = {}
+"""Outcome of the last multirun finished in this process (the CLI turns failures into exit 1)."""
+_ACTIVE: "SweepCallback | None" = None
+
+
+def _write_json(obj: Any, path: Path) -> None:
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    tmp.write_text(json.dumps(obj, indent=1, default=str, allow_nan=False) + "\n")
+    os.replace(tmp, path)
+
+
+def _read_json(path: Path) -> Any | None:
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+
+
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM (a cluster's pre-emption, ``kill``) handled like Ctrl-C: the run ends KILLED."""
+
+
+@contextmanager
+def _sigterm_as_interrupt() -> Iterator[None]:
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum, frame):
+        raise _Terminated(f"signal {signum}")
+
+    previous = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+# --------------------------------------------------------------------------- job side
+
+
+def _scalar_metrics(metrics: dict) -> dict[str, float]:
+    return {k: v for k, v in metrics.items() if isinstance(v, (int, float)) and not isinstance(v, bool) and v is not None}
+
+
+def _reuse(store, key: str, out_dir: Path) -> dict | None:
+    """Results of a finished run with run key ``key``, copied into ``out_dir``; None if there
+    is none or it no longer checks out (then its pointer is dropped)."""
+    from repro.cache import file_sha256
+
+    entry = store.load("run", key)
+    if entry is None:
+        return None
+    src = Path(entry.data["run_dir"])
+    files: dict[str, str] = entry.data["files"]
+    try:
+        for name, sha in files.items():
+            if file_sha256(src / name) != sha:
+                raise ValueError(f"{name} changed since the run finished")
+        results = json.loads((src / "results.json").read_text())
+        if results.get("run_key") != key:
+            raise ValueError("results.json belongs to another run key")
+    except (OSError, ValueError) as exc:
+        log.info("resume: earlier result in %s unusable (%s); running the job", src, exc)
+        store.discard("run", key)
+        return None
+    out_dir.mkdir(parents=True, exist_ok=True)
+    if src.resolve() != out_dir.resolve():
+        for name in _REUSED_FILES:
+            if name in files:
+                tmp = out_dir / f".{name}.tmp-{os.getpid()}"
+                shutil.copyfile(src / name, tmp)
+                os.replace(tmp, out_dir / name)
+    return {"results": results, "source": str(src), "mlflow_run_id": entry.data.get("mlflow_run_id")}
+
+
+def _register(store, key: str, out_dir: Path, mlflow_run_id: str | None) -> None:
+    from repro.cache import CacheEntry, file_sha256
+
+    files = {name: file_sha256(out_dir / name) for name in _REUSED_FILES if (out_dir / name).is_file()}
+    store.discard("run", key)  # the newest complete copy is the one to point at
+    store.store("run", key, CacheEntry(data={
+        "run_dir": str(out_dir.resolve()), "files": files, "mlflow_run_id": mlflow_run_id,
+        "finished": time.strftime("%Y-%m-%dT%H:%M:%S"),
+    }))
+
+
+def _hydra_job() -> dict[str, Any]:
+    from hydra.core.hydra_config import HydraConfig
+    from hydra.types import RunMode
+
+    hc = HydraConfig.get()
+    multirun = hc.mode == RunMode.MULTIRUN
+    info = {
+        "output_dir": Path(hc.runtime.output_dir),
+        "multirun": multirun,
+        "overrides": list(hc.overrides.task),
+        "job_num": int(hc.job.num) if multirun else None,
+        "sweep_dir": Path(str(hc.sweep.dir)) if multirun else None,
+    }
+    return info
+
+
+def execute_run(cfg) -> dict[str, Any]:
+    """Run one job from a composed Hydra config (see the module docstring).
+
+    Returns
+    -------
+    dict
+        ``status`` (``ok``, ``skipped`` or -- multirun only -- ``failed``), ``metrics``,
+        ``run_key``, ``mlflow_run_id``.
+    """
+    from omegaconf import OmegaConf
+
+    from repro.config import RunConfig, as_plain
+
+    settings = OmegaConf.to_object(cfg)
+    assert isinstance(settings, RunConfig), type(settings)
+    job = _hydra_job()
+    return run_job(settings, job["output_dir"], overrides=job["overrides"], multirun=job["multirun"],
+                   job_num=job["job_num"], sweep_dir=job["sweep_dir"])
+
+
+def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = False,
+            job_num: int | None = None, sweep_dir: Path | None = None) -> dict[str, Any]:
+    """:func:`execute_run` without Hydra: ``settings`` is a :class:`~repro.config.RunConfig`."""
+    from repro.cache import StageCache
+    from repro.config import as_plain
+    from repro.pipeline import package_versions, run_key, run_pipeline
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    started = time.time()
+    key = run_key(settings)
+    sweep = _read_json(sweep_dir / SWEEP_FILE) if sweep_dir is not None else None
+    sweep = sweep or {}
+    record: dict[str, Any] = {
+        "status": "running", "run_key": key, "overrides": overrides, "job_num": job_num,
+        "sweep_id": sweep.get("sweep_id"), "pid": os.getpid(), "host": socket.gethostname(),
+        "started": time.strftime("%Y-%m-%dT%H:%M:%S", time.localtime(started)), "output_dir": str(out_dir),
+    }
+    _write_json(record, out_dir / JOB_FILE)
+
+    tracker = None
+    t = settings.tracking
+    if t.enabled:
+        from repro.errors import ConfigError
+        from repro.tracking import RunTracker, flatten, git_state, resolve_uri, run_label
+
+        uri = resolve_uri(t.uri)
+        label = t.run_name or run_label(overrides, settings.experiment)
+        if job_num is not None:
+            label = f"{label} #{job_num}"
+        tracker = RunTracker(uri, t.experiment_name, label, parent_run_id=sweep.get("parent_run_id"),
+                             sqlite_wal=t.sqlite_wal)
+        git = git_state()
+        versions = package_versions()
+        tags = {
+            "mlflow.source.git.commit": git["commit"], "repro.git_dirty": git["dirty"],
+            "repro.seed": settings.seed, "repro.overrides": " ".join(overrides) or "(none)",
+            "repro.run_key": key, "repro.run_dir": str(out_dir.resolve()),
+            "repro.experiment": settings.experiment or "", **{f"version.{k}": v for k, v in versions.items()},
+        }
+        if job_num is not None:
+            tags["repro.job_num"] = job_num
+        if sweep.get("sweep_id"):
+            tags["repro.sweep_id"] = sweep["sweep_id"]
+        try:
+            tracker.start(flatten(as_plain(settings)), tags)
+        except Exception as exc:
+            tracker = None
+            err = ConfigError(f"tracking: cannot log to MLflow at {uri}: {type(exc).__name__}: {exc}")
+            return _fail(record, out_dir, err, multirun, started)
+        record["mlflow_run_id"] = tracker.run_id
+        record["mlflow_run_name"] = tracker.name
+
+    store = None
+    if settings.sweep.resume or settings.cache.enabled:
+        store = StageCache(settings.cache.dir, enabled=True, verify=True)
+    try:
+        with _sigterm_as_interrupt():
+            reused = _reuse(store, key, out_dir) if (multirun and settings.sweep.resume and store) else None
+            if reused is not None:
+                results = reused["results"]
+                record["status"] = "skipped"
+                record["reused_from"] = reused["source"]
+                log.info("resume: job %s already done in %s; reusing its results", job_num, reused["source"])
+            else:
+                cache = StageCache(settings.cache.dir, enabled=settings.cache.enabled, verify=settings.cache.verify)
+                results = run_pipeline(settings, out_dir, cache=cache)
+                record["status"] = "ok"
+            metrics = _scalar_metrics(results["metrics"])
+            if tracker is not None:
+                timings = {f"time_{k}_s": v for k, v in results.get("timings", {}).items()}
+                verdicts = {f"claim.{c['id']}": f"{c['verdict']} ({c['status']})" for c in results["claims"]}
+                extra = {"repro.dataset_sha256": results.get("dataset_sha256", ""), "repro.status": record["status"]}
+                if reused is not None:
+                    extra["repro.reused_run_dir"] = reused["source"]
+                    extra["repro.reused_mlflow_run_id"] = reused["mlflow_run_id"] or ""
+                tracker.log_metrics({**metrics, **timings}, {**verdicts, **extra})
+                if settings.tracking.log_artifacts and reused is None:
+                    tracker.log_artifacts(out_dir)
+            if store is not None and reused is None:
+                _register(store, key, out_dir, tracker.run_id if tracker else None)
+            if tracker is not None:
+                tracker.end("FINISHED")
+    except KeyboardInterrupt as exc:
+        if tracker is not None:
+            _safe_end(tracker, "KILLED", f"interrupted ({type(exc).__name__}: {exc or 'Ctrl-C'})")
+        record.update(status="killed", error=f"interrupted: {exc or 'Ctrl-C'}", finished=_now(),
+                      duration_s=round(time.time() - started, 3))
+        _write_json(record, out_dir / JOB_FILE)
+        raise
+    except Exception as exc:
+        if tracker is not None:
+            _safe_end(tracker, "FAILED", exc)
+            record["tracking_overhead_s"] = round(tracker.overhead_s, 4)
+        return _fail(record, out_dir, exc, multirun, started)
+    record.update(finished=_now(), duration_s=round(time.time() - started, 3), metrics=metrics,
+                  cache={k: v.get("hit") for k, v in results.get("cache", {}).items()} if reused is None else {})
+    if tracker is not None:
+        record["tracking_overhead_s"] = round(tracker.overhead_s, 4)
+    _write_json(record, out_dir / JOB_FILE)
+    return {"status": record["status"], "metrics": metrics, "run_key": key,
+            "mlflow_run_id": record.get("mlflow_run_id")}
+
+
+def _now() -> str:
+    return time.strftime("%Y-%m-%dT%H:%M:%S")
+
+
+def _safe_end(tracker, status: str, error) -> None:
+    try:
+        tracker.end(status, error)
+    except Exception as exc:  # never mask the original error with a tracking error
+        log.warning("could not end MLflow run %s as %s: %s", tracker.run_id, status, exc)
+
+
+def _fail(record: dict, out_dir: Path, exc: BaseException, multirun: bool, started: float) -> dict:
+    text = "".join(traceback.format_exception(type(exc), exc, exc.__traceback__))
+    (out_dir / "error.txt").write_text(text)
+    record.update(status="failed", error=f"{type(exc).__name__}: {exc}", finished=_now(),
+                  duration_s=round(time.time() - started, 3))
+    _write_json(record, out_dir / JOB_FILE)
+    if not multirun:
+        raise exc
+    log.error("job %s failed: %s (the sweep goes on; see %s)", record.get("job_num"), record["error"],
+              out_dir / "error.txt")
+    return {"status": "failed", "error": record["error"], "run_key": record["run_key"],
+            "mlflow_run_id": record.get("mlflow_run_id")}
+
+
+# --------------------------------------------------------------------------- sweep side
+
+
+def _parse_override(o: str) -> tuple[str, str]:
+    key, _, value = o.partition("=")
+    return key.lstrip("+~"), value
+
+
+def collect_jobs(sweep_dir: Path, sweep_id: str | None = None, since: float | None = None) -> list[dict]:
+    """One record per job directory of this sweep: its ``job.json``, or an ``incomplete`` row
+    for a directory Hydra created whose job never reported (killed worker)."""
+    import yaml
+
+    rows = []
+    for d in sorted((p for p in Path(sweep_dir).iterdir() if p.is_dir()), key=lambda p: (len(p.name), p.name)):
+        job = _read_json(d / JOB_FILE)
+        if job is not None and (sweep_id is None or job.get("sweep_id") == sweep_id):
+            if job.get("status") == "running":
+                job = dict(job, status="incomplete", error=f"process {job.get('pid')} ended without reporting")
+            rows.append(job)
+            continue
+        overrides_file = d / ".hydra" / "overrides.yaml"
+        if overrides_file.is_file() and (since is None or overrides_file.stat().st_mtime >= since - 1):
+            overrides = yaml.safe_load(overrides_file.read_text()) or []
+            rows.append({"status": "incomplete", "overrides": overrides, "output_dir": str(d),
+                         "job_num": int(d.name) if d.name.isdigit() else None,
+                         "error": "the job did not report (its process was killed?)"})
+    return rows
+
+
+def write_summary(rows: list[dict], path: Path) -> list[str]:
+    """``summary.csv``: job, overrides (one column each), status, error, every metric."""
+    import pandas as pd
+
+    keys = list(dict.fromkeys(_parse_override(o)[0] for r in rows for o in r.get("overrides", [])))
+    metric_names = list(dict.fromkeys(m for r in rows for m in (r.get("metrics") or {})))
+    records = []
+    for r in rows:
+        ov = dict(_parse_override(o) for o in r.get("overrides", []))
+        rec = {"job": r.get("job_num"), "overrides": " ".join(r.get("overrides", [])), **{k: ov.get(k) for k in keys},
+               "status": r.get("status"), "error": r.get("error", ""), "duration_s": r.get("duration_s"),
+               "tracking_overhead_s": r.get("tracking_overhead_s"), "run_key": r.get("run_key"),
+               "mlflow_run_id": r.get("mlflow_run_id"), "output_dir": r.get("output_dir"),
+               "reused_from": r.get("reused_from", "")}
+        metrics = r.get("metrics") or {}
+        rec.update({m: metrics.get(m) for m in metric_names})
+        records.append(rec)
+    frame = pd.DataFrame(records)
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    frame.to_csv(tmp, index=False, lineterminator="\n")
+    os.replace(tmp, path)
+    return keys
+
+
+def aggregate_rows(rows: list[dict], group_keys: list[str] | None = None):
+    """Long table: one row per (group of overrides except seed, metric) with n, mean, std and
+    the 95 % Student-t interval of the mean over the group's successful jobs."""
+    import numpy as np
+    import pandas as pd
+    from scipy import stats
+
+    if group_keys is None:
+        group_keys = list(dict.fromkeys(_parse_override(o)[0] for r in rows for o in r.get("overrides", [])))
+    group_keys = [k for k in group_keys if k != "seed"]
+    groups: dict[tuple, dict[str, Any]] = {}
+    for r in rows:
+        ov = dict(_parse_override(o) for o in r.get("overrides", []))
+        g = tuple(ov.get(k) for k in group_keys)
+        entry = groups.setdefault(g, {"metrics": {}, "n_failed": 0, "n_jobs": 0})
+        entry["n_jobs"] += 1
+        if r.get("status") not in ("ok", "skipped"):
+            entry["n_failed"] += 1
+            continue
+        for m, v in (r.get("metrics") or {}).items():
+            if v is not None:
+                entry["metrics"].setdefault(m, []).append(float(v))
+    out = []
+    for g, entry in groups.items():
+        for m, values in entry["metrics"].items():
+            x = np.asarray(values)
+            n = len(x)
+            mean = float(x.mean())
+            std = float(x.std(ddof=1)) if n > 1 else math.nan
+            half = float(stats.t.ppf(0.975, n - 1) * std / math.sqrt(n)) if n > 1 else math.nan
+            out.append({**dict(zip(group_keys, g)), "metric": m, "n": n, "mean": mean, "std": std,
+                        "ci95_low": mean - half, "ci95_high": mean + half,
+                        "n_failed": entry["n_failed"], "n_jobs": entry["n_jobs"]})
+        if not entry["metrics"]:
+            out.append({**dict(zip(group_keys, g)), "metric": None, "n": 0, "mean": math.nan, "std": math.nan,
+                        "ci95_low": math.nan, "ci95_high": math.nan,
+                        "n_failed": entry["n_failed"], "n_jobs": entry["n_jobs"]})
+    columns = group_keys + ["metric", "n", "mean", "std", "ci95_low", "ci95_high", "n_failed", "n_jobs"]
+    return pd.DataFrame(out, columns=columns)
+
+
+def _sweep_key(config) -> str:
+    from omegaconf import OmegaConf
+
+    from repro.cache import digest
+
+    params = OmegaConf.select(config, "hydra.sweeper.params")
+    sweeper_params = OmegaConf.to_container(params, resolve=True) if params is not None else {}
+    return digest("sweep", config.hydra.job.config_name, sorted(config.hydra.overrides.task), sweeper_params)[:16]
+
+
+class SweepCallback(Callback):
+    """Hydra callback: parent MLflow run, ``summary.csv`` / ``aggregate.csv`` of a multirun.
+
+    Holds only plain data, so launchers can pickle it into their worker processes.
+    """
+
+    def __init__(self) -> None:
+        self.state: dict[str, Any] = {}
+
+    def on_multirun_start(self, config, **kwargs: Any) -> None:
+        global _ACTIVE
+        from omegaconf import OmegaConf
+
+        sweep_dir = Path(str(config.hydra.sweep.dir))
+        sweep_dir.mkdir(parents=True, exist_ok=True)
+        overrides = list(config.hydra.overrides.task)
+        self.state = {
+            "sweep_id": uuid.uuid4().hex, "sweep_dir": str(sweep_dir), "started": time.time(),
+            "sweep_key": _sweep_key(config), "overrides": overrides, "parent_run_id": None,
+            "experiment": OmegaConf.select(config, "experiment"),
+        }
+        tracking = OmegaConf.to_container(config.tracking, resolve=True) if "tracking" in config else {}
+        if tracking.get("enabled"):
+            self._open_parent(tracking, config)
+        _write_json(self.state, sweep_dir / SWEEP_FILE)
+        _ACTIVE = self
+
+    def _open_parent(self, tracking: dict, config) -> None:
+        from repro.tracking import RunTracker, experiment_id, get_client, git_state, reap_stale_runs, resolve_uri, run_label
+
+        uri = resolve_uri(tracking.get("uri"))
+        client = get_client(uri, sqlite_wal=tracking.get("sqlite_wal", True))
+        exp_id = experiment_id(client, uri, tracking["experiment_name"])
+        reaped = reap_stale_runs(client, exp_id)
+        if reaped:
+            log.info("marked %d run(s) of killed processes KILLED", len(reaped))
+        previous = client.search_runs(
+            [exp_id], filter_string=f"tags.`repro.sweep_key` = '{self.state['sweep_key']}'",
+            order_by=["attributes.start_time DESC"], max_results=1,
+        )
+        label = "sweep " + run_label(self.state["overrides"], self.state["experiment"], fallback="multirun")
+        parent = RunTracker(uri, tracking["experiment_name"], label, sqlite_wal=tracking.get("sqlite_wal", True))
+        git = git_state()
+        tags = {
+            "mlflow.source.git.commit": git["commit"], "repro.git_dirty": git["dirty"],
+            "repro.overrides": " ".join(self.state["overrides"]) or "(none)", "repro.sweep_dir": self.state["sweep_dir"],
+            "repro.sweep_key": self.state["sweep_key"], "repro.sweep_id": self.state["sweep_id"], "repro.role": "sweep",
+            "repro.launcher": str(config.hydra.launcher.get("_target_", "")).rsplit(".", 1)[-1],
+        }
+        if len(previous):
+            tags["repro.resumes"] = previous[0].info.run_id
+        parent.start({}, tags)
+        self.state.update(parent_run_id=parent.run_id, parent_run_name=parent.name, tracking_uri=uri,
+                          experiment_name=tracking["experiment_name"])
+
+    def on_multirun_end(self, config, **kwargs: Any) -> None:
+        self.finish()
+
+    def finish(self, interrupted: BaseException | None = None) -> dict[str, Any]:
+        """Write summary/aggregate and end the parent run (also after an interrupted sweep)."""
+        global _ACTIVE
+        if not self.state:
+            return {}
+        sweep_dir = Path(self.state["sweep_dir"])
+        rows = collect_jobs(sweep_dir, self.state["sweep_id"], since=self.state["started"])
+        keys = write_summary(rows, sweep_dir / SUMMARY_FILE)
+        agg = aggregate_rows(rows, keys)
+        tmp = sweep_dir / f".{AGGREGATE_FILE}.tmp-{os.getpid()}"
+        agg.to_csv(tmp, index=False, lineterminator="\n")
+        os.replace(tmp, sweep_dir / AGGREGATE_FILE)
+        counts = {s: sum(r.get("status") == s for r in rows) for s in ("ok", "skipped", "failed", "killed", "incomplete")}
+        n_bad = counts["failed"] + counts["killed"] + counts["incomplete"]
+        outcome = {"sweep_dir": str(sweep_dir), "n_jobs": len(rows), **{f"n_{k}": v for k, v in counts.items()},
+                   "n_bad": n_bad, "parent_run_id": self.state.get("parent_run_id"),
+                   "interrupted": interrupted is not None, "wall_s": round(time.time() - self.state["started"], 3)}
+        if self.state.get("parent_run_id"):
+            self._close_parent(outcome, interrupted)
+        LAST_SWEEP.clear()
+        LAST_SWEEP.update(outcome)
+        self.state = {}
+        _ACTIVE = None
+        log.info(
+            "sweep done: %d jobs, %d ok, %d skipped (already done), %d failed%s -- %s, %s",
+            len(rows), counts["ok"], counts["skipped"], counts["failed"],
+            f", {counts['killed'] + counts['incomplete']} killed/incomplete" if counts["killed"] + counts["incomplete"] else "",
+            sweep_dir / SUMMARY_FILE, sweep_dir / AGGREGATE_FILE,
+        )
+        return outcome
+
+    def _close_parent(self, outcome: dict, interrupted: BaseException | None) -> None:
+        from repro.tracking import RunTracker, get_client
+
+        parent = RunTracker(self.state["tracking_uri"], self.state["experiment_name"], "")
+        parent.run_id = self.state["parent_run_id"]
+        try:
+            parent.log_metrics({k: v for k, v in outcome.items() if k.startswith("n_") or k == "wall_s"})
+            client = get_client(self.state["tracking_uri"])
+            sweep_dir = Path(self.state["sweep_dir"])
+            for name in (SUMMARY_FILE, AGGREGATE_FILE):
+                client.log_artifact(parent.run_id, str(sweep_dir / name))
+        finally:
+            if interrupted is not None:
+                parent.end("KILLED", f"sweep interrupted: {type(interrupted).__name__} {interrupted}")
+            elif outcome["n_bad"]:
+                parent.end("FAILED", f"{outcome['n_bad']} of {outcome['n_jobs']} jobs did not succeed (see summary.csv)")
+            else:
+                parent.end("FINISHED")
+
+
+def finish_active(interrupted: BaseException | None = None) -> dict[str, Any]:
+    """Close the sweep of this process if one is open (the CLI calls it when Hydra is
+    interrupted or raises before ``on_multirun_end``)."""
+    if _ACTIVE is None:
+        return {}
+    try:
+        return _ACTIVE.finish(interrupted)
+    except Exception as exc:  # best effort: the original error is what the user must see
+        log.warning("could not finish the sweep summary: %s", exc)
+        return {}

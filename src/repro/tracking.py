@@ -1,0 +1,403 @@
+"""MLflow tracking: one MLflow run per ``repro run``, nested under a sweep's parent run.
+
+The only module that imports mlflow, and only inside functions: ``import mlflow`` costs about
+a second, which ``repro --help`` and ``tracking=none`` runs should not pay.
+
+What a run records (see docs/tracking.md):
+
+* **params** -- the resolved config flattened to dotted keys (``model.covariance_type``); the
+  paper's claim list is one digest param (its text is in the ``config.yaml`` artefact);
+* **metrics** -- every scalar of results.json ``metrics`` plus stage timings, in one
+  ``log_batch`` per stage (never one call per value: each call is a database transaction);
+* **tags** -- git commit and dirty flag, dataset sha256, seed, the Hydra override string, run
+  key, package versions, claim verdicts, host and pid (used to reap runs of killed processes);
+* **artefacts** -- the run directory (config.yaml, results.json, features.csv, claims.md,
+  model.json, em_trace.csv, figures, Hydra's .hydra/).
+
+Status is honest: FINISHED only after the results were written and logged; FAILED with the
+error text (tag ``repro.error`` and artefact ``error.txt``) when the pipeline raises; KILLED on
+Ctrl-C / SIGTERM. A process killed with SIGKILL cannot report; its run stays RUNNING until the
+next sweep start reaps it (:func:`reap_stale_runs`), which marks it KILLED.
+"""
+from __future__ import annotations
+
+import fcntl
+import json
+import logging
+import os
+import socket
+import subprocess
+import time
+import traceback
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any, Iterable, Iterator, Mapping
+
+__all__ = [
+    "default_uri",
+    "resolve_uri",
+    "flatten",
+    "git_state",
+    "get_client",
+    "experiment_id",
+    "RunTracker",
+    "reap_stale_runs",
+    "run_label",
+]
+
+log = logging.getLogger("repro.tracking")
+
+_MAX_PARAMS = 100  # MLflow's per-request limits
+_MAX_TAGS = 100
+_MAX_METRICS = 1000
+_MAX_VALUE = 6000
+_clients: dict[str, Any] = {}
+_experiments: dict[tuple[str, str], str] = {}
+_git: dict[str, Any] = {}
+
+
+def default_uri() -> str:
+    """``$MLFLOW_TRACKING_URI``, else a SQLite file in the project: ``sqlite:///<project>/mlruns.db``."""
+    env = os.environ.get("MLFLOW_TRACKING_URI")
+    if env:
+        return env
+    from repro.config import project_root
+
+    return f"sqlite:///{Path(project_root()) / 'mlruns.db'}"
+
+
+def resolve_uri(uri: str | None) -> str:
+    return uri or default_uri()
+
+
+def _sqlite_path(uri: str) -> Path | None:
+    if uri.startswith("sqlite:///"):
+        return Path(uri[len("sqlite:///"):])
+    return None
+
+
+def flatten(obj: Any, prefix: str = "") -> dict[str, str]:
+    """Dotted-key strings of a nested config (lists of scalars as JSON)."""
+    out: dict[str, str] = {}
+    if isinstance(obj, Mapping):
+        for k, v in obj.items():
+            key = f"{prefix}.{k}" if prefix else str(k)
+            if key == "paper.claims":
+                # 13 claims x 10 fields would be 130 params of prose; one digest identifies them.
+                from repro.cache import digest
+
+                out["paper.claims_sha256"] = digest(v)[:16]
+                out["paper.claims_n"] = str(len(v))
+                continue
+            out.update(flatten(v, key))
+    elif isinstance(obj, (list, tuple)) and any(isinstance(v, (Mapping, list, tuple)) for v in obj):
+        for i, v in enumerate(obj):
+            out.update(flatten(v, f"{prefix}.{i}"))
+    else:
+        value = json.dumps(obj) if isinstance(obj, (list, tuple)) else ("null" if obj is None else str(obj))
+        out[prefix] = value[:_MAX_VALUE]
+    return out
+
+
+def git_state(root: str | os.PathLike | None = None) -> dict[str, str]:
+    """Commit and dirty flag of the project checkout (memoised per process).
+
+    Dirty means tracked files differ from the commit (untracked files are ignored, so scratch
+    outputs do not make every run dirty).
+    """
+    if "state" not in _git:
+        if root is None:
+            from repro.config import project_root
+
+            root = project_root()
+        state = {"commit": "unknown", "dirty": "unknown"}
+        try:
+            commit = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True,
+                                    text=True, timeout=10)
+            if commit.returncode == 0:
+                state["commit"] = commit.stdout.strip()
+                status = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
+                                        capture_output=True, text=True, timeout=10)
+                state["dirty"] = "true" if status.stdout.strip() else "false"
+        except (OSError, subprocess.SubprocessError):
+            pass
+        _git["state"] = state
+    return dict(_git["state"])
+
+
+@contextmanager
+def _store_lock(uri: str) -> Iterator[None]:
+    """Serialise the first opening of a SQLite store: two processes creating a new store
+    would both run its schema migrations and one would fail."""
+    path = _sqlite_path(uri)
+    if path is None:
+        yield
+        return
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(f"{path}.lock", "w") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
+
+
+_sqlite_tuned = False
+
+
+def _tune_sqlite() -> None:
+    """Make every SQLite connection of this process commit without a full fsync
+    (``synchronous=NORMAL``). Together with the WAL journal this turns each MLflow transaction
+    from ~11 ms into ~1 ms, and lets a reader (``mlflow ui``) work while two jobs write. The
+    database stays consistent after a crash of any process; only a power cut can lose the
+    last transactions. Set ``tracking.sqlite_wal=false`` on network file systems, where WAL
+    is unsafe."""
+    global _sqlite_tuned
+    if _sqlite_tuned:
+        return
+    import sqlite3
+
+    from sqlalchemy import event
+    from sqlalchemy.engine import Engine
+
+    @event.listens_for(Engine, "connect")
+    def _pragma(dbapi_connection, connection_record):  # pragma: no cover - trivial
+        if isinstance(dbapi_connection, sqlite3.Connection):
+            dbapi_connection.execute("PRAGMA synchronous=NORMAL")
+
+    _sqlite_tuned = True
+
+
+def _enable_wal(path: Path) -> None:
+    import sqlite3
+
+    try:
+        con = sqlite3.connect(str(path), timeout=5)
+        try:
+            con.execute("PRAGMA journal_mode=WAL")  # persistent: stored in the database file
+        finally:
+            con.close()
+    except sqlite3.Error as exc:  # an optimisation only
+        log.debug("could not switch %s to WAL: %s", path, exc)
+
+
+def get_client(uri: str, *, sqlite_wal: bool = True):
+    """A cached :class:`mlflow.MlflowClient` for ``uri`` (one per process: opening a SQLite
+    store imports and configures MLflow's ORM, ~1 s; a worker that runs many jobs pays it once).
+
+    For an ``http(s)`` URI the request retries are capped (unless ``MLFLOW_HTTP_REQUEST_MAX_RETRIES``
+    is set), so a server that is down fails a run in seconds rather than minutes.
+    """
+    if uri not in _clients:
+        path = _sqlite_path(uri)
+        if uri.startswith(("http://", "https://")):
+            os.environ.setdefault("MLFLOW_HTTP_REQUEST_MAX_RETRIES", "2")
+            os.environ.setdefault("MLFLOW_HTTP_REQUEST_BACKOFF_FACTOR", "1")
+        if path is not None and sqlite_wal:
+            _tune_sqlite()
+        with _store_lock(uri):
+            from mlflow import MlflowClient
+
+            client = MlflowClient(tracking_uri=uri)
+            client.search_experiments(max_results=1)  # open (and if new, migrate) the store now
+            if path is not None and sqlite_wal:
+                _enable_wal(path)
+        _clients[uri] = client
+    return _clients[uri]
+
+
+def experiment_id(client, uri: str, name: str) -> str:
+    """Id of experiment ``name``, created if missing (artefacts beside a SQLite store)."""
+    cache_key = (uri, name)
+    if cache_key in _experiments:
+        return _experiments[cache_key]
+    exp = client.get_experiment_by_name(name)
+    if exp is None:
+        path = _sqlite_path(uri)
+        # MLflow's default artefact root is relative to the working directory; pin it next
+        # to the database so runs from any directory keep their artefacts in one place.
+        location = (path.parent / "mlartifacts" / name).as_uri() if path else None
+        try:
+            exp_id = client.create_experiment(name, artifact_location=location)
+        except Exception:  # another process created it between our lookup and create
+            exp = client.get_experiment_by_name(name)
+            if exp is None:
+                raise
+            exp_id = exp.experiment_id
+    else:
+        exp_id = exp.experiment_id
+    _experiments[cache_key] = exp_id
+    return exp_id
+
+
+def run_label(overrides: Iterable[str], experiment: str | None = None, fallback: str = "run") -> str:
+    """Readable run name from the overrides that define the run (Hydra/tracking/cache ones left out)."""
+    skip = ("hydra.", "hydra/", "tracking", "cache.", "sweep.", "experiment=")
+    parts = [o for o in overrides if not o.lstrip("+~").startswith(skip)]
+    label = " ".join(([experiment] if experiment else []) + parts) or fallback
+    return label[:180]
+
+
+def _batches(items: list, size: int) -> Iterator[list]:
+    for i in range(0, len(items), size):
+        yield items[i : i + size]
+
+
+class RunTracker:
+    """One MLflow run: created RUNNING at :meth:`start`, ended honestly by :meth:`end`.
+
+    Parameters
+    ----------
+    uri : str
+        Tracking URI.
+    experiment : str
+        Experiment name.
+    label : str
+        Readable part of the run name; ``-<first 12 hex digits of the run id>`` is appended,
+        which makes the name unique (run ids are uuid4s).
+    parent_run_id : str, optional
+        Makes this a nested run (tag ``mlflow.parentRunId``).
+    """
+
+    def __init__(self, uri: str, experiment: str, label: str, *, parent_run_id: str | None = None,
+                 sqlite_wal: bool = True):
+        self.uri = uri
+        self.sqlite_wal = sqlite_wal
+        self.experiment = experiment
+        self.label = label
+        self.parent_run_id = parent_run_id
+        self.run_id: str | None = None
+        self.name: str | None = None
+        self.overhead_s = 0.0
+        """Seconds spent in tracking calls (import, store, logging, artefacts)."""
+        self.ended: str | None = None
+
+    # Every public call adds its wall time to the overhead figure the benchmark reports.
+    def _timed(self, fn, *args, **kwargs):
+        start = time.perf_counter()
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            self.overhead_s += time.perf_counter() - start
+
+    def start(self, params: Mapping[str, str], tags: Mapping[str, str]) -> "RunTracker":
+        return self._timed(self._start, params, tags)
+
+    def _start(self, params, tags):
+        from mlflow.entities import Param, RunTag
+
+        client = get_client(self.uri, sqlite_wal=self.sqlite_wal)
+        exp_id = experiment_id(client, self.uri, self.experiment)
+        base_tags = {"repro.host": socket.gethostname(), "repro.pid": str(os.getpid())}
+        if self.parent_run_id:
+            base_tags["mlflow.parentRunId"] = self.parent_run_id
+        run = client.create_run(exp_id, run_name=self.label, tags=base_tags)
+        self.run_id = run.info.run_id
+        self.name = f"{self.label}-{self.run_id[:12]}"
+        all_tags = [RunTag("mlflow.runName", self.name)] + [
+            RunTag(k, str(v)[:_MAX_VALUE]) for k, v in tags.items()
+        ]
+        all_params = [Param(k[:250], v) for k, v in params.items()]
+        # One transaction for the first 100 params and tags, further ones only if needed.
+        p_batches = list(_batches(all_params, _MAX_PARAMS)) or [[]]
+        t_batches = list(_batches(all_tags, _MAX_TAGS)) or [[]]
+        for i in range(max(len(p_batches), len(t_batches))):
+            client.log_batch(
+                self.run_id,
+                params=p_batches[i] if i < len(p_batches) else [],
+                tags=t_batches[i] if i < len(t_batches) else [],
+            )
+        return self
+
+    def log_metrics(self, metrics: Mapping[str, Any], tags: Mapping[str, str] | None = None) -> None:
+        """Log scalar metrics (None skipped, bools as 0/1) and tags, in as few batches as allowed."""
+        self._timed(self._log_metrics, metrics, tags or {})
+
+    def _log_metrics(self, metrics, tags):
+        from mlflow.entities import Metric, RunTag
+
+        now = int(time.time() * 1000)
+        items = [
+            Metric(k[:250], float(v), now, 0) for k, v in metrics.items()
+            if v is not None and isinstance(v, (int, float)) and not isinstance(v, str)
+        ]
+        tag_items = [RunTag(k, str(v)[:_MAX_VALUE]) for k, v in tags.items()]
+        client = get_client(self.uri)
+        m_batches = list(_batches(items, _MAX_METRICS)) or [[]]
+        t_batches = list(_batches(tag_items, _MAX_TAGS)) or [[]]
+        for i in range(max(len(m_batches), len(t_batches))):
+            client.log_batch(self.run_id, metrics=m_batches[i] if i < len(m_batches) else [],
+                             tags=t_batches[i] if i < len(t_batches) else [])
+
+    def log_artifacts(self, directory: str | os.PathLike) -> None:
+        self._timed(self._log_artifacts, directory)
+
+    def _log_artifacts(self, directory, exclude=("job.json",)):
+        # job.json is rewritten after the run ends (final status, overhead), so a copy taken
+        # now would say "running"; temporary files of atomic writes are skipped too.
+        directory = Path(directory)
+        if not directory.is_dir():
+            return
+        client = get_client(self.uri)
+        for path in sorted(directory.iterdir()):
+            if path.name in exclude or ".tmp-" in path.name:
+                continue
+            if path.is_dir():
+                client.log_artifacts(self.run_id, str(path), artifact_path=path.name)
+            else:
+                client.log_artifact(self.run_id, str(path))
+
+    def log_text(self, text: str, name: str) -> None:
+        self._timed(lambda: get_client(self.uri).log_text(self.run_id, text, name))
+
+    def end(self, status: str = "FINISHED", error: BaseException | str | None = None) -> None:
+        """Terminate the run; ``error`` (FAILED / KILLED) is stored as tag and ``error.txt``."""
+        if self.run_id is None or self.ended:
+            return
+        self._timed(self._end, status, error)
+
+    def _end(self, status, error):
+        client = get_client(self.uri)
+        if error is not None:
+            text = error if isinstance(error, str) else "".join(
+                traceback.format_exception(type(error), error, error.__traceback__)
+            )
+            summary = error if isinstance(error, str) else f"{type(error).__name__}: {error}"
+            try:
+                client.set_tag(self.run_id, "repro.error", summary[:_MAX_VALUE] or type(error).__name__)
+                client.log_text(self.run_id, text, "error.txt")
+            except Exception as exc:  # the status below matters more than the text
+                log.warning("could not record the error of run %s: %s", self.run_id, exc)
+        client.set_terminated(self.run_id, status=status)
+        self.ended = status
+
+
+def reap_stale_runs(client, exp_id: str) -> list[str]:
+    """Mark KILLED the RUNNING runs whose process (on this host) no longer exists.
+
+    A SIGKILLed sweep cannot end its runs; the next sweep start calls this so that MLflow
+    shows them KILLED rather than forever RUNNING. Runs of other hosts, and of processes
+    that are alive, are left alone.
+    """
+    host = socket.gethostname()
+    reaped = []
+    runs = client.search_runs([exp_id], filter_string="attributes.status = 'RUNNING'", max_results=1000)
+    for run in runs:
+        tags = run.data.tags
+        if tags.get("repro.host") != host:
+            continue
+        try:
+            pid = int(tags.get("repro.pid", ""))
+        except ValueError:
+            continue
+        try:
+            os.kill(pid, 0)
+            continue  # alive
+        except ProcessLookupError:
+            pass
+        except PermissionError:
+            continue
+        client.set_tag(run.info.run_id, "repro.error", f"process {pid} ended without closing the run (killed)")
+        client.set_terminated(run.info.run_id, status="KILLED")
+        reaped.append(run.info.run_id)
+    return reaped
