@@ -57,3 +57,51 @@ def run_cli(*args: str, cwd: Path | None = None, env: dict | None = None, timeou
     return subprocess.run(
         [str(exe), *args], cwd=cwd or ROOT, env=full_env, capture_output=True, text=True, timeout=timeout
     )
+
+
+# --------------------------------------------------------------------------- tracking / cache isolation
+
+@pytest.fixture(scope="session", autouse=True)
+def _isolated_tracking_and_cache(tmp_path_factory):
+    """Keep every test (and every `repro` subprocess, which inherits the environment) out of
+    the project's mlruns.db and .cache/: one MLflow store and one stage cache per session."""
+    base = tmp_path_factory.mktemp("session-store")
+    old = {k: os.environ.get(k) for k in ("MLFLOW_TRACKING_URI", "REPRO_CACHE_DIR")}
+    os.environ["MLFLOW_TRACKING_URI"] = f"sqlite:///{base / 'mlruns.db'}"
+    os.environ["REPRO_CACHE_DIR"] = str(base / "cache")
+    yield
+    for k, v in old.items():
+        if v is None:
+            os.environ.pop(k, None)
+        else:
+            os.environ[k] = v
+
+
+@pytest.fixture(scope="session")
+def mlflow_template_db(tmp_path_factory):
+    """An empty, migrated MLflow SQLite store, built once per session (migrations take
+    1.5-5 s); tests copy it instead of creating their own."""
+    path = tmp_path_factory.mktemp("mlflow-template") / "mlruns.db"
+    from mlflow import MlflowClient
+
+    MlflowClient(tracking_uri=f"sqlite:///{path}").search_experiments(max_results=1)
+    return path
+
+
+@pytest.fixture
+def tracking_env(tmp_path, mlflow_template_db):
+    """A private MLflow store and stage cache for one test, as environment variables (also
+    set in this process); returns them as a dict for `run_cli(env=...)`."""
+    import shutil
+
+    db = tmp_path / "mlruns.db"
+    shutil.copyfile(mlflow_template_db, db)
+    env = {"MLFLOW_TRACKING_URI": f"sqlite:///{db}", "REPRO_CACHE_DIR": str(tmp_path / "cache")}
+    old = {k: os.environ.get(k) for k in env}
+    os.environ.update(env)
+    yield env
+    for k, v in old.items():
+        if v is None:
+            os.environ.pop(k, None)
+        else:
+            os.environ[k] = v

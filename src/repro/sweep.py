@@ -240,6 +240,7 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
             return _fail(record, out_dir, err, multirun, started)
         record["mlflow_run_id"] = tracker.run_id
         record["mlflow_run_name"] = tracker.name
+        _write_json(record, out_dir / JOB_FILE)  # so that an observer can find the live run
 
     store = None
     if settings.sweep.resume or settings.cache.enabled:

@@ -1,0 +1,178 @@
+"""The content-hash stage cache: keys, hits, bit-identical reuse, corruption, CLI."""
+from __future__ import annotations
+
+import json
+import logging
+
+import numpy as np
+import pytest
+
+from repro import cache as cache_mod
+from repro.cache import CacheEntry, StageCache
+from repro.pipeline import TIMING_METRICS, run_pipeline
+
+from conftest import SMALL, compose
+
+
+def _run(cfg, tmp_path, name, cache):
+    return run_pipeline(cfg, tmp_path / name, cache=cache)
+
+
+def _same_results(a: dict, b: dict) -> None:
+    for k, v in a["metrics"].items():
+        if k not in TIMING_METRICS:
+            assert b["metrics"][k] == v, k
+    for k in ("mapping", "confusion", "per_class", "table2", "em_trace", "predictions", "dataset_sha256", "lopo"):
+        assert a[k] == b[k], k
+
+
+def test_cached_rerun_is_bit_identical_and_hits_every_stage(tmp_path):
+    cfg = compose("run", SMALL)
+    cold = _run(cfg, tmp_path, "cold", None)
+    cache = StageCache(tmp_path / "cache")
+    first = _run(cfg, tmp_path, "first", cache)
+    assert not any(s["hit"] for s in first["cache"].values())
+    second = _run(cfg, tmp_path, "second", StageCache(tmp_path / "cache"))
+    assert {k: v["hit"] for k, v in second["cache"].items()} == {
+        "data": True, "features": True, "model": True, "evaluation": True}
+    _same_results(cold, first)
+    _same_results(cold, second)
+    for name in ("features.csv", "model.json", "em_trace.csv", "claims.md", "config.yaml"):
+        assert (tmp_path / "cold" / name).read_bytes() == (tmp_path / "second" / name).read_bytes(), name
+
+
+def test_voting_ablation_reuses_data_features_and_model(tmp_path):
+    cache_dir = tmp_path / "cache"
+    _run(compose("run", SMALL + ["voting=majority"]), tmp_path, "a", StageCache(cache_dir))
+    res = _run(compose("run", SMALL + ["voting=sum_log_prob"]), tmp_path, "b", StageCache(cache_dir))
+    hits = {k: v["hit"] for k, v in res["cache"].items()}
+    assert hits == {"data": True, "features": True, "model": True, "evaluation": False}
+    fresh = _run(compose("run", SMALL + ["voting=sum_log_prob"]), tmp_path, "c", None)
+    _same_results(fresh, res)
+
+
+def test_keys_follow_config_inputs_and_code(tmp_path, monkeypatch):
+    c = StageCache(tmp_path)
+    k = c.key("data", {"seed": 0})
+    assert k == c.key("data", {"seed": 0})
+    assert k != c.key("data", {"seed": 1})
+    assert c.key("features", {"kind": "variance"}, {"data": "a"}) != c.key("features", {"kind": "variance"}, {"data": "b"})
+    # editing a stage's code changes its key (the code version is a hash of its sources)
+    monkeypatch.setitem(cache_mod._code_versions, "data", "edited")
+    assert c.key("data", {"seed": 0}) != k
+    with pytest.raises(ValueError, match="unknown stage"):
+        c.key("nope", {})
+
+
+def test_seed_change_misses_data(tmp_path):
+    cache_dir = tmp_path / "cache"
+    _run(compose("run", SMALL + ["seed=0"]), tmp_path, "a", StageCache(cache_dir))
+    res = _run(compose("run", SMALL + ["seed=1"]), tmp_path, "b", StageCache(cache_dir))
+    assert not res["cache"]["data"]["hit"]
+
+
+@pytest.mark.parametrize("damage", ["truncate", "flip", "delete"])
+def test_corrupt_entry_is_detected_removed_and_rebuilt(tmp_path, caplog, damage):
+    cfg = compose("run", SMALL)
+    cache_dir = tmp_path / "cache"
+    ref = _run(cfg, tmp_path, "ref", StageCache(cache_dir))
+    entry = StageCache(cache_dir).path("data", ref["cache"]["data"]["key"])
+    target = entry / "landmarks.npy"
+    raw = target.read_bytes()
+    if damage == "truncate":
+        target.write_bytes(raw[: len(raw) // 2])
+    elif damage == "flip":
+        target.write_bytes(raw[:-9] + bytes([raw[-9] ^ 0xFF]) + raw[-8:])
+    else:
+        target.unlink()
+    with caplog.at_level(logging.WARNING, logger="repro.cache"):
+        res = _run(cfg, tmp_path, "again", StageCache(cache_dir))
+    assert "corrupt" in caplog.text
+    assert not res["cache"]["data"]["hit"]
+    assert res["cache"]["features"]["hit"]  # downstream entries keyed by the same data key stay valid
+    _same_results(ref, res)
+    # the rebuilt entry is whole again
+    assert StageCache(cache_dir).load("data", ref["cache"]["data"]["key"]) is not None
+
+
+def test_disabled_cache_writes_nothing(tmp_path):
+    cfg = compose("run", SMALL + ["cache.enabled=false"])
+    c = StageCache(tmp_path / "cache", enabled=cfg.cache.enabled)
+    res = _run(cfg, tmp_path, "a", c)
+    assert not (tmp_path / "cache").exists()
+    assert not any(s["hit"] for s in res["cache"].values())
+
+
+def test_store_is_atomic_and_tolerates_a_concurrent_writer(tmp_path):
+    c = StageCache(tmp_path)
+    entry = CacheEntry(arrays={"x": np.arange(5.0)}, data={"a": 1})
+    c.store("model", "k" * 64, entry)
+    c.store("model", "k" * 64, CacheEntry(arrays={"x": np.zeros(5)}, data={"a": 2}))  # loser keeps first copy
+    got = c.load("model", "k" * 64)
+    assert got.data == {"a": 1} and np.array_equal(got.arrays["x"], np.arange(5.0))
+    assert not list(tmp_path.glob("model/*/.tmp-*"))
+    # a directory without manifest (a writer killed before its rename cannot produce one, but
+    # a hand-made or half-deleted entry can) is never read
+    bad = c.path("model", "b" * 64)
+    bad.mkdir(parents=True)
+    (bad / "x.npy").write_bytes(b"junk")
+    assert c.load("model", "b" * 64) is None
+    c.store("model", "b" * 64, entry)
+    assert c.load("model", "b" * 64).data == {"a": 1}
+
+
+def test_no_pickle(tmp_path):
+    c = StageCache(tmp_path)
+    with pytest.raises(TypeError, match="pickle"):
+        c.store("data", "o" * 64, CacheEntry(arrays={"x": np.array([{"a": 1}], dtype=object)}))
+    # entries are plain .npy/.parquet/.json files
+    res = _run(compose("run", SMALL), tmp_path, "run", StageCache(tmp_path / "cache"))
+    suffixes = {p.suffix for p in (tmp_path / "cache").rglob("*") if p.is_file()}
+    assert suffixes <= {".npy", ".parquet", ".json"}, suffixes
+    manifest = json.loads((StageCache(tmp_path / "cache").path("data", res["cache"]["data"]["key"]) / "manifest.json").read_text())
+    assert set(manifest["files"]) == {"landmarks.npy", "meta.parquet", "data.json"}
+
+
+def test_cache_cli_info_and_clear(tmp_path, capsys):
+    from repro.cli import main
+
+    _run(compose("run", SMALL), tmp_path, "run", StageCache(tmp_path / "cache"))
+    (tmp_path / "cache" / "data" / "ab").mkdir(parents=True, exist_ok=True)
+    (tmp_path / "cache" / "data" / "ab" / ".tmp-999999999-deadbeef").mkdir()  # a killed writer's leftover
+    assert main(["cache", "info", "--dir", str(tmp_path / "cache")]) == 0
+    out = capsys.readouterr().out
+    assert "4 entries" in out and "evaluation" in out and "1 temporary dir" in out
+    assert main(["cache", "clear", "model", "--dir", str(tmp_path / "cache")]) == 0
+    assert "removed 1 entry" in capsys.readouterr().out
+    info = StageCache(tmp_path / "cache").info()
+    assert info["stages"]["model"]["entries"] == 0 and info["stages"]["data"]["entries"] == 1
+    assert main(["cache", "clear", "--dir", str(tmp_path / "cache")]) == 0
+    assert "removed 3 entries" in capsys.readouterr().out
+    info = StageCache(tmp_path / "cache").info()
+    assert info["entries"] == 0 and info["stale_temp"] == 0
+
+
+def test_landmark_file_content_is_part_of_the_key(tmp_path):
+    from repro.config import GenerateConfig
+    from repro.datasets import write_generated
+
+    gen = compose("generate", [o for o in SMALL if o.startswith("data.")] + ["output.table_format=csv"])
+    assert isinstance(gen, GenerateConfig)
+    manifest = write_generated(gen, tmp_path / "gen")
+    table = tmp_path / "gen" / manifest["table"]
+    overrides = ["data=landmarks", f"data.path={table}", "data.min_valid_frames=20", "metrics.timing_repeats=1"]
+    cache_dir = tmp_path / "cache"
+    a = _run(compose("run", overrides), tmp_path, "a", StageCache(cache_dir))
+    b = _run(compose("run", overrides), tmp_path, "b", StageCache(cache_dir))
+    assert b["cache"]["data"]["hit"]
+    # same path, different content: a new key
+    text = table.read_text().splitlines()
+    header, rows = text[0], text[1:]
+    cols = header.split(",")
+    ix = cols.index("x")
+    first = rows[0].split(",")
+    first[ix] = repr(float(first[ix]) + 0.001)
+    table.write_text("\n".join([header, ",".join(first)] + rows[1:]) + "\n")
+    c = _run(compose("run", overrides), tmp_path, "c", StageCache(cache_dir))
+    assert not c["cache"]["data"]["hit"]
+    assert c["dataset_sha256"] != a["dataset_sha256"]
