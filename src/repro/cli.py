@@ -22,6 +22,8 @@ usage: repro <command> [overrides...]
 Hydra commands (accept Hydra overrides, --cfg job, --help, -m):
   generate    write a synthetic landmark table + manifest.json to the run directory
   run         the paper's recognition experiment: features, GMM, voting, metrics, claims
+  render      write synthetic RGB-D clips (colour video + depth + sidecar) of a generated dataset
+  extract     clips (data.path=DIR) through video.backend=marker|mediapipe -> landmark table
 
 Other commands:
   help        show this message
@@ -118,9 +120,64 @@ def run_task(cfg):
     return results["metrics"]
 
 
+def render_task(cfg) -> None:
+    from repro.config import RenderCommandConfig, as_plain
+    from repro.datasets import load_landmarks, write_json_atomic
+    from repro.errors import ConfigError
+    from repro.config import DataSource
+    from repro.video.render import render_dataset
+
+    settings = _to_object(cfg, RenderCommandConfig)
+    if settings.data.source != DataSource.synthetic:
+        raise ConfigError("repro render needs data=synthetic (it draws generated landmarks)")
+    settings.video.validate()
+    out = _output_dir()
+    data = load_landmarks(settings.data, seed=settings.seed).data
+    manifest = render_dataset(
+        data, out, cfg=settings.video.render, seed=settings.seed,
+        depth_noise_coeff=settings.data.synth.sensor.depth_noise_coeff, progress=settings.video.progress,
+    )
+    manifest = {
+        "format": "repro-rgbd-clip/1", "seed": settings.seed, "gestures": list(settings.data.gestures),
+        "generator": as_plain(settings.data.synth), "render": as_plain(settings.video.render), **manifest,
+    }
+    write_json_atomic(manifest, out / "manifest.json")  # last: the directory is complete
+    log.info(
+        "rendered %d clips x %d frames to %s (%.1f ms/frame, %.1f MB colour, %.1f MB depth)",
+        manifest["n_clips"], manifest["n_frames"], out, manifest["render_ms_per_frame"],
+        manifest["color_bytes"] / 1e6, manifest["depth_bytes"] / 1e6,
+    )
+
+
+def extract_task(cfg):
+    from repro.config import ExtractConfig, as_plain
+    from repro.errors import ConfigError
+    from repro.video.extract import extract_landmarks, write_extraction
+
+    settings = _to_object(cfg, ExtractConfig)
+    if not settings.data.path:
+        raise ConfigError("repro extract needs data.path=DIR (a clip directory, a .clip.json or a video file)")
+    fmt = settings.output.table_format
+    if fmt not in ("csv", "csv.gz", "parquet"):
+        raise ConfigError(f"output.table_format must be csv, csv.gz or parquet, got '{fmt}'")
+    ex = extract_landmarks(
+        settings.data.path, settings.video, gestures=settings.data.gestures,
+        test_person_fraction=settings.data.test_person_fraction, seed=settings.seed,
+    )
+    out = _output_dir()
+    write_extraction(ex, out, table_format=fmt, config=as_plain(settings))
+    for w in ex.warnings:
+        log.warning("%s", w)
+    log.info("wrote landmarks.%s and manifest.json to %s; metrics: %s", fmt, out,
+             ", ".join(f"{k}={v:.4g}" for k, v in ex.metrics.items()))
+    return ex.metrics
+
+
 COMMANDS: dict[str, tuple[str, Callable]] = {
     "generate": ("generate", generate_task),
     "run": ("run", run_task),
+    "render": ("render", render_task),
+    "extract": ("extract", extract_task),
 }
 
 

@@ -17,18 +17,22 @@ from typing import Any, List, Optional
 
 from repro.data.schema import DEFAULT_GESTURES
 from repro.synth.generate import GeneratorConfig
+from repro.video.settings import VideoConfig
 
 __all__ = [
     "DataSource", "FeatureKind", "Normalisation", "ZReference", "Backend", "CovarianceType",
     "InitParams", "Granularity", "Mapping", "VotingRule", "ClaimRule",
     "DataConfig", "FeatureConfig", "ModelConfig", "VotingConfig", "MetricsConfig",
-    "BaselineConfig", "ClaimSpec", "PaperConfig", "GenerateConfig", "RunConfig", "register",
+    "BaselineConfig", "ClaimSpec", "PaperConfig", "GenerateConfig", "RunConfig", "RenderCommandConfig",
+    "ExtractConfig", "VideoConfig", "register",
 ]
 
 
 class DataSource(Enum):
     synthetic = "synthetic"
     landmarks = "landmarks"
+    video = "video"
+    """RGB-D clips (``data.path`` = clip directory) through ``video.backend`` (repro.video)."""
 
 
 class FeatureKind(Enum):
@@ -108,7 +112,8 @@ class DataConfig:
 
     source: DataSource = DataSource.synthetic
     path: Optional[str] = None
-    """Landmark table (.csv, .csv.gz, .parquet) for ``source=landmarks``."""
+    """Landmark table (.csv, .csv.gz, .parquet) for ``source=landmarks``; clip directory (or one
+    sidecar / video file) for ``source=video``."""
     gestures: List[str] = field(default_factory=lambda: list(DEFAULT_GESTURES))
     min_valid_frames: int = 30
     """A video with fewer frames in which the hand was detected is rejected."""
@@ -227,8 +232,29 @@ class RunConfig:
     metrics: MetricsConfig = field(default_factory=MetricsConfig)
     baseline: BaselineConfig = field(default_factory=BaselineConfig)
     paper: PaperConfig = field(default_factory=PaperConfig)
+    video: VideoConfig = field(default_factory=VideoConfig)
+    """Used when ``data.source=video``."""
     experiment: Optional[str] = None
     """Name of the experiment preset (set by conf/experiment/*.yaml)."""
+
+
+@dataclass
+class RenderCommandConfig:
+    """``repro render``: synthetic RGB-D clips of a generated dataset."""
+
+    seed: int = 0
+    data: DataConfig = field(default_factory=DataConfig)
+    video: VideoConfig = field(default_factory=VideoConfig)
+
+
+@dataclass
+class ExtractConfig:
+    """``repro extract``: a clip directory through a landmark backend -> a landmark table."""
+
+    seed: int = 0
+    data: DataConfig = field(default_factory=DataConfig)
+    video: VideoConfig = field(default_factory=VideoConfig)
+    output: OutputConfig = field(default_factory=OutputConfig)
 
 
 _registered = False
@@ -244,6 +270,8 @@ def register() -> None:
     cs = ConfigStore.instance()
     cs.store(name="base_run", node=RunConfig)
     cs.store(name="base_generate", node=GenerateConfig)
+    cs.store(name="base_render", node=RenderCommandConfig)
+    cs.store(name="base_extract", node=ExtractConfig)
     _registered = True
 
 

@@ -10,12 +10,16 @@ import json
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from repro import __version__
 from repro.config import DataConfig, DataSource, GenerateConfig, as_plain
 from repro.data.table import LandmarkSet, read_table, validate, write_table
 from repro.errors import ConfigError
 from repro.synth.generate import generate
+
+if TYPE_CHECKING:
+    from repro.video.settings import VideoConfig
 
 __all__ = ["LoadedData", "load_landmarks", "write_generated", "manifest_of", "write_json_atomic"]
 
@@ -39,8 +43,18 @@ class LoadedData:
     metrics: dict[str, float] = field(default_factory=dict)
 
 
-def load_landmarks(cfg: DataConfig, *, seed: int) -> LoadedData:
-    """Generate or import the landmarks ``cfg`` describes."""
+def load_landmarks(cfg: DataConfig, *, seed: int, video: "VideoConfig | None" = None) -> LoadedData:
+    """Generate or import the landmarks ``cfg`` describes.
+
+    Parameters
+    ----------
+    cfg : DataConfig
+    seed : int
+    video : VideoConfig, optional
+        Backend and settings for ``cfg.source=video`` (defaults: ``VideoConfig()``, the marker
+        backend). The video path's load-time measurements (time per frame, hand-found
+        fraction, landmark error against ground truth) go into ``LoadedData.metrics``.
+    """
     if cfg.min_valid_frames < 1:
         raise ConfigError(f"data.min_valid_frames must be >= 1, got {cfg.min_valid_frames}")
     if cfg.source == DataSource.synthetic:
@@ -57,6 +71,18 @@ def load_landmarks(cfg: DataConfig, *, seed: int) -> LoadedData:
             test_person_fraction=cfg.test_person_fraction,
             split_seed=seed,
         )
+    elif cfg.source == DataSource.video:
+        if not cfg.path:
+            raise ConfigError("data=video needs data.path=DIR (a directory of clips, see docs/video.md)")
+        from repro.video.extract import extract_landmarks
+        from repro.video.settings import VideoConfig
+
+        ex = extract_landmarks(
+            cfg.path, video if video is not None else VideoConfig(), gestures=cfg.gestures,
+            test_person_fraction=cfg.test_person_fraction, seed=seed,
+        )
+        warnings = validate(ex.data, gestures=cfg.gestures, min_valid_frames=cfg.min_valid_frames)
+        return LoadedData(ex.data, ex.warnings + warnings, ex.metrics)
     else:  # pragma: no cover - the enum admits nothing else
         raise ConfigError(f"data.source={cfg.source} is not supported")
     warnings = validate(data, gestures=cfg.gestures, min_valid_frames=cfg.min_valid_frames)

@@ -133,7 +133,7 @@ def fit_experiment(cfg: RunConfig, loaded: LoadedData | None = None) -> Experime
         raise ConfigError(f"model.n_components must be >= 1 or null, got {cfg.model.n_components}")
     with _timed(timings, "data"):
         if loaded is None:
-            loaded = load_landmarks(cfg.data, seed=cfg.seed)
+            loaded = load_landmarks(cfg.data, seed=cfg.seed, video=cfg.video)
     data = loaded.data
     log.info("[data] %d videos x %d frames from %s", data.n_videos, data.n_frames, data.source)
     meta = data.meta

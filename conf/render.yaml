@@ -1,0 +1,20 @@
+# `repro render`: synthetic RGB-D clips (colour video + depth archive + sidecar per video) of a
+# generated dataset, plus ground_truth.csv.gz and manifest.json (written last). Same data
+# options as `repro generate`; video.render.* controls the drawing (conf/video/default.yaml).
+defaults:
+  - base_render
+  - data: synthetic
+  - video: default
+  - _self_
+
+seed: 0
+
+hydra:
+  job:
+    name: render
+    chdir: false
+  run:
+    dir: outputs/render/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}
+  sweep:
+    dir: multirun/render/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}
+    subdir: ${hydra.job.num}

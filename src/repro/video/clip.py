@@ -1,0 +1,422 @@
+"""The RGB-D clip format and its reader (ingest).
+
+A clip is three files sharing a stem, ``<video_id>``:
+
+``<video_id>.clip.json``
+    The sidecar (written last: a clip with a sidecar is complete). Keys: ``format``
+    (``"repro-rgbd-clip/1"``), ``video_id``, ``person_id``, ``gesture``, ``split``, ``color``
+    and ``depth`` (file names relative to the sidecar; ``depth`` may be null for colour-only
+    footage), ``n_frames``, ``fps``, ``width``, ``height``, ``intrinsics`` (``fx, fy, cx, cy``
+    in pixels, for the colour image; depth is registered to it), ``depth_scale_m`` (metres per
+    depth unit, 0.001), and optionally ``markers`` (``radius_px``, ``colors_bgr``: 21 BGR
+    triples in landmark order) and ``ground_truth`` (``table`` file and ``video_id`` in it).
+``<video_id>.color.avi`` (or any container OpenCV reads: .mp4, .mkv, ...)
+    8-bit BGR frames.
+``<video_id>.depth.npz``
+    One uint16 array of shape (height, width) per frame, members ``d00000``, ``d00001``, ...
+    (zip-deflated). Units of ``depth_scale_m``; 0 = no measurement. One member per frame is
+    what lets the reader decompress a frame at a time (bounded memory).
+
+The reader checks every promise of the sidecar while it streams: a colour file that cannot be
+opened, ends early or runs long, a frame of another size, a depth archive that is corrupt,
+lacks frames or has frames of another shape or type all raise :class:`~repro.errors.DataError`
+naming the file and the frame.
+"""
+from __future__ import annotations
+
+import json
+import os
+import zipfile
+import zlib
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Iterator, Optional
+
+import numpy as np
+
+from repro.errors import DataError
+
+__all__ = [
+    "FORMAT", "Intrinsics", "ClipInfo", "read_sidecar", "write_sidecar", "find_clips", "ClipReader",
+    "DepthWriter", "depth_member",
+]
+
+FORMAT = "repro-rgbd-clip/1"
+SIDECAR_SUFFIX = ".clip.json"
+VIDEO_SUFFIXES = (".avi", ".mp4", ".mkv", ".mov", ".webm")
+
+
+@dataclass(frozen=True)
+class Intrinsics:
+    """Pinhole camera: pixel ``(u, v) = (fx x / z + cx, fy y / z + cy)`` for a camera-frame point."""
+
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+
+    def project(self, points: np.ndarray) -> np.ndarray:
+        """Camera-frame points ``(..., 3)`` in metres -> pixel coordinates ``(..., 2)``."""
+        z = points[..., 2]
+        return np.stack([self.fx * points[..., 0] / z + self.cx, self.fy * points[..., 1] / z + self.cy], axis=-1)
+
+    def deproject(self, uv: np.ndarray, z: np.ndarray) -> np.ndarray:
+        """Pixels ``(..., 2)`` and depth ``(...)`` in metres -> camera-frame points ``(..., 3)``."""
+        return np.stack([(uv[..., 0] - self.cx) * z / self.fx, (uv[..., 1] - self.cy) * z / self.fy, z], axis=-1)
+
+
+@dataclass
+class ClipInfo:
+    """A clip's sidecar, with paths resolved."""
+
+    video_id: str
+    person_id: str
+    gesture: str
+    split: Optional[str]
+    color: Path
+    depth: Optional[Path]
+    n_frames: Optional[int]
+    fps: float
+    width: int
+    height: int
+    intrinsics: Optional[Intrinsics]
+    depth_scale_m: float = 0.001
+    markers: Optional[dict] = None
+    ground_truth: Optional[dict] = None
+    sidecar: Optional[Path] = None
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def name(self) -> str:
+        return str(self.sidecar or self.color)
+
+
+def _need(obj: dict, key: str, kind, path: Path):
+    if key not in obj:
+        raise DataError(f"sidecar lacks key '{key}'", source=str(path), field=key)
+    value = obj[key]
+    if kind is not None and not isinstance(value, kind) or isinstance(value, bool) and kind is not bool:
+        raise DataError(f"expected {getattr(kind, '__name__', kind)}, got {value!r}", source=str(path), field=key)
+    return value
+
+
+def read_sidecar(path: str | os.PathLike) -> ClipInfo:
+    """Read and check a ``.clip.json`` sidecar.
+
+    Raises
+    ------
+    DataError
+        Unreadable or invalid JSON, a wrong ``format``, missing keys, wrong types, a
+        colour/depth file that does not exist, or a non-positive size, fps or focal length.
+    """
+    path = Path(path)
+    try:
+        obj = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise DataError("no such file", source=str(path)) from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise DataError(f"not a readable JSON sidecar ({exc})", source=str(path)) from exc
+    if not isinstance(obj, dict):
+        raise DataError("sidecar must be a JSON object", source=str(path))
+    if obj.get("format") != FORMAT:
+        raise DataError(f"format is {obj.get('format')!r}; expected {FORMAT!r}", source=str(path), field="format")
+    names = {k: _need(obj, k, str, path) for k in ("video_id", "person_id", "gesture")}
+    for k, v in names.items():
+        if not v.strip():
+            raise DataError("expected a non-empty name", source=str(path), field=k)
+    split = obj.get("split")
+    if split is not None and not isinstance(split, str):
+        raise DataError(f"expected a string or null, got {split!r}", source=str(path), field="split")
+    color = path.parent / _need(obj, "color", str, path)
+    if not color.is_file():
+        raise DataError(f"colour file {color} does not exist", source=str(path), field="color")
+    depth_name = obj.get("depth")
+    depth = None
+    if depth_name is not None:
+        if not isinstance(depth_name, str):
+            raise DataError(f"expected a file name or null, got {depth_name!r}", source=str(path), field="depth")
+        depth = path.parent / depth_name
+        if not depth.is_file():
+            raise DataError(f"depth file {depth} does not exist", source=str(path), field="depth")
+    n_frames = obj.get("n_frames")
+    if n_frames is not None and (not isinstance(n_frames, int) or isinstance(n_frames, bool) or n_frames < 1):
+        raise DataError(f"expected a positive integer or null, got {n_frames!r}", source=str(path), field="n_frames")
+    fps = float(_need(obj, "fps", (int, float), path))
+    width = _need(obj, "width", int, path)
+    height = _need(obj, "height", int, path)
+    if fps <= 0 or width < 1 or height < 1:
+        raise DataError(f"fps, width and height must be positive, got {fps}, {width}, {height}", source=str(path))
+    intr = obj.get("intrinsics")
+    intrinsics = None
+    if intr is not None:
+        try:
+            intrinsics = Intrinsics(*(float(intr[k]) for k in ("fx", "fy", "cx", "cy")))
+        except (KeyError, TypeError, ValueError) as exc:
+            raise DataError(
+                f"expected an object with numbers fx, fy, cx, cy ({exc})", source=str(path), field="intrinsics"
+            ) from exc
+        if intrinsics.fx <= 0 or intrinsics.fy <= 0:
+            raise DataError("focal lengths must be > 0", source=str(path), field="intrinsics")
+    scale = float(obj.get("depth_scale_m", 0.001))
+    if scale <= 0:
+        raise DataError(f"must be > 0, got {scale}", source=str(path), field="depth_scale_m")
+    markers = obj.get("markers")
+    if markers is not None:
+        colors = markers.get("colors_bgr") if isinstance(markers, dict) else None
+        if not (isinstance(colors, list) and len(colors) == 21 and all(len(c) == 3 for c in colors)):
+            raise DataError("markers.colors_bgr must list 21 BGR triples", source=str(path), field="markers")
+    known = {
+        "format", "video_id", "person_id", "gesture", "split", "color", "depth", "n_frames", "fps", "width",
+        "height", "intrinsics", "depth_scale_m", "markers", "ground_truth",
+    }
+    return ClipInfo(
+        video_id=names["video_id"].strip(), person_id=names["person_id"].strip(), gesture=names["gesture"].strip(),
+        split=split, color=color, depth=depth, n_frames=n_frames, fps=fps, width=width, height=height,
+        intrinsics=intrinsics, depth_scale_m=scale, markers=markers, ground_truth=obj.get("ground_truth"),
+        sidecar=path, extra={k: v for k, v in obj.items() if k not in known},
+    )
+
+
+def write_sidecar(info: dict, path: Path) -> None:
+    """Write a sidecar atomically (temporary name, then rename): it marks the clip complete."""
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    try:
+        tmp.write_text(json.dumps({"format": FORMAT, **info}, indent=2, allow_nan=False) + "\n")
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def bare_video_info(path: Path, *, intrinsics: Intrinsics | None = None) -> ClipInfo:
+    """A :class:`ClipInfo` for a video file without sidecar (colour only, unknown labels)."""
+    import cv2
+
+    cap = cv2.VideoCapture(str(path))
+    try:
+        if not cap.isOpened():
+            raise DataError("cannot be opened as a video by OpenCV (corrupt, empty or unknown format)", source=str(path))
+        width = int(cap.get(cv2.CAP_PROP_FRAME_WIDTH))
+        height = int(cap.get(cv2.CAP_PROP_FRAME_HEIGHT))
+        fps = float(cap.get(cv2.CAP_PROP_FPS)) or 30.0
+    finally:
+        cap.release()
+    return ClipInfo(
+        video_id=path.name.split(".")[0], person_id="unknown", gesture="unknown", split=None, color=path,
+        depth=None, n_frames=None, fps=fps, width=width, height=height, intrinsics=intrinsics,
+    )
+
+
+def find_clips(path: str | os.PathLike, *, max_clips: int | None = None) -> list[ClipInfo]:
+    """The clips at ``path``: a directory of ``*.clip.json`` sidecars, one sidecar, or one bare
+    video file (colour only; labels unknown). Sorted by file name, so the order is stable.
+
+    Raises
+    ------
+    DataError
+        ``path`` does not exist, or a directory holds no sidecar, or two sidecars share a video id.
+    """
+    path = Path(path)
+    if not path.exists():
+        raise DataError("no such file or directory", source=str(path))
+    if path.is_file():
+        if path.name.endswith(SIDECAR_SUFFIX):
+            return [read_sidecar(path)]
+        if path.suffix.lower() in VIDEO_SUFFIXES:
+            return [bare_video_info(path)]
+        raise DataError(
+            f"expected a clip directory, a '{SIDECAR_SUFFIX}' sidecar or a video file ({', '.join(VIDEO_SUFFIXES)})",
+            source=str(path),
+        )
+    sidecars = sorted(path.glob(f"*{SIDECAR_SUFFIX}"))
+    if not sidecars:
+        raise DataError(
+            f"no '*{SIDECAR_SUFFIX}' clip sidecars in this directory (render clips with `repro render`, "
+            "or see docs/video.md for the format)",
+            source=str(path),
+        )
+    if max_clips is not None:
+        sidecars = sidecars[:max_clips]
+    clips = [read_sidecar(p) for p in sidecars]
+    seen: dict[str, Path] = {}
+    for c in clips:
+        if c.video_id in seen:
+            raise DataError(f"video_id '{c.video_id}' also used by {seen[c.video_id]}", source=str(c.sidecar))
+        seen[c.video_id] = c.sidecar
+    return clips
+
+
+def depth_member(i: int) -> str:
+    return f"d{i:05d}"
+
+
+class DepthWriter:
+    """Write depth frames one by one into a ``.npz`` (one deflated member per frame).
+
+    Members get a fixed timestamp, so equal frames give byte-identical files. The archive is
+    written under a temporary name; :meth:`close` renames it into place (a crash leaves no
+    file under the final name).
+    """
+
+    def __init__(self, path: Path, *, level: int = 1):
+        self.path = Path(path)
+        self.tmp = self.path.with_name(f".{self.path.name}.tmp-{os.getpid()}")
+        self._zip = zipfile.ZipFile(self.tmp, "w", compression=zipfile.ZIP_DEFLATED, compresslevel=level)
+        self._level = level
+        self.n = 0
+
+    def write(self, depth: np.ndarray) -> None:
+        if depth.dtype != np.uint16 or depth.ndim != 2:
+            raise ValueError(f"depth frames must be 2-D uint16, got {depth.dtype} {depth.shape}")
+        info = zipfile.ZipInfo(depth_member(self.n) + ".npy", date_time=(1980, 1, 1, 0, 0, 0))
+        info.compress_type = zipfile.ZIP_DEFLATED
+        info._compresslevel = self._level  # ZipInfo has no public setter for the level
+        with self._zip.open(info, "w") as fh:
+            np.lib.format.write_array(fh, np.ascontiguousarray(depth), allow_pickle=False)
+        self.n += 1
+
+    def close(self) -> None:
+        self._zip.close()
+        os.replace(self.tmp, self.path)
+
+    def abort(self) -> None:
+        self._zip.close()
+        self.tmp.unlink(missing_ok=True)
+
+
+class ClipReader:
+    """Stream a clip's frames: ``for i, color, depth in ClipReader(info): ...``.
+
+    Colour frames are ``(height, width, 3)`` uint8 BGR; depth frames ``(height, width)``
+    uint16 (units of ``info.depth_scale_m``) or None for colour-only clips. One frame of each
+    is in memory at a time. :attr:`frames_read` counts the frames delivered.
+
+    Raises
+    ------
+    DataError
+        Naming the colour or depth file and the frame, for any broken promise of the sidecar
+        (see the module docstring). The check that the colour stream has exactly
+        ``n_frames`` frames happens at the end of the iteration, so a consumer must not
+        declare its output complete before the loop has finished.
+    """
+
+    def __init__(self, info: ClipInfo):
+        self.info = info
+        self.frames_read = 0
+
+    def announced_frames(self) -> int | None:
+        """``n_frames`` of the sidecar, else the container's frame count (may be approximate)."""
+        if self.info.n_frames is not None:
+            return self.info.n_frames
+        import cv2
+
+        cap = cv2.VideoCapture(str(self.info.color))
+        try:
+            n = int(cap.get(cv2.CAP_PROP_FRAME_COUNT)) if cap.isOpened() else 0
+        finally:
+            cap.release()
+        return n or None
+
+    def _open_depth(self):
+        info = self.info
+        if info.depth is None:
+            return None, []
+        src = str(info.depth)
+        try:
+            archive = np.load(info.depth, allow_pickle=False)
+        except (zipfile.BadZipFile, OSError, ValueError, EOFError) as exc:
+            raise DataError(f"not a readable depth archive (.npz) ({exc})", source=src) from exc
+        if not isinstance(archive, np.lib.npyio.NpzFile):
+            raise DataError("expected a .npz archive of per-frame depth arrays, got a single array", source=src)
+        members = sorted(archive.files)
+        expected = [depth_member(i) for i in range(len(members))]
+        if members != expected:
+            archive.close()
+            raise DataError(
+                f"members must be {expected[:2]}... (one per frame, numbered from 0); got {members[:3]}...",
+                source=src,
+            )
+        if info.n_frames is not None and len(members) != info.n_frames:
+            archive.close()
+            raise DataError(
+                f"holds {len(members)} depth frame(s) but the sidecar says n_frames={info.n_frames}", source=src
+            )
+        return archive, members
+
+    def _depth_frame(self, archive, members, i: int) -> np.ndarray:
+        src = str(self.info.depth)
+        if i >= len(members):
+            raise DataError(
+                f"has {len(members)} depth frame(s) but the colour video {self.info.color.name} has more",
+                source=src,
+            )
+        try:
+            depth = archive[members[i]]
+        except (zipfile.BadZipFile, zlib.error, OSError, ValueError, EOFError, KeyError) as exc:
+            raise DataError(f"depth frame {i} is corrupt ({exc})", source=src) from exc
+        shape = (self.info.height, self.info.width)
+        if depth.dtype != np.uint16 or depth.shape != shape:
+            raise DataError(
+                f"depth frame {i} is {depth.dtype} {depth.shape}; expected uint16 {shape} to match the colour frames",
+                source=src,
+            )
+        return depth
+
+    def __iter__(self) -> Iterator[tuple[int, np.ndarray, Optional[np.ndarray]]]:
+        import cv2
+
+        info = self.info
+        src = str(info.color)
+        if info.color.stat().st_size == 0:
+            raise DataError("colour video is empty (0 bytes)", source=src)
+        cap = cv2.VideoCapture(src)
+        archive = None
+        try:
+            if not cap.isOpened():
+                raise DataError("cannot be opened as a video by OpenCV (corrupt, truncated or unknown format)", source=src)
+            archive, members = self._open_depth()
+            self.frames_read = 0
+            shape = (info.height, info.width, 3)
+            while True:
+                ok, color = cap.read()
+                if not ok:
+                    break
+                i = self.frames_read
+                if info.n_frames is not None and i >= info.n_frames:
+                    raise DataError(
+                        f"has more than the sidecar's n_frames={info.n_frames} frames", source=src
+                    )
+                if color.shape != shape:
+                    raise DataError(f"frame {i} is {color.shape}; the sidecar says {shape}", source=src)
+                depth = self._depth_frame(archive, members, i) if archive is not None else None
+                self.frames_read += 1
+                yield i, color, depth
+            n = self.frames_read
+            if n == 0:
+                raise DataError("no frame could be decoded (empty or corrupt video)", source=src)
+            if info.n_frames is not None and n != info.n_frames:
+                raise DataError(
+                    f"ended after {n} frame(s) but the sidecar says n_frames={info.n_frames} (truncated or corrupt)",
+                    source=src,
+                )
+            if archive is not None and n != len(members):
+                raise DataError(
+                    f"holds {len(members)} depth frame(s) but the colour video {info.color.name} has {n}",
+                    source=str(info.depth),
+                )
+        finally:
+            cap.release()
+            if archive is not None:
+                archive.close()
+
+
+def info_to_json(info: ClipInfo) -> dict:
+    """A sidecar dict for ``info`` (paths relative to the sidecar's directory)."""
+    out = {
+        "video_id": info.video_id, "person_id": info.person_id, "gesture": info.gesture, "split": info.split,
+        "color": info.color.name, "depth": info.depth.name if info.depth else None, "n_frames": info.n_frames,
+        "fps": info.fps, "width": info.width, "height": info.height,
+        "intrinsics": asdict(info.intrinsics) if info.intrinsics else None, "depth_scale_m": info.depth_scale_m,
+        "markers": info.markers, "ground_truth": info.ground_truth,
+    }
+    out.update(info.extra)
+    return out
