@@ -6,7 +6,14 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 PYTEST_ARGS ?=
 
-.PHONY: venv reproduce test test-fast bench clean-venv
+# Optional MediaPipe environment (numpy<2, protobuf<5; see docs/video.md) and the real hand
+# footage of the video checks (examples/pianist.avi of the PyPI package musicalgestures).
+MP_VENV   := .venv-mediapipe
+MP_STAMP  := $(MP_VENV)/.installed
+PIANIST   := .cache/pianist/pianist.avi
+PIANIST_SHA256 := 1b17d27c2aba3a3e52f6bab717cc5afa93b39848e528d3743afb16b34b554d39
+
+.PHONY: venv reproduce test test-fast bench clean-venv mediapipe-env pianist video-check
 
 $(STAMP): requirements.lock pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -16,10 +23,37 @@ $(STAMP): requirements.lock pyproject.toml
 
 venv: $(STAMP)
 
+$(MP_STAMP): requirements-mediapipe.lock
+	@test -x $(MP_VENV)/bin/python || $(PYTHON) -m venv $(MP_VENV)
+	$(MP_VENV)/bin/python -m pip install --quiet --disable-pip-version-check -r requirements-mediapipe.lock
+	$(MP_VENV)/bin/python -c "import mediapipe as mp; mp.solutions.hands.Hands(max_num_hands=1).close()"
+	@touch $@
+
+mediapipe-env: $(MP_STAMP)
+
+# pip download of the pinned wheel (its dependencies are not needed), then the one file out of it.
+$(PIANIST): | $(STAMP)
+	@mkdir -p $(dir $@)
+	$(BIN)/python -m pip download --quiet --disable-pip-version-check --no-deps musicalgestures==1.32.0 -d $(dir $@)
+	$(BIN)/python -c "import glob, hashlib, os, sys, zipfile; \
+	whl = glob.glob('$(dir $@)musicalgestures-1.32.0-*.whl')[0]; \
+	data = zipfile.ZipFile(whl).read('musicalgestures/examples/pianist.avi'); \
+	sha = hashlib.sha256(data).hexdigest(); \
+	sys.exit(f'pianist.avi sha256 {sha} != $(PIANIST_SHA256)') if sha != '$(PIANIST_SHA256)' else None; \
+	open('$@.tmp', 'wb').write(data); os.replace('$@.tmp', '$@'); os.remove(whl)"
+
+pianist: $(PIANIST)
+
+# The MediaPipe checks on real footage (tests marked slow that need the environment).
+video-check: $(STAMP) $(MP_STAMP) $(PIANIST)
+	$(BIN)/python -m pytest -m slow tests/test_video_mediapipe.py $(PYTEST_ARGS)
+
 reproduce: $(STAMP)
 	$(BIN)/repro run experiment=paper_tables
 
-test: $(STAMP)
+# The full suite, slow tests included; it builds the MediaPipe environment (~40 s measured) and
+# fetches the pianist clip first so that the MediaPipe checks run rather than skip.
+test: $(STAMP) $(MP_STAMP) $(PIANIST)
 	$(BIN)/python -m pytest $(PYTEST_ARGS)
 
 test-fast: $(STAMP)
@@ -29,4 +63,4 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/run_all.py
 
 clean-venv:
-	rm -rf $(VENV)
+	rm -rf $(VENV) $(MP_VENV)

@@ -244,17 +244,24 @@ def sense_depth(
     and frame. Pixels without a surface, beyond ``clip_m`` (if > 0) and a random
     ``hole_fraction`` read 0.
     """
-    mm = depth_m * np.float32(1000.0)
+    # Noise only where a measurement survives (surface within clip_m): the far wall is most of
+    # the image and would otherwise cost most of the time.
+    valid = depth_m > 0
+    if clip_m > 0:
+        valid &= depth_m <= clip_m + 0.1
+    idx = np.flatnonzero(valid)
+    z = depth_m.ravel()[idx]
+    mm = z * np.float32(1000.0)
     if coeff > 0:
-        noise = rng.standard_normal(depth_m.shape, dtype=np.float32)
-        noise *= depth_m * depth_m * np.float32(coeff * 1000.0)
-        mm += noise
-    out = np.clip(np.round(mm), 0, 65535).astype(np.uint16)
-    out[depth_m <= 0] = 0
+        mm += rng.standard_normal(idx.size, dtype=np.float32) * (z * z * np.float32(coeff * 1000.0))
+    out = np.zeros(depth_m.shape, np.uint16)
+    out.ravel()[idx] = np.clip(np.round(mm), 0, 65535).astype(np.uint16)
     if clip_m > 0:
         out[out > clip_m * 1000.0] = 0
     if hole_fraction > 0:
-        out[rng.random(depth_m.shape, dtype=np.float32) < hole_fraction] = 0
+        # Positions of the holes directly (binomial count), not one uniform draw per pixel.
+        k = rng.binomial(out.size, hole_fraction)
+        out.ravel()[rng.integers(0, out.size, size=k)] = 0
     return out
 
 
