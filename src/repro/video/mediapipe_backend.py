@@ -228,7 +228,6 @@ def colour_only(image: np.ndarray, world: np.ndarray, *, intr: Intrinsics, width
     ndarray of shape (n, 21, 3)
         ``world + t``; NaN for frames without a hand.
     """
-    n = image.shape[0]
     out = np.full_like(world, np.nan)
     ok = np.isfinite(image).all(axis=(1, 2)) & np.isfinite(world).all(axis=(1, 2))
     if not ok.any():
@@ -248,7 +247,6 @@ def colour_only(image: np.ndarray, world: np.ndarray, *, intr: Intrinsics, width
     At = A.transpose(0, 2, 1)
     t = np.linalg.solve(At @ A, (At @ b[..., None]))[..., 0]  # (m, 3) normal equations
     out[ok] = world[ok] + t[:, None, :]
-    del n
     return out
 
 
