@@ -117,6 +117,8 @@ class DataConfig:
     test_person_fraction: float = 0.25
     """Tables without a ``split`` column: the share of persons held out as ``test``."""
     synth: GeneratorConfig = field(default_factory=GeneratorConfig)
+    workers: int = 1
+    """Processes generating synthetic chunks; the data do not depend on it."""
 
 
 @dataclass

@@ -45,7 +45,7 @@ def load_landmarks(cfg: DataConfig, *, seed: int) -> LoadedData:
         raise ConfigError(f"data.min_valid_frames must be >= 1, got {cfg.min_valid_frames}")
     if cfg.source == DataSource.synthetic:
         cfg.synth.validate(cfg.gestures, prefix="data.synth")
-        data = generate(cfg.synth, seed=seed, gestures=cfg.gestures)
+        data = generate(cfg.synth, seed=seed, gestures=cfg.gestures, workers=cfg.workers)
     elif cfg.source == DataSource.landmarks:
         if not cfg.path:
             raise ConfigError("data=landmarks needs data.path=FILE (a .csv, .csv.gz or .parquet table)")

@@ -204,7 +204,6 @@ def _load_frame(path: Path) -> tuple[pd.DataFrame, int]:
         df = pd.read_csv(
             path,
             dtype={c: "string" for c in _STRING_COLUMNS},
-            float_precision="round_trip",
             compression="gzip" if fmt == "csv.gz" else None,
             skipinitialspace=True,
         )
@@ -372,9 +371,9 @@ def read_table(
         )
 
     video_codes, video_ids = pd.factorize(df["video_id"], sort=False)
-    meta_cols = [c for c in META_COLUMNS if c in df.columns]
+    meta_cols = [c for c in META_COLUMNS[1:] if c in df.columns]
     per_video = df[meta_cols].groupby(video_codes, sort=True)
-    for column in meta_cols[1:]:
+    for column in meta_cols:
         counts = per_video[column].nunique()
         if (counts > 1).any():
             vid = video_ids[int(counts.index[counts.to_numpy() > 1][0])]

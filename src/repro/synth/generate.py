@@ -134,8 +134,11 @@ def _chunk_landmarks(
     time = np.arange(t) / cfg.fps
     clip_s = t / cfg.fps
     base_duration = np.array([BASE_DURATION_S[g] for g in gesture])
-    duration = base_duration * p["tempo"]
-    onset = np.minimum(p["onset_s"], np.maximum(0.0, clip_s - duration - 0.1))
+    # The hand rests for at least `margin` at both ends of the clip; a gesture too long for
+    # the clip is performed faster rather than cut off.
+    margin = min(0.25, 0.1 * clip_s)
+    duration = np.minimum(base_duration * p["tempo"], clip_s - 2 * margin)
+    onset = np.clip(p["onset_s"], margin, clip_s - margin - duration)
     phase = np.clip((time[None, :] - onset[:, None]) / duration[:, None], 0.0, 1.0)
     p["side"] = p["handedness"]
     p["wave_cycles"] = np.round(p["wave_hz"] * duration * 2.0) / 2.0  # whole half-swings
@@ -194,16 +197,37 @@ def iter_chunks(
     cfg.validate(gestures)
     plan = plan_videos(cfg, gestures)
     persons = sample_persons(cfg.persons, int(plan["person_index"].max()) + 1, _persons_rng(seed))
-    n_chunks = -(-len(plan) // cfg.chunk_size)
-    for c in range(n_chunks) if chunks is None else chunks:
+    total = -(-len(plan) // cfg.chunk_size)
+    for c in range(total) if chunks is None else chunks:
         part = plan.iloc[c * cfg.chunk_size : (c + 1) * cfg.chunk_size]
         yield part[list(META_COLUMNS)].reset_index(drop=True), _chunk_landmarks(
             part, persons, cfg, _chunk_rng(seed, c)
         )
 
 
-def generate(cfg: GeneratorConfig, *, seed: int, gestures: Sequence[str] = DEFAULT_GESTURES) -> LandmarkSet:
+def _chunk_job(args) -> tuple[pd.DataFrame, np.ndarray]:
+    cfg, seed, gestures, chunk = args
+    return next(iter_chunks(cfg, seed=seed, gestures=gestures, chunks=[chunk]))
+
+
+def n_chunks(cfg: GeneratorConfig, gestures: Sequence[str] = DEFAULT_GESTURES) -> int:
+    """Number of random streams / batches the dataset of ``cfg`` is generated in."""
+    return -(-len(plan_videos(cfg, list(gestures))) // cfg.chunk_size)
+
+
+def generate(
+    cfg: GeneratorConfig, *, seed: int, gestures: Sequence[str] = DEFAULT_GESTURES, workers: int = 1
+) -> LandmarkSet:
     """Generate the whole dataset in memory.
+
+    Parameters
+    ----------
+    cfg : GeneratorConfig
+    seed : int
+    gestures : sequence of str
+        Gesture vocabulary, in plan order.
+    workers : int
+        Processes generating chunks in parallel; the output does not depend on it.
 
     Returns
     -------
@@ -211,7 +235,19 @@ def generate(cfg: GeneratorConfig, *, seed: int, gestures: Sequence[str] = DEFAU
         ``landmarks`` of shape ``(n_videos, cfg.n_frames, 21, 3)`` in metres (camera frame:
         x right, y down, z away from the camera), NaN for dropouts.
     """
-    metas, arrays = zip(*iter_chunks(cfg, seed=seed, gestures=gestures))
+    gestures = list(gestures)
+    if workers < 1:
+        raise ConfigError(f"workers must be >= 1, got {workers}")
+    if workers == 1:
+        parts = list(iter_chunks(cfg, seed=seed, gestures=gestures))
+    else:
+        from concurrent.futures import ProcessPoolExecutor
+
+        cfg.validate(gestures)
+        jobs = [(cfg, seed, gestures, c) for c in range(n_chunks(cfg, gestures))]
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            parts = list(pool.map(_chunk_job, jobs))  # map keeps chunk order
+    metas, arrays = zip(*parts)
     return LandmarkSet(
         np.concatenate(arrays), pd.concat(metas, ignore_index=True), fps=cfg.fps, source="synthetic"
     )

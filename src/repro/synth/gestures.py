@@ -119,7 +119,7 @@ def _stack(u, p) -> Motion:
     amp = p["amplitude"][:, None]
     values = np.zeros((n, len(_STACK_KNOTS), 4))
     values[..., 0] = 0.180 * amp * p["side"][:, None] * np.array([0, 0, 0, 0, 1, 1, 1, 1])
-    values[..., 1] = amp * np.array([0.0, 0.13, 0.13, 0.0, 0.0, 0.10, 0.10, 0.0])
+    values[..., 1] = amp * np.array([0.0, 0.15, 0.15, 0.0, 0.0, 0.12, 0.12, 0.0])
     values[..., 2] = 0.120 * amp * np.array([0, 0, 0, 0, 1, 1, 1, 1])
     values[..., 3] = 8.0 * _DEG * np.array([0, 1, 1, 0, 0, 1, 1, 0])
     path = _keyframes(u, _STACK_KNOTS, values)

@@ -42,13 +42,13 @@ class PersonDistribution:
     start_y: Uniform = field(default_factory=lambda: Uniform(-0.06, 0.06))
     start_z: Uniform = field(default_factory=lambda: Uniform(0.45, 0.70))
     left_handed_prob: float = 0.1
-    tremor_m: Uniform = field(default_factory=lambda: Uniform(0.0003, 0.0015))
+    tremor_m: Uniform = field(default_factory=lambda: Uniform(0.0001, 0.0006))
     tremor_hz: Uniform = field(default_factory=lambda: Uniform(8.0, 12.0))
     sway_m: Uniform = field(default_factory=lambda: Uniform(0.002, 0.006))
     wave_hz: Uniform = field(default_factory=lambda: Uniform(1.2, 2.2))
     rest_curl: Uniform = field(default_factory=lambda: Uniform(0.05, 0.25))
     grasp_curl: Uniform = field(default_factory=lambda: Uniform(0.65, 0.95))
-    style_deg: float = 12.0
+    style_deg: float = 8.0
     """Spread of a person's personal tilt of the motion direction (normal s.d.)."""
     tilt_deg: float = 8.0
     """Spread of the hand's resting orientation around the gesture's base pose."""

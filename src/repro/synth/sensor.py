@@ -3,7 +3,7 @@
 * x-y: the detector's pixel jitter, ``xy_noise_px`` pixels at focal length ``focal_px``,
   i.e. ``xy_noise_px * z / focal_px`` metres (larger further away);
 * z: stereo depth noise growing with the square of the distance, ``depth_noise_coeff * z**2``
-  metres (about 1.4 mm at 0.6 m for the default), plus the detector's own 3-D jitter;
+  metres (about 2.9 mm at 0.6 m for the default), plus the detector's own 3-D jitter;
 * dropouts: a whole frame (hand not found) or a single landmark missing, written as NaN;
 * optional outlier frames: one landmark's depth jumps (a depth hole or edge pixel);
 * quantisation of the reported coordinates to ``quantum_m``.
@@ -27,7 +27,7 @@ class SensorConfig:
 
     xy_noise_px: float = 1.5
     focal_px: float = 615.0
-    depth_noise_coeff: float = 0.004
+    depth_noise_coeff: float = 0.008
     detector_jitter_m: float = 0.0015
     frame_dropout: float = 0.01
     landmark_dropout: float = 0.005

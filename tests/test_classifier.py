@@ -1,0 +1,149 @@
+"""GestureGMMClassifier: mapping, voting, ties, validation, persistence, backends."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from sklearn.utils._param_validation import InvalidParameterError
+
+from repro import GestureGMMClassifier
+from repro.errors import DataError, ModelError
+from repro.model.voting import count_votes, majority_decision, map_components
+
+
+def _toy(seed=0, n_per=10, landmarks=21):
+    """Two well separated clusters; class 'b' videos are around +10, class 'a' around 0."""
+    rng = np.random.default_rng(seed)
+    a = rng.normal(0.0, 0.3, (n_per, landmarks, 3))
+    b = rng.normal(10.0, 0.3, (n_per, landmarks, 3))
+    return np.concatenate([a, b]), np.array(["a"] * n_per + ["b"] * n_per)
+
+
+@pytest.mark.parametrize("backend", ["paper", "sklearn"])
+def test_two_cluster_toy_maps_and_votes_correctly(backend):
+    X, y = _toy()
+    clf = GestureGMMClassifier(backend=backend, random_state=0).fit(X, y)
+    assert list(clf.classes_) == ["a", "b"]
+    # the component with the larger mean is 'b', whichever index EM gave it
+    assert clf.classes_[clf.mapping_[np.argmax(clf.means_[:, 0])]] == "b"
+    assert (clf.predict(X) == y).all()
+    np.testing.assert_array_equal(clf.vote_counts(X[:1]), [[21, 0]])
+    mixed = X[:1].copy()
+    mixed[0, :8] += 10.0  # 8 landmarks look like 'b', 13 like 'a'
+    assert clf.predict(mixed)[0] == "a"
+    np.testing.assert_array_equal(clf.vote_counts(mixed), [[13, 8]])
+    np.testing.assert_allclose(clf.predict_proba(mixed), [[13 / 21, 8 / 21]])
+
+
+def test_tie_goes_to_larger_summed_log_responsibility():
+    X, y = _toy(landmarks=2)
+    clf = GestureGMMClassifier(random_state=0).fit(X, y)
+    tie = np.array([[[0.0, 0.0, 0.0], [10.0, 10.0, 10.0]]])  # one vote each
+    np.testing.assert_array_equal(clf.vote_counts(tie), [[1, 1]])
+    # both landmarks are certain of their own class; push the 'a' one towards the boundary so
+    # that its log-responsibility for 'b' rises while the 'b' landmark stays certain
+    tie[0, 0] = 4.0
+    counts = clf.vote_counts(tie)
+    assert counts.tolist() == [[1, 1]]
+    summed = clf.class_log_resp(tie).sum(axis=1)[0]
+    assert clf.predict(tie)[0] == clf.classes_[np.argmax(summed)]
+
+
+def test_majority_decision_rules():
+    counts = np.array([[3, 3, 1], [0, 5, 5], [2, 1, 0]])
+    assert majority_decision(counts).tolist() == [0, 1, 0]
+    tie_break = np.array([[-5.0, -1.0, 0.0], [0.0, -9.0, -2.0], [-1.0, 0.0, 0.0]])
+    assert majority_decision(counts, tie_break).tolist() == [1, 2, 0]
+
+
+def test_hungarian_versus_majority_mapping():
+    # component 0 and 1 both hold mostly class 0; Hungarian must give one of them class 1
+    contingency = np.array([[10, 8, 0], [9, 1, 0], [0, 0, 7]])
+    assert map_components(contingency, "majority").tolist() == [0, 0, 2]
+    assert map_components(contingency, "hungarian").tolist() == [1, 0, 2]
+    # more components than classes: the leftover takes its majority class
+    extra = np.array([[5, 0], [0, 5], [3, 1]])
+    assert map_components(extra, "hungarian").tolist() == [0, 1, 0]
+
+
+def test_count_votes_ignores_unmapped():
+    assert count_votes(np.array([[0, 1, 1, -1]]), 3).tolist() == [[1, 2, 0]]
+
+
+def test_sum_log_prob_voting():
+    X, y = _toy()
+    clf = GestureGMMClassifier(voting="sum_log_prob", random_state=0).fit(X, y)
+    assert (clf.predict(X) == y).all()
+    proba = clf.predict_proba(X)
+    np.testing.assert_allclose(proba.sum(axis=1), 1.0)
+
+
+def test_video_granularity_uses_one_point_per_video():
+    X, y = _toy(landmarks=3)
+    clf = GestureGMMClassifier(granularity="videos", covariance_type="diag", random_state=0).fit(X, y)
+    assert clf.means_.shape == (2, 9)
+    assert clf.predict_log_resp(X).shape == (20, 1, 2)
+    assert (clf.predict(X) == y).all()
+
+
+def test_parameter_validation_is_sklearn_style():
+    X, y = _toy()
+    with pytest.raises(InvalidParameterError, match="covariance_type"):
+        GestureGMMClassifier(covariance_type="fulll").fit(X, y)
+    with pytest.raises(InvalidParameterError, match="n_components"):
+        GestureGMMClassifier(n_components=0).fit(X, y)
+
+
+def test_bad_inputs_are_clear_errors():
+    X, y = _toy()
+    with pytest.raises(DataError, match="shape"):
+        GestureGMMClassifier().fit(X.reshape(20, -1), y)
+    bad = X.copy()
+    bad[3, 2, 1] = np.nan
+    with pytest.raises(DataError, match="NaN"):
+        GestureGMMClassifier().fit(bad, y)
+    with pytest.raises(ModelError, match="exceeds the number of points"):
+        GestureGMMClassifier(n_components=25, granularity="videos").fit(X, y)
+    with pytest.raises(ModelError, match="distinct"):
+        GestureGMMClassifier(n_components=3).fit(np.zeros((4, 1, 3)), ["a", "b", "a", "b"])
+    with pytest.raises(ModelError, match="needs labels"):
+        GestureGMMClassifier().fit(X)
+    clf = GestureGMMClassifier(random_state=0).fit(X, y)
+    with pytest.raises(DataError, match="landmarks"):
+        clf.predict(X[:, :5])
+
+
+def test_without_labels_classes_are_components():
+    X, _ = _toy()
+    clf = GestureGMMClassifier(n_components=2, random_state=0).fit(X)
+    assert list(clf.classes_) == [0, 1]
+    assert len(set(clf.predict(X))) == 2
+
+
+def test_json_round_trip_predicts_identically(tmp_path):
+    X, y = _toy()
+    clf = GestureGMMClassifier(random_state=0).fit(X, y)
+    path = tmp_path / "model.json"
+    path.write_text(json.dumps(clf.to_dict()))
+    back = GestureGMMClassifier.from_dict(json.loads(path.read_text()))
+    np.testing.assert_array_equal(back.predict(X), clf.predict(X))
+    np.testing.assert_allclose(back.predict_log_resp(X), clf.predict_log_resp(X), atol=1e-12)
+
+
+@pytest.mark.parametrize("covariance_type", ["full", "diag", "spherical", "tied"])
+def test_backends_agree_on_real_features(covariance_type):
+    from repro.features import PointNormaliser, landmark_features
+    from repro.synth import GeneratorConfig, SplitPlan, generate
+
+    data = generate(GeneratorConfig(n_frames=60, splits=SplitPlan(people_persons=0)), seed=1)
+    train = (data.meta["split"] == "train").to_numpy()
+    f = landmark_features(data.landmarks)
+    z = PointNormaliser().fit(f[train]).transform(f)
+    y = data.meta["gesture"].to_numpy()
+    common = dict(covariance_type=covariance_type, random_state=3, n_init=2, tol=1e-6)
+    paper = GestureGMMClassifier(backend="paper", **common).fit(z[train], y[train])
+    sk = GestureGMMClassifier(backend="sklearn", **common).fit(z[train], y[train])
+    np.testing.assert_allclose(paper.log_likelihood_trace_, sk.log_likelihood_trace_, atol=1e-6)
+    np.testing.assert_allclose(paper.means_, sk.means_, atol=1e-6)
+    np.testing.assert_array_equal(paper.predict(z), sk.predict(z))

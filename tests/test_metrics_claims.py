@@ -1,0 +1,77 @@
+"""Metrics with known values and the claim rules."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from repro.claims import claims_markdown, evaluate_claims
+from repro.metrics import accuracy_with_interval, cluster_agreement, silhouette, wilson_interval
+
+
+def test_wilson_interval_of_the_papers_48_of_50():
+    low, high = wilson_interval(48, 50)
+    # closed form: (p + z^2/2n -/+ z sqrt(p(1-p)/n + z^2/4n^2)) / (1 + z^2/n), z = 1.959964
+    z, n, p = 1.959963984540054, 50, 0.96
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    assert low == pytest.approx(centre - half, abs=1e-9) and high == pytest.approx(centre + half, abs=1e-9)
+    assert 0.86 < low < 0.87 and 0.98 < high < 0.99
+
+
+def test_accuracy_with_interval():
+    acc = accuracy_with_interval(["a", "b", "a", "a"], ["a", "b", "b", "a"])
+    assert acc["accuracy"] == 0.75 and acc["correct"] == 3 and acc["n"] == 4
+    assert acc["ci_low"] < 0.75 < acc["ci_high"]
+
+
+def test_silhouette_known_and_undefined():
+    pts = np.array([[0.0], [0.0], [10.0], [10.0]])
+    score, reason = silhouette(pts, np.array([0, 0, 1, 1]))
+    assert score == pytest.approx(1.0) and reason is None
+    score, reason = silhouette(pts, np.zeros(4, dtype=int))
+    assert score is None and "one cluster" in reason
+
+
+def test_cluster_agreement_is_label_permutation_invariant():
+    agree = cluster_agreement(["a", "a", "b", "b"], [1, 1, 0, 0])
+    assert agree["ari"] == pytest.approx(1.0) and agree["nmi"] == pytest.approx(1.0)
+
+
+SPECS = [
+    {"id": "w", "metric": "s", "rule": "within", "paper_value": 0.62, "tolerance": 0.05},
+    {"id": "m", "metric": "t", "rule": "at_most", "paper_value": 0.33},
+    {"id": "l", "metric": "t", "rule": "at_least", "paper_value": 0.33},
+    {"id": "e", "metric": "n", "rule": "equals", "paper_value": 80},
+    {"id": "g", "metric": "s", "rule": "greater", "compare_to": "b"},
+    {"id": "i", "metric": "acc", "rule": "interval_overlap", "paper_interval": [0.86, 0.99], "paper_value": 0.96},
+    {"id": "x", "metric": "absent", "rule": "within", "paper_value": 1, "tolerance": 1, "note": "needs video"},
+]
+
+
+def _verdicts(metrics, **kw):
+    return {v["id"]: v for v in evaluate_claims(SPECS, metrics, **kw)}
+
+
+def test_claim_rules_both_ways():
+    good = _verdicts({"s": 0.6, "t": 0.1, "n": 80, "b": 0.5, "acc": 0.9, "acc_ci_low": 0.8, "acc_ci_high": 0.95})
+    assert {k: v["verdict"] for k, v in good.items()} == {
+        "w": "reproduced", "m": "reproduced", "l": "not reproduced", "e": "reproduced",
+        "g": "reproduced", "i": "reproduced", "x": "not applicable",
+    }
+    bad = _verdicts({"s": 0.5, "t": 0.5, "n": 79, "b": 0.55, "acc": 0.5, "acc_ci_low": 0.4, "acc_ci_high": 0.6})
+    assert [bad[k]["verdict"] for k in "wmegi"] == ["not reproduced"] * 5
+    assert bad["l"]["verdict"] == "reproduced"
+    assert "needs video" in good["x"]["reason"]
+
+
+def test_undefined_metric_reason_and_calibrated_status():
+    v = _verdicts({"s": None}, undefined={"s": "train: undefined: all points fall into one cluster"},
+                  calibrated={"w"})
+    assert v["w"]["verdict"] == "not applicable" and "one cluster" in v["w"]["reason"]
+    assert v["w"]["status"] == "calibrated" and v["m"]["status"] == "out-of-sample"
+
+
+def test_claims_markdown_lists_every_claim():
+    text = claims_markdown(evaluate_claims(SPECS, {"s": 0.6}))
+    for spec in SPECS:
+        assert f"`{spec['id']}`" in text

@@ -1,0 +1,203 @@
+"""The synthetic generator: determinism, physical plausibility, the paper's axes, splits."""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from repro.data.schema import BONES
+from repro.errors import ConfigError
+from repro.synth import GeneratorConfig, SensorConfig, SplitPlan, generate, plan_videos
+from repro.synth.hand import bone_lengths, forward_kinematics, rotation_matrices, to_frames
+
+NOISELESS = dict(difficulty=0.0)
+
+
+def _cfg(**kw) -> GeneratorConfig:
+    base = dict(
+        n_frames=150,
+        splits=SplitPlan(train_persons=10, train_videos_per_gesture=20, test_persons=0,
+                         test_videos_per_gesture=0, people_persons=0),
+    )
+    base.update(kw)
+    return GeneratorConfig(**base)
+
+
+@pytest.fixture(scope="module")
+def clean():
+    """200 noise-free videos of 10 persons."""
+    return generate(_cfg(**NOISELESS), seed=11)
+
+
+def test_same_seed_same_bytes_different_seed_different():
+    cfg = _cfg(splits=SplitPlan(train_persons=2, train_videos_per_gesture=3, people_persons=2))
+    assert generate(cfg, seed=5).sha256() == generate(cfg, seed=5).sha256()
+    assert generate(cfg, seed=5).sha256() != generate(cfg, seed=6).sha256()
+
+
+def test_output_does_not_depend_on_worker_count():
+    cfg = _cfg(chunk_size=16, splits=SplitPlan(train_persons=3, train_videos_per_gesture=6, people_persons=4))
+    assert generate(cfg, seed=2, workers=1).sha256() == generate(cfg, seed=2, workers=3).sha256()
+
+
+def test_shapes_order_and_units(clean):
+    assert clean.landmarks.shape == (80, 150, 21, 3)
+    assert not np.isnan(clean.landmarks).any()  # difficulty 0: no dropouts
+    z = clean.landmarks[..., 2]
+    assert 0.2 < z.min() and z.max() < 1.0  # an arm's length from the camera, metres
+    # MediaPipe order: fingertips (4, 8, 12, 16, 20) are farther from the wrist than their MCPs.
+    dist = np.linalg.norm(clean.landmarks - clean.landmarks[:, :, :1], axis=-1).mean(axis=(0, 1))
+    for mcp, tip in ((5, 8), (9, 12), (13, 16), (17, 20)):
+        assert dist[tip] > dist[mcp]
+
+
+def test_bone_lengths_constant_and_realistic(clean):
+    b = np.array(BONES)
+    lengths = np.linalg.norm(clean.landmarks[:, :, b[:, 1]] - clean.landmarks[:, :, b[:, 0]], axis=-1)
+    spread = lengths.max(axis=1) - lengths.min(axis=1)  # per video and bone, over frames
+    assert spread.max() < 1e-4  # quantisation (0.01 mm) is the only change
+    knuckles = lengths[..., [4, 8, 12, 16]].mean(axis=(0, 1))  # wrist -> index..pinky MCP
+    assert np.all((knuckles > 0.065) & (knuckles < 0.10))
+    phalanges = np.delete(lengths, [0, 4, 8, 12, 16], axis=2)
+    assert phalanges.min() > 0.013 and phalanges.max() < 0.052
+
+
+def test_kinematics_preserves_bone_lengths_for_any_pose():
+    rng = np.random.default_rng(0)
+    n, t = 5, 7
+    rotation = rotation_matrices(rng.normal(size=(n, 3, t)), axis=1)
+    scale = rng.uniform(0.8, 1.2, n)
+    pts = to_frames(forward_kinematics(rng.normal(size=(n, 3, t)), rotation, rng.random((n, 5, t)),
+                                       scale=scale, handedness=np.where(rng.random(n) < 0.5, -1.0, 1.0)))
+    b = np.array(BONES)
+    lengths = np.linalg.norm(pts[:, :, b[:, 1]] - pts[:, :, b[:, 0]], axis=-1)
+    np.testing.assert_allclose(lengths, np.broadcast_to(bone_lengths(scale)[:, None], lengths.shape), atol=1e-12)
+
+
+def _wrist_variance(data, gesture):
+    mask = (data.meta["gesture"] == gesture).to_numpy()
+    return np.var(data.landmarks[mask][:, :, 0, :], axis=1)  # (videos, 3)
+
+
+def test_dominant_axes_match_the_paper(clean):
+    """Fig. 4: wave x-y, pick y, stack x-y-z, push z -- for (nearly) every person."""
+    share = {g: (v / v.sum(axis=1, keepdims=True)) for g in ("wave", "pick", "stack", "push")
+             for v in [_wrist_variance(clean, g)]}
+    assert np.mean(share["push"][:, 2] > 0.6) >= 0.95
+    assert np.mean(share["pick"][:, 1] > 0.6) >= 0.95
+    assert np.mean(share["wave"][:, 0] + share["wave"][:, 1] > 0.8) >= 0.95
+    assert np.mean(share["wave"][:, 2] < 0.15) >= 0.95
+    assert np.mean(share["stack"].min(axis=1) > 0.05) >= 0.95  # all three axes move
+    assert share["stack"].min(axis=1).mean() > 0.15
+    for g in ("push", "pick", "wave"):  # ... which the single-axis gestures do not
+        assert share[g].min(axis=1).mean() < 0.06
+
+
+def test_trajectories_are_smooth_and_start_and_end_at_rest(clean):
+    wrist = clean.landmarks[:, :, 0, :]
+    speed = np.linalg.norm(np.diff(wrist, axis=1), axis=-1) * 30.0  # m/s
+    assert speed.max() < 2.5  # no teleporting: a hand moves < 2.5 m/s
+    # First and last 0.2 s: only tremor and sway (a few cm/s at most), no gesture motion.
+    assert np.percentile(speed[:, :6], 99) < 0.08
+    assert np.percentile(speed[:, -6:], 99) < 0.08
+    assert np.percentile(speed.max(axis=1), 5) > 0.2  # and in between the hand really moves
+
+
+def test_pick_closes_the_fingers(clean):
+    mask = (clean.meta["gesture"] == "pick").to_numpy()
+    tips_to_wrist = np.linalg.norm(clean.landmarks[mask][:, :, 12] - clean.landmarks[mask][:, :, 0], axis=-1)
+    assert np.all(tips_to_wrist[:, 0] - tips_to_wrist.min(axis=1) > 0.02)  # the fist is > 2 cm shorter
+
+
+def test_persons_differ_and_repetitions_vary():
+    data = generate(_cfg(**NOISELESS), seed=4)
+    m = data.meta
+    scale = np.linalg.norm(data.landmarks[:, 0, 12] - data.landmarks[:, 0, 0], axis=-1)  # hand length
+    per_person = [scale[(m["person_id"] == p).to_numpy()] for p in m["person_id"].unique()]
+    within = np.mean([s.std() for s in per_person])
+    between = np.std([s.mean() for s in per_person])
+    assert between > 2 * within  # hand size is a person's trait
+    wave = (m["gesture"] == "wave").to_numpy() & (m["person_id"] == m["person_id"][0]).to_numpy()
+    reps = data.landmarks[wave][:, :, 0, 0]
+    assert not np.allclose(reps[0], reps[1])  # two repetitions of one person are not identical
+
+
+def test_left_handed_persons_mirror_the_thumb():
+    cfg = _cfg(**NOISELESS)
+    right = dataclasses.replace(cfg, persons=dataclasses.replace(cfg.persons, left_handed_prob=0.0))
+    left = dataclasses.replace(cfg, persons=dataclasses.replace(cfg.persons, left_handed_prob=1.0))
+    r, l = generate(right, seed=1), generate(left, seed=1)
+    wave = (r.meta["gesture"] == "wave").to_numpy()
+    # Palm to the camera: a right thumb tip is at +x of the wrist, a left one at -x.
+    assert np.all(r.landmarks[wave][:, 0, 4, 0] > r.landmarks[wave][:, 0, 0, 0])
+    assert np.all(l.landmarks[wave][:, 0, 4, 0] < l.landmarks[wave][:, 0, 0, 0])
+
+
+def test_splits_follow_the_paper_and_are_person_disjoint():
+    plan = plan_videos(GeneratorConfig())
+    counts = plan.groupby(["split", "gesture"]).size()
+    assert (counts["train"] == 20).all() and (counts["test"] == 2).all() and (counts["people"] == 50).all()
+    persons = plan.groupby("split")["person_id"].unique()
+    assert len(persons["people"]) == 50
+    assert set(persons["train"]).isdisjoint(persons["test"])
+    assert set(persons["train"]).isdisjoint(persons["people"])
+    assert set(persons["test"]).isdisjoint(persons["people"])
+
+
+def test_one_gesture_per_person_cycles_through_vocabulary():
+    plan = plan_videos(GeneratorConfig(splits=SplitPlan(people_persons=50, people_gestures_per_person=1)))
+    people = plan[plan["split"] == "people"]
+    assert len(people) == 50 and people["person_id"].nunique() == 50
+    assert set(people.groupby("gesture").size()) <= {12, 13}
+
+
+def test_sensor_noise_grows_with_difficulty_and_depth():
+    cfg = _cfg(splits=SplitPlan(train_persons=4, train_videos_per_gesture=8, people_persons=0))
+    truth = generate(dataclasses.replace(cfg, difficulty=0.0), seed=9).landmarks
+    noisy1 = generate(dataclasses.replace(cfg, difficulty=1.0), seed=9).landmarks
+    noisy3 = generate(dataclasses.replace(cfg, difficulty=3.0), seed=9).landmarks
+    err1, err3 = np.nanstd(noisy1 - truth, axis=(0, 1, 2)), np.nanstd(noisy3 - truth, axis=(0, 1, 2))
+    assert np.all(err3 > 2.5 * err1)
+    assert err1[2] > err1[0]  # depth noisier than x at arm's length
+    missing1, missing3 = np.isnan(noisy1).mean(), np.isnan(noisy3).mean()
+    assert 0.005 < missing1 < 0.04 and missing3 > 2 * missing1
+
+
+def test_dropouts_are_whole_frames_or_whole_landmarks():
+    cfg = _cfg(sensor=SensorConfig(frame_dropout=0.2, landmark_dropout=0.0),
+               splits=SplitPlan(train_persons=1, train_videos_per_gesture=2, people_persons=0))
+    x = generate(cfg, seed=0).landmarks
+    frame_missing = np.isnan(x).all(axis=(2, 3))
+    assert 0.1 < frame_missing.mean() < 0.3
+    assert np.array_equal(np.isnan(x).any(axis=(2, 3)), frame_missing)
+
+
+def test_outliers_jump_in_depth():
+    base = _cfg(splits=SplitPlan(train_persons=1, train_videos_per_gesture=2, people_persons=0), difficulty=0.0)
+    with_out = dataclasses.replace(base, difficulty=1.0, sensor=SensorConfig(
+        xy_noise_px=0, depth_noise_coeff=0, detector_jitter_m=0, frame_dropout=0, landmark_dropout=0,
+        outlier_prob=0.05, outlier_scale_m=0.05))
+    diff = generate(with_out, seed=3).landmarks - generate(base, seed=3).landmarks
+    moved = np.abs(diff) > 1e-9
+    assert moved[..., 2].any() and not moved[..., :2].any()
+
+
+@pytest.mark.parametrize(
+    "kw, field",
+    [
+        (dict(n_frames=1), "n_frames"),
+        (dict(fps=0.0), "fps"),
+        (dict(difficulty=-1.0), "difficulty"),
+        (dict(splits=SplitPlan(train_persons=0)), "train_persons"),
+        (dict(sensor=SensorConfig(frame_dropout=1.5)), "frame_dropout"),
+    ],
+)
+def test_invalid_config_names_the_field(kw, field):
+    with pytest.raises(ConfigError, match=field):
+        generate(_cfg(**kw), seed=0)
+
+
+def test_unknown_gesture_for_generator():
+    with pytest.raises(ConfigError, match="no motion program for gesture"):
+        generate(_cfg(), seed=0, gestures=["wave", "salute"])
