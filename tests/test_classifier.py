@@ -145,5 +145,10 @@ def test_backends_agree_on_real_features(covariance_type):
     paper = GestureGMMClassifier(backend="paper", **common).fit(z[train], y[train])
     sk = GestureGMMClassifier(backend="sklearn", **common).fit(z[train], y[train])
     np.testing.assert_allclose(paper.log_likelihood_trace_, sk.log_likelihood_trace_, atol=1e-6)
-    np.testing.assert_allclose(paper.means_, sk.means_, atol=1e-6)
+    # n_init=2 may pick either of two equally good (label-permuted) optima: compare the
+    # mixture up to the order of its components, and the decisions exactly.
+    order_p, order_s = np.lexsort(paper.means_.T), np.lexsort(sk.means_.T)
+    np.testing.assert_allclose(paper.means_[order_p], sk.means_[order_s], atol=1e-5)
+    np.testing.assert_allclose(paper.weights_[order_p], sk.weights_[order_s], atol=1e-6)
+    np.testing.assert_array_equal(paper.mapping_[order_p], sk.mapping_[order_s])
     np.testing.assert_array_equal(paper.predict(z), sk.predict(z))

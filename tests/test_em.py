@@ -93,3 +93,15 @@ def test_singular_covariance_is_a_clear_error():
     w, m, c = m_step(X, resp, reg_covar=1e-6, covariance_type="full")
     result = fit_em(X, weights=w, means=m, covariances=c, reg_covar=1e-6)  # regularised: fine
     assert np.all(np.isfinite(result.log_likelihood_trace))
+
+
+def test_logsumexp_matches_scipy():
+    from scipy.special import logsumexp as scipy_lse
+
+    from repro.model.em import logsumexp
+
+    a = np.random.default_rng(0).normal(size=(5, 4)) * 300
+    a[1] = -np.inf
+    a[2, 0] = -np.inf
+    for axis in (0, 1):
+        np.testing.assert_allclose(logsumexp(a, axis=axis), scipy_lse(a, axis=axis))

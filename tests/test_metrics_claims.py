@@ -18,6 +18,14 @@ def test_wilson_interval_of_the_papers_48_of_50():
     assert 0.86 < low < 0.87 and 0.98 < high < 0.99
 
 
+@pytest.mark.parametrize("k, n", [(0, 5), (3, 7), (48, 50), (50, 50), (194, 200)])
+def test_wilson_interval_agrees_with_scipy(k, n):
+    from scipy.stats import binomtest
+
+    ci = binomtest(k, n).proportion_ci(method="wilson")
+    assert wilson_interval(k, n) == pytest.approx((ci.low, ci.high), abs=1e-12)
+
+
 def test_accuracy_with_interval():
     acc = accuracy_with_interval(["a", "b", "a", "a"], ["a", "b", "b", "a"])
     assert acc["accuracy"] == 0.75 and acc["correct"] == 3 and acc["n"] == 4

@@ -165,6 +165,8 @@ class MetricsConfig:
     """Repetitions of the recognition-time measurement (the fastest is reported)."""
     table2_videos: int = 4
     """Test videos whose per-landmark responsibilities are kept (the paper's Table II)."""
+    people_silhouette: bool = False
+    """Also compute silhouettes on the people split (O(n^2): 4200 points cost ~1 s)."""
 
 
 @dataclass

@@ -55,7 +55,11 @@ def feature_names(kind: str, n_segments: int = 3) -> list[str]:
     return ["f_x", "f_y", "f_z"]
 
 
-def _validate_landmarks(landmarks, *, min_valid_frames: int, video_ids, source) -> np.ndarray:
+def _validate_landmarks(
+    landmarks, *, min_valid_frames: int, video_ids, source
+) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray] | None]:
+    """The landmarks as float64, and ``(finite mask, per-coordinate valid-frame counts)``
+    -- or None when nothing is missing (the fast path)."""
     arr = np.asarray(landmarks, dtype=float)
     if arr.ndim != 4 or arr.shape[2:] != (N_LANDMARKS, 3):
         raise DataError(
@@ -64,9 +68,13 @@ def _validate_landmarks(landmarks, *, min_valid_frames: int, video_ids, source) 
         )
     if arr.shape[1] < 2:
         raise DataError(f"clips need at least 2 frames, got {arr.shape[1]}", source=source)
+    finite = np.isfinite(arr)
+    if finite.all() and arr.shape[1] >= min_valid_frames:
+        return arr, None
     if np.isinf(arr).any():
         raise DataError("landmarks contain infinite values; use NaN for a missing detection", source=source)
-    valid = np.isfinite(arr).all(axis=3).sum(axis=1)  # (n, 21) frames seen per landmark
+    count = np.count_nonzero(finite, axis=1)  # (n, 21, 3) frames in which each coordinate was seen
+    valid = count.min(axis=2)
     short = valid < min_valid_frames
     if short.any():
         v, l = np.argwhere(short)[0]
@@ -77,21 +85,20 @@ def _validate_landmarks(landmarks, *, min_valid_frames: int, video_ids, source) 
             "video(s) affected); the clip is too short or the hand was rarely detected",
             source=source,
         )
-    return arr
+    return arr, (finite, count)
 
 
-def _nan_variance(x: np.ndarray) -> np.ndarray:
-    """Variance over axis 1 ignoring NaN; the plain ``np.var`` path when nothing is missing."""
-    missing = np.isnan(x)
-    if not missing.any():
+def _nan_variance(x: np.ndarray, missing: tuple[np.ndarray, np.ndarray] | None) -> np.ndarray:
+    """Variance over axis 1 ignoring NaN; ``missing`` is (finite mask, valid counts) from
+    :func:`_validate_landmarks`, or None when nothing is missing (then it is ``np.var``)."""
+    if missing is None:
         return x.var(axis=1)
-    count = (~missing).sum(axis=1)
-    filled = np.where(missing, 0.0, x)
-    mean = filled.sum(axis=1) / count
-    dev = filled - mean[:, None]
-    dev[missing] = 0.0
-    dev *= dev
-    return dev.sum(axis=1) / count
+    finite, count = missing
+    # Masked reductions (where=) instead of filling: one pass less than np.nanvar's copy.
+    mean = x.sum(axis=1, where=finite) / count
+    dev = x - mean[:, None]  # NaN stays NaN; masked out below
+    np.square(dev, out=dev)
+    return dev.sum(axis=1, where=finite) / count
 
 
 def _nan_range(x: np.ndarray) -> np.ndarray:
@@ -160,11 +167,11 @@ def landmark_features(
     """
     if kind not in FEATURE_KINDS:
         raise ConfigError(f"features.kind must be one of {FEATURE_KINDS}, got '{kind}'")
-    x = _validate_landmarks(landmarks, min_valid_frames=min_valid_frames, video_ids=video_ids, source=source)
+    x, missing = _validate_landmarks(landmarks, min_valid_frames=min_valid_frames, video_ids=video_ids, source=source)
     if kind == "variance":
-        return _nan_variance(x)
+        return _nan_variance(x, missing)
     if kind == "std":
-        return np.sqrt(_nan_variance(x))
+        return np.sqrt(_nan_variance(x, missing))
     if kind == "range":
         return _nan_range(x)
     if kind == "velocity":

@@ -13,7 +13,7 @@ import time
 from typing import Callable, Sequence
 
 import numpy as np
-from scipy.stats import binomtest
+from scipy.special import ndtri
 from sklearn import metrics as skm
 
 __all__ = [
@@ -42,11 +42,20 @@ def silhouette(points: np.ndarray, labels: np.ndarray, *, metric: str = "euclide
 
 
 def wilson_interval(successes: int, n: int, *, confidence: float = 0.95) -> tuple[float, float]:
-    """Wilson score interval of a binomial proportion (scipy's ``binomtest``)."""
+    """Wilson score interval of a binomial proportion.
+
+    The closed form of ``scipy.stats.binomtest(k, n).proportion_ci(method="wilson")`` (the
+    test suite checks the two agree); written out because importing ``scipy.stats`` costs
+    about a second on every run.
+    """
     if n == 0:
         return (float("nan"), float("nan"))
-    ci = binomtest(int(successes), int(n)).proportion_ci(confidence_level=confidence, method="wilson")
-    return float(ci.low), float(ci.high)
+    z = float(ndtri(0.5 + confidence / 2.0))
+    p = successes / n
+    denom = 1.0 + z * z / n
+    centre = (p + z * z / (2.0 * n)) / denom
+    half = z * np.sqrt(p * (1.0 - p) / n + z * z / (4.0 * n * n)) / denom
+    return float(max(0.0, centre - half)), float(min(1.0, centre + half))
 
 
 def accuracy_with_interval(y_true: Sequence, y_pred: Sequence) -> dict[str, float]:

@@ -162,7 +162,9 @@ def fit_experiment(cfg: RunConfig, loaded: LoadedData | None = None) -> Experime
 # --------------------------------------------------------------------------- metrics
 
 
-def _split_metrics(exp: Experiment, metrics: dict, undefined: dict, tables: dict, metric: str) -> None:
+def _split_metrics(
+    exp: Experiment, metrics: dict, undefined: dict, tables: dict, metric: str, people_silhouette: bool
+) -> None:
     clf = exp.classifier
     classes = [str(c) for c in clf.classes_]
     meta = exp.meta
@@ -185,10 +187,11 @@ def _split_metrics(exp: Experiment, metrics: dict, undefined: dict, tables: dict
         metrics[f"accuracy_{split}_ci_high"] = acc["ci_high"]
         points = clf.points(exp.normalised[mask])
         labels = components[mask].reshape(-1)
-        score, reason = silhouette(points, labels, metric=metric)
-        metrics[f"silhouette_{split}"] = score
-        if reason:
-            undefined[f"silhouette_{split}"] = f"{split}: {reason}"
+        if split != "people" or people_silhouette:
+            score, reason = silhouette(points, labels, metric=metric)
+            metrics[f"silhouette_{split}"] = score
+            if reason:
+                undefined[f"silhouette_{split}"] = f"{split}: {reason}"
         agree = cluster_agreement(np.repeat(truth[mask], n_voters), labels)
         metrics[f"ari_{split}"] = agree["ari"]
         metrics[f"nmi_{split}"] = agree["nmi"]
@@ -234,10 +237,11 @@ def _baseline_metrics(exp: Experiment, cfg: RunConfig, metrics: dict, undefined:
                 undefined[key] = f"no videos in split '{split}'"
             continue
         points = clf.points(exp.normalised[mask])
-        score, reason = km.silhouette(points, metric=cfg.metrics.silhouette_metric)
-        metrics[f"baseline_silhouette_{split}"] = score
-        if reason:
-            undefined[f"baseline_silhouette_{split}"] = f"{split}: {reason}"
+        if split != "people" or cfg.metrics.people_silhouette:
+            score, reason = km.silhouette(points, metric=cfg.metrics.silhouette_metric)
+            metrics[f"baseline_silhouette_{split}"] = score
+            if reason:
+                undefined[f"baseline_silhouette_{split}"] = f"{split}: {reason}"
         clusters = km.clusters(points)
         agree = cluster_agreement(np.repeat(truth[mask], n_voters), clusters)
         metrics[f"baseline_ari_{split}"] = agree["ari"]
@@ -316,7 +320,7 @@ def evaluate(exp: Experiment, cfg: RunConfig) -> dict[str, Any]:
     tables: dict[str, Any] = {"confusion": {}, "per_class": {}}
     t = exp.timings
     with _timed(t, "metrics"):
-        _split_metrics(exp, metrics, undefined, tables, cfg.metrics.silhouette_metric)
+        _split_metrics(exp, metrics, undefined, tables, cfg.metrics.silhouette_metric, cfg.metrics.people_silhouette)
     with _timed(t, "baselines"):
         _baseline_metrics(exp, cfg, metrics, undefined, tables)
     per_clip = _recognition_time(exp, cfg.metrics.timing_repeats)

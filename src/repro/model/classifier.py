@@ -13,7 +13,6 @@ import warnings
 from numbers import Integral, Real
 
 import numpy as np
-from scipy.special import logsumexp
 from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.validation import check_is_fitted, check_random_state
@@ -26,6 +25,7 @@ from repro.model.em import (
     e_step,
     fit_em,
     initial_responsibilities,
+    logsumexp,
     m_step,
     precision_cholesky,
 )
@@ -396,7 +396,7 @@ class GestureGMMClassifier(ClassifierMixin, BaseEstimator):
         d = self.decide(X)
         if self.voting == "sum_log_prob":
             summed = d["summed_log_resp"]
-            return np.exp(summed - logsumexp(summed, axis=1, keepdims=True))
+            return np.exp(summed - logsumexp(summed, axis=1)[:, None])
         counts = d["counts"]
         return counts / np.maximum(counts.sum(axis=1, keepdims=True), 1)
 

@@ -22,8 +22,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.special import logsumexp
-
 from repro.errors import ModelError
 
 __all__ = [
@@ -35,6 +33,7 @@ __all__ = [
     "log_gaussian_prob",
     "precision_cholesky",
     "initial_responsibilities",
+    "logsumexp",
 ]
 
 COVARIANCE_TYPES = ("full", "diag", "spherical", "tied")
@@ -71,6 +70,19 @@ class EMResult:
     @property
     def lower_bound(self) -> float:
         return float(self.log_likelihood_trace[-1])
+
+
+def logsumexp(a: np.ndarray, axis: int) -> np.ndarray:
+    """``log(sum(exp(a), axis))`` without overflow (max shift); -inf where all terms are -inf.
+
+    scipy.special.logsumexp gives the same numbers but its array-API dispatch costs ~0.2 ms a
+    call, which dominates recognising a single clip.
+    """
+    top = np.max(a, axis=axis, keepdims=True)
+    top = np.where(np.isfinite(top), top, 0.0)
+    with np.errstate(divide="ignore"):
+        out = np.log(np.sum(np.exp(a - top), axis=axis, keepdims=True)) + top
+    return np.squeeze(out, axis=axis)
 
 
 def _check_type(covariance_type: str) -> None:
