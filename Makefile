@@ -6,7 +6,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 PYTEST_ARGS ?=
 
-.PHONY: venv reproduce test test-fast bench clean-venv
+.PHONY: venv reproduce test test-fast bench data clean-venv
 
 $(STAMP): requirements.lock pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -27,6 +27,10 @@ test-fast: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/run_all.py
+
+# The reference dataset: manifest committed, table regenerated here (git-ignored).
+data: $(STAMP)
+	$(BIN)/repro generate hydra.run.dir=data/synthetic/default
 
 clean-venv:
 	rm -rf $(VENV)

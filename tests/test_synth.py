@@ -201,3 +201,31 @@ def test_invalid_config_names_the_field(kw, field):
 def test_unknown_gesture_for_generator():
     with pytest.raises(ConfigError, match="no motion program for gesture"):
         generate(_cfg(), seed=0, gestures=["wave", "salute"])
+
+
+def test_streamed_features_equal_features_of_the_full_dataset():
+    from repro.features import landmark_features
+    from repro.synth import generate_features
+
+    cfg = _cfg(chunk_size=32, splits=SplitPlan(train_persons=2, train_videos_per_gesture=4, people_persons=10))
+    seen = []
+    streamed, meta = generate_features(cfg, landmark_features, seed=8, progress=seen.append)
+    full = generate(cfg, seed=8)
+    assert np.array_equal(streamed, landmark_features(full.landmarks))  # bit-identical
+    assert meta.equals(full.meta)
+    assert sum(seen) == full.n_videos and len(seen) == -(-full.n_videos // 32)
+
+
+def test_committed_reference_manifest_is_what_the_code_generates():
+    import json
+    from pathlib import Path
+
+    manifest = json.loads((Path(__file__).parents[1] / "data/synthetic/default/manifest.json").read_text())
+    assert manifest["seed"] == 0 and manifest["generator"] == _plain(GeneratorConfig())
+    assert generate(GeneratorConfig(), seed=0).sha256() == manifest["dataset_sha256"]
+
+
+def _plain(cfg):
+    from repro.config import as_plain
+
+    return as_plain(cfg)
