@@ -8,6 +8,8 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import sys
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -15,7 +17,7 @@ from repro import __version__
 from repro.config import DataConfig, DataSource, GenerateConfig, as_plain
 from repro.data.table import LandmarkSet, read_table, validate, write_table
 from repro.errors import ConfigError
-from repro.synth.generate import generate
+from repro.synth.generate import generate, plan_videos
 
 __all__ = ["LoadedData", "load_landmarks", "write_generated", "manifest_of", "write_json_atomic"]
 
@@ -39,13 +41,27 @@ class LoadedData:
     metrics: dict[str, float] = field(default_factory=dict)
 
 
+@contextmanager
+def _progress_bar(total: int, what: str, *, threshold: int = 5000):
+    """A tqdm bar on stderr for long work (more than ``threshold`` items), else a no-op."""
+    if total < threshold:
+        yield None
+        return
+    from tqdm import tqdm
+
+    with tqdm(total=total, desc=what, unit="video", file=sys.stderr, mininterval=1.0) as bar:
+        yield bar.update
+
+
 def load_landmarks(cfg: DataConfig, *, seed: int) -> LoadedData:
     """Generate or import the landmarks ``cfg`` describes."""
     if cfg.min_valid_frames < 1:
         raise ConfigError(f"data.min_valid_frames must be >= 1, got {cfg.min_valid_frames}")
     if cfg.source == DataSource.synthetic:
         cfg.synth.validate(cfg.gestures, prefix="data.synth")
-        data = generate(cfg.synth, seed=seed, gestures=cfg.gestures, workers=cfg.workers)
+        n_videos = len(plan_videos(cfg.synth, cfg.gestures))
+        with _progress_bar(n_videos, "generating videos") as bar:
+            data = generate(cfg.synth, seed=seed, gestures=cfg.gestures, workers=cfg.workers, progress=bar)
     elif cfg.source == DataSource.landmarks:
         if not cfg.path:
             raise ConfigError("data=landmarks needs data.path=FILE (a .csv, .csv.gz or .parquet table)")

@@ -216,7 +216,12 @@ def n_chunks(cfg: GeneratorConfig, gestures: Sequence[str] = DEFAULT_GESTURES) -
 
 
 def generate(
-    cfg: GeneratorConfig, *, seed: int, gestures: Sequence[str] = DEFAULT_GESTURES, workers: int = 1
+    cfg: GeneratorConfig,
+    *,
+    seed: int,
+    gestures: Sequence[str] = DEFAULT_GESTURES,
+    workers: int = 1,
+    progress: Callable[[int], None] | None = None,
 ) -> LandmarkSet:
     """Generate the whole dataset in memory.
 
@@ -228,6 +233,8 @@ def generate(
         Gesture vocabulary, in plan order.
     workers : int
         Processes generating chunks in parallel; the output does not depend on it.
+    progress : callable, optional
+        Called with the number of videos finished after every chunk.
 
     Returns
     -------
@@ -239,14 +246,24 @@ def generate(
     if workers < 1:
         raise ConfigError(f"workers must be >= 1, got {workers}")
     if workers == 1:
-        parts = list(iter_chunks(cfg, seed=seed, gestures=gestures))
+        chunks = iter_chunks(cfg, seed=seed, gestures=gestures)
+        pool = None
     else:
         from concurrent.futures import ProcessPoolExecutor
 
         cfg.validate(gestures)
         jobs = [(cfg, seed, gestures, c) for c in range(n_chunks(cfg, gestures))]
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            parts = list(pool.map(_chunk_job, jobs))  # map keeps chunk order
+        pool = ProcessPoolExecutor(max_workers=workers)
+        chunks = pool.map(_chunk_job, jobs)  # map keeps chunk order
+    parts = []
+    try:
+        for part in chunks:
+            parts.append(part)
+            if progress is not None:
+                progress(len(part[0]))
+    finally:
+        if pool is not None:
+            pool.shutdown()
     metas, arrays = zip(*parts)
     return LandmarkSet(
         np.concatenate(arrays), pd.concat(metas, ignore_index=True), fps=cfg.fps, source="synthetic"
