@@ -13,7 +13,7 @@ MP_STAMP  := $(MP_VENV)/.installed
 PIANIST   := .cache/pianist/pianist.avi
 PIANIST_SHA256 := 1b17d27c2aba3a3e52f6bab717cc5afa93b39848e528d3743afb16b34b554d39
 
-.PHONY: venv reproduce test test-fast bench clean-venv mediapipe-env pianist video-check
+.PHONY: venv reproduce test test-fast bench data clean-venv mediapipe-env pianist video-check
 
 $(STAMP): requirements.lock pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -61,6 +61,10 @@ test-fast: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/run_all.py
+
+# The reference dataset: manifest committed, table regenerated here (git-ignored).
+data: $(STAMP)
+	$(BIN)/repro generate hydra.run.dir=data/synthetic/default
 
 clean-venv:
 	rm -rf $(VENV) $(MP_VENV)

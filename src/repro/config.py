@@ -122,6 +122,8 @@ class DataConfig:
     test_person_fraction: float = 0.25
     """Tables without a ``split`` column: the share of persons held out as ``test``."""
     synth: GeneratorConfig = field(default_factory=GeneratorConfig)
+    workers: int = 1
+    """Processes generating synthetic chunks; the data do not depend on it."""
 
 
 @dataclass
@@ -168,6 +170,8 @@ class MetricsConfig:
     """Repetitions of the recognition-time measurement (the fastest is reported)."""
     table2_videos: int = 4
     """Test videos whose per-landmark responsibilities are kept (the paper's Table II)."""
+    people_silhouette: bool = False
+    """Also compute silhouettes on the people split (O(n^2): 4200 points cost ~1 s)."""
 
 
 @dataclass

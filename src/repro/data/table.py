@@ -204,7 +204,6 @@ def _load_frame(path: Path) -> tuple[pd.DataFrame, int]:
         df = pd.read_csv(
             path,
             dtype={c: "string" for c in _STRING_COLUMNS},
-            float_precision="round_trip",
             compression="gzip" if fmt == "csv.gz" else None,
             skipinitialspace=True,
         )
