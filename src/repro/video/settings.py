@@ -45,8 +45,8 @@ class CameraConfig:
 
     The defaults are those of a RealSense D435 depth stream at 640x480 (87 x 58 degree field of
     view), with colour aligned to depth as ``rs.align`` does. The D4xx colour stream's own
-    640x480 intrinsics (fx ~ 615) see too little: 9 % of the generator's landmarks would
-    project outside the image (measured on the default dataset, seed 0; 0.8 % at fx = 385).
+    640x480 intrinsics (fx ~ 615) see too little: 9.9 % of the generator's landmarks would
+    project outside the image (measured on the default dataset, seed 0; 1.0 % at fx = 385).
     """
 
     width: int = 640
