@@ -9,6 +9,7 @@ defaults:
   - metrics: default
   - baseline: maharani
   - paper: claims
+  - video: default
   - eval: holdout
   - tracking: mlflow
   - optional experiment: null

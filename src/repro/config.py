@@ -17,21 +17,24 @@ from typing import Any, List, Optional
 
 from repro.data.schema import DEFAULT_GESTURES
 from repro.synth.generate import GeneratorConfig
+from repro.video.settings import VideoConfig
 
 __all__ = [
     "DataSource", "FeatureKind", "Normalisation", "ZReference", "Backend", "CovarianceType",
     "InitParams", "Granularity", "Mapping", "VotingRule", "ClaimRule",
     "DataConfig", "FeatureConfig", "ModelConfig", "VotingConfig", "MetricsConfig",
-    "BaselineConfig", "ClaimSpec", "PaperConfig", "GenerateConfig", "RunConfig", "register",
+    "BaselineConfig", "ClaimSpec", "PaperConfig", "GenerateConfig", "RunConfig", "RenderCommandConfig",
+    "ExtractConfig", "VideoConfig", "register",
     "EvalMode", "EvalConfig", "TrackingConfig", "CacheConfig", "SweepConfig", "CalibrationSettings",
-    "CalibrateConfig",
-    "project_root", "register_resolvers", "RUN_KEY_EXCLUDE",
+    "CalibrateConfig", "project_root", "register_resolvers", "RUN_KEY_EXCLUDE",
 ]
 
 
 class DataSource(Enum):
     synthetic = "synthetic"
     landmarks = "landmarks"
+    video = "video"
+    """RGB-D clips (``data.path`` = clip directory) through ``video.backend`` (repro.video)."""
 
 
 class FeatureKind(Enum):
@@ -111,7 +114,8 @@ class DataConfig:
 
     source: DataSource = DataSource.synthetic
     path: Optional[str] = None
-    """Landmark table (.csv, .csv.gz, .parquet) for ``source=landmarks``."""
+    """Landmark table (.csv, .csv.gz, .parquet) for ``source=landmarks``; clip directory (or one
+    sidecar / video file) for ``source=video``."""
     gestures: List[str] = field(default_factory=lambda: list(DEFAULT_GESTURES))
     min_valid_frames: int = 30
     """A video with fewer frames in which the hand was detected is rejected."""
@@ -120,6 +124,8 @@ class DataConfig:
     test_person_fraction: float = 0.25
     """Tables without a ``split`` column: the share of persons held out as ``test``."""
     synth: GeneratorConfig = field(default_factory=GeneratorConfig)
+    workers: int = 1
+    """Processes generating synthetic chunks; the data do not depend on it."""
     calibrated_claims: List[str] = field(default_factory=list)
     """Ids of paper claims whose metric this data preset was tuned to match (``repro
     calibrate`` writes them into ``conf/data/paper_calibrated.yaml``). Their verdicts are
@@ -171,6 +177,8 @@ class MetricsConfig:
     """Repetitions of the recognition-time measurement (the fastest is reported)."""
     table2_videos: int = 4
     """Test videos whose per-landmark responsibilities are kept (the paper's Table II)."""
+    people_silhouette: bool = False
+    """Also compute silhouettes on the people split (O(n^2): 4200 points cost ~1 s)."""
 
 
 @dataclass
@@ -289,6 +297,8 @@ class RunConfig:
     metrics: MetricsConfig = field(default_factory=MetricsConfig)
     baseline: BaselineConfig = field(default_factory=BaselineConfig)
     paper: PaperConfig = field(default_factory=PaperConfig)
+    video: VideoConfig = field(default_factory=VideoConfig)
+    """Used when ``data.source=video``."""
     experiment: Optional[str] = None
     """Name of the experiment preset (set by conf/experiment/*.yaml)."""
     eval: EvalConfig = field(default_factory=EvalConfig)
@@ -332,6 +342,25 @@ class CalibrateConfig(RunConfig):
     """``repro calibrate``: the run config being calibrated plus the search settings."""
 
     calibrate: CalibrationSettings = field(default_factory=CalibrationSettings)
+
+
+@dataclass
+class RenderCommandConfig:
+    """``repro render``: synthetic RGB-D clips of a generated dataset."""
+
+    seed: int = 0
+    data: DataConfig = field(default_factory=DataConfig)
+    video: VideoConfig = field(default_factory=VideoConfig)
+
+
+@dataclass
+class ExtractConfig:
+    """``repro extract``: a clip directory through a landmark backend -> a landmark table."""
+
+    seed: int = 0
+    data: DataConfig = field(default_factory=DataConfig)
+    video: VideoConfig = field(default_factory=VideoConfig)
+    output: OutputConfig = field(default_factory=OutputConfig)
 
 
 _registered = False
@@ -381,6 +410,8 @@ def register() -> None:
     cs = ConfigStore.instance()
     cs.store(name="base_run", node=RunConfig)
     cs.store(name="base_generate", node=GenerateConfig)
+    cs.store(name="base_render", node=RenderCommandConfig)
+    cs.store(name="base_extract", node=ExtractConfig)
     cs.store(name="base_calibrate", node=CalibrateConfig)
     _registered = True
 

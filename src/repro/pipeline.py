@@ -157,12 +157,13 @@ def _data_stage(cfg: RunConfig, cache: StageCache, record: dict) -> LoadedData:
     # detection timings, say, must be measured each time).
     if cfg.data.source not in (DataSource.synthetic, DataSource.landmarks):
         record["data"] = {"key": None, "hit": False}
-        return load_landmarks(cfg.data, seed=cfg.seed)
+        return load_landmarks(cfg.data, seed=cfg.seed, video=cfg.video)
     sha = _input_sha256(cfg)
     if cfg.data.source == DataSource.landmarks and sha is None:
         record["data"] = {"key": None, "hit": False}
-        return load_landmarks(cfg.data, seed=cfg.seed)  # raises the missing-file error
-    conf = {k: v for k, v in as_plain(cfg.data).items() if k != "calibrated_claims"}
+        return load_landmarks(cfg.data, seed=cfg.seed, video=cfg.video)  # raises the missing-file error
+    # workers: the data do not depend on it; calibrated_claims: a label, not data
+    conf = {k: v for k, v in as_plain(cfg.data).items() if k not in ("calibrated_claims", "workers")}
     key = cache.key("data", {"data": conf, "seed": cfg.seed}, {"file": sha} if sha else {})
     entry = cache.load("data", key)
     if entry is not None:
@@ -174,7 +175,7 @@ def _data_stage(cfg: RunConfig, cache: StageCache, record: dict) -> LoadedData:
             list(d["warnings"]), dict(d["metrics"]),
         )
     else:
-        loaded = load_landmarks(cfg.data, seed=cfg.seed)
+        loaded = load_landmarks(cfg.data, seed=cfg.seed, video=cfg.video)
         data = loaded.data
         cache.store("data", key, CacheEntry(
             arrays={"landmarks": data.landmarks}, frames={"meta": data.meta},
@@ -271,7 +272,9 @@ def fit_experiment(cfg: RunConfig, loaded: LoadedData | None = None, cache: Stag
 # --------------------------------------------------------------------------- metrics
 
 
-def _split_metrics(exp: Experiment, metrics: dict, undefined: dict, tables: dict, metric: str) -> None:
+def _split_metrics(
+    exp: Experiment, metrics: dict, undefined: dict, tables: dict, metric: str, people_silhouette: bool
+) -> None:
     clf = exp.classifier
     classes = [str(c) for c in clf.classes_]
     meta = exp.meta
@@ -294,10 +297,11 @@ def _split_metrics(exp: Experiment, metrics: dict, undefined: dict, tables: dict
         metrics[f"accuracy_{split}_ci_high"] = acc["ci_high"]
         points = clf.points(exp.normalised[mask])
         labels = components[mask].reshape(-1)
-        score, reason = silhouette(points, labels, metric=metric)
-        metrics[f"silhouette_{split}"] = score
-        if reason:
-            undefined[f"silhouette_{split}"] = f"{split}: {reason}"
+        if split != "people" or people_silhouette:
+            score, reason = silhouette(points, labels, metric=metric)
+            metrics[f"silhouette_{split}"] = score
+            if reason:
+                undefined[f"silhouette_{split}"] = f"{split}: {reason}"
         agree = cluster_agreement(np.repeat(truth[mask], n_voters), labels)
         metrics[f"ari_{split}"] = agree["ari"]
         metrics[f"nmi_{split}"] = agree["nmi"]
@@ -343,10 +347,11 @@ def _baseline_metrics(exp: Experiment, cfg: RunConfig, metrics: dict, undefined:
                 undefined[key] = f"no videos in split '{split}'"
             continue
         points = clf.points(exp.normalised[mask])
-        score, reason = km.silhouette(points, metric=cfg.metrics.silhouette_metric)
-        metrics[f"baseline_silhouette_{split}"] = score
-        if reason:
-            undefined[f"baseline_silhouette_{split}"] = f"{split}: {reason}"
+        if split != "people" or cfg.metrics.people_silhouette:
+            score, reason = km.silhouette(points, metric=cfg.metrics.silhouette_metric)
+            metrics[f"baseline_silhouette_{split}"] = score
+            if reason:
+                undefined[f"baseline_silhouette_{split}"] = f"{split}: {reason}"
         clusters = km.clusters(points)
         agree = cluster_agreement(np.repeat(truth[mask], n_voters), clusters)
         metrics[f"baseline_ari_{split}"] = agree["ari"]
@@ -436,7 +441,7 @@ def _evaluation_stage(exp: Experiment, cfg: RunConfig, cache: StageCache) -> tup
     under the model's key + everything else it reads."""
     model_key = exp.cache.get("model", {}).get("key")
     conf = {
-        "voting": as_plain(cfg.voting), "silhouette_metric": cfg.metrics.silhouette_metric,
+        "voting": as_plain(cfg.voting), "metrics": as_plain(cfg.metrics),
         "baseline": as_plain(cfg.baseline), "eval": as_plain(cfg.eval),
     }
     key = cache.key("evaluation", conf, {"model": model_key}) if model_key else None
@@ -450,7 +455,7 @@ def _evaluation_stage(exp: Experiment, cfg: RunConfig, cache: StageCache) -> tup
     tables: dict[str, Any] = {"confusion": {}, "per_class": {}}
     t = exp.timings
     with _timed(t, "metrics"):
-        _split_metrics(exp, metrics, undefined, tables, cfg.metrics.silhouette_metric)
+        _split_metrics(exp, metrics, undefined, tables, cfg.metrics.silhouette_metric, cfg.metrics.people_silhouette)
     with _timed(t, "baselines"):
         _baseline_metrics(exp, cfg, metrics, undefined, tables)
     lopo: list[dict] = []
