@@ -257,6 +257,10 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
                 cache = StageCache(settings.cache.dir, enabled=settings.cache.enabled, verify=settings.cache.verify)
                 results = run_pipeline(settings, out_dir, cache=cache)
                 record["status"] = "ok"
+                if store is not None:
+                    # Registered as soon as results.json exists: from here on a resumed sweep
+                    # reuses this job even if the process dies while logging to MLflow.
+                    _register(store, key, out_dir, tracker.run_id if tracker else None)
             metrics = _scalar_metrics(results["metrics"])
             if tracker is not None:
                 timings = {f"time_{k}_s": v for k, v in results.get("timings", {}).items()}
@@ -268,8 +272,6 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
                 tracker.log_metrics({**metrics, **timings}, {**verdicts, **extra})
                 if settings.tracking.log_artifacts and reused is None:
                     tracker.log_artifacts(out_dir)
-            if store is not None and reused is None:
-                _register(store, key, out_dir, tracker.run_id if tracker else None)
             if tracker is not None:
                 tracker.end("FINISHED")
     except KeyboardInterrupt as exc:

@@ -1,0 +1,269 @@
+"""Multiruns: parent/child MLflow runs, summary/aggregate, failures, resume after a kill."""
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from repro.sweep import aggregate_rows
+
+from conftest import CONF, SMALL, compose, run_cli
+
+# SMALL minus the timing repeats, which do not matter here, plus quiet tracking
+SWEEP_SMALL = [o for o in SMALL if not o.startswith("metrics.")] + ["metrics.timing_repeats=1"]
+
+
+def _rows(path: Path) -> list[dict]:
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def _client(env):
+    from mlflow import MlflowClient
+
+    return MlflowClient(tracking_uri=env["MLFLOW_TRACKING_URI"])
+
+
+def test_aggregate_mean_std_and_t_interval():
+    from scipy import stats
+
+    rows = [
+        {"overrides": [f"seed={s}", "k=a"], "status": "ok", "metrics": {"m": v}}
+        for s, v in enumerate([1.0, 2.0, 4.0])
+    ] + [
+        {"overrides": ["seed=0", "k=b"], "status": "ok", "metrics": {"m": 5.0}},
+        {"overrides": ["seed=1", "k=b"], "status": "failed", "error": "x"},
+    ]
+    agg = aggregate_rows(rows).set_index(["k", "metric"])
+    a = agg.loc[("a", "m")]
+    x = np.array([1.0, 2.0, 4.0])
+    half = stats.t.ppf(0.975, 2) * x.std(ddof=1) / math.sqrt(3)
+    assert a["n"] == 3 and a["mean"] == pytest.approx(x.mean()) and a["std"] == pytest.approx(x.std(ddof=1))
+    assert a["ci95_low"] == pytest.approx(x.mean() - half) and a["ci95_high"] == pytest.approx(x.mean() + half)
+    b = agg.loc[("b", "m")]
+    assert b["n"] == 1 and b["n_failed"] == 1 and b["n_jobs"] == 2 and math.isnan(b["std"])
+    assert "seed" not in agg.reset_index().columns
+
+
+def test_multirun_with_mlflow_survives_a_failing_job(tmp_path, tracking_env):
+    """A real joblib multirun: one parent run, nested children, summary/aggregate, a failing
+    job recorded FAILED while the others finish, exit status 1."""
+    sweep_dir = tmp_path / "sweep"
+    proc = run_cli("run", "-m", *SWEEP_SMALL, "seed=0,1", "data.synth.splits.train_videos_per_gesture=6,0",
+                   f"hydra.sweep.dir={sweep_dir}", env=tracking_env, cwd=tmp_path)
+    assert proc.returncode == 1, proc.stderr[-3000:]
+    assert "2 of 4 jobs did not succeed" in proc.stderr
+    rows = _rows(sweep_dir / "summary.csv")
+    assert len(rows) == 4
+    by_tv = {}
+    for r in rows:
+        by_tv.setdefault(r["data.synth.splits.train_videos_per_gesture"], []).append(r)
+    assert [r["status"] for r in by_tv["6"]] == ["ok", "ok"]
+    assert all(r["status"] == "failed" and "train_videos_per_gesture must be >= 1" in r["error"] for r in by_tv["0"])
+    # every metric of results.json is a column
+    ok_dir = Path(by_tv["6"][0]["output_dir"])
+    results = json.loads((ok_dir / "results.json").read_text())
+    assert float(by_tv["6"][0]["silhouette_train"]) == pytest.approx(results["metrics"]["silhouette_train"])
+    # aggregate over seeds
+    agg = [r for r in _rows(sweep_dir / "aggregate.csv") if r["metric"] == "silhouette_train"]
+    [six] = [r for r in agg if r["data.synth.splits.train_videos_per_gesture"] == "6"]
+    values = np.array([float(r["silhouette_train"]) for r in by_tv["6"]])
+    assert int(six["n"]) == 2 and float(six["mean"]) == pytest.approx(values.mean())
+    assert float(six["std"]) == pytest.approx(values.std(ddof=1))
+    assert "seed" not in six
+    failed_group = [r for r in _rows(sweep_dir / "aggregate.csv") if r["data.synth.splits.train_videos_per_gesture"] == "0"]
+    assert failed_group and failed_group[0]["n_failed"] == "2"
+    # MLflow: parent + 4 nested children with honest statuses
+    client = _client(tracking_env)
+    exp = client.get_experiment_by_name("repro")
+    runs = client.search_runs([exp.experiment_id])
+    [parent] = [r for r in runs if r.data.tags.get("repro.role") == "sweep"]
+    children = [r for r in runs if r.data.tags.get("mlflow.parentRunId") == parent.info.run_id]
+    assert len(children) == 4
+    assert sorted(c.info.status for c in children) == ["FAILED", "FAILED", "FINISHED", "FINISHED"]
+    assert all("train_videos_per_gesture" in c.data.tags["repro.error"] for c in children if c.info.status == "FAILED")
+    assert len({c.info.run_name for c in children}) == 4
+    assert parent.info.status == "FAILED" and parent.data.metrics["n_failed"] == 2
+    assert {f.path for f in client.list_artifacts(parent.info.run_id)} >= {"summary.csv", "aggregate.csv"}
+    # failed jobs leave their traceback, never a results.json
+    for r in by_tv["0"]:
+        assert (Path(r["output_dir"]) / "error.txt").is_file()
+        assert not (Path(r["output_dir"]) / "results.json").exists()
+
+
+def _results_files(root: Path) -> list[Path]:
+    return sorted(root.glob("multirun/*/*/*/results.json"))
+
+
+def test_resume_after_sigkill_skips_finished_jobs(tmp_path, tracking_env):
+    """Kill a running sweep (SIGKILL to its whole process group), rerun the same command:
+    finished jobs are reused, the rest run, nothing is corrupt, no run stays RUNNING."""
+    exe = Path(sys.executable).with_name("repro")
+    # 8 jobs; with n_jobs=2 some are finished and some not yet started when we kill
+    command = [str(exe), "run", "-m", *SWEEP_SMALL, "seed=range(8)"]
+    env = {**os.environ, **tracking_env}
+    proc = subprocess.Popen(command, cwd=tmp_path, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                            text=True, start_new_session=True)
+    deadline = time.time() + 240
+
+    def reported_ok() -> list[Path]:
+        return [j for j in tmp_path.glob("multirun/*/*/*/job.json") if '"status": "ok"' in j.read_text()]
+
+    while len(reported_ok()) < 2:
+        assert proc.poll() is None, proc.stderr.read()[-3000:]
+        assert time.time() < deadline, "sweep made no progress"
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    [first_dir] = list((tmp_path / "multirun").glob("*/*"))
+    ok_before = {j.parent.name for j in reported_ok()}
+    done_before = {p.parent.name: p.stat().st_mtime_ns for p in _results_files(tmp_path)}
+    assert 2 <= len(ok_before) <= len(done_before) < 8, (ok_before, done_before)
+    for p in _results_files(tmp_path):
+        json.loads(p.read_text())  # atomic writes: a results.json is complete or absent
+
+    rerun = subprocess.run(command, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600)
+    assert rerun.returncode == 0, rerun.stderr[-3000:]
+    second_dir = [d for d in (tmp_path / "multirun").glob("*/*") if d != first_dir]
+    assert len(second_dir) == 1
+    rows = _rows(second_dir[0] / "summary.csv")
+    assert len(rows) == 8
+    status = {r["seed"]: r["status"] for r in rows}
+    def seeds(jobs):
+        return {json.loads((first_dir / job / "job.json").read_text())["overrides"][-1].split("=")[1] for job in jobs}
+
+    skipped = {s for s, st in status.items() if st == "skipped"}
+    # Jobs that reported completion are reused. A job killed after writing results.json but
+    # before reporting may be reused too (it registers its result first); nothing else is.
+    assert seeds(ok_before) <= skipped <= seeds(done_before)
+    seeds_done = skipped
+    assert {s for s, st in status.items() if st == "ok"} == set(map(str, range(8))) - skipped
+    for r in rows:
+        if r["status"] == "skipped":
+            assert r["reused_from"].startswith(str(first_dir))
+    # finished jobs were not redone: their files are untouched, and the copies are identical
+    for job, mtime in done_before.items():
+        assert (first_dir / job / "results.json").stat().st_mtime_ns == mtime
+    assert not list(second_dir[0].glob("*/.*.tmp-*")) and not list(second_dir[0].glob(".*.tmp-*"))
+    for r in rows:
+        out = Path(r["output_dir"])
+        res = json.loads((out / "results.json").read_text())
+        job = json.loads((out / "job.json").read_text())
+        assert res["run_key"] == job["run_key"]
+        if r["status"] == "skipped":
+            assert (out / "results.json").read_bytes() == (Path(r["reused_from"]) / "results.json").read_bytes()
+    # MLflow: the killed sweep's runs are KILLED (reaped), nothing is left RUNNING
+    client = _client(tracking_env)
+    exp = client.get_experiment_by_name("repro")
+    runs = client.search_runs([exp.experiment_id], max_results=1000)
+    assert not [r for r in runs if r.info.status == "RUNNING"]
+    parents = [r for r in runs if r.data.tags.get("repro.role") == "sweep"]
+    assert sorted(p.info.status for p in parents) == ["FINISHED", "KILLED"]
+    new_parent = next(p for p in parents if p.info.status == "FINISHED")
+    old_parent = next(p for p in parents if p.info.status == "KILLED")
+    assert new_parent.data.tags["repro.resumes"] == old_parent.info.run_id
+    kids = [r for r in runs if r.data.tags.get("mlflow.parentRunId") == new_parent.info.run_id]
+    assert len(kids) == 8 and all(k.info.status == "FINISHED" for k in kids)
+    assert sum(k.data.tags.get("repro.status") == "skipped" for k in kids) == len(seeds_done)
+
+
+def test_experiment_configs_compose_and_sweep_enough_seeds():
+    """Every ablation composes job by job (typos in values fail here, not mid-sweep) and runs
+    over at least 5 seeds; paper_tables is a single run."""
+    from hydra import compose as hydra_compose, initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+    from omegaconf import OmegaConf
+
+    from repro.config import register
+
+    register()
+    names = sorted(p.stem for p in (CONF / "experiment").glob("*.yaml"))
+    assert {"ablation_covariance", "ablation_k", "ablation_feature", "ablation_normalisation",
+            "ablation_difficulty", "ablation_frames", "ablation_voting", "ablation_granularity", "ablation_z",
+            "ablation_train_size", "ablation_baselines", "paper_tables"} <= set(names)
+    parser = OverridesParser.create()
+    for name in names:
+        GlobalHydra.instance().clear()
+        with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+            cfg = hydra_compose("run", overrides=[f"experiment={name}"], return_hydra_config=True)
+            node = OmegaConf.select(cfg, "hydra.sweeper.params")
+            params = OmegaConf.to_container(node) if node is not None else {}
+            if name == "paper_tables":
+                assert not params
+                assert cfg.data.calibrated_claims  # the calibrated preset
+                continue
+            sweep = [f"{k}={v}" for k, v in params.items()]
+            [jobs] = BasicSweeper.split_arguments(parser.parse_overrides(sweep), None)
+            seeds = {o for job in jobs for o in job if o.startswith("seed=")}
+            assert len(seeds) >= 5, (name, seeds)
+            # every swept value once (composing the whole product would only repeat them)
+            values = {o for job in jobs for o in job if not o.startswith("seed=")}
+            for value in sorted(values):
+                job_cfg = hydra_compose("run", overrides=[f"experiment={name}", value])
+                OmegaConf.to_object(job_cfg)  # schema check of the value
+    GlobalHydra.instance().clear()
+
+
+def test_output_dirs_never_collide(tmp_path):
+    """Runs started in the same instant get different directories (microseconds + pid)."""
+    exe = Path(sys.executable).with_name("repro")
+    procs = [
+        subprocess.Popen([str(exe), "run", *SWEEP_SMALL, "tracking=none", "cache.enabled=false"], cwd=tmp_path,
+                         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        for _ in range(3)
+    ]
+    for p in procs:
+        _, err = p.communicate(timeout=300)
+        assert p.returncode == 0, err[-2000:]
+    dirs = list((tmp_path / "outputs" / "run").glob("*/*"))
+    assert len(dirs) == 3
+    assert all((d / "results.json").is_file() for d in dirs)
+
+
+@pytest.mark.slow
+def test_submitit_local_launcher(tmp_path, tracking_env):
+    """The same sweep through submitit's local executor (the SLURM code path without SLURM)."""
+    sweep_dir = tmp_path / "sweep"
+    proc = run_cli("run", "-m", *SWEEP_SMALL, "seed=0,1", "hydra/launcher=submitit_local",
+                   "hydra.launcher.timeout_min=10", f"hydra.sweep.dir={sweep_dir}", env=tracking_env, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    rows = _rows(sweep_dir / "summary.csv")
+    assert [r["status"] for r in rows] == ["ok", "ok"]
+    client = _client(tracking_env)
+    exp = client.get_experiment_by_name("repro")
+    runs = client.search_runs([exp.experiment_id])
+    [parent] = [r for r in runs if r.data.tags.get("repro.role") == "sweep"]
+    assert parent.data.tags["repro.launcher"] == "LocalLauncher"
+    kids = [r for r in runs if r.data.tags.get("mlflow.parentRunId") == parent.info.run_id]
+    assert len(kids) == 2 and all(k.info.status == "FINISHED" for k in kids)
+
+
+@pytest.mark.slow
+def test_ablation_covariance_end_to_end(tmp_path, tracking_env):
+    """The issue's acceptance command on the default data: 4 covariance types x 5 seeds."""
+    sweep_dir = tmp_path / "sweep"
+    proc = run_cli("run", "-m", "experiment=ablation_covariance", f"hydra.sweep.dir={sweep_dir}",
+                   env=tracking_env, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    rows = _rows(sweep_dir / "summary.csv")
+    assert len(rows) == 20 and all(r["status"] == "ok" for r in rows)
+    agg = [r for r in _rows(sweep_dir / "aggregate.csv") if r["metric"] == "accuracy_test"]
+    assert sorted(r["model.covariance_type"] for r in agg) == ["diag", "full", "spherical", "tied"]
+    assert all(r["n"] == "5" for r in agg)
+    client = _client(tracking_env)
+    exp = client.get_experiment_by_name("repro")
+    runs = client.search_runs([exp.experiment_id], max_results=100)
+    [parent] = [r for r in runs if r.data.tags.get("repro.role") == "sweep"]
+    kids = [r for r in runs if r.data.tags.get("mlflow.parentRunId") == parent.info.run_id]
+    assert len(kids) == 20 and parent.info.status == "FINISHED"

@@ -1,0 +1,225 @@
+"""MLflow tracking of `repro run`: what is logged, honest status, a real `mlflow server`."""
+from __future__ import annotations
+
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+import urllib.request
+from pathlib import Path
+
+import pytest
+
+from repro.sweep import run_job
+from repro.tracking import flatten, run_label
+
+from conftest import SMALL, compose, run_cli
+
+
+def _client(env):
+    from mlflow import MlflowClient
+
+    return MlflowClient(tracking_uri=env["MLFLOW_TRACKING_URI"])
+
+
+def _runs(env, experiment="repro"):
+    c = _client(env)
+    exp = c.get_experiment_by_name(experiment)
+    return [] if exp is None else c.search_runs([exp.experiment_id], max_results=1000)
+
+
+def test_flatten_and_label():
+    flat = flatten({"a": {"b": 1, "c": [1, 2]}, "d": None, "paper": {"claims": [{"id": "x"}]},
+                    "e": [{"f": 1}]})
+    assert flat["a.b"] == "1" and flat["a.c"] == "[1, 2]" and flat["d"] == "null"
+    assert flat["e.0.f"] == "1"
+    assert "paper.claims_sha256" in flat and flat["paper.claims_n"] == "1"
+    assert run_label(["seed=3", "hydra.run.dir=/x", "tracking.uri=y", "model.covariance_type=diag"],
+                     "ablation_covariance") == "ablation_covariance seed=3 model.covariance_type=diag"
+    assert run_label([]) == "run"
+
+
+def test_run_is_logged_completely(tmp_path, tracking_env):
+    settings = compose("run", SMALL + ["seed=3"])
+    out = tmp_path / "run"
+    res = run_job(settings, out, overrides=["seed=3"])
+    assert res["status"] == "ok"
+    results = json.loads((out / "results.json").read_text())
+    client = _client(tracking_env)
+    run = client.get_run(res["mlflow_run_id"])
+    assert run.info.status == "FINISHED"
+    p, m, t = run.data.params, run.data.metrics, run.data.tags
+    # params: the flattened resolved config
+    assert p["seed"] == "3" and p["model.covariance_type"] == "full" and p["data.synth.n_frames"] == "60"
+    assert p["tracking.enabled"] == "True"
+    # metrics: every scalar of results.json
+    scalars = {k: v for k, v in results["metrics"].items() if isinstance(v, (int, float)) and v is not None}
+    assert set(scalars) <= set(m)
+    for k, v in scalars.items():
+        assert m[k] == pytest.approx(float(v), rel=1e-12), k
+    assert "time_model_s" in m
+    # tags: git, dataset, seed, overrides, versions, claims
+    assert t["repro.dataset_sha256"] == results["dataset_sha256"]
+    assert t["repro.seed"] == "3" and t["repro.overrides"] == "seed=3"
+    assert t["repro.run_key"] == results["run_key"]
+    assert len(t["mlflow.source.git.commit"]) in (40, 7) or t["mlflow.source.git.commit"] == "unknown"
+    assert t["repro.git_dirty"] in ("true", "false", "unknown")
+    assert t["version.mlflow"] and t["version.numpy"] and t["version.repro"]
+    assert t["claim.table3_silhouette_proposed"].endswith("(out-of-sample)")
+    # artefacts: the run directory
+    names = {f.path for f in client.list_artifacts(run.info.run_id)}
+    assert {"config.yaml", "results.json", "features.csv", "claims.md", "model.json", "em_trace.csv"} <= names
+    assert "job.json" not in names  # rewritten after the run ends; a copy would be stale
+    # the local job record
+    job = json.loads((out / "job.json").read_text())
+    assert job["status"] == "ok" and job["mlflow_run_id"] == run.info.run_id and job["tracking_overhead_s"] > 0
+
+
+def test_run_names_are_unique_and_readable(tmp_path, tracking_env):
+    settings = compose("run", SMALL)
+    ids = [run_job(settings, tmp_path / f"r{i}", overrides=["seed=0"])["mlflow_run_id"] for i in range(2)]
+    names = [_client(tracking_env).get_run(i).info.run_name for i in ids]
+    assert names[0] != names[1]
+    assert all(n.startswith("seed=0-") for n in names)
+
+
+def test_failed_run_is_failed_with_its_error(tmp_path, tracking_env):
+    from repro.errors import ReproError
+
+    settings = compose("run", SMALL + ["data.synth.splits.train_videos_per_gesture=0"])
+    with pytest.raises(ReproError, match="train_videos_per_gesture"):
+        run_job(settings, tmp_path / "bad", overrides=["data.synth.splits.train_videos_per_gesture=0"])
+    [run] = _runs(tracking_env)
+    assert run.info.status == "FAILED"
+    assert "train_videos_per_gesture must be >= 1" in run.data.tags["repro.error"]
+    text = _client(tracking_env).download_artifacts(run.info.run_id, "error.txt", str(tmp_path))
+    assert "ConfigError" in Path(text).read_text()
+    assert not (tmp_path / "bad" / "results.json").exists()
+    job = json.loads((tmp_path / "bad" / "job.json").read_text())
+    assert job["status"] == "failed" and "train_videos_per_gesture" in job["error"]
+
+
+def test_interrupted_run_is_killed(tmp_path, tracking_env, monkeypatch):
+    import repro.pipeline
+
+    def interrupted(*a, **k):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(repro.pipeline, "run_pipeline", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        run_job(compose("run", SMALL), tmp_path / "x", overrides=[])
+    [run] = _runs(tracking_env)
+    assert run.info.status == "KILLED"
+    assert json.loads((tmp_path / "x" / "job.json").read_text())["status"] == "killed"
+
+
+def test_sigint_ends_a_real_run_killed(tmp_path, tracking_env):
+    """Ctrl-C of a real `repro run` process: the MLflow run ends KILLED, exit status 130."""
+    exe = Path(sys.executable).with_name("repro")
+    out = tmp_path / "run"
+    # a large people split makes the evaluation last long enough to interrupt it
+    args = [str(exe), "run", *SMALL, "data.synth.splits.people_persons=400", "metrics.people_silhouette=true",
+            f"hydra.run.dir={out}"]
+    proc = subprocess.Popen(args, env={**os.environ, **tracking_env}, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+    deadline = time.time() + 120
+    while time.time() < deadline:
+        job = json.loads((out / "job.json").read_text()) if (out / "job.json").exists() else {}
+        if job.get("mlflow_run_id") or proc.poll() is not None:
+            break
+        time.sleep(0.05)
+    assert proc.poll() is None, proc.communicate()[0]
+    time.sleep(0.3)
+    proc.send_signal(signal.SIGINT)
+    output, _ = proc.communicate(timeout=60)
+    assert proc.returncode == 130, output
+    run = _client(tracking_env).get_run(job["mlflow_run_id"])
+    assert run.info.status == "KILLED", output
+    assert json.loads((out / "job.json").read_text())["status"] == "killed"
+    assert not (out / "results.json").exists()
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_real_mlflow_server(tmp_path, mlflow_template_db):
+    """`repro run tracking.uri=http://127.0.0.1:PORT` against a real `mlflow server`."""
+    import shutil
+
+    db = tmp_path / "server.db"
+    shutil.copyfile(mlflow_template_db, db)
+    port = _free_port()
+    server = subprocess.Popen(
+        [str(Path(sys.executable).with_name("mlflow")), "server", "--host", "127.0.0.1", "--port", str(port),
+         "--backend-store-uri", f"sqlite:///{db}", "--artifacts-destination", str(tmp_path / "artifacts"),
+         "--workers", "1"],
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True,
+        # the server's job runner (for GenAI jobs) triples its start-up time and is not needed
+        env={**os.environ, "MLFLOW_SERVER_ENABLE_JOB_EXECUTION": "false"},
+    )
+    uri = f"http://127.0.0.1:{port}"
+    try:
+        deadline = time.time() + 90
+        while True:
+            try:
+                with urllib.request.urlopen(f"{uri}/health", timeout=2) as r:
+                    if r.status == 200:
+                        break
+            except OSError:
+                pass
+            assert server.poll() is None, server.stdout.read()
+            assert time.time() < deadline, "mlflow server did not come up"
+            time.sleep(0.3)
+        out = tmp_path / "run"
+        proc = run_cli("run", *SMALL, f"tracking.uri={uri}", "tracking.experiment_name=server-test",
+                       f"hydra.run.dir={out}", env={"REPRO_CACHE_DIR": str(tmp_path / "cache")})
+        assert proc.returncode == 0, proc.stderr[-3000:]
+        from mlflow import MlflowClient
+
+        client = MlflowClient(tracking_uri=uri)
+        exp = client.get_experiment_by_name("server-test")
+        [run] = client.search_runs([exp.experiment_id])
+        results = json.loads((out / "results.json").read_text())
+        assert run.info.status == "FINISHED"
+        assert run.data.metrics["silhouette_train"] == pytest.approx(results["metrics"]["silhouette_train"])
+        assert run.data.params["data.synth.n_frames"] == "60"
+        assert run.data.tags["repro.dataset_sha256"] == results["dataset_sha256"]
+        names = {f.path for f in client.list_artifacts(run.info.run_id)}
+        assert {"results.json", "config.yaml", "claims.md"} <= names
+    finally:
+        os.killpg(server.pid, signal.SIGTERM)
+        try:
+            server.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            os.killpg(server.pid, signal.SIGKILL)
+            server.wait()
+    assert server.returncode is not None
+
+
+def test_unreachable_server_fails_fast_and_clearly(tmp_path):
+    port = _free_port()  # nothing listens there
+    start = time.time()
+    proc = run_cli("run", *SMALL, f"tracking.uri=http://127.0.0.1:{port}", f"hydra.run.dir={tmp_path}",
+                   env={"MLFLOW_HTTP_REQUEST_MAX_RETRIES": "0"})
+    assert proc.returncode == 2, proc.stderr[-2000:]
+    assert "cannot log to MLflow" in proc.stderr and "Traceback" not in proc.stderr
+    assert time.time() - start < 60
+    assert not (tmp_path / "results.json").exists()
+
+
+def test_tracking_none_does_not_import_mlflow(tmp_path):
+    code = (
+        "import sys; from repro.cli import main; "
+        f"main(['run', *{SMALL!r}, 'tracking=none', 'hydra.run.dir={tmp_path}']); "
+        "print('MLFLOW' if 'mlflow' in sys.modules else 'NO-MLFLOW')"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert proc.stdout.strip().endswith("NO-MLFLOW")
+    assert (tmp_path / "results.json").exists()
