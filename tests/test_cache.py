@@ -141,13 +141,13 @@ def test_cache_cli_info_and_clear(tmp_path, capsys):
     (tmp_path / "cache" / "data" / "ab" / ".tmp-999999999-deadbeef").mkdir()  # a killed writer's leftover
     assert main(["cache", "info", "--dir", str(tmp_path / "cache")]) == 0
     out = capsys.readouterr().out
-    assert "4 entries" in out and "evaluation" in out and "1 temporary dir" in out
+    assert "5 entries" in out and "evaluation" in out and "outputs" in out and "1 temporary dir" in out
     assert main(["cache", "clear", "model", "--dir", str(tmp_path / "cache")]) == 0
     assert "removed 1 entry" in capsys.readouterr().out
     info = StageCache(tmp_path / "cache").info()
     assert info["stages"]["model"]["entries"] == 0 and info["stages"]["data"]["entries"] == 1
     assert main(["cache", "clear", "--dir", str(tmp_path / "cache")]) == 0
-    assert "removed 3 entries" in capsys.readouterr().out
+    assert "removed 4 entries" in capsys.readouterr().out
     info = StageCache(tmp_path / "cache").info()
     assert info["entries"] == 0 and info["stale_temp"] == 0
 

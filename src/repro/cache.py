@@ -1,5 +1,9 @@
 """Content-hash cache of stage outputs: dataset, features, fitted model, evaluation.
 
+Stages: ``data``, ``features``, ``model``, ``evaluation`` (silhouettes, baselines, folds) and
+``outputs`` (the text of deterministic run files such as features.csv); ``run`` holds the
+resume index (run key -> directory of a finished run, see :mod:`repro.sweep`).
+
 An entry's key is the sha256 of
 
 * the stage name and its *code version* -- a hash of the source files of the modules the stage
@@ -59,6 +63,7 @@ STAGES: dict[str, tuple[str, ...]] = {
     "features": ("features.py",),
     "model": ("model",),
     "evaluation": ("metrics.py", "baselines.py", "crossval.py", "pipeline.py"),
+    "outputs": ("pipeline.py", "features.py", "model"),  # deterministic files (features.csv)
     "run": (".",),  # the whole package: a finished run is only reused by identical code
 }
 """Stages and the code each depends on (directories are taken whole)."""
@@ -131,6 +136,34 @@ class CacheEntry:
     data: dict[str, Any] = field(default_factory=dict)
 
 
+def _read_exact(path: Path, size: int) -> np.ndarray:
+    """The file's bytes as a uint8 array; ValueError unless it has exactly ``size`` bytes.
+
+    ``np.empty`` + ``readinto``: one pass over the data, no zero-filling, no second copy."""
+    buf = np.empty(size, dtype=np.uint8)
+    with open(path, "rb") as fh:
+        n = fh.readinto(memoryview(buf))
+        extra = fh.read(1)
+    if n != size or extra:
+        raise ValueError(f"{path.name} is not {size} bytes long (truncated or overwritten)")
+    return buf
+
+
+def _npy_from_buffer(buf: np.ndarray) -> np.ndarray:
+    """A writable array over the bytes of a .npy file (no pickle, no copy)."""
+    stream = io.BytesIO(buf[: 1 << 16].tobytes())  # the header is at most 64 KiB
+    major, _ = np.lib.format.read_magic(stream)
+    read_header = {1: np.lib.format.read_array_header_1_0, 2: np.lib.format.read_array_header_2_0}.get(major)
+    if read_header is None:
+        raise ValueError(f".npy format version {major} is not supported")
+    shape, fortran, dtype = read_header(stream)
+    if dtype.hasobject:
+        raise ValueError("object arrays are not allowed (they need pickle)")
+    count = int(np.prod(shape)) if shape else 1
+    arr = buf[stream.tell(): stream.tell() + count * dtype.itemsize].view(dtype)
+    return arr.reshape(shape, order="F" if fortran else "C")
+
+
 def _pid_alive(pid: int) -> bool:
     try:
         os.kill(pid, 0)
@@ -197,21 +230,20 @@ class StageCache:
         files = manifest["files"]
         entry = CacheEntry()
         for name, info in files.items():
-            # Each file is read once: the bytes that are checked are the bytes that are parsed.
-            raw = (path / name).read_bytes()
-            if len(raw) != info["bytes"]:
-                raise ValueError(f"{name} has {len(raw)} bytes, manifest says {info['bytes']}")
+            # Each file is read once, into a buffer that becomes the array: the bytes that are
+            # checked are the bytes that are used, and a 22 MB dataset is not copied again.
+            raw = _read_exact(path / name, info["bytes"])
             if self.verify and hashlib.sha256(raw).hexdigest() != info["sha256"]:
                 raise ValueError(f"{name} does not match its sha256")
             stem, suffix = name.rsplit(".", 1)
             if suffix == "npy":
-                entry.arrays[stem] = np.load(io.BytesIO(raw), allow_pickle=False)
+                entry.arrays[stem] = _npy_from_buffer(raw)
             elif suffix == "parquet":
                 import pandas as pd
 
-                entry.frames[stem] = pd.read_parquet(io.BytesIO(raw))
+                entry.frames[stem] = pd.read_parquet(io.BytesIO(raw.tobytes()))
             elif name == "data.json":
-                entry.data = json.loads(raw)
+                entry.data = json.loads(raw.tobytes())
         return entry
 
     # ------------------------------------------------------------------ write

@@ -66,14 +66,20 @@ RESULT_FILES = ("results.json", "features.csv", "model.json", "em_trace.csv", "c
 _VERSIONED = ("numpy", "scipy", "scikit-learn", "pandas", "hydra-core", "omegaconf", "mlflow", "robosuite", "mujoco")
 
 
+_versions: dict[str, str] = {}
+
+
 def package_versions() -> dict[str, str]:
-    out = {"repro": __version__, "python": platform.python_version()}
-    for name in _VERSIONED:
-        try:
-            out[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            out[name] = "not installed"
-    return out
+    # Memoised: reading nine packages' metadata costs ~13 ms, a fifth of a cached run, and
+    # installed versions do not change while a process runs.
+    if not _versions:
+        _versions.update({"repro": __version__, "python": platform.python_version()})
+        for name in _VERSIONED:
+            try:
+                _versions[name] = metadata.version(name)
+            except metadata.PackageNotFoundError:
+                _versions[name] = "not installed"
+    return dict(_versions)
 
 
 @dataclass
@@ -551,14 +557,31 @@ def _write_text_atomic(text: str, path: Path) -> None:
         tmp.unlink(missing_ok=True)
 
 
-def write_outputs(exp: Experiment, results: dict, cfg: RunConfig, out_dir: Path) -> None:
+def _cached_text(cache: StageCache | None, exp: Experiment, name: str, make) -> str:
+    """A deterministic output file's text, from the cache when the evaluation it derives from
+    was cached (formatting 6,000 rows of floats is a third of a cached run)."""
+    eval_key = exp.cache.get("evaluation", {}).get("key")
+    if cache is None or not eval_key:
+        return make()
+    key = cache.key("outputs", name, {"evaluation": eval_key})
+    entry = cache.load("outputs", key)
+    if entry is not None:
+        return entry.data["text"]
+    text = make()
+    cache.store("outputs", key, CacheEntry(data={"text": text}))
+    return text
+
+
+def write_outputs(exp: Experiment, results: dict, cfg: RunConfig, out_dir: Path,
+                  cache: StageCache | None = None) -> None:
     """Write the run directory; results.json goes last so it marks a complete run."""
     import yaml
 
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / "results.json").unlink(missing_ok=True)  # a rerun into the same dir starts incomplete
     _write_text_atomic(
-        _features_frame(exp, cfg.features.temporal_segments).to_csv(index=False, lineterminator="\n"),
+        _cached_text(cache, exp, "features.csv", lambda: _features_frame(exp, cfg.features.temporal_segments).to_csv(
+            index=False, lineterminator="\n")),
         out_dir / "features.csv",
     )
     model = {"classifier": exp.classifier.to_dict(), "normaliser": exp.normaliser.to_dict(),
@@ -591,7 +614,7 @@ def run_pipeline(cfg: RunConfig, out_dir: str | os.PathLike, *, cache: StageCach
     results["config"] = as_plain(cfg)
     results["versions"] = package_versions()
     results["timings"] = {k: round(v, 4) for k, v in exp.timings.items()}
-    write_outputs(exp, results, cfg, out_dir)
+    write_outputs(exp, results, cfg, out_dir, cache=cache)
     m = results["metrics"]
     verdicts = [c["verdict"] for c in results["claims"]]
     log.info(

@@ -1,0 +1,106 @@
+"""`repro calibrate` and the calibrated data preset."""
+from __future__ import annotations
+
+import json
+import re
+
+import numpy as np
+import pytest
+import yaml
+
+from repro.calibrate import _bisect, calibrate, training_silhouette, variability_overrides
+from repro.pipeline import run_pipeline
+from repro.synth.persons import PersonDistribution
+
+from conftest import CONF, SMALL, compose
+
+
+def test_variability_scale_keeps_centres_and_scales_spreads():
+    d = PersonDistribution()
+    one, zero, half = variability_overrides(1.0), variability_overrides(0.0), variability_overrides(0.5)
+    assert one["amplitude"]["low"] == pytest.approx(d.amplitude.low)
+    assert one["style_deg"] == pytest.approx(d.style_deg)
+    assert zero["amplitude"]["low"] == zero["amplitude"]["high"] == pytest.approx((d.amplitude.low + d.amplitude.high) / 2)
+    assert zero["style_deg"] == 0.0
+    assert half["tempo"]["high"] - half["tempo"]["low"] == pytest.approx((d.tempo.high - d.tempo.low) / 2, rel=1e-5)
+
+
+def test_bisect_finds_a_crossing_and_gives_up_honestly():
+    trace: list = []
+    x, fx = _bisect(lambda v: 1 - v, 0.0, 1.0, 1.0, 0.0, 0.3, 0.01, 30, trace)
+    assert abs(fx - 0.3) <= 0.01 and abs(x - 0.7) <= 0.01
+    assert _bisect(lambda v: 1.0 if v < 0.5 else 0.0, 0.0, 1.0, 1.0, 0.0, 0.3, 0.01, 10, []) is None
+
+
+def _calibrate_cfg(tmp_path, *extra):
+    from hydra import compose as hydra_compose, initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+
+    from repro.config import register
+
+    register()
+    GlobalHydra.instance().clear()
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        cfg = hydra_compose("calibrate", overrides=[*SMALL, *extra])
+    GlobalHydra.instance().clear()
+    return cfg
+
+
+def test_calibrate_writes_a_preset_that_reproduces_its_target(tmp_path):
+    """A small, quick calibration whose target is known to be reachable: the silhouette the
+    pipeline gives at variability 0.5 on two seeds."""
+    probe = _calibrate_cfg(tmp_path)
+    from omegaconf import OmegaConf
+
+    from repro.config import RunConfig
+
+    def at(seed, v):
+        c = OmegaConf.create(OmegaConf.to_container(probe, resolve=False))
+        del c["calibrate"]
+        c.seed = seed
+        c.data.synth.persons = OmegaConf.merge(c.data.synth.persons, variability_overrides(v))
+        return OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(RunConfig), c))
+
+    target = float(np.mean([training_silhouette(at(s, 0.5)) for s in (0, 1)]))
+    out = tmp_path / "preset.yaml"
+    cfg = _calibrate_cfg(tmp_path, f"calibrate.target={target}", "calibrate.seeds=[0,1]",
+                         "calibrate.difficulty_grid=[0.0,1.0]", f"calibrate.output={out}")
+    report = calibrate(cfg, tmp_path / "run", conf=CONF)
+    if report["knob"] == "difficulty":  # possible in principle; the data decide
+        assert report["difficulty_reaches_target"]
+    else:
+        assert "cannot reach" in report["note"] and report["value"] == pytest.approx(0.5)
+    assert report["within_tolerance"] and abs(report["silhouette_train_mean"] - target) <= 0.01
+    text = out.read_text()
+    assert "WRITTEN BY `repro calibrate`" in text and "per seed" in text
+    body = yaml.safe_load(text)
+    assert body["defaults"][0] == "synthetic"
+    assert body["calibrated_claims"] == ["table3_silhouette_proposed", "table3_silhouette_baseline"]
+    saved = json.loads((tmp_path / "run" / "calibration.json").read_text())
+    assert saved["difficulty_response"] and len(saved["verification"]) == 2
+
+
+def test_calibrated_preset_labels_table3_calibrated_and_the_rest_out_of_sample(tmp_path):
+    res = run_pipeline(compose("run", ["data=paper_calibrated", *SMALL]), tmp_path)
+    status = {c["id"]: c["status"] for c in res["claims"]}
+    assert status["table3_silhouette_proposed"] == "calibrated"
+    assert status["table3_silhouette_baseline"] == "calibrated"
+    for cid in ("table4_silhouette_proposed", "table4_silhouette_baseline", "realtime_accuracy",
+                "table3_proposed_beats_baseline", "table4_proposed_beats_baseline"):
+        assert status[cid] == "out-of-sample", cid
+    assert "| calibrated |" in (tmp_path / "claims.md").read_text()
+    plain = run_pipeline(compose("run", SMALL), tmp_path / "plain")
+    assert {c["status"] for c in plain["claims"]} == {"out-of-sample"}
+
+
+@pytest.mark.slow
+def test_committed_preset_reproduces_table3_over_its_seeds(tmp_path):
+    """The committed conf/data/paper_calibrated.yaml gives the paper's training silhouette
+    (0.6244 +- 0.01) as a mean over the seeds its header names, with the full pipeline."""
+    text = (CONF / "data" / "paper_calibrated.yaml").read_text()
+    seeds = json.loads(re.search(r"over seeds (\[[0-9, ]+\])", text).group(1))
+    values = [run_pipeline(compose("run", ["data=paper_calibrated", f"seed={s}", "metrics.timing_repeats=1"]),
+                           tmp_path / str(s))["metrics"]["silhouette_train"] for s in seeds]
+    assert abs(np.mean(values) - 0.6244) <= 0.01, values
+    recorded = re.search(r"silhouette_train mean ([0-9.]+)", text).group(1)
+    assert f"{np.mean(values):.4f}" == recorded
