@@ -1,13 +1,13 @@
 # Synthetic data calibrated to the paper's Table III -- WRITTEN BY `repro calibrate`, do not edit
-# by hand (rerun it). 2026-12-13, commit 49c24fe6412e (dirty).
+# by hand (rerun it). 2026-12-13, commit a23768cff5bf.
 #
 # Target: mean training silhouette 0.6244 +- 0.01 over seeds [0, 1, 2, 3, 4, 5, 6, 7].
 # data.synth.difficulty alone cannot reach 0.6244: over [0.0, 0.5, 1.0, 2.0, 4.0, 8.0] the mean
-# training silhouette stays within [0.4685, 0.5043] (sensor noise is small next to person-to-
+# training silhouette stays within [0.5485, 0.5654] (sensor noise is small next to person-to-
 # person variation); searching the person variability scale instead
-# Knob: variability = 0.714844 (every person-to-person spread of the generator times this; 1 = defaults)
-# Full pipeline at this preset: silhouette_train mean 0.6280, sd 0.0502 over 8 seeds;
-#   per seed 0.626, 0.670, 0.549, 0.614, 0.612, 0.717, 0.643, 0.594.
+# Knob: variability = 0.8125 (every person-to-person spread of the generator times this; 1 = defaults)
+# Full pipeline at this preset: silhouette_train mean 0.6275, sd 0.0484 over 8 seeds;
+#   per seed 0.618, 0.666, 0.551, 0.608, 0.612, 0.715, 0.642, 0.608.
 # Claims listed in calibrated_claims are labelled 'calibrated' (agreement by construction:
 # they were measured on the data this search tuned); every other claim -- Table IV, the
 # real-time accuracy, proposed-vs-baseline -- is an out-of-sample prediction.
@@ -21,46 +21,46 @@ synth:
   difficulty: 1.0
   persons:
     hand_scale:
-      low: 0.892773
-      high: 1.10723
+      low: 0.878125
+      high: 1.12187
     amplitude:
-      low: 0.821289
-      high: 1.17871
+      low: 0.796875
+      high: 1.20312
     tempo:
-      low: 0.857031
-      high: 1.14297
+      low: 0.8375
+      high: 1.1625
     onset_s:
-      low: 0.399805
-      high: 0.900195
+      low: 0.365625
+      high: 0.934375
     start_x:
-      low: -0.0571875
-      high: 0.0571875
+      low: -0.065
+      high: 0.065
     start_y:
-      low: -0.0428906
-      high: 0.0428906
+      low: -0.04875
+      high: 0.04875
     start_z:
-      low: 0.485645
-      high: 0.664355
+      low: 0.473437
+      high: 0.676562
     tremor_m:
-      low: 0.000471094
-      high: 0.00132891
+      low: 0.000146875
+      high: 0.000553125
     tremor_hz:
-      low: 8.57031
-      high: 11.4297
+      low: 8.375
+      high: 11.625
     sway_m:
-      low: 0.00257031
-      high: 0.00542969
+      low: 0.002375
+      high: 0.005625
     wave_hz:
-      low: 1.34258
-      high: 2.05742
+      low: 1.29375
+      high: 2.10625
     rest_curl:
-      low: 0.0785156
-      high: 0.221484
+      low: 0.06875
+      high: 0.23125
     grasp_curl:
-      low: 0.692773
-      high: 0.907227
-    style_deg: 8.57812
-    tilt_deg: 5.71875
-    repeat_jitter: 0.0571875
-    repeat_onset_s: 0.107227
-    repeat_position_m: 0.00714844
+      low: 0.678125
+      high: 0.921875
+    style_deg: 6.5
+    tilt_deg: 6.5
+    repeat_jitter: 0.065
+    repeat_onset_s: 0.121875
+    repeat_position_m: 0.008125
