@@ -14,7 +14,7 @@ defaults:
   - tracking: mlflow
   - optional experiment: null
   - _self_
-  - override hydra/launcher: joblib   # `-m` runs 2 jobs at a time locally (docs/tracking.md)
+  - override hydra/launcher: joblib2   # `-m` runs 2 jobs at a time locally (docs/tracking.md)
 
 seed: 0
 
@@ -36,8 +36,6 @@ hydra:
   sweep:
     dir: multirun/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}-${repro_pid:}
     subdir: ${hydra.job.num}
-  launcher:
-    n_jobs: 2
   callbacks:
     sweep:
       # Parent MLflow run per multirun, summary.csv / aggregate.csv, failure accounting.

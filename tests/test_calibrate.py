@@ -93,10 +93,11 @@ def test_calibrated_preset_labels_table3_calibrated_and_the_rest_out_of_sample(t
     assert {c["status"] for c in plain["claims"]} == {"out-of-sample"}
 
 
-@pytest.mark.slow
 def test_committed_preset_reproduces_table3_over_its_seeds(tmp_path):
     """The committed conf/data/paper_calibrated.yaml gives the paper's training silhouette
-    (0.6244 +- 0.01) as a mean over the seeds its header names, with the full pipeline."""
+    (0.6244 +- 0.01) as a mean over the seeds its header names, with the full pipeline, and the
+    figure in its header is the one measured here. (A change of the generator that moves the
+    silhouette fails this test: rerun `repro calibrate`.)"""
     text = (CONF / "data" / "paper_calibrated.yaml").read_text()
     seeds = json.loads(re.search(r"over seeds (\[[0-9, ]+\])", text).group(1))
     values = [run_pipeline(compose("run", ["data=paper_calibrated", f"seed={s}", "metrics.timing_repeats=1"]),
