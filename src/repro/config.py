@@ -22,7 +22,7 @@ __all__ = [
     "DataSource", "FeatureKind", "Normalisation", "ZReference", "Backend", "CovarianceType",
     "InitParams", "Granularity", "Mapping", "VotingRule", "ClaimRule",
     "DataConfig", "FeatureConfig", "ModelConfig", "VotingConfig", "MetricsConfig",
-    "BaselineConfig", "ClaimSpec", "PaperConfig", "GenerateConfig", "RunConfig", "register",
+    "BaselineConfig", "NotesConfig", "ClaimSpec", "PaperConfig", "GenerateConfig", "RunConfig", "register",
 ]
 
 
@@ -178,6 +178,15 @@ class BaselineConfig:
 
 
 @dataclass
+class NotesConfig:
+    """Reviewer notes computed by the run for the report (:mod:`repro.notes`)."""
+
+    enabled: bool = True
+    splits: List[str] = field(default_factory=lambda: ["test", "people"])
+    """Held-out splits whose clips are time-reversed for the time-order note."""
+
+
+@dataclass
 class ClaimSpec:
     """One number or statement of the paper and how a reproduction is judged against it."""
 
@@ -227,6 +236,7 @@ class RunConfig:
     metrics: MetricsConfig = field(default_factory=MetricsConfig)
     baseline: BaselineConfig = field(default_factory=BaselineConfig)
     paper: PaperConfig = field(default_factory=PaperConfig)
+    notes: NotesConfig = field(default_factory=NotesConfig)
     experiment: Optional[str] = None
     """Name of the experiment preset (set by conf/experiment/*.yaml)."""
 

@@ -415,9 +415,26 @@ def run_pipeline(cfg: RunConfig, out_dir: str | os.PathLike) -> dict[str, Any]:
     out_dir = Path(out_dir)
     exp = fit_experiment(cfg)
     results = evaluate(exp, cfg)
+    samples = None
+    if cfg.notes.enabled:
+        from repro.notes import reviewer_notes
+
+        with _timed(exp.timings, "notes"):
+            results["reviewer_notes"], samples = reviewer_notes(exp, cfg, results["metrics"])
+    else:
+        results["reviewer_notes"] = {"enabled": False, "reason": "notes.enabled=false"}
+    from repro.provenance import run_provenance
+
+    results["provenance"] = run_provenance("run")
     results["config"] = as_plain(cfg)
     results["versions"] = package_versions()
     results["timings"] = {k: round(v, 4) for k, v in exp.timings.items()}
+    if samples is not None:  # before write_outputs: results.json must come last
+        from repro.notes import write_notes_files
+
+        out_dir.mkdir(parents=True, exist_ok=True)
+        (out_dir / "results.json").unlink(missing_ok=True)
+        write_notes_files(samples, out_dir)
     write_outputs(exp, results, cfg, out_dir)
     m = results["metrics"]
     verdicts = [c["verdict"] for c in results["claims"]]

@@ -1,0 +1,94 @@
+"""Where a run came from: code version, command line and machine, recorded at run time.
+
+The report shows these; it cannot find them out later (the checkout may have moved on by the
+time a report is built), so the run writes them into ``results.json`` under ``provenance``.
+Nothing here fails a run: a missing ``git`` or a copy outside a checkout gives ``None`` with the
+reason.
+"""
+from __future__ import annotations
+
+import os
+import platform
+import shlex
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+__all__ = ["git_state", "machine", "run_provenance"]
+
+
+def _git(root: Path, *args: str) -> str:
+    out = subprocess.run(
+        ["git", "-C", str(root), *args], capture_output=True, text=True, timeout=10, check=True
+    )
+    return out.stdout.rstrip("\n")  # not strip(): porcelain lines start with a status column
+
+
+def git_state(root: Path | None = None) -> dict[str, Any]:
+    """Commit, branch and dirty flag of the checkout holding the ``repro`` source.
+
+    ``dirty`` counts modified tracked files and untracked, not-ignored files: either can change
+    what the code does. ``dirty_files`` lists up to 20 of them.
+    """
+    root = Path(root) if root else Path(__file__).resolve().parents[2]
+    try:
+        commit = _git(root, "rev-parse", "HEAD").strip()
+        branch = _git(root, "rev-parse", "--abbrev-ref", "HEAD").strip()
+        status = _git(root, "status", "--porcelain").splitlines()
+    except (OSError, subprocess.SubprocessError) as exc:
+        reason = getattr(exc, "stderr", None) or str(exc)
+        return {"commit": None, "branch": None, "dirty": None, "dirty_files": [], "reason": reason.strip()}
+    return {
+        "commit": commit,
+        "branch": branch,
+        "dirty": bool(status),
+        "dirty_files": [line[3:] for line in status[:20]],
+        "reason": None,
+    }
+
+
+def _memory_bytes() -> int | None:
+    try:
+        return int(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def _cpu_model() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
+
+
+def machine() -> dict[str, Any]:
+    """OS, CPU and memory of this machine (no host name: reports get shared)."""
+    return {
+        "platform": platform.platform(),
+        "machine": platform.machine(),
+        "cpu": _cpu_model(),
+        "cpu_count": os.cpu_count(),
+        "memory_bytes": _memory_bytes(),
+        "python": platform.python_version(),
+    }
+
+
+def run_provenance(command: str = "run", argv: list[str] | None = None) -> dict[str, Any]:
+    """Git state, the command line and the machine.
+
+    The command line is ``repro <command> <args>`` when the process is the ``repro`` command
+    (``repro.cli`` renames ``sys.argv[0]`` to ``repro-<command>`` for Hydra); called from
+    Python (a test, a notebook) it is ``None``, since ``sys.argv`` then belongs to another program.
+    """
+    if argv is None and Path(sys.argv[0]).name == f"repro-{command}":
+        argv = sys.argv[1:]
+    return {
+        "git": git_state(),
+        "command": shlex.join(["repro", command, *argv]) if argv is not None else None,
+        "argv": list(argv) if argv is not None else None,
+        "machine": machine(),
+    }
