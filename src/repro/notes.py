@@ -42,7 +42,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from repro.config import FeatureKind, RunConfig, ZReference
+from repro.config import FeatureKind, Normalisation, RunConfig, ZReference
+from repro.errors import ReproError
 from repro.metrics import accuracy_with_interval, cluster_agreement, silhouette, wilson_interval
 from repro.model.voting import map_components
 from repro.pipeline import Experiment, fit_experiment
@@ -122,9 +123,20 @@ def _time_order(exp: Experiment, cfg: RunConfig, splits: list[str]) -> dict[str,
     kinds = list(dict.fromkeys([_kind(exp), *_TIME_ORDER_KINDS]))
     features = {}
     for kind in kinds:
-        other = exp if kind == _kind(exp) else _refit(exp, cfg, kind=FeatureKind(kind))
+        if kind == _kind(exp):
+            other = exp
+        else:
+            changes: dict[str, Any] = {"kind": FeatureKind(kind)}
+            if kind == "temporal" and cfg.features.normalise == Normalisation.log_zscore:
+                changes["normalise"] = Normalisation.zscore  # the signed temporal feature has no log
+            try:
+                other = _refit(exp, cfg, **changes)
+            except ReproError as exc:
+                features[kind] = {"error": str(exc), "from_run_model": False}
+                continue
         entry = _time_order_one(other, splits)
         entry["from_run_model"] = other is exp
+        entry["normalise"] = str(other.normaliser.method)
         features[kind] = entry
     return {"run_kind": _kind(exp), "features": features}
 
@@ -303,12 +315,14 @@ def _summary(exp: Experiment, cfg: RunConfig) -> dict[str, Any]:
 def _z_reference(exp: Experiment, cfg: RunConfig) -> dict[str, Any]:
     used = str(exp.extractor.z_reference)
     other = "wrist" if used == "camera" else "camera"
-    alt = _refit(exp, cfg, z_reference=ZReference(other))
-    return {
-        "used": used,
-        "other": other,
-        "conventions": {used: _summary(exp, cfg), other: _summary(alt, cfg)},
-    }
+    out: dict[str, Any] = {"used": used, "other": other, "conventions": {used: _summary(exp, cfg)}, "error": None}
+    try:
+        alt = _refit(exp, cfg, z_reference=ZReference(other))
+    except ReproError as exc:  # e.g. a model that cannot be fitted without depth variation
+        out["error"] = str(exc)
+        return out
+    out["conventions"][other] = _summary(alt, cfg)
+    return out
 
 
 # --------------------------------------------------------------------------- entry point
