@@ -24,6 +24,7 @@ Hydra commands (accept Hydra overrides, --cfg job, --help, -m):
   run         the paper's recognition experiment: features, GMM, voting, metrics, claims
 
 Other commands:
+  report      repro report RUN_OR_SWEEP_DIR [--out DIR] [--snapshot]: HTML + Markdown report
   help        show this message
 
 Run `repro <command> --help` for the command's config groups and options.
@@ -124,12 +125,45 @@ COMMANDS: dict[str, tuple[str, Callable]] = {
 }
 
 
+def report_main(argv: list[str]) -> int:
+    """``repro report``: argparse-style (it reads a finished run; there is nothing to compose)."""
+    import argparse
+    import time
+
+    parser = argparse.ArgumentParser(
+        prog="repro report",
+        description="Write a self-contained HTML report (index.html) and a Markdown report (report.md) "
+        "of a run directory or a multirun sweep directory of `repro run`.",
+    )
+    parser.add_argument("path", metavar="RUN_OR_SWEEP_DIR", help="run directory (holds results.json) or sweep directory")
+    parser.add_argument("--out", metavar="DIR", help="output directory (default: reports/<experiment or directory name>)")
+    parser.add_argument("--snapshot", action="store_true",
+                        help="copy the files the report reads into DIR/run/ and build from the copy")
+    args = parser.parse_args(argv)
+    from repro.errors import ReproError
+    from repro.report.build import build_report
+
+    start = time.perf_counter()
+    try:
+        index = build_report(args.path, args.out, snapshot=args.snapshot)
+    except ReproError as exc:
+        print(f"repro report: error: {exc}", file=sys.stderr)
+        return 2
+    size = sum(p.stat().st_size for p in index.parent.rglob("*") if p.is_file())
+    print(f"repro report: wrote {index} and {index.with_name('report.md')} "
+          f"({size / 1024:.0f} KiB in {index.parent}, {time.perf_counter() - start:.1f} s)", file=sys.stderr)
+    print(index)
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     args = list(sys.argv[1:] if argv is None else argv)
     if not args or args[0] in ("-h", "--help", "help"):
         print(USAGE, end="")
         return 0
     command, rest = args[0], args[1:]
+    if command == "report":
+        return report_main(rest)
     if command not in COMMANDS:
         print(f"repro: error: unknown command '{command}'\n\n{USAGE}", file=sys.stderr, end="")
         return 2

@@ -1,0 +1,163 @@
+"""Sweep jobs grouped by their overrides except seeds, with mean and 95 % interval over seeds.
+
+The numbers come from the jobs' own results.json (the runs measured them); this module only
+summarises them across seeds. When the sweep directory has an ``aggregate.csv`` (the tracking
+stage writes one) whose rows match the groups and which has ``<metric>_mean``,
+``<metric>_ci_low`` and ``<metric>_ci_high`` columns, those values are used instead and the
+report says so; otherwise the interval is the Student-t 95 % interval of the mean over the
+group's completed seeds (none for a single seed).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import pandas as pd
+
+from repro.report.load import Job, SweepData, normalise_overrides, parse_override
+
+__all__ = ["Group", "Stat", "group_jobs", "mean_interval", "varying_axes"]
+
+
+@dataclass
+class Stat:
+    """Mean of one metric over a group's seeds and its 95 % interval."""
+
+    mean: float | None
+    low: float | None
+    high: float | None
+    std: float | None
+    n: int
+    source: str  # "aggregate.csv" or "per-job results.json"
+
+
+@dataclass
+class Group:
+    """Jobs sharing every override except seeds."""
+
+    overrides: tuple[str, ...]
+    jobs: list[Job]
+    aggregate_row: dict[str, Any] | None = None
+    _cache: dict[str, Stat] = field(default_factory=dict)
+
+    @property
+    def label(self) -> str:
+        return " ".join(self.overrides) if self.overrides else "(defaults)"
+
+    @property
+    def completed(self) -> list[Job]:
+        return [j for j in self.jobs if j.run is not None]
+
+    def values(self, metric: str) -> list[float]:
+        out = []
+        for job in self.completed:
+            v = job.run.results["metrics"].get(metric)
+            if v is not None:
+                out.append(float(v))
+        return out
+
+    def stat(self, metric: str) -> Stat:
+        if metric not in self._cache:
+            self._cache[metric] = self._stat(metric)
+        return self._cache[metric]
+
+    def _stat(self, metric: str) -> Stat:
+        values = self.values(metric)
+        row = self.aggregate_row
+        if row is not None and all(f"{metric}_{s}" in row for s in ("mean", "ci_low", "ci_high")):
+            def num(key):
+                v = row.get(key)
+                return None if v is None or (isinstance(v, float) and math.isnan(v)) else float(v)
+
+            n = row.get(f"{metric}_n", row.get("n", len(values)))
+            return Stat(num(f"{metric}_mean"), num(f"{metric}_ci_low"), num(f"{metric}_ci_high"),
+                        num(f"{metric}_std"), int(n), "aggregate.csv")
+        mean, low, high, std = mean_interval(values)
+        bounds = metric_bounds(metric)
+        if bounds and low is not None:
+            # A t-interval of a bounded score can cross its bound with few seeds; the score cannot.
+            low, high = max(low, bounds[0]), min(high, bounds[1])
+        return Stat(mean, low, high, std, len(values), "per-job results.json")
+
+
+def metric_bounds(metric: str) -> tuple[float, float] | None:
+    """Range of a bounded score (accuracies and NMI in [0, 1], silhouettes in [-1, 1])."""
+    if "accuracy" in metric or metric.startswith(("nmi", "baseline_nmi")):
+        return (0.0, 1.0)
+    if "silhouette" in metric:
+        return (-1.0, 1.0)
+    return None
+
+
+def mean_interval(values: list[float], confidence: float = 0.95) -> tuple[float | None, ...]:
+    """Mean, Student-t interval and sample standard deviation; no interval below two values."""
+    n = len(values)
+    if n == 0:
+        return None, None, None, None
+    mean = sum(values) / n
+    if n < 2:
+        return mean, None, None, None
+    from scipy.stats import t
+
+    std = math.sqrt(sum((v - mean) ** 2 for v in values) / (n - 1))
+    half = float(t.ppf(0.5 + confidence / 2, n - 1)) * std / math.sqrt(n)
+    return mean, mean - half, mean + half, std
+
+
+def _aggregate_rows(aggregate: pd.DataFrame | None) -> dict[tuple[str, ...], dict[str, Any]]:
+    """aggregate.csv rows keyed by their normalised override list (column ``overrides`` or ``group``)."""
+    if aggregate is None:
+        return {}
+    col = next((c for c in ("overrides", "group", "group_overrides") if c in aggregate.columns), None)
+    if col is None:
+        return {}
+    rows = {}
+    for record in aggregate.to_dict(orient="records"):
+        text = record[col]
+        key = () if text is None or (isinstance(text, float) and math.isnan(text)) else normalise_overrides(text)
+        rows[key] = record
+    return rows
+
+
+def group_jobs(sweep: SweepData) -> tuple[list[Group], str]:
+    """Groups in order of their first job, and where their statistics come from."""
+    groups: dict[tuple[str, ...], Group] = {}
+    for job in sweep.jobs:
+        key = tuple(sorted(job.group_overrides))
+        groups.setdefault(key, Group(key, []))
+        groups[key].jobs.append(job)
+    rows = _aggregate_rows(sweep.aggregate)
+    matched = bool(rows) and all(k in rows for k in groups)
+    if matched:
+        for key, group in groups.items():
+            group.aggregate_row = rows[key]
+    if sweep.aggregate is None:
+        source = "computed from the per-job results.json (no aggregate.csv in the sweep directory)"
+    elif matched:
+        source = "aggregate.csv of the sweep directory"
+    else:
+        source = ("computed from the per-job results.json (aggregate.csv is present but its rows could "
+                  "not be matched to the groups)")
+    return list(groups.values()), source
+
+
+def varying_axes(groups: list[Group]) -> list[str]:
+    """Override keys (other than seeds) whose value differs between groups: the ablation axes."""
+    values: dict[str, set[str]] = {}
+    for group in groups:
+        keys = {}
+        for o in group.overrides:
+            k, v = parse_override(o)
+            keys[k] = v
+        for k in set(values) | set(keys):
+            values.setdefault(k, set()).add(keys.get(k, "(default)"))
+    return [k for k in sorted(values) if len(values[k]) > 1]
+
+
+def axis_value(group: Group, axis: str) -> str:
+    for o in group.overrides:
+        k, v = parse_override(o)
+        if k == axis:
+            return v
+    return "(default)"

@@ -1,0 +1,319 @@
+"""Reading what runs wrote: a run directory or a multirun sweep directory.
+
+The report only reads. Every file it opens goes through :class:`Reader`, which remembers the
+path, so ``repro report --snapshot`` can copy exactly the files a report was built from.
+
+A **run directory** holds ``results.json`` (written last by ``repro run``: its presence means
+the run completed), and beside it ``features.csv``, ``model.json``, ``silhouette_samples.csv``
+and Hydra's ``.hydra/overrides.yaml``. A **sweep directory** (``repro run -m ...``) holds one
+job directory per job (``0/``, ``1/``, ... -- each a run directory, or without results.json if
+the job failed), Hydra's ``multirun.yaml`` and, once the tracking stage writes them,
+``summary.csv`` (one row per job) and ``aggregate.csv`` (per group of overrides except seeds).
+"""
+from __future__ import annotations
+
+import gzip
+import io
+import json
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from repro.errors import ReproError
+
+__all__ = ["ReportInputError", "Reader", "RunData", "SweepData", "load", "is_seed_key", "parse_override"]
+
+# Files a run may hold that name its MLflow run (the tracking stage writes one of them).
+_TRACKING_FILES = ("tracking.json", "mlflow.json", "mlflow_run.json")
+_TRACKING_KEYS = ("tracking", "mlflow")
+
+
+class ReportInputError(ReproError):
+    """The directory given to ``repro report`` is not a run or a sweep, or a file in it is unreadable."""
+
+
+def is_seed_key(key: str) -> bool:
+    """Override keys that pick a random seed: ``seed`` and any ``*.seed`` (``model.seed``, ...).
+
+    Sweeps are grouped by their other overrides; seeds are what the 95 % intervals run over.
+    """
+    key = key.lstrip("+~")
+    return key == "seed" or key.endswith(".seed")
+
+
+def parse_override(text: str) -> tuple[str, str]:
+    """``'a.b=c'`` -> ``('a.b', 'c')``; an override without ``=`` (``~key``) has value ``''``."""
+    key, _, value = text.partition("=")
+    return key.strip(), value.strip()
+
+
+class Reader:
+    """Reads files of one report's inputs and remembers which (for snapshots)."""
+
+    def __init__(self, root: Path):
+        self.root = root
+        self.read: list[Path] = []
+
+    def _note(self, path: Path) -> None:
+        if path not in self.read:
+            self.read.append(path)
+
+    def find(self, directory: Path, name: str) -> Path | None:
+        """``name`` or its gzip-compressed twin ``name.gz`` (snapshots compress large CSVs)."""
+        for candidate in (directory / name, directory / f"{name}.gz"):
+            if candidate.is_file():
+                return candidate
+        return None
+
+    def text(self, path: Path) -> str:
+        self._note(path)
+        try:
+            if path.suffix == ".gz":
+                return gzip.decompress(path.read_bytes()).decode("utf-8")
+            return path.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError, EOFError, gzip.BadGzipFile) as exc:
+            raise ReportInputError(f"{path}: cannot read ({exc})") from None
+
+    def json(self, path: Path) -> Any:
+        text = self.text(path)
+        try:
+            return json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise ReportInputError(f"{path}: not valid JSON ({exc})") from None
+
+    def yaml(self, path: Path) -> Any:
+        import yaml
+
+        try:
+            return yaml.safe_load(self.text(path))
+        except yaml.YAMLError as exc:
+            raise ReportInputError(f"{path}: not valid YAML ({exc})") from None
+
+    def csv(self, path: Path) -> pd.DataFrame:
+        text = self.text(path)
+        try:
+            return pd.read_csv(io.StringIO(text), keep_default_na=True)
+        except (pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
+            raise ReportInputError(f"{path}: not a readable CSV ({exc})") from None
+
+
+@dataclass
+class RunData:
+    """One completed run, as read from its directory."""
+
+    path: Path
+    name: str
+    results: dict[str, Any]
+    overrides: list[str]
+    overrides_source: str
+    features: pd.DataFrame | None
+    model: dict[str, Any] | None
+    silhouette_samples: pd.DataFrame | None
+    tracking: list[tuple[str, str]]
+
+    @property
+    def config(self) -> dict[str, Any]:
+        return self.results.get("config") or {}
+
+    @property
+    def group_overrides(self) -> list[str]:
+        return [o for o in self.overrides if not is_seed_key(parse_override(o)[0])]
+
+    @property
+    def seed_overrides(self) -> list[str]:
+        return [o for o in self.overrides if is_seed_key(parse_override(o)[0])]
+
+
+@dataclass
+class Job:
+    """One job of a sweep: completed (``run`` set) or not (``reason`` says why)."""
+
+    name: str
+    path: Path
+    overrides: list[str]
+    run: RunData | None
+    status: str
+    reason: str | None = None
+
+    @property
+    def group_overrides(self) -> list[str]:
+        return [o for o in self.overrides if not is_seed_key(parse_override(o)[0])]
+
+
+@dataclass
+class SweepData:
+    """A multirun sweep: its jobs, and the sweep-level files when present."""
+
+    path: Path
+    name: str
+    jobs: list[Job]
+    sweep_overrides: list[str]
+    summary: pd.DataFrame | None
+    aggregate: pd.DataFrame | None
+    tracking: list[tuple[str, str]] = field(default_factory=list)
+
+    @property
+    def completed(self) -> list[Job]:
+        return [j for j in self.jobs if j.run is not None]
+
+
+def _flatten(prefix: str, obj: Any, out: list[tuple[str, str]]) -> None:
+    if isinstance(obj, dict):
+        for k, v in obj.items():
+            _flatten(f"{prefix}.{k}" if prefix else str(k), v, out)
+    else:
+        out.append((prefix, "" if obj is None else str(obj)))
+
+
+def _tracking(reader: Reader, directory: Path, results: dict | None) -> list[tuple[str, str]]:
+    """MLflow run ids / URIs the run recorded, flattened to (key, value) pairs; [] if none."""
+    found: list[tuple[str, str]] = []
+    for key in _TRACKING_KEYS:
+        if results and isinstance(results.get(key), dict):
+            _flatten(key, results[key], found)
+    for name in _TRACKING_FILES:
+        path = directory / name
+        if path.is_file():
+            data = reader.json(path)
+            _flatten(name, data if isinstance(data, dict) else {"value": data}, found)
+    return found
+
+
+def _overrides(reader: Reader, directory: Path, results: dict) -> tuple[list[str], str]:
+    path = directory / ".hydra" / "overrides.yaml"
+    if path.is_file():
+        data = reader.yaml(path) or []
+        if not isinstance(data, list):
+            raise ReportInputError(f"{path}: expected a list of overrides, got {type(data).__name__}")
+        return [str(o) for o in data], ".hydra/overrides.yaml"
+    argv = (results.get("provenance") or {}).get("argv")
+    if argv is not None:  # Hydra's own flags (hydra.*, -m) are not part of the experiment
+        return [a for a in argv if "=" in a and not a.startswith("hydra.")], "results.json provenance"
+    return [], "none recorded"
+
+
+def load_run(path: Path, reader: Reader | None = None) -> RunData:
+    """Read a completed run directory; :class:`ReportInputError` names what is missing."""
+    reader = reader or Reader(path)
+    results_path = path / "results.json"
+    if not results_path.is_file():
+        raise ReportInputError(
+            f"{path}: no results.json -- expected a run directory written by `repro run` (results.json "
+            "is written last, so a failed or unfinished run has none) or a sweep directory of such runs"
+        )
+    results = reader.json(results_path)
+    if not isinstance(results, dict) or "metrics" not in results or "claims" not in results:
+        raise ReportInputError(f"{results_path}: expected the results of `repro run` (keys 'metrics' and 'claims')")
+    overrides, source = _overrides(reader, path, results)
+    features_path = reader.find(path, "features.csv")
+    model_path = path / "model.json"
+    samples_path = reader.find(path, "silhouette_samples.csv")
+    return RunData(
+        path=path,
+        name=path.name,
+        results=results,
+        overrides=overrides,
+        overrides_source=source,
+        features=reader.csv(features_path) if features_path else None,
+        model=reader.json(model_path) if model_path.is_file() else None,
+        silhouette_samples=reader.csv(samples_path) if samples_path else None,
+        tracking=_tracking(reader, path, results),
+    )
+
+
+def _job_key(path: Path, root: Path) -> tuple:
+    # Hydra numbers jobs 0, 1, ..., 10: sort numerically, not as text.
+    parts = path.relative_to(root).parts
+    return tuple((0, int(p), "") if p.isdigit() else (1, 0, p) for p in parts)
+
+
+def _job_dirs(root: Path, depth: int = 3) -> list[Path]:
+    """Directories below ``root`` that are Hydra jobs (they hold .hydra/ or results.json)."""
+    found = []
+    frontier = [root]
+    for _ in range(depth):
+        nxt = []
+        for d in frontier:
+            for child in sorted(p for p in d.iterdir() if p.is_dir() and not p.name.startswith(".")):
+                if (child / ".hydra").is_dir() or (child / "results.json").is_file():
+                    found.append(child)
+                else:
+                    nxt.append(child)
+        frontier = nxt
+    return sorted(found, key=lambda p: _job_key(p, root))
+
+
+def _summary_status(summary: pd.DataFrame | None, job: Path, root: Path) -> tuple[str | None, str | None]:
+    """Status and error of a job from summary.csv, matched by job directory or number."""
+    if summary is None or "status" not in summary.columns:
+        return None, None
+    rel = str(job.relative_to(root))
+    for col in ("job_dir", "dir", "job", "job_num", "job_id", "path"):
+        if col not in summary.columns:
+            continue
+        values = summary[col].astype(str)
+        hits = summary[(values == rel) | (values == job.name) | values.str.endswith("/" + rel)]
+        if len(hits):
+            row = hits.iloc[0]
+            error = next((str(row[c]) for c in ("error", "reason", "message") if c in row and pd.notna(row[c])), None)
+            return str(row["status"]), error
+    return None, None
+
+
+def load_sweep(path: Path, reader: Reader | None = None) -> SweepData:
+    """Read a multirun sweep directory (see the module docstring)."""
+    reader = reader or Reader(path)
+    jobs_dirs = _job_dirs(path)
+    if not jobs_dirs:
+        raise ReportInputError(
+            f"{path}: no results.json and no job directories -- expected a run directory written by "
+            "`repro run` (with results.json) or a sweep directory of `repro run -m` (job directories 0/, 1/, ...)"
+        )
+    summary_path = reader.find(path, "summary.csv")
+    aggregate_path = reader.find(path, "aggregate.csv")
+    summary = reader.csv(summary_path) if summary_path else None
+    aggregate = reader.csv(aggregate_path) if aggregate_path else None
+    sweep_overrides: list[str] = []
+    multirun = path / "multirun.yaml"
+    if multirun.is_file():
+        data = reader.yaml(multirun) or {}
+        task = ((data.get("hydra") or {}).get("overrides") or {}).get("task") or []
+        sweep_overrides = [str(o) for o in task]
+    jobs = []
+    for d in jobs_dirs:
+        status, error = _summary_status(summary, d, path)
+        name = str(d.relative_to(path))
+        if (d / "results.json").is_file():
+            run = load_run(d, reader)
+            run.name = name
+            jobs.append(Job(name, d, run.overrides, run, status or "completed", error))
+        else:
+            overrides_path = d / ".hydra" / "overrides.yaml"
+            overrides = [str(o) for o in (reader.yaml(overrides_path) or [])] if overrides_path.is_file() else []
+            reason = error or "no results.json (the job failed or did not finish; see its log)"
+            jobs.append(Job(name, d, overrides, None, status or "failed", reason))
+    return SweepData(path, path.name, jobs, sweep_overrides, summary, aggregate, _tracking(reader, path, None))
+
+
+def load(path: str | Path) -> tuple[RunData | SweepData, Reader]:
+    """A run or a sweep, whichever ``path`` is, and the reader that read it."""
+    path = Path(path)
+    if not path.exists():
+        raise ReportInputError(f"{path}: no such directory (expected a run or sweep directory of `repro run`)")
+    if not path.is_dir():
+        raise ReportInputError(f"{path}: not a directory (expected a run or sweep directory of `repro run`)")
+    reader = Reader(path)
+    if (path / "results.json").is_file():
+        return load_run(path, reader), reader
+    return load_sweep(path, reader), reader
+
+
+_SPLIT = re.compile(r"[\s,;|]+")
+
+
+def normalise_overrides(text: str) -> tuple[str, ...]:
+    """An override list written as text (``"a=1 b=2"``, ``"a=1,b=2"``) as a sorted tuple."""
+    return tuple(sorted(t for t in _SPLIT.split(str(text)) if t and "=" in t))
