@@ -6,7 +6,14 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 PYTEST_ARGS ?=
 
-.PHONY: venv reproduce test test-fast bench clean-venv
+# The default reproduction and its committed report (reports/$(REPORT_NAME)/).
+EXPERIMENT  ?= paper_tables
+REPORT_NAME ?= $(EXPERIMENT)
+REPRO_RUN   := outputs/reproduce/$(REPORT_NAME)
+# experiment=<name> only once conf/experiment/<name>.yaml exists (until then: the defaults).
+EXPERIMENT_OVERRIDE = $(if $(wildcard conf/experiment/$(EXPERIMENT).yaml),experiment=$(EXPERIMENT))
+
+.PHONY: venv reproduce report-check chromium test test-fast bench clean-venv
 
 $(STAMP): requirements.lock pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -17,7 +24,20 @@ $(STAMP): requirements.lock pyproject.toml
 venv: $(STAMP)
 
 reproduce: $(STAMP)
-	$(BIN)/repro run experiment=paper_tables
+	rm -rf $(REPRO_RUN)
+	$(BIN)/repro run $(EXPERIMENT_OVERRIDE) hydra.run.dir=$(REPRO_RUN)
+	$(BIN)/repro report $(REPRO_RUN) --out reports/$(REPORT_NAME) --snapshot
+
+# Debian's Chromium for the browser check of the report (CI runs as root on Debian).
+chromium:
+	@command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1 || \
+	  { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium; }
+
+# Open the committed report in headless Chromium: no console errors, no failed or network
+# requests, every figure decodes, the first screen is not blank.
+report-check: $(STAMP) chromium
+	@mkdir -p outputs
+	$(BIN)/python -m repro.report.browser reports/$(REPORT_NAME)/index.html --screenshot outputs/report-first-screen.png
 
 test: $(STAMP)
 	$(BIN)/python -m pytest $(PYTEST_ARGS)

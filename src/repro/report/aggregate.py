@@ -39,11 +39,14 @@ class Group:
     overrides: tuple[str, ...]
     jobs: list[Job]
     aggregate_row: dict[str, Any] | None = None
+    common: tuple[str, ...] = ()
+    """Overrides every job of the sweep shares (left out of the label)."""
     _cache: dict[str, Stat] = field(default_factory=dict)
 
     @property
     def label(self) -> str:
-        return " ".join(self.overrides) if self.overrides else "(defaults)"
+        own = [o for o in self.overrides if o not in self.common]
+        return " ".join(own) if own else ("(all jobs)" if self.common else "(defaults)")
 
     @property
     def completed(self) -> list[Job]:
@@ -127,11 +130,18 @@ def group_jobs(sweep: SweepData) -> tuple[list[Group], str]:
         key = tuple(sorted(job.group_overrides))
         groups.setdefault(key, Group(key, []))
         groups[key].jobs.append(job)
+    common = set.intersection(*(set(k) for k in groups)) if groups else set()
+    for group in groups.values():
+        group.common = tuple(sorted(common))
     rows = _aggregate_rows(sweep.aggregate)
-    matched = bool(rows) and all(k in rows for k in groups)
+    # aggregate.csv may list a group's full overrides or only those that differ between groups.
+    def row_of(key):
+        return rows.get(key, rows.get(tuple(o for o in key if o not in common)))
+
+    matched = bool(rows) and all(row_of(k) is not None for k in groups)
     if matched:
         for key, group in groups.items():
-            group.aggregate_row = rows[key]
+            group.aggregate_row = row_of(key)
     if sweep.aggregate is None:
         source = "computed from the per-job results.json (no aggregate.csv in the sweep directory)"
     elif matched:

@@ -167,7 +167,7 @@ def _group_claims_table(group) -> Table:
         rows.append([Cell(claim["id"], code=True), f"{claim['statement']} ({claim['source']})", _paper(claim),
                      reproduced, vcell, " / ".join(statuses), "; ".join(dict.fromkeys(c["reason"] for c in per_seed[:1]))])
     return Table(["claim", "statement (where)", "paper", "reproduced: mean [95 % t-interval over seeds]", "verdict (seeds)",
-                  "status", "why (first seed)"], rows, caption=f"group {group.label}: {len(runs)} completed job(s)")
+                  "status", "why (first seed)"], rows, caption=f"group {group.label}: {len(group.jobs)} job(s), {len(runs)} completed")
 
 
 def _jobs_table(sweep: SweepData) -> Table:
@@ -184,6 +184,8 @@ def _summary_sweep(sweep: SweepData, groups, source: str) -> Section:
     n_ok = len(sweep.completed)
     s.add(Paragraph(f"Sweep '{sweep.name}': {len(sweep.jobs)} job(s), {n_ok} completed, in {len(groups)} group(s) "
                     f"of overrides other than seeds. Means and 95 % intervals over seeds are {source}.", cls="lead"))
+    if groups and groups[0].common:
+        s.add(Paragraph("Overrides common to every job: " + " ".join(groups[0].common), cls="small"))
     for g in groups:
         if g.completed:
             s.add(_group_claims_table(g))

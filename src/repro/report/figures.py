@@ -356,7 +356,7 @@ def axis_plot(groups, axis: str, index: int) -> Figure:
     # Groups that differ only in this axis form one series; other axes give other series.
     series: dict[str, list] = {}
     for g in groups:
-        rest = " ".join(o for o in g.overrides if parse_override(o)[0] != axis) or "(others default)"
+        rest = " ".join(o for o in g.overrides if parse_override(o)[0] != axis and o not in g.common) or "(no other axis)"
         series.setdefault(rest, []).append(g)
     fig = _new(7.5, 2.4)
     axes = fig.subplots(1, len(AXIS_METRICS), squeeze=False)[0]

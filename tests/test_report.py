@@ -1,0 +1,347 @@
+"""`repro report`: contents, escaping, byte stability, sweeps, errors, the committed sample and a
+real headless browser."""
+from __future__ import annotations
+
+import html
+import io
+import json
+import os
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+import yaml
+
+from conftest import ROOT, SMALL, run_cli
+
+from repro.report.build import SECTION_TITLES, TIMESTAMP_PATTERNS, build_report
+
+XSS = "<script>alert(1)</script>"
+CLAIM_IDS = [c["id"] for c in yaml.safe_load((ROOT / "conf" / "paper" / "claims.yaml").read_text())["claims"]]
+RUN_FIGURES = ("feature_distributions", "scatter", "gmm_ellipses", "em_trace", "silhouette", "confusion", "z_reference")
+SAMPLE = ROOT / "reports" / "paper_tables"
+
+
+def _strip_timestamps(text: str) -> str:
+    for pattern in TIMESTAMP_PATTERNS:
+        text = re.sub(pattern, "<TIMESTAMP>", text)
+    return text
+
+
+def _assert_png(path: Path) -> None:
+    from PIL import Image
+
+    data = path.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n", path
+    with Image.open(io.BytesIO(data)) as im:
+        im.verify()
+    with Image.open(io.BytesIO(data)) as im:
+        assert im.size[0] > 100 and im.size[1] > 100
+        assert len(im.getcolors(maxcolors=1 << 16) or [0, 0]) > 2, f"{path.name} is a flat image"
+
+
+@pytest.fixture(scope="module")
+def sweep_dir(tmp_path_factory):
+    """A real small multirun through the CLI: 2 seeds x 2 covariance types.
+
+    Every job also carries ``data.path='<script>...'``: synthetic data ignores ``data.path``, so
+    the runs succeed and the value reaches .hydra/overrides.yaml and the resolved config, both of
+    which the report shows. One more job directory imitates a failed job (overrides written by
+    Hydra, no results.json). One multirun process serves both the run and the sweep tests.
+    """
+    out = tmp_path_factory.mktemp("sweep") / "sweep"
+    proc = run_cli("run", "-m", *SMALL, "seed=0,1", "model.covariance_type=full,diag", f"data.path='{XSS}'",
+                   f"hydra.sweep.dir={out}")
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    overrides = yaml.safe_load((out / "0" / ".hydra" / "overrides.yaml").read_text())
+    failed = out / "4"
+    (failed / ".hydra").mkdir(parents=True)
+    (failed / ".hydra" / "overrides.yaml").write_text(yaml.safe_dump([o.replace("seed=0", "seed=2") for o in overrides]))
+    return out
+
+
+@pytest.fixture(scope="module")
+def run_dir(sweep_dir):
+    """Job 0 of the sweep: a complete run directory written by `repro run`."""
+    return sweep_dir / "0"
+
+
+@pytest.fixture(scope="module")
+def report(run_dir, tmp_path_factory):
+    out = tmp_path_factory.mktemp("report") / "r"
+    index = build_report(run_dir, out)
+    return index
+
+
+def test_report_has_every_claim_section_and_figure(report):
+    text = report.read_text()
+    md = report.with_name("report.md").read_text()
+    headings = [html.unescape(h) for h in re.findall(r"<h2>(.*?)</h2>", text)]
+    assert headings == list(SECTION_TITLES.values())  # all five, in the issue's order
+    md_headings = re.findall(r"^## (.*)$", md, flags=re.M)
+    assert len(md_headings) == len(SECTION_TITLES)
+    for claim in CLAIM_IDS:
+        assert f"<code>{claim}</code>" in text, claim
+        assert f"`{claim}`" in md, claim
+    for sub in ("Table II analogue", "Table III", "Table IV", "Real-time accuracy", "(a) The variance feature",
+                "(b) What the silhouette", "(c) The component-to-gesture", "(d) The z convention"):
+        assert sub in html.unescape(text) and sub in md, sub
+    figures = report.parent / "figures"
+    import base64
+
+    for name in RUN_FIGURES:
+        path = figures / f"{name}.png"
+        assert path.is_file() and path.stat().st_size > 1000, name
+        _assert_png(path)
+        assert base64.b64encode(path.read_bytes()).decode() in text, f"{name} not embedded in index.html"
+        assert f"](figures/{name}.png)" in md
+    assert "src=\"http" not in text and "href=\"http" not in text  # self-contained: no network
+
+
+def test_report_quotes_the_run_not_recomputed_numbers(report, run_dir):
+    results = json.loads((run_dir / "results.json").read_text())
+    text = html.unescape(report.read_text())
+    m = results["metrics"]
+    assert f"{m['silhouette_train']:.4f}" in text and f"{m['baseline_silhouette_test']:.4f}" in text
+    assert results["dataset_sha256"] in text
+    notes = results["reviewer_notes"]
+    n = sum(s["n_clips"] for s in notes["time_order"]["features"]["variance"]["splits"].values())
+    same = sum(s["same_prediction"] for s in notes["time_order"]["features"]["variance"]["splits"].values())
+    assert f"variance: {same} of {n} held-out clips kept their prediction" in text
+    assert "[0.865, 0.989]" in text  # the paper's 48/50 with its Wilson interval
+    assert results["provenance"]["command"].startswith("repro run -m ") and "hydra.sweep.dir" in results["provenance"]["command"]
+
+
+def test_user_text_is_escaped(report):
+    text = report.read_text()
+    assert "<script" not in text.lower()  # no script element at all, the override included
+    assert html.escape(XSS, quote=False) in text or "&lt;script&gt;alert(1)&lt;/script&gt;" in text
+    md = report.with_name("report.md").read_text()
+    # In Markdown the value may only appear inside code (spans or fenced blocks), where a code
+    # host shows it literally; anywhere else it must be entity-escaped.
+    outside = re.sub(r"^(`{3,})[^\n]*\n.*?^\1\s*$", "", md, flags=re.S | re.M)
+    outside = re.sub(r"(`+)(?!`).*?(?<!`)\1(?!`)", "", outside)
+    assert "<script" not in outside.lower()
+    assert XSS in md  # it is shown (as code), not dropped
+
+
+def test_two_builds_are_byte_identical_except_timestamps(run_dir, report, tmp_path, monkeypatch):
+    monkeypatch.setenv("SOURCE_DATE_EPOCH", "0")  # and the timestamp can be pinned
+    again = build_report(run_dir, tmp_path / "again")
+    assert '<time class="built" datetime="1970-01-01T00:00:00Z">' in again.read_text()
+    for name in ("index.html", "report.md"):
+        first, second = (report.parent / name).read_text(), (again.parent / name).read_text()
+        assert _strip_timestamps(first) == _strip_timestamps(second), name
+        assert _strip_timestamps(first) != first  # the timestamp pattern matched something
+    a = sorted(p.name for p in (report.parent / "figures").iterdir())
+    b = sorted(p.name for p in (again.parent / "figures").iterdir())
+    assert a == b
+    for name in a:
+        assert (report.parent / "figures" / name).read_bytes() == (again.parent / "figures" / name).read_bytes(), name
+
+
+def test_cli_errors_name_the_directory_and_what_was_expected(tmp_path):
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    bad = run_cli("report", str(empty))
+    assert bad.returncode == 2
+    assert str(empty) in bad.stderr and "results.json" in bad.stderr
+    missing = run_cli("report", str(tmp_path / "nope"))
+    assert missing.returncode == 2 and "no such directory" in missing.stderr
+    broken = tmp_path / "broken"
+    broken.mkdir()
+    (broken / "results.json").write_text("{not json")
+    garbled = run_cli("report", str(broken))
+    assert garbled.returncode == 2 and "not valid JSON" in garbled.stderr and "results.json" in garbled.stderr
+    assert not (tmp_path / "reports").exists()
+
+
+def test_cli_snapshot_to_default_dir_rebuilds_identically(run_dir, tmp_path):
+    """`repro report RUN --snapshot` from another directory: reports/<name>/, inputs copied beside."""
+    proc = run_cli("report", str(run_dir), "--snapshot", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    out = tmp_path / "reports" / run_dir.name
+    assert proc.stdout.strip() == str(Path("reports") / run_dir.name / "index.html")
+    assert "KiB" in proc.stderr
+    snap = out / "run"
+    assert (snap / "results.json").is_file() and (snap / ".hydra" / "overrides.yaml").is_file()
+    assert (snap / "features.csv.gz").is_file()  # large CSVs are stored compressed
+    first = _strip_timestamps((out / "index.html").read_text())
+    assert "<code>run</code>" in first  # the report points at its own copy
+    # rebuilding in place from the snapshot alone gives the same report
+    shutil.rmtree(out / "figures")
+    again = build_report(snap, out)
+    assert _strip_timestamps(again.read_text()) == first
+    (tmp_path / "other" / "run").mkdir(parents=True)
+    from repro.report.load import ReportInputError
+
+    with pytest.raises(ReportInputError, match="not a report snapshot"):
+        build_report(run_dir, tmp_path / "other", snapshot=True)
+
+
+# --------------------------------------------------------------------------- sweeps
+
+
+def test_sweep_report_groups_seeds_and_plots_each_axis(sweep_dir, tmp_path):
+    index = build_report(sweep_dir, tmp_path / "s")
+    text = html.unescape(index.read_text())
+    md = index.with_name("report.md").read_text()
+    headings = [html.unescape(h) for h in re.findall(r"<h2>(.*?)</h2>", index.read_text())]
+    assert headings == list(SECTION_TITLES.values())
+    assert "5 job(s), 4 completed, in 2 group(s)" in text
+    assert "group model.covariance_type=full: 3 job(s), 2 completed" in text
+    assert "(n=2)" in text  # means over the two seeds
+    assert "failed" in text and "no results.json" in text  # the failed job is listed
+    for claim in CLAIM_IDS:
+        assert f"`{claim}`" in md
+    axis = tmp_path / "s" / "figures" / "axis_00_model_covariance_type.png"
+    assert axis.is_file()
+    _assert_png(axis)
+    assert "Reviewer notes across the sweep" in text
+    # the group mean in the report is the mean of the jobs' own values
+    values = []
+    for job in ("0", "2"):  # seeds 0 and 1 with covariance full (Hydra's job order)
+        r = json.loads((sweep_dir / job / "results.json").read_text())
+        assert r["config"]["model"]["covariance_type"] == "full"
+        values.append(r["metrics"]["silhouette_train"])
+    assert f"{sum(values) / 2:.4f} [" in text
+
+
+def test_sweep_statistics_come_from_aggregate_csv_when_it_matches(sweep_dir, tmp_path):
+    import pandas as pd
+
+    from repro.report.aggregate import group_jobs
+    from repro.report.load import load_sweep
+
+    copy = tmp_path / "sweep"
+    shutil.copytree(sweep_dir, copy)
+    groups, source = group_jobs(load_sweep(copy))
+    assert "computed from the per-job results.json" in source
+    full = next(g for g in groups if g.label == "model.covariance_type=full")
+    st = full.stat("silhouette_train")
+    assert st.n == 2 and st.source == "per-job results.json" and st.low < st.mean < st.high
+    rows = [{"overrides": "model.covariance_type=full", "n": 2, "silhouette_train_mean": 0.123456,
+             "silhouette_train_ci_low": 0.1, "silhouette_train_ci_high": 0.2},
+            {"overrides": "model.covariance_type=diag", "n": 2, "silhouette_train_mean": 0.654321,
+             "silhouette_train_ci_low": 0.6, "silhouette_train_ci_high": 0.7}]
+    pd.DataFrame(rows).to_csv(copy / "aggregate.csv", index=False)
+    groups, source = group_jobs(load_sweep(copy))
+    assert source == "aggregate.csv of the sweep directory"
+    full = next(g for g in groups if g.label == "model.covariance_type=full")
+    st = full.stat("silhouette_train")
+    assert (st.mean, st.low, st.high, st.source) == (0.123456, 0.1, 0.2, "aggregate.csv")
+    # a metric aggregate.csv lacks falls back to the jobs' values
+    assert full.stat("accuracy_test").source == "per-job results.json"
+    pd.DataFrame(rows[:1]).to_csv(copy / "aggregate.csv", index=False)  # a group missing: not used
+    assert "could not be matched" in group_jobs(load_sweep(copy))[1]
+
+
+# --------------------------------------------------------------------------- committed sample
+
+
+def _sample_present() -> None:
+    if not (SAMPLE / "run" / "results.json").is_file():
+        pytest.fail(f"no committed sample report in {SAMPLE}: run `make reproduce` and commit reports/")
+
+
+def test_committed_sample_report_matches_current_code(tmp_path):
+    """Rebuilding the committed report from its committed inputs gives the committed bytes."""
+    _sample_present()
+    copy = tmp_path / SAMPLE.name
+    shutil.copytree(SAMPLE, copy)
+    build_report(copy / "run", copy)
+    stale = "the committed report differs from what the current code builds: run `make reproduce` and commit reports/"
+    for name in ("index.html", "report.md"):
+        assert _strip_timestamps((copy / name).read_text()) == _strip_timestamps((SAMPLE / name).read_text()), (name, stale)
+    built = sorted(p.name for p in (copy / "figures").iterdir())
+    assert built == sorted(p.name for p in (SAMPLE / "figures").iterdir()), stale
+    for name in built:
+        assert (copy / "figures" / name).read_bytes() == (SAMPLE / "figures" / name).read_bytes(), (name, stale)
+    size = sum(p.stat().st_size for p in SAMPLE.rglob("*") if p.is_file())
+    assert size < 2 * 1024 * 1024, f"the committed sample report is {size / 1e6:.1f} MB"
+
+
+def _comparable(results: dict) -> dict:
+    """results.json without what legitimately differs between two runs of the same config."""
+    from repro.pipeline import TIMING_METRICS
+
+    out = {k: v for k, v in results.items() if k not in ("provenance", "timings", "versions")}
+    out["metrics"] = {k: v for k, v in results["metrics"].items() if k not in TIMING_METRICS}
+    out["claims"] = [c for c in results["claims"] if c["metric"] not in TIMING_METRICS]
+    return out
+
+
+def _close(a, b, path="results"):
+    if isinstance(a, dict):
+        assert isinstance(b, dict) and sorted(a) == sorted(b), path
+        for k in a:
+            _close(a[k], b[k], f"{path}.{k}")
+    elif isinstance(a, list):
+        assert isinstance(b, list) and len(a) == len(b), path
+        for i, (x, y) in enumerate(zip(a, b)):
+            _close(x, y, f"{path}[{i}]")
+    elif isinstance(a, float) and isinstance(b, float):
+        assert a == pytest.approx(b, rel=1e-9, abs=1e-12), path
+    else:
+        assert a == b, path
+
+
+def test_committed_sample_run_is_what_the_default_reproduction_gives(tmp_path):
+    """Re-running the committed run's overrides with the current code reproduces its results."""
+    _sample_present()
+    from conftest import compose
+    from repro.pipeline import run_pipeline
+
+    overrides = yaml.safe_load((SAMPLE / "run" / ".hydra" / "overrides.yaml").read_text()) or []
+    results = run_pipeline(compose("run", overrides), tmp_path / "run")
+    committed = json.loads((SAMPLE / "run" / "results.json").read_text())
+    _close(_comparable(results), _comparable(committed))
+
+
+# --------------------------------------------------------------------------- browser
+
+
+@pytest.fixture(scope="session")
+def chromium():
+    from repro.report.browser import find_chromium
+
+    exe = find_chromium()
+    if exe is None and shutil.which("apt-get") and os.geteuid() == 0:
+        env = dict(os.environ, DEBIAN_FRONTEND="noninteractive")
+        subprocess.run(["apt-get", "update", "-qq"], env=env, capture_output=True, timeout=600)
+        subprocess.run(["apt-get", "install", "-y", "-qq", "chromium"], env=env, capture_output=True, timeout=1200)
+        exe = find_chromium()
+    if exe is None:
+        pytest.skip("Chromium is not installed and could not be installed (apt-get install -y chromium as root)")
+    return exe
+
+
+@pytest.mark.slow
+def test_report_in_headless_chromium(report, chromium, tmp_path):
+    from repro.report.browser import check_page, is_blank
+
+    check = check_page(report, chromium=chromium)
+    assert check.problems == [], check.problems
+    assert check.headings == list(SECTION_TITLES.values())
+    assert len(check.images) == len(RUN_FIGURES) and not check.broken_images
+    assert check.title.startswith("Reproduction report")
+    (tmp_path / "first-screen.png").write_bytes(check.screenshot)
+    assert not is_blank(check.screenshot)
+
+
+@pytest.mark.slow
+def test_browser_check_catches_network_scripts_and_blank_pages(report, chromium, tmp_path):
+    """The check itself can fail: a page that reaches out, runs a script or shows nothing."""
+    from repro.report.browser import check_page
+
+    bad = tmp_path / "bad.html"
+    bad.write_text(report.read_text().replace(
+        "</main>", '<img src="http://127.0.0.1:9/x.png" alt="remote"><script>console.error("boom")</script></main>'))
+    problems = check_page(bad, chromium=chromium).problems
+    assert any("network request: http://127.0.0.1:9/x.png" in p for p in problems)
+    assert any("inline script" in p.lower() for p in problems)  # blocked by the report's CSP
+    blank = tmp_path / "blank.html"
+    blank.write_text("<!DOCTYPE html><html><body></body></html>")
+    assert "the first screen is blank" in check_page(blank, chromium=chromium).problems
