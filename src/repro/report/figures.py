@@ -17,7 +17,7 @@ import numpy as np
 
 __all__ = ["Figure", "render_png", "run_figures", "sweep_figures", "DPI"]
 
-DPI = 80
+DPI = 100
 _GESTURE_COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf")
 _COMPONENT_COLOURS = ("#e6ab02", "#1b9e77", "#7570b3", "#e7298a", "#66a61e", "#a6761d", "#666666", "#d95f02")
 _PAIRS = ((0, 1), (0, 2), (1, 2))
