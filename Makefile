@@ -13,7 +13,7 @@ REPRO_RUN   := outputs/reproduce/$(REPORT_NAME)
 # experiment=<name> only once conf/experiment/<name>.yaml exists (until then: the defaults).
 EXPERIMENT_OVERRIDE = $(if $(wildcard conf/experiment/$(EXPERIMENT).yaml),experiment=$(EXPERIMENT))
 
-.PHONY: venv reproduce report-check chromium test test-fast bench clean-venv
+.PHONY: venv reproduce report-check chromium test test-fast bench data clean-venv
 
 $(STAMP): requirements.lock pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -47,6 +47,10 @@ test-fast: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/run_all.py
+
+# The reference dataset: manifest committed, table regenerated here (git-ignored).
+data: $(STAMP)
+	$(BIN)/repro generate hydra.run.dir=data/synthetic/default
 
 clean-venv:
 	rm -rf $(VENV)
