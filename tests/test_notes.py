@@ -98,6 +98,8 @@ def test_paper_realtime_interval_is_wilson_of_48_of_50(small):
 def test_notes_can_be_switched_off(tmp_path):
     from conftest import SMALL, compose
 
+    (tmp_path / "r").mkdir()
+    (tmp_path / "r" / "silhouette_samples.csv").write_text("stale\n")  # from an earlier run in the same dir
     results = run_pipeline(compose("run", SMALL + ["notes.enabled=false"]), tmp_path / "r")
     assert results["reviewer_notes"] == {"enabled": False, "reason": "notes.enabled=false"}
     assert not (tmp_path / "r" / "silhouette_samples.csv").exists()

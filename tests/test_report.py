@@ -236,6 +236,19 @@ def test_sweep_statistics_come_from_aggregate_csv_when_it_matches(sweep_dir, tmp
     assert full.stat("accuracy_test").source == "per-job results.json"
     pd.DataFrame(rows[:1]).to_csv(copy / "aggregate.csv", index=False)  # a group missing: not used
     assert "could not be matched" in group_jobs(load_sweep(copy))[1]
+    # summary.csv gives a failed job its status and error
+    pd.DataFrame([{"job_num": 4, "status": "failed", "error": "ConfigError: boom"}]).to_csv(copy / "summary.csv", index=False)
+    job = next(j for j in load_sweep(copy).jobs if j.name == "4")
+    assert (job.status, job.reason, job.run) == ("failed", "ConfigError: boom", None)
+
+
+def test_sweep_without_a_completed_job_still_reports(sweep_dir, tmp_path):
+    only_failed = tmp_path / "sweep"
+    shutil.copytree(sweep_dir / "4", only_failed / "0")
+    index = build_report(only_failed, tmp_path / "s")
+    text = html.unescape(index.read_text())
+    assert "1 job(s), 0 completed" in text and "No completed job" in text
+    assert [html.unescape(h) for h in re.findall(r"<h2>(.*?)</h2>", index.read_text())] == list(SECTION_TITLES.values())
 
 
 # --------------------------------------------------------------------------- committed sample

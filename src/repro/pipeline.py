@@ -433,11 +433,13 @@ def run_pipeline(cfg: RunConfig, out_dir: str | os.PathLike) -> dict[str, Any]:
     results["config"] = as_plain(cfg)
     results["versions"] = package_versions()
     results["timings"] = {k: round(v, 4) for k, v in exp.timings.items()}
-    if samples is not None:  # before write_outputs: results.json must come last
-        from repro.notes import write_notes_files
+    out_dir.mkdir(parents=True, exist_ok=True)
+    (out_dir / "results.json").unlink(missing_ok=True)  # before any file: results.json comes last
+    from repro.notes import NOTES_FILES, write_notes_files
 
-        out_dir.mkdir(parents=True, exist_ok=True)
-        (out_dir / "results.json").unlink(missing_ok=True)
+    for name in NOTES_FILES:  # a rerun with notes off must not leave the last run's samples behind
+        (out_dir / name).unlink(missing_ok=True)
+    if samples is not None:
         write_notes_files(samples, out_dir)
     write_outputs(exp, results, cfg, out_dir)
     m = results["metrics"]

@@ -549,6 +549,8 @@ def _sweep_notes_table(groups) -> Table | None:
             vals = [dig(j.run.results.get("reviewer_notes") or {}, path) for j in g.completed]
             vals = [float(v) for v in vals if v is not None]
             mean, low, high, _ = mean_interval(vals)
+            if low is not None:  # every row is a proportion
+                low, high = max(low, 0.0), min(high, 1.0)
             row.append(f"{fmt(mean, 3)} {interval(low, high)} (n={len(vals)})" if vals else "-")
         rows.append(row)
     return Table(["note"] + [g.label for g in groups], rows, caption="reviewer-note numbers per group: mean [95 % interval over seeds]")
