@@ -252,9 +252,9 @@ def _timing_paragraph(run: RunData) -> Paragraph:
     det = m.get("detection_time_s_per_frame")
     paper = next((c.get("paper_value") for c in run.results["claims"] if c["metric"] == "detection_time_s_per_frame"), None)
     rec = m.get("recognition_time_s_per_frame")
-    det_text = (f"{fmt(det)} s per frame" if det is not None else
-                "not measured in this run (" + (_undefined(run, "detection_time_s_per_frame") or
-                                                 "landmark detection from video is the video path's job") + ")")
+    claim = next((c for c in run.results["claims"] if c["metric"] == "detection_time_s_per_frame"), None)
+    why = _undefined(run, "detection_time_s_per_frame") or (claim or {}).get("reason") or "not measured in this run"
+    det_text = f"{fmt(det)} s per frame" if det is not None else why
     return Paragraph(f"Detection time: paper {fmt(paper)} s per frame (landmark detection on a GeForce GT-710); "
                      f"this run: {det_text}. Recognition from landmarks (features, normalisation, vote; fastest "
                      f"of repeated timings on this machine's CPU): {fmt(rec)} s per frame.")
@@ -762,7 +762,10 @@ def _snapshot(reader: Reader, source: Path, dest: Path) -> None:
             raise ReportInputError(f"{dest} exists and is not a report snapshot; refusing to replace it")
         shutil.rmtree(dest)
     dest.mkdir(parents=True)
-    (dest / _SNAPSHOT_MARK).write_text("files copied by `repro report --snapshot`; replaced on the next build\n")
+    import json
+
+    marker = {"note": "files copied by `repro report --snapshot`; replaced on the next build", "name": source.resolve().name}
+    (dest / _SNAPSHOT_MARK).write_text(json.dumps(marker) + "\n")
     root = source.resolve()
     for path in reader.read:
         rel = path.resolve().relative_to(root)

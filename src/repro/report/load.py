@@ -195,6 +195,15 @@ def _overrides(reader: Reader, directory: Path, results: dict) -> tuple[list[str
     return [], "none recorded"
 
 
+def _snapshot_name(path: Path) -> str | None:
+    """The original run directory's name, if ``path`` is a ``--snapshot`` copy (named ``run``)."""
+    marker = path / ".repro-snapshot"
+    try:
+        return json.loads(marker.read_text()).get("name") if marker.is_file() else None
+    except (OSError, ValueError, AttributeError):
+        return None
+
+
 def load_run(path: Path, reader: Reader | None = None) -> RunData:
     """Read a completed run directory; :class:`ReportInputError` names what is missing."""
     reader = reader or Reader(path)
@@ -213,7 +222,7 @@ def load_run(path: Path, reader: Reader | None = None) -> RunData:
     samples_path = reader.find(path, "silhouette_samples.csv")
     return RunData(
         path=path,
-        name=path.name,
+        name=_snapshot_name(path) or path.name,
         results=results,
         overrides=overrides,
         overrides_source=source,
@@ -295,7 +304,7 @@ def load_sweep(path: Path, reader: Reader | None = None) -> SweepData:
             overrides = [str(o) for o in (reader.yaml(overrides_path) or [])] if overrides_path.is_file() else []
             reason = error or "no results.json (the job failed or did not finish; see its log)"
             jobs.append(Job(name, d, overrides, None, status or "failed", reason))
-    return SweepData(path, path.name, jobs, sweep_overrides, summary, aggregate, _tracking(reader, path, None))
+    return SweepData(path, _snapshot_name(path) or path.name, jobs, sweep_overrides, summary, aggregate, _tracking(reader, path, None))
 
 
 def load(path: str | Path) -> tuple[RunData | SweepData, Reader]:
