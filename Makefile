@@ -6,6 +6,13 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 PYTEST_ARGS ?=
 
+# The default reproduction and its committed report (reports/$(REPORT_NAME)/).
+EXPERIMENT  ?= paper_tables
+REPORT_NAME ?= $(EXPERIMENT)
+REPRO_RUN   := outputs/reproduce/$(REPORT_NAME)
+# experiment=<name> only once conf/experiment/<name>.yaml exists (until then: the defaults).
+EXPERIMENT_OVERRIDE = $(if $(wildcard conf/experiment/$(EXPERIMENT).yaml),experiment=$(EXPERIMENT))
+
 # Optional MediaPipe environment (numpy<2, protobuf<5; see docs/video.md) and the real hand
 # footage of the video checks (examples/pianist.avi of the PyPI package musicalgestures).
 MP_VENV   := .venv-mediapipe
@@ -13,7 +20,7 @@ MP_STAMP  := $(MP_VENV)/.installed
 PIANIST   := .cache/pianist/pianist.avi
 PIANIST_SHA256 := 1b17d27c2aba3a3e52f6bab717cc5afa93b39848e528d3743afb16b34b554d39
 
-.PHONY: venv reproduce test test-fast bench data clean-venv mediapipe-env pianist video-check
+.PHONY: venv reproduce report-check chromium test test-fast bench data clean-venv mediapipe-env pianist video-check
 
 $(STAMP): requirements.lock pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -49,7 +56,20 @@ video-check: $(STAMP) $(MP_STAMP) $(PIANIST)
 	$(BIN)/python -m pytest -m slow tests/test_video_mediapipe.py $(PYTEST_ARGS)
 
 reproduce: $(STAMP)
-	$(BIN)/repro run experiment=paper_tables
+	rm -rf $(REPRO_RUN)
+	$(BIN)/repro run $(EXPERIMENT_OVERRIDE) hydra.run.dir=$(REPRO_RUN)
+	$(BIN)/repro report $(REPRO_RUN) --out reports/$(REPORT_NAME) --snapshot
+
+# Debian's Chromium for the browser check of the report (CI runs as root on Debian).
+chromium:
+	@command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1 || \
+	  { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium; }
+
+# Open the committed report in headless Chromium: no console errors, no failed or network
+# requests, every figure decodes, the first screen is not blank.
+report-check: $(STAMP) chromium
+	@mkdir -p outputs
+	$(BIN)/python -m repro.report.browser reports/$(REPORT_NAME)/index.html --screenshot outputs/report-first-screen.png
 
 # The full suite, slow tests included; it builds the MediaPipe environment (~40 s measured) and
 # fetches the pianist clip first so that the MediaPipe checks run rather than skip.

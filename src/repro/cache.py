@@ -1,7 +1,8 @@
 """Content-hash cache of stage outputs: dataset, features, fitted model, evaluation.
 
 Stages: ``data``, ``features``, ``model``, ``evaluation`` (silhouettes, baselines, folds) and
-``outputs`` (the text of deterministic run files such as features.csv); ``run`` holds the
+``notes`` (the reviewer notes' extra fits), ``outputs`` (the text of deterministic run files
+such as features.csv); ``run`` holds the
 resume index (run key -> directory of a finished run, see :mod:`repro.sweep`).
 
 An entry's key is the sha256 of
@@ -63,6 +64,7 @@ STAGES: dict[str, tuple[str, ...]] = {
     "features": ("features.py",),
     "model": ("model",),
     "evaluation": ("metrics.py", "baselines.py", "crossval.py", "pipeline.py"),
+    "notes": ("notes.py", "pipeline.py", "features.py", "model", "metrics.py"),  # reviewer notes
     "outputs": ("pipeline.py", "features.py", "model"),  # deterministic files (features.csv)
     "run": (".",),  # the whole package: a finished run is only reused by identical code
 }

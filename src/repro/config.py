@@ -23,7 +23,7 @@ __all__ = [
     "DataSource", "FeatureKind", "Normalisation", "ZReference", "Backend", "CovarianceType",
     "InitParams", "Granularity", "Mapping", "VotingRule", "ClaimRule",
     "DataConfig", "FeatureConfig", "ModelConfig", "VotingConfig", "MetricsConfig",
-    "BaselineConfig", "ClaimSpec", "PaperConfig", "GenerateConfig", "RunConfig", "RenderCommandConfig",
+    "BaselineConfig", "NotesConfig", "ClaimSpec", "PaperConfig", "GenerateConfig", "RunConfig", "RenderCommandConfig",
     "ExtractConfig", "VideoConfig", "register",
     "EvalMode", "EvalConfig", "TrackingConfig", "CacheConfig", "SweepConfig", "CalibrationSettings",
     "CalibrateConfig", "project_root", "register_resolvers", "RUN_KEY_EXCLUDE",
@@ -194,6 +194,15 @@ class BaselineConfig:
 
 
 @dataclass
+class NotesConfig:
+    """Reviewer notes computed by the run for the report (:mod:`repro.notes`)."""
+
+    enabled: bool = True
+    splits: List[str] = field(default_factory=lambda: ["test", "people"])
+    """Held-out splits whose clips are time-reversed for the time-order note."""
+
+
+@dataclass
 class ClaimSpec:
     """One number or statement of the paper and how a reproduction is judged against it."""
 
@@ -297,6 +306,7 @@ class RunConfig:
     metrics: MetricsConfig = field(default_factory=MetricsConfig)
     baseline: BaselineConfig = field(default_factory=BaselineConfig)
     paper: PaperConfig = field(default_factory=PaperConfig)
+    notes: NotesConfig = field(default_factory=NotesConfig)
     video: VideoConfig = field(default_factory=VideoConfig)
     """Used when ``data.source=video``."""
     experiment: Optional[str] = None

@@ -597,6 +597,28 @@ def write_outputs(exp: Experiment, results: dict, cfg: RunConfig, out_dir: Path,
     write_json_atomic(results, out_dir / "results.json")
 
 
+def _notes_stage(exp: Experiment, cfg: RunConfig, metrics: dict, cache: StageCache | None):
+    """Reviewer notes (two extra fits on the same landmarks), cached under the data key and
+    the whole run config: they depend on every stage, and on nothing that is timed."""
+    from repro.notes import reviewer_notes
+
+    data_key = exp.cache.get("data", {}).get("key")
+    key = None
+    if cache is not None and data_key:
+        plain = {k: v for k, v in as_plain(cfg).items() if k not in RUN_KEY_EXCLUDE}
+        key = cache.key("notes", plain, {"data": data_key})
+        entry = cache.load("notes", key)
+        if entry is not None:
+            exp.cache["notes"] = {"key": key, "hit": True}
+            return entry.data["notes"], entry.frames.get("samples")
+    notes, samples = reviewer_notes(exp, cfg, metrics)
+    if key:
+        cache.store("notes", key, CacheEntry(data={"notes": notes},
+                                             frames={"samples": samples} if samples is not None else {}))
+    exp.cache["notes"] = {"key": key, "hit": False}
+    return notes, samples
+
+
 def run_pipeline(cfg: RunConfig, out_dir: str | os.PathLike, *, cache: StageCache | None = None) -> dict[str, Any]:
     """Run the whole experiment and write its files to ``out_dir``; return the results dict.
 
@@ -611,9 +633,26 @@ def run_pipeline(cfg: RunConfig, out_dir: str | os.PathLike, *, cache: StageCach
     exp = fit_experiment(cfg, cache=cache)
     results = evaluate(exp, cfg, cache=cache)
     results["run_key"] = run_key(cfg)
+    samples = None
+    if cfg.notes.enabled:
+        with _timed(exp.timings, "notes"):
+            results["reviewer_notes"], samples = _notes_stage(exp, cfg, results["metrics"], cache)
+    else:
+        results["reviewer_notes"] = {"enabled": False, "reason": "notes.enabled=false"}
+    from repro.provenance import run_provenance
+
+    results["provenance"] = run_provenance("run")
     results["config"] = as_plain(cfg)
     results["versions"] = package_versions()
     results["timings"] = {k: round(v, 4) for k, v in exp.timings.items()}
+    out_dir.mkdir(parents=True, exist_ok=True)
+    (out_dir / "results.json").unlink(missing_ok=True)  # before any file: results.json comes last
+    from repro.notes import NOTES_FILES, write_notes_files
+
+    for name in NOTES_FILES:  # a rerun with notes off must not leave the last run's samples behind
+        (out_dir / name).unlink(missing_ok=True)
+    if samples is not None:
+        write_notes_files(samples, out_dir)
     write_outputs(exp, results, cfg, out_dir, cache=cache)
     m = results["metrics"]
     verdicts = [c["verdict"] for c in results["claims"]]
