@@ -43,15 +43,18 @@ def test_aggregate_mean_std_and_t_interval():
         {"overrides": ["seed=0", "k=b"], "status": "ok", "metrics": {"m": 5.0}},
         {"overrides": ["seed=1", "k=b"], "status": "failed", "error": "x"},
     ]
-    agg = aggregate_rows(rows).set_index(["k", "metric"])
-    a = agg.loc[("a", "m")]
+    wide, long = aggregate_rows(rows)
     x = np.array([1.0, 2.0, 4.0])
     half = stats.t.ppf(0.975, 2) * x.std(ddof=1) / math.sqrt(3)
-    assert a["n"] == 3 and a["mean"] == pytest.approx(x.mean()) and a["std"] == pytest.approx(x.std(ddof=1))
-    assert a["ci95_low"] == pytest.approx(x.mean() - half) and a["ci95_high"] == pytest.approx(x.mean() + half)
-    b = agg.loc[("b", "m")]
-    assert b["n"] == 1 and b["n_failed"] == 1 and b["n_jobs"] == 2 and math.isnan(b["std"])
-    assert "seed" not in agg.reset_index().columns
+    a = wide.set_index("k").loc["a"]
+    assert a["overrides"] == "k=a" and a["m_n"] == 3
+    assert a["m_mean"] == pytest.approx(x.mean()) and a["m_std"] == pytest.approx(x.std(ddof=1))
+    assert a["m_ci_low"] == pytest.approx(x.mean() - half) and a["m_ci_high"] == pytest.approx(x.mean() + half)
+    b = wide.set_index("k").loc["b"]
+    assert b["m_n"] == 1 and b["n_failed"] == 1 and b["n_jobs"] == 2 and math.isnan(b["m_std"])
+    assert "seed" not in wide.columns
+    la = long.set_index(["k", "metric"]).loc[("a", "m")]
+    assert la["mean"] == pytest.approx(x.mean()) and la["ci_high"] == pytest.approx(x.mean() + half)
 
 
 def test_multirun_with_mlflow_survives_a_failing_job(tmp_path, tracking_env):
@@ -73,15 +76,17 @@ def test_multirun_with_mlflow_survives_a_failing_job(tmp_path, tracking_env):
     ok_dir = Path(by_tv["6"][0]["output_dir"])
     results = json.loads((ok_dir / "results.json").read_text())
     assert float(by_tv["6"][0]["silhouette_train"]) == pytest.approx(results["metrics"]["silhouette_train"])
-    # aggregate over seeds
-    agg = [r for r in _rows(sweep_dir / "aggregate.csv") if r["metric"] == "silhouette_train"]
-    [six] = [r for r in agg if r["data.synth.splits.train_videos_per_gesture"] == "6"]
+    # aggregate over seeds: one row per group
+    agg = {r["data.synth.splits.train_videos_per_gesture"]: r for r in _rows(sweep_dir / "aggregate.csv")}
+    assert set(agg) == {"6", "0"}
     values = np.array([float(r["silhouette_train"]) for r in by_tv["6"]])
-    assert int(six["n"]) == 2 and float(six["mean"]) == pytest.approx(values.mean())
-    assert float(six["std"]) == pytest.approx(values.std(ddof=1))
-    assert "seed" not in six
-    failed_group = [r for r in _rows(sweep_dir / "aggregate.csv") if r["data.synth.splits.train_videos_per_gesture"] == "0"]
-    assert failed_group and failed_group[0]["n_failed"] == "2"
+    six = agg["6"]
+    assert int(six["silhouette_train_n"]) == 2 and float(six["silhouette_train_mean"]) == pytest.approx(values.mean())
+    assert float(six["silhouette_train_std"]) == pytest.approx(values.std(ddof=1))
+    assert "seed=" not in six["overrides"] and "seed" not in six
+    assert agg["0"]["n_failed"] == "2" and agg["0"]["silhouette_train_n"] == "0"
+    long = [r for r in _rows(sweep_dir / "aggregate_long.csv") if r["metric"] == "silhouette_train"]
+    assert [float(r["mean"]) for r in long] == [pytest.approx(values.mean())]
     # MLflow: parent + 4 nested children with honest statuses
     client = _client(tracking_env)
     exp = client.get_experiment_by_name("repro")
@@ -258,9 +263,9 @@ def test_ablation_covariance_end_to_end(tmp_path, tracking_env):
     assert proc.returncode == 0, proc.stderr[-3000:]
     rows = _rows(sweep_dir / "summary.csv")
     assert len(rows) == 20 and all(r["status"] == "ok" for r in rows)
-    agg = [r for r in _rows(sweep_dir / "aggregate.csv") if r["metric"] == "accuracy_test"]
+    agg = _rows(sweep_dir / "aggregate.csv")
     assert sorted(r["model.covariance_type"] for r in agg) == ["diag", "full", "spherical", "tied"]
-    assert all(r["n"] == "5" for r in agg)
+    assert all(r["accuracy_test_n"] == "5" for r in agg)
     client = _client(tracking_env)
     exp = client.get_experiment_by_name("repro")
     runs = client.search_runs([exp.experiment_id], max_results=100)

@@ -22,8 +22,9 @@ Sweep side (:class:`SweepCallback`, in ``conf/run.yaml``'s ``hydra.callbacks``):
 ``sweep.json`` (parent run id, sweep id) into the sweep directory, where every job -- in any
 launcher's process or on any SLURM node sharing the file system -- reads it.
 ``on_multirun_end`` reads every job's ``job.json`` and writes ``summary.csv`` (one row per
-job) and ``aggregate.csv`` (mean, std, 95 % t-interval and n of every metric, grouped by all
-overrides except ``seed``), logs both to the parent run and ends it.
+job) and ``aggregate.csv`` (one row per group of overrides except ``seed``, with n, mean, std
+and 95 % t-interval of every metric; ``aggregate_long.csv`` has the same numbers one row per
+group and metric), logs them to the parent run and ends it.
 """
 from __future__ import annotations
 
@@ -60,6 +61,7 @@ JOB_FILE = "job.json"
 SWEEP_FILE = "sweep.json"
 SUMMARY_FILE = "summary.csv"
 AGGREGATE_FILE = "aggregate.csv"
+AGGREGATE_LONG_FILE = "aggregate_long.csv"
 _REUSED_FILES = ("features.csv", "model.json", "em_trace.csv", "claims.md", "config.yaml", "lopo.csv",
                  "results.json")  # results.json last: its presence marks a complete copy
 
@@ -375,8 +377,18 @@ def write_summary(rows: list[dict], path: Path) -> list[str]:
 
 
 def aggregate_rows(rows: list[dict], group_keys: list[str] | None = None):
-    """Long table: one row per (group of overrides except seed, metric) with n, mean, std and
-    the 95 % Student-t interval of the mean over the group's successful jobs."""
+    """Per group of overrides except ``seed``: n, mean, std and 95 % Student-t interval of the
+    mean of every metric over the group's successful jobs.
+
+    Returns
+    -------
+    wide : DataFrame
+        ``aggregate.csv``: one row per group -- ``overrides`` (the group's overrides as text), one
+        column per override key, ``n_jobs``, ``n_failed``, then ``<metric>_n``, ``_mean``, ``_std``,
+        ``_ci_low``, ``_ci_high`` for every metric (the layout ``repro report`` reads).
+    long : DataFrame
+        ``aggregate_long.csv``: the same numbers, one row per (group, metric).
+    """
     import numpy as np
     import pandas as pd
     from scipy import stats
@@ -388,7 +400,8 @@ def aggregate_rows(rows: list[dict], group_keys: list[str] | None = None):
     for r in rows:
         ov = dict(_parse_override(o) for o in r.get("overrides", []))
         g = tuple(ov.get(k) for k in group_keys)
-        entry = groups.setdefault(g, {"metrics": {}, "n_failed": 0, "n_jobs": 0})
+        entry = groups.setdefault(g, {"metrics": {}, "n_failed": 0, "n_jobs": 0, "overrides": [
+            o for o in r.get("overrides", []) if _parse_override(o)[0] != "seed"]})
         entry["n_jobs"] += 1
         if r.get("status") not in ("ok", "skipped"):
             entry["n_failed"] += 1
@@ -396,23 +409,27 @@ def aggregate_rows(rows: list[dict], group_keys: list[str] | None = None):
         for m, v in (r.get("metrics") or {}).items():
             if v is not None:
                 entry["metrics"].setdefault(m, []).append(float(v))
-    out = []
+    metric_names = list(dict.fromkeys(m for e in groups.values() for m in e["metrics"]))
+    wide, long = [], []
     for g, entry in groups.items():
-        for m, values in entry["metrics"].items():
-            x = np.asarray(values)
+        head = {"overrides": " ".join(entry["overrides"]), **dict(zip(group_keys, g)),
+                "n_jobs": entry["n_jobs"], "n_failed": entry["n_failed"]}
+        row = dict(head)
+        for m in metric_names:
+            x = np.asarray(entry["metrics"].get(m, []))
             n = len(x)
-            mean = float(x.mean())
+            mean = float(x.mean()) if n else math.nan
             std = float(x.std(ddof=1)) if n > 1 else math.nan
             half = float(stats.t.ppf(0.975, n - 1) * std / math.sqrt(n)) if n > 1 else math.nan
-            out.append({**dict(zip(group_keys, g)), "metric": m, "n": n, "mean": mean, "std": std,
-                        "ci95_low": mean - half, "ci95_high": mean + half,
-                        "n_failed": entry["n_failed"], "n_jobs": entry["n_jobs"]})
-        if not entry["metrics"]:
-            out.append({**dict(zip(group_keys, g)), "metric": None, "n": 0, "mean": math.nan, "std": math.nan,
-                        "ci95_low": math.nan, "ci95_high": math.nan,
-                        "n_failed": entry["n_failed"], "n_jobs": entry["n_jobs"]})
-    columns = group_keys + ["metric", "n", "mean", "std", "ci95_low", "ci95_high", "n_failed", "n_jobs"]
-    return pd.DataFrame(out, columns=columns)
+            stat = {"n": n, "mean": mean, "std": std, "ci_low": mean - half, "ci_high": mean + half}
+            row.update({f"{m}_{k}": v for k, v in stat.items()})
+            if n:
+                long.append({**head, "metric": m, **stat})
+        wide.append(row)
+    head_cols = ["overrides", *group_keys, "n_jobs", "n_failed"]
+    wide_cols = head_cols + [f"{m}_{k}" for m in metric_names for k in ("n", "mean", "std", "ci_low", "ci_high")]
+    long_cols = head_cols + ["metric", "n", "mean", "std", "ci_low", "ci_high"]
+    return pd.DataFrame(wide, columns=wide_cols), pd.DataFrame(long, columns=long_cols)
 
 
 def _sweep_key(config) -> str:
@@ -491,10 +508,11 @@ class SweepCallback(Callback):
         sweep_dir = Path(self.state["sweep_dir"])
         rows = collect_jobs(sweep_dir, self.state["sweep_id"], since=self.state["started"])
         keys = write_summary(rows, sweep_dir / SUMMARY_FILE)
-        agg = aggregate_rows(rows, keys)
-        tmp = sweep_dir / f".{AGGREGATE_FILE}.tmp-{os.getpid()}"
-        agg.to_csv(tmp, index=False, lineterminator="\n")
-        os.replace(tmp, sweep_dir / AGGREGATE_FILE)
+        wide, long = aggregate_rows(rows, keys)
+        for frame, name in ((wide, AGGREGATE_FILE), (long, AGGREGATE_LONG_FILE)):
+            tmp = sweep_dir / f".{name}.tmp-{os.getpid()}"
+            frame.to_csv(tmp, index=False, lineterminator="\n")
+            os.replace(tmp, sweep_dir / name)
         counts = {s: sum(r.get("status") == s for r in rows) for s in ("ok", "skipped", "failed", "killed", "incomplete")}
         n_bad = counts["failed"] + counts["killed"] + counts["incomplete"]
         outcome = {"sweep_dir": str(sweep_dir), "n_jobs": len(rows), **{f"n_{k}": v for k, v in counts.items()},
@@ -523,7 +541,7 @@ class SweepCallback(Callback):
             parent.log_metrics({k: v for k, v in outcome.items() if k.startswith("n_") or k == "wall_s"})
             client = get_client(self.state["tracking_uri"])
             sweep_dir = Path(self.state["sweep_dir"])
-            for name in (SUMMARY_FILE, AGGREGATE_FILE):
+            for name in (SUMMARY_FILE, AGGREGATE_FILE, AGGREGATE_LONG_FILE):
                 client.log_artifact(parent.run_id, str(sweep_dir / name))
         finally:
             if interrupted is not None:
