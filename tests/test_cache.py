@@ -22,7 +22,8 @@ def _same_results(a: dict, b: dict) -> None:
     for k, v in a["metrics"].items():
         if k not in TIMING_METRICS:
             assert b["metrics"][k] == v, k
-    for k in ("mapping", "confusion", "per_class", "table2", "em_trace", "predictions", "dataset_sha256", "lopo"):
+    for k in ("mapping", "confusion", "per_class", "table2", "em_trace", "predictions", "dataset_sha256", "lopo",
+              "reviewer_notes", "run_key"):
         assert a[k] == b[k], k
 
 
@@ -34,10 +35,10 @@ def test_cached_rerun_is_bit_identical_and_hits_every_stage(tmp_path):
     assert not any(s["hit"] for s in first["cache"].values())
     second = _run(cfg, tmp_path, "second", StageCache(tmp_path / "cache"))
     assert {k: v["hit"] for k, v in second["cache"].items()} == {
-        "data": True, "features": True, "model": True, "evaluation": True}
+        "data": True, "features": True, "model": True, "evaluation": True, "notes": True}
     _same_results(cold, first)
     _same_results(cold, second)
-    for name in ("features.csv", "model.json", "em_trace.csv", "claims.md", "config.yaml"):
+    for name in ("features.csv", "model.json", "em_trace.csv", "claims.md", "config.yaml", "silhouette_samples.csv"):
         assert (tmp_path / "cold" / name).read_bytes() == (tmp_path / "second" / name).read_bytes(), name
 
 
@@ -46,7 +47,7 @@ def test_voting_ablation_reuses_data_features_and_model(tmp_path):
     _run(compose("run", SMALL + ["voting=majority"]), tmp_path, "a", StageCache(cache_dir))
     res = _run(compose("run", SMALL + ["voting=sum_log_prob"]), tmp_path, "b", StageCache(cache_dir))
     hits = {k: v["hit"] for k, v in res["cache"].items()}
-    assert hits == {"data": True, "features": True, "model": True, "evaluation": False}
+    assert hits == {"data": True, "features": True, "model": True, "evaluation": False, "notes": False}
     fresh = _run(compose("run", SMALL + ["voting=sum_log_prob"]), tmp_path, "c", None)
     _same_results(fresh, res)
 
@@ -141,13 +142,13 @@ def test_cache_cli_info_and_clear(tmp_path, capsys):
     (tmp_path / "cache" / "data" / "ab" / ".tmp-999999999-deadbeef").mkdir()  # a killed writer's leftover
     assert main(["cache", "info", "--dir", str(tmp_path / "cache")]) == 0
     out = capsys.readouterr().out
-    assert "5 entries" in out and "evaluation" in out and "outputs" in out and "1 temporary dir" in out
+    assert "6 entries" in out and "evaluation" in out and "notes" in out and "1 temporary dir" in out
     assert main(["cache", "clear", "model", "--dir", str(tmp_path / "cache")]) == 0
     assert "removed 1 entry" in capsys.readouterr().out
     info = StageCache(tmp_path / "cache").info()
     assert info["stages"]["model"]["entries"] == 0 and info["stages"]["data"]["entries"] == 1
     assert main(["cache", "clear", "--dir", str(tmp_path / "cache")]) == 0
-    assert "removed 4 entries" in capsys.readouterr().out
+    assert "removed 5 entries" in capsys.readouterr().out
     info = StageCache(tmp_path / "cache").info()
     assert info["entries"] == 0 and info["stale_temp"] == 0
 

@@ -217,6 +217,7 @@ def test_sweep_statistics_come_from_aggregate_csv_when_it_matches(sweep_dir, tmp
 
     copy = tmp_path / "sweep"
     shutil.copytree(sweep_dir, copy)
+    (copy / "aggregate.csv").unlink(missing_ok=True)  # written by the sweep callback (repro.sweep)
     groups, source = group_jobs(load_sweep(copy))
     assert "computed from the per-job results.json" in source
     full = next(g for g in groups if g.label == "model.covariance_type=full")
@@ -280,7 +281,12 @@ def _comparable(results: dict) -> dict:
     """results.json without what legitimately differs between two runs of the same config."""
     from repro.pipeline import TIMING_METRICS
 
-    out = {k: v for k, v in results.items() if k not in ("provenance", "timings", "versions")}
+    # cache: which stages were served from the stage cache; run_key: includes the code version
+    out = {k: v for k, v in results.items() if k not in ("provenance", "timings", "versions", "cache", "run_key")}
+    from repro.config import RUN_KEY_EXCLUDE
+
+    # tracking / cache / sweep settings: where a run is recorded (paths differ per machine)
+    out["config"] = {k: v for k, v in results["config"].items() if k not in RUN_KEY_EXCLUDE}
     out["metrics"] = {k: v for k, v in results["metrics"].items() if k not in TIMING_METRICS}
     out["claims"] = [c for c in results["claims"] if c["metric"] not in TIMING_METRICS]
     return out
