@@ -272,3 +272,31 @@ def test_ablation_covariance_end_to_end(tmp_path, tracking_env):
     [parent] = [r for r in runs if r.data.tags.get("repro.role") == "sweep"]
     kids = [r for r in runs if r.data.tags.get("mlflow.parentRunId") == parent.info.run_id]
     assert len(kids) == 20 and parent.info.status == "FINISHED"
+
+
+@pytest.mark.slow
+def test_ctrl_c_of_a_sweep_writes_a_partial_summary_and_kills_the_parent(tmp_path, tracking_env):
+    """SIGINT to the sweep's process group (what Ctrl-C does): exit 130, summary.csv says
+    which jobs finished, were killed or never started, and the parent run is KILLED."""
+    exe = Path(sys.executable).with_name("repro")
+    sweep_dir = tmp_path / "sweep"
+    proc = subprocess.Popen([str(exe), "run", "-m", *SWEEP_SMALL, "seed=range(10)", f"hydra.sweep.dir={sweep_dir}"],
+                            cwd=tmp_path, env={**os.environ, **tracking_env}, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+    deadline = time.time() + 240
+    while not list(sweep_dir.glob("*/results.json")):
+        assert proc.poll() is None, proc.stderr.read()[-3000:]
+        assert time.time() < deadline
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err[-3000:]
+    rows = _rows(sweep_dir / "summary.csv")
+    assert len(rows) == 10
+    statuses = [r["status"] for r in rows]
+    assert "ok" in statuses and "not started" in statuses
+    assert set(statuses) <= {"ok", "killed", "incomplete", "not started"}
+    client = _client(tracking_env)
+    runs = client.search_runs([client.get_experiment_by_name("repro").experiment_id])
+    [parent] = [r for r in runs if r.data.tags.get("repro.role") == "sweep"]
+    assert parent.info.status == "KILLED"

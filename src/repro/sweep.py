@@ -194,8 +194,7 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
             job_num: int | None = None, sweep_dir: Path | None = None) -> dict[str, Any]:
     """:func:`execute_run` without Hydra: ``settings`` is a :class:`~repro.config.RunConfig`."""
     from repro.cache import StageCache
-    from repro.config import as_plain
-    from repro.pipeline import package_versions, run_key, run_pipeline
+    from repro.pipeline import run_key, run_pipeline
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -211,44 +210,19 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
     _write_json(record, out_dir / JOB_FILE)
 
     tracker = None
-    t = settings.tracking
-    if t.enabled:
-        from repro.errors import ConfigError
-        from repro.tracking import RunTracker, flatten, git_state, resolve_uri, run_label
-
-        uri = resolve_uri(t.uri)
-        label = t.run_name or run_label(overrides, settings.experiment)
-        if job_num is not None:
-            label = f"{label} #{job_num}"
-        tracker = RunTracker(uri, t.experiment_name, label, parent_run_id=sweep.get("parent_run_id"),
-                             sqlite_wal=t.sqlite_wal)
-        git = git_state()
-        versions = package_versions()
-        tags = {
-            "mlflow.source.git.commit": git["commit"], "repro.git_dirty": git["dirty"],
-            "repro.seed": settings.seed, "repro.overrides": " ".join(overrides) or "(none)",
-            "repro.run_key": key, "repro.run_dir": str(out_dir.resolve()),
-            "repro.experiment": settings.experiment or "", **{f"version.{k}": v for k, v in versions.items()},
-        }
-        if job_num is not None:
-            tags["repro.job_num"] = job_num
-        if sweep.get("sweep_id"):
-            tags["repro.sweep_id"] = sweep["sweep_id"]
-        try:
-            tracker.start(flatten(as_plain(settings)), tags)
-        except Exception as exc:
-            tracker = None
-            err = ConfigError(f"tracking: cannot log to MLflow at {uri}: {type(exc).__name__}: {exc}")
-            return _fail(record, out_dir, err, multirun, started)
-        record["mlflow_run_id"] = tracker.run_id
-        record["mlflow_run_name"] = tracker.name
-        _write_json(record, out_dir / JOB_FILE)  # so that an observer can find the live run
-
     store = None
     if settings.sweep.resume or settings.cache.enabled:
         store = StageCache(settings.cache.dir, enabled=True, verify=True)
+    reused = None
+    # One handler for the whole job: an interrupt at any point (even while mlflow is being
+    # imported) leaves job.json saying "killed", and the MLflow run, if open, KILLED.
     try:
         with _sigterm_as_interrupt():
+            if settings.tracking.enabled:
+                tracker = _open_run(settings, key, out_dir, overrides, job_num, sweep)
+                record["mlflow_run_id"] = tracker.run_id
+                record["mlflow_run_name"] = tracker.name
+                _write_json(record, out_dir / JOB_FILE)  # so that an observer can find the live run
             reused = _reuse(store, key, out_dir) if (multirun and settings.sweep.resume and store) else None
             if reused is not None:
                 results = reused["results"]
@@ -274,7 +248,6 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
                 tracker.log_metrics({**metrics, **timings}, {**verdicts, **extra})
                 if settings.tracking.log_artifacts and reused is None:
                     tracker.log_artifacts(out_dir)
-            if tracker is not None:
                 tracker.end("FINISHED")
     except KeyboardInterrupt as exc:
         if tracker is not None:
@@ -295,6 +268,42 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
     _write_json(record, out_dir / JOB_FILE)
     return {"status": record["status"], "metrics": metrics, "run_key": key,
             "mlflow_run_id": record.get("mlflow_run_id")}
+
+
+def _open_run(settings, key: str, out_dir: Path, overrides: list[str], job_num, sweep: dict):
+    """Create the job's MLflow run (RUNNING) with its params and tags; a ConfigError naming
+    the URI if the store cannot be reached."""
+    from repro.config import as_plain
+    from repro.errors import ConfigError
+    from repro.pipeline import package_versions
+    from repro.tracking import RunTracker, flatten, git_state, resolve_uri, run_label
+
+    t = settings.tracking
+    uri = resolve_uri(t.uri)
+    label = t.run_name or run_label(overrides, settings.experiment)
+    if job_num is not None:
+        label = f"{label} #{job_num}"
+    tracker = RunTracker(uri, t.experiment_name, label, parent_run_id=sweep.get("parent_run_id"),
+                         sqlite_wal=t.sqlite_wal)
+    git = git_state()
+    tags = {
+        "mlflow.source.git.commit": git["commit"], "repro.git_dirty": git["dirty"],
+        "repro.seed": settings.seed, "repro.overrides": " ".join(overrides) or "(none)",
+        "repro.run_key": key, "repro.run_dir": str(out_dir.resolve()),
+        "repro.experiment": settings.experiment or "",
+        **{f"version.{k}": v for k, v in package_versions().items()},
+    }
+    if job_num is not None:
+        tags["repro.job_num"] = job_num
+    if sweep.get("sweep_id"):
+        tags["repro.sweep_id"] = sweep["sweep_id"]
+    try:
+        tracker.start(flatten(as_plain(settings)), tags)
+    except Exception as exc:
+        if tracker.run_id is not None:  # created, then logging failed: do not leave it RUNNING
+            _safe_end(tracker, "FAILED", exc)
+        raise ConfigError(f"tracking: cannot log to MLflow at {uri}: {type(exc).__name__}: {exc}") from exc
+    return tracker
 
 
 def _now() -> str:
@@ -432,6 +441,27 @@ def aggregate_rows(rows: list[dict], group_keys: list[str] | None = None):
     return pd.DataFrame(wide, columns=wide_cols), pd.DataFrame(long, columns=long_cols)
 
 
+def _planned_jobs(config) -> list[list[str]] | None:
+    """The job override lists Hydra's basic sweeper will launch, in job-number order (None for
+    other sweepers, whose jobs are not known in advance)."""
+    from omegaconf import OmegaConf
+
+    if not str(OmegaConf.select(config, "hydra.sweeper._target_") or "").endswith("BasicSweeper"):
+        return None
+    try:
+        from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+        from hydra.core.override_parser.overrides_parser import OverridesParser
+
+        params = OmegaConf.select(config, "hydra.sweeper.params")
+        args = [f"{k}={v}" for k, v in (OmegaConf.to_container(params).items() if params is not None else [])]
+        args += list(config.hydra.overrides.task)
+        batches = BasicSweeper.split_arguments(OverridesParser.create().parse_overrides(args), None)
+        return [list(job) for batch in batches for job in batch]
+    except Exception as exc:  # only used to name jobs that never started
+        log.debug("could not expand the sweep: %s", exc)
+        return None
+
+
 def _sweep_key(config) -> str:
     from omegaconf import OmegaConf
 
@@ -463,11 +493,19 @@ class SweepCallback(Callback):
             "sweep_key": _sweep_key(config), "overrides": overrides, "parent_run_id": None,
             "experiment": OmegaConf.select(config, "experiment"),
         }
-        tracking = OmegaConf.to_container(config.tracking, resolve=True) if "tracking" in config else {}
-        if tracking.get("enabled"):
-            self._open_parent(tracking, config)
+        self.state["planned"] = _planned_jobs(config)
         _write_json(self.state, sweep_dir / SWEEP_FILE)
         _ACTIVE = self
+        # Hydra turns an exception in a callback into a warning and goes on, so failures here
+        # are logged as errors; the jobs then run (and are tracked) without a parent run.
+        try:
+            tracking = OmegaConf.to_container(config.tracking, resolve=True) if "tracking" in config else {}
+            if tracking.get("enabled"):
+                self._open_parent(tracking, config)
+                _write_json(self.state, sweep_dir / SWEEP_FILE)
+        except Exception as exc:
+            log.error("sweep: could not open the parent MLflow run (%s: %s); jobs run without one",
+                      type(exc).__name__, exc)
 
     def _open_parent(self, tracking: dict, config) -> None:
         from repro.tracking import RunTracker, experiment_id, get_client, git_state, reap_stale_runs, resolve_uri, run_label
@@ -491,14 +529,18 @@ class SweepCallback(Callback):
             "repro.sweep_key": self.state["sweep_key"], "repro.sweep_id": self.state["sweep_id"], "repro.role": "sweep",
             "repro.launcher": str(config.hydra.launcher.get("_target_", "")).rsplit(".", 1)[-1],
         }
-        if len(previous):
+        if len(previous) and previous[0].info.status != "FINISHED":
+            # the last attempt of this command was killed or had failed jobs: this one resumes it
             tags["repro.resumes"] = previous[0].info.run_id
         parent.start({}, tags)
         self.state.update(parent_run_id=parent.run_id, parent_run_name=parent.name, tracking_uri=uri,
                           experiment_name=tracking["experiment_name"])
 
     def on_multirun_end(self, config, **kwargs: Any) -> None:
-        self.finish()
+        try:
+            self.finish()
+        except Exception as exc:  # Hydra would only warn; the CLI retries and reports it
+            log.error("sweep: writing the summary failed: %s: %s", type(exc).__name__, exc)
 
     def finish(self, interrupted: BaseException | None = None) -> dict[str, Any]:
         """Write summary/aggregate and end the parent run (also after an interrupted sweep)."""
@@ -507,27 +549,39 @@ class SweepCallback(Callback):
             return {}
         sweep_dir = Path(self.state["sweep_dir"])
         rows = collect_jobs(sweep_dir, self.state["sweep_id"], since=self.state["started"])
+        seen = {r.get("job_num") for r in rows}
+        for num, overrides in enumerate(self.state.get("planned") or []):
+            if num not in seen:  # an interrupted sweep: say which jobs never ran
+                rows.append({"job_num": num, "overrides": overrides, "status": "not started",
+                             "error": "the sweep stopped before this job started"})
+        rows.sort(key=lambda r: (r.get("job_num") is None, r.get("job_num") or 0))
         keys = write_summary(rows, sweep_dir / SUMMARY_FILE)
         wide, long = aggregate_rows(rows, keys)
         for frame, name in ((wide, AGGREGATE_FILE), (long, AGGREGATE_LONG_FILE)):
             tmp = sweep_dir / f".{name}.tmp-{os.getpid()}"
             frame.to_csv(tmp, index=False, lineterminator="\n")
             os.replace(tmp, sweep_dir / name)
-        counts = {s: sum(r.get("status") == s for r in rows) for s in ("ok", "skipped", "failed", "killed", "incomplete")}
-        n_bad = counts["failed"] + counts["killed"] + counts["incomplete"]
+        counts = {s: sum(r.get("status") == s for r in rows)
+                  for s in ("ok", "skipped", "failed", "killed", "incomplete", "not started")}
+        counts["not_started"] = counts.pop("not started")
+        n_bad = counts["failed"] + counts["killed"] + counts["incomplete"] + counts["not_started"]
         outcome = {"sweep_dir": str(sweep_dir), "n_jobs": len(rows), **{f"n_{k}": v for k, v in counts.items()},
                    "n_bad": n_bad, "parent_run_id": self.state.get("parent_run_id"),
                    "interrupted": interrupted is not None, "wall_s": round(time.time() - self.state["started"], 3)}
         if self.state.get("parent_run_id"):
-            self._close_parent(outcome, interrupted)
+            try:
+                self._close_parent(outcome, interrupted)
+            except Exception as exc:  # the summary on disk and the exit status still stand
+                log.error("sweep: could not close the parent MLflow run %s: %s", self.state["parent_run_id"], exc)
         LAST_SWEEP.clear()
         LAST_SWEEP.update(outcome)
         self.state = {}
         _ACTIVE = None
         log.info(
-            "sweep done: %d jobs, %d ok, %d skipped (already done), %d failed%s -- %s, %s",
+            "sweep done: %d jobs, %d ok, %d skipped (already done), %d failed%s%s -- %s, %s",
             len(rows), counts["ok"], counts["skipped"], counts["failed"],
             f", {counts['killed'] + counts['incomplete']} killed/incomplete" if counts["killed"] + counts["incomplete"] else "",
+            f", {counts['not_started']} not started" if counts["not_started"] else "",
             sweep_dir / SUMMARY_FILE, sweep_dir / AGGREGATE_FILE,
         )
         return outcome
@@ -535,9 +589,15 @@ class SweepCallback(Callback):
     def _close_parent(self, outcome: dict, interrupted: BaseException | None) -> None:
         from repro.tracking import RunTracker, get_client
 
+        from repro.tracking import experiment_id, reap_stale_runs
+
         parent = RunTracker(self.state["tracking_uri"], self.state["experiment_name"], "")
         parent.run_id = self.state["parent_run_id"]
         try:
+            if interrupted is not None or outcome["n_incomplete"]:
+                # workers killed before they could end their runs: mark those KILLED now
+                client = get_client(self.state["tracking_uri"])
+                reap_stale_runs(client, experiment_id(client, self.state["tracking_uri"], self.state["experiment_name"]))
             parent.log_metrics({k: v for k, v in outcome.items() if k.startswith("n_") or k == "wall_s"})
             client = get_client(self.state["tracking_uri"])
             sweep_dir = Path(self.state["sweep_dir"])
