@@ -284,7 +284,7 @@ def test_ctrl_c_of_a_sweep_writes_a_partial_summary_and_kills_the_parent(tmp_pat
                             cwd=tmp_path, env={**os.environ, **tracking_env}, stdout=subprocess.DEVNULL,
                             stderr=subprocess.PIPE, text=True, start_new_session=True)
     deadline = time.time() + 240
-    while not list(sweep_dir.glob("*/results.json")):
+    while not [j for j in sweep_dir.glob("*/job.json") if '"status": "ok"' in j.read_text()]:
         assert proc.poll() is None, proc.stderr.read()[-3000:]
         assert time.time() < deadline
         time.sleep(0.05)
