@@ -20,7 +20,7 @@ MP_STAMP  := $(MP_VENV)/.installed
 PIANIST   := .cache/pianist/pianist.avi
 PIANIST_SHA256 := 1b17d27c2aba3a3e52f6bab717cc5afa93b39848e528d3743afb16b34b554d39
 
-.PHONY: venv reproduce report-check chromium test test-fast bench data clean-venv mediapipe-env pianist video-check
+.PHONY: venv reproduce report-check chromium test test-fast bench data clean-venv mediapipe-env pianist video-check calibrate
 
 $(STAMP): requirements.lock pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -81,6 +81,10 @@ test-fast: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/run_all.py
+
+# Re-tune the synthetic data to Table III (writes conf/data/paper_calibrated.yaml; docs/tracking.md).
+calibrate: $(STAMP)
+	$(BIN)/repro calibrate
 
 # The reference dataset: manifest committed, table regenerated here (git-ignored).
 data: $(STAMP)
