@@ -9,6 +9,7 @@ defaults:
   - metrics: default
   - baseline: maharani
   - paper: claims
+  - robot: default
   - optional experiment: null
   - _self_
 

@@ -22,6 +22,7 @@ usage: repro <command> [overrides...]
 Hydra commands (accept Hydra overrides, --cfg job, --help, -m):
   generate    write a synthetic landmark table + manifest.json to the run directory
   run         the paper's recognition experiment: features, GMM, voting, metrics, claims
+  robot       each gesture's task with robosuite's Kinova3 over N seeds -> robot.json + table
 
 Other commands:
   help        show this message
@@ -118,9 +119,27 @@ def run_task(cfg):
     return results["metrics"]
 
 
+def robot_task(cfg):
+    from repro.config import RobotCommandConfig
+    from repro.datasets import write_json_atomic
+
+    settings = _to_object(cfg, RobotCommandConfig)
+    # Imports robosuite: a missing or broken install is an OptionalDependencyError (one line).
+    from repro.robot.validation import format_table, run_benchmark
+
+    out = _output_dir()
+    result = run_benchmark(settings.robot, seed=settings.seed)
+    out.mkdir(parents=True, exist_ok=True)
+    write_json_atomic(result, out / "robot.json")
+    print(format_table(result))
+    log.info("wrote robot.json to %s", out)
+    return result["metrics"]
+
+
 COMMANDS: dict[str, tuple[str, Callable]] = {
     "generate": ("generate", generate_task),
     "run": ("run", run_task),
+    "robot": ("robot_cmd", robot_task),
 }
 
 

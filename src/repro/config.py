@@ -22,7 +22,8 @@ __all__ = [
     "DataSource", "FeatureKind", "Normalisation", "ZReference", "Backend", "CovarianceType",
     "InitParams", "Granularity", "Mapping", "VotingRule", "ClaimRule",
     "DataConfig", "FeatureConfig", "ModelConfig", "VotingConfig", "MetricsConfig",
-    "BaselineConfig", "ClaimSpec", "PaperConfig", "GenerateConfig", "RunConfig", "register",
+    "BaselineConfig", "ClaimSpec", "PaperConfig", "GenerateConfig", "RunConfig",
+    "RobotStepBudgets", "SkillConfig", "RobotConfig", "RobotCommandConfig", "register",
 ]
 
 
@@ -201,6 +202,83 @@ class PaperConfig:
 
 
 @dataclass
+class RobotStepBudgets:
+    """Control steps (at ``control_freq``) each task's skill may take before it is stopped.
+
+    About three times the steps the skills need on the default seeds (docs/robot.md), so a
+    budget ends a stuck episode rather than a slow one.
+    """
+
+    wave: int = 250
+    pick: int = 350
+    stack: int = 600
+    push: int = 500
+
+
+@dataclass
+class SkillConfig:
+    """Gains and margins of the scripted skills (units: m, rad, control steps).
+
+    The operational-space controller takes delta actions in [-1, 1]: ±1 moves the position
+    goal ±0.05 m and the orientation goal ±0.5 rad from the current pose.
+    """
+
+    gain_pos: float = 10.0
+    """Position action per metre of error (saturates at ±1, i.e. 0.05 m per step)."""
+    gain_ori: float = 2.0
+    """Orientation action per radian of error."""
+    reach_tol: float = 0.01
+    """Distance (m) at which a free-space waypoint counts as reached."""
+    fine_tol: float = 0.005
+    """Distance (m) at which a contact waypoint (grasp, place, push start) counts as reached."""
+    grip_steps: int = 15
+    """Steps a gripper command is held before moving on (the Robotiq 85 closes in about 10)."""
+    hover: float = 0.10
+    """Height (m) above an object at which the gripper approaches and leaves it."""
+    push_speed: float = 0.03
+    """How far (m) ahead of the pusher each push target lies; the OSC force grows with it."""
+    push_stop: float = 0.008
+    """Cube-to-goal distance (m) at which pushing stops."""
+
+
+@dataclass
+class RobotConfig:
+    """Robot validation in simulation (robosuite's Kinova Gen3, ``Kinova3``): each gesture's task.
+
+    ``enabled`` switches the end-to-end stage of ``repro run`` (recognised gesture -> task
+    episode -> success of the intended task); ``repro robot`` ignores it and always runs.
+    """
+
+    enabled: bool = False
+    tasks: List[str] = field(default_factory=lambda: list(DEFAULT_GESTURES))
+    """Tasks ``repro robot`` runs (gesture names)."""
+    episodes: int = 20
+    """Seeded episodes per task in ``repro robot`` (seeds ``seed .. seed + episodes - 1``)."""
+    control_freq: int = 20
+    """Control steps per simulated second (robosuite's default)."""
+    hard_reset: bool = True
+    """Rebuild the model at every reset (robosuite's default). With False, object sizes drawn
+    when the environment was built are reused, so an episode's outcome would depend on the
+    episodes before it."""
+    max_steps: RobotStepBudgets = field(default_factory=RobotStepBudgets)
+    skill: SkillConfig = field(default_factory=SkillConfig)
+    wave_perturbation: float = 0.3
+    """Half-width (rad) of the uniform offset added to every arm joint at the start of wave."""
+    home_tolerance: float = 0.05
+    """Wave success: largest |q - q_home| (rad) of any arm joint at the end."""
+    gripper_open_width: float = 0.10
+    """Finger-pad distance (m) at or above which the gripper is measured open (fully open 0.110)."""
+    gripper_closed_width: float = 0.03
+    """Finger-pad distance (m) at or below which it is measured closed (closed on nothing 0.015)."""
+    push_goal_tolerance: float = 0.03
+    """Push success: cube centre within this distance (m) of the goal in the table plane."""
+    push_goal_distance: List[float] = field(default_factory=lambda: [0.10, 0.15])
+    """(low, high) cube-to-goal distance (m) drawn at reset."""
+    target_success_rate: float = 0.95
+    """Success rate each task must reach in ``repro robot`` (the table marks it)."""
+
+
+@dataclass
 class OutputConfig:
     table_format: str = "csv.gz"
     """Landmark table format written by ``repro generate``: csv, csv.gz or parquet."""
@@ -227,8 +305,18 @@ class RunConfig:
     metrics: MetricsConfig = field(default_factory=MetricsConfig)
     baseline: BaselineConfig = field(default_factory=BaselineConfig)
     paper: PaperConfig = field(default_factory=PaperConfig)
+    robot: RobotConfig = field(default_factory=RobotConfig)
     experiment: Optional[str] = None
     """Name of the experiment preset (set by conf/experiment/*.yaml)."""
+
+
+@dataclass
+class RobotCommandConfig:
+    """``repro robot``: ``robot.episodes`` seeded episodes of every task -> robot.json."""
+
+    seed: int = 0
+    """Seed of each task's first episode."""
+    robot: RobotConfig = field(default_factory=RobotConfig)
 
 
 _registered = False
@@ -244,6 +332,7 @@ def register() -> None:
     cs = ConfigStore.instance()
     cs.store(name="base_run", node=RunConfig)
     cs.store(name="base_generate", node=GenerateConfig)
+    cs.store(name="base_robot_cmd", node=RobotCommandConfig)
     _registered = True
 
 

@@ -1,0 +1,30 @@
+# Robot validation with robosuite's Kinova Gen3 ("Kinova3"); see docs/robot.md.
+# Schema and meaning of every key: RobotConfig in src/repro/config.py.
+# `repro run robot.enabled=true` executes each recognised gesture's task; `repro robot` runs
+# `episodes` seeded episodes of every task and writes robot.json.
+enabled: false
+tasks: [wave, pick, stack, push]
+episodes: 20
+control_freq: 20
+hard_reset: true
+max_steps:
+  wave: 250
+  pick: 350
+  stack: 600
+  push: 500
+skill:
+  gain_pos: 10.0
+  gain_ori: 2.0
+  reach_tol: 0.01
+  fine_tol: 0.005
+  grip_steps: 15
+  hover: 0.10
+  push_speed: 0.03
+  push_stop: 0.008
+wave_perturbation: 0.3
+home_tolerance: 0.05
+gripper_open_width: 0.10
+gripper_closed_width: 0.03
+push_goal_tolerance: 0.03
+push_goal_distance: [0.10, 0.15]
+target_success_rate: 0.95

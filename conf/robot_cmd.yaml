@@ -1,0 +1,20 @@
+# `repro robot`: `robot.episodes` seeded episodes of every task of robot.tasks with robosuite's
+# Kinova3; writes robot.json (success rate per task with Wilson 95% interval, mean steps and
+# seconds per episode) to the run directory and prints a success table. Schema:
+# RobotCommandConfig in src/repro/config.py. Example: repro robot robot.episodes=5 seed=100
+defaults:
+  - base_robot_cmd
+  - robot: default
+  - _self_
+
+seed: 0
+
+hydra:
+  job:
+    name: robot
+    chdir: false
+  run:
+    dir: outputs/robot/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}
+  sweep:
+    dir: multirun/robot/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}
+    subdir: ${hydra.job.num}
