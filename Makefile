@@ -4,6 +4,7 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
+MACROS := $(VENV)/.robosuite-macros
 PYTEST_ARGS ?=
 
 .PHONY: venv reproduce test test-fast bench clean-venv
@@ -14,18 +15,24 @@ $(STAMP): requirements.lock pyproject.toml
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
 	@touch $@
 
-venv: $(STAMP)
+# robosuite's private macro file (robosuite/macros_private.py), which robosuite's import looks
+# for and warns about on every import when missing; never overwrites an existing one.
+$(MACROS): $(STAMP)
+	$(BIN)/python -m repro.robosuite_setup
+	@touch $@
 
-reproduce: $(STAMP)
+venv: $(MACROS)
+
+reproduce: $(MACROS)
 	$(BIN)/repro run experiment=paper_tables
 
-test: $(STAMP)
+test: $(MACROS)
 	$(BIN)/python -m pytest $(PYTEST_ARGS)
 
-test-fast: $(STAMP)
+test-fast: $(MACROS)
 	$(BIN)/python -m pytest -m "not slow" $(PYTEST_ARGS)
 
-bench: $(STAMP)
+bench: $(MACROS)
 	$(BIN)/python benchmarks/run_all.py
 
 clean-venv:

@@ -11,7 +11,7 @@ max_steps:
   wave: 250
   pick: 350
   stack: 600
-  push: 500
+  push: 600
 skill:
   gain_pos: 10.0
   gain_ori: 2.0

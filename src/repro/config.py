@@ -205,14 +205,14 @@ class PaperConfig:
 class RobotStepBudgets:
     """Control steps (at ``control_freq``) each task's skill may take before it is stopped.
 
-    About three times the steps the skills need on the default seeds (docs/robot.md), so a
-    budget ends a stuck episode rather than a slow one.
+    About three times the mean and well above the largest number of steps the skills took in
+    140 measured seeds per task (docs/robot.md), so a budget ends a stuck episode, not a slow one.
     """
 
     wave: int = 250
     pick: int = 350
     stack: int = 600
-    push: int = 500
+    push: int = 600
 
 
 @dataclass

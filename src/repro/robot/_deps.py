@@ -16,6 +16,7 @@ intends, by its ``macros_private.py`` (written by ``make venv``, see :mod:`repro
 from __future__ import annotations
 
 import logging
+import os
 import sys
 
 from repro.robosuite_setup import INSTALL_HINT, check_versions
@@ -71,7 +72,15 @@ def require_robosuite():
             f"the robot stage needs robosuite, which cannot be imported ({exc}); {INSTALL_HINT}"
         ) from None
     except Exception as exc:  # a broken install fails in many ways (AttributeError, OSError, ...)
+        gl = os.environ.get("MUJOCO_GL")
+        # robosuite sets up OpenGL at import: a GL backend whose library is missing (e.g.
+        # MUJOCO_GL=osmesa without libOSMesa) fails here, and reinstalling would not help.
+        hint = (
+            f"MUJOCO_GL={gl} is set and its OpenGL library may be missing: unset it or use "
+            "MUJOCO_GL=egl (see docs/robot.md); otherwise "
+            if gl else ""
+        )
         raise OptionalDependencyError(
-            f"robosuite failed to import ({type(exc).__name__}: {exc}); {INSTALL_HINT}"
+            f"robosuite failed to import ({type(exc).__name__}: {exc}); {hint}{INSTALL_HINT}"
         ) from None
     return robosuite

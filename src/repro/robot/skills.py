@@ -123,15 +123,26 @@ def yaw_rot(yaw: float) -> np.ndarray:
     return Rotation.from_euler("z", yaw).as_matrix() @ _DOWN
 
 
-def grasp_yaw(body_quat_wxyz: np.ndarray) -> float:
-    """Gripper yaw (rad, in [-pi/4, pi/4]) that puts the fingers on two faces of a box.
+def grasp_yaw(body_quat_wxyz: np.ndarray, *, avoid: np.ndarray | None = None, at=None) -> float:
+    """Gripper yaw (rad, in [-pi/2, pi/2)) that puts the fingers on two opposite faces of a box.
 
-    A cube looks the same every 90 degrees of yaw, so the smallest rotation from the home
-    orientation that aligns the fingers with its faces is the cube's yaw modulo pi/2.
+    A box looks the same every 90 degrees of yaw, so its yaw modulo pi/2 gives one grasp and
+    that plus pi/2 the other. Without ``avoid`` the smaller rotation from home is taken.
+    With ``avoid`` (a point (2,) in the table plane, e.g. a neighbouring cube) the grasp whose
+    finger-opening axis points most *across* the direction from ``at`` (2,) to it is taken,
+    so the open fingers (0.11 m apart, the knuckles 0.14 m) do not land on the neighbour.
     """
     w, x, y, z = body_quat_wxyz
     yaw = Rotation.from_quat([x, y, z, w]).as_euler("zyx")[0]
-    return float((yaw + np.pi / 4) % (np.pi / 2) - np.pi / 4)
+    first = float((yaw + np.pi / 4) % (np.pi / 2) - np.pi / 4)
+    candidates = [first, first + np.pi / 2 if first < 0 else first - np.pi / 2]
+    if avoid is None:
+        return candidates[0]
+    away = np.asarray(avoid, dtype=float) - np.asarray(at, dtype=float)
+    away /= max(np.linalg.norm(away), 1e-9)
+    # The fingers open along the grip site's x axis: world (-sin yaw, cos yaw) for _DOWN.
+    overlap = [abs(np.array([-np.sin(c), np.cos(c)]) @ away) for c in candidates]
+    return candidates[int(np.argmin(overlap))]
 
 
 def _body_quat(env, body_id: int) -> np.ndarray:
@@ -174,26 +185,39 @@ def wave_skill(env, servo: Servo) -> None:
     servo.hold(home_mat, OPEN, 3, target=home_pos)
 
 
-def _grasp(env, servo: Servo, body_id: int, *, lift_to: float) -> np.ndarray:
-    """Pick up the box ``body_id``: hover, descend, close, lift to height ``lift_to`` (m).
+def _grasp(env, servo: Servo, obj, *, lift_to: float, avoid_body: int | None = None,
+           attempts: int = 3) -> np.ndarray:
+    """Pick up the box ``obj`` (a robosuite object): hover, descend, close, lift to ``lift_to`` (m).
 
-    Returns the gripper orientation used, shape (3, 3).
+    Closed loop over attempts: after lifting, the box must have risen with the hand (it is
+    more than 2 cm above where it lay and both finger pads touch it, robosuite's
+    ``_check_grasp``); otherwise the gripper opens, rises and tries again from the box's new
+    pose. Returns the gripper orientation used, shape (3, 3).
     """
     p = servo.params
-    rot = yaw_rot(grasp_yaw(_body_quat(env, body_id)))
-    above = lambda: servo.body_pos(body_id) + [0.0, 0.0, p.hover]  # noqa: E731
-    servo.move(above, rot, OPEN, tol=p.reach_tol)
-    servo.move(lambda: servo.body_pos(body_id), rot, OPEN, tol=p.fine_tol, max_steps=80)
-    servo.hold(rot, CLOSE, p.grip_steps)
-    start = servo.pos()
-    servo.move(np.array([start[0], start[1], lift_to]), rot, CLOSE, tol=p.reach_tol)
+    body_id = env.sim.model.body_name2id(obj.root_body)
+    rot = yaw_rot(0.0)
+    for _ in range(attempts):
+        start_z = servo.body_pos(body_id)[2]
+        avoid = None if avoid_body is None else servo.body_pos(avoid_body)[:2]
+        rot = yaw_rot(grasp_yaw(_body_quat(env, body_id), avoid=avoid, at=servo.body_pos(body_id)[:2]))
+        above = lambda: servo.body_pos(body_id) + [0.0, 0.0, p.hover]  # noqa: E731
+        servo.move(above, rot, OPEN, tol=p.reach_tol)
+        servo.move(lambda: servo.body_pos(body_id), rot, OPEN, tol=p.fine_tol, max_steps=80)
+        servo.hold(rot, CLOSE, p.grip_steps)
+        here = servo.pos()
+        servo.move(np.array([here[0], here[1], lift_to]), rot, CLOSE, tol=p.reach_tol)
+        lifted = servo.body_pos(body_id)[2] > start_z + 0.02
+        if lifted and env._check_grasp(gripper=servo.robot.gripper, object_geoms=obj):
+            return rot
+        servo.hold(rot, OPEN, p.grip_steps)
     return rot
 
 
 def pick_skill(env, servo: Servo) -> None:
     """Pick up the cube of robosuite's ``Lift`` and hold it 0.10 m above the table."""
     table_z = env.model.mujoco_arena.table_offset[2]
-    rot = _grasp(env, servo, env.cube_body_id, lift_to=table_z + 0.02 + 0.10)
+    rot = _grasp(env, servo, env.cube, lift_to=table_z + 0.02 + 0.10)
     servo.hold(rot, CLOSE, 5)
 
 
@@ -203,17 +227,18 @@ def stack_skill(env, servo: Servo) -> None:
     table_z = env.table_offset[2]
     a_half = env.cubeA.size[2]
     b_top = lambda: servo.body_pos(env.cubeB_body_id)[2] + env.cubeB.size[2]  # noqa: E731
-    rot = _grasp(env, servo, env.cubeA_body_id, lift_to=table_z + 0.05 + p.hover)
-    # The grip site sits at the centre of the grasped cube (it descended onto it), so the cube
-    # is over B when the site is; keep the carrying height until it is.
-    carry = lambda: np.r_[servo.body_pos(env.cubeB_body_id)[:2], table_z + 0.05 + p.hover]  # noqa: E731
+    rot = _grasp(env, servo, env.cubeA, lift_to=table_z + 0.05 + p.hover, avoid_body=env.cubeB_body_id)
+    # Where A sits in the hand, measured once after the grasp: the grip site must be this far
+    # from A's centre when A is over (and then on) B. Measured once, not every step: if A
+    # slipped out, a per-step offset would chase the fallen cube's height upwards.
+    grip_offset = servo.pos() - servo.body_pos(env.cubeA_body_id)
+    carry_z = table_z + 0.05 + p.hover
+    carry = lambda: np.r_[servo.body_pos(env.cubeB_body_id)[:2] + grip_offset[:2], carry_z]  # noqa: E731
     servo.move(carry, rot, CLOSE, tol=p.reach_tol)
+
     def place() -> np.ndarray:
-        # Where the grip site must be for cube A to rest 5 mm above B's top face, centred on
-        # B: corrects for where A actually sits in the hand (it can slip a few mm).
-        site, a = servo.pos(), servo.body_pos(env.cubeA_body_id)
         b = servo.body_pos(env.cubeB_body_id)
-        return np.r_[b[:2] + (site[:2] - a[:2]), b_top() + a_half + 0.005 + (site[2] - a[2])]
+        return np.r_[b[:2], b_top() + a_half + 0.005] + grip_offset
 
     servo.move(place, rot, CLOSE, tol=p.fine_tol, max_steps=100)
     servo.hold(rot, OPEN, p.grip_steps)
@@ -267,19 +292,25 @@ def push_skill(env, servo: Servo) -> None:
     servo.move(pre + [0.0, 0.0, p.hover], rot, CLOSE, tol=p.reach_tol)
     servo.move(pre, rot, CLOSE, tol=p.fine_tol, max_steps=80)
 
+    u = u0
     for _ in range(400):
         remaining = goal - cube()
-        if np.linalg.norm(remaining) <= p.push_stop or remaining @ u0 <= 0.0:
+        dist = float(np.linalg.norm(remaining))
+        if dist <= p.push_stop or remaining @ u0 <= 0.0:
             break
-        u = direction()
+        # Re-aim only while the goal is far: close to it, a few millimetres of sideways error
+        # would swing the direction (and the pusher) around the cube.
+        if dist > 3 * p.push_stop:
+            u = remaining / dist
         here = servo.pos()[:2]
         err = (cube() - contact * u) - here
         along = float(err @ u)
         lateral = err - along * u
         # Close a gap to the cube at full speed, then press on: the OSC's force is proportional
         # to the offset, so push_speed must be large enough to overcome the cube's friction.
+        # The gripper keeps its initial yaw: turning it while in contact knocks the cube.
         step_xy = here + max(along, 0.0) * u + p.push_speed * u + lateral
-        servo.step(servo.action(np.r_[step_xy, push_z], yaw_rot(_push_yaw(u)), CLOSE))
+        servo.step(servo.action(np.r_[step_xy, push_z], rot, CLOSE))
     # Back off along the push line, then lift, so the fingers do not drag the cube.
     back = np.r_[servo.pos()[:2] - 0.03 * u0, push_z]
     servo.move(back, rot, CLOSE, tol=p.reach_tol, max_steps=30)
