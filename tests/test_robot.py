@@ -398,3 +398,19 @@ def test_twenty_seed_success_rate_meets_target():
     for task, summary in result["tasks"].items():
         assert summary["episodes"] == 20
         assert summary["success_rate"] >= cfg.target_success_rate, (task, summary)
+
+
+def test_offscreen_frames_are_rendered(tmp_path):
+    # Headless EGL (Mesa) works on this machine; see docs/robot.md.
+    from PIL import Image
+
+    from repro.robot.frames import record_frames
+
+    cfg = RobotConfig(tasks=["wave"], frame_width=64, frame_height=48)
+    records = record_frames(cfg, seed=0, out_dir=tmp_path)
+    assert records == [{"task": "wave", "seed": 0, "success": True,
+                        "start": "wave_seed0_start.png", "end": "wave_seed0_end.png"}]
+    start = np.asarray(Image.open(tmp_path / "wave_seed0_start.png"))
+    end = np.asarray(Image.open(tmp_path / "wave_seed0_end.png"))
+    assert start.shape == (48, 64, 3) and start.std() > 10, "a real picture, not a blank"
+    assert not np.array_equal(start, end), "the arm moved between the two frames"

@@ -28,3 +28,8 @@ gripper_closed_width: 0.03
 push_goal_tolerance: 0.03
 push_goal_distance: [0.10, 0.15]
 target_success_rate: 0.95
+# `repro robot robot.frames=true`: start/end PNGs of each task's first episode in frames/
+frames: false
+frame_camera: frontview
+frame_width: 480
+frame_height: 360

@@ -130,7 +130,12 @@ def robot_task(cfg):
     out = _output_dir()
     result = run_benchmark(settings.robot, seed=settings.seed)
     out.mkdir(parents=True, exist_ok=True)
-    write_json_atomic(result, out / "robot.json")
+    if settings.robot.frames:
+        from repro.robot.frames import record_frames
+
+        result["frames"] = record_frames(settings.robot, seed=settings.seed, out_dir=out / "frames")
+        log.info("wrote %d frames to %s", 2 * len(result["frames"]), out / "frames")
+    write_json_atomic(result, out / "robot.json")  # last: a robot.json means a complete run
     print(format_table(result))
     log.info("wrote robot.json to %s", out)
     return result["metrics"]

@@ -276,6 +276,12 @@ class RobotConfig:
     """(low, high) cube-to-goal distance (m) drawn at reset."""
     target_success_rate: float = 0.95
     """Success rate each task must reach in ``repro robot`` (the table marks it)."""
+    frames: bool = False
+    """``repro robot``: also render start/end PNG frames of each task's first episode into
+    ``frames/`` of the run directory (headless OpenGL; works with EGL here, see docs/robot.md)."""
+    frame_camera: str = "frontview"
+    frame_width: int = 480
+    frame_height: int = 360
 
 
 @dataclass

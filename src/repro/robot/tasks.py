@@ -114,6 +114,8 @@ def check_config(cfg: RobotConfig) -> None:
             "robot.push_goal_distance must be [low, high] with push_goal_tolerance < low <= high <= 0.25 m "
             f"(a goal within the tolerance would succeed without pushing), got {dist}"
         )
+    if cfg.frame_width < 16 or cfg.frame_height < 16:
+        raise ConfigError(f"robot.frame_width and frame_height must be >= 16 px, got {cfg.frame_width}x{cfg.frame_height}")
     if not 0.0 <= cfg.target_success_rate <= 1.0:
         raise ConfigError(f"robot.target_success_rate must be in [0, 1], got {cfg.target_success_rate}")
     sk = cfg.skill
@@ -143,14 +145,17 @@ def _controller_config():
     return config
 
 
-def make_env(task: str, cfg: RobotConfig):
-    """Build the robosuite environment of ``task`` (no rendering, no camera observations).
+def make_env(task: str, cfg: RobotConfig, *, offscreen: bool = False):
+    """Build the robosuite environment of ``task`` (no camera observations).
 
     Parameters
     ----------
     task : str
         A gesture of :data:`TASK_ENVS`.
     cfg : repro.config.RobotConfig
+    offscreen : bool
+        Also create an offscreen renderer (for :mod:`repro.robot.frames`; needs headless
+        OpenGL, see docs/robot.md). Off for the measured episodes.
 
     Returns
     -------
@@ -167,7 +172,7 @@ def make_env(task: str, cfg: RobotConfig):
         robots=ROBOT,
         controller_configs=_controller_config(),
         has_renderer=False,
-        has_offscreen_renderer=False,
+        has_offscreen_renderer=offscreen,
         use_camera_obs=False,
         control_freq=cfg.control_freq,
         horizon=budget + 1,
@@ -217,7 +222,7 @@ def _final_info(task: str, env) -> dict:
     }
 
 
-def run_episode(env, task: str, *, seed: int, cfg: RobotConfig) -> EpisodeResult:
+def run_episode(env, task: str, *, seed: int, cfg: RobotConfig, observe=None) -> EpisodeResult:
     """Reset ``env`` with ``seed``, run ``task``'s skill, and score it with the env's success test.
 
     Parameters
@@ -229,6 +234,9 @@ def run_episode(env, task: str, *, seed: int, cfg: RobotConfig) -> EpisodeResult
         In [0, 2**32). The same seed gives the same episode (placements, perturbation,
         physics) whatever ran before, with ``cfg.hard_reset`` (the default).
     cfg : repro.config.RobotConfig
+    observe : callable, optional
+        Called as ``observe("start")`` after the reset and ``observe("end")`` after the skill
+        (e.g. to render frames); its time counts in ``seconds``.
 
     Returns
     -------
@@ -240,8 +248,12 @@ def run_episode(env, task: str, *, seed: int, cfg: RobotConfig) -> EpisodeResult
         np.random.seed(seed)
         start = time.perf_counter()
         env.reset()
+        if observe is not None:
+            observe("start")
         steps = run_skill(task, env, max_steps=getattr(cfg.max_steps, task), params=cfg.skill)
         success = bool(env._check_success())
+        if observe is not None:
+            observe("end")
         seconds = time.perf_counter() - start
         info = _final_info(task, env)
     finally:
