@@ -17,19 +17,23 @@ from typing import Any, List, Optional
 
 from repro.data.schema import DEFAULT_GESTURES
 from repro.synth.generate import GeneratorConfig
+from repro.video.settings import VideoConfig
 
 __all__ = [
     "DataSource", "FeatureKind", "Normalisation", "ZReference", "Backend", "CovarianceType",
     "InitParams", "Granularity", "Mapping", "VotingRule", "ClaimRule",
     "DataConfig", "FeatureConfig", "ModelConfig", "VotingConfig", "MetricsConfig",
-    "BaselineConfig", "ClaimSpec", "PaperConfig", "GenerateConfig", "RunConfig",
-    "RobotStepBudgets", "SkillConfig", "RobotConfig", "RobotCommandConfig", "register",
+    "BaselineConfig", "NotesConfig", "ClaimSpec", "PaperConfig", "GenerateConfig", "RunConfig", "RenderCommandConfig",
+    "ExtractConfig", "VideoConfig", "RobotStepBudgets", "SkillConfig", "RobotConfig", "RobotCommandConfig",
+    "register",
 ]
 
 
 class DataSource(Enum):
     synthetic = "synthetic"
     landmarks = "landmarks"
+    video = "video"
+    """RGB-D clips (``data.path`` = clip directory) through ``video.backend`` (repro.video)."""
 
 
 class FeatureKind(Enum):
@@ -109,7 +113,8 @@ class DataConfig:
 
     source: DataSource = DataSource.synthetic
     path: Optional[str] = None
-    """Landmark table (.csv, .csv.gz, .parquet) for ``source=landmarks``."""
+    """Landmark table (.csv, .csv.gz, .parquet) for ``source=landmarks``; clip directory (or one
+    sidecar / video file) for ``source=video``."""
     gestures: List[str] = field(default_factory=lambda: list(DEFAULT_GESTURES))
     min_valid_frames: int = 30
     """A video with fewer frames in which the hand was detected is rejected."""
@@ -118,6 +123,8 @@ class DataConfig:
     test_person_fraction: float = 0.25
     """Tables without a ``split`` column: the share of persons held out as ``test``."""
     synth: GeneratorConfig = field(default_factory=GeneratorConfig)
+    workers: int = 1
+    """Processes generating synthetic chunks; the data do not depend on it."""
 
 
 @dataclass
@@ -164,6 +171,8 @@ class MetricsConfig:
     """Repetitions of the recognition-time measurement (the fastest is reported)."""
     table2_videos: int = 4
     """Test videos whose per-landmark responsibilities are kept (the paper's Table II)."""
+    people_silhouette: bool = False
+    """Also compute silhouettes on the people split (O(n^2): 4200 points cost ~1 s)."""
 
 
 @dataclass
@@ -176,6 +185,15 @@ class BaselineConfig:
     svm_c: float = 1.0
     reference: str = "logistic_regression"
     seed: int = 0
+
+
+@dataclass
+class NotesConfig:
+    """Reviewer notes computed by the run for the report (:mod:`repro.notes`)."""
+
+    enabled: bool = True
+    splits: List[str] = field(default_factory=lambda: ["test", "people"])
+    """Held-out splits whose clips are time-reversed for the time-order note."""
 
 
 @dataclass
@@ -311,9 +329,32 @@ class RunConfig:
     metrics: MetricsConfig = field(default_factory=MetricsConfig)
     baseline: BaselineConfig = field(default_factory=BaselineConfig)
     paper: PaperConfig = field(default_factory=PaperConfig)
+    notes: NotesConfig = field(default_factory=NotesConfig)
+    video: VideoConfig = field(default_factory=VideoConfig)
+    """Used when ``data.source=video``."""
     robot: RobotConfig = field(default_factory=RobotConfig)
+    """``robot.enabled=true``: execute each recognised test/people video's task in simulation."""
     experiment: Optional[str] = None
     """Name of the experiment preset (set by conf/experiment/*.yaml)."""
+
+
+@dataclass
+class RenderCommandConfig:
+    """``repro render``: synthetic RGB-D clips of a generated dataset."""
+
+    seed: int = 0
+    data: DataConfig = field(default_factory=DataConfig)
+    video: VideoConfig = field(default_factory=VideoConfig)
+
+
+@dataclass
+class ExtractConfig:
+    """``repro extract``: a clip directory through a landmark backend -> a landmark table."""
+
+    seed: int = 0
+    data: DataConfig = field(default_factory=DataConfig)
+    video: VideoConfig = field(default_factory=VideoConfig)
+    output: OutputConfig = field(default_factory=OutputConfig)
 
 
 @dataclass
@@ -338,6 +379,8 @@ def register() -> None:
     cs = ConfigStore.instance()
     cs.store(name="base_run", node=RunConfig)
     cs.store(name="base_generate", node=GenerateConfig)
+    cs.store(name="base_render", node=RenderCommandConfig)
+    cs.store(name="base_extract", node=ExtractConfig)
     cs.store(name="base_robot_cmd", node=RobotCommandConfig)
     _registered = True
 
