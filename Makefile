@@ -29,6 +29,12 @@ $(STAMP): requirements.lock pyproject.toml
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
 	@touch $@
 
+# robosuite's private macro file (robosuite/macros_private.py), which robosuite's import looks
+# for and warns about on every import when missing; never overwrites an existing one.
+$(MACROS): $(STAMP)
+	$(BIN)/python -m repro.robosuite_setup
+	@touch $@
+
 venv: $(MACROS)
 
 $(MP_STAMP): requirements-mediapipe.lock
