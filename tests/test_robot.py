@@ -127,22 +127,19 @@ def test_broken_robosuite_fails_repro_robot_with_one_line(tmp_path):
 
 
 def test_run_config_has_robot_group_and_rejects_typos():
-    from hydra import compose, initialize_config_dir
-    from omegaconf import OmegaConf
+    from conftest import compose
 
-    from repro.config import RunConfig, register
+    from repro.config import RobotCommandConfig, RunConfig
 
-    register()
-    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base="1.3"):
-        cfg = compose(config_name="run", overrides=["robot.enabled=true", "robot.max_steps.push=123"])
-        settings = OmegaConf.to_object(cfg)
-        assert isinstance(settings, RunConfig)
-        assert settings.robot.enabled is True and settings.robot.max_steps.push == 123
-        assert settings.robot == RobotConfig(enabled=True, max_steps=settings.robot.max_steps)
-        with pytest.raises(Exception, match="episodez"):
-            compose(config_name="run", overrides=["robot.episodez=3"])
-        cmd = compose(config_name="robot_cmd", overrides=["robot.episodes=2", "seed=7"])
-        assert cmd.robot.episodes == 2 and cmd.seed == 7
+    settings = compose("run", ["robot.enabled=true", "robot.max_steps.push=123"])
+    assert isinstance(settings, RunConfig)
+    assert settings.robot.enabled is True and settings.robot.max_steps.push == 123
+    assert settings.robot == RobotConfig(enabled=True, max_steps=settings.robot.max_steps)
+    assert compose("run").robot == RobotConfig(), "conf/robot/default.yaml must match the schema defaults"
+    with pytest.raises(Exception, match="episodez"):
+        compose("run", ["robot.episodez=3"])
+    cmd = compose("robot_cmd", ["robot.episodes=2", "seed=7"])
+    assert isinstance(cmd, RobotCommandConfig) and cmd.robot.episodes == 2 and cmd.seed == 7
 
 
 @pytest.mark.parametrize(
@@ -383,6 +380,36 @@ def test_repro_robot_command_writes_robot_json(tmp_path):
     assert wave["episodes"] == 1 and wave["successes"] == 1 and wave["mean_steps"] > 0
     assert result["metrics"]["robot_wave_success_rate"] == 1.0
     assert "wave" in proc.stdout and "GripperInit" in proc.stdout and "1/1" in proc.stdout
+
+
+def test_repro_run_with_robot_scores_every_test_and_people_video(tmp_path):
+    from conftest import compose
+
+    from repro.pipeline import run_pipeline
+
+    tiny = [
+        "data.synth.n_frames=60", "data.synth.splits.train_persons=3", "data.synth.splits.train_videos_per_gesture=6",
+        "data.synth.splits.test_persons=1", "data.synth.splits.test_videos_per_gesture=1",
+        "data.synth.splits.people_persons=1", "data.synth.splits.people_gestures_per_person=4",
+        "data.min_valid_frames=20", "metrics.timing_repeats=1", "robot.enabled=true",
+    ]
+    results = run_pipeline(compose("run", tiny), tmp_path)
+    videos = results["robot_videos"]
+    expected = [p for p in results["predictions"] if p["split"] in ("test", "people")]
+    assert [v["video_id"] for v in videos] == [p["video_id"] for p in expected]
+    for v, p in zip(videos, expected):
+        assert (v["gesture"], v["predicted"], v["task_executed"]) == (p["gesture"], p["predicted"], p["predicted"])
+        assert v["success"] == (v["executed_success"] and v["predicted"] == v["gesture"])
+    m = results["metrics"]
+    assert m["task_success_rate"] == pytest.approx(np.mean([v["success"] for v in videos]))
+    for split in ("test", "people"):
+        rows = [v for v in videos if v["split"] == split]
+        assert m[f"task_success_rate_{split}"] == pytest.approx(np.mean([v["success"] for v in rows]))
+        assert m[f"task_success_rate_{split}_ci_low"] <= m[f"task_success_rate_{split}"] <= m[f"task_success_rate_{split}_ci_high"]
+    import json
+
+    on_disk = json.loads((tmp_path / "results.json").read_text())
+    assert on_disk["robot_videos"] == videos and on_disk["metrics"]["task_success_rate"] == m["task_success_rate"]
 
 
 # --------------------------------------------------------------------- slow: the target

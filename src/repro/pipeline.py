@@ -8,6 +8,7 @@ completed (a failed run leaves no results.json).
 Output contract (other tools read these names):
 
 ``results.json``  metrics, claims, mapping, dataset_sha256, config, versions, predictions, ...
+                  (with ``robot.enabled=true`` also ``robot_videos`` and ``task_success_rate*``)
 ``features.csv``  one row per (video, landmark): the normalised features the GMM saw, the
                   argmax component of that point and the video's voted gesture
 ``model.json``    the fitted classifier and normaliser (JSON, no pickle)
@@ -51,7 +52,10 @@ __all__ = ["run_pipeline", "TIMING_METRICS", "RESULT_FILES", "Experiment", "fit_
 
 log = logging.getLogger("repro.pipeline")
 
-TIMING_METRICS = ("recognition_time_s_per_clip", "recognition_time_s_per_frame", "detection_time_s_per_frame")
+TIMING_METRICS = (
+    "recognition_time_s_per_clip", "recognition_time_s_per_frame", "detection_time_s_per_frame",
+    "robot_seconds_per_episode",
+)
 """Metrics that are wall-clock measurements: they vary between runs; every other metric is
 bit-identical for the same config and seed."""
 
@@ -414,11 +418,35 @@ def write_outputs(exp: Experiment, results: dict, cfg: RunConfig, out_dir: Path)
     write_json_atomic(results, out_dir / "results.json")
 
 
+ROBOT_SPLITS = ("test", "people")
+"""Splits whose recognised gestures ``robot.enabled=true`` executes (the paper's test videos and
+its 50-person real-time test; training videos are not commands)."""
+
+
+def robot_stage(exp: Experiment, results: dict[str, Any], cfg: RunConfig) -> None:
+    """Execute each test/people video's recognised gesture as a simulated Kinova3 task.
+
+    Adds ``task_success_rate`` (intended task achieved; a misrecognised gesture is a failure),
+    its per-split and Wilson-interval variants to ``results["metrics"]`` and the per-video table
+    (true gesture, predicted, task executed, success) as ``results["robot_videos"]``.
+    """
+    from repro.robot.validation import PREDICTION_COLUMNS, execute_predictions
+
+    preds = pd.DataFrame(results["predictions"], columns=list(PREDICTION_COLUMNS))
+    preds = preds[preds["split"].isin(ROBOT_SPLITS)]
+    with _timed(exp.timings, "robot"):
+        robot = execute_predictions(preds, cfg.robot, seed=cfg.seed)
+    results["metrics"].update(robot["metrics"])
+    results["robot_videos"] = robot["videos"]
+
+
 def run_pipeline(cfg: RunConfig, out_dir: str | os.PathLike) -> dict[str, Any]:
     """Run the whole experiment and write its files to ``out_dir``; return the results dict."""
     out_dir = Path(out_dir)
     exp = fit_experiment(cfg)
     results = evaluate(exp, cfg)
+    if cfg.robot.enabled:
+        robot_stage(exp, results, cfg)
     samples = None
     if cfg.notes.enabled:
         from repro.notes import reviewer_notes
