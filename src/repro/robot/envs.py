@@ -230,6 +230,8 @@ class Push(ManipulationEnv):
         (low, high) range (rad) of the push direction, measured from the table's +x axis.
     cube_half_size : float
         Half the cube's edge (m).
+    cube_x_range, cube_y_range : tuple of float
+        Where the cube's centre is drawn, relative to the table centre (m).
     **kwargs
         Passed to robosuite's ``ManipulationEnv``.
     """
@@ -249,6 +251,7 @@ class Push(ManipulationEnv):
         use_camera_obs: bool = False,
         use_object_obs: bool = True,
         placement_initializer=None,
+        initialization_noise="default",
         **kwargs,
     ):
         if not goal_tolerance > 0:
@@ -268,7 +271,10 @@ class Push(ManipulationEnv):
         self.placement_initializer = placement_initializer
         self.goal_pos = np.zeros(3)
         self.grasped = False
-        super().__init__(robots=robots, use_camera_obs=use_camera_obs, **kwargs)
+        # "default" noise on the start joints (robosuite: Gaussian, 0.02 rad), as Lift and Stack.
+        super().__init__(
+            robots=robots, use_camera_obs=use_camera_obs, initialization_noise=initialization_noise, **kwargs
+        )
 
     def reward(self, action=None):
         """Sparse: 1 on success, else 0."""

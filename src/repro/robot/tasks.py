@@ -190,7 +190,6 @@ def make_env(task: str, cfg: RobotConfig, *, offscreen: bool = False):
         kwargs.update(
             goal_tolerance=cfg.push_goal_tolerance,
             goal_distance=tuple(cfg.push_goal_distance),
-            initialization_noise="default",  # as Lift and Stack
         )
     return suite.make(TASK_ENVS[task], **kwargs)
 
