@@ -261,12 +261,29 @@ def run_episode(env, task: str, *, seed: int, cfg: RobotConfig, observe=None) ->
     return EpisodeResult(task=task, seed=seed, success=success, steps=steps, seconds=seconds, info=info)
 
 
+def _warm_up(env) -> None:
+    """One reset and one zero-action step, outside any timed episode.
+
+    robosuite compiles its controller kernels with numba on first use (about 10 s in a fresh
+    install, then cached on disk); without this, the first timed episode of a process would
+    carry that one-off cost. The caller's global RNG state is restored, and with ``hard_reset``
+    the next episode rebuilds the model, so the warm-up changes no episode's outcome.
+    """
+    saved = np.random.get_state()
+    try:
+        env.reset()
+        env.step(np.zeros(env.action_dim))
+    finally:
+        np.random.set_state(saved)
+
+
 class TaskEnvs:
     """One environment per task, built on first use and closed together (a context manager).
 
     Building an environment takes about 1 s, a (hard) reset about 0.1-0.2 s, so episodes of a
     task share its environment; with ``hard_reset`` each reset rebuilds the model, so episodes
-    stay independent.
+    stay independent. A new environment is warmed up (:func:`_warm_up`) before its first
+    episode so that episode times exclude numba's one-off compilation.
 
     Parameters
     ----------
@@ -279,9 +296,11 @@ class TaskEnvs:
         self._envs: dict[str, object] = {}
 
     def get(self, task: str):
-        """The environment of ``task`` (built now if needed)."""
+        """The environment of ``task`` (built and warmed up now if needed)."""
         if task not in self._envs:
-            self._envs[task] = make_env(task, self.cfg)
+            env = make_env(task, self.cfg)
+            _warm_up(env)
+            self._envs[task] = env
         return self._envs[task]
 
     def run(self, task: str, *, seed: int) -> EpisodeResult:
