@@ -223,8 +223,8 @@ class PaperConfig:
 class RobotStepBudgets:
     """Control steps (at ``control_freq``) each task's skill may take before it is stopped.
 
-    About three times the mean and well above the largest number of steps the skills took in
-    140 measured seeds per task (docs/robot.md), so a budget ends a stuck episode, not a slow one.
+    About three times the mean and at least 1.8 times the largest number of steps the skills took
+    in 120 measured seeds per task (docs/robot.md), so a budget ends a stuck episode, not a slow one.
     """
 
     wave: int = 250

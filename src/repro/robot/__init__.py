@@ -12,6 +12,9 @@ envs        ``GripperInit`` (wave) and ``Push`` environments
 skills      scripted closed-loop skills on the operational-space controller
 tasks       gesture -> task table, environment construction, one seeded episode
 validation  ``execute_predictions`` (recognised gestures -> task success) and ``run_benchmark``
+frames      offscreen start/end frames of an episode (PNG), for reports
+
+See docs/robot.md for the tasks, success tests and measured numbers.
 """
 from __future__ import annotations
 
