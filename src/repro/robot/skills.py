@@ -84,6 +84,7 @@ class Servo:
         return np.concatenate([dpos, dori, [grip]])
 
     def step(self, action: np.ndarray) -> None:
+        """Send one action (7,) to the environment; raise :class:`OutOfSteps` past the budget."""
         if self.steps >= self.max_steps:
             raise OutOfSteps
         self.env.step(action)
