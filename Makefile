@@ -4,6 +4,7 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
+MACROS := $(VENV)/.robosuite-macros
 PYTEST_ARGS ?=
 
 # The default reproduction and its committed report (reports/$(REPORT_NAME)/).
@@ -28,7 +29,13 @@ $(STAMP): requirements.lock pyproject.toml
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
 	@touch $@
 
-venv: $(STAMP)
+# robosuite's private macro file (robosuite/macros_private.py), which robosuite's import looks
+# for and warns about on every import when missing; never overwrites an existing one.
+$(MACROS): $(STAMP)
+	$(BIN)/python -m repro.robosuite_setup
+	@touch $@
+
+venv: $(MACROS)
 
 $(MP_STAMP): requirements-mediapipe.lock
 	@test -x $(MP_VENV)/bin/python || $(PYTHON) -m venv $(MP_VENV)
@@ -52,10 +59,10 @@ $(PIANIST): | $(STAMP)
 pianist: $(PIANIST)
 
 # The MediaPipe checks on real footage (tests marked slow that need the environment).
-video-check: $(STAMP) $(MP_STAMP) $(PIANIST)
+video-check: $(MACROS) $(MP_STAMP) $(PIANIST)
 	$(BIN)/python -m pytest -m slow tests/test_video_mediapipe.py $(PYTEST_ARGS)
 
-reproduce: $(STAMP)
+reproduce: $(MACROS)
 	rm -rf $(REPRO_RUN)
 	$(BIN)/repro run $(EXPERIMENT_OVERRIDE) hydra.run.dir=$(REPRO_RUN)
 	$(BIN)/repro report $(REPRO_RUN) --out reports/$(REPORT_NAME) --snapshot
@@ -73,13 +80,13 @@ report-check: $(STAMP) chromium
 
 # The full suite, slow tests included; it builds the MediaPipe environment (~40 s measured) and
 # fetches the pianist clip first so that the MediaPipe checks run rather than skip.
-test: $(STAMP) $(MP_STAMP) $(PIANIST)
+test: $(MACROS) $(MP_STAMP) $(PIANIST)
 	$(BIN)/python -m pytest $(PYTEST_ARGS)
 
-test-fast: $(STAMP)
+test-fast: $(MACROS)
 	$(BIN)/python -m pytest -m "not slow" $(PYTEST_ARGS)
 
-bench: $(STAMP)
+bench: $(MACROS)
 	$(BIN)/python benchmarks/run_all.py
 
 # Re-tune the synthetic data to Table III (writes conf/data/paper_calibrated.yaml; docs/tracking.md).

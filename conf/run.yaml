@@ -10,6 +10,7 @@ defaults:
   - baseline: maharani
   - paper: claims
   - video: default
+  - robot: default
   - eval: holdout
   - tracking: mlflow
   - optional experiment: null

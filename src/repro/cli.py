@@ -24,7 +24,7 @@ Hydra commands (accept Hydra overrides, --cfg job, --help, -m):
   run         the paper's recognition experiment: features, GMM, voting, metrics, claims
   render      write synthetic RGB-D clips (colour video + depth + sidecar) of a generated dataset
   extract     clips (data.path=DIR) through video.backend=marker|mediapipe -> landmark table
-              (tracked in MLflow; `repro run -m experiment=ablation_covariance` sweeps)
+  robot       each gesture's task with robosuite's Kinova3 over N seeds -> robot.json + table
   calibrate   tune the generator so the training silhouette matches Table III and
               write conf/data/paper_calibrated.yaml
 
@@ -214,11 +214,34 @@ def extract_task(cfg):
     return ex.metrics
 
 
+def robot_task(cfg):
+    from repro.config import RobotCommandConfig
+    from repro.datasets import write_json_atomic
+
+    settings = _to_object(cfg, RobotCommandConfig)
+    # Imports robosuite: a missing or broken install is an OptionalDependencyError (one line).
+    from repro.robot.validation import format_table, run_benchmark
+
+    out = _output_dir()
+    result = run_benchmark(settings.robot, seed=settings.seed)
+    out.mkdir(parents=True, exist_ok=True)
+    if settings.robot.frames:
+        from repro.robot.frames import record_frames
+
+        result["frames"] = record_frames(settings.robot, seed=settings.seed, out_dir=out / "frames")
+        log.info("wrote %d frames to %s", 2 * len(result["frames"]), out / "frames")
+    write_json_atomic(result, out / "robot.json")  # last: a robot.json means a complete run
+    print(format_table(result))
+    log.info("wrote robot.json to %s", out)
+    return result["metrics"]
+
+
 COMMANDS: dict[str, tuple[str, Callable]] = {
     "generate": ("generate", generate_task),
     "run": ("run", run_task),
     "render": ("render", render_task),
     "extract": ("extract", extract_task),
+    "robot": ("robot_cmd", robot_task),
     "calibrate": ("calibrate", calibrate_task),
 }
 

@@ -24,7 +24,8 @@ __all__ = [
     "InitParams", "Granularity", "Mapping", "VotingRule", "ClaimRule",
     "DataConfig", "FeatureConfig", "ModelConfig", "VotingConfig", "MetricsConfig",
     "BaselineConfig", "NotesConfig", "ClaimSpec", "PaperConfig", "GenerateConfig", "RunConfig", "RenderCommandConfig",
-    "ExtractConfig", "VideoConfig", "register",
+    "ExtractConfig", "VideoConfig", "RobotStepBudgets", "SkillConfig", "RobotConfig", "RobotCommandConfig",
+    "register",
     "EvalMode", "EvalConfig", "TrackingConfig", "CacheConfig", "SweepConfig", "CalibrationSettings",
     "CalibrateConfig", "project_root", "register_resolvers", "RUN_KEY_EXCLUDE",
 ]
@@ -280,6 +281,89 @@ class SweepConfig:
 
 
 @dataclass
+class RobotStepBudgets:
+    """Control steps (at ``control_freq``) each task's skill may take before it is stopped.
+
+    About three times the mean and at least 1.8 times the largest number of steps the skills took
+    in 120 measured seeds per task (docs/robot.md), so a budget ends a stuck episode, not a slow one.
+    """
+
+    wave: int = 250
+    pick: int = 350
+    stack: int = 600
+    push: int = 600
+
+
+@dataclass
+class SkillConfig:
+    """Gains and margins of the scripted skills (units: m, rad, control steps).
+
+    The operational-space controller takes delta actions in [-1, 1]: ±1 moves the position
+    goal ±0.05 m and the orientation goal ±0.5 rad from the current pose.
+    """
+
+    gain_pos: float = 10.0
+    """Position action per metre of error (saturates at ±1, i.e. 0.05 m per step)."""
+    gain_ori: float = 2.0
+    """Orientation action per radian of error."""
+    reach_tol: float = 0.01
+    """Distance (m) at which a free-space waypoint counts as reached."""
+    fine_tol: float = 0.005
+    """Distance (m) at which a contact waypoint (grasp, place, push start) counts as reached."""
+    grip_steps: int = 15
+    """Steps a gripper command is held before moving on (the Robotiq 85 closes in about 10)."""
+    hover: float = 0.10
+    """Height (m) above an object at which the gripper approaches and leaves it."""
+    push_speed: float = 0.03
+    """How far (m) ahead of the pusher each push target lies; the OSC force grows with it."""
+    push_stop: float = 0.008
+    """Cube-to-goal distance (m) at which pushing stops."""
+
+
+@dataclass
+class RobotConfig:
+    """Robot validation in simulation (robosuite's Kinova Gen3, ``Kinova3``): each gesture's task.
+
+    ``enabled`` switches the end-to-end stage of ``repro run`` (recognised gesture -> task
+    episode -> success of the intended task); ``repro robot`` ignores it and always runs.
+    """
+
+    enabled: bool = False
+    tasks: List[str] = field(default_factory=lambda: list(DEFAULT_GESTURES))
+    """Tasks ``repro robot`` runs (gesture names)."""
+    episodes: int = 20
+    """Seeded episodes per task in ``repro robot`` (seeds ``seed .. seed + episodes - 1``)."""
+    control_freq: int = 20
+    """Control steps per simulated second (robosuite's default)."""
+    hard_reset: bool = True
+    """Rebuild the model at every reset (robosuite's default). With False, object sizes drawn
+    when the environment was built are reused, so an episode's outcome would depend on the
+    episodes before it."""
+    max_steps: RobotStepBudgets = field(default_factory=RobotStepBudgets)
+    skill: SkillConfig = field(default_factory=SkillConfig)
+    wave_perturbation: float = 0.3
+    """Half-width (rad) of the uniform offset added to every arm joint at the start of wave."""
+    home_tolerance: float = 0.05
+    """Wave success: largest |q - q_home| (rad) of any arm joint at the end."""
+    gripper_open_width: float = 0.10
+    """Finger-pad distance (m) at or above which the gripper is measured open (fully open 0.110)."""
+    gripper_closed_width: float = 0.03
+    """Finger-pad distance (m) at or below which it is measured closed (closed on nothing 0.015)."""
+    push_goal_tolerance: float = 0.03
+    """Push success: cube centre within this distance (m) of the goal in the table plane."""
+    push_goal_distance: List[float] = field(default_factory=lambda: [0.10, 0.15])
+    """(low, high) cube-to-goal distance (m) drawn at reset."""
+    target_success_rate: float = 0.95
+    """Success rate each task must reach in ``repro robot`` (the table marks it)."""
+    frames: bool = False
+    """``repro robot``: also render start/end PNG frames of each task's first episode into
+    ``frames/`` of the run directory (headless OpenGL; works with EGL here, see docs/robot.md)."""
+    frame_camera: str = "frontview"
+    frame_width: int = 480
+    frame_height: int = 360
+
+
+@dataclass
 class OutputConfig:
     table_format: str = "csv.gz"
     """Landmark table format written by ``repro generate``: csv, csv.gz or parquet."""
@@ -309,6 +393,8 @@ class RunConfig:
     notes: NotesConfig = field(default_factory=NotesConfig)
     video: VideoConfig = field(default_factory=VideoConfig)
     """Used when ``data.source=video``."""
+    robot: RobotConfig = field(default_factory=RobotConfig)
+    """``robot.enabled=true``: execute each recognised test/people video's task in simulation."""
     experiment: Optional[str] = None
     """Name of the experiment preset (set by conf/experiment/*.yaml)."""
     eval: EvalConfig = field(default_factory=EvalConfig)
@@ -373,6 +459,15 @@ class ExtractConfig:
     output: OutputConfig = field(default_factory=OutputConfig)
 
 
+@dataclass
+class RobotCommandConfig:
+    """``repro robot``: ``robot.episodes`` seeded episodes of every task -> robot.json."""
+
+    seed: int = 0
+    """Seed of each task's first episode."""
+    robot: RobotConfig = field(default_factory=RobotConfig)
+
+
 _registered = False
 
 
@@ -422,6 +517,7 @@ def register() -> None:
     cs.store(name="base_generate", node=GenerateConfig)
     cs.store(name="base_render", node=RenderCommandConfig)
     cs.store(name="base_extract", node=ExtractConfig)
+    cs.store(name="base_robot_cmd", node=RobotCommandConfig)
     cs.store(name="base_calibrate", node=CalibrateConfig)
     _registered = True
 
