@@ -62,7 +62,8 @@ pianist: $(PIANIST)
 video-check: $(MACROS) $(MP_STAMP) $(PIANIST)
 	$(BIN)/python -m pytest -m slow tests/test_video_mediapipe.py $(PYTEST_ARGS)
 
-reproduce: $(MACROS)
+# MediaPipe and the pianist clip: the detection-time claim is measured on real footage.
+reproduce: $(MACROS) $(MP_STAMP) $(PIANIST)
 	rm -rf $(REPRO_RUN)
 	$(BIN)/repro run $(EXPERIMENT_OVERRIDE) hydra.run.dir=$(REPRO_RUN)
 	$(BIN)/repro report $(REPRO_RUN) --out reports/$(REPORT_NAME) --snapshot

@@ -83,3 +83,9 @@ def test_claims_markdown_lists_every_claim():
     text = claims_markdown(evaluate_claims(SPECS, {"s": 0.6}))
     for spec in SPECS:
         assert f"`{spec['id']}`" in text
+
+
+def test_claim_note_travels_with_every_verdict():
+    spec = {"id": "t", "metric": "t", "rule": "at_most", "paper_value": 0.33, "note": "other hardware"}
+    (v,) = evaluate_claims([spec], {"t": 0.01})
+    assert v["verdict"] == "reproduced" and "other hardware" in v["reason"]

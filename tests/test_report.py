@@ -289,6 +289,8 @@ def _comparable(results: dict) -> dict:
     out["config"] = {k: v for k, v in results["config"].items() if k not in RUN_KEY_EXCLUDE}
     out["metrics"] = {k: v for k, v in results["metrics"].items() if k not in TIMING_METRICS}
     out["claims"] = [c for c in results["claims"] if c["metric"] not in TIMING_METRICS]
+    # the detection probe needs the MediaPipe environment: whether it ran is about the machine
+    out["undefined"] = {k: v for k, v in results.get("undefined", {}).items() if k not in TIMING_METRICS}
     return out
 
 

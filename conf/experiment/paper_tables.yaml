@@ -9,3 +9,9 @@ defaults:
   - override /data: paper_calibrated
   - override /eval: holdout
 experiment: paper_tables
+# The paper's detection time (0.33 s/frame): MediaPipe timed on real hand footage on this
+# machine (`make pianist`, `make mediapipe-env`; src/repro/video/probe.py). Without them the
+# claim is 'not applicable', with the reason.
+video:
+  detection_probe: .cache/pianist/pianist.avi
+  detection_probe_frames: 300

@@ -57,7 +57,7 @@ claims:
     metric: detection_time_s_per_frame
     rule: at_most
     paper_value: 0.33
-    note: "measured only by video.backend=mediapipe (MediaPipe Hands.process per frame on this machine's CPU, no GPU; docs/video.md) -- another detector on other hardware than the paper's GT-710, so a pass says only that a CPU detector meets the 0.33 s budget; the marker backend does not report it"
+    note: "measured by video.backend=mediapipe or by the detection probe (video.detection_probe, set by experiment=paper_tables): MediaPipe Hands.process per frame on this machine's CPU, no GPU (docs/video.md) -- another detector on other hardware than the paper's GT-710, so a pass says only that a CPU detector meets the 0.33 s budget; the marker backend does not report it"
   - id: train_videos
     statement: "80 training videos (20 per gesture x 4 gestures)"
     source: "Sec. V-B"

@@ -100,6 +100,8 @@ def evaluate_claims(
     for spec in specs:
         ok, value, interval, reason = _judge(spec, metrics, undefined)
         verdict = ok if isinstance(ok, str) else ("reproduced" if ok else "not reproduced")
+        if spec.get("note") and verdict != "not applicable":  # (not applicable already says it)
+            reason = f"{reason} ({spec['note']})"
         out.append(
             {
                 "id": spec["id"],

@@ -60,9 +60,11 @@ log = logging.getLogger("repro.pipeline")
 
 TIMING_METRICS = (
     "recognition_time_s_per_clip", "recognition_time_s_per_frame", "detection_time_s_per_frame",
+    "detection_time_s_per_frame_median", "detection_probe_frames", "detection_probe_hand_fraction",
     "robot_seconds_per_episode",
 )
-"""Metrics that are wall-clock measurements: they vary between runs; every other metric is
+"""Measurements of the machine -- wall-clock times and the detection probe (which needs the
+MediaPipe environment): they vary between runs and machines; every other metric is
 bit-identical for the same config and seed."""
 
 RESULT_FILES = ("results.json", "features.csv", "model.json", "em_trace.csv", "claims.md", "config.yaml")
@@ -488,6 +490,15 @@ def evaluate(exp: Experiment, cfg: RunConfig, cache: StageCache | None = None) -
     metrics["recognition_time_s_per_clip"] = per_clip
     metrics["recognition_time_s_per_frame"] = None if per_clip is None else per_clip / exp.loaded.data.n_frames
     metrics.update(exp.loaded.metrics)
+    if cfg.video.detection_probe and "detection_time_s_per_frame" not in metrics:
+        from repro.video.probe import measure_detection
+
+        with _timed(exp.timings, "detection_probe"):
+            probe, reason = measure_detection(cfg.video)
+        metrics.update(probe)
+        if reason:
+            undefined["detection_time_s_per_frame"] = reason
+            log.warning("[detection_probe] %s", reason)
     for key, value in list(metrics.items()):
         if isinstance(value, (float, np.floating)) and not np.isfinite(value):
             raise ConfigError(f"metric '{key}' is {value}; refusing to write a non-finite result")

@@ -164,6 +164,11 @@ class VideoConfig:
     """Show a progress bar (frames) on stderr while extracting."""
     max_clips: Optional[int] = None
     """Extract only the first N clips of a directory (sorted by name; null = all)."""
+    detection_probe: Optional[str] = None
+    """A colour video on which MediaPipe's time per frame is measured in every `repro run`
+    (the paper's detection-time claim; src/repro/video/probe.py). null = not measured.
+    Relative paths are resolved against the project root."""
+    detection_probe_frames: int = 300
 
     def validate(self, prefix: str = "video") -> None:
         r, s, c = self.render, self.segment, self.render.camera
