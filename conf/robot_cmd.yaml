@@ -5,6 +5,7 @@
 defaults:
   - base_robot_cmd
   - robot: default
+  - tracking: mlflow
   - _self_
 
 seed: 0

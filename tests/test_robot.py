@@ -363,8 +363,10 @@ def test_wilson_interval_matches_textbook_values():
     assert wilson_interval(20, 20) == pytest.approx((0.8389, 1.0), abs=1e-4)
 
 
-def test_repro_robot_command_writes_robot_json(tmp_path):
+def test_repro_robot_command_writes_robot_json(tmp_path, tracking_env):
     import json
+
+    from mlflow import MlflowClient
 
     out = tmp_path / "run"
     proc = subprocess.run(
@@ -380,6 +382,13 @@ def test_repro_robot_command_writes_robot_json(tmp_path):
     assert wave["episodes"] == 1 and wave["successes"] == 1 and wave["mean_steps"] > 0
     assert result["metrics"]["robot_wave_success_rate"] == 1.0
     assert "wave" in proc.stdout and "GripperInit" in proc.stdout and "1/1" in proc.stdout
+    # logged to MLflow like any stage: one FINISHED run with the metrics and robot.json
+    client = MlflowClient(tracking_uri=tracking_env["MLFLOW_TRACKING_URI"])
+    run = client.get_run(result["mlflow"]["run_id"])
+    assert run.info.status == "FINISHED"
+    assert run.data.metrics["robot_wave_success_rate"] == 1.0
+    assert run.data.params["robot.episodes"] == "1" and run.data.tags["repro.command"] == "robot"
+    assert "robot.json" in [a.path for a in client.list_artifacts(run.info.run_id)]
 
 
 def test_repro_run_with_robot_scores_every_test_and_people_video(tmp_path):

@@ -222,15 +222,31 @@ def robot_task(cfg):
     # Imports robosuite: a missing or broken install is an OptionalDependencyError (one line).
     from repro.robot.validation import format_table, run_benchmark
 
-    out = _output_dir()
-    result = run_benchmark(settings.robot, seed=settings.seed)
-    out.mkdir(parents=True, exist_ok=True)
-    if settings.robot.frames:
-        from repro.robot.frames import record_frames
+    from hydra.core.hydra_config import HydraConfig
 
-        result["frames"] = record_frames(settings.robot, seed=settings.seed, out_dir=out / "frames")
-        log.info("wrote %d frames to %s", 2 * len(result["frames"]), out / "frames")
-    write_json_atomic(result, out / "robot.json")  # last: a robot.json means a complete run
+    from repro.config import as_plain
+    from repro.pipeline import package_versions
+    from repro.tracking import flatten, git_state, run_label, tracked_command
+
+    out = _output_dir()
+    overrides = list(HydraConfig.get().overrides.task)
+    git = git_state()
+    tags = {"mlflow.source.git.commit": git["commit"], "repro.git_dirty": git["dirty"], "repro.command": "robot",
+            "repro.seed": settings.seed, "repro.overrides": " ".join(overrides) or "(none)",
+            "repro.run_dir": str(out.resolve()), **{f"version.{k}": v for k, v in package_versions().items()}}
+    with tracked_command(settings.tracking, label=f"robot {run_label(overrides, None, 'defaults')}",
+                         params=flatten(as_plain(settings)), tags=tags, out_dir=out) as tracker:
+        result = run_benchmark(settings.robot, seed=settings.seed)
+        out.mkdir(parents=True, exist_ok=True)
+        if settings.robot.frames:
+            from repro.robot.frames import record_frames
+
+            result["frames"] = record_frames(settings.robot, seed=settings.seed, out_dir=out / "frames")
+            log.info("wrote %d frames to %s", 2 * len(result["frames"]), out / "frames")
+        if tracker is not None:
+            result["mlflow"] = {"run_id": tracker.run_id, "run_name": tracker.name, "tracking_uri": tracker.uri}
+            tracker.log_metrics(result["metrics"])  # one batch
+        write_json_atomic(result, out / "robot.json")  # last: a robot.json means a complete run
     print(format_table(result))
     log.info("wrote robot.json to %s", out)
     return result["metrics"]

@@ -466,6 +466,7 @@ class RobotCommandConfig:
     seed: int = 0
     """Seed of each task's first episode."""
     robot: RobotConfig = field(default_factory=RobotConfig)
+    tracking: TrackingConfig = field(default_factory=TrackingConfig)
 
 
 _registered = False

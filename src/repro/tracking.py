@@ -401,3 +401,31 @@ def reap_stale_runs(client, exp_id: str) -> list[str]:
         client.set_terminated(run.info.run_id, status="KILLED")
         reaped.append(run.info.run_id)
     return reaped
+
+
+@contextmanager
+def tracked_command(cfg, *, label: str, params: Mapping[str, str], tags: Mapping[str, str],
+                    out_dir: str | os.PathLike):
+    """One MLflow run around a non-pipeline command (e.g. ``repro robot``), ended honestly.
+
+    ``cfg`` is a :class:`repro.config.TrackingConfig`; with ``cfg.enabled`` false nothing is
+    logged and ``None`` is yielded. The run is FINISHED (after the files of ``out_dir`` are
+    logged as artefacts) only if the body returns; an exception ends it FAILED with the error,
+    Ctrl-C ends it KILLED.
+    """
+    if not cfg.enabled:
+        yield None
+        return
+    tracker = RunTracker(resolve_uri(cfg.uri), cfg.experiment_name, cfg.run_name or label, sqlite_wal=cfg.sqlite_wal)
+    tracker.start(params, tags)
+    try:
+        yield tracker
+    except KeyboardInterrupt:
+        tracker.end("KILLED", "interrupted (SIGINT)")
+        raise
+    except BaseException as exc:
+        tracker.end("FAILED", exc)
+        raise
+    if cfg.log_artifacts:
+        tracker.log_artifacts(out_dir)
+    tracker.end("FINISHED")
