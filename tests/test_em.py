@@ -25,6 +25,7 @@ def _sk_precisions(c, covariance_type):
     return np.linalg.inv(c) if covariance_type in ("full", "tied") else 1.0 / c
 
 
+@pytest.mark.filterwarnings("ignore::sklearn.exceptions.ConvergenceWarning")  # max_iter is the point here
 @pytest.mark.parametrize("covariance_type", COVARIANCE_TYPES)
 def test_agrees_with_sklearn_from_the_same_start(covariance_type):
     X = _blobs()

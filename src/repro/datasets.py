@@ -6,8 +6,6 @@ generate`` writes a generated dataset as a landmark table plus ``manifest.json``
 from __future__ import annotations
 
 import hashlib
-import json
-import os
 import sys
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -15,6 +13,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from repro import __version__
+from repro.atomic import write_json_atomic
 from repro.config import DataConfig, DataSource, GenerateConfig, as_plain
 from repro.data.table import LandmarkSet, read_table, validate, write_table
 from repro.errors import ConfigError
@@ -134,16 +133,6 @@ def _file_sha256(path: Path) -> str:
         for block in iter(lambda: fh.read(1 << 20), b""):
             h.update(block)
     return h.hexdigest()
-
-
-def write_json_atomic(obj: dict, path: Path) -> None:
-    """Write JSON to a temporary file and rename it into place."""
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    try:
-        tmp.write_text(json.dumps(obj, indent=2, sort_keys=False, allow_nan=False) + "\n")
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
 
 
 def write_generated(settings: GenerateConfig, out_dir: Path) -> dict:

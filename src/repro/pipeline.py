@@ -41,7 +41,8 @@ from repro.claims import claims_markdown, evaluate_claims
 from repro.cache import CacheEntry, StageCache, digest, file_sha256
 from repro.config import RUN_KEY_EXCLUDE, DataSource, EvalMode, RunConfig, as_plain
 from repro.data.schema import LANDMARK_NAMES, SPLITS
-from repro.datasets import LoadedData, load_landmarks, write_json_atomic
+from repro.atomic import write_json_atomic, write_text_atomic
+from repro.datasets import LoadedData, load_landmarks
 from repro.errors import ConfigError
 from repro.features import PointNormaliser, VarianceFeatures, feature_names
 from repro.metrics import (
@@ -563,15 +564,6 @@ def _features_frame(exp: Experiment, n_segments: int) -> pd.DataFrame:
     return pd.DataFrame(frame)
 
 
-def _write_text_atomic(text: str, path: Path) -> None:
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    try:
-        tmp.write_text(text)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
-
-
 def _cached_text(cache: StageCache | None, exp: Experiment, name: str, make) -> str:
     """A deterministic output file's text, from the cache when the evaluation it derives from
     was cached (formatting 6,000 rows of floats is a third of a cached run)."""
@@ -594,7 +586,7 @@ def write_outputs(exp: Experiment, results: dict, cfg: RunConfig, out_dir: Path,
 
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / "results.json").unlink(missing_ok=True)  # a rerun into the same dir starts incomplete
-    _write_text_atomic(
+    write_text_atomic(
         _cached_text(cache, exp, "features.csv", lambda: _features_frame(exp, cfg.features.temporal_segments).to_csv(
             index=False, lineterminator="\n")),
         out_dir / "features.csv",
@@ -603,12 +595,12 @@ def write_outputs(exp: Experiment, results: dict, cfg: RunConfig, out_dir: Path,
              "features": exp.extractor.get_params()}
     write_json_atomic(model, out_dir / "model.json")
     trace = pd.DataFrame({"iteration": np.arange(1, len(results["em_trace"]) + 1), "mean_log_likelihood": results["em_trace"]})
-    _write_text_atomic(trace.to_csv(index=False, lineterminator="\n"), out_dir / "em_trace.csv")
-    _write_text_atomic(claims_markdown(results["claims"]), out_dir / "claims.md")
+    write_text_atomic(trace.to_csv(index=False, lineterminator="\n"), out_dir / "em_trace.csv")
+    write_text_atomic(claims_markdown(results["claims"]), out_dir / "claims.md")
     dumper = getattr(yaml, "CSafeDumper", yaml.SafeDumper)  # libyaml: same text, 10x faster
-    _write_text_atomic(yaml.dump(results["config"], Dumper=dumper, sort_keys=False), out_dir / "config.yaml")
+    write_text_atomic(yaml.dump(results["config"], Dumper=dumper, sort_keys=False), out_dir / "config.yaml")
     if results.get("lopo"):
-        _write_text_atomic(pd.DataFrame(results["lopo"]).to_csv(index=False, lineterminator="\n"), out_dir / "lopo.csv")
+        write_text_atomic(pd.DataFrame(results["lopo"]).to_csv(index=False, lineterminator="\n"), out_dir / "lopo.csv")
     write_json_atomic(results, out_dir / "results.json")
 
 

@@ -44,6 +44,7 @@ from typing import Any, Iterator
 
 from hydra.experimental.callback import Callback
 
+from repro.atomic import atomic_path, write_json_atomic
 from repro.config import register_resolvers
 
 # A launcher's worker process unpickles this module's callback before it resolves the job's
@@ -71,9 +72,7 @@ _ACTIVE: "SweepCallback | None" = None
 
 
 def _write_json(obj: Any, path: Path) -> None:
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    tmp.write_text(json.dumps(obj, indent=1, default=str, allow_nan=False) + "\n")
-    os.replace(tmp, path)
+    write_json_atomic(obj, path, indent=1, default=str)
 
 
 def _read_json(path: Path) -> Any | None:
@@ -137,9 +136,8 @@ def _reuse(store, key: str, out_dir: Path) -> dict | None:
     if src.resolve() != out_dir.resolve():
         for name in _REUSED_FILES:
             if name in files:
-                tmp = out_dir / f".{name}.tmp-{os.getpid()}"
-                shutil.copyfile(src / name, tmp)
-                os.replace(tmp, out_dir / name)
+                with atomic_path(out_dir / name) as tmp:
+                    shutil.copyfile(src / name, tmp)
     return {"results": results, "source": str(src), "mlflow_run_id": entry.data.get("mlflow_run_id")}
 
 
@@ -181,7 +179,7 @@ def execute_run(cfg) -> dict[str, Any]:
     """
     from omegaconf import OmegaConf
 
-    from repro.config import RunConfig, as_plain
+    from repro.config import RunConfig
 
     settings = OmegaConf.to_object(cfg)
     assert isinstance(settings, RunConfig), type(settings)
@@ -379,9 +377,8 @@ def write_summary(rows: list[dict], path: Path) -> list[str]:
         rec.update({m: metrics.get(m) for m in metric_names})
         records.append(rec)
     frame = pd.DataFrame(records)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    frame.to_csv(tmp, index=False, lineterminator="\n")
-    os.replace(tmp, path)
+    with atomic_path(path) as tmp:
+        frame.to_csv(tmp, index=False, lineterminator="\n")
     return keys
 
 
@@ -558,9 +555,8 @@ class SweepCallback(Callback):
         keys = write_summary(rows, sweep_dir / SUMMARY_FILE)
         wide, long = aggregate_rows(rows, keys)
         for frame, name in ((wide, AGGREGATE_FILE), (long, AGGREGATE_LONG_FILE)):
-            tmp = sweep_dir / f".{name}.tmp-{os.getpid()}"
-            frame.to_csv(tmp, index=False, lineterminator="\n")
-            os.replace(tmp, sweep_dir / name)
+            with atomic_path(sweep_dir / name) as tmp:
+                frame.to_csv(tmp, index=False, lineterminator="\n")
         counts = {s: sum(r.get("status") == s for r in rows)
                   for s in ("ok", "skipped", "failed", "killed", "incomplete", "not started")}
         counts["not_started"] = counts.pop("not started")

@@ -21,6 +21,7 @@ from typing import Iterable, Sequence
 import numpy as np
 import pandas as pd
 
+from repro.atomic import atomic_path
 from repro.data.schema import (
     DEFAULT_GESTURES,
     N_LANDMARKS,
@@ -154,8 +155,7 @@ def write_table(data: LandmarkSet, path: str | os.PathLike) -> Path:
     path = Path(path)
     fmt = _format_of(path)
     long = to_long(data)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    try:
+    with atomic_path(path) as tmp:
         if fmt == "parquet":
             _require_pyarrow(path)
             long.to_parquet(tmp, index=False)
@@ -169,9 +169,6 @@ def write_table(data: LandmarkSet, path: str | os.PathLike) -> Path:
                     gz.write(text.encode())
             else:
                 tmp.write_text(text)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
     return path
 
 

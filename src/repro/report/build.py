@@ -17,7 +17,6 @@ import os
 import shlex
 import shutil
 from pathlib import Path
-from typing import Any
 
 from repro import __version__
 from repro.report.document import Cell, Code, FigureBlock, Paragraph, Section, Table, fmt, interval

@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from repro.metrics import wilson_interval
 from repro.config import RobotConfig
 from repro.errors import DataError
 from repro.robot.tasks import ROBOT, TASK_ENVS, EpisodeResult, TaskEnvs, check_config, check_seed
@@ -28,24 +29,6 @@ __all__ = [
 log = logging.getLogger("repro.robot")
 
 PREDICTION_COLUMNS = ("video_id", "split", "gesture", "predicted")
-
-
-def wilson_interval(successes: int, n: int) -> tuple[float, float]:
-    """Wilson score 95 % interval of a success proportion.
-
-    Parameters
-    ----------
-    successes, n : int
-        Successes and trials, ``0 <= successes <= n``, ``n >= 1``.
-
-    Returns
-    -------
-    (low, high) : tuple of float
-    """
-    from scipy.stats import binomtest
-
-    ci = binomtest(int(successes), int(n)).proportion_ci(confidence_level=0.95, method="wilson")
-    return float(ci.low), float(ci.high)
 
 
 def _rate_metrics(prefix: str, successes: int, n: int) -> dict[str, float]:

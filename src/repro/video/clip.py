@@ -34,6 +34,7 @@ from typing import Iterator, Optional
 
 import numpy as np
 
+from repro.atomic import write_json_atomic
 from repro.errors import DataError
 
 __all__ = [
@@ -179,12 +180,7 @@ def read_sidecar(path: str | os.PathLike) -> ClipInfo:
 
 def write_sidecar(info: dict, path: Path) -> None:
     """Write a sidecar atomically (temporary name, then rename): it marks the clip complete."""
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    try:
-        tmp.write_text(json.dumps({"format": FORMAT, **info}, indent=2, allow_nan=False) + "\n")
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
+    write_json_atomic({"format": FORMAT, **info}, path)
 
 
 def bare_video_info(path: Path, *, intrinsics: Intrinsics | None = None) -> ClipInfo:
