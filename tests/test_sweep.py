@@ -57,6 +57,16 @@ def test_aggregate_mean_std_and_t_interval():
     assert la["mean"] == pytest.approx(x.mean()) and la["ci_high"] == pytest.approx(x.mean() + half)
 
 
+def test_intervals_of_bounded_metrics_stay_in_range():
+    rows = [{"overrides": [f"seed={s}"], "status": "ok",
+             "metrics": {"accuracy_test": v, "silhouette_train": -v, "em_lower_bound": v}}
+            for s, v in enumerate([0.75, 1.0, 1.0])]
+    (row,) = aggregate_rows(rows)[0].to_dict("records")
+    assert row["accuracy_test_ci_low"] < 0.75 and row["accuracy_test_ci_high"] == 1.0  # t-interval would pass 1
+    assert row["silhouette_train_ci_low"] == -1.0
+    assert row["em_lower_bound_ci_high"] > 1.0  # unbounded metrics are not clipped
+
+
 def test_multirun_with_mlflow_survives_a_failing_job(tmp_path, tracking_env):
     """A real joblib multirun: one parent run, nested children, summary/aggregate, a failing
     job recorded FAILED while the others finish, exit status 1."""

@@ -382,9 +382,24 @@ def write_summary(rows: list[dict], path: Path) -> list[str]:
     return keys
 
 
+def _clip_to_range(metric: str, low: float, high: float) -> tuple[float, float]:
+    """A t-interval of a bounded metric clipped to the metric's range (an accuracy interval of
+    [0.9, 1.04] means [0.9, 1]): accuracies, rates, fractions and NMI in [0, 1], silhouettes
+    in [-1, 1]."""
+    if "silhouette" in metric:
+        bounds = (-1.0, 1.0)
+    elif any(t in metric for t in ("accuracy", "nmi", "rate", "fraction")) and "time" not in metric:
+        bounds = (0.0, 1.0)
+    else:
+        return low, high
+    clip = lambda v: v if math.isnan(v) else min(max(v, bounds[0]), bounds[1])  # noqa: E731
+    return clip(low), clip(high)
+
+
 def aggregate_rows(rows: list[dict], group_keys: list[str] | None = None):
     """Per group of overrides except ``seed``: n, mean, std and 95 % Student-t interval of the
-    mean of every metric over the group's successful jobs.
+    mean of every metric over the group's successful jobs (clipped to the range of bounded
+    metrics, see :func:`_clip_to_range`).
 
     Returns
     -------
@@ -427,7 +442,8 @@ def aggregate_rows(rows: list[dict], group_keys: list[str] | None = None):
             mean = float(x.mean()) if n else math.nan
             std = float(x.std(ddof=1)) if n > 1 else math.nan
             half = float(stats.t.ppf(0.975, n - 1) * std / math.sqrt(n)) if n > 1 else math.nan
-            stat = {"n": n, "mean": mean, "std": std, "ci_low": mean - half, "ci_high": mean + half}
+            low, high = _clip_to_range(m, mean - half, mean + half)
+            stat = {"n": n, "mean": mean, "std": std, "ci_low": low, "ci_high": high}
             row.update({f"{m}_{k}": v for k, v in stat.items()})
             if n:
                 long.append({**head, "metric": m, **stat})
