@@ -26,6 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
+from repro.provenance import cpu_model
+
 ROOT = Path(__file__).resolve().parents[1]
 REPEATS = 3
 TARGET_S = 0.005
@@ -113,7 +115,7 @@ def main() -> int:
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 
-    print(f"video path, {n} frames 640x480, one core of {_cpu_name()}, OpenCV {cv2.__version__}, best of {REPEATS}")
+    print(f"video path, {n} frames 640x480, one core of {cpu_model()}, OpenCV {cv2.__version__}, best of {REPEATS}")
     print(f"{'stage':58s} {'ms/frame':>9s} {'paper 0.33 s / this':>20s}")
     for name, s in rows:
         print(f"{name:58s} {1000 * s:9.2f} {PAPER_S / s:19.0f}x")
@@ -127,16 +129,6 @@ def main() -> int:
           f"{'met' if total <= TARGET_S else 'NOT met'}. Paper: {1000 * PAPER_S:.0f} ms/frame on a GeForce GT-710 "
           "with its own detector; markers are not a detector, MediaPipe is the comparable figure.")
     return 0 if total <= TARGET_S else 1
-
-
-def _cpu_name() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return "unknown CPU"
 
 
 if __name__ == "__main__":
