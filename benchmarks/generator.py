@@ -1,7 +1,9 @@
 """Generator throughput and memory: `python benchmarks/generator.py [--videos N]`.
 
 Prints videos/s of feature-only generation (150 x 21 x 3 clips streamed chunk by chunk into
-variance features, one core) against two references measured in the same run:
+variance features, one core) -- the compiled path ``generate_variance_features`` and the
+generic numpy path ``generate_features(..., landmark_features)`` -- against two references
+measured in the same run:
 
 * target: the issue's 5,000 videos/s;
 * baseline "noise floor": drawing only the sensor noise of the same clips with numpy's
@@ -26,6 +28,7 @@ import numpy as np  # noqa: E402
 
 from repro.features import landmark_features  # noqa: E402
 from repro.synth import GeneratorConfig, SplitPlan, generate_features  # noqa: E402
+from repro.synth.generate import generate_variance_features  # noqa: E402
 
 
 def _config(n_videos: int) -> GeneratorConfig:
@@ -33,16 +36,21 @@ def _config(n_videos: int) -> GeneratorConfig:
     return GeneratorConfig(splits=SplitPlan(test_videos_per_gesture=0, people_persons=n_videos // 4))
 
 
-def _throughput(n_videos: int, repeats: int = 3) -> tuple[float, int]:
+def _throughput(n_videos: int, repeats: int = 3) -> tuple[float, float, int]:
+    """Best videos/s of the compiled and the numpy feature-only paths (interleaved rounds)."""
     cfg = _config(n_videos)
-    best, count = 0.0, 0
+    generate_variance_features(_config(8), seed=0)  # compile (or load numba's cache) first
+    fused = generic = 0.0
+    count = 0
     for _ in range(repeats):
         start = time.perf_counter()
+        _, meta = generate_variance_features(cfg, seed=0)
+        fused = max(fused, len(meta) / (time.perf_counter() - start))
+        start = time.perf_counter()
         _, meta = generate_features(cfg, landmark_features, seed=0)
-        elapsed = time.perf_counter() - start
+        generic = max(generic, len(meta) / (time.perf_counter() - start))
         count = len(meta)
-        best = max(best, count / elapsed)
-    return best, count
+    return fused, generic, count
 
 
 def _noise_floor(n_videos: int, chunk: int = 256, repeats: int = 3) -> float:
@@ -56,11 +64,11 @@ def _noise_floor(n_videos: int, chunk: int = 256, repeats: int = 3) -> float:
     return best
 
 
-def _peak_memory(n_videos: int) -> tuple[float, float]:
+def _peak_memory(n_videos: int) -> tuple[float, float, float]:
     cfg = _config(n_videos)
     tracemalloc.start()
     start = time.perf_counter()
-    features, meta = generate_features(cfg, landmark_features, seed=0)
+    features, meta = generate_variance_features(cfg, seed=0)
     elapsed = time.perf_counter() - start
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
@@ -74,11 +82,13 @@ def main() -> None:
     parser.add_argument("--throughput-videos", type=int, default=4_000)
     args = parser.parse_args()
 
-    rate, n = _throughput(args.throughput_videos)
+    rate, generic, n = _throughput(args.throughput_videos)
     floor = _noise_floor(n)
-    print(f"feature-only generation: {rate:,.0f} videos/s ({n} videos of 150x21x3, best of 3, 1 core)")
-    print(f"  vs target 5,000 videos/s: {rate / 5000:.2f}x")
+    print(f"feature-only generation (compiled path): {rate:,.0f} videos/s ({n} videos of 150x21x3, best of 3, 1 core)")
+    print(f"  vs target 5,000 videos/s: {rate / 5000:.2f}x ({'met' if rate >= 5000 else 'NOT met'})")
     print(f"  vs baseline 'noise floor' (standard_normal only): {floor:,.0f} videos/s -> ratio {rate / floor:.2f}")
+    print(f"  generic numpy path (frames, then landmark_features): {generic:,.0f} videos/s -> "
+          f"compiled/numpy {rate / generic:.2f}")
 
     small = max(args.videos // 10, 1000)
     peak_small, kept_small, _ = _peak_memory(small)

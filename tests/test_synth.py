@@ -229,3 +229,49 @@ def _plain(cfg):
     from repro.config import as_plain
 
     return as_plain(cfg)
+
+
+# --------------------------------------------------------------------------- compiled feature path
+
+
+@pytest.mark.parametrize(
+    "kw",
+    [
+        {},  # the defaults: noise, dropouts, 0.01 mm quantisation
+        dict(sensor=SensorConfig(frame_dropout=0.2, landmark_dropout=0.1)),
+        dict(difficulty=0.0, sensor=SensorConfig(quantum_m=0.0)),  # unquantised, noise-free
+        dict(n_frames=40, fps=8.0, chunk_size=7),
+    ],
+)
+def test_compiled_variance_features_equal_the_numpy_path(kw):
+    from repro.features import landmark_features
+    from repro.synth.generate import generate_variance_features
+
+    cfg = _cfg(**{"splits": SplitPlan(train_persons=2, train_videos_per_gesture=3, people_persons=5), **kw})
+    fast, meta = generate_variance_features(cfg, seed=4)
+    full = generate(cfg, seed=4)
+    slow = landmark_features(full.landmarks)
+    assert meta.equals(full.meta)
+    np.testing.assert_allclose(fast, slow, rtol=1e-9, atol=1e-18)  # summation order aside
+    again, _ = generate_variance_features(cfg, seed=4)
+    assert np.array_equal(again, fast)  # deterministic
+
+
+def test_compiled_path_with_outliers_falls_back_to_numpy_exactly():
+    from repro.features import landmark_features
+    from repro.synth.generate import generate_variance_features
+
+    cfg = _cfg(sensor=SensorConfig(outlier_prob=0.05), splits=SplitPlan(train_persons=1, train_videos_per_gesture=2,
+                                                                       people_persons=0))
+    fast, _ = generate_variance_features(cfg, seed=2)
+    assert np.array_equal(fast, landmark_features(generate(cfg, seed=2).landmarks))
+
+
+def test_compiled_path_rejects_landmarks_seen_too_rarely():
+    from repro.errors import DataError
+    from repro.synth.generate import generate_variance_features
+
+    cfg = _cfg(sensor=SensorConfig(landmark_dropout=0.97), splits=SplitPlan(train_persons=1, train_videos_per_gesture=1,
+                                                                           people_persons=0))
+    with pytest.raises(DataError, match="valid frame"):
+        generate_variance_features(cfg, seed=0, min_valid_frames=10)

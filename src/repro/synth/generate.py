@@ -21,7 +21,10 @@ from repro.synth.hand import forward_kinematics, rotation_matrices, to_frames
 from repro.synth.persons import PersonDistribution, sample_persons, sample_repetitions
 from repro.synth.sensor import SensorConfig, apply_sensor
 
-__all__ = ["SplitPlan", "GeneratorConfig", "plan_videos", "iter_chunks", "generate", "generate_features"]
+__all__ = [
+    "SplitPlan", "GeneratorConfig", "plan_videos", "iter_chunks", "generate", "generate_features",
+    "generate_variance_features",
+]
 
 
 @dataclass
@@ -124,10 +127,40 @@ def plan_videos(cfg: GeneratorConfig, gestures: Sequence[str] = DEFAULT_GESTURES
     return plan[[*META_COLUMNS, "person_index"]]
 
 
+@dataclass
+class _Kinematics:
+    """The true hand of a chunk, time-last: ``wrist (n, 3, t)``; the wrist rotation as the
+    motion's rotation vectors ``rotvec (n, 3, t)`` applied to the resting pose ``rest (n, 3, 3)``;
+    ``curl (n, 5, t)``, ``scale (n,)``, ``handedness (n,)``."""
+
+    wrist: np.ndarray
+    rotvec: np.ndarray
+    rest: np.ndarray
+    curl: np.ndarray
+    scale: np.ndarray
+    handedness: np.ndarray
+
+    @property
+    def rotation(self) -> np.ndarray:
+        """Local-to-camera rotation ``(n, 3, 3, t)``: the motion's rotation (from the rotation
+        vectors ``rotvec (n, 3, t)``) applied to the resting pose."""
+        dynamic = rotation_matrices(self.rotvec, axis=1)  # (n, 3, 3, t)
+        return np.einsum("nikt,nkj->nijt", dynamic, self.rest, optimize=True)
+
+
 def _chunk_landmarks(
     plan: pd.DataFrame, persons: dict, cfg: GeneratorConfig, rng: np.random.Generator
 ) -> np.ndarray:
     """Noisy landmarks ``(len(plan), n_frames, 21, 3)`` for one chunk of the plan."""
+    k = _chunk_kinematics(plan, persons, cfg, rng)
+    points = forward_kinematics(k.wrist, k.rotation, k.curl, scale=k.scale, handedness=k.handedness)
+    return to_frames(apply_sensor(points, cfg.sensor, cfg.difficulty, rng))
+
+
+def _chunk_kinematics(
+    plan: pd.DataFrame, persons: dict, cfg: GeneratorConfig, rng: np.random.Generator
+) -> _Kinematics:
+    """Motion programs, person traits and orientation of one chunk (every draw before the sensor's)."""
     n, t = len(plan), cfg.n_frames
     p = sample_repetitions(cfg.persons, persons, plan["person_index"].to_numpy(), rng)
     gesture = plan["gesture"].to_numpy()
@@ -159,9 +192,6 @@ def _chunk_landmarks(
     style = rotation_matrices(p["style"])  # (n, 3, 3)
     offset = np.einsum("nij,ntj->nit", style, offset, optimize=True)
     rest = rotation_matrices(p["tilt"]) @ base  # (n, 3, 3)
-    rotation = np.einsum(
-        "nikt,nkj->nijt", rotation_matrices(rotvec.transpose(0, 2, 1), axis=1), rest, optimize=True
-    )
 
     wrist = p["start"][:, :, None] + offset
     omega = 2.0 * np.pi * p["tremor_hz"][:, None, None] * time[None, None, :]
@@ -170,14 +200,10 @@ def _chunk_landmarks(
         sway = 2.0 * np.pi * p["sway_hz"][:, k, None, None] * time[None, None, :]
         wrist += 0.5 * p["sway_m"][:, None, None] * np.sin(sway + p["sway_phase"][:, k][:, :, None])
 
-    points = forward_kinematics(
-        wrist,
-        rotation,
-        np.clip(curl.transpose(0, 2, 1), 0.0, 1.0),
-        scale=p["hand_scale"],
-        handedness=p["handedness"],
+    return _Kinematics(
+        wrist, rotvec.transpose(0, 2, 1), rest, np.clip(curl.transpose(0, 2, 1), 0.0, 1.0), p["hand_scale"],
+        p["handedness"],
     )
-    return to_frames(apply_sensor(points, cfg.sensor, cfg.difficulty, rng))
 
 
 def _persons_rng(seed: int) -> np.random.Generator:
@@ -289,4 +315,58 @@ def generate_features(
         metas.append(meta)
         if progress is not None:
             progress(len(meta))
+    return np.concatenate(feats), pd.concat(metas, ignore_index=True)
+
+
+def generate_variance_features(
+    cfg: GeneratorConfig,
+    *,
+    seed: int,
+    gestures: Sequence[str] = DEFAULT_GESTURES,
+    min_valid_frames: int = 2,
+    progress: Callable[[int], None] | None = None,
+) -> tuple[np.ndarray, pd.DataFrame]:
+    """The paper's variance features ``(n_videos, 21, 3)`` of the dataset of ``cfg``, streamed.
+
+    The same data as ``landmark_features(generate(cfg, seed=seed).landmarks)`` (identical draws;
+    variances equal to ~1e-12 relative, summation order aside), computed by a compiled kernel
+    that never materialises the frames (:mod:`repro.synth.fused`). Configurations with outlier
+    frames take the numpy path.
+
+    Raises
+    ------
+    DataError
+        If a landmark of a video was seen in fewer than ``min_valid_frames`` frames.
+    """
+    from repro.errors import DataError
+    from repro.synth.fused import chunk_variance_features
+
+    if cfg.difficulty * cfg.sensor.outlier_prob > 0:
+        from repro.features import landmark_features
+
+        return generate_features(
+            cfg, lambda x: landmark_features(x, min_valid_frames=min_valid_frames), seed=seed,
+            gestures=gestures, progress=progress,
+        )
+    gestures = list(gestures)
+    cfg.validate(gestures)
+    plan = plan_videos(cfg, gestures)
+    persons = sample_persons(cfg.persons, int(plan["person_index"].max()) + 1, _persons_rng(seed))
+    feats, metas = [], []
+    for c in range(-(-len(plan) // cfg.chunk_size)):
+        part = plan.iloc[c * cfg.chunk_size : (c + 1) * cfg.chunk_size]
+        rng = _chunk_rng(seed, c)
+        kin = _chunk_kinematics(part, persons, cfg, rng)
+        f, counts = chunk_variance_features(kin, cfg.sensor, cfg.difficulty, rng)
+        short = np.argwhere(counts < min_valid_frames)
+        if short.size:
+            v, l = short[0]
+            raise DataError(
+                f"video '{part['video_id'].iloc[v]}': landmark {l} has {int(counts[v, l])} valid frame(s), "
+                f"fewer than {min_valid_frames}; lower the dropout probabilities or difficulty"
+            )
+        feats.append(f)
+        metas.append(part[list(META_COLUMNS)].reset_index(drop=True))
+        if progress is not None:
+            progress(len(part))
     return np.concatenate(feats), pd.concat(metas, ignore_index=True)

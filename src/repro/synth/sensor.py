@@ -18,7 +18,7 @@ import numpy as np
 
 from repro.errors import ConfigError
 
-__all__ = ["SensorConfig", "apply_sensor"]
+__all__ = ["SensorConfig", "apply_sensor", "draw_dropouts"]
 
 
 @dataclass
@@ -100,15 +100,27 @@ def apply_sensor(
         np.round(points, out=points)
         points /= round(steps) if abs(steps - round(steps)) < 1e-9 else steps
 
-    p_frame = min(1.0, difficulty * cfg.frame_dropout)
-    p_landmark = min(1.0, difficulty * cfg.landmark_dropout)
-    if p_frame > 0:
-        vi, ti = _bernoulli_positions(rng, (n, t), p_frame)
+    frames, landmarks = draw_dropouts(rng, cfg, difficulty, n=n, t=t)
+    if frames is not None:
+        vi, ti = frames
         points[vi, :, :, ti] = np.nan
-    if p_landmark > 0:
-        vi, li, ti = _bernoulli_positions(rng, (n, l, t), p_landmark)
+    if landmarks is not None:
+        vi, li, ti = landmarks
         points[vi, li, :, ti] = np.nan
     return points
+
+
+def draw_dropouts(rng: np.random.Generator, cfg: SensorConfig, difficulty: float, *, n: int, t: int):
+    """Positions of missing frames ``(video, frame)`` and landmarks ``(video, landmark, frame)``.
+
+    Drawn after the noise, in this order, by every generation path (so they agree); each is
+    None where the probability is 0.
+    """
+    p_frame = min(1.0, difficulty * cfg.frame_dropout)
+    p_landmark = min(1.0, difficulty * cfg.landmark_dropout)
+    frames = _bernoulli_positions(rng, (n, t), p_frame) if p_frame > 0 else None
+    landmarks = _bernoulli_positions(rng, (n, 21, t), p_landmark) if p_landmark > 0 else None
+    return frames, landmarks
 
 
 def _bernoulli_positions(rng: np.random.Generator, shape: tuple[int, ...], p: float):
