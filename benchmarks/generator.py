@@ -65,6 +65,7 @@ def _noise_floor(n_videos: int, chunk: int = 256, repeats: int = 3) -> float:
 
 
 def _peak_memory(n_videos: int) -> tuple[float, float, float]:
+    """Peak traced memory, the memory of what is kept (features + per-video metadata), videos/s."""
     cfg = _config(n_videos)
     tracemalloc.start()
     start = time.perf_counter()
@@ -72,8 +73,9 @@ def _peak_memory(n_videos: int) -> tuple[float, float, float]:
     elapsed = time.perf_counter() - start
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
-    # The features themselves (n x 21 x 3 float64) must be kept; everything else is per chunk.
-    return peak / 2**20, features.nbytes / 2**20, len(meta) / elapsed
+    # What must be kept grows with the videos; everything else is per chunk.
+    kept = features.nbytes + int(meta.memory_usage(deep=True).sum())
+    return peak / 2**20, kept / 2**20, len(meta) / elapsed
 
 
 def main() -> None:
@@ -93,10 +95,10 @@ def main() -> None:
     small = max(args.videos // 10, 1000)
     peak_small, kept_small, _ = _peak_memory(small)
     peak_large, kept_large, rate_large = _peak_memory(args.videos)
-    print(f"memory, {small:,} videos: peak {peak_small:.1f} MiB (of which kept features {kept_small:.1f} MiB)")
-    print(f"memory, {args.videos:,} videos: peak {peak_large:.1f} MiB (of which kept features {kept_large:.1f} MiB), "
-          f"{rate_large:,.0f} videos/s under tracemalloc")
-    print(f"  working memory beyond kept features: {peak_small - kept_small:.1f} MiB vs "
+    print(f"memory, {small:,} videos: peak {peak_small:.1f} MiB (of which kept features + metadata {kept_small:.1f} MiB)")
+    print(f"memory, {args.videos:,} videos: peak {peak_large:.1f} MiB (of which kept features + metadata "
+          f"{kept_large:.1f} MiB), {rate_large:,.0f} videos/s under tracemalloc")
+    print(f"  working memory beyond what is kept: {peak_small - kept_small:.1f} MiB vs "
           f"{peak_large - kept_large:.1f} MiB -> ratio {(peak_large - kept_large) / (peak_small - kept_small):.2f} "
           "(1.0 = flat)")
     all_frames = args.videos * 150 * 21 * 3 * 8 / 2**30

@@ -3,13 +3,15 @@
 Streaming features of many videos (``generate_variance_features``) does not need the frames,
 only their variance. The numpy path (:func:`repro.synth.generate.generate` then
 :func:`repro.features.landmark_features`) materialises ``(n, t, 21, 3)`` arrays through a dozen
-passes; here a numba kernel walks each video's frames once, computes the 21 landmarks (same
-formulas and operation order as :func:`repro.synth.hand.forward_kinematics`), adds the same
-noise draws the sensor model would, quantises, skips the same dropouts, and accumulates each
+passes; here a numba kernel walks each video's frames once, computes the 21 landmarks (the
+formulas of :func:`repro.synth.hand.forward_kinematics`; the resting pose is folded into the
+hand's vectors once per video instead of into every frame's rotation), adds the same noise
+draws the sensor model would, quantises, skips the same dropouts, and accumulates each
 landmark's shifted sums for its variance. The random numbers are drawn with numpy in the same
-order as the numpy path, so the two paths see identical data; their variances differ only by
-floating-point summation order (tests: relative 1e-9). Configurations with outlier frames
-fall back to the numpy path.
+order as the numpy path, so both paths see the same draws and landmarks equal to rounding
+(after the 0.01 mm quantisation, identical but for values within rounding error of a quantum
+boundary); their variances agree to 1e-9 relative (tests). Configurations with outlier
+frames fall back to the numpy path.
 """
 from __future__ import annotations
 
