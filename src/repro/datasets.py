@@ -5,7 +5,6 @@ generate`` writes a generated dataset as a landmark table plus ``manifest.json``
 """
 from __future__ import annotations
 
-import hashlib
 import sys
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -14,6 +13,7 @@ from typing import TYPE_CHECKING
 
 from repro import __version__
 from repro.atomic import write_json_atomic
+from repro.cache import file_sha256
 from repro.config import DataConfig, DataSource, GenerateConfig, as_plain
 from repro.data.table import LandmarkSet, read_table, validate, write_table
 from repro.errors import ConfigError
@@ -122,17 +122,9 @@ def manifest_of(data: LandmarkSet, settings: GenerateConfig, table: Path) -> dic
         "persons": {split: int(g["person_id"].nunique()) for split, g in meta.groupby("split")},
         "table": table.name,
         "dataset_sha256": data.sha256(),
-        "file_sha256": _file_sha256(table),
+        "file_sha256": file_sha256(table),
         "coordinates": "camera frame, metres: x right, y down, z away from the camera",
     }
-
-
-def _file_sha256(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
 
 
 def write_generated(settings: GenerateConfig, out_dir: Path) -> dict:

@@ -25,17 +25,18 @@ def _git(root: Path, *args: str) -> str:
     return out.stdout.rstrip("\n")  # not strip(): porcelain lines start with a status column
 
 
-def git_state(root: Path | None = None) -> dict[str, Any]:
+def git_state(root: Path | None = None, *, include_untracked: bool = True) -> dict[str, Any]:
     """Commit, branch and dirty flag of the checkout holding the ``repro`` source.
 
-    ``dirty`` counts modified tracked files and untracked, not-ignored files: either can change
-    what the code does. ``dirty_files`` lists up to 20 of them.
+    ``dirty`` counts modified tracked files and (with ``include_untracked``) untracked,
+    not-ignored files: either can change what the code does. ``dirty_files`` lists up to 20.
     """
     root = Path(root) if root else Path(__file__).resolve().parents[2]
+    status_args = ["status", "--porcelain"] + ([] if include_untracked else ["--untracked-files=no"])
     try:
         commit = _git(root, "rev-parse", "HEAD").strip()
         branch = _git(root, "rev-parse", "--abbrev-ref", "HEAD").strip()
-        status = _git(root, "status", "--porcelain").splitlines()
+        status = _git(root, *status_args).splitlines()
     except (OSError, subprocess.SubprocessError) as exc:
         reason = getattr(exc, "stderr", None) or str(exc)
         return {"commit": None, "branch": None, "dirty": None, "dirty_files": [], "reason": reason.strip()}

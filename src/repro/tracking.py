@@ -26,7 +26,6 @@ import json
 import logging
 import os
 import socket
-import subprocess
 import time
 import traceback
 from contextlib import contextmanager
@@ -106,22 +105,17 @@ def git_state(root: str | os.PathLike | None = None) -> dict[str, str]:
     outputs do not make every run dirty).
     """
     if "state" not in _git:
+        from repro import provenance
+
         if root is None:
             from repro.config import project_root
 
             root = project_root()
-        state = {"commit": "unknown", "dirty": "unknown"}
-        try:
-            commit = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True,
-                                    text=True, timeout=10)
-            if commit.returncode == 0:
-                state["commit"] = commit.stdout.strip()
-                status = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
-                                        capture_output=True, text=True, timeout=10)
-                state["dirty"] = "true" if status.stdout.strip() else "false"
-        except (OSError, subprocess.SubprocessError):
-            pass
-        _git["state"] = state
+        git = provenance.git_state(Path(root), include_untracked=False)
+        _git["state"] = {
+            "commit": git["commit"] or "unknown",
+            "dirty": "unknown" if git["dirty"] is None else ("true" if git["dirty"] else "false"),
+        }
     return dict(_git["state"])
 
 
