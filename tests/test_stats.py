@@ -1,0 +1,85 @@
+"""repro.stats: the one statistics module (intervals and tests from scipy.stats)."""
+import math
+
+import numpy as np
+import pytest
+from scipy import stats as st
+
+from repro import stats
+
+
+def test_mean_interval_is_the_student_t_interval():
+    x = [0.61, 0.64, 0.58, 0.70, 0.66]
+    m = stats.mean_interval(x)
+    half = st.t.ppf(0.975, 4) * np.std(x, ddof=1) / math.sqrt(5)
+    assert m.n == 5 and m.mean == pytest.approx(np.mean(x))
+    assert (m.low, m.high) == pytest.approx((np.mean(x) - half, np.mean(x) + half))
+
+
+def test_mean_interval_clips_bounded_scores_and_needs_two_values():
+    m = stats.mean_interval([1.0, 1.0, 0.9], bounds=stats.metric_bounds("accuracy_test"))
+    assert m.high == 1.0 and m.low < 0.9
+    one = stats.mean_interval([0.5, None, float("nan")])
+    assert (one.mean, one.low, one.high, one.n) == (0.5, None, None, 1)
+    assert stats.mean_interval([]).mean is None
+
+
+def test_metric_bounds_by_name():
+    assert stats.metric_bounds("silhouette_test") == (-1.0, 1.0)
+    assert stats.metric_bounds("baseline_kmeans_accuracy_people") == (0.0, 1.0)
+    assert stats.metric_bounds("task_success_rate") == (0.0, 1.0)
+    assert stats.metric_bounds("nmi_train") == (0.0, 1.0)
+    assert stats.metric_bounds("recognition_time_s_per_frame") is None
+    assert stats.metric_bounds("em_lower_bound") is None
+
+
+def test_wilson_interval_of_48_of_50():
+    assert stats.proportion_interval(48, 50) == pytest.approx((0.8654, 0.9890), abs=1e-4)
+    assert stats.proportion_interval(0, 0) == (None, None)
+    with pytest.raises(ValueError):
+        stats.proportion_interval(51, 50)
+
+
+def test_fisher_separates_200_of_200_from_48_of_50():
+    assert stats.fisher_two_proportions(48, 50, 200, 200) == pytest.approx(0.0394, abs=1e-3)
+    assert stats.fisher_two_proportions(48, 50, 192, 200) > 0.5
+
+
+def test_paired_difference_centred_on_zero_is_not_significant():
+    rng = np.random.default_rng(0)
+    a = rng.normal(0.6, 0.05, 20)
+    b = a + rng.normal(0, 0.01, 20) * np.where(np.arange(20) % 2, 1, -1)
+    d = stats.paired_difference(list(a), list(b))
+    assert d.low < 0 < d.high and d.p_value > 0.05
+    shifted = stats.paired_difference(list(a + 0.05), list(a + rng.normal(0, 0.01, 20)))
+    assert shifted.low > 0 and shifted.p_value < 0.001 and shifted.n_positive == 20
+
+
+def test_paired_difference_all_ties():
+    d = stats.paired_difference([0.5, 0.5, 0.5], [0.5, 0.5, 0.5])
+    assert d.n_ties == 3 and d.p_value == 1.0 and d.effect_size is None
+
+
+def test_predictive_interval_of_50_tests():
+    low, high = stats.binomial_predictive_interval(199, 200, 50)
+    assert high == 50 and low >= 47
+    assert stats.binomial_predictive_interval(160, 200, 50)[1] < 48
+
+
+def test_cluster_bootstrap_is_wider_than_point_bootstrap_for_clustered_data():
+    rng = np.random.default_rng(1)
+    person = np.repeat(np.arange(8), 21)
+    values = rng.normal(0, 1, 8)[person] + rng.normal(0, 0.05, person.size)
+    lo, hi = stats.cluster_bootstrap_interval(values, person, seed=0)
+    naive = st.bootstrap((values,), np.mean, rng=np.random.default_rng(0), method="percentile").confidence_interval
+    assert hi - lo > 3 * (naive.high - naive.low)
+    assert stats.cluster_bootstrap_interval(values, np.zeros(values.size)) == (None, None)
+
+
+def test_replicates_are_declared_patterns():
+    group, rep = stats.split_replicates(["seed=3", "model.seed=2", "features=std"])
+    assert group == ("features=std",) and rep == ("model.seed=2", "seed=3")
+    group, rep = stats.split_replicates(["data.path=a.csv", "features=std"], ("seed", "data.path"))
+    assert group == ("features=std",) and rep == ("data.path=a.csv",)
+    assert stats.parse_override("+model.seed=4") == ("model.seed", "4")
+    assert stats.normalise_overrides("b=2 a=1") == ("a=1", "b=2")
