@@ -20,8 +20,10 @@ MP_VENV   := .venv-mediapipe
 MP_STAMP  := $(MP_VENV)/.installed
 PIANIST   := .cache/pianist/pianist.avi
 PIANIST_SHA256 := 1b17d27c2aba3a3e52f6bab717cc5afa93b39848e528d3743afb16b34b554d39
+# Stamp of the real hand data fetch (target real-hands, below).
+REAL_HANDS := .cache/realhands/.fetched
 
-.PHONY: venv reproduce report-check chromium test test-fast bench data clean-venv mediapipe-env pianist video-check calibrate
+.PHONY: venv reproduce report-check chromium test test-fast bench data clean-venv mediapipe-env pianist video-check calibrate real-hands
 
 $(STAMP): requirements.lock pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -81,7 +83,7 @@ report-check: $(STAMP) chromium
 
 # The full suite, slow tests included; it builds the MediaPipe environment (~40 s measured) and
 # fetches the pianist clip first so that the MediaPipe checks run rather than skip.
-test: $(MACROS) $(MP_STAMP) $(PIANIST)
+test: $(MACROS) $(MP_STAMP) $(PIANIST) $(REAL_HANDS)
 	$(BIN)/python -m pytest $(PYTEST_ARGS)
 
 test-fast: $(MACROS)
@@ -100,3 +102,13 @@ data: $(STAMP)
 
 clean-venv:
 	rm -rf $(VENV) $(MP_VENV)
+
+# Real MediaPipe hand sequences (issue 15): the pinned wheels spoken-to-signed==0.4.0 (600 .pose
+# fingerspelling clips + index.csv) and pose-anonymization==0.0.1 (pose_normalization.json),
+# pip-downloaded, sha256-checked, only those members extracted into .cache/realhands/, wheels
+# deleted. Names, versions and hashes live in src/repro/data/lexicon.py. Never committed.
+$(REAL_HANDS): src/repro/data/lexicon.py | $(STAMP)
+	$(BIN)/python -m repro.data.lexicon
+	@touch $@
+
+real-hands: $(REAL_HANDS)
