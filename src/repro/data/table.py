@@ -119,17 +119,19 @@ class LandmarkSet:
 # --------------------------------------------------------------------------- writing
 
 
-def to_long(data: LandmarkSet) -> pd.DataFrame:
-    """The long table (one row per video, frame and landmark) of ``data``."""
+def to_long(data: LandmarkSet, *, with_split: bool = True) -> pd.DataFrame:
+    """The long table (one row per video, frame and landmark) of ``data``; without ``split``
+    if ``with_split`` is false (the reader then makes its seeded person-disjoint split)."""
     n, t, l, _ = data.landmarks.shape
     video = np.repeat(np.arange(n), t * l)
-    long = {c: data.meta[c].to_numpy()[video] for c in META_COLUMNS}
+    columns = [c for c in TABLE_COLUMNS if with_split or c != "split"]
+    long = {c: data.meta[c].to_numpy()[video] for c in META_COLUMNS if c in columns}
     long["frame"] = np.tile(np.repeat(np.arange(t), l), n)
     long["landmark"] = np.tile(np.arange(l), n * t)
     flat = data.landmarks.reshape(-1, 3)
     for i, c in enumerate(_COORDS):
         long[c] = flat[:, i]
-    return pd.DataFrame(long, columns=list(TABLE_COLUMNS))
+    return pd.DataFrame(long, columns=columns)
 
 
 def _format_of(path: Path) -> str:
@@ -146,15 +148,16 @@ def _format_of(path: Path) -> str:
     )
 
 
-def write_table(data: LandmarkSet, path: str | os.PathLike) -> Path:
+def write_table(data: LandmarkSet, path: str | os.PathLike, *, with_split: bool = True) -> Path:
     """Write ``data`` as a long table; the format follows the suffix (.csv, .csv.gz, .parquet).
+    ``with_split=False`` leaves out the optional ``split`` column.
 
     The file is written to a temporary name and renamed, so a crash never leaves a partial
     table under the final name. Gzip output has a zero timestamp, so equal data gives equal bytes.
     """
     path = Path(path)
     fmt = _format_of(path)
-    long = to_long(data)
+    long = to_long(data, with_split=with_split)
     with atomic_path(path) as tmp:
         if fmt == "parquet":
             _require_pyarrow(path)

@@ -1,0 +1,211 @@
+"""How real is a hand? Per-sequence statistics computed identically on synthetic and real clips.
+
+Every statistic is one number per sequence, computed from the first ``dims`` coordinates (2:
+x and y, because the real lexicon's z is flat) of the frames the sequence actually has
+(``lengths``; the padding of shorter clips is not a dropout), and made scale-free by the
+sequence's **hand size** ``h`` = the median over frames of the wrist-to-middle-MCP distance
+(the palm's length, which finger curl does not change):
+
+``bone_cv``
+    Per bone (:data:`repro.data.schema.BONES`), the coefficient of variation (s.d. / mean,
+    ddof 0) of its length over the complete frames; the sequence's value is the median over
+    the 20 bones (per bone: :func:`bone_cv_per_bone`). A rigid hand seen without noise
+    has 0 in 3-D; in 2-D, rotation out of the image plane adds foreshortening.
+``jitter``
+    Per landmark, the median over frames of ``|p[t+1] - 2 p[t] + p[t-1]| / h`` (the norm of the
+    second difference, hand sizes per frame^2), over frame triples that are all complete; the
+    sequence's value is the median over the 21 landmarks. For white noise of s.d. ``s`` per axis
+    and no motion it is ``s / h * sqrt(12 ln 2)`` in 2-D (the second difference is normal with
+    variance ``6 s^2`` per axis; its 2-D norm is Rayleigh).
+``dropout_rate``
+    Fraction of frames in which the hand is incomplete (any landmark missing).
+``dropout_run``
+    Mean length (frames) of the runs of incomplete frames; NaN without any.
+``finger_spread``
+    Median over complete frames of the mean distance between neighbouring fingertips
+    (thumb-index, index-middle, middle-ring, ring-pinky), over ``h``.
+``wrist_travel``
+    The wrist's range of motion: norm of the per-axis 5-95 % percentile range of its
+    position over complete frames, over ``h``.
+
+:data:`NOISE_STATISTICS` are the ones that resampling in time changes (interpolation smooths
+noise); they should be compared on non-interpolated clips only.
+"""
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+from typing import Mapping, Sequence
+
+import numpy as np
+from scipy import stats as _st
+
+from repro.data.schema import BONES, FINGERS, N_LANDMARKS
+from repro.data.table import LandmarkSet
+from repro.errors import DataError
+
+__all__ = [
+    "STATISTICS", "NOISE_STATISTICS", "HAND_SIZE_BONE", "Distance",
+    "sequence_statistics", "statistics_of", "bone_cv_per_bone", "hand_size", "compare", "summary",
+]
+
+STATISTICS: tuple[str, ...] = (
+    "bone_cv", "jitter", "dropout_rate", "dropout_run", "finger_spread", "wrist_travel",
+)
+NOISE_STATISTICS: frozenset[str] = frozenset({"bone_cv", "jitter"})
+HAND_SIZE_BONE: tuple[int, int] = (0, FINGERS["middle"][0])
+"""(wrist, middle MCP): the palm, whose length defines the hand size ``h``."""
+_TIPS = tuple(chain[-1] for chain in FINGERS.values())
+
+
+def _check(landmarks: np.ndarray, lengths, dims: int) -> tuple[np.ndarray, np.ndarray]:
+    arr = np.asarray(landmarks, dtype=np.float64)
+    if arr.ndim != 4 or arr.shape[2] != N_LANDMARKS or arr.shape[3] < dims:
+        raise DataError(f"landmarks must have shape (n, t, {N_LANDMARKS}, >= {dims}), got {arr.shape}")
+    if dims not in (2, 3):
+        raise DataError(f"dims must be 2 or 3, got {dims}")
+    n, t = arr.shape[:2]
+    lens = np.full(n, t, dtype=np.int64) if lengths is None else np.asarray(lengths, dtype=np.int64)
+    if lens.shape != (n,) or (lens < 1).any() or (lens > t).any():
+        raise DataError(f"lengths must be {n} integers in 1..{t}")
+    return arr[..., :dims], lens
+
+
+def hand_size(points: np.ndarray) -> float:
+    """Median palm length of one sequence ``(t, 21, dims)`` over its complete frames (NaN if none)."""
+    a, b = HAND_SIZE_BONE
+    d = np.linalg.norm(points[:, b] - points[:, a], axis=-1)
+    d = d[np.isfinite(d)]
+    return float(np.median(d)) if d.size else float("nan")
+
+
+def bone_cv_per_bone(landmarks: np.ndarray, *, lengths: Sequence[int] | None = None, dims: int = 2) -> np.ndarray:
+    """Coefficient of variation of each bone's length, shape ``(n, 20)`` (NaN: < 2 frames)."""
+    arr, lens = _check(landmarks, lengths, dims)
+    out = np.full((arr.shape[0], len(BONES)), np.nan)
+    parent = [p for p, _ in BONES]
+    child = [c for _, c in BONES]
+    for i, t in enumerate(lens):
+        seq = arr[i, :t]
+        length = np.linalg.norm(seq[:, child] - seq[:, parent], axis=-1)  # (t, 20)
+        ok = np.isfinite(length)
+        count = ok.sum(axis=0)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            mean = np.where(ok, length, 0.0).sum(axis=0) / count
+            var = np.where(ok, (length - mean) ** 2, 0.0).sum(axis=0) / count
+            out[i] = np.where(count >= 2, np.sqrt(var) / mean, np.nan)
+    return out
+
+
+def _runs(flags: np.ndarray) -> np.ndarray:
+    """Lengths of the runs of True in a 1-D boolean array."""
+    padded = np.concatenate([[False], flags, [False]])
+    edges = np.flatnonzero(np.diff(padded.astype(np.int8)))
+    return edges[1::2] - edges[::2]
+
+
+def sequence_statistics(
+    landmarks: np.ndarray, *, lengths: Sequence[int] | None = None, dims: int = 2
+) -> dict[str, np.ndarray]:
+    """Every statistic of :data:`STATISTICS` per sequence.
+
+    Parameters
+    ----------
+    landmarks : ndarray of shape (n, t, 21, >= dims)
+        NaN for missing detections (and for padding beyond ``lengths``).
+    lengths : sequence of int, optional
+        Frames each sequence really has (default: all ``t``).
+    dims : {2, 3}
+        Coordinates used: x, y (2) or x, y, z (3).
+
+    Returns
+    -------
+    dict of str -> ndarray of shape (n,)
+        NaN where a statistic is undefined (e.g. ``dropout_run`` without dropouts, anything
+        needing complete frames of a sequence that has none).
+    """
+    arr, lens = _check(landmarks, lengths, dims)
+    n = arr.shape[0]
+    out = {name: np.full(n, np.nan) for name in STATISTICS}
+    cv = bone_cv_per_bone(arr, lengths=lens, dims=dims)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN rows give NaN, as documented
+        out["bone_cv"] = np.nanmedian(cv, axis=1) if n else out["bone_cv"]
+    for i, t in enumerate(lens):
+        seq = arr[i, :t]
+        complete = np.isfinite(seq).all(axis=(1, 2))
+        out["dropout_rate"][i] = 1.0 - complete.mean()
+        runs = _runs(~complete)
+        if runs.size:
+            out["dropout_run"][i] = runs.mean()
+        h = hand_size(seq)
+        if not np.isfinite(h) or h <= 0 or not complete.any():
+            continue
+        good = seq[complete]
+        if t >= 3:
+            second = seq[2:] - 2.0 * seq[1:-1] + seq[:-2]  # (t-2, 21, dims)
+            mag = np.linalg.norm(second, axis=-1) / h
+            triple = complete[2:] & complete[1:-1] & complete[:-2]
+            if triple.any():
+                out["jitter"][i] = np.median(np.median(mag[triple], axis=0))
+        tips = good[:, list(_TIPS)]
+        gaps = np.linalg.norm(np.diff(tips, axis=1), axis=-1).mean(axis=1)
+        out["finger_spread"][i] = np.median(gaps) / h
+        lo, hi = np.percentile(good[:, 0], [5.0, 95.0], axis=0)
+        out["wrist_travel"][i] = np.linalg.norm(hi - lo) / h
+    return out
+
+
+def statistics_of(data: LandmarkSet, *, dims: int = 2) -> dict[str, np.ndarray]:
+    """:func:`sequence_statistics` of a :class:`LandmarkSet`; clip lengths from its
+    ``n_frames`` metadata column when present (imported ``.pose`` clips), else all frames."""
+    lengths = data.meta["n_frames"].to_numpy() if "n_frames" in data.meta.columns else None
+    return sequence_statistics(data.landmarks, lengths=lengths, dims=dims)
+
+
+@dataclass(frozen=True)
+class Distance:
+    """Two-sample comparison of one statistic: Wasserstein-1 distance, Kolmogorov-Smirnov
+    statistic and p-value (scipy.stats), medians and sample sizes (NaNs dropped)."""
+
+    wasserstein: float
+    ks: float
+    ks_pvalue: float
+    median_a: float
+    median_b: float
+    n_a: int
+    n_b: int
+
+    def to_dict(self) -> dict[str, float]:
+        return dict(self.__dict__)
+
+
+def compare(a: Mapping[str, np.ndarray], b: Mapping[str, np.ndarray], *, names: Sequence[str] = STATISTICS) -> dict[str, Distance]:
+    """Per statistic, the distance between the per-sequence values of ``a`` and ``b``."""
+    result = {}
+    for name in names:
+        x = np.asarray(a[name], dtype=float)
+        y = np.asarray(b[name], dtype=float)
+        x, y = x[np.isfinite(x)], y[np.isfinite(y)]
+        if x.size == 0 or y.size == 0:
+            result[name] = Distance(float("nan"), float("nan"), float("nan"),
+                                    float(np.median(x)) if x.size else float("nan"),
+                                    float(np.median(y)) if y.size else float("nan"), int(x.size), int(y.size))
+            continue
+        ks = _st.ks_2samp(x, y)
+        result[name] = Distance(
+            float(_st.wasserstein_distance(x, y)), float(ks.statistic), float(ks.pvalue),
+            float(np.median(x)), float(np.median(y)), int(x.size), int(y.size),
+        )
+    return result
+
+
+def summary(values: Mapping[str, np.ndarray], *, names: Sequence[str] = STATISTICS) -> dict[str, dict[str, float]]:
+    """Median and 10/90 % quantiles of each statistic (NaNs dropped), for presets and reports."""
+    out = {}
+    for name in names:
+        v = np.asarray(values[name], dtype=float)
+        v = v[np.isfinite(v)]
+        q = np.quantile(v, [0.1, 0.5, 0.9]) if v.size else [float("nan")] * 3
+        out[name] = {"q10": float(q[0]), "median": float(q[1]), "q90": float(q[2]), "n": int(v.size)}
+    return out
