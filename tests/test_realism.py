@@ -1,0 +1,204 @@
+"""Realism statistics on constructed sequences with known answers; the realism calibration."""
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from repro.errors import ConfigError, DataError
+from repro.realism import (
+    HAND_SIZE_BONE, NOISE_STATISTICS, STATISTICS, bone_cv_per_bone, compare, sequence_statistics,
+    statistics_of, summary,
+)
+from repro.realism_calibration import (
+    MATCHED, SEARCH_SEED, RealismKnobs, apply_knobs, apply_overrides, calibrate_realism, objective,
+    preset_text, synthetic_statistics,
+)
+from repro.synth.generate import GeneratorConfig
+
+PRESET = Path(__file__).resolve().parents[1] / "conf" / "data" / "realistic.yaml"
+
+
+def rigid_hand() -> np.ndarray:
+    """One noise-free hand pose (21, 3) of the generator, palm towards the camera."""
+    from repro.synth.generate import SplitPlan, generate
+
+    cfg = GeneratorConfig(difficulty=0.0, n_frames=2, splits=SplitPlan(train_persons=1, train_videos_per_gesture=1,
+                                                                           test_videos_per_gesture=0, people_persons=0))
+    return generate(cfg, seed=0, gestures=["wave"]).landmarks[0, 0]
+
+
+def translated(hand: np.ndarray, steps: np.ndarray) -> np.ndarray:
+    """(1, t, 21, 3): ``hand`` moved by ``steps`` (t, 3)."""
+    return (hand[None] + steps[:, None, :])[None]
+
+
+def palm(hand: np.ndarray) -> float:
+    a, b = HAND_SIZE_BONE
+    return float(np.linalg.norm(hand[b, :2] - hand[a, :2]))
+
+
+def test_rigid_hand_in_uniform_motion_has_no_bone_variation_and_no_jitter():
+    hand = rigid_hand()
+    t = 50
+    steps = np.outer(np.arange(t), [0.002, -0.001, 0.0])  # constant velocity
+    s = sequence_statistics(translated(hand, steps))
+    assert s["bone_cv"][0] == pytest.approx(0.0, abs=1e-12)
+    assert s["jitter"][0] == pytest.approx(0.0, abs=1e-12)
+    assert s["dropout_rate"][0] == 0.0 and np.isnan(s["dropout_run"][0])
+    # wrist range: the 5-95 % span of a uniform ramp is 0.9 of its length
+    span = np.linalg.norm(steps[-1, :2] - steps[0, :2]) * 0.9
+    assert s["wrist_travel"][0] == pytest.approx(span / palm(hand), rel=1e-9)
+    tips = hand[[4, 8, 12, 16, 20], :2]
+    spread = np.linalg.norm(np.diff(tips, axis=0), axis=1).mean() / palm(hand)
+    assert s["finger_spread"][0] == pytest.approx(spread, rel=1e-9)
+
+
+def test_white_noise_gives_the_rayleigh_median_jitter_and_positive_bone_cv():
+    hand = rigid_hand()
+    sd = 0.001
+    rng = np.random.default_rng(5)
+    clip = translated(hand, np.zeros((4000, 3))) + rng.normal(0.0, sd, (1, 4000, 21, 3))
+    s = sequence_statistics(clip)
+    h = np.median(np.linalg.norm(clip[0, :, 9, :2] - clip[0, :, 0, :2], axis=-1))
+    assert s["jitter"][0] == pytest.approx(sd / h * np.sqrt(12 * np.log(2)), rel=0.03)
+    assert s["bone_cv"][0] > 0.01
+    # 3-D uses z as well: a larger second-difference norm
+    assert sequence_statistics(clip, dims=3)["jitter"][0] > s["jitter"][0]
+
+
+def test_dropouts_runs_and_padding():
+    hand = rigid_hand()
+    clip = translated(hand, np.zeros((120, 3)))
+    clip[0, [3, 4, 5, 10]] = np.nan  # runs of 3 and 1
+    clip[0, 20, 7] = np.nan  # one landmark: the hand is incomplete, a run of 1
+    clip[0, 100:] = np.nan  # padding after the clip's end
+    s = sequence_statistics(clip, lengths=[100])
+    assert s["dropout_rate"][0] == pytest.approx(5 / 100)
+    assert s["dropout_run"][0] == pytest.approx((3 + 1 + 1) / 3)
+    assert sequence_statistics(clip)["dropout_rate"][0] == pytest.approx(25 / 120)
+
+
+def test_bone_cv_per_bone_is_the_length_cv():
+    hand = rigid_hand()
+    clip = translated(hand, np.zeros((3, 3)))
+    # stretch the index fingertip's last bone (DIP 7 -> TIP 8) in frame 0 and shrink it in frame 2
+    d = hand[8] - hand[7]
+    clip[0, 0, 8] = hand[7] + 1.1 * d
+    clip[0, 2, 8] = hand[7] + 0.9 * d
+    cv = bone_cv_per_bone(clip)[0]
+    from repro.data.schema import BONES
+
+    k = BONES.index((7, 8))
+    assert cv[k] == pytest.approx(np.std([1.1, 1.0, 0.9]) / 1.0, rel=1e-9)
+    assert np.allclose(np.delete(cv, k), 0.0, atol=1e-12)
+
+
+def test_bad_shapes_and_lengths_are_data_errors():
+    with pytest.raises(DataError, match="shape"):
+        sequence_statistics(np.zeros((2, 5, 20, 3)))
+    with pytest.raises(DataError, match="lengths"):
+        sequence_statistics(np.zeros((2, 5, 21, 3)), lengths=[5, 6])
+
+
+def test_compare_distances():
+    a = {n: np.arange(100.0) for n in STATISTICS}
+    b = {n: np.arange(100.0) + 3.0 for n in STATISTICS}
+    b["jitter"] = np.arange(100.0)
+    d = compare(a, b)
+    assert d["bone_cv"].wasserstein == pytest.approx(3.0) and d["bone_cv"].ks == pytest.approx(0.03)
+    assert d["jitter"].wasserstein == 0.0 and d["jitter"].ks_pvalue == 1.0
+    b["dropout_run"] = np.full(5, np.nan)
+    assert np.isnan(compare(a, b)["dropout_run"].wasserstein)
+    assert summary(a)["bone_cv"]["median"] == pytest.approx(49.5)
+    assert NOISE_STATISTICS <= set(STATISTICS) and set(MATCHED) <= set(STATISTICS)
+
+
+def test_calibration_recovers_known_sensor_settings_from_synthetic_targets():
+    """A 'real' target made by the generator at known settings (another seed): the search finds
+    them on its grid."""
+    truth = RealismKnobs(xy_noise_px=3.0, frame_dropout=0.005, landmark_dropout=0.0, rest_curl=0.15)
+    target = synthetic_statistics(apply_knobs(GeneratorConfig(), truth), seed=SEARCH_SEED + 50, videos_per_gesture=30)
+    grids = {"xy_noise_px": (0.5, 1.5, 3.0, 6.0), "frame_dropout": (0.0, 0.005, 0.05), "landmark_dropout": (0.0, 0.005)}
+    result = calibrate_realism(target, grids=grids, videos_per_gesture=10)
+    assert result.knobs.xy_noise_px == 3.0 and result.knobs.frame_dropout == 0.005
+    assert result.knobs.landmark_dropout == 0.0
+    assert result.check_objective < result.baseline_objective
+    assert result.evaluations <= 1 + sum(len(v) for v in grids.values()) * 2
+
+
+def test_calibration_refuses_reported_seeds_and_unknown_knobs():
+    target = {n: np.ones(5) for n in STATISTICS}
+    with pytest.raises(ConfigError, match="100000"):
+        calibrate_realism(target, seed=3)
+    with pytest.raises(ConfigError, match="unknown realism knob"):
+        calibrate_realism(target, grids={"depth_noise_coeff": (0.0,)})
+
+
+def test_objective_is_zero_on_itself_and_grows_with_noise():
+    cfg = GeneratorConfig()
+    a = synthetic_statistics(cfg, seed=SEARCH_SEED, videos_per_gesture=6)
+    assert objective(a, a) == 0.0
+    noisy = dataclasses.replace(RealismKnobs.of(cfg), xy_noise_px=8.0)
+    b = synthetic_statistics(apply_knobs(cfg, noisy), seed=SEARCH_SEED, videos_per_gesture=6)
+    assert objective(a, b) > 0.5
+
+
+def test_preset_round_trips_through_apply_overrides():
+    truth = RealismKnobs(xy_noise_px=2.0, frame_dropout=0.001, landmark_dropout=0.0, rest_curl=0.3)
+    target = synthetic_statistics(apply_knobs(GeneratorConfig(), truth), seed=SEARCH_SEED + 7, videos_per_gesture=6)
+    result = calibrate_realism(target, grids={"xy_noise_px": (2.0, 4.0)}, videos_per_gesture=6, rounds=1)
+    text = preset_text(result, provenance="test", real_note="synthetic stand-in")
+    body = yaml.safe_load(text)
+    assert body["defaults"] == ["synthetic", "_self_"]
+    cfg = apply_overrides(GeneratorConfig(), body["synth"])
+    assert RealismKnobs.of(cfg) == result.knobs
+    with pytest.raises(ConfigError, match="synth.sensor.xy_noise"):
+        apply_overrides(GeneratorConfig(), {"sensor": {"xy_noise": 1.0}})
+
+
+# --------------------------------------------------------------------------- real data (slow)
+
+PRESET_MAX_OBJECTIVE = 2.0
+"""The committed preset's statistics must stay within this objective (sum over the matched
+statistics of Wasserstein / real 10-90 % spread) of the real ones on fresh seeds; the
+uncalibrated generator scores about 10.9 (mostly its 10 % incomplete frames against the real 0)."""
+
+
+def _real_statistics():
+    from repro.data.lexicon import lexicon_dir
+    from repro.data.pose import read_pose
+
+    root = lexicon_dir()
+    if not (root / "index.csv").exists():
+        pytest.skip(f"real hands not fetched ({root}): run `make real-hands`")
+    data = read_pose(root, skip_missing_hand=True)
+    assert data.n_videos >= 500
+    return statistics_of(data)
+
+
+@pytest.mark.slow
+def test_real_statistics_and_small_calibration():
+    real = _real_statistics()
+    for name in STATISTICS:
+        assert np.isfinite(real[name]).sum() >= (40 if name == "dropout_run" else 500)
+    result = calibrate_realism(
+        real, grids={"xy_noise_px": (1.0, 2.0, 4.0), "frame_dropout": (0.0, 0.01), "landmark_dropout": (0.0, 0.005)},
+        videos_per_gesture=8, rounds=1,
+    )
+    assert result.check_objective < result.baseline_objective
+    assert result.knobs.landmark_dropout == 0.0  # the real hand is complete or absent
+
+
+@pytest.mark.slow
+def test_committed_preset_matches_the_real_statistics():
+    real = _real_statistics()
+    body = yaml.safe_load(PRESET.read_text())
+    cfg = apply_overrides(GeneratorConfig(), body["synth"])
+    for seed in (SEARCH_SEED + 10, SEARCH_SEED + 11):
+        synth = synthetic_statistics(cfg, seed=seed)
+        assert objective(real, synth) < PRESET_MAX_OBJECTIVE
+        assert objective(real, synthetic_statistics(GeneratorConfig(), seed=seed)) > 2 * PRESET_MAX_OBJECTIVE
