@@ -15,7 +15,7 @@ from repro.realism import (
 )
 from repro.realism_calibration import (
     MATCHED, SEARCH_SEED, RealismKnobs, apply_knobs, apply_overrides, calibrate_realism, objective,
-    preset_text, synthetic_statistics,
+    preset_text, real_statistics, synthetic_statistics,
 )
 from repro.synth.generate import GeneratorConfig
 
@@ -104,6 +104,23 @@ def test_bad_shapes_and_lengths_are_data_errors():
         sequence_statistics(np.zeros((2, 5, 21, 3)), lengths=[5, 6])
 
 
+def test_real_statistics_blank_noise_statistics_of_interpolated_languages():
+    import pandas as pd
+
+    from repro.data.table import LandmarkSet
+
+    hand = rigid_hand()
+    rng = np.random.default_rng(1)
+    clips = np.concatenate([translated(hand, np.zeros((30, 3))) + rng.normal(0, 1e-3, (1, 30, 21, 3)) for _ in range(2)])
+    meta = pd.DataFrame({"video_id": ["a", "b"], "person_id": ["ase", "gss"], "gesture": ["A", "A"],
+                         "split": ["train", "train"], "language": ["ase", "gss"]})
+    data = LandmarkSet(clips, meta)
+    stats, certified = real_statistics(data, interpolated={"gss"})
+    assert certified and np.isfinite(stats["jitter"][0]) and np.isnan(stats["jitter"][1])
+    assert np.isnan(stats["bone_cv"][1]) and np.isfinite(stats["finger_spread"][1])
+    assert real_statistics(data, interpolated=None)[1] is False
+
+
 def test_compare_distances():
     a = {n: np.arange(100.0) for n in STATISTICS}
     b = {n: np.arange(100.0) + 3.0 for n in STATISTICS}
@@ -177,7 +194,9 @@ def _real_statistics():
         pytest.skip(f"real hands not fetched ({root}): run `make real-hands`")
     data = read_pose(root, skip_missing_hand=True)
     assert data.n_videos >= 500
-    return statistics_of(data)
+    stats, certified = real_statistics(data)
+    assert not certified  # the wheel does not say which languages were re-interpolated
+    return stats
 
 
 @pytest.mark.slow

@@ -30,17 +30,19 @@ from __future__ import annotations
 import copy
 import dataclasses
 from dataclasses import dataclass, field
-from typing import Any, Mapping, Sequence
+from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
 
+from repro.data.lexicon import INTERPOLATED_LANGUAGES
+from repro.data.table import LandmarkSet
 from repro.errors import ConfigError
-from repro.realism import STATISTICS, compare, statistics_of, summary
+from repro.realism import NOISE_STATISTICS, STATISTICS, compare, statistics_of, summary
 from repro.synth.generate import GeneratorConfig, SplitPlan, generate
 
 __all__ = [
     "MATCHED", "VIEW_MATCHED_GESTURES", "SEARCH_SEED", "DEFAULT_GRIDS", "RealismKnobs",
-    "RealismCalibration", "apply_knobs", "apply_overrides", "synthetic_statistics", "objective",
+    "RealismCalibration", "real_statistics", "apply_knobs", "apply_overrides", "synthetic_statistics", "objective",
     "calibrate_realism", "preset_text",
 ]
 
@@ -105,6 +107,26 @@ def apply_overrides(base: Any, overrides: Mapping[str, Any], prefix: str = "synt
         else:
             setattr(out, key, type(current)(value) if isinstance(current, (int, float)) else value)
     return out
+
+
+def real_statistics(
+    data: LandmarkSet, *, interpolated: Iterable[str] | None = INTERPOLATED_LANGUAGES
+) -> tuple[dict[str, np.ndarray], bool]:
+    """Realism statistics of real clips, noise statistics only where not re-interpolated.
+
+    Returns the statistics (:data:`~repro.realism.NOISE_STATISTICS` set to NaN for clips of
+    the ``interpolated`` languages, metadata column ``language``) and whether the noise
+    statistics are certified free of interpolation: ``False`` when ``interpolated`` is None,
+    i.e. unknown (the lexicon's case, :data:`repro.data.lexicon.INTERPOLATION_RULE`); they
+    are then computed on every clip, and the caller must say so.
+    """
+    stats = statistics_of(data)
+    if interpolated is None:
+        return stats, False
+    resampled = data.meta["language"].isin(set(interpolated)).to_numpy()
+    for name in NOISE_STATISTICS:
+        stats[name] = np.where(resampled, np.nan, stats[name])
+    return stats, True
 
 
 def _search_plan(base: GeneratorConfig, videos_per_gesture: int) -> GeneratorConfig:
