@@ -221,3 +221,27 @@ def test_committed_preset_matches_the_real_statistics():
         synth = synthetic_statistics(cfg, seed=seed)
         assert objective(real, synth) < PRESET_MAX_OBJECTIVE
         assert objective(real, synthetic_statistics(GeneratorConfig(), seed=seed)) > 2 * PRESET_MAX_OBJECTIVE
+
+
+def test_same_seed_gives_identical_statistics():
+    cfg = GeneratorConfig()
+    a = synthetic_statistics(cfg, seed=SEARCH_SEED + 3, videos_per_gesture=4)
+    b = synthetic_statistics(cfg, seed=SEARCH_SEED + 3, videos_per_gesture=4)
+    c = synthetic_statistics(cfg, seed=SEARCH_SEED + 4, videos_per_gesture=4)
+    for name in STATISTICS:
+        np.testing.assert_array_equal(a[name], b[name])
+    assert not np.array_equal(a["jitter"], c["jitter"])
+
+
+def test_realism_modules_stay_in_the_core():
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, repro.realism, repro.realism_calibration, repro.data.pose, repro.data.lexicon\n"
+        "heavy = [m for m in ('hydra', 'omegaconf', 'mlflow', 'matplotlib', 'cv2', 'pose_format', 'repro.config')"
+        " if m in sys.modules]\n"
+        "print(heavy)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
