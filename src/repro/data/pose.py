@@ -156,7 +156,8 @@ def read_pose(
         the padding after a clip's end; ``meta`` with :data:`POSE_META_COLUMNS`: ``video_id`` =
         path relative to the root without suffix, ``person_id`` = language (the lexicon names no
         signer; a language's clips come from its own source), ``gesture`` = letter,
-        ``split`` = ``"train"``. ``fps`` is the median of the clips' frame rates.
+        ``split`` = ``"train"``. A file that ``index.csv`` does not list (or without an
+        ``index.csv``) takes its folder's name as language and its file name as letter. ``fps`` is the median of the clips' frame rates.
 
     Raises
     ------
