@@ -83,3 +83,14 @@ def test_replicates_are_declared_patterns():
     assert group == ("features=std",) and rep == ("data.path=a.csv",)
     assert stats.parse_override("+model.seed=4") == ("model.seed", "4")
     assert stats.normalise_overrides("b=2 a=1") == ("a=1", "b=2")
+
+
+def test_two_sample_distance_is_scipys_on_finite_values():
+    a = np.array([0.0, 1.0, 2.0, np.nan, 3.0])
+    b = np.array([1.0, 2.0, 3.0, 4.0, np.inf])
+    d = stats.two_sample_distance(a, b)
+    assert d.wasserstein == pytest.approx(1.0) and d.ks == pytest.approx(0.25)
+    assert d.ks_pvalue == pytest.approx(st.ks_2samp([0, 1, 2, 3], [1, 2, 3, 4]).pvalue)
+    assert (d.median_a, d.median_b, d.n_a, d.n_b) == (1.5, 2.5, 4, 4)
+    empty = stats.two_sample_distance([], b)
+    assert math.isnan(empty.wasserstein) and empty.n_a == 0 and empty.median_b == 2.5

@@ -34,18 +34,17 @@ noise); they should be compared on non-interpolated clips only.
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass
 from typing import Mapping, Sequence
 
 import numpy as np
-from scipy import stats as _st
 
 from repro.data.schema import BONES, FINGERS, N_LANDMARKS
 from repro.data.table import LandmarkSet
 from repro.errors import DataError
+from repro.stats import TwoSampleDistance, two_sample_distance
 
 __all__ = [
-    "STATISTICS", "NOISE_STATISTICS", "HAND_SIZE_BONE", "Distance",
+    "STATISTICS", "NOISE_STATISTICS", "HAND_SIZE_BONE",
     "sequence_statistics", "statistics_of", "bone_cv_per_bone", "hand_size", "compare", "summary",
 ]
 
@@ -163,41 +162,11 @@ def statistics_of(data: LandmarkSet, *, dims: int = 2) -> dict[str, np.ndarray]:
     return sequence_statistics(data.landmarks, lengths=lengths, dims=dims)
 
 
-@dataclass(frozen=True)
-class Distance:
-    """Two-sample comparison of one statistic: Wasserstein-1 distance, Kolmogorov-Smirnov
-    statistic and p-value (scipy.stats), medians and sample sizes (NaNs dropped)."""
-
-    wasserstein: float
-    ks: float
-    ks_pvalue: float
-    median_a: float
-    median_b: float
-    n_a: int
-    n_b: int
-
-    def to_dict(self) -> dict[str, float]:
-        return dict(self.__dict__)
-
-
-def compare(a: Mapping[str, np.ndarray], b: Mapping[str, np.ndarray], *, names: Sequence[str] = STATISTICS) -> dict[str, Distance]:
-    """Per statistic, the distance between the per-sequence values of ``a`` and ``b``."""
-    result = {}
-    for name in names:
-        x = np.asarray(a[name], dtype=float)
-        y = np.asarray(b[name], dtype=float)
-        x, y = x[np.isfinite(x)], y[np.isfinite(y)]
-        if x.size == 0 or y.size == 0:
-            result[name] = Distance(float("nan"), float("nan"), float("nan"),
-                                    float(np.median(x)) if x.size else float("nan"),
-                                    float(np.median(y)) if y.size else float("nan"), int(x.size), int(y.size))
-            continue
-        ks = _st.ks_2samp(x, y)
-        result[name] = Distance(
-            float(_st.wasserstein_distance(x, y)), float(ks.statistic), float(ks.pvalue),
-            float(np.median(x)), float(np.median(y)), int(x.size), int(y.size),
-        )
-    return result
+def compare(a: Mapping[str, np.ndarray], b: Mapping[str, np.ndarray], *,
+            names: Sequence[str] = STATISTICS) -> dict[str, TwoSampleDistance]:
+    """Per statistic, :func:`repro.stats.two_sample_distance` of the per-sequence values of
+    ``a`` and ``b`` (Wasserstein-1, Kolmogorov-Smirnov; NaNs dropped)."""
+    return {name: two_sample_distance(a[name], b[name]) for name in names}
 
 
 def summary(values: Mapping[str, np.ndarray], *, names: Sequence[str] = STATISTICS) -> dict[str, dict[str, float]]:

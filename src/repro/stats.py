@@ -40,6 +40,8 @@ __all__ = [
     "fisher_two_proportions",
     "binomial_predictive_interval",
     "cluster_bootstrap_interval",
+    "TwoSampleDistance",
+    "two_sample_distance",
     "parse_override",
     "normalise_overrides",
     "is_replicate_key",
@@ -265,6 +267,42 @@ def cluster_bootstrap_interval(
         confidence_level=confidence, method="percentile", rng=np.random.default_rng(seed),
     )
     return float(res.confidence_interval.low), float(res.confidence_interval.high)
+
+
+# --------------------------------------------------------------------------- two samples
+
+
+@dataclass(frozen=True)
+class TwoSampleDistance:
+    """How far apart two samples of one quantity are: Wasserstein-1 distance (in the quantity's
+    unit), Kolmogorov-Smirnov statistic and p-value, and each sample's median and size (after
+    dropping NaNs). The distances are NaN when either sample is empty."""
+
+    wasserstein: float
+    ks: float
+    ks_pvalue: float
+    median_a: float
+    median_b: float
+    n_a: int
+    n_b: int
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+def two_sample_distance(a: Iterable[Any], b: Iterable[Any]) -> TwoSampleDistance:
+    """``scipy.stats.wasserstein_distance`` and ``ks_2samp`` of the finite values of ``a`` and ``b``
+    (used by :mod:`repro.realism` to compare synthetic with real hands)."""
+    x, y = _finite(a), _finite(b)
+    sizes = (_median_or_nan(x), _median_or_nan(y), int(x.size), int(y.size))
+    if x.size == 0 or y.size == 0:
+        return TwoSampleDistance(math.nan, math.nan, math.nan, *sizes)
+    ks = _st.ks_2samp(x, y)
+    return TwoSampleDistance(float(_st.wasserstein_distance(x, y)), float(ks.statistic), float(ks.pvalue), *sizes)
+
+
+def _median_or_nan(x: np.ndarray) -> float:
+    return float(np.median(x)) if x.size else math.nan
 
 
 # --------------------------------------------------------------------------- overrides and replicates
