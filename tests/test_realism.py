@@ -70,6 +70,22 @@ def test_white_noise_gives_the_rayleigh_median_jitter_and_positive_bone_cv():
     assert sequence_statistics(clip, dims=3)["jitter"][0] > s["jitter"][0]
 
 
+def test_bone_autocorrelation_separates_independent_from_persistent_error():
+    hand = rigid_hand()
+    rng = np.random.default_rng(2)
+    t = 3000
+    iid = translated(hand, np.zeros((t, 3))) + rng.normal(0.0, 1e-3, (1, t, 21, 3))
+    # the same error, but persistent: an AR(1) process with coefficient 0.8 per frame
+    ar = np.zeros((t, 21, 3))
+    shocks = rng.normal(0.0, 1e-3 * np.sqrt(1 - 0.8**2), (t, 21, 3))
+    for k in range(1, t):
+        ar[k] = 0.8 * ar[k - 1] + shocks[k]
+    persistent = translated(hand, np.zeros((t, 3))) + ar[None]
+    assert abs(sequence_statistics(iid)["bone_autocorr"][0]) < 0.05
+    assert sequence_statistics(persistent)["bone_autocorr"][0] == pytest.approx(0.8, abs=0.05)
+    assert np.isnan(sequence_statistics(iid[:, :7])["bone_autocorr"][0])  # too short
+
+
 def test_dropouts_runs_and_padding():
     hand = rigid_hand()
     clip = translated(hand, np.zeros((120, 3)))

@@ -11,6 +11,10 @@ sequence's **hand size** ``h`` = the median over frames of the wrist-to-middle-M
     ddof 0) of its length over the complete frames; the sequence's value is the median over
     the 20 bones (per bone: :func:`bone_cv_per_bone`). A rigid hand seen without noise
     has 0 in 3-D; in 2-D, rotation out of the image plane adds foreshortening.
+``bone_autocorr``
+    Per bone, the lag-1 autocorrelation of its length over consecutive complete frames (how
+    much of the length error persists to the next frame: 0 for independent per-frame noise);
+    the median over the 20 bones. NaN with fewer than 8 complete frames.
 ``jitter``
     Per landmark, the median over frames of ``|p[t+1] - 2 p[t] + p[t-1]| / h`` (the norm of the
     second difference, hand sizes per frame^2), over frame triples that are all complete; the
@@ -49,9 +53,9 @@ __all__ = [
 ]
 
 STATISTICS: tuple[str, ...] = (
-    "bone_cv", "jitter", "dropout_rate", "dropout_run", "finger_spread", "wrist_travel",
+    "bone_cv", "bone_autocorr", "jitter", "dropout_rate", "dropout_run", "finger_spread", "wrist_travel",
 )
-NOISE_STATISTICS: frozenset[str] = frozenset({"bone_cv", "jitter"})
+NOISE_STATISTICS: frozenset[str] = frozenset({"bone_cv", "bone_autocorr", "jitter"})
 HAND_SIZE_BONE: tuple[int, int] = (0, FINGERS["middle"][0])
 """(wrist, middle MCP): the palm, whose length defines the hand size ``h``."""
 _TIPS = tuple(chain[-1] for chain in FINGERS.values())
@@ -96,6 +100,24 @@ def bone_cv_per_bone(landmarks: np.ndarray, *, lengths: Sequence[int] | None = N
     return out
 
 
+def _bone_autocorr(seq: np.ndarray) -> float:
+    """Median over bones of the lag-1 autocorrelation of the bone length, ``seq (t, 21, dims)``."""
+    parent = [p for p, _ in BONES]
+    child = [c for _, c in BONES]
+    length = np.linalg.norm(seq[:, child] - seq[:, parent], axis=-1)  # (t, 20)
+    ok = np.isfinite(length).all(axis=1)
+    pairs = ok[1:] & ok[:-1]
+    if ok.sum() < 8 or not pairs.any():
+        return float("nan")
+    dev = length - length[ok].mean(axis=0)
+    num = (dev[1:][pairs] * dev[:-1][pairs]).sum(axis=0)
+    den = (dev[ok] ** 2).sum(axis=0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        r = num / den
+    r = r[np.isfinite(r)]
+    return float(np.median(r)) if r.size else float("nan")
+
+
 def _runs(flags: np.ndarray) -> np.ndarray:
     """Lengths of the runs of True in a 1-D boolean array."""
     padded = np.concatenate([[False], flags, [False]])
@@ -137,6 +159,7 @@ def sequence_statistics(
         runs = _runs(~complete)
         if runs.size:
             out["dropout_run"][i] = runs.mean()
+        out["bone_autocorr"][i] = _bone_autocorr(seq)
         h = hand_size(seq)
         if not np.isfinite(h) or h <= 0 or not complete.any():
             continue
