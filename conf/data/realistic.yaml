@@ -1,6 +1,6 @@
 # Synthetic data whose hands match real MediaPipe hand statistics -- WRITTEN BY
 # benchmarks/realism.py --write (repro.realism_calibration.calibrate_realism); rerun, do not edit.
-# 2026-12-16, commit 2af0834332b9.
+# 2026-12-16, commit 2819e354cf49.
 # Real targets: 559 clips of spoken-to-signed 0.4.0's fingerspelling lexicon, right hand, 2-D; noise statistics on all clips (interpolated languages not determinable)
 # Search: seed 100000 (disjoint from reported seeds 0-99), 47 candidates,
 # gestures ['wave', 'push'] (palm towards the camera); checked on seed 100001.
@@ -8,6 +8,7 @@
 #   uncalibrated 10.89 -> calibrated 1.489.
 # statistic: real median [q10, q90] | calibrated median | W1 calibrated (uncalibrated) | KS
 #   bone_cv (matched): 0.1658 [0.09487, 0.2644] | 0.1698 | 0.03732 (0.08486) | 0.3703
+#   bone_autocorr (reported, not matched): 0.3852 [0.1937, 0.5655] | -0.002674 | 0.3853 (0.3775) | 0.9584
 #   jitter (matched): 0.08928 [0.031, 0.3089] | 0.1539 | 0.08258 (0.0688) | 0.5689
 #   dropout_rate (matched): 0 [0, 0] | 0 | 0.006594 (0.09823) | 0.0805
 #   dropout_run (reported, not matched): 1.5 [1, 3] | nan | nan (0.6262) | nan
