@@ -10,8 +10,7 @@ import yaml
 
 from repro.errors import ConfigError, DataError
 from repro.realism import (
-    HAND_SIZE_BONE, NOISE_STATISTICS, STATISTICS, bone_cv_per_bone, compare, sequence_statistics,
-    statistics_of, summary,
+    HAND_SIZE_BONE, NOISE_STATISTICS, STATISTICS, bone_cv_per_bone, compare, sequence_statistics, summary,
 )
 from repro.realism_calibration import (
     MATCHED, SEARCH_SEED, RealismKnobs, apply_knobs, apply_overrides, calibrate_realism, objective,
