@@ -33,3 +33,10 @@ frames: false
 frame_camera: frontview
 frame_width: 480
 frame_height: 360
+# Error of the object-pose estimate the skills act on (a camera pipeline's error; 0 = the
+# simulator's exact pose): Gaussian, drawn once per object and episode from the episode seed.
+perception:
+  position_sd: 0.0   # m, per axis
+  yaw_sd_deg: 0.0    # degrees
+# Default reproduction's end-to-end stage: recognised test clips executed per true gesture.
+per_task: 2

@@ -24,7 +24,7 @@ __all__ = [
     "InitParams", "Granularity", "Mapping", "VotingRule", "ClaimRule",
     "DataConfig", "FeatureConfig", "ModelConfig", "VotingConfig", "MetricsConfig",
     "BaselineConfig", "NotesConfig", "ClaimSpec", "PaperConfig", "GenerateConfig", "RunConfig", "RenderCommandConfig",
-    "ExtractConfig", "VideoConfig", "RobotStepBudgets", "SkillConfig", "RobotConfig", "RobotCommandConfig",
+    "ExtractConfig", "VideoConfig", "RobotStepBudgets", "SkillConfig", "PerceptionConfig", "RobotConfig", "RobotCommandConfig",
     "register",
     "EvalMode", "EvalConfig", "TrackingConfig", "CacheConfig", "SweepConfig", "CalibrationSettings",
     "CalibrateConfig", "project_root", "register_resolvers", "RUN_KEY_EXCLUDE",
@@ -321,6 +321,24 @@ class SkillConfig:
 
 
 @dataclass
+class PerceptionConfig:
+    """Error of the object-pose estimate the skills act on (a camera-based pipeline's error).
+
+    The skills never read an object's true pose: they read the true pose plus an error drawn
+    once per object and episode (a fixed bias for the whole episode, as a miscalibrated or
+    biased camera estimate would give; a per-step white noise would be averaged away by the
+    closed loop). The error is drawn from its own generator seeded by the episode seed, not
+    from numpy's global RNG, so the scene of a seed is the same at every noise level and only
+    the estimate differs (docs/robot.md).
+    """
+
+    position_sd: float = 0.0
+    """Standard deviation (m) of the Gaussian position error, per axis (x, y, z)."""
+    yaw_sd_deg: float = 0.0
+    """Standard deviation (degrees) of the Gaussian error of the object's yaw (about world z)."""
+
+
+@dataclass
 class RobotConfig:
     """Robot validation in simulation (robosuite's Kinova Gen3, ``Kinova3``): each gesture's task.
 
@@ -341,6 +359,8 @@ class RobotConfig:
     episodes before it."""
     max_steps: RobotStepBudgets = field(default_factory=RobotStepBudgets)
     skill: SkillConfig = field(default_factory=SkillConfig)
+    perception: PerceptionConfig = field(default_factory=PerceptionConfig)
+    """Error of the object-pose estimate the skills use (default 0: the simulator's pose)."""
     wave_perturbation: float = 0.3
     """Half-width (rad) of the uniform offset added to every arm joint at the start of wave."""
     home_tolerance: float = 0.05
@@ -361,6 +381,9 @@ class RobotConfig:
     frame_camera: str = "frontview"
     frame_width: int = 480
     frame_height: int = 360
+    per_task: int = 2
+    """End-to-end stage of the default reproduction (:func:`repro.robot.validation.execute_recognised`):
+    recognised test clips executed per true gesture (2 x 4 tasks: about 20 s on 2 cores, docs/robot.md)."""
 
 
 @dataclass
@@ -465,6 +488,8 @@ class RobotCommandConfig:
 
     seed: int = 0
     """Seed of each task's first episode."""
+    experiment: Optional[str] = None
+    """Name of the ``experiment=`` preset (e.g. ``ablation_robot_noise``), recorded with the run."""
     robot: RobotConfig = field(default_factory=RobotConfig)
     tracking: TrackingConfig = field(default_factory=TrackingConfig)
 

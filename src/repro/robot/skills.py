@@ -9,6 +9,10 @@ Controller: robosuite's default composite controller of the Kinova3, arm ``OSC_P
 ``±1`` moves the position goal by ±0.05 m and the orientation goal by ±0.5 rad (axis-angle, in
 the robot base frame) from the current pose; ``grip`` -1 opens, +1 closes the Robotiq 85.
 
+Object poses come from a :class:`PoseEstimate`: the simulator's pose plus a per-episode error
+(``robot.perception``; zero by default), as a camera-based pipeline would deliver them. The
+end effector's own pose is read exactly (the arm's encoders and kinematics are precise).
+
 A skill returns the number of control steps it used; it stops early when it runs out of its
 step budget (:class:`OutOfSteps` is caught by :func:`run_skill`). Whether the task succeeded is
 never decided here: the caller asks the environment (``env._check_success()``).
@@ -23,7 +27,7 @@ from scipy.spatial.transform import Rotation
 from repro.config import SkillConfig
 
 __all__ = [
-    "OutOfSteps", "Servo", "run_skill", "SKILLS",
+    "OutOfSteps", "PoseEstimate", "Servo", "run_skill", "SKILLS",
     "wave_skill", "pick_skill", "stack_skill", "push_skill",
 ]
 
@@ -39,6 +43,46 @@ class OutOfSteps(Exception):
     """The skill's step budget is used up."""
 
 
+class PoseEstimate:
+    """Object poses as a perception pipeline reports them: the true pose plus a fixed error.
+
+    Parameters
+    ----------
+    position_errors : dict of int -> ndarray of shape (3,)
+        Body id -> error (m, world frame) added to that body's true position.
+    yaw_errors : dict of int -> float
+        Body id -> error (rad) added to that body's yaw (a turn about world z).
+
+    Bodies not listed are reported exactly. With all errors zero the reported poses are the
+    simulator's, bit for bit (nothing is added or composed), so a noise-free run is the run
+    without this layer.
+    """
+
+    def __init__(self, *, position_errors: dict | None = None, yaw_errors: dict | None = None):
+        self.position_errors = {int(k): np.asarray(v, dtype=float) for k, v in (position_errors or {}).items()}
+        self.yaw_errors = {int(k): float(v) for k, v in (yaw_errors or {}).items()}
+
+    def position(self, sim, body_id: int) -> np.ndarray:
+        """Estimated position of a body, shape (3,), world frame."""
+        pos = np.array(sim.data.body_xpos[body_id])
+        err = self.position_errors.get(body_id)
+        return pos if err is None or not err.any() else pos + err
+
+    def quat(self, sim, body_id: int) -> np.ndarray:
+        """Estimated orientation of a body as a (w, x, y, z) quaternion, shape (4,)."""
+        quat = np.array(sim.data.body_xquat[body_id])
+        yaw = self.yaw_errors.get(body_id, 0.0)
+        if yaw == 0.0:
+            return quat
+        w, x, y, z = quat
+        turned = Rotation.from_euler("z", yaw) * Rotation.from_quat([x, y, z, w])
+        x, y, z, w = turned.as_quat()
+        return np.array([w, x, y, z])
+
+
+_EXACT = PoseEstimate()
+
+
 class Servo:
     """Proportional end-effector servo with a step budget.
 
@@ -50,10 +94,18 @@ class Servo:
         Control steps the skill may take.
     params : repro.config.SkillConfig
         Gains and margins.
+    perception : PoseEstimate, optional
+        Where object poses come from (default: exact).
+    on_command : callable, optional
+        Called as ``on_command(step)`` just before the ``step``-th (0-based) action is sent,
+        i.e. with the state the action was computed from (frames, latency probes).
     """
 
-    def __init__(self, env, *, max_steps: int, params: SkillConfig):
+    def __init__(self, env, *, max_steps: int, params: SkillConfig, perception: PoseEstimate | None = None,
+                 on_command: Callable[[int], None] | None = None):
         self.env = env
+        self.perception = perception or _EXACT
+        self.on_command = on_command
         self.robot = env.robots[0]
         self.arm = self.robot.arms[0]
         self.site = self.robot.eef_site_id[self.arm]
@@ -71,8 +123,12 @@ class Servo:
         return np.array(self.env.sim.data.site_xmat[self.site]).reshape(3, 3)
 
     def body_pos(self, body_id: int) -> np.ndarray:
-        """Position of a MuJoCo body, shape (3,)."""
-        return np.array(self.env.sim.data.body_xpos[body_id])
+        """Estimated position of a MuJoCo body (see :class:`PoseEstimate`), shape (3,)."""
+        return self.perception.position(self.env.sim, body_id)
+
+    def body_quat(self, body_id: int) -> np.ndarray:
+        """Estimated (w, x, y, z) orientation of a MuJoCo body, shape (4,)."""
+        return self.perception.quat(self.env.sim, body_id)
 
     # -- commands --------------------------------------------------------------------------
     def action(self, target_pos, target_mat, grip: float) -> np.ndarray:
@@ -87,6 +143,8 @@ class Servo:
         """Send one action (7,) to the environment; raise :class:`OutOfSteps` past the budget."""
         if self.steps >= self.max_steps:
             raise OutOfSteps
+        if self.on_command is not None:
+            self.on_command(self.steps)
         self.env.step(action)
         self.steps += 1
 
@@ -146,10 +204,6 @@ def grasp_yaw(body_quat_wxyz: np.ndarray, *, avoid: np.ndarray | None = None, at
     return candidates[int(np.argmin(overlap))]
 
 
-def _body_quat(env, body_id: int) -> np.ndarray:
-    return np.array(env.sim.data.body_xquat[body_id])
-
-
 # ------------------------------------------------------------------------------- skills
 
 
@@ -201,7 +255,7 @@ def _grasp(env, servo: Servo, obj, *, lift_to: float, avoid_body: int | None = N
     for _ in range(attempts):
         start_z = servo.body_pos(body_id)[2]
         avoid = None if avoid_body is None else servo.body_pos(avoid_body)[:2]
-        rot = yaw_rot(grasp_yaw(_body_quat(env, body_id), avoid=avoid, at=servo.body_pos(body_id)[:2]))
+        rot = yaw_rot(grasp_yaw(servo.body_quat(body_id), avoid=avoid, at=servo.body_pos(body_id)[:2]))
         above = lambda: servo.body_pos(body_id) + [0.0, 0.0, p.hover]  # noqa: E731
         servo.move(above, rot, OPEN, tol=p.reach_tol)
         servo.move(lambda: servo.body_pos(body_id), rot, OPEN, tol=p.fine_tol, max_steps=80)
@@ -327,7 +381,8 @@ SKILLS: dict[str, Callable] = {
 """Gesture -> scripted skill."""
 
 
-def run_skill(gesture: str, env, *, max_steps: int, params: SkillConfig | None = None) -> int:
+def run_skill(gesture: str, env, *, max_steps: int, params: SkillConfig | None = None,
+              perception: PoseEstimate | None = None, on_command: Callable[[int], None] | None = None) -> int:
     """Run the skill of ``gesture`` in a freshly reset ``env``; return the control steps used.
 
     Parameters
@@ -340,12 +395,17 @@ def run_skill(gesture: str, env, *, max_steps: int, params: SkillConfig | None =
         Step budget; the skill stops where it is when it is used up.
     params : repro.config.SkillConfig, optional
         Gains and margins (default: ``SkillConfig()``).
+    perception : PoseEstimate, optional
+        Object-pose estimate the skill acts on (default: the simulator's exact poses).
+    on_command : callable, optional
+        ``on_command(step)`` before every action (see :class:`Servo`).
 
     Returns
     -------
     int
     """
-    servo = Servo(env, max_steps=max_steps, params=params or SkillConfig())
+    servo = Servo(env, max_steps=max_steps, params=params or SkillConfig(), perception=perception,
+                  on_command=on_command)
     try:
         SKILLS[gesture](env, servo)
     except OutOfSteps:

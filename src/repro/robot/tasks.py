@@ -11,9 +11,10 @@ push       ``Push``         cube within ``push_goal_tolerance`` of the goal in t
                             plane, resting on the table, never grasped
 =========  ===============  ==========================================================
 
-An episode is: seed numpy's global RNG (robosuite's samplers draw from it), ``reset()``, run the
-gesture's scripted skill within its step budget, then ask the environment whether the task
-succeeded. The caller's global RNG state is restored afterwards.
+An episode is: seed numpy's global RNG (robosuite's samplers draw from it), ``reset()``, draw
+the object-pose estimate's error (:func:`pose_estimate`, its own generator), run the gesture's
+scripted skill within its step budget on that estimate, then ask the environment whether the
+task succeeded. The caller's global RNG state is restored afterwards.
 """
 from __future__ import annotations
 
@@ -26,11 +27,11 @@ from repro.config import RobotConfig
 from repro.data.schema import DEFAULT_GESTURES
 from repro.errors import ConfigError
 from repro.robot._deps import require_robosuite
-from repro.robot.skills import run_skill
+from repro.robot.skills import PoseEstimate, run_skill
 
 __all__ = [
-    "ROBOT", "TASK_ENVS", "EpisodeResult", "TaskEnvs", "check_config", "check_seed", "make_env",
-    "run_episode",
+    "ROBOT", "TASK_ENVS", "PERCEPTION_STREAM", "EpisodeResult", "TaskEnvs", "check_config", "check_seed",
+    "make_env", "perceived_bodies", "pose_estimate", "run_episode",
 ]
 
 ROBOT = "Kinova3"
@@ -44,6 +45,12 @@ TASK_ENVS: dict[str, str] = {
 }
 """Gesture -> robosuite environment name."""
 
+PERCEPTION_STREAM = 7
+"""``spawn_key`` of the pose-error generator: ``SeedSequence(episode_seed, spawn_key=(7,))``. A
+stream of its own, apart from numpy's global RNG that robosuite's scene draws use, so a seed
+gives the same scene at every noise level."""
+
+_MAX_POSITION_SD = 0.1  # m; beyond this the "estimate" misses the 4-5 cm cubes entirely
 _MAX_SEED = 2**32 - 1  # numpy's legacy global RNG accepts seeds in [0, 2**32)
 
 
@@ -118,6 +125,15 @@ def check_config(cfg: RobotConfig) -> None:
         raise ConfigError(f"robot.frame_width and frame_height must be >= 16 px, got {cfg.frame_width}x{cfg.frame_height}")
     if not 0.0 <= cfg.target_success_rate <= 1.0:
         raise ConfigError(f"robot.target_success_rate must be in [0, 1], got {cfg.target_success_rate}")
+    per = cfg.perception
+    if not 0.0 <= per.position_sd <= _MAX_POSITION_SD:
+        raise ConfigError(
+            f"robot.perception.position_sd must be in [0, {_MAX_POSITION_SD}] m, got {per.position_sd}"
+        )
+    if not 0.0 <= per.yaw_sd_deg <= 90.0:
+        raise ConfigError(f"robot.perception.yaw_sd_deg must be in [0, 90] degrees, got {per.yaw_sd_deg}")
+    if cfg.per_task < 1:
+        raise ConfigError(f"robot.per_task must be >= 1, got {cfg.per_task}")
     sk = cfg.skill
     for name in ("gain_pos", "gain_ori", "reach_tol", "fine_tol", "hover", "push_speed", "push_stop"):
         if not getattr(sk, name) > 0:
@@ -221,7 +237,53 @@ def _final_info(task: str, env) -> dict:
     }
 
 
-def run_episode(env, task: str, *, seed: int, cfg: RobotConfig, observe=None) -> EpisodeResult:
+def perceived_bodies(task: str, env) -> list[int]:
+    """MuJoCo body ids of the objects whose pose ``task``'s skill estimates, in a fixed order."""
+    if task == "stack":
+        return [env.cubeA_body_id, env.cubeB_body_id]
+    if task in ("pick", "push"):
+        return [env.cube_body_id]
+    return []  # wave: no object
+
+
+def pose_estimate(task: str, env, *, seed: int, cfg: RobotConfig) -> tuple[PoseEstimate, dict]:
+    """The episode's object-pose estimate and its record.
+
+    Each object of :func:`perceived_bodies` gets a position error ``position_sd * z`` (z of
+    shape (3,), standard normal) and a yaw error ``yaw_sd_deg * w`` degrees (w standard
+    normal), drawn once per episode from ``SeedSequence(seed, spawn_key=(PERCEPTION_STREAM,))``.
+    The standard normal draws depend on the seed only, so at a seed the error points the same
+    way at every noise level and grows in proportion to the sd (paired comparison of levels).
+
+    Returns
+    -------
+    PoseEstimate
+    dict
+        JSON-ready record: ``perception_position_sd_m``, ``perception_yaw_sd_deg``,
+        ``pose_error_m`` (largest position error norm over the objects, 0 without objects) and
+        ``pose_yaw_error_deg`` (largest absolute yaw error).
+    """
+    bodies = perceived_bodies(task, env)
+    rng = np.random.default_rng(np.random.SeedSequence(check_seed(seed), spawn_key=(PERCEPTION_STREAM,)))
+    z = rng.standard_normal((len(bodies), 3))
+    w = rng.standard_normal(len(bodies))
+    per = cfg.perception
+    pos_err = per.position_sd * z
+    yaw_err_deg = per.yaw_sd_deg * w
+    estimate = PoseEstimate(
+        position_errors=dict(zip(bodies, pos_err)),
+        yaw_errors=dict(zip(bodies, np.deg2rad(yaw_err_deg))),
+    )
+    record = {
+        "perception_position_sd_m": float(per.position_sd),
+        "perception_yaw_sd_deg": float(per.yaw_sd_deg),
+        "pose_error_m": float(np.linalg.norm(pos_err, axis=1).max()) if bodies else 0.0,
+        "pose_yaw_error_deg": float(np.abs(yaw_err_deg).max()) if bodies else 0.0,
+    }
+    return estimate, record
+
+
+def run_episode(env, task: str, *, seed: int, cfg: RobotConfig, observe=None, on_command=None) -> EpisodeResult:
     """Reset ``env`` with ``seed``, run ``task``'s skill, and score it with the env's success test.
 
     Parameters
@@ -236,6 +298,8 @@ def run_episode(env, task: str, *, seed: int, cfg: RobotConfig, observe=None) ->
     observe : callable, optional
         Called as ``observe("start")`` after the reset and ``observe("end")`` after the skill
         (e.g. to render frames); its time counts in ``seconds``.
+    on_command : callable, optional
+        ``on_command(step)`` before every action of the skill (see :class:`repro.robot.skills.Servo`).
 
     Returns
     -------
@@ -249,12 +313,14 @@ def run_episode(env, task: str, *, seed: int, cfg: RobotConfig, observe=None) ->
         env.reset()
         if observe is not None:
             observe("start")
-        steps = run_skill(task, env, max_steps=getattr(cfg.max_steps, task), params=cfg.skill)
+        estimate, perceived = pose_estimate(task, env, seed=seed, cfg=cfg)
+        steps = run_skill(task, env, max_steps=getattr(cfg.max_steps, task), params=cfg.skill,
+                          perception=estimate, on_command=on_command)
         success = bool(env._check_success())
         if observe is not None:
             observe("end")
         seconds = time.perf_counter() - start
-        info = _final_info(task, env)
+        info = {**_final_info(task, env), **perceived}
     finally:
         # robosuite draws from numpy's global RNG; leave the caller's stream as it was.
         np.random.set_state(saved)
