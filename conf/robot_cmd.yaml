@@ -6,6 +6,7 @@ defaults:
   - base_robot_cmd
   - robot: default
   - tracking: mlflow
+  - optional experiment: null   # e.g. experiment=ablation_robot_noise (with -m)
   - _self_
 
 seed: 0
