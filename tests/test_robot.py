@@ -355,12 +355,14 @@ def test_bad_predictions_are_data_errors(frame, match):
         execute_predictions(frame, RobotConfig(), seed=0)
 
 
-def test_wilson_interval_matches_textbook_values():
-    from repro.robot.validation import wilson_interval
+def test_robot_rates_carry_textbook_wilson_intervals():
+    from repro.robot.validation import _rate_metrics
 
     # Wilson 95 % for 19/20 and 20/20 (z = 1.96), computed by hand from the formula.
-    assert wilson_interval(19, 20) == pytest.approx((0.7639, 0.9911), abs=1e-4)
-    assert wilson_interval(20, 20) == pytest.approx((0.8389, 1.0), abs=1e-4)
+    m = _rate_metrics("rate", 19, 20)
+    assert (m["rate"], m["rate_ci_low"], m["rate_ci_high"]) == pytest.approx((0.95, 0.7639, 0.9911), abs=1e-4)
+    m = _rate_metrics("rate", 20, 20)
+    assert (m["rate_ci_low"], m["rate_ci_high"]) == pytest.approx((0.8389, 1.0), abs=1e-4)
 
 
 def test_repro_robot_command_writes_robot_json(tmp_path, tracking_env):
