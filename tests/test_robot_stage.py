@@ -132,6 +132,7 @@ def test_filmstrip_decodes_is_not_blank_and_is_the_measured_episode():
     image = Image.open(io.BytesIO(strip["image"]))
     assert image.format == "JPEG" and image.size == (4 * 64, 48) == (strip["width"], strip["height"])
     assert strip["bytes"] == len(strip["image"]) and strip["mime"] == "image/jpeg"
+    assert strip["camera"] == "sideview"
     pixels = np.asarray(image.convert("RGB"), dtype=float)
     panels = [pixels[:, i * 64:(i + 1) * 64] for i in range(4)]
     assert all(p.std() > 10 for p in panels), "every frame is a picture, not a blank"
@@ -162,7 +163,7 @@ def test_filmstrips_without_a_renderer_give_a_reason(monkeypatch):
 @pytest.mark.parametrize(
     "kwargs, match",
     [({"fmt": "gif"}, "format"), ({"n_frames": 1}, "n_frames"), ({"width": 8}, "frame size"),
-     ({"tasks": ["fly"]}, "tasks")],
+     ({"tasks": ["fly"]}, "tasks"), ({"camera": "moonview", "tasks": ["wave"]}, "moonview")],
 )
 def test_bad_filmstrip_arguments_are_config_errors(kwargs, match):
     from repro.robot.frames import filmstrips

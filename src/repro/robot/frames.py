@@ -26,7 +26,11 @@ from repro.config import RobotConfig
 from repro.errors import ConfigError
 from repro.robot.tasks import TASK_ENVS, check_seed, make_env, run_episode
 
-__all__ = ["render", "record_frames", "filmstrips", "strip_frame_steps", "FILMSTRIP_FORMATS"]
+__all__ = ["render", "record_frames", "filmstrips", "strip_frame_steps", "FILMSTRIP_CAMERA", "FILMSTRIP_FORMATS"]
+
+FILMSTRIP_CAMERA = "sideview"
+"""robosuite camera of the filmstrips: at 160 x 120 it shows the whole arm and the cubes (the
+``frontview`` of ``robot.frame_camera`` is too far away at that size; the cubes are a few pixels)."""
 
 FILMSTRIP_FORMATS = {"jpeg": "image/jpeg", "png": "image/png"}
 """Image formats :func:`filmstrips` writes, with their MIME types (for a data: URI)."""
@@ -118,6 +122,9 @@ def _encode(image: np.ndarray, fmt: str, quality: int) -> bytes:
 def _strip(env, task: str, *, seed: int, cfg: RobotConfig, n_frames: int, width: int, height: int,
            camera: str, fmt: str, quality: int) -> dict[str, Any]:
     """Run one episode, keeping the simulation state at every step; render the chosen ones."""
+    cameras = list(env.sim.model.camera_names)
+    if camera not in cameras:
+        raise ConfigError(f"filmstrip camera '{camera}' is not in the {task} scene; cameras: {cameras}")
     states: list[np.ndarray] = []
     # The state before each command, plus the final one: states[i] is after i control steps.
     result = run_episode(env, task, seed=seed, cfg=cfg,
@@ -132,7 +139,7 @@ def _strip(env, task: str, *, seed: int, cfg: RobotConfig, n_frames: int, width:
     strip = np.concatenate(frames, axis=1)
     data = _encode(strip, fmt, quality)
     return {
-        "task": task, "seed": seed, "success": result.success, "steps": result.steps,
+        "task": task, "seed": seed, "camera": camera, "success": result.success, "steps": result.steps,
         "frame_steps": chosen, "frame_seconds": [s / cfg.control_freq for s in chosen],
         "frames": n_frames, "frame_width": width, "frame_height": height,
         "width": int(strip.shape[1]), "height": int(strip.shape[0]),
@@ -141,7 +148,8 @@ def _strip(env, task: str, *, seed: int, cfg: RobotConfig, n_frames: int, width:
 
 
 def filmstrips(cfg: RobotConfig, *, seed: int, tasks: Sequence[str] | None = None, n_frames: int = 5,
-               width: int = 160, height: int = 120, fmt: str = "jpeg", quality: int = 80) -> dict[str, Any]:
+               width: int = 160, height: int = 120, fmt: str = "jpeg", quality: int = 80,
+               camera: str = FILMSTRIP_CAMERA) -> dict[str, Any]:
     """Per task one filmstrip: ``n_frames`` frames of a seeded episode side by side, encoded.
 
     The episode is the same seeded episode :func:`repro.robot.tasks.run_episode` runs (same
@@ -154,7 +162,6 @@ def filmstrips(cfg: RobotConfig, *, seed: int, tasks: Sequence[str] | None = Non
     Parameters
     ----------
     cfg : repro.config.RobotConfig
-        ``frame_camera`` names the camera.
     seed : int
         Episode seed (the same for every task).
     tasks : sequence of str, optional
@@ -165,13 +172,15 @@ def filmstrips(cfg: RobotConfig, *, seed: int, tasks: Sequence[str] | None = Non
         Size of one frame in pixels (16-640 x 16-480); the strip is ``n_frames * width`` wide.
     fmt : {"jpeg", "png"}
         JPEG (``quality`` 1-95) is several times smaller for rendered scenes.
+    camera : str
+        A robosuite camera of the task's scene (default :data:`FILMSTRIP_CAMERA`).
 
     Returns
     -------
     dict
         ``{"available": True, "reason": None, "renderer": MUJOCO_GL or "egl (robosuite's
         default)", "strips": {task: {...}}}`` with per task ``task, seed, success, steps,
-        frame_steps, frame_seconds, frames, frame_width, frame_height, width, height, format,
+        camera, frame_steps, frame_seconds, frames, frame_width, frame_height, width, height, format,
         mime, bytes`` (size of the encoded image) and ``image`` (the encoded bytes); or, when
         no offscreen renderer can be created or used, ``{"available": False, "reason": "one
         line", "renderer": ..., "strips": {}}`` -- never an exception for a missing renderer.
@@ -206,7 +215,7 @@ def filmstrips(cfg: RobotConfig, *, seed: int, tasks: Sequence[str] | None = Non
             return _unavailable(renderer, exc)
         try:
             strips[task] = _strip(env, task, seed=seed, cfg=cfg, n_frames=n_frames, width=width,
-                                  height=height, camera=cfg.frame_camera, fmt=fmt, quality=quality)
+                                  height=height, camera=camera, fmt=fmt, quality=quality)
         except ConfigError:
             raise
         except Exception as exc:
