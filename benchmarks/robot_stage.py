@@ -87,6 +87,9 @@ def main(argv: list[str] | None = None) -> int:
     print(f"baseline = fit_experiment of experiment=paper_tables (cache off): {baseline:.2f} s")
     print(f"robot stage = import repro.robot + execute_recognised, {b['per_task']} clips per task, "
           f"{b['episodes']} episodes: {stage:.2f} s ({stage / baseline:.1f} x baseline)")
+    episodes = sum(v["seconds"] for v in result["videos"])
+    print(f"  of which episodes (reset + skill): {episodes:.2f} s; environments, numba warm-up, import: "
+          f"{stage - episodes:.2f} s")
     print(f"{'task':<6} {'clips':>5} {'success':>8} {'95% CI':>13} {'executed ok':>11} {'steps':>6} {'s/ep':>6}")
     for task, t in result["tasks"].items():
         ci = "-" if t["ci_low"] is None else f"[{t['ci_low']:.2f}, {t['ci_high']:.2f}]"
@@ -105,7 +108,8 @@ def main(argv: list[str] | None = None) -> int:
     print(f"  end of clip -> first command to the arm: {1e3 * tot['median']:.2f} / {1e3 * tot['max']:.2f} ms")
     print(f"  (the first control step itself: {1e3 * f['median']:.2f} / {1e3 * f['max']:.2f} ms)")
     if args.json:
-        out = {"baseline_seconds": baseline, "stage_seconds": stage, "cold_numba": args.cold_numba,
+        out = {"baseline_seconds": baseline, "stage_seconds": stage, "episode_seconds": episodes,
+               "cold_numba": args.cold_numba,
                "load_before": load_before, "load_after": load_after,
                "result": {k: v for k, v in result.items() if k != "videos"}, "latency": latency}
         Path(args.json).write_text(json.dumps(out, indent=2, default=float))
