@@ -383,7 +383,8 @@ class RobotConfig:
     frame_height: int = 360
     per_task: int = 2
     """End-to-end stage of the default reproduction (:func:`repro.robot.validation.execute_recognised`):
-    recognised test clips executed per true gesture (2 x 4 tasks: about 20 s on 2 cores, docs/robot.md)."""
+    recognised test clips executed per true gesture (2 x 4 tasks: 21.7 s measured on 2 busy cores with
+    robosuite's numba kernels already compiled, docs/robot.md)."""
 
 
 @dataclass

@@ -11,8 +11,11 @@ Modules
 envs        ``GripperInit`` (wave) and ``Push`` environments
 skills      scripted closed-loop skills on the operational-space controller
 tasks       gesture -> task table, environment construction, one seeded episode
-validation  ``execute_predictions`` (recognised gestures -> task success) and ``run_benchmark``
-frames      offscreen start/end frames of an episode (PNG), for reports
+validation  ``execute_predictions`` (recognised gestures -> task success), ``execute_recognised``
+            (the default reproduction's budgeted stage) and ``run_benchmark``
+frames      offscreen frames for reports: start/end PNGs and per-task ``filmstrips``
+ablation    success rate vs perception error (``noise_curve``, ``experiment=ablation_robot_noise``)
+latency     end of a clip -> first command to the arm (``command_latency``)
 
 See docs/robot.md for the tasks, success tests and measured numbers.
 """
