@@ -145,9 +145,12 @@ def test_noise_curve_rates_intervals_and_collapse():
 def test_noise_curve_skips_unexecuted_videos_and_rejects_bad_records():
     from repro.robot.ablation import noise_curve
 
-    videos = [{"task_executed": "pick", "success": True, "perception_position_sd_m": 0.0},
-              {"task_executed": None, "success": False, "perception_position_sd_m": 0.0}]
-    assert noise_curve(videos)["tasks"]["pick"]["levels"][0]["episodes"] == 1
+    # End-to-end records: the executed task's own success counts (a wrong prediction executed well
+    # is a success of the skill), videos with nothing executed are no episode.
+    videos = [{"task_executed": "pick", "success": False, "executed_success": True, "perception_position_sd_m": 0.0},
+              {"task_executed": None, "success": False, "executed_success": False, "perception_position_sd_m": 0.0}]
+    level = noise_curve(videos)["tasks"]["pick"]["levels"][0]
+    assert (level["episodes"], level["successes"]) == (1, 1)
     with pytest.raises(DataError, match="no episode"):
         noise_curve([])
     with pytest.raises(DataError, match="perception_position_sd_m"):

@@ -50,9 +50,10 @@ def noise_curve(records: Iterable[Mapping[str, Any]], *, collapse_rate: float = 
     Parameters
     ----------
     records : iterable of mapping
-        One per episode, with ``task`` (str), ``success`` (bool) and :data:`NOISE_KEY` (float,
-        m): the ``episode_table`` of robot.json, or ``videos`` of
-        :func:`repro.robot.validation.execute_predictions` (``task_executed`` is used there).
+        One per episode with :data:`NOISE_KEY` (float, m) and either ``task`` + ``success``
+        (the ``episode_table`` of robot.json) or ``task_executed`` + ``executed_success`` (the
+        ``videos`` of :func:`repro.robot.validation.execute_predictions`: the executed task's
+        own success, since the noise acts on the skill; videos with nothing executed are skipped).
     collapse_rate : float
         In (0, 1].
 
@@ -72,10 +73,15 @@ def noise_curve(records: Iterable[Mapping[str, Any]], *, collapse_rate: float = 
         raise DataError(f"collapse_rate must be in (0, 1], got {collapse_rate}")
     counts: dict[str, dict[float, list[int]]] = {}
     for i, rec in enumerate(records):
-        task = rec.get("task", rec.get("task_executed"))
-        success, sd = rec.get("success"), rec.get(NOISE_KEY)
-        if task is None and "task_executed" in rec:
-            continue  # nothing was executed for this video: no episode
+        if "task" in rec:
+            task, success = rec["task"], rec.get("success")
+        elif "task_executed" in rec:
+            task, success = rec["task_executed"], rec.get("executed_success")
+            if task is None:
+                continue  # nothing was executed for this video: no episode
+        else:
+            task, success = None, None
+        sd = rec.get(NOISE_KEY)
         if not isinstance(task, str) or not isinstance(success, bool):
             raise DataError(f"record {i}: expected a 'task' name and a boolean 'success', got {dict(rec)!r:.120}")
         if isinstance(sd, bool) or not isinstance(sd, (int, float)) or not 0.0 <= sd < float("inf"):

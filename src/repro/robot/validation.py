@@ -185,7 +185,8 @@ def execute_predictions(predictions, cfg: RobotConfig, *, seed: int) -> dict[str
     """Execute each video's recognised gesture as a robot task and score the intended task.
 
     For every row a fresh episode of the **predicted** gesture's task runs (seed
-    :func:`episode_seed` of ``seed`` and the video id). The row's ``success`` is the
+    :func:`episode_seed` of ``seed`` and the video id; object poses from the noisy estimate
+    of ``cfg.perception``, see :func:`repro.robot.tasks.pose_estimate`). The row's ``success`` is the
     **intended** (true) gesture's task success: the executed task's success when the
     prediction is right, False when it is wrong (the robot did something else) or missing
     (nothing was executed).
@@ -324,13 +325,13 @@ def select_clips(predictions, *, seed: int, per_task: int, splits=RECOGNISED_SPL
     frame = frame[frame["split"].isin(splits)]
     if frame.empty:
         raise DataError(f"no videos in split(s) {splits}", source="predictions", field="split")
-    order = frame.assign(_key=[episode_seed(seed, v) for v in frame["video_id"]])
-    chosen = []
-    for task in TASK_ENVS:
-        rows = order[order["gesture"] == task].sort_values(["_key", "video_id"], kind="stable")
-        chosen.append(rows.head(int(per_task)))
     import pandas as pd
 
+    order = frame.assign(_key=[episode_seed(seed, v) for v in frame["video_id"]])
+    chosen = [
+        order[order["gesture"] == task].sort_values(["_key", "video_id"], kind="stable").head(int(per_task))
+        for task in TASK_ENVS
+    ]
     return pd.concat(chosen).drop(columns="_key").reset_index(drop=True)
 
 
@@ -349,8 +350,8 @@ def _versions() -> dict[str, str]:
 def _outcome_config(cfg: RobotConfig) -> dict:
     """The part of the robot config that can change an episode's outcome (JSON-ready)."""
     plain = as_plain(cfg)
-    # enabled/tasks/episodes/target/frames/per_task choose *whether* or *which* episodes run or
-    # how they are shown, not how an episode ends: per_task enters through the selected clips.
+    # enabled/tasks/episodes/target/frames choose *whether* or *which* benchmark episodes run or
+    # how they are shown, not how an episode ends; per_task is keyed as the effective value.
     for key in ("enabled", "tasks", "episodes", "target_success_rate", "frames", "frame_camera",
                 "frame_width", "frame_height", "per_task"):
         plain.pop(key, None)
@@ -375,8 +376,8 @@ def recognised_cache_config(predictions, robot_cfg: RobotConfig, *, seed: int, p
     Returns
     -------
     dict
-        ``{"clips": [[video_id, split, gesture, predicted], ...], "seed", "splits", "robot",
-        "versions"}``; ``predicted`` is None for "no decision".
+        ``{"clips": [[video_id, split, gesture, predicted], ...], "per_task", "seed", "splits",
+        "robot", "versions"}``; ``predicted`` is None for "no decision".
     """
     check_config(robot_cfg)
     per_task = robot_cfg.per_task if per_task is None else per_task
@@ -387,6 +388,7 @@ def recognised_cache_config(predictions, robot_cfg: RobotConfig, *, seed: int, p
     ]
     return {
         "clips": clips,
+        "per_task": int(per_task),
         "seed": int(seed),
         "splits": [str(s) for s in splits],
         "robot": _outcome_config(robot_cfg),
