@@ -53,7 +53,6 @@ def main(argv: list[str] | None = None) -> int:
     if args.cold_numba:
         os.environ["NUMBA_CACHE_DIR"] = tempfile.mkdtemp(prefix="numba-cold-")
 
-    import numpy as np
     import pandas as pd
 
     from repro.pipeline import fit_experiment
