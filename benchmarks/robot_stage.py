@@ -75,9 +75,11 @@ def main(argv: list[str] | None = None) -> int:
     stage = time.perf_counter() - start
 
     test = exp.mask("test")
+    start = time.perf_counter()
     latency = command_latency(exp.loaded.data.landmarks[test], classifier=exp.classifier,
                               normaliser=exp.normaliser, extractor=exp.extractor, robot_cfg=cfg.robot,
                               seed=cfg.seed, repeats=args.repeats)
+    latency_cost = time.perf_counter() - start
     load_after = os.getloadavg()
 
     b = result["budget"]
@@ -101,13 +103,15 @@ def main(argv: list[str] | None = None) -> int:
     for label, row in zip(conf["labels"], conf["counts"]):
         print(f"  {label:<6} {row}")
     r, d, f, tot = (latency[k] for k in ("recognition_seconds", "dispatch_seconds", "first_step_seconds", "total_seconds"))
-    print(f"latency over {latency['clips']} test clips (fastest of {latency['repeats']} per clip; median / max):")
+    print(f"latency over {latency['clips']} test clips (fastest of {latency['repeats']} per clip; median / max; "
+          f"measuring it took {latency_cost:.2f} s):")
     print(f"  recognition (features + normalisation + GMM + vote): {1e3 * r['median']:.2f} / {1e3 * r['max']:.2f} ms")
     print(f"  task dispatch (skill lookup, pose estimate, first action): {1e3 * d['median']:.2f} / {1e3 * d['max']:.2f} ms")
     print(f"  end of clip -> first command to the arm: {1e3 * tot['median']:.2f} / {1e3 * tot['max']:.2f} ms")
     print(f"  (the first control step itself: {1e3 * f['median']:.2f} / {1e3 * f['max']:.2f} ms)")
     if args.json:
         out = {"baseline_seconds": baseline, "stage_seconds": stage, "episode_seconds": episodes,
+               "latency_measurement_seconds": latency_cost,
                "cold_numba": args.cold_numba,
                "load_before": load_before, "load_after": load_after,
                "result": {k: v for k, v in result.items() if k != "videos"}, "latency": latency}

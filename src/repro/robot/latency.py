@@ -31,35 +31,50 @@ class _FirstCommand(Exception):
     """Raised by the probe at the first command: the skill need not run further."""
 
 
-def _dispatch_seconds(env, task: str, *, seed: int, cfg: RobotConfig) -> tuple[float, float]:
-    """(gesture -> first command handed to the controller, the first control step itself), s."""
+def _waiting_state(env, *, seed: int) -> np.ndarray:
+    """Reset ``env`` with ``seed`` (untimed: the robot waits before the clip ends); its state."""
     saved = np.random.get_state()
     try:
         np.random.seed(seed)
-        env.reset()  # untimed: the robot is waiting before the clip ends
-        sent: list[float] = []
-
-        def probe(step: int) -> None:
-            sent.append(time.perf_counter())
-            raise _FirstCommand
-
-        start = time.perf_counter()
-        estimate, _ = pose_estimate(task, env, seed=seed, cfg=cfg)
-        try:
-            run_skill(task, env, max_steps=getattr(cfg.max_steps, task), params=cfg.skill,
-                      perception=estimate, on_command=probe)
-        except _FirstCommand:
-            pass
-        if not sent:
-            raise DataError(f"the {task} skill sent no command (step budget 0?)")
-        dispatch = sent[0] - start
-        # The first control step (controller + physics of 1/control_freq s), timed apart.
-        t = time.perf_counter()
-        env.step(np.zeros(env.action_dim))
-        first_step = time.perf_counter() - t
+        env.reset()
     finally:
         np.random.set_state(saved)
-    return dispatch, first_step
+    return env.sim.get_state().flatten()
+
+
+def _dispatch_seconds(env, task: str, waiting: np.ndarray, *, seed: int, cfg: RobotConfig) -> float:
+    """Seconds from the recognised gesture to the first command handed to the controller.
+
+    The waiting state is restored first (a few microseconds, untimed) instead of a reset (a
+    model rebuild, 0.1-0.4 s): the skill up to its first command reads the simulation only.
+    """
+    env.sim.set_state_from_flattened(waiting)
+    env.sim.forward()
+    sent: list[float] = []
+
+    def probe(step: int) -> None:
+        sent.append(time.perf_counter())
+        raise _FirstCommand
+
+    start = time.perf_counter()
+    estimate, _ = pose_estimate(task, env, seed=seed, cfg=cfg)
+    try:
+        run_skill(task, env, max_steps=getattr(cfg.max_steps, task), params=cfg.skill,
+                  perception=estimate, on_command=probe)
+    except _FirstCommand:
+        pass
+    if not sent:
+        raise DataError(f"the {task} skill sent no command (step budget 0?)")
+    return sent[0] - start
+
+
+def _first_step_seconds(env, waiting: np.ndarray) -> float:
+    """Wall time of one control step (controller + 1/control_freq s of physics) from ``waiting``."""
+    env.sim.set_state_from_flattened(waiting)
+    env.sim.forward()
+    start = time.perf_counter()
+    env.step(np.zeros(env.action_dim))
+    return time.perf_counter() - start
 
 
 def command_latency(clips, *, classifier, normaliser, extractor, robot_cfg: RobotConfig, seed: int = 0,
@@ -82,7 +97,8 @@ def command_latency(clips, *, classifier, normaliser, extractor, robot_cfg: Robo
         (``Experiment.classifier``, ``.normaliser``, ``.extractor``).
     robot_cfg : repro.config.RobotConfig
     seed : int
-        Episode seed of the waiting environments' scenes (clip ``i`` uses ``seed + i``).
+        Seed of each task's waiting scene (one reset per task; clip ``i`` draws its pose-estimate
+        error from ``seed + i``).
     repeats : int
         >= 1.
 
@@ -115,6 +131,7 @@ def command_latency(clips, *, classifier, normaliser, extractor, robot_cfg: Robo
     recog: list[float] = []
     dispatch: list[float] = []
     first_step: list[float] = []
+    waiting: dict[str, np.ndarray] = {}
     with TaskEnvs(robot_cfg) as envs:
         for i, clip in enumerate(clips):
             one = clip[None]
@@ -127,9 +144,11 @@ def command_latency(clips, *, classifier, normaliser, extractor, robot_cfg: Robo
                 raise DataError(f"clip {i}: recognised gesture '{gesture}' has no task; tasks: {list(TASK_ENVS)}")
             recog.append(best_time(recognise, repeats=repeats))
             env = envs.get(gesture)  # built and warmed up outside the timing
-            runs = [_dispatch_seconds(env, gesture, seed=seed + i, cfg=robot_cfg) for _ in range(repeats)]
-            dispatch.append(min(r[0] for r in runs))
-            first_step.append(min(r[1] for r in runs))
+            if gesture not in waiting:  # one scene per task: a reset rebuilds the model (slow)
+                waiting[gesture] = _waiting_state(env, seed=seed)
+            dispatch.append(min(_dispatch_seconds(env, gesture, waiting[gesture], seed=seed + i, cfg=robot_cfg)
+                                for _ in range(repeats)))
+            first_step.append(min(_first_step_seconds(env, waiting[gesture]) for _ in range(repeats)))
             predicted.append(gesture)
     total = [r + d for r, d in zip(recog, dispatch)]
 
