@@ -18,6 +18,12 @@ Status is honest: FINISHED only after the results were written and logged; FAILE
 error text (tag ``repro.error`` and artefact ``error.txt``) when the pipeline raises; KILLED on
 Ctrl-C / SIGTERM. A process killed with SIGKILL cannot report; its run stays RUNNING until the
 next sweep start reaps it (:func:`reap_stale_runs`), which marks it KILLED.
+
+A new SQLite store is created interrupt-safely (:func:`ensure_sqlite_store`): MLflow's schema
+migrations (1.5-5 s) run on a temporary file that is renamed into place when complete, so a
+Ctrl-C at any moment leaves either no store or a complete one. A half-migrated store found on
+start (left by an older version, or another tool) is replaced when it holds no data, and
+otherwise named in a one-line error with the fix.
 """
 from __future__ import annotations
 
@@ -26,11 +32,15 @@ import json
 import logging
 import os
 import socket
+import sqlite3
 import time
 import traceback
+import uuid
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, Iterable, Iterator, Mapping
+
+from repro.errors import ConfigError
 
 __all__ = [
     "default_uri",
@@ -42,6 +52,7 @@ __all__ = [
     "RunTracker",
     "reap_stale_runs",
     "run_label",
+    "ensure_sqlite_store",
 ]
 
 log = logging.getLogger("repro.tracking")
@@ -136,6 +147,111 @@ def _store_lock(uri: str) -> Iterator[None]:
             fcntl.flock(fh, fcntl.LOCK_UN)
 
 
+# Tables whose rows are a user's data: a half-migrated store holding none of them can be replaced.
+_DATA_TABLES = ("runs", "registered_models", "logged_models", "trace_info")
+_SQLITE_SIDE_FILES = ("-wal", "-shm", "-journal")
+
+
+def _store_revision(path: Path) -> tuple[str | None, int]:
+    """(alembic revision or None, rows of user data) of an existing SQLite file.
+
+    Raises :class:`ConfigError` for a file that is not an SQLite database or holds tables that
+    are not MLflow's.
+    """
+    try:
+        con = sqlite3.connect(str(path), timeout=30)
+        try:
+            tables = {r[0] for r in con.execute("SELECT name FROM sqlite_master WHERE type='table'")}
+            if tables and not tables & {"alembic_version", "experiments"}:
+                raise ConfigError(
+                    f"{path}: an SQLite database that is not an MLflow store (tables {sorted(tables)[:5]}); "
+                    "point tracking.uri at another file"
+                )
+            revision = None
+            if "alembic_version" in tables:
+                row = con.execute("SELECT version_num FROM alembic_version").fetchone()
+                revision = row[0] if row else None
+            rows = sum(con.execute(f"SELECT COUNT(*) FROM {t}").fetchone()[0] for t in _DATA_TABLES if t in tables)
+            if "experiments" in tables:  # the Default experiment is created with every store
+                rows += con.execute("SELECT COUNT(*) FROM experiments WHERE name != 'Default'").fetchone()[0]
+        finally:
+            con.close()
+    except sqlite3.DatabaseError as exc:
+        raise ConfigError(f"{path}: not a readable SQLite database ({exc}); point tracking.uri at another file") from exc
+    return revision, rows
+
+
+def _remove_sqlite_file(path: Path) -> None:
+    # A stale -wal beside a new database file would be replayed into it: remove it with its file.
+    for name in [path.name] + [path.name + s for s in _SQLITE_SIDE_FILES]:
+        (path.parent / name).unlink(missing_ok=True)
+
+
+def _create_sqlite_store(path: Path) -> None:
+    """Create and migrate a new MLflow store at ``path`` via a temporary file and a rename."""
+    from mlflow.store.tracking.sqlalchemy_store import SqlAlchemyStore
+    from mlflow.tracking._tracking_service.utils import _get_sqlalchemy_store
+
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}-{uuid.uuid4().hex[:8]}")
+    tmp_uri = f"sqlite:///{tmp}"
+    try:
+        store = _get_sqlalchemy_store(tmp_uri, None)  # the same defaults MLflow itself uses
+        # Close every connection to the temporary name: a connection surviving the rename would
+        # journal to the old name's side files.
+        store.engine.dispose()
+        getattr(SqlAlchemyStore, "_engine_map", {}).pop(tmp_uri, None)
+        _remove_sqlite_file(path)
+        os.rename(tmp, path)
+    finally:
+        _remove_sqlite_file(tmp)
+
+
+def _remove_stale_temporaries(path: Path) -> None:
+    """Temporary stores of processes that died while creating one (SIGKILL skips ``finally``)."""
+    for tmp in path.parent.glob(f".{path.name}.tmp-*"):
+        try:
+            pid = int(tmp.name[len(f".{path.name}.tmp-"):].split("-")[0])
+        except ValueError:
+            continue
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            tmp.unlink(missing_ok=True)
+        except PermissionError:
+            pass
+
+
+def ensure_sqlite_store(path: str | os.PathLike) -> None:
+    """Make ``path`` a complete MLflow store, interrupt-safely; call with the store lock held.
+
+    * absent, empty, or half-migrated without data: (re)created on a temporary file, migrated,
+      then renamed into place, so an interrupt at any moment leaves no half-migrated store;
+    * complete (schema at MLflow's head revision): left alone;
+    * half-migrated or at another schema revision, holding runs or models: :class:`ConfigError`
+      naming the file, both revisions and the fix, before anything is written.
+    """
+    from mlflow.store.db.utils import _get_latest_schema_revision
+
+    path = Path(path)
+    _remove_stale_temporaries(path)
+    if path.is_file() and path.stat().st_size > 0:
+        revision, rows = _store_revision(path)
+        head = _get_latest_schema_revision()
+        if revision == head:
+            return
+        if rows:
+            raise ConfigError(
+                f"{path}: MLflow store schema is at revision {revision or 'none'} but this MLflow expects {head}, "
+                f"and it holds {rows} run(s)/model(s): back the file up, then run "
+                f"`mlflow db upgrade sqlite:///{path}` (an interrupted upgrade needs the backup restored first), "
+                "or point tracking.uri at a new file"
+            )
+        log.warning("%s: half-migrated MLflow store (schema revision %s, no runs): creating it anew", path, revision)
+    elif path.exists() and not path.is_file():
+        raise ConfigError(f"{path}: the MLflow store path is occupied by a directory; point tracking.uri at a file")
+    _create_sqlite_store(path)
+
+
 _sqlite_tuned = False
 
 
@@ -191,6 +307,9 @@ def get_client(uri: str, *, sqlite_wal: bool = True):
             _tune_sqlite()
         with _store_lock(uri):
             from mlflow import MlflowClient
+
+            if path is not None:
+                ensure_sqlite_store(path)
 
             client = MlflowClient(tracking_uri=uri)
             client.search_experiments(max_results=1)  # open (and if new, migrate) the store now
