@@ -24,6 +24,12 @@ renamed into place in one step, so a reader sees a complete entry or none; two p
 build the same entry at once both succeed and one copy wins. An entry that fails its manifest
 check (truncated, edited, half-deleted) is removed and rebuilt, with a warning.
 
+What belongs to the cache is decided per entry, never per folder name: an entry is a directory
+``<stage>/<key[:2]>/<key>`` (``key`` 64 hex digits) whose ``manifest.json`` names that stage and
+key; a temporary directory is ``<stage>/<key[:2]>/.tmp-<pid>-<hex8>`` (or ``.trash-``). ``clear``
+deletes only those, so ``--dir`` pointed at a project root (which holds ``data/``, ``outputs/``)
+removes nothing else, and lists what it kept.
+
 This module imports neither Hydra nor MLflow.
 """
 from __future__ import annotations
@@ -33,6 +39,7 @@ import io
 import json
 import logging
 import os
+import re
 import shutil
 import time
 import uuid
@@ -69,6 +76,11 @@ STAGES: dict[str, tuple[str, ...]] = {
     "run": (".",),  # the whole package: a finished run is only reused by identical code
 }
 """Stages and the code each depends on (directories are taken whole)."""
+
+_KEY = re.compile(r"[0-9a-f]{64}")
+_SHARD = re.compile(r"[0-9a-f]{2}")
+_TEMP = re.compile(r"\.(?:tmp|trash)-(\d+)-[0-9a-f]{8}")
+_LIST_KEPT = 10  # how many kept paths `clear` names
 
 _LIBRARIES = ("numpy", "scipy", "scikit-learn", "pandas")
 _code_versions: dict[str, str] = {}
@@ -315,42 +327,121 @@ class StageCache:
         for stage in STAGES:
             d = self.root / stage
             n = size = 0
-            if d.is_dir():
-                for entry in d.glob("*/*"):
-                    if entry.name.startswith((".tmp-", ".trash-")):
-                        out["stale_temp"] += 1
-                        continue
-                    if (entry / "manifest.json").is_file():
-                        n += 1
-                        size += sum(f.stat().st_size for f in entry.iterdir() if f.is_file())
+            for entry in self._children(stage):
+                if self._is_temp(entry):
+                    out["stale_temp"] += 1
+                elif self._is_entry(stage, entry):
+                    n += 1
+                    size += sum(f.stat().st_size for f in entry.iterdir() if f.is_file())
             out["stages"][stage] = {"entries": n, "bytes": size}
         out["bytes"] = sum(s["bytes"] for s in out["stages"].values())
         out["entries"] = sum(s["entries"] for s in out["stages"].values())
         return out
 
+    def _children(self, stage: str) -> Iterable[Path]:
+        """The directories at entry depth of a stage, ``<stage>/<xx>/*`` (no symlinks followed)."""
+        d = self.root / stage
+        if not d.is_dir() or d.is_symlink():
+            return []
+        return [e for shard in sorted(d.iterdir()) if self._is_shard(shard) for e in sorted(shard.iterdir())]
+
+    @staticmethod
+    def _is_shard(path: Path) -> bool:
+        return path.is_dir() and not path.is_symlink() and _SHARD.fullmatch(path.name) is not None
+
+    @staticmethod
+    def _is_temp(path: Path) -> bool:
+        """A temporary directory of :meth:`store` or :meth:`_remove` (its name says whose pid)."""
+        return path.is_dir() and not path.is_symlink() and _TEMP.fullmatch(path.name) is not None
+
+    @staticmethod
+    def _is_entry(stage: str, path: Path) -> bool:
+        """True if ``path`` is an entry this cache wrote: ``<stage>/<key[:2]>/<key>`` whose
+        manifest names the same stage and key (the check made before anything is deleted)."""
+        key = path.name
+        if _KEY.fullmatch(key) is None or path.parent.name != key[:2] or path.is_symlink() or not path.is_dir():
+            return False
+        try:
+            manifest = json.loads((path / "manifest.json").read_text())
+        except (OSError, ValueError):
+            return False
+        return isinstance(manifest, dict) and manifest.get("stage") == stage and manifest.get("key") == key
+
+    def foreign(self, stage: str | None = None) -> list[Path]:
+        """Paths under the cache root that the cache did not create (what ``clear`` leaves alone).
+
+        Listed at the shallowest level at which they differ from the cache's layout: a root item
+        that is not a stage directory, a non-shard item in a stage directory, a non-entry in a shard.
+        """
+        stages = [stage] if stage else list(STAGES)
+        out: list[Path] = []
+        if not self.root.is_dir():
+            return out
+        if stage is None:
+            out += [p for p in sorted(self.root.iterdir()) if p.name not in STAGES]
+        for s in stages:
+            d = self.root / s
+            if not d.exists() and not d.is_symlink():
+                continue
+            if d.is_symlink() or not d.is_dir():
+                out.append(d)
+                continue
+            for shard in sorted(d.iterdir()):
+                if not self._is_shard(shard):
+                    out.append(shard)
+                    continue
+                out += [e for e in sorted(shard.iterdir()) if not (self._is_entry(s, e) or self._is_temp(e))]
+        return out
+
     def clean_stale(self) -> int:
         """Remove temporary directories left by writers that died (their pid is gone)."""
         removed = 0
-        for tmp in self.root.glob("*/*/.[tr][mr]*-*"):
-            parts = tmp.name.split("-")
-            try:
-                pid = int(parts[1])
-            except (IndexError, ValueError):
-                continue
-            if not _pid_alive(pid):
-                shutil.rmtree(tmp, ignore_errors=True)
-                removed += 1
+        for stage in STAGES:
+            for tmp in self._children(stage):
+                if self._is_temp(tmp) and not _pid_alive(int(_TEMP.fullmatch(tmp.name).group(1))):
+                    shutil.rmtree(tmp, ignore_errors=True)
+                    removed += 1
+            self._prune_empty(stage)
         return removed
 
     def clear(self, stage: str | None = None) -> int:
-        """Delete every entry (of one stage); returns the number of entries removed."""
+        """Delete every entry (of one stage); returns the number of entries removed.
+
+        Only entries that pass :meth:`_is_entry` are deleted, each by rename-then-remove; shard
+        and stage directories go only when they are left empty. Everything else under the root
+        stays where it is and is named in a warning (see :meth:`foreign`).
+        """
         stages = [stage] if stage else list(STAGES)
-        removed = 0
         for s in stages:
             if s not in STAGES:
                 raise ValueError(f"unknown stage '{s}'; known: {sorted(STAGES)}")
-            d = self.root / s
-            if d.is_dir():
-                removed += sum(1 for e in d.glob("*/*") if (e / "manifest.json").is_file())
-                shutil.rmtree(d, ignore_errors=True)
+        removed = 0
+        for s in stages:
+            for entry in self._children(s):
+                if self._is_entry(s, entry):
+                    self._remove(entry)
+                    removed += 1
+            self._prune_empty(s)
+        kept = self.foreign(stage)
+        if kept:
+            names = ", ".join(str(p.relative_to(self.root)) for p in kept[:_LIST_KEPT])
+            more = f" and {len(kept) - _LIST_KEPT} more" if len(kept) > _LIST_KEPT else ""
+            log.warning("cache clear: kept %d item(s) in %s that the cache did not create: %s%s",
+                        len(kept), self.root, names, more)
         return removed
+
+    def _prune_empty(self, stage: str) -> None:
+        # rmdir removes only empty directories: a shard holding anything else survives.
+        d = self.root / stage
+        if not d.is_dir() or d.is_symlink():
+            return
+        for shard in d.iterdir():
+            if self._is_shard(shard):
+                try:
+                    shard.rmdir()
+                except OSError:
+                    pass
+        try:
+            d.rmdir()
+        except OSError:
+            pass
