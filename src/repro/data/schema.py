@@ -50,3 +50,19 @@ TABLE_COLUMNS: tuple[str, ...] = (
 )
 """Columns of the long landmark table, one row per (video, frame, landmark). ``split`` is optional."""
 OPTIONAL_COLUMNS: frozenset[str] = frozenset({"split"})
+
+MAX_FRAMES: int = 100_000
+"""Hard cap on a clip's length in frames (55 min at 30 fps): a frame index at or above it is an
+error, whatever the rest of the table says. Beyond the paper's 150-frame clips by far, and small
+enough that one (n_frames, 21, 3) float64 clip stays below 51 MB."""
+
+MAX_FRAME_RATIO: float = 8.0
+"""How sparse frame indices may be. The landmark array is dense, (n_videos, max frame + 1, 21, 3),
+so its size must follow from the rows in the file, never from one value in it: the largest frame
+must be below this multiple of the number of distinct frames in the table, and the array's
+(video, frame) slots below this multiple of the (video, frame) pairs the file fills. A video whose
+hand is detected in only every eighth frame is still accepted."""
+
+MAX_ABS_COORDINATE: float = 1e6
+"""Largest accepted coordinate magnitude. Far beyond any camera in metres (or millimetres), and
+small enough that squares and variances of coordinates stay finite in float64."""

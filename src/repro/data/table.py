@@ -24,18 +24,24 @@ import pandas as pd
 from repro.atomic import atomic_path
 from repro.data.schema import (
     DEFAULT_GESTURES,
+    MAX_ABS_COORDINATE,
+    MAX_FRAME_RATIO,
+    MAX_FRAMES,
     N_LANDMARKS,
     OPTIONAL_COLUMNS,
     SPLITS,
     TABLE_COLUMNS,
 )
-from repro.errors import DataError, OptionalDependencyError
+from repro.errors import ConfigError, DataError, OptionalDependencyError
 
-__all__ = ["LandmarkSet", "read_table", "write_table", "to_long", "META_COLUMNS"]
+__all__ = ["LandmarkSet", "read_table", "write_table", "to_long", "check_gestures", "validate", "META_COLUMNS"]
 
 META_COLUMNS: tuple[str, ...] = ("video_id", "person_id", "gesture", "split")
 _STRING_COLUMNS = ("video_id", "person_id", "gesture", "split")
 _COORDS = ("x", "y", "z")
+# Spellings of a missing coordinate. Only coordinates can be missing: ids are read as plain
+# strings, so a person called 'NA' or a video called 'null' keeps its name.
+_MISSING_COORDINATE = ("", "NaN", "nan", "NAN", "-NaN", "-nan", "NA", "N/A", "n/a", "null", "NULL", "None")
 
 
 @dataclass(frozen=True, eq=False)
@@ -203,6 +209,8 @@ def _load_frame(path: Path) -> tuple[pd.DataFrame, int]:
             dtype={c: "string" for c in _STRING_COLUMNS},
             compression="gzip" if fmt == "csv.gz" else None,
             skipinitialspace=True,
+            keep_default_na=False,
+            na_values={c: list(_MISSING_COORDINATE) for c in _COORDS},
         )
     except pd.errors.EmptyDataError as exc:
         raise DataError("file is empty; expected a header line and rows", source=str(path)) from exc
@@ -211,16 +219,19 @@ def _load_frame(path: Path) -> tuple[pd.DataFrame, int]:
     return df, 2  # line 1 is the header
 
 
+def _where(i: int, df: pd.DataFrame, offset: int) -> str:
+    """``line N, video 'v'`` of row ``i`` (``row i`` for formats without lines)."""
+    where = f"line {i + offset}" if offset else f"row {i}"
+    video = df["video_id"].iloc[i] if "video_id" in df.columns else None
+    return where + (f", video '{video}'" if video is not None and not pd.isna(video) else "")
+
+
 def _first_bad(mask: np.ndarray, df: pd.DataFrame, column: str, offset: int) -> str:
     i = int(np.flatnonzero(mask)[0])
-    where = f"line {i + offset}" if offset else f"row {i}"
-    value = df[column].iloc[i]
-    video = df["video_id"].iloc[i] if "video_id" in df.columns else None
-    extra = f", video '{video}'" if video is not None and not pd.isna(video) else ""
-    return f"{int(mask.sum())} bad value(s), first {value!r} at {where}{extra}"
+    return f"{int(mask.sum())} bad value(s), first {df[column].iloc[i]!r} at {_where(i, df, offset)}"
 
 
-def _integer_column(df, column, source, offset, low, high):
+def _integer_column(df, column, source, offset, low, high, hint=""):
     raw = df[column]
     num = pd.to_numeric(raw, errors="coerce").to_numpy(dtype=float)
     bad = ~np.isfinite(num) | (num != np.round(num))
@@ -232,7 +243,7 @@ def _integer_column(df, column, source, offset, low, high):
     if np.any(out_of_range):
         span = f"{low}-{high}" if high is not None else f">= {low}"
         raise DataError(
-            f"expected values {span}; {_first_bad(np.asarray(out_of_range), df, column, offset)}",
+            f"expected values {span}; {_first_bad(np.asarray(out_of_range), df, column, offset)}{hint}",
             source=source,
             field=column,
         )
@@ -257,6 +268,14 @@ def _coordinate_column(df, column, source, offset):
             source=source,
             field=column,
         )
+    huge = np.abs(num) > MAX_ABS_COORDINATE
+    if huge.any():
+        raise DataError(
+            f"expected camera-frame coordinates within +-{MAX_ABS_COORDINATE:g} (metres); "
+            f"{_first_bad(huge, df, column, offset)}",
+            source=source,
+            field=column,
+        )
     return num
 
 
@@ -268,6 +287,8 @@ def read_table(
     fps: float = 30.0,
     test_person_fraction: float = 0.25,
     split_seed: int = 0,
+    max_frames: int = MAX_FRAMES,
+    max_frame_ratio: float = MAX_FRAME_RATIO,
 ) -> LandmarkSet:
     """Read and validate a long landmark table.
 
@@ -288,6 +309,13 @@ def read_table(
         the rest ``train``: a seeded, person-disjoint split.
     split_seed : int
         Seed of that split.
+    max_frames : int
+        Hard cap on the clip length: a frame index ``>= max_frames`` is an error.
+    max_frame_ratio : float
+        Frame indices must be dense (see :data:`repro.data.schema.MAX_FRAME_RATIO`): the largest
+        frame below ``max_frame_ratio`` times the number of distinct frames, and the landmark
+        array's (video, frame) slots below ``max_frame_ratio`` times the pairs the file fills.
+        So the memory a table takes is proportional to its rows, never to a value in it.
 
     Returns
     -------
@@ -298,12 +326,18 @@ def read_table(
     ------
     DataError
         For a missing, empty or unreadable file, missing or extra columns, wrong types,
-        landmark indices outside 0-20, duplicate rows, unknown gesture or split names,
+        landmark indices outside 0-20, frame indices at or beyond ``max_frames`` or too sparse,
+        coordinates beyond +-:data:`~repro.data.schema.MAX_ABS_COORDINATE`, duplicate rows,
+        unknown gesture or split names,
         inconsistent per-video metadata, too few valid frames, or a split lacking a gesture.
     """
     path = Path(path)
     source = str(path)
     vocabulary = tuple(gestures)
+    if isinstance(max_frames, bool) or not isinstance(max_frames, (int, np.integer)) or max_frames < 1:
+        raise ConfigError(f"max_frames must be an integer >= 1, got {max_frames!r}")
+    if not max_frame_ratio >= 1.0:
+        raise ConfigError(f"max_frame_ratio must be >= 1, got {max_frame_ratio!r}")
     df, offset = _load_frame(path)
 
     columns = [str(c) for c in df.columns]
@@ -337,18 +371,14 @@ def read_table(
             )
         df[column] = values.str.strip()
 
-    frame = _integer_column(df, "frame", source, offset, 0, None)
+    frame = _integer_column(
+        df, "frame", source, offset, 0, int(max_frames) - 1,
+        hint=f" (the cap on a clip's length is max_frames={int(max_frames)})",
+    )
     landmark = _integer_column(df, "landmark", source, offset, 0, N_LANDMARKS - 1)
     xyz = np.stack([_coordinate_column(df, c, source, offset) for c in _COORDS], axis=1)
 
-    unknown = sorted(set(df["gesture"].unique()) - set(vocabulary))
-    if unknown:
-        raise DataError(
-            f"unknown gesture name(s) {unknown}; the vocabulary is {list(vocabulary)} "
-            "(set data.gestures to change it)",
-            source=source,
-            field="gesture",
-        )
+    check_gestures(df["gesture"], vocabulary, source=source)
     if has_split:
         bad_split = sorted(set(df["split"].unique()) - set(SPLITS))
         if bad_split:
@@ -384,7 +414,7 @@ def read_table(
     meta.insert(0, "video_id", np.asarray(video_ids, dtype=object))
     meta = meta.astype(object)
 
-    n_frames = int(frame.max()) + 1
+    n_frames = _checked_frame_count(frame, video_codes, video_ids, df, source, offset, max_frame_ratio)
     landmarks = np.full((len(video_ids), n_frames, N_LANDMARKS, 3), np.nan)
     landmarks[video_codes, frame, landmark] = xyz
 
@@ -394,6 +424,56 @@ def read_table(
     data = LandmarkSet(landmarks, meta, fps=float(fps), source=source)
     validate(data, gestures=vocabulary, min_valid_frames=min_valid_frames)
     return data
+
+
+def _checked_frame_count(frame, video_codes, video_ids, df, source, offset, ratio) -> int:
+    """Frames per clip of the dense landmark array, after checking that the file fills it.
+
+    Raises :class:`DataError` (naming the offending line or video) before anything of a size
+    taken from a value in the file is allocated.
+    """
+    n_frames = int(frame.max()) + 1
+    distinct = int(np.unique(frame).size)
+    if n_frames > ratio * distinct:
+        at = _where(int(np.argmax(frame)), df, offset)
+        raise DataError(
+            f"frame indices are too sparse: the largest is {n_frames - 1} (at {at}) but the table "
+            f"has {distinct} distinct frame(s); frames are numbered 0, 1, 2, ... per video, so the "
+            f"largest must be below {ratio:g} x the distinct frames ({int(ratio * distinct)})",
+            source=source,
+            field="frame",
+        )
+    # (video, frame) pairs the file fills, against the slots of the dense array.
+    filled = np.unique(video_codes.astype(np.int64) * n_frames + frame)
+    slots = len(video_ids) * n_frames
+    if slots > ratio * filled.size:
+        per_video = np.bincount(filled // n_frames, minlength=len(video_ids))
+        worst = int(np.argmin(per_video))
+        raise DataError(
+            f"frame indices are too sparse: {len(video_ids)} video(s) x {n_frames} frames would be "
+            f"{slots} (video, frame) slots for the {filled.size} the file fills (at most "
+            f"{ratio:g} x as many are allowed); e.g. video '{video_ids[worst]}' has rows for "
+            f"{per_video[worst]} frame(s)",
+            source=source,
+            field="frame",
+        )
+    return n_frames
+
+
+def check_gestures(names: Iterable[str], vocabulary: Sequence[str], *, source: str) -> None:
+    """Raise :class:`DataError` naming ``source`` and the vocabulary if a name is outside it.
+
+    The one rule for every input path (tables, video sidecars, in-memory sets): a gesture the
+    vocabulary lacks would otherwise become an extra class that the model happily predicts.
+    """
+    unknown = sorted(set(names) - set(vocabulary))
+    if unknown:
+        raise DataError(
+            f"unknown gesture name(s) {unknown}; the vocabulary is {list(vocabulary)} "
+            "(set data.gestures to change it)",
+            source=source,
+            field="gesture",
+        )
 
 
 def _person_disjoint_split(meta: pd.DataFrame, fraction: float, seed: int, source: str) -> np.ndarray:
@@ -415,11 +495,13 @@ def _person_disjoint_split(meta: pd.DataFrame, fraction: float, seed: int, sourc
 def validate(data: LandmarkSet, *, gestures: Iterable[str], min_valid_frames: int) -> list[str]:
     """Check the cross-video rules of a :class:`LandmarkSet`; return non-fatal warnings.
 
-    Raises :class:`DataError` for a video with fewer than ``min_valid_frames`` detected
-    frames, a split that lacks one of the ``gestures``, or no training videos.
+    Raises :class:`DataError` for a gesture outside ``gestures`` (it would become a class of
+    its own), a video with fewer than ``min_valid_frames`` detected frames, a split that lacks
+    one of the ``gestures``, or no training videos.
     """
     vocabulary = tuple(gestures)
     source = data.source
+    check_gestures(data.meta["gesture"], vocabulary, source=source)
     counts = data.valid_frame_counts()
     short = np.flatnonzero(counts < min_valid_frames)
     if short.size:

@@ -34,7 +34,7 @@ import numpy as np
 import pandas as pd
 
 from repro.data.schema import DEFAULT_GESTURES, N_LANDMARKS, SPLITS
-from repro.data.table import META_COLUMNS, LandmarkSet, write_table
+from repro.data.table import META_COLUMNS, LandmarkSet, check_gestures, write_table
 from repro.errors import DataError
 from repro.video.clip import ClipInfo, ClipReader, Intrinsics, find_clips
 from repro.video.settings import VideoBackend, VideoConfig
@@ -208,7 +208,8 @@ def extract_landmarks(
     ----------
     path : a clip directory, one ``.clip.json`` sidecar, or one video file (colour only).
     cfg : VideoConfig
-    gestures : the gesture vocabulary (kept for symmetry with the table reader; unused).
+    gestures : the gesture vocabulary. A sidecar naming another gesture is an error naming the
+        sidecar, raised before any frame is decoded (bare video files carry no label).
     test_person_fraction, seed :
         Clips without a ``split`` get a seeded person-disjoint train/test split (as
         :func:`repro.data.table.read_table` does for tables without one); with a single person
@@ -225,6 +226,10 @@ def extract_landmarks(
 
     cfg.validate()
     clips = find_clips(path, max_clips=cfg.max_clips)
+    vocabulary = tuple(gestures)
+    for clip in clips:
+        if clip.sidecar is not None:
+            check_gestures([clip.gesture], vocabulary, source=str(clip.sidecar))
     warnings: list[str] = []
     announced = [ClipReader(c).announced_frames() or 0 for c in clips]
     results, stats = [], []
