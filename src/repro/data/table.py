@@ -228,7 +228,9 @@ def _where(i: int, df: pd.DataFrame, offset: int) -> str:
 
 def _first_bad(mask: np.ndarray, df: pd.DataFrame, column: str, offset: int) -> str:
     i = int(np.flatnonzero(mask)[0])
-    return f"{int(mask.sum())} bad value(s), first {df[column].iloc[i]!r} at {_where(i, df, offset)}"
+    value = df[column].iloc[i]
+    value = value.item() if isinstance(value, np.generic) else value  # 300000, not np.int64(300000)
+    return f"{int(mask.sum())} bad value(s), first {value!r} at {_where(i, df, offset)}"
 
 
 def _integer_column(df, column, source, offset, low, high, hint=""):

@@ -1,0 +1,307 @@
+"""Bad input through the real command line: one probe per row, as a careless or hostile user
+would try it (issue 11).
+
+Every probe runs the installed ``repro`` in a subprocess on a small table (or clip set, cache
+directory, MLflow store) made here, and checks what a user sees and what is left behind:
+
+* the exit status (0 for input that must be accepted, 2 for input that must be refused);
+* for a refusal, exactly one ``repro <command>: error: ...`` line on stderr (Hydra's own
+  timestamped log lines aside), naming the offending file and column or key, and no traceback;
+* no stray artefacts: a refused run leaves only its error record (``error.txt``, ``job.json``,
+  ``run.log``) and writes no cache entry.
+
+The frame-index probes also measure the child's peak memory (the rusage ``os.wait4`` returns
+for that one process): a table of a megabyte must never cost 500 MB, whatever value a row
+holds. The time target (< 5 s) is measured in ``benchmarks/bad_input.py``.
+"""
+from __future__ import annotations
+
+import csv
+import gzip
+import json
+import os
+import re
+import shutil
+import sqlite3
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+import pandas as pd
+import pytest
+
+from repro.cache import StageCache
+from repro.data.table import to_long
+from repro.synth import GeneratorConfig, SplitPlan, generate
+
+REPRO = Path(sys.executable).with_name("repro")
+ROOT = Path(__file__).resolve().parents[1]
+ERROR_RECORD = {"error.txt", "job.json", "run.log", ".hydra"}
+"""Everything a refused run may leave in its run directory."""
+MAX_RSS_MB = 500
+
+
+# --------------------------------------------------------------------------- running repro
+
+
+@dataclass
+class Outcome:
+    returncode: int
+    stderr: str
+    max_rss_mb: float
+
+    def messages(self) -> list[str]:
+        """stderr without Hydra's timestamped log lines (``[2026-12-16 15:13:50,988][...]``)."""
+        return [line for line in self.stderr.splitlines() if line.strip() and not line.startswith("[20")]
+
+
+def run_repro(*args: str, env: dict[str, str], cwd: Path = ROOT, timeout: float = 300) -> Outcome:
+    """Run ``repro ARGS``; exit status, stderr, and the peak resident memory of that process."""
+    with tempfile.TemporaryFile() as err:
+        proc = subprocess.Popen([str(REPRO), *args], cwd=cwd, env={**os.environ, **env},
+                                stdout=subprocess.DEVNULL, stderr=err)
+        deadline = time.monotonic() + timeout
+        while True:
+            pid, status, usage = os.wait4(proc.pid, os.WNOHANG)
+            if pid:
+                break
+            if time.monotonic() > deadline:
+                proc.kill()
+                os.wait4(proc.pid, 0)
+                pytest.fail(f"repro {' '.join(args)} did not end within {timeout} s")
+            time.sleep(0.05)
+        proc.returncode = os.waitstatus_to_exitcode(status)  # reaped here, not by Popen
+        err.seek(0)
+        text = err.read().decode(errors="replace")
+    return Outcome(proc.returncode, text, usage.ru_maxrss / 1024)  # ru_maxrss: KiB on Linux
+
+
+def assert_refused(out: Outcome, command: str, *needles: str) -> str:
+    """Exit 2, one error line naming every needle, no traceback; returns the line."""
+    assert out.returncode == 2, out.stderr
+    assert "Traceback" not in out.stderr, out.stderr
+    lines = out.messages()
+    assert len(lines) == 1, lines
+    assert lines[0].startswith(f"repro {command}: error: "), lines[0]
+    for needle in needles:
+        assert re.search(needle, lines[0]), (needle, lines[0])
+    return lines[0]
+
+
+def assert_no_artefacts(run_dir: Path, cache_dir: Path) -> None:
+    left = {p.name for p in run_dir.iterdir()} if run_dir.exists() else set()
+    assert left <= ERROR_RECORD, left
+    assert StageCache(cache_dir).info()["entries"] == 0
+
+
+# --------------------------------------------------------------------------- inputs
+
+
+@pytest.fixture(scope="module")
+def long_table() -> pd.DataFrame:
+    """A valid long table: 16 videos x 40 frames, every split and gesture (dropouts included)."""
+    cfg = GeneratorConfig(n_frames=40, splits=SplitPlan(
+        train_persons=2, train_videos_per_gesture=2, test_persons=1, test_videos_per_gesture=1, people_persons=1))
+    return to_long(generate(cfg, seed=7)).dropna(subset=["x"]).reset_index(drop=True)
+
+
+def _csv(df: pd.DataFrame, path: Path, **kwargs) -> Path:
+    df.to_csv(path, index=False, **kwargs)
+    return path
+
+
+def _megabyte_table(long: pd.DataFrame) -> pd.DataFrame:
+    """The table twice over under other video ids: ~1.7 MB of CSV, like the issue's 1.6 MB."""
+    twin = long.assign(video_id=long["video_id"] + "-b")
+    return pd.concat([long, twin], ignore_index=True)
+
+
+def _with_frame(long: pd.DataFrame, frame: int) -> pd.DataFrame:
+    big = _megabyte_table(long)
+    row = big.iloc[[0]].assign(frame=frame, landmark=0)
+    return pd.concat([big, row], ignore_index=True)
+
+
+def _with(long: pd.DataFrame, column: str, value, rows=slice(0, 1)) -> pd.DataFrame:
+    bad = long.copy()
+    bad[column] = bad[column].astype(object)
+    bad.loc[bad.index[rows], column] = value
+    return bad
+
+
+def _rename_person(long: pd.DataFrame, old_new: dict[str, str]) -> pd.DataFrame:
+    return long.assign(person_id=long["person_id"].replace(old_new))
+
+
+def _truncated_gzip(long: pd.DataFrame, path: Path) -> Path:
+    data = gzip.compress(long.to_csv(index=False).encode())
+    path = path.with_suffix(".csv.gz")
+    path.write_bytes(data[: len(data) // 2])
+    return path
+
+
+def _bom(long: pd.DataFrame, path: Path) -> Path:
+    path.write_text("\ufeff" + long.to_csv(index=False), encoding="utf-8")
+    return path
+
+
+# id -> (writes the probe file from the valid long table, accepted?, needles of the error line).
+# A needle is a regular expression; "{path}" stands for the probe file.
+TABLE_PROBES: dict[str, tuple[Callable[[pd.DataFrame, Path], Path], bool, tuple[str, ...]]] = {
+    # The OK probes: input a user will produce that must be read as meant.
+    "crlf_line_ends": (lambda t, p: _csv(t, p, lineterminator="\r\n"), True, ()),
+    "utf8_bom": (_bom, True, ()),
+    "quoted_fields": (lambda t, p: _csv(t, p, quoting=csv.QUOTE_ALL), True, ()),
+    "ids_NA_and_null": (
+        lambda t, p: _csv(_rename_person(t, {"P0000": "NA", "P0001": "null", "P0002": "None"}), p), True, ()),
+    # ... and the ones that must be refused, naming the file and what is wrong.
+    "semicolon_separated": (lambda t, p: _csv(t, p, sep=";"), False, ("{path}", "missing column")),
+    "decimal_comma": (lambda t, p: _csv(t, p, decimal=","), False, ("{path}", "column 'x'", "expected numbers")),
+    "truncated_gzip": (_truncated_gzip, False, ("{path}", "not a readable CSV")),
+    "duplicate_rows": (lambda t, p: _csv(pd.concat([t, t.iloc[[5]]]), p), False, ("{path}", "duplicate row")),
+    # Issue 11, defect 7: a huge coordinate is named by file and column.
+    "coordinate_1e200": (lambda t, p: _csv(_with(t, "x", 1e200), p), False, ("{path}", "column 'x'", "1e\\+200")),
+    "coordinate_-1e200": (lambda t, p: _csv(_with(t, "z", -1e200), p), False, ("{path}", "column 'z'")),
+    # Issue 11, defect 4: frame indices bounded by the data, not trusted from it.
+    "frame_300000": (lambda t, p: _csv(_with_frame(t, 300_000), p), False, ("{path}", "column 'frame'", "300000")),
+    "frame_1e9": (lambda t, p: _csv(_with_frame(t, 10**9), p), False, ("{path}", "column 'frame'", "1000000000")),
+    "frame_1e300": (lambda t, p: _csv(_with(_megabyte_table(t), "frame", "1e300"), p), False,
+                    ("{path}", "column 'frame'")),
+    "frame_sparse_5000": (lambda t, p: _csv(_with_frame(t, 5000), p), False,
+                          ("{path}", "column 'frame'", "too sparse", "5000")),
+}
+
+
+@pytest.mark.parametrize("probe", list(TABLE_PROBES))
+def test_table_probe(probe, long_table, tmp_path):
+    write, accepted, needles = TABLE_PROBES[probe]
+    path = write(long_table, tmp_path / f"{probe}.csv")
+    run_dir, cache = tmp_path / "run", tmp_path / "cache"
+    out = run_repro("run", "data=landmarks", f"data.path={path}", "tracking=none", f"hydra.run.dir={run_dir}",
+                    "metrics.timing_repeats=1", env={"REPRO_CACHE_DIR": str(cache)})
+    if accepted:
+        assert out.returncode == 0, out.stderr
+        assert "Traceback" not in out.stderr
+        results = json.loads((run_dir / "results.json").read_text())
+        assert results["metrics"], "a complete run writes its metrics"
+    else:
+        assert_refused(out, "run", *(n.replace("{path}", re.escape(str(path))) for n in needles))
+        assert_no_artefacts(run_dir, cache)
+    if probe.startswith("frame_"):
+        assert out.max_rss_mb < MAX_RSS_MB, f"{probe}: peak memory {out.max_rss_mb:.0f} MB"
+
+
+def test_ids_named_NA_and_null_stay_distinct_persons(long_table, tmp_path):
+    """Defect 7: pandas' default NA strings would turn these person ids into missing values."""
+    from repro.data.table import read_table
+
+    path = _csv(_rename_person(long_table, {"P0000": "NA", "P0001": "null"}), tmp_path / "t.csv")
+    data = read_table(path, min_valid_frames=1)
+    assert {"NA", "null"} <= set(data.meta["person_id"])
+    assert data.meta["person_id"].map(type).eq(str).all()
+
+
+# --------------------------------------------------------------------------- video sidecars
+
+
+def test_sidecar_gesture_outside_the_vocabulary_is_refused(tmp_path):
+    """Defect 2: a clip labelled 'clap' used to become a fifth class (every wave predicted clap)."""
+    from video_helpers import copy_of
+
+    clips = copy_of("tiny", tmp_path)
+    sidecar = sorted(clips.glob("*.clip.json"))[-1]
+    obj = json.loads(sidecar.read_text())
+    obj["gesture"] = "clap"
+    sidecar.write_text(json.dumps(obj))
+    run_dir, cache = tmp_path / "run", tmp_path / "cache"
+    out = run_repro("run", "data=video", f"data.path={clips}", "video.backend=marker", "video.progress=false",
+                    "tracking=none", f"hydra.run.dir={run_dir}", env={"REPRO_CACHE_DIR": str(cache)})
+    assert_refused(out, "run", re.escape(str(sidecar)), "'clap'", re.escape("['wave', 'pick', 'stack', 'push']"))
+    assert_no_artefacts(run_dir, cache)
+
+
+# --------------------------------------------------------------------------- cache clear
+
+
+def test_cache_clear_on_a_project_directory_removes_only_cache_entries(tmp_path):
+    """Defect 1: `repro cache clear --dir .` in a project root deleted data/ and outputs/."""
+    cache = StageCache(tmp_path)
+    from repro.cache import CacheEntry
+    import numpy as np
+
+    keys = {stage: cache.key(stage, {"probe": stage}) for stage in ("data", "model", "run")}
+    for stage, key in keys.items():
+        cache.store(stage, key, CacheEntry(arrays={"a": np.arange(3)}, data={"stage": stage}))
+    # What a project root holds beside them, in folders named like stages and not.
+    precious = {
+        "data/reference/landmarks.csv.gz": "committed data",
+        "data/ab/cdef/manifest.json": '{"stage": "data", "key": "cdef"}',  # shaped like an entry, is not one
+        "outputs/run/2026-12-16/results.json": "{}",
+        "run/notes.txt": "mine",
+        "model/" + "e" * 2 + "/" + "e" * 64 + "/manifest.json": '{"stage": "data"}',  # names another stage
+        "src/repro/__init__.py": "",
+        "README.md": "readme",
+    }
+    for rel, text in precious.items():
+        (tmp_path / rel).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / rel).write_text(text)
+
+    out = run_repro("cache", "clear", "--dir", str(tmp_path), env={})
+    assert out.returncode == 0, out.stderr
+    assert "Traceback" not in out.stderr
+    for stage, key in keys.items():
+        assert not cache.path(stage, key).exists(), stage
+    for rel, text in precious.items():
+        assert (tmp_path / rel).read_text() == text, rel
+    # What was kept is listed (the first few of them, by path relative to the cache root).
+    assert "kept" in out.stderr and "outputs" in out.stderr and "data/reference" in out.stderr
+
+
+# --------------------------------------------------------------------------- MLflow store
+
+
+def _half_migrated(template: Path, dest: Path, *, with_run: bool) -> Path:
+    """A copy of a migrated store set back to an older schema revision (as an interrupted
+    migration leaves it: later tables present, the revision not yet bumped)."""
+    from mlflow.store.db.utils import _get_alembic_config
+    from alembic.script import ScriptDirectory
+
+    shutil.copyfile(template, dest)
+    if with_run:
+        from mlflow import MlflowClient
+
+        client = MlflowClient(tracking_uri=f"sqlite:///{dest}")
+        client.create_run("0")
+        client._tracking_client.store.engine.dispose()
+    head = ScriptDirectory.from_config(_get_alembic_config("")).get_current_head()
+    older = ScriptDirectory.from_config(_get_alembic_config("")).get_revision(head).down_revision
+    con = sqlite3.connect(dest)
+    con.execute("UPDATE alembic_version SET version_num = ?", (older,))
+    con.commit()
+    con.close()
+    return dest
+
+
+@pytest.mark.parametrize("with_run", [False, True], ids=["empty", "holding_a_run"])
+def test_half_migrated_store(with_run, long_table, tmp_path, mlflow_template_db):
+    """Defect 5: a store left half-migrated by an interrupt failed every later run for good."""
+    db = _half_migrated(mlflow_template_db, tmp_path / "mlruns.db", with_run=with_run)
+    path = _csv(long_table, tmp_path / "t.csv")
+    run_dir, cache = tmp_path / "run", tmp_path / "cache"
+    out = run_repro("run", "data=landmarks", f"data.path={path}", "tracking.log_artifacts=false",
+                    f"hydra.run.dir={run_dir}", "metrics.timing_repeats=1",
+                    env={"REPRO_CACHE_DIR": str(cache), "MLFLOW_TRACKING_URI": f"sqlite:///{db}"})
+    if with_run:
+        assert_refused(out, "run", re.escape(str(db)), "holds 1 run", "mlflow db upgrade")
+        assert not (run_dir / "results.json").exists()
+    else:  # nothing to lose: replaced by a complete store, and the run is recorded in it
+        assert out.returncode == 0, out.stderr
+        from mlflow import MlflowClient
+
+        client = MlflowClient(tracking_uri=f"sqlite:///{db}")
+        runs = client.search_runs([client.get_experiment_by_name("repro").experiment_id])
+        assert [r.info.status for r in runs] == ["FINISHED"]
