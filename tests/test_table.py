@@ -212,3 +212,88 @@ def test_written_table_is_a_valid_gzip_csv(small_set, tmp_path):
     path = write_table(small_set, tmp_path / "t.csv.gz")
     with gzip.open(path, "rt") as fh:
         assert fh.readline().strip() == "video_id,person_id,gesture,split,frame,landmark,x,y,z"
+
+
+# --------------------------------------------------------------------------- bounds from the data
+
+
+def test_frame_beyond_the_cap_is_refused_before_allocation(small_set, tmp_path):
+    long = _valid_long(small_set)
+    long.loc[7, "frame"] = 10**9  # would be (n_videos, 10**9, 21, 3) float64: petabytes
+    _expect(_write(long, tmp_path / "t.csv"), "column 'frame'", "0-99999", "1000000000", "line 9",
+            "max_frames=100000")
+
+
+def test_max_frames_is_the_callers_cap(small_set, tmp_path):
+    path = _write(_valid_long(small_set), tmp_path / "t.csv")
+    _expect(path, "column 'frame'", "0-29", max_frames=30)  # the clips have 40 frames
+    assert read_table(path, min_valid_frames=1, max_frames=40).n_frames == 40
+
+
+def test_sparse_frame_index_names_the_line(small_set, tmp_path):
+    long = _valid_long(small_set)
+    long.loc[3, "frame"] = 400  # the table has 40 (now 41) distinct frames: 400 is > 8 x beyond them
+    _expect(_write(long, tmp_path / "t.csv"), "too sparse", "largest is 400", "line 5", "41 distinct")
+    # 16 videos x 40 frames filled, plus one: up to 8 x 641 slots, i.e. 320 frames per video.
+    long.loc[3, "frame"] = 320
+    _expect(_write(long, tmp_path / "t.csv"), "too sparse", "16 video(s) x 321 frames")
+    long.loc[3, "frame"] = 319  # just within: accepted, the array grows to 320 frames
+    assert read_table(_write(long, tmp_path / "t.csv"), min_valid_frames=1).n_frames == 320
+
+
+def test_many_short_videos_beside_one_long_one_are_refused(small_set, tmp_path):
+    """Each frame index is dense, but the (video, frame) array would be mostly padding:
+    500 one-row videos next to a 40-frame one would need 500 x 40 slots for 540 rows."""
+    long = _valid_long(small_set)
+    stub = long.iloc[[0] * 500].assign(video_id=[f"stub{i}" for i in range(500)])
+    _expect(_write(pd.concat([long, stub]), tmp_path / "t.csv"), "too sparse", "slots", "video 'stub0'")
+
+
+def test_sparseness_ratio_is_a_parameter(small_set, tmp_path):
+    long = _valid_long(small_set)
+    long.loc[3, "frame"] = 100
+    path = _write(long, tmp_path / "t.csv")
+    _expect(path, "too sparse", max_frame_ratio=2.0)
+    assert read_table(path, min_valid_frames=1, max_frame_ratio=4.0).n_frames == 101
+    with pytest.raises(Exception, match="max_frame_ratio must be >= 1"):
+        read_table(path, max_frame_ratio=0.5)
+
+
+@pytest.mark.parametrize("value, column", [(1e200, "x"), (-1e7, "y"), (2e6, "z")])
+def test_huge_coordinate_names_file_and_column(small_set, tmp_path, value, column):
+    long = _valid_long(small_set)
+    long.loc[6, column] = value
+    path = _write(long, tmp_path / "t.csv")
+    _expect(path, str(path), f"column '{column}'", "within +-1e+06", "line 8")
+
+
+def test_coordinates_in_millimetres_are_accepted(small_set, tmp_path):
+    long = _valid_long(small_set)
+    long[["x", "y", "z"]] *= 1000.0
+    data = read_table(_write(long, tmp_path / "t.csv"), min_valid_frames=1)
+    assert np.nanmax(np.abs(data.landmarks)) > 100
+
+
+def test_ids_spelled_like_missing_values_are_names(small_set, tmp_path):
+    long = _valid_long(small_set)
+    vid = small_set.meta["video_id"][0]
+    long["video_id"] = long["video_id"].replace({vid: "NA"})
+    long["person_id"] = long["person_id"].replace({"P0000": "null", "P0001": "N/A"})
+    data = read_table(_write(long, tmp_path / "t.csv"), min_valid_frames=1)
+    assert "NA" in set(data.meta["video_id"])
+    assert {"null", "N/A"} <= set(data.meta["person_id"])
+    # ...while a coordinate spelled so is still a missing detection.
+    long = long.astype({"x": object})
+    long.loc[0, "x"] = "NA"
+    back = read_table(_write(long, tmp_path / "t.csv"), min_valid_frames=1)
+    assert np.isnan(back.landmarks[0, 0, 0, 0])
+
+
+def test_in_memory_set_with_a_gesture_outside_the_vocabulary(small_set):
+    from repro.data.table import validate
+
+    meta = small_set.meta.copy()
+    meta.loc[0, "gesture"] = "clap"
+    data = LandmarkSet(small_set.landmarks, meta, source="clips/")
+    with pytest.raises(DataError, match=r"clips/: column 'gesture': unknown gesture name\(s\) \['clap'\]"):
+        validate(data, gestures=("wave", "pick", "stack", "push"), min_valid_frames=1)

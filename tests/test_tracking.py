@@ -223,3 +223,139 @@ def test_tracking_none_does_not_import_mlflow(tmp_path):
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert proc.stdout.strip().endswith("NO-MLFLOW")
     assert (tmp_path / "results.json").exists()
+
+
+# --------------------------------------------------------------------------- store creation
+
+_OPEN_STORE = """
+import sys
+import mlflow  # imported first, so that 'imported' marks the start of the store creation
+print("imported", flush=True)
+from repro.tracking import get_client
+get_client(sys.argv[1])
+print("created", flush=True)
+"""
+
+_USE_STORES = """
+import sys
+from repro.tracking import experiment_id, get_client
+for uri in sys.argv[1:]:
+    client = get_client(uri)
+    run = client.create_run(experiment_id(client, uri, "repro"))
+    client.set_terminated(run.info.run_id)
+    print("usable", uri, flush=True)
+"""
+
+
+def _head_revision():
+    from mlflow.store.db.utils import _get_latest_schema_revision
+
+    return _get_latest_schema_revision()
+
+
+def _revision(db: Path):
+    import sqlite3
+
+    con = sqlite3.connect(db)
+    try:
+        return con.execute("SELECT version_num FROM alembic_version").fetchone()[0]
+    finally:
+        con.close()
+
+
+@pytest.mark.slow
+def test_interrupting_a_fresh_store_at_20_moments_never_breaks_it(tmp_path):
+    """Defect 5: Ctrl-C during the first use of a new SQLite store (3 of 7 tries) left a
+    half-migrated schema that failed every later run. Here a fresh store's creation is
+    interrupted at 20 increasing moments spanning the migrations; every store must then be
+    usable by the next run, and most interrupts must have landed during the creation."""
+    py = sys.executable
+    start = time.monotonic()
+    subprocess.run([py, "-c", _OPEN_STORE, f"sqlite:///{tmp_path / 'whole.db'}"], check=True, capture_output=True)
+    whole = time.monotonic() - start  # import + migrations, uninterrupted
+    uris, during = [], 0
+    for i in range(20):
+        db = tmp_path / f"s{i:02d}" / "mlruns.db"
+        db.parent.mkdir()
+        uri = f"sqlite:///{db}"
+        proc = subprocess.Popen([py, "-c", _OPEN_STORE, uri], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+        time.sleep(whole * (0.25 + 0.8 * i / 19))  # from inside the import to past the end
+        proc.send_signal(signal.SIGINT)
+        out, _ = proc.communicate(timeout=60)
+        during += "imported" in out and "created" not in out
+        # Whatever the moment: no store, or a complete one -- never a half-migrated file.
+        assert not db.exists() or _revision(db) == _head_revision(), f"moment {i}: half-migrated {db}"
+        uris.append(uri)
+    assert during >= 5, f"only {during} of 20 interrupts landed while the store was being created"
+    check = subprocess.run([py, "-c", _USE_STORES, *uris], capture_output=True, text=True, timeout=600)
+    assert check.returncode == 0, check.stderr[-2000:]
+    assert check.stdout.count("usable") == 20
+
+
+def test_store_is_created_under_its_name_only_when_complete(tmp_path, monkeypatch):
+    """An interrupt inside the migrations (here: raised from them) leaves no file under the
+    store's name and no temporary file; the next opening creates a complete store."""
+    import mlflow.store.db.utils as db_utils
+
+    from repro import tracking
+
+    db = tmp_path / "mlruns.db"
+    real = db_utils._upgrade_db
+
+    def interrupted(engine):
+        real(engine)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(db_utils, "_upgrade_db", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        tracking.ensure_sqlite_store(db)
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+    monkeypatch.setattr(db_utils, "_upgrade_db", real)
+    tracking.ensure_sqlite_store(db)
+    assert _revision(db) == _head_revision()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["mlruns.db"]
+
+
+def test_half_migrated_store_without_runs_is_replaced_and_with_runs_named(tmp_path, mlflow_template_db):
+    import shutil
+    import sqlite3
+
+    from mlflow import MlflowClient
+
+    from repro.errors import ConfigError
+    from repro.tracking import ensure_sqlite_store
+
+    def set_back(db):
+        con = sqlite3.connect(db)
+        con.execute("UPDATE alembic_version SET version_num = 'an-older-revision'")
+        con.commit()
+        con.close()
+
+    empty = tmp_path / "empty.db"
+    shutil.copyfile(mlflow_template_db, empty)
+    set_back(empty)
+    ensure_sqlite_store(empty)
+    assert _revision(empty) == _head_revision()
+
+    used = tmp_path / "used.db"
+    shutil.copyfile(mlflow_template_db, used)
+    client = MlflowClient(tracking_uri=f"sqlite:///{used}")
+    client.create_run("0")
+    client._tracking_client.store.engine.dispose()
+    set_back(used)
+    before = used.read_bytes()
+    with pytest.raises(ConfigError, match=r"used\.db: MLflow store schema is at revision an-older-revision.*1 run"):
+        ensure_sqlite_store(used)
+    assert used.read_bytes() == before  # a store holding runs is never touched
+
+    foreign = tmp_path / "other.db"
+    con = sqlite3.connect(foreign)
+    con.execute("CREATE TABLE accounts (id INTEGER)")
+    con.commit()
+    con.close()
+    with pytest.raises(ConfigError, match="not an MLflow store"):
+        ensure_sqlite_store(foreign)
+    garbage = tmp_path / "garbage.db"
+    garbage.write_bytes(b"not a database at all" * 100)
+    with pytest.raises(ConfigError, match="not a readable SQLite database"):
+        ensure_sqlite_store(garbage)

@@ -194,15 +194,19 @@ def _create_sqlite_store(path: Path) -> None:
 
     tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}-{uuid.uuid4().hex[:8]}")
     tmp_uri = f"sqlite:///{tmp}"
+    engines = getattr(SqlAlchemyStore, "_engine_map", {})  # MLflow keeps one engine per URI
     try:
-        store = _get_sqlalchemy_store(tmp_uri, None)  # the same defaults MLflow itself uses
-        # Close every connection to the temporary name: a connection surviving the rename would
-        # journal to the old name's side files.
+        store = _get_sqlalchemy_store(tmp_uri, None)  # migrates; the same defaults MLflow uses
+        # Close every connection to the temporary name before the rename: a connection
+        # surviving it would journal to the old name's side files.
         store.engine.dispose()
-        getattr(SqlAlchemyStore, "_engine_map", {}).pop(tmp_uri, None)
+        engines.pop(tmp_uri, None)
         _remove_sqlite_file(path)
         os.rename(tmp, path)
     finally:
+        engine = engines.pop(tmp_uri, None)
+        if engine is not None:
+            engine.dispose()
         _remove_sqlite_file(tmp)
 
 

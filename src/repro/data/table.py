@@ -431,35 +431,37 @@ def read_table(
 def _checked_frame_count(frame, video_codes, video_ids, df, source, offset, ratio) -> int:
     """Frames per clip of the dense landmark array, after checking that the file fills it.
 
-    Raises :class:`DataError` (naming the offending line or video) before anything of a size
-    taken from a value in the file is allocated.
+    The array has ``n_videos x n_frames`` (video, frame) slots; at most ``ratio`` times the
+    pairs the file holds rows for are allowed. That bounds memory by the rows of the file, and
+    implies the largest frame is below ``ratio`` x the distinct frames. Raises
+    :class:`DataError` (naming the offending line or video) before anything of a size taken
+    from a value in the file is allocated.
     """
     n_frames = int(frame.max()) + 1
-    distinct = int(np.unique(frame).size)
-    if n_frames > ratio * distinct:
-        at = _where(int(np.argmax(frame)), df, offset)
-        raise DataError(
-            f"frame indices are too sparse: the largest is {n_frames - 1} (at {at}) but the table "
-            f"has {distinct} distinct frame(s); frames are numbered 0, 1, 2, ... per video, so the "
-            f"largest must be below {ratio:g} x the distinct frames ({int(ratio * distinct)})",
-            source=source,
-            field="frame",
-        )
-    # (video, frame) pairs the file fills, against the slots of the dense array.
-    filled = np.unique(video_codes.astype(np.int64) * n_frames + frame)
+    filled = np.unique(video_codes.astype(np.int64) * n_frames + frame)  # (video, frame) pairs
     slots = len(video_ids) * n_frames
-    if slots > ratio * filled.size:
-        per_video = np.bincount(filled // n_frames, minlength=len(video_ids))
-        worst = int(np.argmin(per_video))
+    if slots <= ratio * filled.size:
+        return n_frames
+    distinct = int(np.unique(frame).size)
+    if n_frames > ratio * distinct:  # one index far beyond the others
         raise DataError(
-            f"frame indices are too sparse: {len(video_ids)} video(s) x {n_frames} frames would be "
-            f"{slots} (video, frame) slots for the {filled.size} the file fills (at most "
-            f"{ratio:g} x as many are allowed); e.g. video '{video_ids[worst]}' has rows for "
-            f"{per_video[worst]} frame(s)",
+            f"frame indices are too sparse: the largest is {n_frames - 1} (at "
+            f"{_where(int(np.argmax(frame)), df, offset)}) but the table has {distinct} distinct "
+            f"frame(s); frames are numbered 0, 1, 2, ... per video, so the largest must be below "
+            f"{ratio:g} x the distinct frames ({int(ratio * distinct)})",
             source=source,
             field="frame",
         )
-    return n_frames
+    per_video = np.bincount(filled // n_frames, minlength=len(video_ids))
+    worst = int(np.argmin(per_video))
+    raise DataError(
+        f"frame indices are too sparse: {len(video_ids)} video(s) x {n_frames} frames would be "
+        f"{slots} (video, frame) slots for the {filled.size} the file fills (at most {ratio:g} x "
+        f"as many are allowed); e.g. video '{video_ids[worst]}' has rows for {per_video[worst]} "
+        "frame(s)",
+        source=source,
+        field="frame",
+    )
 
 
 def check_gestures(names: Iterable[str], vocabulary: Sequence[str], *, source: str) -> None:
