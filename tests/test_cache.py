@@ -177,3 +177,35 @@ def test_landmark_file_content_is_part_of_the_key(tmp_path):
     c = _run(compose("run", overrides), tmp_path, "c", StageCache(cache_dir))
     assert not c["cache"]["data"]["hit"]
     assert c["dataset_sha256"] != a["dataset_sha256"]
+
+
+def test_clear_and_info_see_only_the_caches_own_entries(tmp_path, caplog):
+    """Issue 11, defect 1: what decides deletion is an entry's manifest, not a folder's name."""
+    from repro.cache import CacheEntry
+
+    cache = StageCache(tmp_path)
+    key = cache.key("features", {"a": 1})
+    cache.store("features", key, CacheEntry(data={"x": 1}))
+    lookalikes = [
+        tmp_path / "features" / key[:2] / ("0" * 64),  # right shape, no manifest
+        tmp_path / "features" / "zz" / key,  # not a shard name
+        tmp_path / "model" / key[:2] / key,  # a manifest naming another stage
+        tmp_path / "data" / "raw" / ".tmp-999999999-deadbeef",  # a temp name outside a shard
+    ]
+    for d in lookalikes:
+        d.mkdir(parents=True)
+    (tmp_path / "model" / key[:2] / key / "manifest.json").write_text(json.dumps({"stage": "features", "key": key}))
+    (tmp_path / "features" / "zz" / key / "manifest.json").write_text(json.dumps({"stage": "features", "key": key}))
+    (tmp_path / "notes.txt").write_text("mine")
+
+    info = cache.info()
+    assert info["entries"] == 1 and info["stale_temp"] == 0
+    with caplog.at_level("WARNING", logger="repro.cache"):
+        assert cache.clear() == 1
+    assert not cache.path("features", key).exists()
+    assert all(d.is_dir() for d in lookalikes) and (tmp_path / "notes.txt").is_file()
+    assert cache.clean_stale() == 0 and lookalikes[-1].is_dir()
+    kept = {str(p.relative_to(tmp_path)) for p in cache.foreign()}
+    assert kept == {"notes.txt", "data/raw", "features/zz", f"features/{key[:2]}/{'0' * 64}",
+                    f"model/{key[:2]}/{key}"}
+    assert "kept 5 item(s)" in caplog.text and "notes.txt" in caplog.text

@@ -183,3 +183,25 @@ def test_cli_render_then_extract(tmp_path):
     m = json.loads((out / "manifest.json").read_text())["metrics"]
     assert m["video_frames"] == 6 and m["landmark_error_mm"] < 2.0
     assert (out / "landmarks.csv.gz").is_file()
+
+
+def test_sidecar_gesture_outside_the_vocabulary_is_refused_before_decoding(tmp_path, monkeypatch):
+    """Issue 11, defect 2: a clip labelled 'clap' used to become a fifth class."""
+    import repro.video.extract as extract
+
+    clips = copy_of("tiny", tmp_path)
+    sidecar = _first(clips)
+    obj = json.loads(sidecar.read_text())
+    obj["gesture"] = "clap"
+    sidecar.write_text(json.dumps(obj))
+
+    def no_decoding(*a, **k):
+        raise AssertionError("a clip was opened before the labels were checked")
+
+    monkeypatch.setattr(extract, "ClipReader", no_decoding)
+    with pytest.raises(DataError, match=r"unknown gesture name\(s\) \['clap'\]; the vocabulary is \['wave'") as exc:
+        extract_landmarks(clips, QUIET)
+    assert str(sidecar) in str(exc.value)
+    # A vocabulary that has the gesture accepts the clip (the check passes, decoding starts).
+    with pytest.raises(AssertionError, match="opened before"):
+        extract_landmarks(clips, QUIET, gestures=("wave", "pick", "stack", "push", "clap"))
