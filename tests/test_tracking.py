@@ -227,13 +227,40 @@ def test_tracking_none_does_not_import_mlflow(tmp_path):
 
 # --------------------------------------------------------------------------- store creation
 
-_OPEN_STORE = """
-import sys
-import mlflow  # imported first, so that 'imported' marks the start of the store creation
-print("imported", flush=True)
+_INTERRUPT_STORES = """
+import json, os, signal, sys, time
+from pathlib import Path
+
+import mlflow  # noqa: F401 -- imported once: each forked child only creates its store
 from repro.tracking import get_client
-get_client(sys.argv[1])
-print("created", flush=True)
+
+
+def create(uri, delay):
+    # (seconds until SIGINT or until done, exit status: 130 = interrupted inside get_client)
+    pid = os.fork()
+    if pid == 0:
+        try:
+            get_client(uri)
+        except KeyboardInterrupt:
+            os._exit(130)
+        os._exit(0)
+    start = time.monotonic()
+    if delay is not None:
+        time.sleep(delay)
+        os.kill(pid, signal.SIGINT)
+    _, status = os.waitpid(pid, 0)
+    return time.monotonic() - start, os.waitstatus_to_exitcode(status)
+
+
+root = Path(sys.argv[1])
+creation, _ = create(f"sqlite:///{root / 'whole.db'}", None)  # uninterrupted
+moments = []
+for i in range(20):
+    db = root / f"s{i:02d}" / "mlruns.db"
+    db.parent.mkdir()
+    _, status = create(f"sqlite:///{db}", creation * 1.2 * i / 19)  # first statement to past the end
+    moments.append({"db": str(db), "status": status})
+print(json.dumps({"creation_s": creation, "moments": moments}))
 """
 
 _USE_STORES = """
@@ -266,30 +293,35 @@ def _revision(db: Path):
 @pytest.mark.slow
 def test_interrupting_a_fresh_store_at_20_moments_never_breaks_it(tmp_path):
     """Defect 5: Ctrl-C during the first use of a new SQLite store (3 of 7 tries) left a
-    half-migrated schema that failed every later run. Here a fresh store's creation is
-    interrupted at 20 increasing moments spanning the migrations; every store must then be
-    usable by the next run, and most interrupts must have landed during the creation."""
-    py = sys.executable
-    start = time.monotonic()
-    subprocess.run([py, "-c", _OPEN_STORE, f"sqlite:///{tmp_path / 'whole.db'}"], check=True, capture_output=True)
-    whole = time.monotonic() - start  # import + migrations, uninterrupted
-    uris, during = [], 0
-    for i in range(20):
-        db = tmp_path / f"s{i:02d}" / "mlruns.db"
-        db.parent.mkdir()
-        uri = f"sqlite:///{db}"
-        proc = subprocess.Popen([py, "-c", _OPEN_STORE, uri], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
-        time.sleep(whole * (0.25 + 0.8 * i / 19))  # from inside the import to past the end
-        proc.send_signal(signal.SIGINT)
-        out, _ = proc.communicate(timeout=60)
-        during += "imported" in out and "created" not in out
-        # Whatever the moment: no store, or a complete one -- never a half-migrated file.
-        assert not db.exists() or _revision(db) == _head_revision(), f"moment {i}: half-migrated {db}"
-        uris.append(uri)
-    assert during >= 5, f"only {during} of 20 interrupts landed while the store was being created"
-    check = subprocess.run([py, "-c", _USE_STORES, *uris], capture_output=True, text=True, timeout=600)
+    half-migrated schema that failed every later run.
+
+    A fresh store's creation is interrupted (SIGINT) at 20 increasing moments from its first
+    statement to past its end, by a driver that imports mlflow once and forks a child per
+    moment (so machine load cannot move the moments into the import). After each: the store is
+    absent with nothing beside it but the lock file (the state of a new directory), or complete.
+    Then the next run must be able to use every complete store and to create absent ones (two
+    are created; the others are in the same state byte for byte)."""
+    driver = subprocess.run([sys.executable, "-c", _INTERRUPT_STORES, str(tmp_path)],
+                            capture_output=True, text=True, timeout=900)
+    assert driver.returncode == 0, driver.stderr[-2000:]
+    moments = json.loads(driver.stdout.strip().splitlines()[-1])["moments"]
+    head = _head_revision()
+    complete, absent = [], []
+    for i, m in enumerate(moments):
+        db = Path(m["db"])
+        if db.exists():
+            assert _revision(db) == head, f"moment {i}: half-migrated store {db}"
+            complete.append(db)
+        else:
+            left = {p.name for p in db.parent.iterdir()}
+            assert left <= {"mlruns.db.lock"}, f"moment {i}: leftovers {left}"
+            absent.append(db)
+    interrupted = sum(m["status"] == 130 for m in moments)
+    assert interrupted >= 10, f"only {interrupted} of 20 interrupts landed while the store was being created"
+    uris = [f"sqlite:///{db}" for db in complete + absent[:2]]
+    check = subprocess.run([sys.executable, "-c", _USE_STORES, *uris], capture_output=True, text=True, timeout=600)
     assert check.returncode == 0, check.stderr[-2000:]
-    assert check.stdout.count("usable") == 20
+    assert check.stdout.count("usable") == len(uris)
 
 
 def test_store_is_created_under_its_name_only_when_complete(tmp_path, monkeypatch):

@@ -58,10 +58,10 @@ enough that one (n_frames, 21, 3) float64 clip stays below 51 MB."""
 
 MAX_FRAME_RATIO: float = 8.0
 """How sparse frame indices may be. The landmark array is dense, (n_videos, max frame + 1, 21, 3),
-so its size must follow from the rows in the file, never from one value in it: the largest frame
-must be below this multiple of the number of distinct frames in the table, and the array's
-(video, frame) slots below this multiple of the (video, frame) pairs the file fills. A video whose
-hand is detected in only every eighth frame is still accepted."""
+so its size must follow from the rows in the file, never from one value in it: the array's
+(video, frame) slots may be at most this multiple of the (video, frame) pairs the file has rows
+for. That implies the largest frame is below this multiple of the number of distinct frames. A
+set whose hand is detected in only every eighth frame is still accepted."""
 
 MAX_ABS_COORDINATE: float = 1e6
 """Largest accepted coordinate magnitude. Far beyond any camera in metres (or millimetres), and

@@ -314,10 +314,11 @@ def read_table(
     max_frames : int
         Hard cap on the clip length: a frame index ``>= max_frames`` is an error.
     max_frame_ratio : float
-        Frame indices must be dense (see :data:`repro.data.schema.MAX_FRAME_RATIO`): the largest
-        frame below ``max_frame_ratio`` times the number of distinct frames, and the landmark
-        array's (video, frame) slots below ``max_frame_ratio`` times the pairs the file fills.
-        So the memory a table takes is proportional to its rows, never to a value in it.
+        Frame indices must be dense (see :data:`repro.data.schema.MAX_FRAME_RATIO`): the
+        landmark array's (video, frame) slots at most ``max_frame_ratio`` times the pairs the
+        file has rows for, which implies the largest frame is below ``max_frame_ratio`` times
+        the number of distinct frames. So the memory a table takes is proportional to its rows,
+        never to a value in it.
 
     Returns
     -------
