@@ -11,7 +11,7 @@ directory, MLflow store) made here, and checks what a user sees and what is left
   ``run.log``) and writes no cache entry.
 
 The frame-index probes also measure the child's peak memory (the rusage ``os.wait4`` returns
-for that one process): a table of a megabyte must never cost 500 MB, whatever value a row
+for that one process, see ``_LAUNCHER``): a table of a megabyte must never cost 500 MB, whatever value a row
 holds. The time target (< 5 s) is measured in ``benchmarks/bad_input.py``.
 """
 from __future__ import annotations
@@ -22,11 +22,11 @@ import json
 import os
 import re
 import shutil
+import signal
 import sqlite3
 import subprocess
 import sys
 import tempfile
-import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
@@ -59,25 +59,35 @@ class Outcome:
         return [line for line in self.stderr.splitlines() if line.strip() and not line.startswith("[20")]
 
 
+# Launches its argv[2:] and writes that child's peak RSS (KiB) to argv[1]. A child forked from
+# the test process itself would report the test process's own size at the fork as its peak
+# (Linux keeps the pre-exec high-water mark), so the measured child is forked from this small one.
+_LAUNCHER = """
+import os, sys
+pid = os.fork()
+if pid == 0:
+    os.execv(sys.argv[2], sys.argv[2:])
+_, status, usage = os.wait4(pid, 0)
+with open(sys.argv[1], "w") as fh:
+    fh.write(str(usage.ru_maxrss))
+sys.exit(os.waitstatus_to_exitcode(status) % 256)
+"""
+
+
 def run_repro(*args: str, env: dict[str, str], cwd: Path = ROOT, timeout: float = 300) -> Outcome:
     """Run ``repro ARGS``; exit status, stderr, and the peak resident memory of that process."""
-    with tempfile.TemporaryFile() as err:
-        proc = subprocess.Popen([str(REPRO), *args], cwd=cwd, env={**os.environ, **env},
-                                stdout=subprocess.DEVNULL, stderr=err)
-        deadline = time.monotonic() + timeout
-        while True:
-            pid, status, usage = os.wait4(proc.pid, os.WNOHANG)
-            if pid:
-                break
-            if time.monotonic() > deadline:
-                proc.kill()
-                os.wait4(proc.pid, 0)
-                pytest.fail(f"repro {' '.join(args)} did not end within {timeout} s")
-            time.sleep(0.05)
-        proc.returncode = os.waitstatus_to_exitcode(status)  # reaped here, not by Popen
-        err.seek(0)
-        text = err.read().decode(errors="replace")
-    return Outcome(proc.returncode, text, usage.ru_maxrss / 1024)  # ru_maxrss: KiB on Linux
+    with tempfile.TemporaryDirectory(prefix="repro-probe-") as d:
+        rss = Path(d) / "maxrss"
+        proc = subprocess.Popen([sys.executable, "-c", _LAUNCHER, str(rss), str(REPRO), *args], cwd=cwd,
+                                env={**os.environ, **env}, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                                start_new_session=True)
+        try:
+            _, err = proc.communicate(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.communicate()
+            pytest.fail(f"repro {' '.join(args)} did not end within {timeout} s")
+        return Outcome(proc.returncode, err.decode(errors="replace"), int(rss.read_text()) / 1024)
 
 
 def assert_refused(out: Outcome, command: str, *needles: str) -> str:
