@@ -223,3 +223,171 @@ def test_tracking_none_does_not_import_mlflow(tmp_path):
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert proc.stdout.strip().endswith("NO-MLFLOW")
     assert (tmp_path / "results.json").exists()
+
+
+# --------------------------------------------------------------------------- store creation
+
+_INTERRUPT_STORES = """
+import json, os, signal, sys, time
+from pathlib import Path
+
+import mlflow  # noqa: F401 -- imported once: each forked child only creates its store
+from repro.tracking import get_client
+
+
+def create(uri, delay):
+    # (seconds until SIGINT or until done, exit status: 130 = interrupted inside get_client)
+    pid = os.fork()
+    if pid == 0:
+        try:
+            get_client(uri)
+        except KeyboardInterrupt:
+            os._exit(130)
+        os._exit(0)
+    start = time.monotonic()
+    if delay is not None:
+        time.sleep(delay)
+        os.kill(pid, signal.SIGINT)
+    _, status = os.waitpid(pid, 0)
+    return time.monotonic() - start, os.waitstatus_to_exitcode(status)
+
+
+root = Path(sys.argv[1])
+creation, _ = create(f"sqlite:///{root / 'whole.db'}", None)  # uninterrupted
+moments = []
+for i in range(20):
+    db = root / f"s{i:02d}" / "mlruns.db"
+    db.parent.mkdir()
+    _, status = create(f"sqlite:///{db}", creation * 1.2 * i / 19)  # first statement to past the end
+    moments.append({"db": str(db), "status": status})
+print(json.dumps({"creation_s": creation, "moments": moments}))
+"""
+
+_USE_STORES = """
+import sys
+from repro.tracking import experiment_id, get_client
+for uri in sys.argv[1:]:
+    client = get_client(uri)
+    run = client.create_run(experiment_id(client, uri, "repro"))
+    client.set_terminated(run.info.run_id)
+    print("usable", uri, flush=True)
+"""
+
+
+def _head_revision():
+    from mlflow.store.db.utils import _get_latest_schema_revision
+
+    return _get_latest_schema_revision()
+
+
+def _revision(db: Path):
+    import sqlite3
+
+    con = sqlite3.connect(db)
+    try:
+        return con.execute("SELECT version_num FROM alembic_version").fetchone()[0]
+    finally:
+        con.close()
+
+
+@pytest.mark.slow
+def test_interrupting_a_fresh_store_at_20_moments_never_breaks_it(tmp_path):
+    """Defect 5: Ctrl-C during the first use of a new SQLite store (3 of 7 tries) left a
+    half-migrated schema that failed every later run.
+
+    A fresh store's creation is interrupted (SIGINT) at 20 increasing moments from its first
+    statement to past its end, by a driver that imports mlflow once and forks a child per
+    moment (so machine load cannot move the moments into the import). After each: the store is
+    absent with nothing beside it but the lock file (the state of a new directory), or complete.
+    Then the next run must be able to use every complete store and to create absent ones (two
+    are created; the others are in the same state byte for byte)."""
+    driver = subprocess.run([sys.executable, "-c", _INTERRUPT_STORES, str(tmp_path)],
+                            capture_output=True, text=True, timeout=900)
+    assert driver.returncode == 0, driver.stderr[-2000:]
+    moments = json.loads(driver.stdout.strip().splitlines()[-1])["moments"]
+    head = _head_revision()
+    complete, absent = [], []
+    for i, m in enumerate(moments):
+        db = Path(m["db"])
+        if db.exists():
+            assert _revision(db) == head, f"moment {i}: half-migrated store {db}"
+            complete.append(db)
+        else:
+            left = {p.name for p in db.parent.iterdir()}
+            assert left <= {"mlruns.db.lock"}, f"moment {i}: leftovers {left}"
+            absent.append(db)
+    interrupted = sum(m["status"] == 130 for m in moments)
+    assert interrupted >= 10, f"only {interrupted} of 20 interrupts landed while the store was being created"
+    uris = [f"sqlite:///{db}" for db in complete + absent[:2]]
+    check = subprocess.run([sys.executable, "-c", _USE_STORES, *uris], capture_output=True, text=True, timeout=600)
+    assert check.returncode == 0, check.stderr[-2000:]
+    assert check.stdout.count("usable") == len(uris)
+
+
+def test_store_is_created_under_its_name_only_when_complete(tmp_path, monkeypatch):
+    """An interrupt inside the migrations (here: raised from them) leaves no file under the
+    store's name and no temporary file; the next opening creates a complete store."""
+    import mlflow.store.db.utils as db_utils
+
+    from repro import tracking
+
+    db = tmp_path / "mlruns.db"
+    real = db_utils._upgrade_db
+
+    def interrupted(engine):
+        real(engine)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(db_utils, "_upgrade_db", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        tracking.ensure_sqlite_store(db)
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+    monkeypatch.setattr(db_utils, "_upgrade_db", real)
+    tracking.ensure_sqlite_store(db)
+    assert _revision(db) == _head_revision()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["mlruns.db"]
+
+
+def test_half_migrated_store_without_runs_is_replaced_and_with_runs_named(tmp_path, mlflow_template_db):
+    import shutil
+    import sqlite3
+
+    from mlflow import MlflowClient
+
+    from repro.errors import ConfigError
+    from repro.tracking import ensure_sqlite_store
+
+    def set_back(db):
+        con = sqlite3.connect(db)
+        con.execute("UPDATE alembic_version SET version_num = 'an-older-revision'")
+        con.commit()
+        con.close()
+
+    empty = tmp_path / "empty.db"
+    shutil.copyfile(mlflow_template_db, empty)
+    set_back(empty)
+    ensure_sqlite_store(empty)
+    assert _revision(empty) == _head_revision()
+
+    used = tmp_path / "used.db"
+    shutil.copyfile(mlflow_template_db, used)
+    client = MlflowClient(tracking_uri=f"sqlite:///{used}")
+    client.create_run("0")
+    client._tracking_client.store.engine.dispose()
+    set_back(used)
+    before = used.read_bytes()
+    with pytest.raises(ConfigError, match=r"used\.db: MLflow store schema is at revision an-older-revision.*1 run"):
+        ensure_sqlite_store(used)
+    assert used.read_bytes() == before  # a store holding runs is never touched
+
+    foreign = tmp_path / "other.db"
+    con = sqlite3.connect(foreign)
+    con.execute("CREATE TABLE accounts (id INTEGER)")
+    con.commit()
+    con.close()
+    with pytest.raises(ConfigError, match="not an MLflow store"):
+        ensure_sqlite_store(foreign)
+    garbage = tmp_path / "garbage.db"
+    garbage.write_bytes(b"not a database at all" * 100)
+    with pytest.raises(ConfigError, match="not a readable SQLite database"):
+        ensure_sqlite_store(garbage)
