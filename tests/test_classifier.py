@@ -152,3 +152,51 @@ def test_backends_agree_on_real_features(covariance_type):
     np.testing.assert_allclose(paper.weights_[order_p], sk.weights_[order_s], atol=1e-6)
     np.testing.assert_array_equal(paper.mapping_[order_p], sk.mapping_[order_s])
     np.testing.assert_array_equal(paper.predict(z), sk.predict(z))
+
+
+def _three_clusters(n_per=6, landmarks=21):
+    """Three far-apart clusters; an EM start that puts two seeds in one cluster stays there
+    (two components share that cluster, one covers the other two): a known bad optimum."""
+    rng = np.random.default_rng(1)
+    centres = np.array([[0.0, 0.0, 0.0], [20.0, 0.0, 0.0], [0.0, 20.0, 0.0]])
+    X = np.concatenate([c + rng.normal(0.0, 0.5, (n_per, landmarks, 3)) for c in centres])
+    return X, np.repeat(np.array(["a", "b", "c"]), n_per)
+
+
+def _bad_seed(X, y):
+    """First seed whose single random_from_data start lands in the bad optimum."""
+    good = GestureGMMClassifier(init_params="kmeans", random_state=0).fit(X, y).lower_bound_
+    for seed in range(200):
+        one = GestureGMMClassifier(init_params="random_from_data", n_init=1, random_state=seed).fit(X, y)
+        if one.lower_bound_ < good - 0.5:
+            return seed, one, good
+    raise AssertionError("no start fell into the bad optimum")
+
+
+def test_several_em_starts_escape_a_known_bad_optimum():
+    X, y = _three_clusters()
+    seed, one, good = _bad_seed(X, y)
+    # the single start is stuck: a gesture is lost and the likelihood says so
+    assert one.n_worse_starts_ == 0 and one.start_log_likelihoods_.shape == (1,)
+    assert (one.predict(X) == y).mean() < 1.0
+    many = GestureGMMClassifier(init_params="random_from_data", n_init=10, random_state=seed).fit(X, y)
+    # same first draw, so the first start is the stuck one; the best of ten escapes it
+    assert many.start_log_likelihoods_.shape == (10,)
+    assert many.start_log_likelihoods_[0] == pytest.approx(one.lower_bound_, abs=1e-12)
+    assert many.lower_bound_ == pytest.approx(good, abs=1e-3)
+    assert many.lower_bound_ == pytest.approx(many.start_log_likelihoods_.max(), abs=1e-12)
+    assert many.best_start_ != 0 and many.n_worse_starts_ >= 1
+    assert many.n_worse_starts_ == int(np.sum(many.start_log_likelihoods_ < many.lower_bound_ - 0.01))
+    assert (many.predict(X) == y).all()
+
+
+def test_em_start_records_survive_the_json_round_trip():
+    X, y = _three_clusters()
+    clf = GestureGMMClassifier(init_params="random_from_data", n_init=4, random_state=3).fit(X, y)
+    back = GestureGMMClassifier.from_dict(json.loads(json.dumps(clf.to_dict())))
+    np.testing.assert_array_equal(back.start_log_likelihoods_, clf.start_log_likelihoods_)
+    assert (back.n_worse_starts_, back.best_start_) == (clf.n_worse_starts_, clf.best_start_)
+    state = clf.to_dict()
+    del state["start_log_likelihoods"]
+    with pytest.raises(ModelError, match="start_log_likelihoods"):
+        GestureGMMClassifier.from_dict(state)

@@ -30,7 +30,14 @@ from repro.model.em import (
     precision_cholesky,
 )
 
-__all__ = ["GestureGMMClassifier"]
+__all__ = ["GestureGMMClassifier", "WORSE_OPTIMUM_TOLERANCE"]
+
+WORSE_OPTIMUM_TOLERANCE = 0.01
+"""A start ended in a *worse optimum* when its final mean log-likelihood (per point, in nats)
+lies more than this below the best start's. EM stops when one iteration changes the mean
+log-likelihood by less than ``tol`` (1e-3 by default), so starts that reach the same optimum
+agree to about that; the bad optima met on landmark features lie about 1 nat per point lower
+(issue 10), far beyond this threshold."""
 
 _INITS = ("kmeans", "k-means++", "random", "random_from_data")
 
@@ -80,7 +87,8 @@ class GestureGMMClassifier(ClassifierMixin, BaseEstimator):
         Convergence threshold on the change of the mean log-likelihood.
     max_iter : int, default=100
     n_init : int, default=1
-        Number of initialisations; the one with the highest final mean log-likelihood is kept.
+        Number of EM starts (each from its own draw of ``init_params``); the one with the
+        highest final mean log-likelihood is kept. The paper describes a single run of EM.
     init_params : {'kmeans', 'k-means++', 'random', 'random_from_data'}, default='kmeans'
     random_state : int, RandomState or None, default=None
     granularity : {'points', 'videos'}, default='points'
@@ -110,6 +118,14 @@ class GestureGMMClassifier(ClassifierMixin, BaseEstimator):
         Final mean log-likelihood of the training points.
     log_likelihood_trace_ : ndarray of shape (n_iter_,)
         Mean log-likelihood entering each EM iteration of the best initialisation.
+    start_log_likelihoods_ : ndarray of shape (n_init,)
+        Mean log-likelihood of the training points under every EM start's final parameters,
+        in the order the starts were drawn; the kept start is the highest (``lower_bound_``).
+    best_start_ : int
+        Index of the kept start in ``start_log_likelihoods_``.
+    n_worse_starts_ : int
+        Starts whose final mean log-likelihood lies more than
+        :data:`WORSE_OPTIMUM_TOLERANCE` below the best one (a worse local optimum).
     mapping_ : ndarray of shape (K,)
         Class index of each component (-1: a component that maps to no class).
     contingency_ : ndarray of shape (K, n_classes)
@@ -222,7 +238,10 @@ class GestureGMMClassifier(ClassifierMixin, BaseEstimator):
                 "cannot separate identical points"
             )
 
-        best = self._fit_mixture(points, K)
+        best, start_lls = self._fit_mixture(points, K)
+        self.start_log_likelihoods_ = start_lls
+        self.best_start_ = int(np.argmax(start_lls))
+        self.n_worse_starts_ = _count_worse(start_lls)
         self.n_components_ = K
         self.n_landmarks_ = X.shape[1]
         self.weights_ = best.weights
@@ -257,9 +276,11 @@ class GestureGMMClassifier(ClassifierMixin, BaseEstimator):
             self.mapping_ = map_components(contingency, self.mapping)
         return self
 
-    def _fit_mixture(self, points: np.ndarray, K: int) -> EMResult:
+    def _fit_mixture(self, points: np.ndarray, K: int) -> tuple[EMResult, np.ndarray]:
+        """Best of ``n_init`` EM starts and every start's final mean log-likelihood (n_init,)."""
         rng = check_random_state(self.random_state)
         best: EMResult | None = None
+        finals: list[float] = []
         for _ in range(self.n_init):
             resp = initial_responsibilities(points, K, init=self.init_params, random_state=rng)
             w0, m0, c0 = m_step(points, resp, reg_covar=self.reg_covar, covariance_type=self.covariance_type)
@@ -270,10 +291,14 @@ class GestureGMMClassifier(ClassifierMixin, BaseEstimator):
                 )
             else:
                 result = self._fit_sklearn(points, K, w0, m0, c0)
-            if best is None or result.lower_bound > best.lower_bound:
+            # the mean log-likelihood *after* the last M-step (the trace's last entry is the one
+            # entering it): the number lower_bound_ reports, so starts and the kept fit agree
+            final, _ = e_step(points, result.weights, result.means, result.precisions_cholesky, self.covariance_type)
+            if best is None or final > max(finals):
                 best = result
+            finals.append(final)
         assert best is not None
-        return best
+        return best, np.asarray(finals, dtype=float)
 
     def _fit_sklearn(self, points, K, w0, m0, c0) -> EMResult:
         from sklearn.exceptions import ConvergenceWarning
@@ -423,11 +448,19 @@ class GestureGMMClassifier(ClassifierMixin, BaseEstimator):
             "n_iter": int(self.n_iter_),
             "lower_bound": float(self.lower_bound_),
             "log_likelihood_trace": self.log_likelihood_trace_.tolist(),
+            "start_log_likelihoods": self.start_log_likelihoods_.tolist(),
+            "n_worse_starts": int(self.n_worse_starts_),
         }
 
     @classmethod
     def from_dict(cls, state: dict) -> "GestureGMMClassifier":
         """Rebuild a fitted classifier written by :meth:`to_dict`."""
+        missing = [k for k in ("params", "start_log_likelihoods", "n_worse_starts") if k not in state]
+        if missing:
+            raise ModelError(
+                f"model state lacks {missing}: it was written by an older repro without EM-start "
+                "records; refit the model"
+            )
         clf = cls(**state["params"])
         clf.classes_ = np.asarray(state["classes"], dtype=object)
         clf.n_components_ = int(state["n_components"])
@@ -442,4 +475,12 @@ class GestureGMMClassifier(ClassifierMixin, BaseEstimator):
         clf.n_iter_ = int(state["n_iter"])
         clf.lower_bound_ = float(state["lower_bound"])
         clf.log_likelihood_trace_ = np.asarray(state["log_likelihood_trace"])
+        clf.start_log_likelihoods_ = np.asarray(state["start_log_likelihoods"], dtype=float)
+        clf.best_start_ = int(np.argmax(clf.start_log_likelihoods_))
+        clf.n_worse_starts_ = int(state["n_worse_starts"])
         return clf
+
+
+def _count_worse(start_lls: np.ndarray, *, tolerance: float = WORSE_OPTIMUM_TOLERANCE) -> int:
+    """Starts whose final mean log-likelihood lies more than ``tolerance`` below the best."""
+    return int(np.sum(start_lls < start_lls.max() - tolerance))
