@@ -47,11 +47,12 @@ def test_cluster_agreement_is_label_permutation_invariant():
 
 SPECS = [
     {"id": "w", "metric": "s", "rule": "within", "paper_value": 0.62, "tolerance": 0.05},
-    {"id": "m", "metric": "t", "rule": "at_most", "paper_value": 0.33},
-    {"id": "l", "metric": "t", "rule": "at_least", "paper_value": 0.33},
-    {"id": "e", "metric": "n", "rule": "equals", "paper_value": 80},
+    {"id": "m", "metric": "t", "rule": "at_most", "paper_value": 0.33, "evidence": "not_comparable"},
+    {"id": "l", "metric": "t", "rule": "at_least", "paper_value": 0.33, "evidence": "not_comparable"},
+    {"id": "e", "metric": "n", "rule": "equals", "paper_value": 80, "evidence": "by_construction"},
     {"id": "g", "metric": "s", "rule": "greater", "compare_to": "b"},
-    {"id": "i", "metric": "acc", "rule": "interval_overlap", "paper_interval": [0.86, 0.99], "paper_value": 0.96},
+    {"id": "i", "metric": "acc", "rule": "proportion", "paper_value": 0.96, "paper_interval": [0.86, 0.99],
+     "paper_successes": 48, "paper_trials": 50, "successes_metric": "k", "trials_metric": "nv"},
     {"id": "x", "metric": "absent", "rule": "within", "paper_value": 1, "tolerance": 1, "note": "needs video"},
 ]
 
@@ -60,16 +61,30 @@ def _verdicts(metrics, **kw):
     return {v["id"]: v for v in evaluate_claims(SPECS, metrics, **kw)}
 
 
-def test_claim_rules_both_ways():
-    good = _verdicts({"s": 0.6, "t": 0.1, "n": 80, "b": 0.5, "acc": 0.9, "acc_ci_low": 0.8, "acc_ci_high": 0.95})
+def test_single_run_checks_non_evidence_claims_and_leaves_measured_ones_inconclusive():
+    good = _verdicts({"s": 0.6, "t": 0.1, "n": 80, "b": 0.5, "acc": 0.96, "k": 192, "nv": 200})
+    assert {k: v["check"] for k, v in good.items() if k in "mle"} == {"m": "holds", "l": "fails", "e": "holds"}
     assert {k: v["verdict"] for k, v in good.items()} == {
-        "w": "reproduced", "m": "reproduced", "l": "not reproduced", "e": "reproduced",
-        "g": "reproduced", "i": "reproduced", "x": "not applicable",
+        "w": "inconclusive", "m": "not applicable", "l": "not applicable", "e": "not applicable",
+        "g": "inconclusive", "i": "inconclusive", "x": "not applicable",
     }
-    bad = _verdicts({"s": 0.5, "t": 0.5, "n": 79, "b": 0.55, "acc": 0.5, "acc_ci_low": 0.4, "acc_ci_high": 0.6})
-    assert [bad[k]["verdict"] for k in "wmegi"] == ["not reproduced"] * 5
-    assert bad["l"]["verdict"] == "reproduced"
-    assert "needs video" in good["x"]["reason"]
+    assert "needs video" in good["x"]["reason"] and good["x"]["check"] == "not measured"
+    bad = _verdicts({"s": 0.5, "t": 0.5, "n": 79, "b": 0.55, "acc": 0.5, "k": 100, "nv": 200})
+    assert [bad[k]["check"] for k in "wmelg"] == ["fails", "fails", "fails", "holds", "fails"]
+
+
+def test_single_run_with_min_replicates_one_decides():
+    good = _verdicts({"s": 0.6, "b": 0.5, "k": 192, "nv": 200}, min_replicates=1)
+    assert [good[k]["verdict"] for k in "wi"] == ["inconclusive", "reproduced"]  # no CI from one value
+    assert good["g"]["verdict"] == "inconclusive"  # one difference has no interval either
+
+
+def test_single_run_keeps_the_keys_the_report_reads():
+    (v,) = evaluate_claims([SPECS[0]], {"s": 0.6})
+    for key in ("id", "statement", "source", "metric", "rule", "paper_value", "paper_interval", "tolerance",
+                "reproduced", "reproduced_interval", "verdict", "reason", "status", "class"):
+        assert key in v, key
+    assert v["reproduced"] == 0.6 and v["reproduced_interval"] is None
 
 
 def test_undefined_metric_reason_and_calibrated_status():
@@ -77,6 +92,7 @@ def test_undefined_metric_reason_and_calibrated_status():
                   calibrated={"w"})
     assert v["w"]["verdict"] == "not applicable" and "one cluster" in v["w"]["reason"]
     assert v["w"]["status"] == "calibrated" and v["m"]["status"] == "out-of-sample"
+    assert v["w"]["class"] == "calibrated" and v["m"]["class"] == "not comparable"
 
 
 def test_claims_markdown_lists_every_claim():
@@ -86,6 +102,7 @@ def test_claims_markdown_lists_every_claim():
 
 
 def test_claim_note_travels_with_every_verdict():
-    spec = {"id": "t", "metric": "t", "rule": "at_most", "paper_value": 0.33, "note": "other hardware"}
+    spec = {"id": "t", "metric": "t", "rule": "at_most", "paper_value": 0.33, "note": "other hardware",
+            "evidence": "not_comparable"}
     (v,) = evaluate_claims([spec], {"t": 0.01})
-    assert v["verdict"] == "reproduced" and "other hardware" in v["reason"]
+    assert v["check"] == "holds" and "other hardware" in v["reason"] and "not comparable" in v["reason"]

@@ -1,90 +1,249 @@
-# Every number the paper states, with the rule a reproduction is judged by. `metric` is a key
-# of results.json "metrics". Verdicts: reproduced / not reproduced / not applicable (metric
-# absent, e.g. detection time needs the video path). Tolerances are ours, not the paper's:
-# the paper reports no spread, so 0.05 silhouette is a judgement call (documented in README).
+# Every claim the paper makes, with the rule a reproduction is judged by (texts of the rules:
+# repro.claims.RULE_DOCS) and its evidence class (repro.claims.CLASS_DOCS):
+#   measured            out-of-sample evidence, the only class counted in the summary
+#   by_construction     set by the configuration (sizes; what the generator is programmed to do)
+#   calibrated          set per run: a claim listed in data.calibrated_claims (data tuned to it)
+#   not_comparable      other detector / hardware than the paper's
+#   paper_inconsistency decided from the paper's own numbers
+# `metric` is a key of results.json "metrics". Verdicts come from the distribution over
+# replicates (seeds or imported tables); below paper.min_replicates a measured claim is
+# inconclusive. Tolerances are ours, not the paper's: the paper reports no spread, so 0.05
+# silhouette is a judgement call. `interpretations` name readings in interpretations.yaml.
+defaults:
+  - interpretations
+  - _self_
+
+min_replicates: 5
+
 claims:
   - id: table3_silhouette_proposed
     statement: "Training Silhouette score of the GMM model is 0.6244"
     source: "Table III"
     metric: silhouette_train
     rule: within
+    evidence: measured
     paper_value: 0.6244
     tolerance: 0.05
+    interpretations: [front_end_landmarks, normalisation_zscore, z_convention]
   - id: table3_silhouette_baseline
     statement: "Training Silhouette score of the baseline [Maharani 2018] is 0.6081"
     source: "Table III"
     metric: baseline_silhouette_train
     rule: within
+    evidence: measured
     paper_value: 0.6081
     tolerance: 0.05
+    interpretations: [baseline_kmeans_on_same_points, front_end_landmarks, normalisation_zscore]
   - id: table3_proposed_beats_baseline
     statement: "The proposed model's training Silhouette score is better than the baseline's"
     source: "Table III, Sec. V-B"
     metric: silhouette_train
     rule: greater
+    evidence: measured
     compare_to: baseline_silhouette_train
+    interpretations: [baseline_kmeans_on_same_points, normalisation_zscore]
   - id: table4_silhouette_proposed
     statement: "Testing Silhouette score of the GMM model is 0.6337"
     source: "Table IV"
     metric: silhouette_test
     rule: within
+    evidence: measured
     paper_value: 0.6337
     tolerance: 0.05
+    interpretations: [front_end_landmarks, normalisation_zscore, z_convention]
   - id: table4_silhouette_baseline
     statement: "Testing Silhouette score of the baseline [Maharani 2018] is 0.6101"
     source: "Table IV"
     metric: baseline_silhouette_test
     rule: within
+    evidence: measured
     paper_value: 0.6101
     tolerance: 0.05
+    interpretations: [baseline_kmeans_on_same_points, front_end_landmarks, normalisation_zscore]
   - id: table4_proposed_beats_baseline
     statement: "The proposed model's testing Silhouette score is better than the baseline's"
     source: "Table IV, Sec. V-B"
     metric: silhouette_test
     rule: greater
+    evidence: measured
     compare_to: baseline_silhouette_test
+    interpretations: [baseline_kmeans_on_same_points, normalisation_zscore]
+  - id: test_silhouette_above_train
+    statement: "The testing Silhouette score (0.6337) is above the training score (0.6244)"
+    source: "Table IV vs Table III"
+    metric: silhouette_test
+    rule: greater
+    evidence: measured
+    compare_to: silhouette_train
+    note: "paired within each replicate; on a calibrated preset the training side was tuned, the difference was not"
+    interpretations: [normalisation_zscore]
   - id: realtime_accuracy
     statement: "Real-time accuracy of 94-96 % over 50 persons (48 of 50 tests correct)"
     source: "Sec. V-B, last paragraph"
     metric: accuracy_people
-    rule: interval_overlap
+    rule: proportion
+    evidence: measured
     paper_value: 0.96
     paper_interval: [0.8654, 0.9890]   # Wilson 95 % interval of 48/50
-    note: "judged by overlap of 95 % Wilson intervals, since 50 tests cannot pin 94-96 %"
+    paper_successes: 48
+    paper_trials: 50
+    successes_metric: accuracy_people_correct
+    trials_metric: n_people_videos
+    interpretations: [component_mapping, vote_tie_rule, front_end_landmarks]
   - id: detection_time_per_frame
     statement: "Detection time of 0.33 s per frame (GeForce GT-710)"
     source: "Tables III and IV"
     metric: detection_time_s_per_frame
     rule: at_most
+    evidence: not_comparable
     paper_value: 0.33
     note: "measured by video.backend=mediapipe or by the detection probe (video.detection_probe, set by experiment=paper_tables): MediaPipe Hands.process per frame on this machine's CPU, no GPU (docs/video.md) -- another detector on other hardware than the paper's GT-710, so a pass says only that a CPU detector meets the 0.33 s budget; the marker backend does not report it"
+  - id: realtime_arithmetic
+    statement: "Gestures are recognised in real time from 5 s clips of 150 frames at 0.33 s per frame"
+    source: "Abstract; Sec. III-D; Tables III and IV; Sec. V-B"
+    rule: realtime_budget
+    evidence: paper_inconsistency
+    paper_numbers: {seconds_per_frame: 0.33, frames: 150, clip_seconds: 5.0}
+    note: "the paper's own numbers: detection alone would take about ten times the clip's duration"
+  - id: em_converges
+    statement: "The EM updates of mean, covariance and mixing weights converge"
+    source: "Sec. IV (Theorem), Algorithm 1"
+    metric: em_converged
+    rule: all_true
+    evidence: measured
+    note: "convergence of the likelihood within model.max_iter; the theorem's 'accurate gesture distributions' is not guaranteed by EM (local optima: see the EM starts' log-likelihoods)"
+    interpretations: [em_restarts]
+  # Fig. 4 (training gestures): wave x-y, pick y, stack x-y-z, push z. Metrics
+  # axis_share_train_<gesture>_<axis> (repro.variance_axes.axis_share_metrics on the raw
+  # variance features of the training videos). The synthetic generator is programmed with
+  # these axes, so they hold by construction there and are evidence only on imported data.
+  - id: fig4_wave_axes
+    statement: "Wave: movement largely in x-y directions"
+    source: "Fig. 4 (a)"
+    metric: axis_share_train
+    rule: dominant_axes
+    gesture: wave
+    axes: [x, y]
+    evidence: measured
+    evidence_by_source: {synthetic: by_construction, landmarks: measured, video: measured}
+    interpretations: [z_convention, front_end_landmarks]
+  - id: fig4_pick_axes
+    statement: "Pick: movement largely in y direction"
+    source: "Fig. 4 (c)"
+    metric: axis_share_train
+    rule: dominant_axes
+    gesture: pick
+    axes: [y]
+    evidence: measured
+    evidence_by_source: {synthetic: by_construction, landmarks: measured, video: measured}
+    interpretations: [z_convention, front_end_landmarks]
+  - id: fig4_stack_axes
+    statement: "Stack: movement in all x-y-z directions"
+    source: "Fig. 4 (e)"
+    metric: axis_share_train
+    rule: dominant_axes
+    gesture: stack
+    axes: [x, y, z]
+    evidence: measured
+    evidence_by_source: {synthetic: by_construction, landmarks: measured, video: measured}
+    interpretations: [z_convention, front_end_landmarks]
+  - id: fig4_push_axes
+    statement: "Push: movement largely in z direction"
+    source: "Fig. 4 (g)"
+    metric: axis_share_train
+    rule: dominant_axes
+    gesture: push
+    axes: [z]
+    evidence: measured
+    evidence_by_source: {synthetic: by_construction, landmarks: measured, video: measured}
+    interpretations: [z_convention, front_end_landmarks]
+  # Fig. 6 (testing gestures) plots only x and y variances: axis_share_test_<gesture>_<axis>
+  # renormalised over x and y.
+  - id: fig6_pick_axes
+    statement: "Pick (test): variance largely in y than x"
+    source: "Fig. 6 (a)"
+    metric: axis_share_test
+    rule: dominant_axes
+    gesture: pick
+    axes: [y]
+    among: [x, y]
+    evidence: measured
+    evidence_by_source: {synthetic: by_construction, landmarks: measured, video: measured}
+    interpretations: [front_end_landmarks]
+  - id: fig6_wave_axes
+    statement: "Wave (test): variance distributed in both x-y directions"
+    source: "Fig. 6 (b)"
+    metric: axis_share_test
+    rule: dominant_axes
+    gesture: wave
+    axes: [x, y]
+    among: [x, y]
+    evidence: measured
+    evidence_by_source: {synthetic: by_construction, landmarks: measured, video: measured}
+    interpretations: [front_end_landmarks]
+  - id: fig6_stack_axes
+    statement: "Stack (test): variance follows a uniform pattern in x-y directions"
+    source: "Fig. 6 (c)"
+    metric: axis_share_test
+    rule: dominant_axes
+    gesture: stack
+    axes: [x, y]
+    among: [x, y]
+    evidence: measured
+    evidence_by_source: {synthetic: by_construction, landmarks: measured, video: measured}
+    interpretations: [front_end_landmarks]
+  - id: fig6_push_axes
+    statement: "Push (test): variance largely in y than x"
+    source: "Fig. 6 (d)"
+    metric: axis_share_test
+    rule: dominant_axes
+    gesture: push
+    axes: [y]
+    among: [x, y]
+    evidence: measured
+    evidence_by_source: {synthetic: by_construction, landmarks: measured, video: measured}
+    interpretations: [front_end_landmarks]
+  - id: robot_executes_tasks
+    statement: "The robot manipulator accurately executed each task based on the identified gestures"
+    source: "Sec. V-B; Fig. 4 (b, d, f, h)"
+    metric: task_success_rate
+    rule: at_least
+    evidence: measured
+    paper_value: 1.0
+    tolerance: 0.05
+    note: "arm simulated (robosuite Kinova Gen3, scripted skills), not the paper's physical arm; tolerance is ours"
   - id: train_videos
     statement: "80 training videos (20 per gesture x 4 gestures)"
     source: "Sec. V-B"
     metric: n_train_videos
     rule: equals
+    evidence: by_construction
     paper_value: 80
   - id: train_points
     statement: "1680 x 3 training features (80 videos x 21 landmarks)"
     source: "Sec. V-B"
     metric: n_train_points
     rule: equals
+    evidence: by_construction
     paper_value: 1680
   - id: test_videos
     statement: "8 testing videos (2 per gesture)"
     source: "Table IV"
     metric: n_test_videos
     rule: equals
+    evidence: by_construction
     paper_value: 8
   - id: frames_per_video
     statement: "Each 5 s video is converted into 150 frames"
     source: "Sec. V-B"
     metric: n_frames
     rule: equals
+    evidence: by_construction
     paper_value: 150
   - id: realtime_persons
     statement: "Real-time test with 50 different people"
     source: "Sec. V-B"
     metric: n_people_persons
     rule: equals
+    evidence: by_construction
     paper_value: 50

@@ -1,0 +1,62 @@
+# Readings this project makes where the paper is silent or unclear. Each names what the paper
+# says, our reading, the alternative and the experiment (conf/experiment/<ablation>.yaml) that
+# measures how the verdicts move under the alternative (null: no experiment can). `sensitivity` stays null until a
+# committed run has measured it: no figure here that was not measured.
+# Claims in claims.yaml that rest on a reading list its id under `interpretations`.
+interpretations:
+  - id: baseline_kmeans_on_same_points
+    topic: baseline
+    paper_says: "The scores of this methodology are found to be better when compared to that in the [Maharani 2018]"
+    source: "Sec. V-B; Tables III and IV, last column"
+    our_reading: "the baseline silhouette is K-means (K = number of gestures) fitted on the same variance points as the GMM, scored with the same silhouette"
+    alternative: "Maharani et al. 2018 reported accuracies (K-means 77.4 %, SVM 95.2 %), not silhouettes; the paper's baseline column may come from another pipeline or other data, so the comparison may not be like for like"
+    ablation: ablation_baselines
+    sensitivity: null
+  - id: front_end_landmarks
+    topic: front end
+    paper_says: "the region-based segmentation algorithm is used ... processed using the histogram of gradient (HOG3D) algorithm"
+    source: "Sec. III-B"
+    our_reading: "21 MediaPipe-style hand landmarks per frame (synthetic, or MediaPipe on video), no HOG3D; the paper's 21 x 3 features only make sense on landmarks"
+    alternative: "a segmentation + HOG3D front end whose output is turned into landmarks; not implemented here, so the effect is not measurable in this project (the detector backend is the closest knob)"
+    ablation: null
+    sensitivity: null
+  - id: z_convention
+    topic: z coordinate
+    paper_says: "x, y, and z variances for 21 landmark points"
+    source: "Sec. III-C"
+    our_reading: "z is depth in the camera frame (RGB-D camera), so motion towards the camera (push) shows in z"
+    alternative: "z relative to the wrist, as MediaPipe reports it, which hides motion along the optical axis"
+    ablation: ablation_z
+    sensitivity: null
+  - id: normalisation_zscore
+    topic: normalisation
+    paper_says: "The variance is normalized as per the training model"
+    source: "Sec. III-D (testing step 3); Sec. II-C"
+    our_reading: "z-score of each variance coordinate with the training points' mean and standard deviation, applied to test points"
+    alternative: "no normalisation, log then z-score, or a robust (median / IQR) scale"
+    ablation: ablation_normalisation
+    sensitivity: null
+  - id: component_mapping
+    topic: component -> gesture mapping
+    paper_says: "The highest probability of a landmark point means it belongs to that particular gesture"
+    source: "Sec. III-C, Table I"
+    our_reading: "components are mapped to gestures with the training labels by a one-to-one (Hungarian) assignment on the component x gesture contingency table"
+    alternative: "each component takes its majority gesture (two components may then share a gesture, one gesture may get none)"
+    ablation: ablation_mapping
+    sensitivity: null
+  - id: vote_tie_rule
+    topic: vote and its ties
+    paper_says: "The decision is made based on the maximum probability for a particular gesture"
+    source: "Sec. III-D (testing step 3), Table II"
+    our_reading: "majority vote of the 21 landmarks' most responsible components; a tie goes to the gesture with the larger summed log-responsibility, then to the earlier gesture"
+    alternative: "the gesture with the largest summed log-responsibility over the landmarks (never ties); the pure tie rule (earlier gesture) has no knob"
+    ablation: ablation_voting
+    sensitivity: null
+  - id: em_restarts
+    topic: EM starts
+    paper_says: "WHILE no convergence ... update mean, covariance and mixing weights (one run of EM; starts are not mentioned)"
+    source: "Algorithm 1; Sec. IV"
+    our_reading: "EM is started from k-means labels; with model.n_init > 1 several starts are fitted and the highest final mean log-likelihood is kept (every start's value is recorded, with the number that ended in a worse optimum)"
+    alternative: "a single start, as the paper describes; on some data about 1 start in 5 ends in a worse optimum that loses a gesture"
+    ablation: ablation_restarts
+    sensitivity: null
