@@ -9,6 +9,7 @@ import pandas as pd
 import pytest
 from sklearn.metrics import silhouette_score
 
+from repro.claims import VERDICTS
 from repro.config import DataSource, Backend
 from repro.data.table import write_table
 from repro.datasets import load_landmarks
@@ -44,7 +45,7 @@ def test_writes_the_output_contract(small_results):
         assert key in on_disk["metrics"], key
     claim_ids = {c["id"] for c in on_disk["claims"]}
     assert {"table3_silhouette_proposed", "realtime_accuracy", "detection_time_per_frame"} <= claim_ids
-    assert all(c["verdict"] in ("reproduced", "not reproduced", "not applicable") for c in on_disk["claims"])
+    assert all(c["verdict"] in VERDICTS for c in on_disk["claims"])
     assert sorted(on_disk["mapping"].values()) == sorted(["wave", "pick", "stack", "push"])
 
 
