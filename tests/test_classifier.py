@@ -163,23 +163,26 @@ def _three_clusters(n_per=6, landmarks=21):
     return X, np.repeat(np.array(["a", "b", "c"]), n_per)
 
 
-def _bad_seed(X, y):
+def _bad_seed(X, y, backend="paper"):
     """First seed whose single random_from_data start lands in the bad optimum."""
-    good = GestureGMMClassifier(init_params="kmeans", random_state=0).fit(X, y).lower_bound_
+    good = GestureGMMClassifier(backend=backend, init_params="kmeans", random_state=0).fit(X, y).lower_bound_
     for seed in range(200):
-        one = GestureGMMClassifier(init_params="random_from_data", n_init=1, random_state=seed).fit(X, y)
+        one = GestureGMMClassifier(backend=backend, init_params="random_from_data", n_init=1,
+                                   random_state=seed).fit(X, y)
         if one.lower_bound_ < good - 0.5:
             return seed, one, good
     raise AssertionError("no start fell into the bad optimum")
 
 
-def test_several_em_starts_escape_a_known_bad_optimum():
+@pytest.mark.parametrize("backend", ["paper", "sklearn"])
+def test_several_em_starts_escape_a_known_bad_optimum(backend):
     X, y = _three_clusters()
-    seed, one, good = _bad_seed(X, y)
+    seed, one, good = _bad_seed(X, y, backend)
     # the single start is stuck: a gesture is lost and the likelihood says so
     assert one.n_worse_starts_ == 0 and one.start_log_likelihoods_.shape == (1,)
     assert (one.predict(X) == y).mean() < 1.0
-    many = GestureGMMClassifier(init_params="random_from_data", n_init=10, random_state=seed).fit(X, y)
+    many = GestureGMMClassifier(backend=backend, init_params="random_from_data", n_init=10,
+                                random_state=seed).fit(X, y)
     # same first draw, so the first start is the stuck one; the best of ten escapes it
     assert many.start_log_likelihoods_.shape == (10,)
     assert many.start_log_likelihoods_[0] == pytest.approx(one.lower_bound_, abs=1e-12)
