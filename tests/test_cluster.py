@@ -1,0 +1,288 @@
+"""Sweeps on a real SLURM cluster and tracking on a real MLflow server on PostgreSQL.
+
+Needs the loopback cluster of scripts/cluster/cluster.sh (`make cluster-up`, as root). When it
+is not up these tests fail under CI (CI=true) and skip elsewhere, naming what is down. Each
+test logs to its own MLflow experiment (or, for the concurrency test, its own fresh database
+and server), its own stage cache and its own sweep directory.
+"""
+from __future__ import annotations
+
+import csv
+import json
+import os
+import subprocess
+import sys
+import time
+import urllib.parse
+import urllib.request
+import uuid
+from pathlib import Path
+
+import pytest
+
+from conftest import ROOT, SMALL, run_cli
+
+pytestmark = pytest.mark.cluster
+
+SCRIPT = ROOT / "scripts" / "cluster" / "cluster.sh"
+# Small jobs: no people split, no baselines (each SLURM job then takes ~4 s of CPU).
+FAST = [o for o in SMALL if not o.startswith("data.synth.splits.people_")] + [
+    "data.synth.splits.people_persons=0", "baseline=none"]
+
+
+# --------------------------------------------------------------------------- the cluster
+
+def _settings() -> dict[str, str]:
+    out = subprocess.run([str(SCRIPT), "env"], capture_output=True, text=True, check=True).stdout
+    return dict(line.split("=", 1) for line in out.splitlines() if "=" in line)
+
+
+@pytest.fixture(scope="module")
+def cluster() -> dict[str, str]:
+    """The cluster's settings, once `cluster.sh check` says every part is up."""
+    check = subprocess.run([str(SCRIPT), "check"], capture_output=True, text=True)
+    if check.returncode != 0:
+        reason = ("the local SLURM cluster / MLflow server is not up (`make cluster-up` as root):\n"
+                  + check.stdout + check.stderr)
+        if os.environ.get("CI", "").lower() == "true":
+            pytest.fail(reason, pytrace=False)
+        pytest.skip(reason)
+    settings = _settings()
+    settings["uri"] = f"http://127.0.0.1:{settings['REPRO_MLFLOW_PORT']}"
+    return settings
+
+
+def _sacct(job_ids: list[str]) -> dict[str, str]:
+    """SLURM job id -> final state, from the accounting database."""
+    out = subprocess.run(["sacct", "-n", "-X", "-P", "-j", ",".join(job_ids), "-o", "JobID,State"],
+                         capture_output=True, text=True, check=True).stdout
+    return dict(line.split("|")[:2] for line in out.splitlines() if line)
+
+
+def _attempts(sweep_dir: Path) -> list[Path]:
+    """Submitit folders of the sweep, one per attempt (conf/hydra/launcher/slurm.yaml), oldest first."""
+    return sorted(p for p in (sweep_dir / ".submitit").iterdir() if p.is_dir())
+
+
+def _slurm_ids(attempt: Path) -> list[str]:
+    """SLURM job ids submitted in one attempt (submitit writes <id>/<id>_submitted.pkl per job)."""
+    return sorted(p.parent.name for p in attempt.glob("*/*_submitted.pkl"))
+
+
+# --------------------------------------------------------------------------- MLflow REST API
+
+def _rest(uri: str, endpoint: str, body: dict | None = None, query: dict | None = None) -> dict:
+    url = f"{uri}/api/2.0/mlflow/{endpoint}" + (f"?{urllib.parse.urlencode(query)}" if query else "")
+    data = json.dumps(body).encode() if body is not None else None
+    req = urllib.request.Request(url, data=data, headers={"Content-Type": "application/json"})
+    with urllib.request.urlopen(req, timeout=30) as resp:
+        return json.loads(resp.read())
+
+
+def _experiment_id(uri: str, name: str) -> str:
+    return _rest(uri, "experiments/get-by-name", query={"experiment_name": name})["experiment"]["experiment_id"]
+
+
+def _runs(uri: str, experiment_ids: list[str]) -> list[dict]:
+    runs, token = [], None
+    while True:
+        body = {"experiment_ids": experiment_ids, "max_results": 1000, **({"page_token": token} if token else {})}
+        page = _rest(uri, "runs/search", body)
+        runs += page.get("runs", [])
+        token = page.get("next_page_token")
+        if not token:
+            return runs
+
+
+def _tags(run: dict) -> dict[str, str]:
+    return {t["key"]: t["value"] for t in run["data"].get("tags", [])}
+
+
+def _metrics(run: dict) -> dict[str, float]:
+    return {m["key"]: m["value"] for m in run["data"].get("metrics", [])}
+
+
+def _rows(path: Path) -> list[dict]:
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def _env(tmp_path: Path, cluster: dict) -> dict[str, str]:
+    return {"REPRO_CACHE_DIR": str(tmp_path / "cache"), "MLFLOW_TRACKING_URI": cluster["uri"]}
+
+
+def _sweep_args(cluster: dict, experiment: str, sweep_dir: Path, *overrides: str) -> list[str]:
+    return ["run", "-m", "hydra/launcher=slurm", *FAST, *overrides, f"tracking.uri={cluster['uri']}",
+            f"tracking.experiment_name={experiment}", f"hydra.sweep.dir={sweep_dir}"]
+
+
+# --------------------------------------------------------------------------- tests
+
+def test_sweep_through_sbatch_with_a_failing_job(tmp_path, cluster):
+    """4 SLURM jobs (2 seeds x a good and an impossible training size): sacct COMPLETED for all
+    (a failing job records its failure and exits normally), the server holds the parent and 4
+    children with honest statuses and the jobs' metrics, summary/aggregate are written."""
+    experiment = f"cluster-sweep-{uuid.uuid4().hex[:8]}"
+    sweep_dir = tmp_path / "sweep"
+    proc = run_cli(*_sweep_args(cluster, experiment, sweep_dir, "seed=1,2",
+                                "data.synth.splits.train_videos_per_gesture=6,0"),
+                   env=_env(tmp_path, cluster), cwd=tmp_path, timeout=300)
+    assert proc.returncode == 1, proc.stderr[-3000:]
+    assert "2 of 4 jobs did not succeed" in proc.stderr
+
+    [attempt] = _attempts(sweep_dir)
+    ids = _slurm_ids(attempt)
+    assert len(ids) == 4
+    assert _sacct(ids) == {i: "COMPLETED" for i in ids}
+    for i in ids:  # each job ran under submitit on the node (its log names the SLURM job)
+        assert (attempt / i / f"{i}_0_log.out").is_file()
+
+    rows = _rows(sweep_dir / "summary.csv")
+    status = {(r["seed"], r["data.synth.splits.train_videos_per_gesture"]): r for r in rows}
+    assert {k: r["status"] for k, r in status.items()} == {
+        ("1", "6"): "ok", ("2", "6"): "ok", ("1", "0"): "failed", ("2", "0"): "failed"}
+    assert all("train_videos_per_gesture must be >= 1" in status[(s, "0")]["error"] for s in "12")
+    agg = {r["data.synth.splits.train_videos_per_gesture"]: r for r in _rows(sweep_dir / "aggregate.csv")}
+    assert agg["6"]["accuracy_test_n"] == "2" and agg["0"]["n_failed"] == "2"
+
+    runs = _runs(cluster["uri"], [_experiment_id(cluster["uri"], experiment)])
+    [parent] = [r for r in runs if _tags(r).get("repro.role") == "sweep"]
+    assert parent["info"]["status"] == "FAILED" and _metrics(parent)["n_failed"] == 2
+    assert _tags(parent)["repro.launcher"] == "ResumingSlurmLauncher"
+    children = {r["info"]["run_id"]: r for r in runs if _tags(r).get("mlflow.parentRunId") == parent["info"]["run_id"]}
+    assert len(children) == 4 and len(runs) == 5
+    for key, row in status.items():
+        run = children[row["mlflow_run_id"]]
+        if row["status"] == "ok":
+            results = json.loads((Path(row["output_dir"]) / "results.json").read_text())
+            assert run["info"]["status"] == "FINISHED"
+            assert _metrics(run)["accuracy_test"] == pytest.approx(results["metrics"]["accuracy_test"])
+            assert _metrics(run)["silhouette_train"] == pytest.approx(results["metrics"]["silhouette_train"])
+        else:
+            assert run["info"]["status"] == "FAILED"
+            assert "train_videos_per_gesture" in _tags(run)["repro.error"]
+
+
+def test_cancelled_sweep_resumes_submitting_only_unfinished_jobs(tmp_path, cluster):
+    """scancel a 4-job sweep once 2 jobs are done, rerun the command: the finished jobs are not
+    submitted again (reused as `skipped`), only the others go to SLURM and complete."""
+    experiment = f"cluster-resume-{uuid.uuid4().hex[:8]}"
+    sweep_dir = tmp_path / "sweep"
+    args = _sweep_args(cluster, experiment, sweep_dir, "seed=21,22,23,24")
+    env = {**os.environ, **_env(tmp_path, cluster)}
+    exe = str(Path(sys.executable).with_name("repro"))
+    first = subprocess.Popen([exe, *args], cwd=tmp_path, env=env, stdout=subprocess.DEVNULL,
+                             stderr=subprocess.PIPE, text=True)
+
+    def job_status() -> dict[int, str]:
+        out = {}
+        for path in sweep_dir.glob("*/job.json"):
+            try:
+                out[int(path.parent.name)] = json.loads(path.read_text())["status"]
+            except (ValueError, KeyError):  # being rewritten
+                pass
+        return out
+
+    # "midway": two SLURM tasks COMPLETED (not merely their job.json written), the rest not
+    deadline = time.monotonic() + 180
+    while not (sweep_dir / ".submitit").is_dir() or not _slurm_ids(_attempts(sweep_dir)[0]):
+        assert first.poll() is None, first.stderr.read()[-3000:]
+        assert time.monotonic() < deadline, "nothing was submitted"
+        time.sleep(0.2)
+    [attempt] = _attempts(sweep_dir)
+    [array_id] = {i.split("_")[0] for i in _slurm_ids(attempt)}
+    while list(_sacct([array_id]).values()).count("COMPLETED") < 2:
+        assert first.poll() is None, first.stderr.read()[-3000:]
+        assert time.monotonic() < deadline, f"2 jobs did not complete in time: {_sacct([array_id])}"
+        time.sleep(0.2)
+    subprocess.run(["scancel", array_id], check=True)
+    _, err = first.communicate(timeout=120)
+    assert first.returncode != 0, err[-3000:]
+    states = _sacct([array_id])
+    assert list(states.values()).count("COMPLETED") in (2, 3), states
+    assert all(s == "COMPLETED" or s.startswith("CANCELLED") for s in states.values()), states
+    # jobs whose results were registered (job.json "ok"): at least the COMPLETED ones
+    done_before = {n for n, s in job_status().items() if s == "ok"}
+    assert 2 <= len(done_before) < 4, f"not cancelled midway: {job_status()}"
+
+    again = run_cli(*args, env=_env(tmp_path, cluster), cwd=tmp_path, timeout=300)
+    assert again.returncode == 0, again.stderr[-3000:]
+    old, new = _attempts(sweep_dir)
+    assert old == attempt
+    resubmitted = _slurm_ids(new)
+    assert len(resubmitted) == 4 - len(done_before)
+    assert set(_sacct(resubmitted).values()) == {"COMPLETED"}
+    rows = {int(r["job"]): r for r in _rows(sweep_dir / "summary.csv")}
+    assert {n for n, r in rows.items() if r["status"] == "skipped"} == done_before
+    assert {n for n, r in rows.items() if r["status"] == "ok"} == set(range(4)) - done_before
+    # the new parent run has 4 FINISHED children
+    runs = _runs(cluster["uri"], [_experiment_id(cluster["uri"], experiment)])
+    parents = sorted((r for r in runs if _tags(r).get("repro.role") == "sweep"), key=lambda r: r["info"]["start_time"])
+    assert len(parents) == 2 and parents[-1]["info"]["status"] == "FINISHED"
+    kids = [r for r in runs if _tags(r).get("mlflow.parentRunId") == parents[-1]["info"]["run_id"]]
+    assert len(kids) == 4 and {k["info"]["status"] for k in kids} == {"FINISHED"}
+    assert _tags(parents[-1])["repro.resumes"] == parents[0]["info"]["run_id"]
+
+
+# One writer of the concurrency test: the project's RunTracker (what every job logs with),
+# started when the go file appears so that all 8 create their experiment at the same moment.
+_WRITER = """
+import os, sys, time
+from repro.tracking import RunTracker
+uri, experiment, index, go = sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4]
+from repro.tracking import get_client
+get_client(uri)  # import mlflow and connect before the start line
+open(f"{go}.ready{index}", "w").close()
+while not os.path.exists(go):
+    time.sleep(0.005)
+run = RunTracker(uri, experiment, f"writer {index}").start({"writer": str(index)}, {"repro.writer": str(index)})
+for step in range(5):
+    run.log_metrics({f"m{k}": index * 1000 + step * 100 + k for k in range(40)}, {f"step{step}": "done"})
+run.end("FINISHED")
+print(run.run_id)
+"""
+
+
+@pytest.fixture
+def fresh_server(cluster):
+    """An MLflow server on a new, empty PostgreSQL database (scripts/cluster/cluster.sh mlflow-start)."""
+    port = str(int(cluster["REPRO_MLFLOW_PORT"]) + 1)
+    db = f"repro_fresh_{os.getpid()}"
+    subprocess.run([str(SCRIPT), "mlflow-start", db, port], check=True, capture_output=True, text=True, timeout=180)
+    yield f"http://127.0.0.1:{port}"
+    subprocess.run([str(SCRIPT), "mlflow-stop", port], check=True, capture_output=True, timeout=60)
+
+
+def test_eight_concurrent_writers_on_a_fresh_store(tmp_path, fresh_server):
+    """8 processes start logging at once to a server on an empty database, half of them into
+    each of two experiments that do not exist yet: no run, metric or tag is lost, and every
+    run is in its own experiment (none in Default)."""
+    go = tmp_path / "go"
+    names = {i: f"concurrent-{i % 2}" for i in range(8)}
+    writers = [subprocess.Popen([sys.executable, "-c", _WRITER, fresh_server, names[i], str(i), str(go)],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for i in range(8)]
+    deadline = time.monotonic() + 120
+    while len(list(tmp_path.glob("go.ready*"))) < 8:  # all have imported mlflow and connected
+        assert all(w.poll() is None for w in writers), [w.stderr.read()[-2000:] for w in writers if w.poll()]
+        assert time.monotonic() < deadline, "writers did not get ready"
+        time.sleep(0.05)
+    go.touch()
+    run_ids = {}
+    for i, w in enumerate(writers):
+        out, err = w.communicate(timeout=120)
+        assert w.returncode == 0, err[-2000:]
+        run_ids[i] = out.split()[-1]
+    experiments = _rest(fresh_server, "experiments/search", {"max_results": 100})["experiments"]
+    by_name = {e["name"]: e["experiment_id"] for e in experiments}
+    assert set(by_name) == {"Default", "concurrent-0", "concurrent-1"}
+    runs = {r["info"]["run_id"]: r for r in _runs(fresh_server, list(by_name.values()))}
+    assert set(runs) == set(run_ids.values())
+    for i, run_id in run_ids.items():
+        run = runs[run_id]
+        assert run["info"]["experiment_id"] == by_name[names[i]], f"writer {i} landed in the wrong experiment"
+        assert run["info"]["status"] == "FINISHED"
+        assert _tags(run)["repro.writer"] == str(i)
+        assert {f"step{s}" for s in range(5)} <= set(_tags(run))
+        assert _metrics(run) == {f"m{k}": float(i * 1000 + 400 + k) for k in range(40)}  # latest values
+        history = _rest(fresh_server, "metrics/get-history", query={"run_id": run_id, "metric_key": "m7"})
+        assert sorted(m["value"] for m in history["metrics"]) == [float(i * 1000 + s * 100 + 7) for s in range(5)]
