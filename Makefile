@@ -100,3 +100,22 @@ data: $(STAMP)
 
 clean-venv:
 	rm -rf $(VENV) $(MP_VENV)
+
+# The local SLURM cluster and MLflow server on PostgreSQL of the cluster tests (docs/cluster.md):
+# run as root on Debian 12; everything listens on 127.0.0.1 only.
+.PHONY: cluster-install cluster-up cluster-check cluster-down test-cluster
+cluster-install:
+	scripts/cluster/cluster.sh install
+
+# the MLflow server runs from .venv (psycopg2-binary is in the lock)
+cluster-up: $(STAMP)
+	scripts/cluster/cluster.sh up
+
+cluster-check:
+	scripts/cluster/cluster.sh check
+
+cluster-down:
+	scripts/cluster/cluster.sh down
+
+test-cluster: $(MACROS)
+	$(BIN)/python -m pytest -m cluster tests/test_cluster.py $(PYTEST_ARGS)

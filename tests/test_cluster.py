@@ -22,7 +22,8 @@ import pytest
 
 from conftest import ROOT, SMALL, run_cli
 
-pytestmark = pytest.mark.cluster
+# slow too: `make test-fast` leaves them out, `make test` (CI) and `make test-cluster` run them
+pytestmark = [pytest.mark.cluster, pytest.mark.slow]
 
 SCRIPT = ROOT / "scripts" / "cluster" / "cluster.sh"
 # Small jobs: no people split, no baselines (each SLURM job then takes ~4 s of CPU).
@@ -117,6 +118,31 @@ def _sweep_args(cluster: dict, experiment: str, sweep_dir: Path, *overrides: str
 
 
 # --------------------------------------------------------------------------- tests
+
+def _listening(ports: set[int]) -> dict[int, set[str]]:
+    """Port -> local addresses it is listening on (IPv4 and IPv6), from /proc/net/tcp*."""
+    found: dict[int, set[str]] = {}
+    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
+        with open(table) as fh:
+            for line in fh.readlines()[1:]:
+                local, state = line.split()[1], line.split()[3]
+                addr, port = local.split(":")
+                if state == "0A" and int(port, 16) in ports:  # 0A = LISTEN
+                    found.setdefault(int(port, 16), set()).add(addr)
+    return found
+
+
+def test_up_is_idempotent_and_listens_on_loopback_only(cluster):
+    """A second `up` starts nothing, and every daemon's port is bound to 127.0.0.1 alone."""
+    up = subprocess.run([str(SCRIPT), "up"], capture_output=True, text=True, timeout=120)
+    assert up.returncode == 0, up.stderr
+    assert "munged up" not in up.stdout and "slurmctld up" not in up.stdout and "started" not in up.stdout
+    ports = {int(cluster[k]) for k in ("REPRO_SLURMCTLD_PORT", "REPRO_SLURMD_PORT", "REPRO_SLURMDBD_PORT",
+                                       "REPRO_PG_PORT", "REPRO_MLFLOW_PORT")}
+    listening = _listening(ports)
+    assert set(listening) == ports
+    assert all(addrs == {"0100007F"} for addrs in listening.values()), listening  # 127.0.0.1, little-endian hex
+
 
 def test_sweep_through_sbatch_with_a_failing_job(tmp_path, cluster):
     """4 SLURM jobs (2 seeds x a good and an impossible training size): sacct COMPLETED for all

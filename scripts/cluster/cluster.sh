@@ -80,9 +80,10 @@ cmd_install() {
     # No /run on these machines: adduser (slurm's postinst) needs /run/adduser.
     mkdir -p /run
     export DEBIAN_FRONTEND=noninteractive
-    local pkgs=(munge slurm-wlm slurmdbd mariadb-server "postgresql-$REPRO_PG_VERSION" postgresql-common)
-    if dpkg-query -W -f='${Status}\n' "${pkgs[@]}" 2>/dev/null | grep -vq "install ok installed" \
-            || [[ $(dpkg-query -W -f='${Status}\n' "${pkgs[@]}" 2>/dev/null | wc -l) -lt ${#pkgs[@]} ]]; then
+    local pkgs=(munge slurm-wlm slurmdbd mariadb-server "postgresql-$REPRO_PG_VERSION" postgresql-common curl)
+    local installed
+    installed=$(dpkg-query -W -f='${Status}\n' "${pkgs[@]}" 2>/dev/null | grep -c "install ok installed" || true)
+    if [[ "$installed" -ne ${#pkgs[@]} ]]; then
         apt-get update -qq || die "apt-get update failed"
         apt-get install -y -qq "${pkgs[@]}" >/dev/null || apt-get -f install -y -qq >/dev/null \
             || die "apt-get install ${pkgs[*]} failed"
