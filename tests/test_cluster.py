@@ -60,6 +60,18 @@ def _sacct(job_ids: list[str]) -> dict[str, str]:
     return dict(line.split("|")[:2] for line in out.splitlines() if line)
 
 
+def _final_states(job_ids: list[str], timeout: float = 60) -> dict[str, str]:
+    """:func:`_sacct` once no job is pending or running any more: the sweep learns that a job
+    ended from its result file, slurmdbd may record the end a moment later."""
+    deadline = time.monotonic() + timeout
+    while True:
+        states = _sacct(job_ids)
+        if len(states) >= len(job_ids) and not any(s in ("PENDING", "RUNNING", "COMPLETING") for s in states.values()):
+            return states
+        assert time.monotonic() < deadline, f"jobs still not ended in sacct after {timeout} s: {states}"
+        time.sleep(0.5)
+
+
 def _attempts(sweep_dir: Path) -> list[Path]:
     """Submitit folders of the sweep, one per attempt (conf/hydra/launcher/slurm.yaml), oldest first."""
     return sorted(p for p in (sweep_dir / ".submitit").iterdir() if p.is_dir())
@@ -159,7 +171,7 @@ def test_sweep_through_sbatch_with_a_failing_job(tmp_path, cluster):
     [attempt] = _attempts(sweep_dir)
     ids = _slurm_ids(attempt)
     assert len(ids) == 4
-    assert _sacct(ids) == {i: "COMPLETED" for i in ids}
+    assert _final_states(ids) == {i: "COMPLETED" for i in ids}
     for i in ids:  # each job ran under submitit on the node (its log names the SLURM job)
         assert (attempt / i / f"{i}_0_log.out").is_file()
 
@@ -224,7 +236,7 @@ def test_cancelled_sweep_resumes_submitting_only_unfinished_jobs(tmp_path, clust
     subprocess.run(["scancel", array_id], check=True)
     _, err = first.communicate(timeout=120)
     assert first.returncode != 0, err[-3000:]
-    states = _sacct([array_id])
+    states = _final_states([array_id])  # one row per task that ran, one for the tasks never started
     assert list(states.values()).count("COMPLETED") in (2, 3), states
     assert all(s == "COMPLETED" or s.startswith("CANCELLED") for s in states.values()), states
     # jobs whose results were registered (job.json "ok"): at least the COMPLETED ones
@@ -237,7 +249,7 @@ def test_cancelled_sweep_resumes_submitting_only_unfinished_jobs(tmp_path, clust
     assert old == attempt
     resubmitted = _slurm_ids(new)
     assert len(resubmitted) == 4 - len(done_before)
-    assert set(_sacct(resubmitted).values()) == {"COMPLETED"}
+    assert set(_final_states(resubmitted).values()) == {"COMPLETED"}
     rows = {int(r["job"]): r for r in _rows(sweep_dir / "summary.csv")}
     assert {n for n, r in rows.items() if r["status"] == "skipped"} == done_before
     assert {n for n, r in rows.items() if r["status"] == "ok"} == set(range(4)) - done_before
