@@ -283,12 +283,13 @@ print(run.run_id)
 
 @pytest.fixture
 def fresh_server(cluster):
-    """An MLflow server on a new, empty PostgreSQL database (scripts/cluster/cluster.sh mlflow-start)."""
+    """An MLflow server on a new, empty PostgreSQL database (scripts/cluster/cluster.sh
+    mlflow-start), stopped and the database dropped afterwards."""
     port = str(int(cluster["REPRO_MLFLOW_PORT"]) + 1)
     db = f"repro_fresh_{os.getpid()}"
     subprocess.run([str(SCRIPT), "mlflow-start", db, port], check=True, capture_output=True, text=True, timeout=180)
     yield f"http://127.0.0.1:{port}"
-    subprocess.run([str(SCRIPT), "mlflow-stop", port], check=True, capture_output=True, timeout=60)
+    subprocess.run([str(SCRIPT), "mlflow-stop", port, db], check=True, capture_output=True, timeout=60)
 
 
 def test_eight_concurrent_writers_on_a_fresh_store(tmp_path, fresh_server):

@@ -10,7 +10,7 @@
 #   scripts/cluster/cluster.sh down             stop every daemon (state is kept: job ids go on)
 #   scripts/cluster/cluster.sh env              the settings in force (scripts/cluster/cluster.env)
 #   scripts/cluster/cluster.sh mlflow-start DB PORT   an extra server on a fresh database DB (tests)
-#   scripts/cluster/cluster.sh mlflow-stop PORT
+#   scripts/cluster/cluster.sh mlflow-stop PORT [DB]  stop it (and drop DB)
 #
 # Systemd is not needed (apt starts no service on these machines): each daemon is started here,
 # and every wait is bounded by REPRO_CLUSTER_WAIT_S.
@@ -343,6 +343,13 @@ case "${1:-}" in
     env) cmd_env ;;
     mlflow-start) need_root; [[ $# -eq 3 ]] || die "usage: $0 mlflow-start DATABASE PORT"
                   mkdir -p "$LOG" "$PIDS"; postgres_up; mlflow_start "$2" "$3" 1 ;;
-    mlflow-stop) [[ $# -eq 2 ]] || die "usage: $0 mlflow-stop PORT"; mlflow_stop "$2" ;;
-    *) echo "usage: $0 {install|up|check|down|env|mlflow-start DATABASE PORT|mlflow-stop PORT}" >&2; exit 2 ;;
+    mlflow-stop) [[ $# -eq 2 || $# -eq 3 ]] || die "usage: $0 mlflow-stop PORT [DATABASE to drop]"
+                 mlflow_stop "$2"
+                 if [[ $# -eq 3 ]]; then
+                     [[ "$3" != "$REPRO_MLFLOW_DB" ]] || die "refusing to drop the main tracking database $3"
+                     [[ "$3" =~ ^[a-z_][a-z0-9_]*$ ]] || die "database name '$3': expected lower-case letters, digits, _"
+                     psql_q -c "DROP DATABASE IF EXISTS $3 WITH (FORCE)" && rm -rf "${MLFLOW_ARTIFACTS:?}/$3"
+                     say "database $3 dropped"
+                 fi ;;
+    *) echo "usage: $0 {install|up|check|down|env|mlflow-start DATABASE PORT|mlflow-stop PORT [DATABASE]}" >&2; exit 2 ;;
 esac
