@@ -235,7 +235,7 @@ slurm_up() {
 
 # ---------------------------------------------------------------------------------- PostgreSQL + MLflow
 
-pg_ok() { runuser -u postgres -- "$PG_BIN/pg_isready" -q -h 127.0.0.1 -p "$REPRO_PG_PORT"; }
+pg_ok() { "$PG_BIN/pg_isready" -q -h 127.0.0.1 -p "$REPRO_PG_PORT"; }
 psql_q() { runuser -u postgres -- psql -h 127.0.0.1 -p "$REPRO_PG_PORT" -v ON_ERROR_STOP=1 -tAq "$@"; }
 
 postgres_up() {
@@ -263,7 +263,10 @@ mlflow_start() {
     [[ -x "$REPRO_VENV/bin/mlflow" ]] || die "$REPRO_VENV/bin/mlflow missing: run 'make venv' first"
     "$REPRO_VENV/bin/python" -c "import psycopg2" 2>/dev/null \
         || die "psycopg2 is not installed in $REPRO_VENV (requirements.lock pins psycopg2-binary): run 'make venv'"
-    if pid_alive "$pidfile" && mlflow_health "$port"; then return 0; fi
+    if mlflow_health "$port"; then
+        pid_alive "$pidfile" && return 0
+        die "something not started by this script answers on 127.0.0.1:$port; stop it or set REPRO_MLFLOW_PORT"
+    fi
     if [[ "$fresh" == 1 ]]; then psql_q -c "DROP DATABASE IF EXISTS $db WITH (FORCE)"; fi
     if [[ -z $(psql_q -c "SELECT 1 FROM pg_database WHERE datname = '$db'") ]]; then
         psql_q -c "CREATE DATABASE $db" || die "could not create database $db"
