@@ -13,7 +13,8 @@ from repro.config import DataSource, Backend
 from repro.data.table import write_table
 from repro.datasets import load_landmarks
 from repro.errors import DataError, ModelError
-from repro.pipeline import RESULT_FILES, TIMING_METRICS, run_pipeline
+from repro.manifest import REQUIRED_FILES
+from repro.pipeline import TIMING_METRICS, run_pipeline
 
 CONTRACT_METRICS = (
     "silhouette_train", "silhouette_test", "baseline_silhouette_train", "baseline_silhouette_test",
@@ -35,7 +36,7 @@ def small_results(tmp_path_factory):
 
 def test_writes_the_output_contract(small_results):
     out, results = small_results
-    for name in RESULT_FILES:
+    for name in REQUIRED_FILES:
         assert (out / name).is_file() and (out / name).stat().st_size > 0, name
     on_disk = json.loads((out / "results.json").read_text())
     for key in ("metrics", "claims", "mapping", "dataset_sha256", "config", "versions"):

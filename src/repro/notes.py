@@ -45,15 +45,13 @@ import pandas as pd
 from repro.config import FeatureKind, Normalisation, RunConfig, ZReference
 from repro.errors import ReproError
 from repro.metrics import accuracy_with_interval, cluster_agreement, silhouette, wilson_interval
+from repro.manifest import SILHOUETTE_SAMPLES_FILE
 from repro.model.voting import map_components
 from repro.pipeline import Experiment, fit_experiment
 
-__all__ = ["NOTES_FILES", "PAPER_REALTIME", "reviewer_notes", "write_notes_files"]
+__all__ = ["PAPER_REALTIME", "reviewer_notes"]
 
 log = logging.getLogger("repro.notes")
-
-NOTES_FILES = ("silhouette_samples.csv",)
-"""Files the notes stage adds to the run directory."""
 
 PAPER_REALTIME = (48, 50)
 """The paper's real-time test: 48 of 50 persons' gestures recognised (Sec. V-B)."""
@@ -358,16 +356,6 @@ def reviewer_notes(exp: Experiment, cfg: RunConfig, metrics: dict) -> tuple[dict
         "mapping": _mapping(exp, cfg),
         "z_reference": _z_reference(exp, cfg),
         "paper_realtime": {"correct": correct, "n": n, "accuracy": correct / n, "ci_low": low, "ci_high": high},
-        "files": list(NOTES_FILES),
+        "files": [SILHOUETTE_SAMPLES_FILE],
     }
     return notes, samples
-
-
-def write_notes_files(samples: pd.DataFrame, out_dir) -> None:
-    """Write ``silhouette_samples.csv`` (per-sample silhouette of the train and test points)."""
-    from pathlib import Path
-
-    path = Path(out_dir) / "silhouette_samples.csv"
-    tmp = path.with_name(f".{path.name}.tmp")
-    samples.to_csv(tmp, index=False, lineterminator="\n", float_format="%.6g")
-    tmp.replace(path)

@@ -5,17 +5,8 @@ baselines -> claims -> files. Everything a later tool needs is written once, to 
 directory; ``results.json`` is written last and atomically, so its presence means the run
 completed (a failed run leaves no results.json).
 
-Output contract (other tools read these names):
-
-``results.json``  metrics, claims, mapping, dataset_sha256, config, versions, predictions, ...
-                  (with ``robot.enabled=true`` also ``robot_videos`` and ``task_success_rate*``)
-``features.csv``  one row per (video, landmark): the normalised features the GMM saw, the
-                  argmax component of that point and the video's voted gesture
-``model.json``    the fitted classifier and normaliser (JSON, no pickle)
-``em_trace.csv``  mean log-likelihood per EM iteration
-``claims.md``     the claims table
-``config.yaml``   the resolved config
-``lopo.csv``      per-person folds (``eval=lopo`` only)
+The files of a run directory, what resume copies and what the report reads are listed once,
+in :mod:`repro.manifest`.
 
 With a :class:`~repro.cache.StageCache`, each stage (data, features, model, evaluation) is
 looked up by its content key before it is computed; results.json ``cache`` records the key of
@@ -37,11 +28,10 @@ import pandas as pd
 
 from repro import __version__
 from repro.baselines import KMeansBaseline, fit_reference, fit_svm
-from repro.claims import claims_markdown, evaluate_claims
+from repro.claims import evaluate_claims
 from repro.cache import CacheEntry, StageCache, digest, file_sha256
 from repro.config import RUN_KEY_EXCLUDE, DataSource, EvalMode, RunConfig, as_plain
 from repro.data.schema import LANDMARK_NAMES, SPLITS
-from repro.atomic import write_json_atomic, write_text_atomic
 from repro.datasets import LoadedData, load_landmarks
 from repro.errors import ConfigError
 from repro.features import PointNormaliser, VarianceFeatures, feature_names
@@ -53,9 +43,10 @@ from repro.metrics import (
     per_class_scores,
     silhouette,
 )
+from repro.manifest import FEATURES_FILE, RunProducts, write_run
 from repro.model.classifier import GestureGMMClassifier
 
-__all__ = ["run_pipeline", "TIMING_METRICS", "RESULT_FILES", "Experiment", "fit_experiment", "run_key"]
+__all__ = ["run_pipeline", "TIMING_METRICS", "Experiment", "fit_experiment", "run_key"]
 
 log = logging.getLogger("repro.pipeline")
 
@@ -67,8 +58,6 @@ TIMING_METRICS = (
 """Measurements of the machine -- wall-clock times and the detection probe (which needs the
 MediaPipe environment): they vary between runs and machines; every other metric is
 bit-identical for the same config and seed."""
-
-RESULT_FILES = ("results.json", "features.csv", "model.json", "em_trace.csv", "claims.md", "config.yaml")
 
 _VERSIONED = ("numpy", "scipy", "scikit-learn", "pandas", "hydra-core", "omegaconf", "mlflow", "robosuite", "mujoco")
 
@@ -580,28 +569,14 @@ def _cached_text(cache: StageCache | None, exp: Experiment, name: str, make) -> 
 
 
 def write_outputs(exp: Experiment, results: dict, cfg: RunConfig, out_dir: Path,
-                  cache: StageCache | None = None) -> None:
-    """Write the run directory; results.json goes last so it marks a complete run."""
-    import yaml
-
-    out_dir.mkdir(parents=True, exist_ok=True)
-    (out_dir / "results.json").unlink(missing_ok=True)  # a rerun into the same dir starts incomplete
-    write_text_atomic(
-        _cached_text(cache, exp, "features.csv", lambda: _features_frame(exp, cfg.features.temporal_segments).to_csv(
-            index=False, lineterminator="\n")),
-        out_dir / "features.csv",
-    )
+                  cache: StageCache | None = None, silhouette_samples: pd.DataFrame | None = None) -> None:
+    """Write the run directory (every file of :data:`repro.manifest.RUN_FILES`; results.json
+    last, so it marks a complete run)."""
+    features_text = _cached_text(cache, exp, FEATURES_FILE, lambda: _features_frame(
+        exp, cfg.features.temporal_segments).to_csv(index=False, lineterminator="\n"))
     model = {"classifier": exp.classifier.to_dict(), "normaliser": exp.normaliser.to_dict(),
              "features": exp.extractor.get_params()}
-    write_json_atomic(model, out_dir / "model.json")
-    trace = pd.DataFrame({"iteration": np.arange(1, len(results["em_trace"]) + 1), "mean_log_likelihood": results["em_trace"]})
-    write_text_atomic(trace.to_csv(index=False, lineterminator="\n"), out_dir / "em_trace.csv")
-    write_text_atomic(claims_markdown(results["claims"]), out_dir / "claims.md")
-    dumper = getattr(yaml, "CSafeDumper", yaml.SafeDumper)  # libyaml: same text, 10x faster
-    write_text_atomic(yaml.dump(results["config"], Dumper=dumper, sort_keys=False), out_dir / "config.yaml")
-    if results.get("lopo"):
-        write_text_atomic(pd.DataFrame(results["lopo"]).to_csv(index=False, lineterminator="\n"), out_dir / "lopo.csv")
-    write_json_atomic(results, out_dir / "results.json")
+    write_run(RunProducts(results, features_text, model, silhouette_samples), out_dir)
 
 
 ROBOT_SPLITS = ("test", "people")
@@ -676,15 +651,7 @@ def run_pipeline(cfg: RunConfig, out_dir: str | os.PathLike, *, cache: StageCach
     results["config"] = as_plain(cfg)
     results["versions"] = package_versions()
     results["timings"] = {k: round(v, 4) for k, v in exp.timings.items()}
-    out_dir.mkdir(parents=True, exist_ok=True)
-    (out_dir / "results.json").unlink(missing_ok=True)  # before any file: results.json comes last
-    from repro.notes import NOTES_FILES, write_notes_files
-
-    for name in NOTES_FILES:  # a rerun with notes off must not leave the last run's samples behind
-        (out_dir / name).unlink(missing_ok=True)
-    if samples is not None:
-        write_notes_files(samples, out_dir)
-    write_outputs(exp, results, cfg, out_dir, cache=cache)
+    write_outputs(exp, results, cfg, out_dir, cache=cache, silhouette_samples=samples)
     m = results["metrics"]
     verdicts = [c["verdict"] for c in results["claims"]]
     log.info(

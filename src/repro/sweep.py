@@ -46,6 +46,7 @@ from hydra.experimental.callback import Callback
 
 from repro.atomic import atomic_path, write_json_atomic
 from repro.config import register_resolvers
+from repro.manifest import REQUIRED_FILES, RESULTS_FILE, copy_run, file_hashes
 
 # A launcher's worker process unpickles this module's callback before it resolves the job's
 # config, so registering here makes ${repro_root:} and ${repro_pid:} resolvable there.
@@ -63,8 +64,6 @@ SWEEP_FILE = "sweep.json"
 SUMMARY_FILE = "summary.csv"
 AGGREGATE_FILE = "aggregate.csv"
 AGGREGATE_LONG_FILE = "aggregate_long.csv"
-_REUSED_FILES = ("features.csv", "model.json", "em_trace.csv", "claims.md", "config.yaml", "lopo.csv",
-                 "results.json")  # results.json last: its presence marks a complete copy
 
 LAST_SWEEP: dict[str, Any] = {}
 """Outcome of the last multirun finished in this process (the CLI turns failures into exit 1)."""
@@ -122,29 +121,28 @@ def _reuse(store, key: str, out_dir: Path) -> dict | None:
     src = Path(entry.data["run_dir"])
     files: dict[str, str] = entry.data["files"]
     try:
+        missing = [name for name in REQUIRED_FILES if name not in files]
+        if missing:
+            raise ValueError(f"it lacks {', '.join(missing)}")
         for name, sha in files.items():
             if file_sha256(src / name) != sha:
                 raise ValueError(f"{name} changed since the run finished")
-        results = json.loads((src / "results.json").read_text())
+        results = json.loads((src / RESULTS_FILE).read_text())
         if results.get("run_key") != key:
             raise ValueError("results.json belongs to another run key")
     except (OSError, ValueError) as exc:
         log.info("resume: earlier result in %s unusable (%s); running the job", src, exc)
         store.discard("run", key)
         return None
-    out_dir.mkdir(parents=True, exist_ok=True)
     if src.resolve() != out_dir.resolve():
-        for name in _REUSED_FILES:
-            if name in files:
-                with atomic_path(out_dir / name) as tmp:
-                    shutil.copyfile(src / name, tmp)
+        copy_run(src, out_dir, list(files))
     return {"results": results, "source": str(src), "mlflow_run_id": entry.data.get("mlflow_run_id")}
 
 
 def _register(store, key: str, out_dir: Path, mlflow_run_id: str | None) -> None:
-    from repro.cache import CacheEntry, file_sha256
+    from repro.cache import CacheEntry
 
-    files = {name: file_sha256(out_dir / name) for name in _REUSED_FILES if (out_dir / name).is_file()}
+    files = file_hashes(out_dir)
     store.discard("run", key)  # the newest complete copy is the one to point at
     store.store("run", key, CacheEntry(data={
         "run_dir": str(out_dir.resolve()), "files": files, "mlflow_run_id": mlflow_run_id,

@@ -19,6 +19,7 @@ import shutil
 from pathlib import Path
 
 from repro import __version__
+from repro.manifest import RESULTS_FILE
 from repro.report.document import Cell, Code, FigureBlock, Paragraph, Section, Table, fmt, interval
 from repro.report.load import Reader, ReportInputError, RunData, SweepData, load
 
@@ -743,7 +744,7 @@ def default_out_dir(path: str | Path) -> Path:
     """``reports/<name>``: the run's experiment name, else the directory's name."""
     path = Path(path)
     name = None
-    results = path / "results.json"
+    results = path / RESULTS_FILE
     if results.is_file():
         import json
 

@@ -23,6 +23,7 @@ from typing import Any
 import pandas as pd
 
 from repro.errors import ReproError
+from repro.manifest import FEATURES_FILE, MODEL_FILE, RESULTS_FILE, SILHOUETTE_SAMPLES_FILE
 
 __all__ = ["ReportInputError", "Reader", "RunData", "SweepData", "load", "is_seed_key", "parse_override"]
 
@@ -207,7 +208,7 @@ def _snapshot_name(path: Path) -> str | None:
 def load_run(path: Path, reader: Reader | None = None) -> RunData:
     """Read a completed run directory; :class:`ReportInputError` names what is missing."""
     reader = reader or Reader(path)
-    results_path = path / "results.json"
+    results_path = path / RESULTS_FILE
     if not results_path.is_file():
         raise ReportInputError(
             f"{path}: no results.json -- expected a run directory written by `repro run` (results.json "
@@ -217,9 +218,9 @@ def load_run(path: Path, reader: Reader | None = None) -> RunData:
     if not isinstance(results, dict) or "metrics" not in results or "claims" not in results:
         raise ReportInputError(f"{results_path}: expected the results of `repro run` (keys 'metrics' and 'claims')")
     overrides, source = _overrides(reader, path, results)
-    features_path = reader.find(path, "features.csv")
-    model_path = path / "model.json"
-    samples_path = reader.find(path, "silhouette_samples.csv")
+    features_path = reader.find(path, FEATURES_FILE)
+    model_path = path / MODEL_FILE
+    samples_path = reader.find(path, SILHOUETTE_SAMPLES_FILE)
     return RunData(
         path=path,
         name=_snapshot_name(path) or path.name,
@@ -247,7 +248,7 @@ def _job_dirs(root: Path, depth: int = 3) -> list[Path]:
         nxt = []
         for d in frontier:
             for child in sorted(p for p in d.iterdir() if p.is_dir() and not p.name.startswith(".")):
-                if (child / ".hydra").is_dir() or (child / "results.json").is_file():
+                if (child / ".hydra").is_dir() or (child / RESULTS_FILE).is_file():
                     found.append(child)
                 else:
                     nxt.append(child)
@@ -295,7 +296,7 @@ def load_sweep(path: Path, reader: Reader | None = None) -> SweepData:
     for d in jobs_dirs:
         status, error = _summary_status(summary, d, path)
         name = str(d.relative_to(path))
-        if (d / "results.json").is_file():
+        if (d / RESULTS_FILE).is_file():
             run = load_run(d, reader)
             run.name = name
             jobs.append(Job(name, d, run.overrides, run, status or "completed", error))
@@ -315,7 +316,7 @@ def load(path: str | Path) -> tuple[RunData | SweepData, Reader]:
     if not path.is_dir():
         raise ReportInputError(f"{path}: not a directory (expected a run or sweep directory of `repro run`)")
     reader = Reader(path)
-    if (path / "results.json").is_file():
+    if (path / RESULTS_FILE).is_file():
         return load_run(path, reader), reader
     return load_sweep(path, reader), reader
 

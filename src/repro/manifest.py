@@ -1,0 +1,162 @@
+"""The run manifest: every file a run directory holds, in one catalog (Kedro-catalog spirit).
+
+Each :class:`RunFile` names a file, says how it is rendered from a finished run
+(:class:`RunProducts`), whether every complete run has it, and is the single list that
+
+* the pipeline writes (:func:`write_run`, ``results.json`` last and atomically, so its presence
+  means the run completed; files of an earlier run in the same directory are removed first),
+* a resumed sweep job copies from the earlier run (:func:`copy_run`) and registers
+  (:func:`file_hashes`), so a resumed job directory holds exactly the files of a fresh one,
+* the report and MLflow read (the ``*_FILE`` names below).
+"""
+from __future__ import annotations
+
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable
+
+import pandas as pd
+
+from repro.atomic import atomic_path, write_json_atomic, write_text_atomic
+from repro.cache import file_sha256
+from repro.claims import claims_markdown
+
+__all__ = [
+    "RunProducts", "RunFile", "RUN_FILES", "RESULTS_FILE", "FEATURES_FILE", "MODEL_FILE",
+    "SILHOUETTE_SAMPLES_FILE", "REQUIRED_FILES", "write_run", "copy_run", "file_hashes", "present_files",
+]
+
+RESULTS_FILE = "results.json"
+FEATURES_FILE = "features.csv"
+MODEL_FILE = "model.json"
+EM_TRACE_FILE = "em_trace.csv"
+CLAIMS_FILE = "claims.md"
+CONFIG_FILE = "config.yaml"
+LOPO_FILE = "lopo.csv"
+SILHOUETTE_SAMPLES_FILE = "silhouette_samples.csv"
+
+
+@dataclass
+class RunProducts:
+    """What a finished run hands to the file writers.
+
+    ``results`` is the results dict (written as results.json); ``features_text`` the text of
+    features.csv (made by the caller, which may serve it from the stage cache); ``model`` the
+    JSON of the fitted classifier and normaliser; ``silhouette_samples`` the per-sample
+    silhouettes of the reviewer notes (``None`` with notes off).
+    """
+
+    results: dict[str, Any]
+    features_text: str
+    model: dict[str, Any]
+    silhouette_samples: pd.DataFrame | None = None
+
+
+def _csv(frame: pd.DataFrame, **kwargs: Any) -> str:
+    return frame.to_csv(index=False, lineterminator="\n", **kwargs)
+
+
+def _em_trace(p: RunProducts) -> str:
+    trace = p.results["em_trace"]
+    return _csv(pd.DataFrame({"iteration": range(1, len(trace) + 1), "mean_log_likelihood": trace}))
+
+
+def _config_yaml(p: RunProducts) -> str:
+    import yaml  # PyYAML: not a heavy optional dependency, but only the writer needs it
+
+    dumper = getattr(yaml, "CSafeDumper", yaml.SafeDumper)  # libyaml: same text, 10x faster
+    return yaml.dump(p.results["config"], Dumper=dumper, sort_keys=False)
+
+
+def _lopo(p: RunProducts) -> str | None:
+    return _csv(pd.DataFrame(p.results["lopo"])) if p.results.get("lopo") else None
+
+
+def _samples(p: RunProducts) -> str | None:
+    s = p.silhouette_samples
+    return None if s is None else _csv(s, float_format="%.6g")
+
+
+@dataclass(frozen=True)
+class RunFile:
+    """One file of a run directory.
+
+    ``render`` gives its text, or ``None`` when this run has no such file (``required=False``
+    only); ``json`` files are rendered as objects and written by :func:`write_json_atomic`.
+    """
+
+    name: str
+    doc: str
+    render: Callable[[RunProducts], Any]
+    required: bool = True
+    json: bool = False
+
+
+RUN_FILES: tuple[RunFile, ...] = (
+    RunFile(FEATURES_FILE, "one row per (video, landmark): normalised features, argmax component, "
+            "voted gesture", lambda p: p.features_text),
+    RunFile(MODEL_FILE, "the fitted classifier, normaliser and feature settings (JSON, no pickle)",
+            lambda p: p.model, json=True),
+    RunFile(EM_TRACE_FILE, "mean log-likelihood per EM iteration", _em_trace),
+    RunFile(CLAIMS_FILE, "the claims table", lambda p: claims_markdown(p.results["claims"])),
+    RunFile(CONFIG_FILE, "the resolved config, as users type it", _config_yaml),
+    RunFile(LOPO_FILE, "per-person folds (eval=lopo only)", _lopo, required=False),
+    RunFile(SILHOUETTE_SAMPLES_FILE, "per-sample silhouettes of the reviewer notes (notes.enabled only)",
+            _samples, required=False),
+    # last: its presence marks a complete run (and a complete copy of one)
+    RunFile(RESULTS_FILE, "metrics, claims, mapping, predictions, config, versions, provenance",
+            lambda p: p.results, json=True),
+)
+"""Every file of a run directory, in the order they are written and copied."""
+
+REQUIRED_FILES = tuple(f.name for f in RUN_FILES if f.required)
+"""Files every complete run directory holds."""
+
+
+def write_run(products: RunProducts, out_dir: Path) -> list[str]:
+    """Write every file of the manifest into ``out_dir``; return the names written.
+
+    results.json is removed before anything is written and written last, so an interrupted
+    write never looks complete; a file this run does not have (lopo.csv, silhouette samples)
+    is removed, so a rerun into the same directory leaves nothing of the last one behind.
+    """
+    out_dir.mkdir(parents=True, exist_ok=True)
+    (out_dir / RESULTS_FILE).unlink(missing_ok=True)
+    written = []
+    for f in RUN_FILES:
+        content = f.render(products)
+        path = out_dir / f.name
+        if content is None:
+            path.unlink(missing_ok=True)
+            continue
+        if f.json:
+            write_json_atomic(content, path)
+        else:
+            write_text_atomic(content, path)
+        written.append(f.name)
+    return written
+
+
+def present_files(run_dir: Path) -> list[str]:
+    """Names of the manifest's files that ``run_dir`` holds, in manifest order."""
+    return [f.name for f in RUN_FILES if (Path(run_dir) / f.name).is_file()]
+
+
+def file_hashes(run_dir: Path) -> dict[str, str]:
+    """sha256 of every manifest file ``run_dir`` holds (what resume checks before reusing)."""
+    return {name: file_sha256(Path(run_dir) / name) for name in present_files(run_dir)}
+
+
+def copy_run(src: Path, dst: Path, names: list[str] | tuple[str, ...]) -> None:
+    """Copy the manifest files ``names`` of a finished run from ``src`` to ``dst``, in manifest
+    order (results.json last); files of the manifest not in ``names`` are removed from ``dst``."""
+    dst.mkdir(parents=True, exist_ok=True)
+    (dst / RESULTS_FILE).unlink(missing_ok=True)
+    for f in RUN_FILES:
+        target = dst / f.name
+        if f.name not in names:
+            target.unlink(missing_ok=True)
+            continue
+        with atomic_path(target) as tmp:
+            shutil.copyfile(src / f.name, tmp)
