@@ -67,6 +67,24 @@ def test_intervals_of_bounded_metrics_stay_in_range():
     assert row["em_lower_bound_ci_high"] > 1.0  # unbounded metrics are not clipped
 
 
+def test_replicates_follow_sweep_replicate_keys():
+    """One replicate rule (repro.stats): ``*.seed`` is a replicate by default, and any key can
+    be declared one -- the same grouping as the report's."""
+    rows = [{"overrides": [f"model.seed={s}", f"data.path={p}", "k=a"], "status": "ok", "metrics": {"m": s + i}}
+            for i, p in enumerate(["x.csv", "y.csv"]) for s in range(2)]
+    wide, _ = aggregate_rows(rows)
+    assert sorted(wide["overrides"]) == ["data.path=x.csv k=a", "data.path=y.csv k=a"]
+    assert "model.seed" not in wide.columns and set(wide["m_n"]) == {2}
+    (row,) = aggregate_rows(rows, replicate_keys=("*.seed", "data.path"))[0].to_dict("records")
+    assert row["overrides"] == "k=a" and row["m_n"] == 4 and row["m_mean"] == pytest.approx(1.0)
+
+
+def test_sweep_replicate_keys_is_a_config_value():
+    cfg = compose("run", ["sweep.replicate_keys=[seed,data.path]"])
+    assert cfg.sweep.replicate_keys == ["seed", "data.path"]
+    assert compose("run").sweep.replicate_keys == ["seed", "*.seed"]
+
+
 def test_multirun_with_mlflow_survives_a_failing_job(tmp_path, tracking_env):
     """A real joblib multirun: one parent run, nested children, summary/aggregate, a failing
     job recorded FAILED while the others finish, exit status 1."""

@@ -16,6 +16,7 @@ from enum import Enum
 from typing import Any, List, Optional
 
 from repro.data.schema import DEFAULT_GESTURES
+from repro.stats import DEFAULT_REPLICATE_KEYS
 from repro.synth.generate import GeneratorConfig
 from repro.video.settings import VideoConfig
 
@@ -278,6 +279,10 @@ class SweepConfig:
     resume: bool = True
     """Skip a job whose complete results already exist for the same run key (config hash +
     code version); failed and missing jobs run again."""
+    replicate_keys: List[str] = field(default_factory=lambda: list(DEFAULT_REPLICATE_KEYS))
+    """Override keys (fnmatch patterns) that repeat an experiment rather than change it:
+    aggregate.csv and the report take means and intervals over them and group by the rest
+    (``sweep.replicate_keys=[seed,data.path]`` for a set of recordings)."""
 
 
 @dataclass

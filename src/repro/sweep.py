@@ -22,7 +22,8 @@ Sweep side (:class:`SweepCallback`, in ``conf/run.yaml``'s ``hydra.callbacks``):
 ``sweep.json`` (parent run id, sweep id) into the sweep directory, where every job -- in any
 launcher's process or on any SLURM node sharing the file system -- reads it.
 ``on_multirun_end`` reads every job's ``job.json`` and writes ``summary.csv`` (one row per
-job) and ``aggregate.csv`` (one row per group of overrides except ``seed``, with n, mean, std
+job) and ``aggregate.csv`` (one row per group of overrides except replicates -- ``sweep.replicate_keys``,
+seeds by default -- with n, mean, std
 and 95 % t-interval of every metric; ``aggregate_long.csv`` has the same numbers one row per
 group and metric), logs them to the parent run and ends it.
 """
@@ -40,13 +41,14 @@ import traceback
 import uuid
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any, Iterable, Iterator
 
 from hydra.experimental.callback import Callback
 
 from repro.atomic import atomic_path, write_json_atomic
 from repro.config import register_resolvers
 from repro.manifest import REQUIRED_FILES, RESULTS_FILE, copy_run, file_hashes
+from repro.stats import DEFAULT_REPLICATE_KEYS, is_replicate_key, mean_interval, metric_bounds, parse_override
 
 # A launcher's worker process unpickles this module's callback before it resolves the job's
 # config, so registering here makes ${repro_root:} and ${repro_pid:} resolvable there.
@@ -330,11 +332,6 @@ def _fail(record: dict, out_dir: Path, exc: BaseException, multirun: bool, start
 # --------------------------------------------------------------------------- sweep side
 
 
-def _parse_override(o: str) -> tuple[str, str]:
-    key, _, value = o.partition("=")
-    return key.lstrip("+~"), value
-
-
 def collect_jobs(sweep_dir: Path, sweep_id: str | None = None, since: float | None = None) -> list[dict]:
     """One record per job directory of this sweep: its ``job.json``, or an ``incomplete`` row
     for a directory Hydra created whose job never reported (killed worker)."""
@@ -361,11 +358,11 @@ def write_summary(rows: list[dict], path: Path) -> list[str]:
     """``summary.csv``: job, overrides (one column each), status, error, every metric."""
     import pandas as pd
 
-    keys = list(dict.fromkeys(_parse_override(o)[0] for r in rows for o in r.get("overrides", [])))
+    keys = list(dict.fromkeys(parse_override(o)[0] for r in rows for o in r.get("overrides", [])))
     metric_names = list(dict.fromkeys(m for r in rows for m in (r.get("metrics") or {})))
     records = []
     for r in rows:
-        ov = dict(_parse_override(o) for o in r.get("overrides", []))
+        ov = dict(parse_override(o) for o in r.get("overrides", []))
         rec = {"job": r.get("job_num"), "overrides": " ".join(r.get("overrides", [])), **{k: ov.get(k) for k in keys},
                "status": r.get("status"), "error": r.get("error", ""), "duration_s": r.get("duration_s"),
                "tracking_overhead_s": r.get("tracking_overhead_s"), "run_key": r.get("run_key"),
@@ -380,24 +377,21 @@ def write_summary(rows: list[dict], path: Path) -> list[str]:
     return keys
 
 
-def _clip_to_range(metric: str, low: float, high: float) -> tuple[float, float]:
-    """A t-interval of a bounded metric clipped to the metric's range (an accuracy interval of
-    [0.9, 1.04] means [0.9, 1]): accuracies, rates, fractions and NMI in [0, 1], silhouettes
-    in [-1, 1]."""
-    if "silhouette" in metric:
-        bounds = (-1.0, 1.0)
-    elif any(t in metric for t in ("accuracy", "nmi", "rate", "fraction")) and "time" not in metric:
-        bounds = (0.0, 1.0)
-    else:
-        return low, high
-    clip = lambda v: v if math.isnan(v) else min(max(v, bounds[0]), bounds[1])  # noqa: E731
-    return clip(low), clip(high)
+def aggregate_rows(rows: list[dict], group_keys: list[str] | None = None, *,
+                   replicate_keys: Iterable[str] = DEFAULT_REPLICATE_KEYS):
+    """Per group of overrides except replicates: n, mean, std and 95 % Student-t interval of
+    the mean of every metric over the group's successful jobs (:func:`repro.stats.mean_interval`,
+    clipped to the range of bounded metrics).
 
-
-def aggregate_rows(rows: list[dict], group_keys: list[str] | None = None):
-    """Per group of overrides except ``seed``: n, mean, std and 95 % Student-t interval of the
-    mean of every metric over the group's successful jobs (clipped to the range of bounded
-    metrics, see :func:`_clip_to_range`).
+    Parameters
+    ----------
+    rows : list of dict
+        One record per job (``overrides``, ``status``, ``metrics``), as :func:`collect_jobs`.
+    group_keys : list of str, optional
+        Override keys in column order (default: every key of ``rows``, first seen first).
+    replicate_keys : iterable of str
+        Override keys (fnmatch patterns) that repeat an experiment (``sweep.replicate_keys``);
+        the rest name a group.
 
     Returns
     -------
@@ -408,19 +402,19 @@ def aggregate_rows(rows: list[dict], group_keys: list[str] | None = None):
     long : DataFrame
         ``aggregate_long.csv``: the same numbers, one row per (group, metric).
     """
-    import numpy as np
     import pandas as pd
-    from scipy import stats
 
+    replicate_keys = tuple(replicate_keys)
     if group_keys is None:
-        group_keys = list(dict.fromkeys(_parse_override(o)[0] for r in rows for o in r.get("overrides", [])))
-    group_keys = [k for k in group_keys if k != "seed"]
+        group_keys = list(dict.fromkeys(parse_override(o)[0] for r in rows for o in r.get("overrides", [])))
+    group_keys = [k for k in group_keys if not is_replicate_key(k, replicate_keys)]
     groups: dict[tuple, dict[str, Any]] = {}
     for r in rows:
-        ov = dict(_parse_override(o) for o in r.get("overrides", []))
+        overrides = r.get("overrides", [])
+        ov = dict(parse_override(o) for o in overrides)
         g = tuple(ov.get(k) for k in group_keys)
         entry = groups.setdefault(g, {"metrics": {}, "n_failed": 0, "n_jobs": 0, "overrides": [
-            o for o in r.get("overrides", []) if _parse_override(o)[0] != "seed"]})
+            o for o in overrides if not is_replicate_key(parse_override(o)[0], replicate_keys)]})
         entry["n_jobs"] += 1
         if r.get("status") not in ("ok", "skipped"):
             entry["n_failed"] += 1
@@ -429,21 +423,17 @@ def aggregate_rows(rows: list[dict], group_keys: list[str] | None = None):
             if v is not None:
                 entry["metrics"].setdefault(m, []).append(float(v))
     metric_names = list(dict.fromkeys(m for e in groups.values() for m in e["metrics"]))
+    nan = lambda v: math.nan if v is None else v  # noqa: E731 -- CSV cells: empty either way
     wide, long = [], []
     for g, entry in groups.items():
         head = {"overrides": " ".join(entry["overrides"]), **dict(zip(group_keys, g)),
                 "n_jobs": entry["n_jobs"], "n_failed": entry["n_failed"]}
         row = dict(head)
         for m in metric_names:
-            x = np.asarray(entry["metrics"].get(m, []))
-            n = len(x)
-            mean = float(x.mean()) if n else math.nan
-            std = float(x.std(ddof=1)) if n > 1 else math.nan
-            half = float(stats.t.ppf(0.975, n - 1) * std / math.sqrt(n)) if n > 1 else math.nan
-            low, high = _clip_to_range(m, mean - half, mean + half)
-            stat = {"n": n, "mean": mean, "std": std, "ci_low": low, "ci_high": high}
+            s = mean_interval(entry["metrics"].get(m, []), bounds=metric_bounds(m))
+            stat = {"n": s.n, "mean": nan(s.mean), "std": nan(s.sd), "ci_low": nan(s.low), "ci_high": nan(s.high)}
             row.update({f"{m}_{k}": v for k, v in stat.items()})
-            if n:
+            if s.n:
                 long.append({**head, "metric": m, **stat})
         wide.append(row)
     head_cols = ["overrides", *group_keys, "n_jobs", "n_failed"]
@@ -503,6 +493,8 @@ class SweepCallback(Callback):
             "sweep_id": uuid.uuid4().hex, "sweep_dir": str(sweep_dir), "started": time.time(),
             "sweep_key": _sweep_key(config), "overrides": overrides, "parent_run_id": None,
             "experiment": OmegaConf.select(config, "experiment"),
+            "replicate_keys": list(OmegaConf.select(config, "sweep.replicate_keys", default=None)
+                                   or DEFAULT_REPLICATE_KEYS),
         }
         self.state["planned"] = _planned_jobs(config)
         _write_json(self.state, sweep_dir / SWEEP_FILE)
@@ -567,7 +559,7 @@ class SweepCallback(Callback):
                              "error": "the sweep stopped before this job started"})
         rows.sort(key=lambda r: (r.get("job_num") is None, r.get("job_num") or 0))
         keys = write_summary(rows, sweep_dir / SUMMARY_FILE)
-        wide, long = aggregate_rows(rows, keys)
+        wide, long = aggregate_rows(rows, keys, replicate_keys=self.state.get("replicate_keys") or DEFAULT_REPLICATE_KEYS)
         for frame, name in ((wide, AGGREGATE_FILE), (long, AGGREGATE_LONG_FILE)):
             with atomic_path(sweep_dir / name) as tmp:
                 frame.to_csv(tmp, index=False, lineterminator="\n")

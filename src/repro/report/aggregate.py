@@ -15,9 +15,10 @@ from typing import Any
 
 import pandas as pd
 
-from repro.report.load import Job, SweepData, normalise_overrides, parse_override
+from repro.report.load import Job, SweepData
+from repro.stats import mean_interval, metric_bounds, normalise_overrides, parse_override
 
-__all__ = ["Group", "Stat", "group_jobs", "mean_interval", "varying_axes"]
+__all__ = ["Group", "Stat", "group_jobs", "varying_axes", "axis_value"]
 
 
 @dataclass
@@ -34,7 +35,7 @@ class Stat:
 
 @dataclass
 class Group:
-    """Jobs sharing every override except seeds."""
+    """Jobs sharing every override except replicates (``sweep.replicate_keys``: seeds by default)."""
 
     overrides: tuple[str, ...]
     jobs: list[Job]
@@ -76,36 +77,8 @@ class Group:
             n = row.get(f"{metric}_n", row.get("n", len(values)))
             return Stat(num(f"{metric}_mean"), num(f"{metric}_ci_low"), num(f"{metric}_ci_high"),
                         num(f"{metric}_std"), int(n), "aggregate.csv")
-        mean, low, high, std = mean_interval(values)
-        bounds = metric_bounds(metric)
-        if bounds and low is not None:
-            # A t-interval of a bounded score can cross its bound with few seeds; the score cannot.
-            low, high = max(low, bounds[0]), min(high, bounds[1])
-        return Stat(mean, low, high, std, len(values), "per-job results.json")
-
-
-def metric_bounds(metric: str) -> tuple[float, float] | None:
-    """Range of a bounded score (accuracies and NMI in [0, 1], silhouettes in [-1, 1])."""
-    if "accuracy" in metric or metric.startswith(("nmi", "baseline_nmi")):
-        return (0.0, 1.0)
-    if "silhouette" in metric:
-        return (-1.0, 1.0)
-    return None
-
-
-def mean_interval(values: list[float], confidence: float = 0.95) -> tuple[float | None, ...]:
-    """Mean, Student-t interval and sample standard deviation; no interval below two values."""
-    n = len(values)
-    if n == 0:
-        return None, None, None, None
-    mean = sum(values) / n
-    if n < 2:
-        return mean, None, None, None
-    from scipy.stats import t
-
-    std = math.sqrt(sum((v - mean) ** 2 for v in values) / (n - 1))
-    half = float(t.ppf(0.5 + confidence / 2, n - 1)) * std / math.sqrt(n)
-    return mean, mean - half, mean + half, std
+        m = mean_interval(values, bounds=metric_bounds(metric))
+        return Stat(m.mean, m.low, m.high, m.sd, m.n, "per-job results.json")
 
 
 def _aggregate_rows(aggregate: pd.DataFrame | None) -> dict[tuple[str, ...], dict[str, Any]]:

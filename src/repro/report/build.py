@@ -22,6 +22,7 @@ from repro import __version__
 from repro.manifest import RESULTS_FILE
 from repro.report.document import Cell, Code, FigureBlock, Paragraph, Section, Table, fmt, interval
 from repro.report.load import Reader, ReportInputError, RunData, SweepData, load
+from repro.stats import mean_interval
 
 __all__ = ["SECTION_TITLES", "build_report", "default_out_dir", "TIMESTAMP_PATTERNS"]
 
@@ -540,18 +541,14 @@ def _sweep_notes_table(groups) -> Table | None:
             d = d[p]
         return d
 
-    from repro.report.aggregate import mean_interval
-
     rows = []
     for label, path in keys:
         row = [label]
         for g in groups:
             vals = [dig(j.run.results.get("reviewer_notes") or {}, path) for j in g.completed]
             vals = [float(v) for v in vals if v is not None]
-            mean, low, high, _ = mean_interval(vals)
-            if low is not None:  # every row is a proportion
-                low, high = max(low, 0.0), min(high, 1.0)
-            row.append(f"{fmt(mean, 3)} {interval(low, high)} (n={len(vals)})" if vals else "-")
+            m = mean_interval(vals, bounds=(0.0, 1.0))  # every row is a proportion
+            row.append(f"{fmt(m.mean, 3)} {interval(m.low, m.high)} (n={len(vals)})" if vals else "-")
         rows.append(row)
     return Table(["note"] + [g.label for g in groups], rows, caption="reviewer-note numbers per group: mean [95 % interval over seeds]")
 

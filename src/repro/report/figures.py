@@ -15,6 +15,8 @@ from typing import Callable
 
 import numpy as np
 
+from repro.stats import parse_override
+
 __all__ = ["Figure", "render_png", "run_figures", "sweep_figures", "DPI"]
 
 DPI = 100
@@ -350,7 +352,7 @@ AXIS_METRICS = (
 
 def axis_plot(groups, axis: str, index: int) -> Figure:
     """One ablation axis: mean and 95 % interval over seeds of the headline metrics per value."""
-    from repro.report.aggregate import axis_value, parse_override
+    from repro.report.aggregate import axis_value
 
     values = list(dict.fromkeys(axis_value(g, axis) for g in groups))
     # Groups that differ only in this axis form one series; other axes give other series.

@@ -15,7 +15,6 @@ from __future__ import annotations
 import gzip
 import io
 import json
-import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -24,8 +23,9 @@ import pandas as pd
 
 from repro.errors import ReproError
 from repro.manifest import FEATURES_FILE, MODEL_FILE, RESULTS_FILE, SILHOUETTE_SAMPLES_FILE
+from repro.stats import DEFAULT_REPLICATE_KEYS, split_replicates
 
-__all__ = ["ReportInputError", "Reader", "RunData", "SweepData", "load", "is_seed_key", "parse_override"]
+__all__ = ["ReportInputError", "Reader", "RunData", "SweepData", "load"]
 
 # Files a run may hold that name its MLflow run (the tracking stage writes one of them).
 _TRACKING_FILES = ("tracking.json", "mlflow.json", "mlflow_run.json")
@@ -34,21 +34,6 @@ _TRACKING_KEYS = ("tracking", "mlflow")
 
 class ReportInputError(ReproError):
     """The directory given to ``repro report`` is not a run or a sweep, or a file in it is unreadable."""
-
-
-def is_seed_key(key: str) -> bool:
-    """Override keys that pick a random seed: ``seed`` and any ``*.seed`` (``model.seed``, ...).
-
-    Sweeps are grouped by their other overrides; seeds are what the 95 % intervals run over.
-    """
-    key = key.lstrip("+~")
-    return key == "seed" or key.endswith(".seed")
-
-
-def parse_override(text: str) -> tuple[str, str]:
-    """``'a.b=c'`` -> ``('a.b', 'c')``; an override without ``=`` (``~key``) has value ``''``."""
-    key, _, value = text.partition("=")
-    return key.strip(), value.strip()
 
 
 class Reader:
@@ -120,12 +105,14 @@ class RunData:
         return self.results.get("config") or {}
 
     @property
-    def group_overrides(self) -> list[str]:
-        return [o for o in self.overrides if not is_seed_key(parse_override(o)[0])]
+    def replicate_keys(self) -> tuple[str, ...]:
+        """The run's ``sweep.replicate_keys`` (runs recorded before it existed: the default)."""
+        keys = (self.config.get("sweep") or {}).get("replicate_keys")
+        return tuple(keys) if keys else DEFAULT_REPLICATE_KEYS
 
     @property
-    def seed_overrides(self) -> list[str]:
-        return [o for o in self.overrides if is_seed_key(parse_override(o)[0])]
+    def group_overrides(self) -> list[str]:
+        return list(split_replicates(self.overrides, self.replicate_keys)[0])
 
 
 @dataclass
@@ -138,10 +125,13 @@ class Job:
     run: RunData | None
     status: str
     reason: str | None = None
+    replicate_keys: tuple[str, ...] = DEFAULT_REPLICATE_KEYS
+    """Override keys that repeat the experiment (the sweep's ``sweep.replicate_keys``)."""
 
     @property
     def group_overrides(self) -> list[str]:
-        return [o for o in self.overrides if not is_seed_key(parse_override(o)[0])]
+        """The job's overrides except replicates (what names its group), sorted."""
+        return list(split_replicates(self.overrides, self.replicate_keys)[0])
 
 
 @dataclass
@@ -305,6 +295,10 @@ def load_sweep(path: Path, reader: Reader | None = None) -> SweepData:
             overrides = [str(o) for o in (reader.yaml(overrides_path) or [])] if overrides_path.is_file() else []
             reason = error or "no results.json (the job failed or did not finish; see its log)"
             jobs.append(Job(name, d, overrides, None, status or "failed", reason))
+    # One replicate rule for the whole sweep: the one its runs recorded (they share the sweep config).
+    keys = next((j.run.replicate_keys for j in jobs if j.run is not None), DEFAULT_REPLICATE_KEYS)
+    for job in jobs:
+        job.replicate_keys = keys
     return SweepData(path, _snapshot_name(path) or path.name, jobs, sweep_overrides, summary, aggregate, _tracking(reader, path, None))
 
 
@@ -319,11 +313,3 @@ def load(path: str | Path) -> tuple[RunData | SweepData, Reader]:
     if (path / RESULTS_FILE).is_file():
         return load_run(path, reader), reader
     return load_sweep(path, reader), reader
-
-
-_SPLIT = re.compile(r"[\s,;|]+")
-
-
-def normalise_overrides(text: str) -> tuple[str, ...]:
-    """An override list written as text (``"a=1 b=2"``, ``"a=1,b=2"``) as a sorted tuple."""
-    return tuple(sorted(t for t in _SPLIT.split(str(text)) if t and "=" in t))
