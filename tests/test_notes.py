@@ -7,7 +7,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from repro.metrics import wilson_interval
+from repro.stats import proportion_interval
 from repro.pipeline import fit_experiment, run_pipeline
 
 
@@ -88,7 +88,7 @@ def test_paper_realtime_interval_is_wilson_of_48_of_50(small):
     _, _, results = small
     p = results["reviewer_notes"]["paper_realtime"]
     assert (p["correct"], p["n"]) == (48, 50)
-    low, high = wilson_interval(48, 50)
+    low, high = proportion_interval(48, 50)
     assert (p["ci_low"], p["ci_high"]) == (low, high)
     assert 0.86 < low < 0.87 and 0.98 < high < 0.99
     claim = next(c for c in results["claims"] if c["id"] == "realtime_accuracy")

@@ -356,7 +356,7 @@ def test_bad_predictions_are_data_errors(frame, match):
 
 
 def test_wilson_interval_matches_textbook_values():
-    from repro.robot.validation import wilson_interval
+    from repro.stats import proportion_interval as wilson_interval
 
     # Wilson 95 % for 19/20 and 20/20 (z = 1.96), computed by hand from the formula.
     assert wilson_interval(19, 20) == pytest.approx((0.7639, 0.9911), abs=1e-4)

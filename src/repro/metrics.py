@@ -1,5 +1,5 @@
 """Evaluation metrics: silhouette as the paper uses it, accuracy with honest intervals,
-agreement of clusters with gestures, and timing.
+agreement of clusters with gestures, and timing (intervals: :mod:`repro.stats`).
 
 The paper's Silhouette score (Tables III/IV) is read here as
 ``sklearn.metrics.silhouette_score`` of the points the GMM was fitted on, labelled by their most
@@ -13,12 +13,12 @@ import time
 from typing import Callable, Sequence
 
 import numpy as np
-from scipy.special import ndtri
 from sklearn import metrics as skm
+
+from repro.stats import proportion_interval
 
 __all__ = [
     "silhouette",
-    "wilson_interval",
     "accuracy_with_interval",
     "cluster_agreement",
     "per_class_scores",
@@ -41,29 +41,12 @@ def silhouette(points: np.ndarray, labels: np.ndarray, *, metric: str = "euclide
     return float(skm.silhouette_score(points, labels, metric=metric)), None
 
 
-def wilson_interval(successes: int, n: int, *, confidence: float = 0.95) -> tuple[float, float]:
-    """Wilson score interval of a binomial proportion.
-
-    The closed form of ``scipy.stats.binomtest(k, n).proportion_ci(method="wilson")`` (the
-    test suite checks the two agree); written out because importing ``scipy.stats`` costs
-    about a second on every run.
-    """
-    if n == 0:
-        return (float("nan"), float("nan"))
-    z = float(ndtri(0.5 + confidence / 2.0))
-    p = successes / n
-    denom = 1.0 + z * z / n
-    centre = (p + z * z / (2.0 * n)) / denom
-    half = z * np.sqrt(p * (1.0 - p) / n + z * z / (4.0 * n * n)) / denom
-    return float(max(0.0, centre - half)), float(min(1.0, centre + half))
-
-
 def accuracy_with_interval(y_true: Sequence, y_pred: Sequence) -> dict[str, float]:
     """Accuracy, number correct, n, and the Wilson 95 % interval."""
     y_true, y_pred = np.asarray(y_true), np.asarray(y_pred)
     correct = int((y_true == y_pred).sum())
     n = len(y_true)
-    low, high = wilson_interval(correct, n)
+    low, high = proportion_interval(correct, n)
     return {"accuracy": correct / n if n else float("nan"), "correct": correct, "n": n, "ci_low": low, "ci_high": high}
 
 

@@ -44,9 +44,10 @@ import pandas as pd
 
 from repro.config import FeatureKind, Normalisation, RunConfig, ZReference
 from repro.errors import ReproError
-from repro.metrics import accuracy_with_interval, cluster_agreement, silhouette, wilson_interval
+from repro.metrics import accuracy_with_interval, cluster_agreement, silhouette
 from repro.manifest import SILHOUETTE_SAMPLES_FILE
 from repro.model.voting import map_components
+from repro.stats import proportion_interval
 from repro.pipeline import Experiment, fit_experiment
 
 __all__ = ["PAPER_REALTIME", "reviewer_notes"]
@@ -348,7 +349,7 @@ def reviewer_notes(exp: Experiment, cfg: RunConfig, metrics: dict) -> tuple[dict
     splits = [s for s in cfg.notes.splits]
     sil, samples = _silhouette(exp, cfg, metrics)
     correct, n = PAPER_REALTIME
-    low, high = wilson_interval(correct, n)
+    low, high = proportion_interval(correct, n)
     notes = {
         "enabled": True,
         "time_order": _time_order(exp, cfg, splits),

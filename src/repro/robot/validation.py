@@ -16,13 +16,13 @@ from typing import Any
 
 import numpy as np
 
-from repro.metrics import wilson_interval
 from repro.config import RobotConfig
 from repro.errors import DataError
 from repro.robot.tasks import ROBOT, TASK_ENVS, EpisodeResult, TaskEnvs, check_config, check_seed
+from repro.stats import proportion_interval
 
 __all__ = [
-    "wilson_interval", "episode_seed", "run_benchmark", "format_table", "execute_predictions",
+    "episode_seed", "run_benchmark", "format_table", "execute_predictions",
     "PREDICTION_COLUMNS",
 ]
 
@@ -32,7 +32,7 @@ PREDICTION_COLUMNS = ("video_id", "split", "gesture", "predicted")
 
 
 def _rate_metrics(prefix: str, successes: int, n: int) -> dict[str, float]:
-    low, high = wilson_interval(successes, n)
+    low, high = proportion_interval(successes, n)
     return {prefix: successes / n, f"{prefix}_ci_low": low, f"{prefix}_ci_high": high}
 
 
@@ -84,7 +84,7 @@ def run_benchmark(cfg: RobotConfig, *, seed: int) -> dict[str, Any]:
                 envs.run(task, seed=s) for s in _progress(seeds, total=cfg.episodes, desc=task)
             ]
             k, n = sum(r.success for r in results), len(results)
-            low, high = wilson_interval(k, n)
+            low, high = proportion_interval(k, n)
             summary = {
                 "env": TASK_ENVS[task],
                 "successes": k,
