@@ -9,7 +9,8 @@ import pytest
 
 from repro import cache as cache_mod
 from repro.cache import CacheEntry, StageCache
-from repro.pipeline import TIMING_METRICS, run_pipeline
+from repro.experiment import TIMING_METRICS
+from repro.pipeline import run_pipeline
 
 from conftest import SMALL, compose
 

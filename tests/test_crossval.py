@@ -8,7 +8,8 @@ import pytest
 from repro.crossval import leave_one_person_out
 from repro.errors import ConfigError
 from repro.model.classifier import GestureGMMClassifier
-from repro.pipeline import fit_experiment, run_pipeline
+from repro.experiment import fit_experiment
+from repro.pipeline import run_pipeline
 
 from conftest import SMALL, compose
 

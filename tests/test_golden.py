@@ -31,7 +31,7 @@ HASHED_FILES = ("features.csv", "em_trace.csv", "model.json", "silhouette_sample
 
 def fingerprint(results: dict, out: Path) -> dict:
     """Everything of a run that must be bit-identical for the same config and seed."""
-    from repro.pipeline import TIMING_METRICS
+    from repro.experiment import TIMING_METRICS
 
     metrics = {k: v for k, v in results["metrics"].items() if k not in TIMING_METRICS}
     # a claim on a timing may change its verdict with the machine's load

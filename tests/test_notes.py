@@ -8,7 +8,8 @@ import pandas as pd
 import pytest
 
 from repro.stats import proportion_interval
-from repro.pipeline import fit_experiment, run_pipeline
+from repro.experiment import fit_experiment
+from repro.pipeline import run_pipeline
 
 
 @pytest.fixture(scope="module")

@@ -14,7 +14,8 @@ from repro.data.table import write_table
 from repro.datasets import load_landmarks
 from repro.errors import DataError, ModelError
 from repro.manifest import REQUIRED_FILES
-from repro.pipeline import TIMING_METRICS, run_pipeline
+from repro.experiment import TIMING_METRICS
+from repro.pipeline import run_pipeline
 
 CONTRACT_METRICS = (
     "silhouette_train", "silhouette_test", "baseline_silhouette_train", "baseline_silhouette_test",

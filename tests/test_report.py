@@ -279,7 +279,7 @@ def test_committed_sample_report_matches_current_code(tmp_path):
 
 def _comparable(results: dict) -> dict:
     """results.json without what legitimately differs between two runs of the same config."""
-    from repro.pipeline import TIMING_METRICS
+    from repro.experiment import TIMING_METRICS
 
     # cache: which stages were served from the stage cache; run_key: includes the code version
     out = {k: v for k, v in results.items() if k not in ("provenance", "timings", "versions", "cache", "run_key")}

@@ -52,7 +52,8 @@ def test_recognition_matches_the_ground_truth_table():
     """Noisy clips: landmarks within 2 mm, and the same recognition accuracy (within 2 points)
     as the landmark table they were rendered from."""
     from repro.datasets import load_landmarks
-    from repro.pipeline import evaluate, fit_experiment
+    from repro.evaluation import evaluate
+    from repro.experiment import fit_experiment
 
     clips = rendered("noisy")
     common = ["data.min_valid_frames=20", "metrics.timing_repeats=1", "video.progress=false"]

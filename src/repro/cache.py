@@ -63,9 +63,9 @@ STAGES: dict[str, tuple[str, ...]] = {
     "data": ("synth", "data", "datasets.py", "config.py"),
     "features": ("features.py",),
     "model": ("model",),
-    "evaluation": ("metrics.py", "baselines.py", "crossval.py", "pipeline.py"),
-    "notes": ("notes.py", "pipeline.py", "features.py", "model", "metrics.py"),  # reviewer notes
-    "outputs": ("pipeline.py", "features.py", "model"),  # deterministic files (features.csv)
+    "evaluation": ("metrics.py", "stats.py", "baselines.py", "crossval.py", "evaluation.py", "experiment.py"),
+    "notes": ("notes.py", "experiment.py", "features.py", "model", "metrics.py", "stats.py"),  # reviewer notes
+    "outputs": ("outputs.py", "features.py", "model"),  # deterministic files (features.csv)
     "run": (".",),  # the whole package: a finished run is only reused by identical code
 }
 """Stages and the code each depends on (directories are taken whole)."""

@@ -66,9 +66,9 @@ def _round(x: float) -> float:
 
 def training_silhouette(run_cfg) -> float:
     """silhouette_train of the pipeline's model on ``run_cfg`` -- the same computation as
-    :func:`repro.pipeline._split_metrics`, without the other splits and baselines."""
+    :func:`repro.evaluation._split_metrics`, without the other splits and baselines."""
     from repro.metrics import silhouette
-    from repro.pipeline import fit_experiment
+    from repro.experiment import fit_experiment
 
     exp = fit_experiment(run_cfg)
     train = exp.mask("train")

@@ -225,7 +225,7 @@ def robot_task(cfg):
     from hydra.core.hydra_config import HydraConfig
 
     from repro.config import as_plain
-    from repro.pipeline import package_versions
+    from repro.provenance import package_versions
     from repro.tracking import flatten, git_state, run_label, tracked_command
 
     out = _output_dir()

@@ -48,7 +48,7 @@ from repro.metrics import accuracy_with_interval, cluster_agreement, silhouette
 from repro.manifest import SILHOUETTE_SAMPLES_FILE
 from repro.model.voting import map_components
 from repro.stats import proportion_interval
-from repro.pipeline import Experiment, fit_experiment
+from repro.experiment import Experiment, fit_experiment
 
 __all__ = ["PAPER_REALTIME", "reviewer_notes"]
 

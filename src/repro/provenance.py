@@ -12,10 +12,32 @@ import platform
 import shlex
 import subprocess
 import sys
+from importlib import metadata
 from pathlib import Path
 from typing import Any
 
-__all__ = ["git_state", "machine", "cpu_model", "run_provenance"]
+from repro import __version__
+
+__all__ = ["git_state", "machine", "cpu_model", "run_provenance", "package_versions"]
+
+_VERSIONED = ("numpy", "scipy", "scikit-learn", "pandas", "hydra-core", "omegaconf", "mlflow", "robosuite", "mujoco")
+"""Libraries whose versions every run records."""
+
+_versions: dict[str, str] = {}
+
+
+def package_versions() -> dict[str, str]:
+    """Versions of repro, Python and the libraries that decide or record a result."""
+    # Memoised: reading nine packages' metadata costs ~13 ms, a fifth of a cached run, and
+    # installed versions do not change while a process runs.
+    if not _versions:
+        _versions.update({"repro": __version__, "python": platform.python_version()})
+        for name in _VERSIONED:
+            try:
+                _versions[name] = metadata.version(name)
+            except metadata.PackageNotFoundError:
+                _versions[name] = "not installed"
+    return dict(_versions)
 
 
 def _git(root: Path, *args: str) -> str:

@@ -6,7 +6,7 @@ multirun, in whatever process the launcher runs it):
 1. write ``job.json`` (status ``running``, pid, host) in the job's output directory;
 2. open the MLflow run (nested under the sweep's parent run when there is one);
 3. in a multirun with ``sweep.resume=true``: if a complete result with the same *run key*
-   (config hash + code version, :func:`repro.pipeline.run_key`) exists, copy it instead of
+   (config hash + code version, :func:`repro.experiment.run_key`) exists, copy it instead of
    recomputing (status ``skipped``);
 4. otherwise run the pipeline with the stage cache, and register the result for resume;
 5. log metrics and artefacts, end the MLflow run FINISHED / FAILED / KILLED, and rewrite
@@ -192,7 +192,8 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
             job_num: int | None = None, sweep_dir: Path | None = None) -> dict[str, Any]:
     """:func:`execute_run` without Hydra: ``settings`` is a :class:`~repro.config.RunConfig`."""
     from repro.cache import StageCache
-    from repro.pipeline import run_key, run_pipeline
+    from repro.experiment import run_key
+    from repro.pipeline import run_pipeline
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -273,7 +274,7 @@ def _open_run(settings, key: str, out_dir: Path, overrides: list[str], job_num, 
     the URI if the store cannot be reached."""
     from repro.config import as_plain
     from repro.errors import ConfigError
-    from repro.pipeline import package_versions
+    from repro.provenance import package_versions
     from repro.tracking import RunTracker, flatten, git_state, resolve_uri, run_label
 
     t = settings.tracking
