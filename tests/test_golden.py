@@ -18,7 +18,7 @@ GOLDEN = HERE / "golden" / "small_run.json"
 # (lopo folds, sklearn backend, k-means++ init, temporal features, sum-of-log-prob voting).
 CASES = {
     "default": [],
-    "variants": ["eval=lopo", "model.backend=sklearn", "model.init=kmeans_pp", "features=temporal",
+    "variants": ["eval=lopo", "model.backend=sklearn", "model.init_params=k-means++", "features=temporal",
                  "voting=sum_log_prob", "seed=2"],
 }
 # Known before the refactor: a cached *sklearn-backend* model (GestureGMMClassifier.from_dict)

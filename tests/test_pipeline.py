@@ -130,7 +130,7 @@ def test_too_many_components_is_a_model_error(small_run_config, tmp_path):
         ("model.covariance_type=diag", "voting=sum_log_prob", "model.mapping=majority"),
         ("model.granularity=videos", "model.covariance_type=diag"),
         ("features.z_reference=wrist",),
-        ("model.n_components=6", "model.init=kmeans_pp"),
+        ("model.n_components=6", "model.init_params=k-means++"),
         ("baseline=none",),
     ],
 )

@@ -4,4 +4,4 @@ enabled: true
 svm_kernel: rbf
 svm_c: 1.0
 reference: logistic_regression
-seed: ${seed}
+seed: null   # null: the run seed

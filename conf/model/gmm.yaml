@@ -7,7 +7,7 @@ reg_covar: 1.0e-6
 tol: 1.0e-3
 max_iter: 100
 n_init: 1
-init: kmeans
+init_params: kmeans
 granularity: points
 mapping: hungarian
-seed: ${seed}
+random_state: null   # null: the run seed

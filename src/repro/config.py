@@ -11,11 +11,16 @@ ConfigStore work for the command-line shell.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from enum import Enum
-from typing import Any, List, Optional
+from typing import Any, Iterable, List, Optional
+
+from sklearn.utils._param_validation import StrOptions
 
 from repro.data.schema import DEFAULT_GESTURES
+from repro.features import FEATURE_KINDS, NORMALISATIONS, Z_REFERENCES
+from repro.model.classifier import GestureGMMClassifier
+from repro.model.em import COVARIANCE_TYPES
 from repro.stats import DEFAULT_REPLICATE_KEYS
 from repro.synth.generate import GeneratorConfig
 from repro.video.settings import VideoConfig
@@ -32,6 +37,20 @@ __all__ = [
 ]
 
 
+def _options(name: str, values: Iterable[str], doc: str) -> type[Enum]:
+    """A config Enum built from the option list its stage defines, with member names equal to
+    their values: what a config records (``k-means++``) is what a user types back."""
+    options = Enum(name, [(v, v) for v in values], module=__name__, qualname=name)
+    options.__doc__ = doc
+    return options
+
+
+def _estimator_options(param: str) -> list[str]:
+    """The string options :class:`GestureGMMClassifier` accepts for ``param`` (its own list)."""
+    (constraint,) = [c for c in GestureGMMClassifier._parameter_constraints[param] if isinstance(c, StrOptions)]
+    return sorted(constraint.options)
+
+
 class DataSource(Enum):
     synthetic = "synthetic"
     landmarks = "landmarks"
@@ -39,62 +58,21 @@ class DataSource(Enum):
     """RGB-D clips (``data.path`` = clip directory) through ``video.backend`` (repro.video)."""
 
 
-class FeatureKind(Enum):
-    variance = "variance"
-    std = "std"
-    range = "range"
-    velocity = "velocity"
-    temporal = "temporal"
-
-
-class Normalisation(Enum):
-    zscore = "zscore"
-    none = "none"
-    log_zscore = "log_zscore"
-    robust = "robust"
-
-
-class ZReference(Enum):
-    camera = "camera"
-    """z is the depth in the camera frame (what an RGB-D camera gives)."""
-    wrist = "wrist"
-    """z relative to the wrist, as MediaPipe reports it (hides motion along the optical axis)."""
-
-
-class Backend(Enum):
-    paper = "paper"
-    sklearn = "sklearn"
-
-
-class CovarianceType(Enum):
-    full = "full"
-    diag = "diag"
-    spherical = "spherical"
-    tied = "tied"
-
-
-class InitParams(Enum):
-    kmeans = "kmeans"
-    kmeans_pp = "k-means++"
-    random = "random"
-    random_from_data = "random_from_data"
-
-
-class Granularity(Enum):
-    points = "points"
-    """Every landmark of every video is one point (the paper: 80 x 21 = 1680 points)."""
-    videos = "videos"
-    """One 21*d-dimensional vector per video."""
-
-
-class Mapping(Enum):
-    hungarian = "hungarian"
-    majority = "majority"
-
-
-class VotingRule(Enum):
-    majority = "majority"
-    sum_log_prob = "sum_log_prob"
+FeatureKind = _options("FeatureKind", FEATURE_KINDS, "Per-landmark clip feature (repro.features).")
+Normalisation = _options("Normalisation", NORMALISATIONS, "Normaliser of the feature points.")
+ZReference = _options(
+    "ZReference", Z_REFERENCES,
+    "camera: z is the depth in the camera frame (what an RGB-D camera gives); wrist: z relative to "
+    "the wrist, as MediaPipe reports it (hides motion along the optical axis).")
+Backend = _options("Backend", _estimator_options("backend"), "EM implementation: the paper's (numpy) or scikit-learn's.")
+CovarianceType = _options("CovarianceType", COVARIANCE_TYPES, "Covariance structure of the mixture's components.")
+InitParams = _options("InitParams", _estimator_options("init_params"), "How EM's starting parameters are drawn.")
+Granularity = _options(
+    "Granularity", _estimator_options("granularity"),
+    "points: every landmark of every video is one point (the paper: 80 x 21 = 1680 points); "
+    "videos: one 21*d-dimensional vector per video.")
+Mapping = _options("Mapping", _estimator_options("mapping"), "How components become gestures (training labels).")
+VotingRule = _options("VotingRule", _estimator_options("voting"), "How a video's landmark decisions become one gesture.")
 
 
 class ClaimRule(Enum):
@@ -150,7 +128,11 @@ class FeatureConfig:
 
 @dataclass
 class ModelConfig:
-    """Gaussian mixture fitted with EM; K defaults to the number of gestures."""
+    """Gaussian mixture fitted with EM; K defaults to the number of gestures.
+
+    Field names are :class:`~repro.model.classifier.GestureGMMClassifier`'s parameter names,
+    so the pipeline passes them through unchanged.
+    """
 
     backend: Backend = Backend.paper
     n_components: Optional[int] = None
@@ -159,10 +141,11 @@ class ModelConfig:
     tol: float = 1e-3
     max_iter: int = 100
     n_init: int = 1
-    init: InitParams = InitParams.kmeans
+    init_params: InitParams = InitParams.kmeans
     granularity: Granularity = Granularity.points
     mapping: Mapping = Mapping.hungarian
-    seed: int = 0
+    random_state: Optional[int] = None
+    """Seed of EM's initialisation; ``None``: the run's ``seed``."""
 
 
 @dataclass
@@ -192,7 +175,8 @@ class BaselineConfig:
     svm_kernel: str = "rbf"
     svm_c: float = 1.0
     reference: str = "logistic_regression"
-    seed: int = 0
+    seed: Optional[int] = None
+    """Seed of K-means and the reference model; ``None``: the run's ``seed``."""
 
 
 @dataclass
@@ -406,6 +390,14 @@ class RunConfig:
     tracking: TrackingConfig = field(default_factory=TrackingConfig)
     cache: CacheConfig = field(default_factory=CacheConfig)
     sweep: SweepConfig = field(default_factory=SweepConfig)
+
+    def __post_init__(self) -> None:
+        # The one place stage seeds are linked to the run seed: None means "the run's seed",
+        # so RunConfig(seed=3) fits with seed 3 whether it was composed by Hydra or built here.
+        if self.model.random_state is None:
+            self.model = replace(self.model, random_state=self.seed)
+        if self.baseline.seed is None:
+            self.baseline = replace(self.baseline, seed=self.seed)
 
 
 RUN_KEY_EXCLUDE = ("tracking", "cache", "sweep")

@@ -65,22 +65,12 @@ class Experiment:
 
 
 def build_classifier(cfg: RunConfig, n_gestures: int) -> GestureGMMClassifier:
-    """The unfitted classifier of a run (K = number of gestures unless ``model.n_components``)."""
-    m = cfg.model
-    return GestureGMMClassifier(
-        n_components=m.n_components if m.n_components is not None else n_gestures,
-        backend=m.backend.value,
-        covariance_type=m.covariance_type.value,
-        reg_covar=m.reg_covar,
-        tol=m.tol,
-        max_iter=m.max_iter,
-        n_init=m.n_init,
-        init_params=m.init.value,
-        random_state=m.seed,
-        granularity=m.granularity.value,
-        mapping=m.mapping.value,
-        voting=cfg.voting.rule.value,
-    )
+    """The unfitted classifier of a run: ``model.*`` are the estimator's own parameter names,
+    K is the number of gestures unless ``model.n_components`` says otherwise."""
+    params = as_plain(cfg.model)
+    if params["n_components"] is None:
+        params["n_components"] = n_gestures
+    return GestureGMMClassifier(**params, voting=cfg.voting.rule.value)
 
 
 def _input_sha256(cfg: RunConfig) -> str | None:

@@ -26,6 +26,7 @@ from repro.errors import ConfigError, DataError
 
 __all__ = [
     "FEATURE_KINDS",
+    "Z_REFERENCES",
     "NORMALISATIONS",
     "landmark_features",
     "wrist_relative",
@@ -36,6 +37,7 @@ __all__ = [
 
 FEATURE_KINDS = ("variance", "std", "range", "velocity", "temporal")
 NORMALISATIONS = ("zscore", "none", "log_zscore", "robust")
+Z_REFERENCES = ("camera", "wrist")
 
 
 def wrist_relative(landmarks: np.ndarray) -> np.ndarray:
@@ -201,8 +203,8 @@ class VarianceFeatures(TransformerMixin, BaseEstimator):
         self.n_segments = n_segments
 
     def fit(self, X, y=None):
-        if self.z_reference not in ("camera", "wrist"):
-            raise ConfigError(f"z_reference must be 'camera' or 'wrist', got '{self.z_reference}'")
+        if self.z_reference not in Z_REFERENCES:
+            raise ConfigError(f"z_reference must be one of {Z_REFERENCES}, got '{self.z_reference}'")
         return self
 
     def transform(self, X, *, video_ids: Sequence[str] | None = None, source: str | None = None):
