@@ -1,10 +1,11 @@
 # `repro calibrate`: tune the synthetic data so the default pipeline's mean training silhouette
-# matches the paper's Table III (0.6244 within 0.01) and write conf/data/paper_calibrated.yaml.
+# matches the paper's Table III (within 0.01) and write conf/data/paper_calibrated.yaml.
 # The run being calibrated is composed exactly like `repro run` (same groups, same overrides);
 # `calibrate.*` sets the search (src/repro/calibrate.py). Example:
 #   repro calibrate calibrate.seeds='[0,1,2,3,4,5,6,7,8,9]'
 defaults:
   - base_calibrate
+  - hydra: default   # run/sweep directories (conf/hydra/default.yaml)
   - data: synthetic
   - features: variance
   - model: gmm
@@ -21,7 +22,7 @@ cache:
   enabled: false
   dir: ${oc.env:REPRO_CACHE_DIR,${repro_root:}/.cache/repro}
 calibrate:
-  target: 0.6244          # Table III, training Silhouette score of the GMM
+  target: null            # null: the paper's value of calibrated_claims[0] (conf/paper/claims.yaml)
   tolerance: 0.01
   seeds: [0, 1, 2, 3, 4, 5, 6, 7]
   difficulty_grid: [0.0, 0.5, 1.0, 2.0, 4.0, 8.0]
@@ -33,6 +34,3 @@ calibrate:
 hydra:
   job:
     name: calibrate
-    chdir: false
-  run:
-    dir: outputs/calibrate/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}-${repro_pid:}

@@ -2,6 +2,7 @@
 # manifest.json (metrics: time per frame, hand-found fraction, landmark error vs ground truth).
 defaults:
   - base_extract
+  - hydra: default   # run/sweep directories (conf/hydra/default.yaml)
   - data: video
   - video: default
   - _self_
@@ -13,9 +14,3 @@ output:
 hydra:
   job:
     name: extract
-    chdir: false
-  run:
-    dir: outputs/extract/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}
-  sweep:
-    dir: multirun/extract/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}
-    subdir: ${hydra.job.num}

@@ -1,6 +1,7 @@
 # `repro generate`: write a synthetic landmark table + manifest.json to the run directory.
 defaults:
   - base_generate
+  - hydra: default   # run/sweep directories (conf/hydra/default.yaml)
   - data: synthetic
   - _self_
 
@@ -11,9 +12,3 @@ output:
 hydra:
   job:
     name: generate
-    chdir: false
-  run:
-    dir: outputs/generate/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}
-  sweep:
-    dir: multirun/generate/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}
-    subdir: ${hydra.job.num}

@@ -3,6 +3,7 @@
 # options as `repro generate`; video.render.* controls the drawing (conf/video/default.yaml).
 defaults:
   - base_render
+  - hydra: default   # run/sweep directories (conf/hydra/default.yaml)
   - data: synthetic
   - video: default
   - _self_
@@ -12,9 +13,3 @@ seed: 0
 hydra:
   job:
     name: render
-    chdir: false
-  run:
-    dir: outputs/render/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}
-  sweep:
-    dir: multirun/render/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}
-    subdir: ${hydra.job.num}

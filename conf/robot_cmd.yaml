@@ -4,6 +4,7 @@
 # RobotCommandConfig in src/repro/config.py. Example: repro robot robot.episodes=5 seed=100
 defaults:
   - base_robot_cmd
+  - hydra: default   # run/sweep directories (conf/hydra/default.yaml)
   - robot: default
   - tracking: mlflow
   - _self_
@@ -13,9 +14,3 @@ seed: 0
 hydra:
   job:
     name: robot
-    chdir: false
-  run:
-    dir: outputs/robot/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}
-  sweep:
-    dir: multirun/robot/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}
-    subdir: ${hydra.job.num}

@@ -2,6 +2,7 @@
 # with `group=option` and change values with `group.key=value`. Schema: src/repro/config.py.
 defaults:
   - base_run
+  - hydra: default   # run/sweep directories (conf/hydra/default.yaml)
   - data: synthetic
   - features: variance
   - model: gmm
@@ -29,14 +30,6 @@ sweep:
 hydra:
   job:
     name: run
-    chdir: false
-  run:
-    # microseconds + process id: two processes never share a directory, even when started
-    # in the same second (Hydra's default pattern collides there).
-    dir: outputs/run/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}-${repro_pid:}
-  sweep:
-    dir: multirun/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}-${repro_pid:}
-    subdir: ${hydra.job.num}
   callbacks:
     sweep:
       # Parent MLflow run per multirun, summary.csv / aggregate.csv, failure accounting.

@@ -95,13 +95,14 @@ def test_calibrated_preset_labels_table3_calibrated_and_the_rest_out_of_sample(t
 
 def test_committed_preset_reproduces_table3_over_its_seeds(tmp_path):
     """The committed conf/data/paper_calibrated.yaml gives the paper's training silhouette
-    (0.6244 +- 0.01) as a mean over the seeds its header names, with the full pipeline, and the
+    (Table III's, +- 0.01) as a mean over the seeds its header names, with the full pipeline, and the
     figure in its header is the one measured here. (A change of the generator that moves the
     silhouette fails this test: rerun `repro calibrate`.)"""
     text = (CONF / "data" / "paper_calibrated.yaml").read_text()
     seeds = json.loads(re.search(r"over seeds (\[[0-9, ]+\])", text).group(1))
-    values = [run_pipeline(compose("run", ["data=paper_calibrated", f"seed={s}", "metrics.timing_repeats=1"]),
-                           tmp_path / str(s))["metrics"]["silhouette_train"] for s in seeds]
-    assert abs(np.mean(values) - 0.6244) <= 0.01, values
+    cfgs = [compose("run", ["data=paper_calibrated", f"seed={s}", "metrics.timing_repeats=1"]) for s in seeds]
+    (paper,) = [c.paper_value for c in cfgs[0].paper.claims if c.id == "table3_silhouette_proposed"]
+    values = [run_pipeline(c, tmp_path / str(s))["metrics"]["silhouette_train"] for c, s in zip(cfgs, seeds)]
+    assert abs(np.mean(values) - paper) <= 0.01, values
     recorded = re.search(r"silhouette_train mean ([0-9.]+)", text).group(1)
     assert f"{np.mean(values):.4f}" == recorded

@@ -1,5 +1,7 @@
-# Ablation: 'temporal' per-landmark feature instead of the variance (see src/repro/features.py).
+# Ablation: 'temporal' per-landmark feature instead of the variance (see src/repro/features.py);
+# every other feature setting as in the paper's (variance.yaml).
+defaults:
+  - variance
+  - _self_
+
 kind: temporal
-normalise: zscore
-z_reference: camera
-min_valid_frames: 2

@@ -1,5 +1,7 @@
-# Ablation: 'velocity' per-landmark feature instead of the variance (see src/repro/features.py).
+# Ablation: 'velocity' per-landmark feature instead of the variance (see src/repro/features.py);
+# every other feature setting as in the paper's (variance.yaml).
+defaults:
+  - variance
+  - _self_
+
 kind: velocity
-normalise: zscore
-z_reference: camera
-min_valid_frames: 2

@@ -1,6 +1,7 @@
 """``repro calibrate``: tune the synthetic data so the training silhouette matches Table III.
 
-The paper reports one training Silhouette score (0.6244, Table III) for its GMM on its own
+The paper reports one training Silhouette score (Table III; its value lives in
+``conf/paper/claims.yaml`` with every other number of the paper) for its GMM on its own
 recordings. Synthetic data has knobs the paper's data does not; calibrating one knob to that
 single number makes Table III agree *by construction* and leaves everything else -- Table IV,
 the real-time accuracy, the comparison with the baseline -- as out-of-sample predictions. The
@@ -99,6 +100,17 @@ def _bisect(f: Callable[[float], float], lo: float, hi: float, f_lo: float, f_hi
     return best if abs(best[1] - target) <= tol else None
 
 
+def _claim_value(cfg, claim_ids) -> float:
+    """The paper's value of the first calibrated claim (conf/paper/claims.yaml)."""
+    from repro.errors import ConfigError
+
+    claims = {c.id: c for c in cfg.paper.claims}
+    if not claim_ids or claim_ids[0] not in claims or claims[claim_ids[0]].paper_value is None:
+        raise ConfigError(f"calibrate.target is null and calibrate.calibrated_claims[0] ({claim_ids[:1]}) "
+                          "names no claim with a paper_value in paper.claims")
+    return float(claims[claim_ids[0]].paper_value)
+
+
 def calibrate(cfg, out_dir: str | Path, *, conf: str | Path) -> dict[str, Any]:
     """Run the search described in the module docstring; write the preset and ``calibration.json``.
 
@@ -150,7 +162,7 @@ def calibrate(cfg, out_dir: str | Path, *, conf: str | Path) -> dict[str, Any]:
                  difficulty, variability, mean, np.round(per_seed, 3).tolist())
         return mean, per_seed
 
-    target, tol = s.target, s.tolerance
+    target, tol = (s.target if s.target is not None else _claim_value(cfg, s.calibrated_claims)), s.tolerance
     report: dict[str, Any] = {"target": target, "tolerance": tol, "seeds": seeds}
 
     # 1. difficulty

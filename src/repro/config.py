@@ -409,8 +409,9 @@ they are left out of the run key (the config hash that resume and the cache matc
 class CalibrationSettings:
     """What ``repro calibrate`` searches for (see :mod:`repro.calibrate`)."""
 
-    target: float = 0.6244
-    """Paper, Table III: training Silhouette score of the GMM."""
+    target: Optional[float] = None
+    """Mean training silhouette to reach; ``None``: the paper's value of the first of
+    ``calibrated_claims`` (Table III's GMM score, from conf/paper/claims.yaml)."""
     tolerance: float = 0.01
     seeds: List[int] = field(default_factory=lambda: list(range(8)))
     """Seeds the mean silhouette is taken over (common to every candidate, so candidates
