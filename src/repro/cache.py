@@ -43,6 +43,8 @@ from typing import Any, Iterable, Mapping
 
 import numpy as np
 
+from repro import paths
+
 __all__ = [
     "STAGES",
     "StageCache",
@@ -51,7 +53,6 @@ __all__ = [
     "digest",
     "code_version",
     "file_sha256",
-    "default_cache_dir",
 ]
 
 log = logging.getLogger("repro.cache")
@@ -119,16 +120,6 @@ def file_sha256(path: str | os.PathLike) -> str:
     return h.hexdigest()
 
 
-def default_cache_dir() -> Path:
-    """``$REPRO_CACHE_DIR``, else ``<project>/.cache/repro``."""
-    env = os.environ.get("REPRO_CACHE_DIR")
-    if env:
-        return Path(env)
-    from repro.config import project_root
-
-    return Path(project_root()) / ".cache" / "repro"
-
-
 @dataclass
 class CacheEntry:
     """What a stage stored: arrays, data frames and a JSON document."""
@@ -182,7 +173,7 @@ class StageCache:
     Parameters
     ----------
     root : path-like or None
-        Cache directory (``None``: :func:`default_cache_dir`).
+        Cache directory (``None``: :func:`repro.paths.cache_dir`).
     enabled : bool
         ``False``: every lookup misses and nothing is written (``cache.enabled=false``).
     verify : bool
@@ -190,7 +181,7 @@ class StageCache:
     """
 
     def __init__(self, root: str | os.PathLike | None = None, *, enabled: bool = True, verify: bool = True):
-        self.root = Path(root) if root is not None else default_cache_dir()
+        self.root = Path(root) if root is not None else paths.cache_dir()
         self.enabled = enabled
         self.verify = verify
         self.events: list[dict[str, Any]] = []

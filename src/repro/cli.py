@@ -14,6 +14,8 @@ import sys
 from pathlib import Path
 from typing import Callable
 
+from repro import paths
+
 log = logging.getLogger("repro")
 
 USAGE = """\
@@ -39,8 +41,7 @@ Run `repro <command> --help` for the command's config groups and options.
 
 def conf_dir() -> Path:
     """The ``conf/`` directory of the project (``REPRO_CONF_DIR`` overrides)."""
-    env = os.environ.get("REPRO_CONF_DIR")
-    path = Path(env) if env else Path(__file__).resolve().parents[2] / "conf"
+    path = paths.conf_dir()
     if not (path / "run.yaml").is_file():
         from repro.errors import ConfigError
 
@@ -225,15 +226,11 @@ def robot_task(cfg):
     from hydra.core.hydra_config import HydraConfig
 
     from repro.config import as_plain
-    from repro.provenance import package_versions
-    from repro.tracking import flatten, git_state, run_label, tracked_command
+    from repro.tracking import flatten, run_label, run_tags, tracked_command
 
     out = _output_dir()
     overrides = list(HydraConfig.get().overrides.task)
-    git = git_state()
-    tags = {"mlflow.source.git.commit": git["commit"], "repro.git_dirty": git["dirty"], "repro.command": "robot",
-            "repro.seed": settings.seed, "repro.overrides": " ".join(overrides) or "(none)",
-            "repro.run_dir": str(out.resolve()), **{f"version.{k}": v for k, v in package_versions().items()}}
+    tags = run_tags(overrides=overrides, run_dir=out, command="robot", seed=settings.seed)
     with tracked_command(settings.tracking, label=f"robot {run_label(overrides, None, 'defaults')}",
                          params=flatten(as_plain(settings)), tags=tags, out_dir=out) as tracker:
         result = run_benchmark(settings.robot, seed=settings.seed)

@@ -17,6 +17,7 @@ from typing import Any, Iterable, List, Optional
 
 from sklearn.utils._param_validation import StrOptions
 
+from repro import paths
 from repro.data.schema import DEFAULT_GESTURES
 from repro.features import FEATURE_KINDS, NORMALISATIONS, Z_REFERENCES
 from repro.model.classifier import GestureGMMClassifier
@@ -33,7 +34,7 @@ __all__ = [
     "ExtractConfig", "VideoConfig", "RobotStepBudgets", "SkillConfig", "RobotConfig", "RobotCommandConfig",
     "register",
     "EvalMode", "EvalConfig", "TrackingConfig", "CacheConfig", "SweepConfig", "CalibrationSettings",
-    "CalibrateConfig", "project_root", "register_resolvers", "RUN_KEY_EXCLUDE",
+    "CalibrateConfig", "register_resolvers", "RUN_KEY_EXCLUDE",
 ]
 
 
@@ -470,14 +471,8 @@ class RobotCommandConfig:
 _registered = False
 
 
-def project_root() -> str:
-    """The project directory (parent of ``conf/``; ``REPRO_CONF_DIR`` moves it)."""
-    import os
-    from pathlib import Path
-
-    env = os.environ.get("REPRO_CONF_DIR")
-    conf = Path(env).resolve() if env else Path(__file__).resolve().parents[2] / "conf"
-    return str(conf.parent)
+def _project_root() -> str:
+    return str(paths.project_root())
 
 
 def _pid() -> int:
@@ -493,7 +488,7 @@ def register_resolvers() -> None:
     from omegaconf import OmegaConf
 
     if not OmegaConf.has_resolver("repro_root"):
-        OmegaConf.register_new_resolver("repro_root", project_root)
+        OmegaConf.register_new_resolver("repro_root", _project_root)
     if not OmegaConf.has_resolver("repro_pid"):
         OmegaConf.register_new_resolver("repro_pid", _pid, use_cache=True)
 

@@ -16,7 +16,7 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
-from repro import __version__
+from repro import __version__, paths
 
 __all__ = ["git_state", "machine", "cpu_model", "run_provenance", "package_versions"]
 
@@ -47,14 +47,15 @@ def _git(root: Path, *args: str) -> str:
     return out.stdout.rstrip("\n")  # not strip(): porcelain lines start with a status column
 
 
-def git_state(root: Path | None = None, *, include_untracked: bool = True) -> dict[str, Any]:
+def git_state(root: Path | None = None) -> dict[str, Any]:
     """Commit, branch and dirty flag of the checkout holding the ``repro`` source.
 
-    ``dirty`` counts modified tracked files and (with ``include_untracked``) untracked,
-    not-ignored files: either can change what the code does. ``dirty_files`` lists up to 20.
+    ``dirty`` (the one definition every record uses): tracked files differ from the commit.
+    Untracked files are left out, so the outputs and scratch files of a checkout do not make
+    every run dirty. ``dirty_files`` lists up to 20.
     """
-    root = Path(root) if root else Path(__file__).resolve().parents[2]
-    status_args = ["status", "--porcelain"] + ([] if include_untracked else ["--untracked-files=no"])
+    root = Path(root) if root else paths.source_checkout()
+    status_args = ["status", "--porcelain", "--untracked-files=no"]
     try:
         commit = _git(root, "rev-parse", "HEAD").strip()
         branch = _git(root, "rev-parse", "--abbrev-ref", "HEAD").strip()

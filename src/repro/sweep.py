@@ -274,8 +274,7 @@ def _open_run(settings, key: str, out_dir: Path, overrides: list[str], job_num, 
     the URI if the store cannot be reached."""
     from repro.config import as_plain
     from repro.errors import ConfigError
-    from repro.provenance import package_versions
-    from repro.tracking import RunTracker, flatten, git_state, resolve_uri, run_label
+    from repro.tracking import RunTracker, flatten, resolve_uri, run_label, run_tags
 
     t = settings.tracking
     uri = resolve_uri(t.uri)
@@ -284,18 +283,8 @@ def _open_run(settings, key: str, out_dir: Path, overrides: list[str], job_num, 
         label = f"{label} #{job_num}"
     tracker = RunTracker(uri, t.experiment_name, label, parent_run_id=sweep.get("parent_run_id"),
                          sqlite_wal=t.sqlite_wal)
-    git = git_state()
-    tags = {
-        "mlflow.source.git.commit": git["commit"], "repro.git_dirty": git["dirty"],
-        "repro.seed": settings.seed, "repro.overrides": " ".join(overrides) or "(none)",
-        "repro.run_key": key, "repro.run_dir": str(out_dir.resolve()),
-        "repro.experiment": settings.experiment or "",
-        **{f"version.{k}": v for k, v in package_versions().items()},
-    }
-    if job_num is not None:
-        tags["repro.job_num"] = job_num
-    if sweep.get("sweep_id"):
-        tags["repro.sweep_id"] = sweep["sweep_id"]
+    tags = run_tags(overrides=overrides, run_dir=out_dir, seed=settings.seed, run_key=key,
+                    experiment=settings.experiment or "", job_num=job_num, sweep_id=sweep.get("sweep_id") or None)
     try:
         tracker.start(flatten(as_plain(settings)), tags)
     except Exception as exc:
@@ -512,7 +501,7 @@ class SweepCallback(Callback):
                       type(exc).__name__, exc)
 
     def _open_parent(self, tracking: dict, config) -> None:
-        from repro.tracking import RunTracker, experiment_id, get_client, git_state, reap_stale_runs, resolve_uri, run_label
+        from repro.tracking import RunTracker, experiment_id, get_client, reap_stale_runs, resolve_uri, run_label, run_tags
 
         uri = resolve_uri(tracking.get("uri"))
         client = get_client(uri, sqlite_wal=tracking.get("sqlite_wal", True))
@@ -526,13 +515,9 @@ class SweepCallback(Callback):
         )
         label = "sweep " + run_label(self.state["overrides"], self.state["experiment"], fallback="multirun")
         parent = RunTracker(uri, tracking["experiment_name"], label, sqlite_wal=tracking.get("sqlite_wal", True))
-        git = git_state()
-        tags = {
-            "mlflow.source.git.commit": git["commit"], "repro.git_dirty": git["dirty"],
-            "repro.overrides": " ".join(self.state["overrides"]) or "(none)", "repro.sweep_dir": self.state["sweep_dir"],
-            "repro.sweep_key": self.state["sweep_key"], "repro.sweep_id": self.state["sweep_id"], "repro.role": "sweep",
-            "repro.launcher": str(config.hydra.launcher.get("_target_", "")).rsplit(".", 1)[-1],
-        }
+        tags = run_tags(overrides=self.state["overrides"], sweep_dir=self.state["sweep_dir"],
+                        sweep_key=self.state["sweep_key"], sweep_id=self.state["sweep_id"], role="sweep",
+                        launcher=str(config.hydra.launcher.get("_target_", "")).rsplit(".", 1)[-1])
         if len(previous) and previous[0].info.status != "FINISHED":
             # the last attempt of this command was killed or had failed jobs: this one resumes it
             tags["repro.resumes"] = previous[0].info.run_id

@@ -32,11 +32,13 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, Iterable, Iterator, Mapping
 
+from repro import paths, provenance
+
 __all__ = [
-    "default_uri",
     "resolve_uri",
     "flatten",
     "git_state",
+    "run_tags",
     "get_client",
     "experiment_id",
     "RunTracker",
@@ -55,18 +57,9 @@ _experiments: dict[tuple[str, str], str] = {}
 _git: dict[str, Any] = {}
 
 
-def default_uri() -> str:
-    """``$MLFLOW_TRACKING_URI``, else a SQLite file in the project: ``sqlite:///<project>/mlruns.db``."""
-    env = os.environ.get("MLFLOW_TRACKING_URI")
-    if env:
-        return env
-    from repro.config import project_root
-
-    return f"sqlite:///{Path(project_root()) / 'mlruns.db'}"
-
-
 def resolve_uri(uri: str | None) -> str:
-    return uri or default_uri()
+    """``uri``, else :func:`repro.paths.tracking_uri`."""
+    return uri or paths.tracking_uri()
 
 
 def _sqlite_path(uri: str) -> Path | None:
@@ -99,24 +92,31 @@ def flatten(obj: Any, prefix: str = "") -> dict[str, str]:
 
 
 def git_state(root: str | os.PathLike | None = None) -> dict[str, str]:
-    """Commit and dirty flag of the project checkout (memoised per process).
-
-    Dirty means tracked files differ from the commit (untracked files are ignored, so scratch
-    outputs do not make every run dirty).
-    """
+    """Commit and dirty flag (:func:`repro.provenance.git_state`) as tag strings (memoised per
+    process)."""
     if "state" not in _git:
-        from repro import provenance
-
-        if root is None:
-            from repro.config import project_root
-
-            root = project_root()
-        git = provenance.git_state(Path(root), include_untracked=False)
+        git = provenance.git_state(Path(root) if root is not None else None)
         _git["state"] = {
             "commit": git["commit"] or "unknown",
             "dirty": "unknown" if git["dirty"] is None else ("true" if git["dirty"] else "false"),
         }
     return dict(_git["state"])
+
+
+def run_tags(*, overrides: list[str], run_dir: Path | None = None, **extra: Any) -> dict[str, Any]:
+    """The tags every MLflow run of repro carries -- git commit and dirty flag, the override
+    string, package versions, the run directory -- plus ``extra`` (``repro.<key>``; ``None``
+    values are left out). Built here only, for job, sweep and ``repro robot`` runs alike."""
+    git = git_state()
+    tags: dict[str, Any] = {
+        "mlflow.source.git.commit": git["commit"], "repro.git_dirty": git["dirty"],
+        "repro.overrides": " ".join(overrides) or "(none)",
+        **{f"version.{k}": v for k, v in provenance.package_versions().items()},
+    }
+    if run_dir is not None:
+        tags["repro.run_dir"] = str(Path(run_dir).resolve())
+    tags.update({f"repro.{k}": v for k, v in extra.items() if v is not None})
+    return tags
 
 
 @contextmanager

@@ -32,6 +32,7 @@ import numpy as np
 
 from repro.data.schema import BONES, N_LANDMARKS
 from repro.errors import DataError, OptionalDependencyError
+from repro.paths import in_project
 from repro.video.clip import Intrinsics
 from repro.video.settings import MediaPipeConfig
 
@@ -47,14 +48,9 @@ INSTALL_HINT = (
 )
 
 
-def _project_root() -> Path:
-    return Path(__file__).resolve().parents[3]
-
-
 def mediapipe_python(cfg: MediaPipeConfig) -> Path:
     """The MediaPipe environment's interpreter (relative paths: against the project root)."""
-    path = Path(cfg.python).expanduser()
-    return path if path.is_absolute() else _project_root() / path
+    return in_project(cfg.python)
 
 
 def mediapipe_available(cfg: MediaPipeConfig | None = None) -> bool:

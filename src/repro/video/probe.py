@@ -15,7 +15,8 @@ from pathlib import Path
 import numpy as np
 
 from repro.errors import DataError, OptionalDependencyError
-from repro.video.mediapipe_backend import INSTALL_HINT, _project_root, run_mediapipe
+from repro.paths import in_project
+from repro.video.mediapipe_backend import INSTALL_HINT, run_mediapipe
 from repro.video.settings import VideoConfig
 
 __all__ = ["measure_detection"]
@@ -23,8 +24,7 @@ __all__ = ["measure_detection"]
 
 def probe_path(path: str) -> Path:
     """The probe video (relative paths: against the project root)."""
-    p = Path(path).expanduser()
-    return p if p.is_absolute() else _project_root() / p
+    return in_project(path)
 
 
 def measure_detection(cfg: VideoConfig) -> tuple[dict[str, float], str | None]:
