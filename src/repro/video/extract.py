@@ -319,7 +319,7 @@ def extract_landmarks(
 def write_extraction(ex: Extraction, out_dir: Path, *, table_format: str = "csv.gz", config: dict | None = None) -> dict:
     """Write ``landmarks.<fmt>`` and then ``manifest.json`` (metrics, warnings, per-clip stats)."""
     from repro import __version__
-    from repro.datasets import write_json_atomic
+    from repro.atomic import write_json_atomic
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)

@@ -1,0 +1,137 @@
+"""The package's architecture, held by tests instead of discipline: the core imports no shell
+dependency, and no two modules import each other (directly or around a loop)."""
+from __future__ import annotations
+
+import ast
+import pkgutil
+import subprocess
+import sys
+from pathlib import Path
+
+import repro
+
+SRC = Path(repro.__file__).resolve().parent
+SHELLS = ("repro.cli", "repro.sweep", "repro.tracking", "repro.calibrate", "repro.report", "repro.robot",
+          "repro.video", "repro.robosuite_setup")
+"""The application layer: commands, tracking, sweeps, reports, robot and video. Everything else
+is the core, usable from a notebook without a config framework."""
+HEAVY = ("hydra", "omegaconf", "mlflow", "robosuite", "mujoco", "cv2", "jinja2", "matplotlib")
+
+MODULES = sorted(m.name for m in pkgutil.walk_packages(repro.__path__, "repro."))
+CORE = [m for m in MODULES if not m.startswith(SHELLS)]
+
+
+def _loaded_heavy(modules: list[str]) -> list[str]:
+    code = ("import sys\n" + "".join(f"import {m}\n" for m in modules)
+            + f"print(' '.join(sorted({{k.split('.')[0] for k in sys.modules}} & set({HEAVY!r}))))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    return out.stdout.split()
+
+
+def test_core_modules_load_no_shell_dependency():
+    assert len(CORE) > 20 and "repro.pipeline" in CORE and "repro.model.em" in CORE
+    heavy = _loaded_heavy(CORE)
+    if heavy:  # name the module that pulls them in
+        culprits = {m: _loaded_heavy([m]) for m in CORE}
+        raise AssertionError(f"core modules load {heavy}: " + ", ".join(
+            f"{m} -> {h}" for m, h in culprits.items() if h))
+
+
+def _module_file(name: str) -> Path | None:
+    rel = Path(*name.split(".")[1:])
+    for path in (SRC / rel / "__init__.py", SRC / f"{rel}.py") if rel.parts else (SRC / "__init__.py",):
+        if path.is_file():
+            return path
+    return None
+
+
+def import_graph() -> dict[str, set[str]]:
+    """repro module -> the repro modules it imports anywhere in its source (lazy imports too)."""
+    known = set(MODULES) | {"repro"}
+    graph: dict[str, set[str]] = {}
+    for name in sorted(known):
+        path = _module_file(name)
+        if path is None:
+            continue
+        package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+        deps: set[str] = set()
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            if isinstance(node, ast.Import):
+                targets = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                base = node.module or ""
+                if node.level:
+                    base = ".".join(package.split(".")[: len(package.split(".")) - node.level + 1] + ([base] if base else []))
+                targets = [f"{base}.{a.name}" if f"{base}.{a.name}" in known else base for a in node.names]
+            else:
+                continue
+            deps |= {t for t in targets if t in known and t != name}
+        graph[name] = deps
+    return graph
+
+
+def find_cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """Strongly connected components with more than one module (Tarjan)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    out: list[list[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on_stack.add(v)
+        for w in graph.get(v, ()):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                component.append(w)
+                if w == v:
+                    break
+            if len(component) > 1:
+                out.append(sorted(component))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return out
+
+
+def test_the_cycle_finder_finds_a_cycle():
+    assert find_cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+    assert find_cycles({"a": {"b"}, "b": set()}) == []
+
+
+def test_no_import_cycles():
+    graph = import_graph()
+    assert graph["repro.pipeline"] >= {"repro.experiment", "repro.evaluation"}
+    assert find_cycles(graph) == []
+
+
+OPTIONAL_SHELL_STAGES = {
+    # core module -> shell modules it imports (lazily) only when a config asks for that stage
+    "repro.datasets": {"repro.video.extract"},  # data.source=video
+    "repro.evaluation": {"repro.video.probe"},  # video.detection_probe
+    "repro.pipeline": {"repro.robot.validation"},  # robot.enabled=true
+}
+"""Plain data the core shares with a shell: video.settings holds dataclasses only (no cv2)."""
+SHARED_SHELL_MODULES = {"repro.video.settings"}
+
+
+def test_core_imports_shell_modules_only_for_optional_stages():
+    graph = import_graph()
+    used = {m: {d for d in deps if d.startswith(SHELLS)} - SHARED_SHELL_MODULES for m, deps in graph.items() if m in CORE}
+    assert {m: d for m, d in used.items() if d} == OPTIONAL_SHELL_STAGES
+
+
+if __name__ == "__main__":  # python tests/test_architecture.py: print the cycles
+    for cycle in find_cycles(import_graph()):
+        print(" <-> ".join(cycle))
