@@ -108,13 +108,10 @@ def _hydra_command(config_name: str, task: Callable, command: str) -> int:
                   file=sys.stderr)
             return 130
         raise
-    if sweep._ACTIVE is not None:  # on_multirun_end failed (Hydra only warned): try once more
-        sweep.finish_active()
-        if not sweep.LAST_SWEEP:
-            print(f"repro {command}: the sweep summary could not be written (see the log above)", file=sys.stderr)
-            return 1
-    outcome = dict(sweep.LAST_SWEEP)
-    sweep.LAST_SWEEP.clear()
+    outcome = sweep.settle()
+    if outcome is None:
+        print(f"repro {command}: the sweep summary could not be written (see the log above)", file=sys.stderr)
+        return 1
     if outcome.get("n_bad"):
         print(
             f"repro {command}: {outcome['n_bad']} of {outcome['n_jobs']} jobs did not succeed; see "

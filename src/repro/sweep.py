@@ -56,7 +56,7 @@ register_resolvers()
 
 __all__ = [
     "JOB_FILE", "SWEEP_FILE", "SUMMARY_FILE", "AGGREGATE_FILE",
-    "execute_run", "SweepCallback", "collect_jobs", "write_summary", "aggregate_rows", "LAST_SWEEP",
+    "execute_run", "SweepCallback", "collect_jobs", "write_summary", "aggregate_rows", "finish_active", "settle",
 ]
 
 log = logging.getLogger("repro.sweep")
@@ -67,9 +67,16 @@ SUMMARY_FILE = "summary.csv"
 AGGREGATE_FILE = "aggregate.csv"
 AGGREGATE_LONG_FILE = "aggregate_long.csv"
 
-LAST_SWEEP: dict[str, Any] = {}
-"""Outcome of the last multirun finished in this process (the CLI turns failures into exit 1)."""
-_ACTIVE: "SweepCallback | None" = None
+class _ProcessSweeps:
+    """The multirun of this process: its open callback, and the outcome of the last one that
+    finished. Hydra creates the callback; the CLI asks :func:`settle` / :func:`finish_active`."""
+
+    def __init__(self) -> None:
+        self.active: "SweepCallback | None" = None
+        self.last: dict[str, Any] = {}
+
+
+_SWEEPS = _ProcessSweeps()
 
 
 def _write_json(obj: Any, path: Path) -> None:
@@ -473,7 +480,6 @@ class SweepCallback(Callback):
         self.state: dict[str, Any] = {}
 
     def on_multirun_start(self, config, **kwargs: Any) -> None:
-        global _ACTIVE
         from omegaconf import OmegaConf
 
         sweep_dir = Path(str(config.hydra.sweep.dir))
@@ -488,7 +494,7 @@ class SweepCallback(Callback):
         }
         self.state["planned"] = _planned_jobs(config)
         _write_json(self.state, sweep_dir / SWEEP_FILE)
-        _ACTIVE = self
+        _SWEEPS.active = self
         # Hydra turns an exception in a callback into a warning and goes on, so failures here
         # are logged as errors; the jobs then run (and are tracked) without a parent run.
         try:
@@ -533,7 +539,6 @@ class SweepCallback(Callback):
 
     def finish(self, interrupted: BaseException | None = None) -> dict[str, Any]:
         """Write summary/aggregate and end the parent run (also after an interrupted sweep)."""
-        global _ACTIVE
         if not self.state:
             return {}
         sweep_dir = Path(self.state["sweep_dir"])
@@ -561,10 +566,9 @@ class SweepCallback(Callback):
                 self._close_parent(outcome, interrupted)
             except Exception as exc:  # the summary on disk and the exit status still stand
                 log.error("sweep: could not close the parent MLflow run %s: %s", self.state["parent_run_id"], exc)
-        LAST_SWEEP.clear()
-        LAST_SWEEP.update(outcome)
+        _SWEEPS.last = dict(outcome)
         self.state = {}
-        _ACTIVE = None
+        _SWEEPS.active = None
         log.info(
             "sweep done: %d jobs, %d ok, %d skipped (already done), %d failed%s%s -- %s, %s",
             len(rows), counts["ok"], counts["skipped"], counts["failed"],
@@ -603,10 +607,22 @@ class SweepCallback(Callback):
 def finish_active(interrupted: BaseException | None = None) -> dict[str, Any]:
     """Close the sweep of this process if one is open (the CLI calls it when Hydra is
     interrupted or raises before ``on_multirun_end``)."""
-    if _ACTIVE is None:
+    if _SWEEPS.active is None:
         return {}
     try:
-        return _ACTIVE.finish(interrupted)
+        return _SWEEPS.active.finish(interrupted)
     except Exception as exc:  # best effort: the original error is what the user must see
         log.warning("could not finish the sweep summary: %s", exc)
         return {}
+
+
+def settle() -> dict[str, Any] | None:
+    """After Hydra returns: the outcome of this process's multirun (``{}`` after a single run),
+    finishing it first if ``on_multirun_end`` failed (Hydra only warns); ``None`` if its
+    summary could not be written."""
+    if _SWEEPS.active is not None:
+        finish_active()
+        if not _SWEEPS.last:
+            return None
+    outcome, _SWEEPS.last = _SWEEPS.last, {}
+    return outcome
