@@ -1,4 +1,4 @@
-"""Sweep jobs grouped by their overrides except seeds, with mean and 95 % interval over seeds.
+"""Sweep jobs grouped by their overrides except replicates, with mean and 95 % interval over them.
 
 The numbers come from the jobs' own results.json (the runs measured them); this module only
 summarises them across seeds. When the sweep directory has an ``aggregate.csv`` (the tracking
