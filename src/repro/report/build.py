@@ -596,6 +596,8 @@ def _provenance_rows(run: RunData, out_dir: Path) -> list[list]:
         [f"overrides (from {run.overrides_source})", Cell(" ".join(run.overrides) or "(none: defaults)", code=True)],
         ["dataset sha256", Cell(r.get("dataset_sha256") or "-", code=True)],
         ["seeds", Cell(", ".join(f"{k}={v}" for k, v in (("seed", cfg.get("seed")),
+                                                           # runs recorded before model.random_state: model.seed
+                                                           ("model.seed", (cfg.get("model") or {}).get("seed")),
                                                            ("model.random_state", (cfg.get("model") or {}).get("random_state")),
                                                            ("baseline.seed", (cfg.get("baseline") or {}).get("seed")))
                                  if v is not None), code=True)],
