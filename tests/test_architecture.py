@@ -11,8 +11,8 @@ from pathlib import Path
 import repro
 
 SRC = Path(repro.__file__).resolve().parent
-SHELLS = ("repro.cli", "repro.sweep", "repro.tracking", "repro.calibrate", "repro.report", "repro.robot",
-          "repro.video", "repro.robosuite_setup")
+SHELLS = ("repro.cli", "repro.jobs", "repro.sweep", "repro.tracking", "repro.calibrate", "repro.report",
+          "repro.robot", "repro.video", "repro.robosuite_setup")
 """The application layer: commands, tracking, sweeps, reports, robot and video. Everything else
 is the core, usable from a notebook without a config framework."""
 HEAVY = ("hydra", "omegaconf", "mlflow", "robosuite", "mujoco", "cv2", "jinja2", "matplotlib")

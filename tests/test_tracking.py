@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from repro.sweep import run_job
+from repro.jobs import run_job
 from repro.tracking import flatten, run_label
 
 from conftest import SMALL, compose, run_cli

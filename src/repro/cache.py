@@ -3,7 +3,7 @@
 Stages: ``data``, ``features``, ``model``, ``evaluation`` (silhouettes, baselines, folds) and
 ``notes`` (the reviewer notes' extra fits), ``outputs`` (the text of deterministic run files
 such as features.csv); ``run`` holds the
-resume index (run key -> directory of a finished run, see :mod:`repro.sweep`).
+resume index (run key -> directory of a finished run, see :mod:`repro.jobs`).
 
 An entry's key is the sha256 of
 

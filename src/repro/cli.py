@@ -144,9 +144,9 @@ def generate_task(cfg) -> None:
 
 
 def run_task(cfg):
-    # Tracking, resume and job status live in repro.sweep; the pipeline itself is
-    # repro.pipeline.run_pipeline (see repro.sweep.run_job).
-    from repro.sweep import execute_run
+    # Tracking, resume and job status live in repro.jobs; the pipeline itself is
+    # repro.pipeline.run_pipeline (see repro.jobs.run_job).
+    from repro.jobs import execute_run
 
     return execute_run(cfg)
 

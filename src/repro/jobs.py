@@ -1,0 +1,288 @@
+"""The life of one job of ``repro run`` (a single run or one job of a multirun).
+
+Job side (:func:`execute_run`, called by ``repro run`` for a single run and for every job of a
+multirun, in whatever process the launcher runs it):
+
+1. write ``job.json`` (status ``running``, pid, host) in the job's output directory;
+2. open the MLflow run (nested under the sweep's parent run when there is one);
+3. in a multirun with ``sweep.resume=true``: if a complete result with the same *run key*
+   (config hash + code version, :func:`repro.experiment.run_key`) exists, copy it instead of
+   recomputing (status ``skipped``);
+4. otherwise run the pipeline with the stage cache, and register the result for resume;
+5. log metrics and artefacts, end the MLflow run FINISHED / FAILED / KILLED, and rewrite
+   ``job.json`` with the final status, the error text and the metrics.
+
+In a multirun a failing job does **not** raise: Hydra's basic sweeper stops at the first
+exception and never calls ``on_multirun_end``, so a failure is recorded (MLflow FAILED,
+``job.json``, ``error.txt``) and the job returns normally; the other jobs go on, and the
+command's exit status is 1 when any job failed. Ctrl-C / SIGTERM still stop the sweep.
+"""
+from __future__ import annotations
+
+import json
+import logging
+import os
+import signal
+import socket
+import time
+import traceback
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any, Iterator
+
+from repro.atomic import write_json_atomic
+from repro.manifest import REQUIRED_FILES, RESULTS_FILE, copy_run, file_hashes
+
+__all__ = ["JOB_FILE", "SWEEP_FILE", "execute_run", "read_json", "run_job", "write_json"]
+
+log = logging.getLogger("repro.sweep")
+
+
+JOB_FILE = "job.json"
+
+
+SWEEP_FILE = "sweep.json"
+
+
+def write_json(obj: Any, path: Path) -> None:
+    write_json_atomic(obj, path, indent=1, default=str)
+
+
+def read_json(path: Path) -> Any | None:
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+
+
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM (a cluster's pre-emption, ``kill``) handled like Ctrl-C: the run ends KILLED."""
+
+
+@contextmanager
+def _sigterm_as_interrupt() -> Iterator[None]:
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum, frame):
+        raise _Terminated(f"signal {signum}")
+
+    previous = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _scalar_metrics(metrics: dict) -> dict[str, float]:
+    return {k: v for k, v in metrics.items() if isinstance(v, (int, float)) and not isinstance(v, bool) and v is not None}
+
+
+def _reuse(store, key: str, out_dir: Path) -> dict | None:
+    """Results of a finished run with run key ``key``, copied into ``out_dir``; None if there
+    is none or it no longer checks out (then its pointer is dropped)."""
+    from repro.cache import file_sha256
+
+    entry = store.load("run", key)
+    if entry is None:
+        return None
+    src = Path(entry.data["run_dir"])
+    files: dict[str, str] = entry.data["files"]
+    try:
+        missing = [name for name in REQUIRED_FILES if name not in files]
+        if missing:
+            raise ValueError(f"it lacks {', '.join(missing)}")
+        for name, sha in files.items():
+            if file_sha256(src / name) != sha:
+                raise ValueError(f"{name} changed since the run finished")
+        results = json.loads((src / RESULTS_FILE).read_text())
+        if results.get("run_key") != key:
+            raise ValueError("results.json belongs to another run key")
+    except (OSError, ValueError) as exc:
+        log.info("resume: earlier result in %s unusable (%s); running the job", src, exc)
+        store.discard("run", key)
+        return None
+    if src.resolve() != out_dir.resolve():
+        copy_run(src, out_dir, list(files))
+    return {"results": results, "source": str(src), "mlflow_run_id": entry.data.get("mlflow_run_id")}
+
+
+def _register(store, key: str, out_dir: Path, mlflow_run_id: str | None) -> None:
+    from repro.cache import CacheEntry
+
+    files = file_hashes(out_dir)
+    store.discard("run", key)  # the newest complete copy is the one to point at
+    store.store("run", key, CacheEntry(data={
+        "run_dir": str(out_dir.resolve()), "files": files, "mlflow_run_id": mlflow_run_id,
+        "finished": time.strftime("%Y-%m-%dT%H:%M:%S"),
+    }))
+
+
+def _hydra_job() -> dict[str, Any]:
+    from hydra.core.hydra_config import HydraConfig
+    from hydra.types import RunMode
+
+    hc = HydraConfig.get()
+    multirun = hc.mode == RunMode.MULTIRUN
+    info = {
+        "output_dir": Path(hc.runtime.output_dir),
+        "multirun": multirun,
+        "overrides": list(hc.overrides.task),
+        "job_num": int(hc.job.num) if multirun else None,
+        "sweep_dir": Path(str(hc.sweep.dir)) if multirun else None,
+    }
+    return info
+
+
+def execute_run(cfg) -> dict[str, Any]:
+    """Run one job from a composed Hydra config (see the module docstring).
+
+    Returns
+    -------
+    dict
+        ``status`` (``ok``, ``skipped`` or -- multirun only -- ``failed``), ``metrics``,
+        ``run_key``, ``mlflow_run_id``.
+    """
+    from omegaconf import OmegaConf
+
+    from repro.config import RunConfig
+
+    settings = OmegaConf.to_object(cfg)
+    assert isinstance(settings, RunConfig), type(settings)
+    job = _hydra_job()
+    return run_job(settings, job["output_dir"], overrides=job["overrides"], multirun=job["multirun"],
+                   job_num=job["job_num"], sweep_dir=job["sweep_dir"])
+
+
+def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = False,
+            job_num: int | None = None, sweep_dir: Path | None = None) -> dict[str, Any]:
+    """:func:`execute_run` without Hydra: ``settings`` is a :class:`~repro.config.RunConfig`."""
+    from repro.cache import StageCache
+    from repro.experiment import run_key
+    from repro.pipeline import run_pipeline
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    started = time.time()
+    key = run_key(settings)
+    sweep = read_json(sweep_dir / SWEEP_FILE) if sweep_dir is not None else None
+    sweep = sweep or {}
+    record: dict[str, Any] = {
+        "status": "running", "run_key": key, "overrides": overrides, "job_num": job_num,
+        "sweep_id": sweep.get("sweep_id"), "pid": os.getpid(), "host": socket.gethostname(),
+        "started": time.strftime("%Y-%m-%dT%H:%M:%S", time.localtime(started)), "output_dir": str(out_dir),
+    }
+    write_json(record, out_dir / JOB_FILE)
+
+    tracker = None
+    store = None
+    if settings.sweep.resume or settings.cache.enabled:
+        store = StageCache(settings.cache.dir, enabled=True, verify=True)
+    reused = None
+    # One handler for the whole job: an interrupt at any point (even while mlflow is being
+    # imported) leaves job.json saying "killed", and the MLflow run, if open, KILLED.
+    try:
+        with _sigterm_as_interrupt():
+            if settings.tracking.enabled:
+                tracker = _open_run(settings, key, out_dir, overrides, job_num, sweep)
+                record["mlflow_run_id"] = tracker.run_id
+                record["mlflow_run_name"] = tracker.name
+                write_json(record, out_dir / JOB_FILE)  # so that an observer can find the live run
+            reused = _reuse(store, key, out_dir) if (multirun and settings.sweep.resume and store) else None
+            if reused is not None:
+                results = reused["results"]
+                record["status"] = "skipped"
+                record["reused_from"] = reused["source"]
+                log.info("resume: job %s already done in %s; reusing its results", job_num, reused["source"])
+            else:
+                cache = StageCache(settings.cache.dir, enabled=settings.cache.enabled, verify=settings.cache.verify)
+                results = run_pipeline(settings, out_dir, cache=cache)
+                record["status"] = "ok"
+                if store is not None:
+                    # Registered as soon as results.json exists: from here on a resumed sweep
+                    # reuses this job even if the process dies while logging to MLflow.
+                    _register(store, key, out_dir, tracker.run_id if tracker else None)
+            metrics = _scalar_metrics(results["metrics"])
+            if tracker is not None:
+                timings = {f"time_{k}_s": v for k, v in results.get("timings", {}).items()}
+                verdicts = {f"claim.{c['id']}": f"{c['verdict']} ({c['status']})" for c in results["claims"]}
+                extra = {"repro.dataset_sha256": results.get("dataset_sha256", ""), "repro.status": record["status"]}
+                if reused is not None:
+                    extra["repro.reused_run_dir"] = reused["source"]
+                    extra["repro.reused_mlflow_run_id"] = reused["mlflow_run_id"] or ""
+                tracker.log_metrics({**metrics, **timings}, {**verdicts, **extra})
+                if settings.tracking.log_artifacts and reused is None:
+                    tracker.log_artifacts(out_dir)
+                tracker.end("FINISHED")
+    except KeyboardInterrupt as exc:
+        if tracker is not None:
+            _safe_end(tracker, "KILLED", f"interrupted ({type(exc).__name__}: {exc or 'Ctrl-C'})")
+        record.update(status="killed", error=f"interrupted: {exc or 'Ctrl-C'}", finished=_now(),
+                      duration_s=round(time.time() - started, 3))
+        write_json(record, out_dir / JOB_FILE)
+        raise
+    except Exception as exc:
+        if tracker is not None:
+            _safe_end(tracker, "FAILED", exc)
+            record["tracking_overhead_s"] = round(tracker.overhead_s, 4)
+        return _fail(record, out_dir, exc, multirun, started)
+    record.update(finished=_now(), duration_s=round(time.time() - started, 3), metrics=metrics,
+                  cache={k: v.get("hit") for k, v in results.get("cache", {}).items()} if reused is None else {})
+    if tracker is not None:
+        record["tracking_overhead_s"] = round(tracker.overhead_s, 4)
+    write_json(record, out_dir / JOB_FILE)
+    return {"status": record["status"], "metrics": metrics, "run_key": key,
+            "mlflow_run_id": record.get("mlflow_run_id")}
+
+
+def _open_run(settings, key: str, out_dir: Path, overrides: list[str], job_num, sweep: dict):
+    """Create the job's MLflow run (RUNNING) with its params and tags; a ConfigError naming
+    the URI if the store cannot be reached."""
+    from repro.config import as_plain
+    from repro.errors import ConfigError
+    from repro.tracking import RunTracker, flatten, resolve_uri, run_label, run_tags
+
+    t = settings.tracking
+    uri = resolve_uri(t.uri)
+    label = t.run_name or run_label(overrides, settings.experiment)
+    if job_num is not None:
+        label = f"{label} #{job_num}"
+    tracker = RunTracker(uri, t.experiment_name, label, parent_run_id=sweep.get("parent_run_id"),
+                         sqlite_wal=t.sqlite_wal)
+    tags = run_tags(overrides=overrides, run_dir=out_dir, seed=settings.seed, run_key=key,
+                    experiment=settings.experiment or "", job_num=job_num, sweep_id=sweep.get("sweep_id") or None)
+    try:
+        tracker.start(flatten(as_plain(settings)), tags)
+    except Exception as exc:
+        if tracker.run_id is not None:  # created, then logging failed: do not leave it RUNNING
+            _safe_end(tracker, "FAILED", exc)
+        raise ConfigError(f"tracking: cannot log to MLflow at {uri}: {type(exc).__name__}: {exc}") from exc
+    return tracker
+
+
+def _now() -> str:
+    return time.strftime("%Y-%m-%dT%H:%M:%S")
+
+
+def _safe_end(tracker, status: str, error) -> None:
+    try:
+        tracker.end(status, error)
+    except Exception as exc:  # never mask the original error with a tracking error
+        log.warning("could not end MLflow run %s as %s: %s", tracker.run_id, status, exc)
+
+
+def _fail(record: dict, out_dir: Path, exc: BaseException, multirun: bool, started: float) -> dict:
+    text = "".join(traceback.format_exception(type(exc), exc, exc.__traceback__))
+    (out_dir / "error.txt").write_text(text)
+    record.update(status="failed", error=f"{type(exc).__name__}: {exc}", finished=_now(),
+                  duration_s=round(time.time() - started, 3))
+    write_json(record, out_dir / JOB_FILE)
+    if not multirun:
+        raise exc
+    log.error("job %s failed: %s (the sweep goes on; see %s)", record.get("job_num"), record["error"],
+              out_dir / "error.txt")
+    return {"status": "failed", "error": record["error"], "run_key": record["run_key"],
+            "mlflow_run_id": record.get("mlflow_run_id")}
