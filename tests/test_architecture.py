@@ -118,7 +118,7 @@ def test_no_import_cycles():
 
 OPTIONAL_SHELL_STAGES = {
     # core module -> shell modules it imports (lazily) only when a config asks for that stage
-    "repro.datasets": {"repro.video.extract"},  # data.source=video
+    "repro.data.load": {"repro.video.extract"},  # data.source=video
     "repro.evaluation": {"repro.video.probe"},  # video.detection_probe
     "repro.pipeline": {"repro.robot.validation"},  # robot.enabled=true
 }

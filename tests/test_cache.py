@@ -156,7 +156,7 @@ def test_cache_cli_info_and_clear(tmp_path, capsys):
 
 def test_landmark_file_content_is_part_of_the_key(tmp_path):
     from repro.config import GenerateConfig
-    from repro.datasets import write_generated
+    from repro.data.load import write_generated
 
     gen = compose("generate", [o for o in SMALL if o.startswith("data.")] + ["output.table_format=csv"])
     assert isinstance(gen, GenerateConfig)

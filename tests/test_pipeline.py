@@ -11,7 +11,7 @@ from sklearn.metrics import silhouette_score
 
 from repro.config import DataSource, Backend
 from repro.data.table import write_table
-from repro.datasets import load_landmarks
+from repro.data.load import load_landmarks
 from repro.errors import DataError, ModelError
 from repro.manifest import REQUIRED_FILES
 from repro.experiment import TIMING_METRICS

@@ -51,7 +51,7 @@ def test_error_metric_sees_a_wrong_calibration(tmp_path):
 def test_recognition_matches_the_ground_truth_table():
     """Noisy clips: landmarks within 2 mm, and the same recognition accuracy (within 2 points)
     as the landmark table they were rendered from."""
-    from repro.datasets import load_landmarks
+    from repro.data.load import load_landmarks
     from repro.evaluation import evaluate
     from repro.experiment import fit_experiment
 

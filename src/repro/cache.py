@@ -61,7 +61,7 @@ _SRC = Path(__file__).resolve().parent
 
 STAGES: dict[str, tuple[str, ...]] = {
     # stage -> source files (relative to src/repro) whose code decides the stage's output
-    "data": ("synth", "data", "datasets.py", "config.py"),
+    "data": ("synth", "data", "config.py"),
     "features": ("features.py",),
     "model": ("model",),
     "evaluation": ("metrics.py", "stats.py", "baselines.py", "crossval.py", "evaluation.py", "experiment.py"),

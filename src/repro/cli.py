@@ -135,7 +135,7 @@ def _to_object(cfg, schema):
 
 def generate_task(cfg) -> None:
     from repro.config import GenerateConfig
-    from repro.datasets import write_generated
+    from repro.data.load import write_generated
 
     settings = _to_object(cfg, GenerateConfig)
     out = _output_dir()
@@ -161,7 +161,8 @@ def calibrate_task(cfg):
 
 def render_task(cfg) -> None:
     from repro.config import RenderCommandConfig, as_plain
-    from repro.datasets import load_landmarks, write_json_atomic
+    from repro.atomic import write_json_atomic
+    from repro.data.load import load_landmarks
     from repro.errors import ConfigError
     from repro.config import DataSource
     from repro.video.render import render_dataset
@@ -214,7 +215,7 @@ def extract_task(cfg):
 
 def robot_task(cfg):
     from repro.config import RobotCommandConfig
-    from repro.datasets import write_json_atomic
+    from repro.atomic import write_json_atomic
 
     settings = _to_object(cfg, RobotCommandConfig)
     # Imports robosuite: a missing or broken install is an OptionalDependencyError (one line).

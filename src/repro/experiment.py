@@ -17,7 +17,7 @@ import pandas as pd
 from repro.cache import CacheEntry, StageCache, code_version, digest, file_sha256
 from repro.config import RUN_KEY_EXCLUDE, DataSource, RunConfig, as_plain
 from repro.data.table import LandmarkSet
-from repro.datasets import LoadedData, load_landmarks
+from repro.data.load import LoadedData, load_landmarks
 from repro.errors import ConfigError
 from repro.features import PointNormaliser, VarianceFeatures
 from repro.model.classifier import GestureGMMClassifier
