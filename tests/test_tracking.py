@@ -103,12 +103,12 @@ def test_failed_run_is_failed_with_its_error(tmp_path, tracking_env):
 
 
 def test_interrupted_run_is_killed(tmp_path, tracking_env, monkeypatch):
-    import repro.pipeline
+    import repro.jobs
 
     def interrupted(*a, **k):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(repro.pipeline, "run_pipeline", interrupted)
+    monkeypatch.setattr(repro.jobs, "run_pipeline", interrupted)  # the name the job calls
     with pytest.raises(KeyboardInterrupt):
         run_job(compose("run", SMALL), tmp_path / "x", overrides=[])
     [run] = _runs(tracking_env)

@@ -24,6 +24,7 @@ import logging
 import os
 import signal
 import socket
+import threading
 import time
 import traceback
 from contextlib import contextmanager
@@ -31,7 +32,13 @@ from pathlib import Path
 from typing import Any, Iterator
 
 from repro.atomic import write_json_atomic
+from repro.cache import CacheEntry, StageCache, file_sha256
+from repro.config import RunConfig, as_plain
+from repro.errors import ConfigError
+from repro.experiment import run_key
 from repro.manifest import REQUIRED_FILES, RESULTS_FILE, copy_run, file_hashes
+from repro.pipeline import run_pipeline
+from repro.tracking import RunTracker, flatten, resolve_uri, run_label, run_tags
 
 __all__ = ["JOB_FILE", "SWEEP_FILE", "execute_run", "read_json", "run_job", "write_json"]
 
@@ -61,8 +68,6 @@ class _Terminated(KeyboardInterrupt):
 
 @contextmanager
 def _sigterm_as_interrupt() -> Iterator[None]:
-    import threading
-
     if threading.current_thread() is not threading.main_thread():
         yield
         return
@@ -84,8 +89,6 @@ def _scalar_metrics(metrics: dict) -> dict[str, float]:
 def _reuse(store, key: str, out_dir: Path) -> dict | None:
     """Results of a finished run with run key ``key``, copied into ``out_dir``; None if there
     is none or it no longer checks out (then its pointer is dropped)."""
-    from repro.cache import file_sha256
-
     entry = store.load("run", key)
     if entry is None:
         return None
@@ -111,8 +114,6 @@ def _reuse(store, key: str, out_dir: Path) -> dict | None:
 
 
 def _register(store, key: str, out_dir: Path, mlflow_run_id: str | None) -> None:
-    from repro.cache import CacheEntry
-
     files = file_hashes(out_dir)
     store.discard("run", key)  # the newest complete copy is the one to point at
     store.store("run", key, CacheEntry(data={
@@ -148,8 +149,6 @@ def execute_run(cfg) -> dict[str, Any]:
     """
     from omegaconf import OmegaConf
 
-    from repro.config import RunConfig
-
     settings = OmegaConf.to_object(cfg)
     assert isinstance(settings, RunConfig), type(settings)
     job = _hydra_job()
@@ -160,10 +159,6 @@ def execute_run(cfg) -> dict[str, Any]:
 def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = False,
             job_num: int | None = None, sweep_dir: Path | None = None) -> dict[str, Any]:
     """:func:`execute_run` without Hydra: ``settings`` is a :class:`~repro.config.RunConfig`."""
-    from repro.cache import StageCache
-    from repro.experiment import run_key
-    from repro.pipeline import run_pipeline
-
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     started = time.time()
@@ -241,10 +236,6 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
 def _open_run(settings, key: str, out_dir: Path, overrides: list[str], job_num, sweep: dict):
     """Create the job's MLflow run (RUNNING) with its params and tags; a ConfigError naming
     the URI if the store cannot be reached."""
-    from repro.config import as_plain
-    from repro.errors import ConfigError
-    from repro.tracking import RunTracker, flatten, resolve_uri, run_label, run_tags
-
     t = settings.tracking
     uri = resolve_uri(t.uri)
     label = t.run_name or run_label(overrides, settings.experiment)

@@ -21,12 +21,17 @@ import uuid
 from pathlib import Path
 from typing import Any, Iterable
 
+import pandas as pd
+import yaml
 from hydra.experimental.callback import Callback
+from omegaconf import OmegaConf
 
 from repro.atomic import atomic_path
+from repro.cache import digest
 from repro.config import register_resolvers
 from repro.jobs import JOB_FILE, SWEEP_FILE, read_json, write_json
 from repro.stats import DEFAULT_REPLICATE_KEYS, is_replicate_key, mean_interval, metric_bounds, parse_override
+from repro.tracking import RunTracker, experiment_id, get_client, reap_stale_runs, resolve_uri, run_label, run_tags
 
 # A launcher's worker process unpickles this module's callback before it resolves the job's
 # config, so registering here makes ${repro_root:} and ${repro_pid:} resolvable there.
@@ -64,8 +69,6 @@ _SWEEPS = _ProcessSweeps()
 def collect_jobs(sweep_dir: Path, sweep_id: str | None = None, since: float | None = None) -> list[dict]:
     """One record per job directory of this sweep: its ``job.json``, or an ``incomplete`` row
     for a directory Hydra created whose job never reported (killed worker)."""
-    import yaml
-
     rows = []
     for d in sorted((p for p in Path(sweep_dir).iterdir() if p.is_dir()), key=lambda p: (len(p.name), p.name)):
         job = read_json(d / JOB_FILE)
@@ -85,8 +88,6 @@ def collect_jobs(sweep_dir: Path, sweep_id: str | None = None, since: float | No
 
 def write_summary(rows: list[dict], path: Path) -> list[str]:
     """``summary.csv``: job, overrides (one column each), status, error, every metric."""
-    import pandas as pd
-
     keys = list(dict.fromkeys(parse_override(o)[0] for r in rows for o in r.get("overrides", [])))
     metric_names = list(dict.fromkeys(m for r in rows for m in (r.get("metrics") or {})))
     records = []
@@ -131,8 +132,6 @@ def aggregate_rows(rows: list[dict], group_keys: list[str] | None = None, *,
     long : DataFrame
         ``aggregate_long.csv``: the same numbers, one row per (group, metric).
     """
-    import pandas as pd
-
     replicate_keys = tuple(replicate_keys)
     if group_keys is None:
         group_keys = list(dict.fromkeys(parse_override(o)[0] for r in rows for o in r.get("overrides", [])))
@@ -174,8 +173,6 @@ def aggregate_rows(rows: list[dict], group_keys: list[str] | None = None, *,
 def _planned_jobs(config) -> list[list[str]] | None:
     """The job override lists Hydra's basic sweeper will launch, in job-number order (None for
     other sweepers, whose jobs are not known in advance)."""
-    from omegaconf import OmegaConf
-
     if not str(OmegaConf.select(config, "hydra.sweeper._target_") or "").endswith("BasicSweeper"):
         return None
     try:
@@ -193,10 +190,6 @@ def _planned_jobs(config) -> list[list[str]] | None:
 
 
 def _sweep_key(config) -> str:
-    from omegaconf import OmegaConf
-
-    from repro.cache import digest
-
     params = OmegaConf.select(config, "hydra.sweeper.params")
     sweeper_params = OmegaConf.to_container(params, resolve=True) if params is not None else {}
     return digest("sweep", config.hydra.job.config_name, sorted(config.hydra.overrides.task), sweeper_params)[:16]
@@ -212,8 +205,6 @@ class SweepCallback(Callback):
         self.state: dict[str, Any] = {}
 
     def on_multirun_start(self, config, **kwargs: Any) -> None:
-        from omegaconf import OmegaConf
-
         sweep_dir = Path(str(config.hydra.sweep.dir))
         sweep_dir.mkdir(parents=True, exist_ok=True)
         overrides = list(config.hydra.overrides.task)
@@ -239,8 +230,6 @@ class SweepCallback(Callback):
                       type(exc).__name__, exc)
 
     def _open_parent(self, tracking: dict, config) -> None:
-        from repro.tracking import RunTracker, experiment_id, get_client, reap_stale_runs, resolve_uri, run_label, run_tags
-
         uri = resolve_uri(tracking.get("uri"))
         client = get_client(uri, sqlite_wal=tracking.get("sqlite_wal", True))
         exp_id = experiment_id(client, uri, tracking["experiment_name"])
@@ -311,10 +300,6 @@ class SweepCallback(Callback):
         return outcome
 
     def _close_parent(self, outcome: dict, interrupted: BaseException | None) -> None:
-        from repro.tracking import RunTracker, get_client
-
-        from repro.tracking import experiment_id, reap_stale_runs
-
         parent = RunTracker(self.state["tracking_uri"], self.state["experiment_name"], "")
         parent.run_id = self.state["parent_run_id"]
         try:
