@@ -12,9 +12,11 @@ from sklearn.metrics import silhouette_score
 from repro.claims import VERDICTS
 from repro.config import DataSource, Backend
 from repro.data.table import write_table
-from repro.datasets import load_landmarks
+from repro.data.load import load_landmarks
 from repro.errors import DataError, ModelError
-from repro.pipeline import RESULT_FILES, TIMING_METRICS, run_pipeline
+from repro.manifest import REQUIRED_FILES
+from repro.experiment import TIMING_METRICS
+from repro.pipeline import run_pipeline
 
 CONTRACT_METRICS = (
     "silhouette_train", "silhouette_test", "baseline_silhouette_train", "baseline_silhouette_test",
@@ -36,7 +38,7 @@ def small_results(tmp_path_factory):
 
 def test_writes_the_output_contract(small_results):
     out, results = small_results
-    for name in RESULT_FILES:
+    for name in REQUIRED_FILES:
         assert (out / name).is_file() and (out / name).stat().st_size > 0, name
     on_disk = json.loads((out / "results.json").read_text())
     for key in ("metrics", "claims", "mapping", "dataset_sha256", "config", "versions"):
@@ -129,7 +131,7 @@ def test_too_many_components_is_a_model_error(small_run_config, tmp_path):
         ("model.covariance_type=diag", "voting=sum_log_prob", "model.mapping=majority"),
         ("model.granularity=videos", "model.covariance_type=diag"),
         ("features.z_reference=wrist",),
-        ("model.n_components=6", "model.init=kmeans_pp"),
+        ("model.n_components=6", "model.init_params=k-means++"),
         ("baseline=none",),
     ],
 )

@@ -176,7 +176,7 @@ def test_bad_filmstrip_arguments_are_config_errors(kwargs, match):
 
 
 def test_command_latency_times_recognition_and_dispatch(small_run_config):
-    from repro.pipeline import fit_experiment
+    from repro.experiment import fit_experiment
     from repro.robot.latency import command_latency
 
     exp = fit_experiment(small_run_config())

@@ -3,7 +3,7 @@
 Stages: ``data``, ``features``, ``model``, ``evaluation`` (silhouettes, baselines, folds) and
 ``notes`` (the reviewer notes' extra fits), ``outputs`` (the text of deterministic run files
 such as features.csv); ``run`` holds the
-resume index (run key -> directory of a finished run, see :mod:`repro.sweep`).
+resume index (run key -> directory of a finished run, see :mod:`repro.jobs`).
 
 An entry's key is the sha256 of
 
@@ -50,6 +50,8 @@ from typing import Any, Iterable, Mapping
 
 import numpy as np
 
+from repro import paths
+
 __all__ = [
     "STAGES",
     "StageCache",
@@ -58,7 +60,6 @@ __all__ = [
     "digest",
     "code_version",
     "file_sha256",
-    "default_cache_dir",
 ]
 
 log = logging.getLogger("repro.cache")
@@ -67,12 +68,12 @@ _SRC = Path(__file__).resolve().parent
 
 STAGES: dict[str, tuple[str, ...]] = {
     # stage -> source files (relative to src/repro) whose code decides the stage's output
-    "data": ("synth", "data", "datasets.py", "config.py"),
+    "data": ("synth", "data", "config.py"),
     "features": ("features.py",),
     "model": ("model",),
-    "evaluation": ("metrics.py", "baselines.py", "crossval.py", "pipeline.py"),
-    "notes": ("notes.py", "pipeline.py", "features.py", "model", "metrics.py"),  # reviewer notes
-    "outputs": ("pipeline.py", "features.py", "model"),  # deterministic files (features.csv)
+    "evaluation": ("metrics.py", "stats.py", "baselines.py", "crossval.py", "evaluation.py", "experiment.py"),
+    "notes": ("notes.py", "experiment.py", "features.py", "model", "metrics.py", "stats.py"),  # reviewer notes
+    "outputs": ("outputs.py", "features.py", "model"),  # deterministic files (features.csv)
     "run": (".",),  # the whole package: a finished run is only reused by identical code
 }
 """Stages and the code each depends on (directories are taken whole)."""
@@ -131,16 +132,6 @@ def file_sha256(path: str | os.PathLike) -> str:
     return h.hexdigest()
 
 
-def default_cache_dir() -> Path:
-    """``$REPRO_CACHE_DIR``, else ``<project>/.cache/repro``."""
-    env = os.environ.get("REPRO_CACHE_DIR")
-    if env:
-        return Path(env)
-    from repro.config import project_root
-
-    return Path(project_root()) / ".cache" / "repro"
-
-
 @dataclass
 class CacheEntry:
     """What a stage stored: arrays, data frames and a JSON document."""
@@ -194,7 +185,7 @@ class StageCache:
     Parameters
     ----------
     root : path-like or None
-        Cache directory (``None``: :func:`default_cache_dir`).
+        Cache directory (``None``: :func:`repro.paths.cache_dir`).
     enabled : bool
         ``False``: every lookup misses and nothing is written (``cache.enabled=false``).
     verify : bool
@@ -202,7 +193,7 @@ class StageCache:
     """
 
     def __init__(self, root: str | os.PathLike | None = None, *, enabled: bool = True, verify: bool = True):
-        self.root = Path(root) if root is not None else default_cache_dir()
+        self.root = Path(root) if root is not None else paths.cache_dir()
         self.enabled = enabled
         self.verify = verify
         self.events: list[dict[str, Any]] = []

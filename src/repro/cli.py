@@ -14,6 +14,8 @@ import sys
 from pathlib import Path
 from typing import Callable
 
+from repro import paths
+
 log = logging.getLogger("repro")
 
 USAGE = """\
@@ -39,8 +41,7 @@ Run `repro <command> --help` for the command's config groups and options.
 
 def conf_dir() -> Path:
     """The ``conf/`` directory of the project (``REPRO_CONF_DIR`` overrides)."""
-    env = os.environ.get("REPRO_CONF_DIR")
-    path = Path(env) if env else Path(__file__).resolve().parents[2] / "conf"
+    path = paths.conf_dir()
     if not (path / "run.yaml").is_file():
         from repro.errors import ConfigError
 
@@ -107,13 +108,10 @@ def _hydra_command(config_name: str, task: Callable, command: str) -> int:
                   file=sys.stderr)
             return 130
         raise
-    if sweep._ACTIVE is not None:  # on_multirun_end failed (Hydra only warned): try once more
-        sweep.finish_active()
-        if not sweep.LAST_SWEEP:
-            print(f"repro {command}: the sweep summary could not be written (see the log above)", file=sys.stderr)
-            return 1
-    outcome = dict(sweep.LAST_SWEEP)
-    sweep.LAST_SWEEP.clear()
+    outcome = sweep.settle()
+    if outcome is None:
+        print(f"repro {command}: the sweep summary could not be written (see the log above)", file=sys.stderr)
+        return 1
     if outcome.get("n_bad"):
         print(
             f"repro {command}: {outcome['n_bad']} of {outcome['n_jobs']} jobs did not succeed; see "
@@ -137,7 +135,7 @@ def _to_object(cfg, schema):
 
 def generate_task(cfg) -> None:
     from repro.config import GenerateConfig
-    from repro.datasets import write_generated
+    from repro.data.load import write_generated
 
     settings = _to_object(cfg, GenerateConfig)
     out = _output_dir()
@@ -146,9 +144,9 @@ def generate_task(cfg) -> None:
 
 
 def run_task(cfg):
-    # Tracking, resume and job status live in repro.sweep; the pipeline itself is
-    # repro.pipeline.run_pipeline (see repro.sweep.run_job).
-    from repro.sweep import execute_run
+    # Tracking, resume and job status live in repro.jobs; the pipeline itself is
+    # repro.pipeline.run_pipeline (see repro.jobs.run_job).
+    from repro.jobs import execute_run
 
     return execute_run(cfg)
 
@@ -163,7 +161,8 @@ def calibrate_task(cfg):
 
 def render_task(cfg) -> None:
     from repro.config import RenderCommandConfig, as_plain
-    from repro.datasets import load_landmarks, write_json_atomic
+    from repro.atomic import write_json_atomic
+    from repro.data.load import load_landmarks
     from repro.errors import ConfigError
     from repro.config import DataSource
     from repro.video.render import render_dataset
@@ -216,7 +215,7 @@ def extract_task(cfg):
 
 def robot_task(cfg):
     from repro.config import RobotCommandConfig
-    from repro.datasets import write_json_atomic
+    from repro.atomic import write_json_atomic
 
     settings = _to_object(cfg, RobotCommandConfig)
     # Imports robosuite: a missing or broken install is an OptionalDependencyError (one line).
@@ -225,15 +224,11 @@ def robot_task(cfg):
     from hydra.core.hydra_config import HydraConfig
 
     from repro.config import as_plain
-    from repro.pipeline import package_versions
-    from repro.tracking import flatten, git_state, run_label, tracked_command
+    from repro.tracking import flatten, run_label, run_tags, tracked_command
 
     out = _output_dir()
     overrides = list(HydraConfig.get().overrides.task)
-    git = git_state()
-    tags = {"mlflow.source.git.commit": git["commit"], "repro.git_dirty": git["dirty"], "repro.command": "robot",
-            "repro.seed": settings.seed, "repro.overrides": " ".join(overrides) or "(none)",
-            "repro.run_dir": str(out.resolve()), **{f"version.{k}": v for k, v in package_versions().items()}}
+    tags = run_tags(overrides=overrides, run_dir=out, command="robot", seed=settings.seed)
     with tracked_command(settings.tracking, label=f"robot {run_label(overrides, None, 'defaults')}",
                          params=flatten(as_plain(settings)), tags=tags, out_dir=out) as tracker:
         result = run_benchmark(settings.robot, seed=settings.seed)

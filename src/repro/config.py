@@ -11,12 +11,19 @@ ConfigStore work for the command-line shell.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from enum import Enum
-from typing import Any, Dict, List, Optional
+from typing import Any, Dict, Iterable, List, Optional
 
+from sklearn.utils._param_validation import StrOptions
+
+from repro import paths
 from repro.claims import DEFAULT_MIN_REPLICATES
 from repro.data.schema import DEFAULT_GESTURES
+from repro.features import FEATURE_KINDS, NORMALISATIONS, Z_REFERENCES
+from repro.model.classifier import GestureGMMClassifier
+from repro.model.em import COVARIANCE_TYPES
+from repro.stats import DEFAULT_REPLICATE_KEYS
 from repro.synth.generate import GeneratorConfig
 from repro.video.settings import VideoConfig
 
@@ -28,8 +35,22 @@ __all__ = [
     "ExtractConfig", "VideoConfig", "RobotStepBudgets", "SkillConfig", "PerceptionConfig", "RobotConfig", "RobotCommandConfig",
     "register",
     "EvalMode", "EvalConfig", "TrackingConfig", "CacheConfig", "SweepConfig", "CalibrationSettings",
-    "CalibrateConfig", "project_root", "register_resolvers", "RUN_KEY_EXCLUDE",
+    "CalibrateConfig", "register_resolvers", "RUN_KEY_EXCLUDE",
 ]
+
+
+def _options(name: str, values: Iterable[str], doc: str) -> type[Enum]:
+    """A config Enum built from the option list its stage defines, with member names equal to
+    their values: what a config records (``k-means++``) is what a user types back."""
+    options = Enum(name, [(v, v) for v in values], module=__name__, qualname=name)
+    options.__doc__ = doc
+    return options
+
+
+def _estimator_options(param: str) -> list[str]:
+    """The string options :class:`GestureGMMClassifier` accepts for ``param`` (its own list)."""
+    (constraint,) = [c for c in GestureGMMClassifier._parameter_constraints[param] if isinstance(c, StrOptions)]
+    return sorted(constraint.options)
 
 
 class DataSource(Enum):
@@ -39,62 +60,21 @@ class DataSource(Enum):
     """RGB-D clips (``data.path`` = clip directory) through ``video.backend`` (repro.video)."""
 
 
-class FeatureKind(Enum):
-    variance = "variance"
-    std = "std"
-    range = "range"
-    velocity = "velocity"
-    temporal = "temporal"
-
-
-class Normalisation(Enum):
-    zscore = "zscore"
-    none = "none"
-    log_zscore = "log_zscore"
-    robust = "robust"
-
-
-class ZReference(Enum):
-    camera = "camera"
-    """z is the depth in the camera frame (what an RGB-D camera gives)."""
-    wrist = "wrist"
-    """z relative to the wrist, as MediaPipe reports it (hides motion along the optical axis)."""
-
-
-class Backend(Enum):
-    paper = "paper"
-    sklearn = "sklearn"
-
-
-class CovarianceType(Enum):
-    full = "full"
-    diag = "diag"
-    spherical = "spherical"
-    tied = "tied"
-
-
-class InitParams(Enum):
-    kmeans = "kmeans"
-    kmeans_pp = "k-means++"
-    random = "random"
-    random_from_data = "random_from_data"
-
-
-class Granularity(Enum):
-    points = "points"
-    """Every landmark of every video is one point (the paper: 80 x 21 = 1680 points)."""
-    videos = "videos"
-    """One 21*d-dimensional vector per video."""
-
-
-class Mapping(Enum):
-    hungarian = "hungarian"
-    majority = "majority"
-
-
-class VotingRule(Enum):
-    majority = "majority"
-    sum_log_prob = "sum_log_prob"
+FeatureKind = _options("FeatureKind", FEATURE_KINDS, "Per-landmark clip feature (repro.features).")
+Normalisation = _options("Normalisation", NORMALISATIONS, "Normaliser of the feature points.")
+ZReference = _options(
+    "ZReference", Z_REFERENCES,
+    "camera: z is the depth in the camera frame (what an RGB-D camera gives); wrist: z relative to "
+    "the wrist, as MediaPipe reports it (hides motion along the optical axis).")
+Backend = _options("Backend", _estimator_options("backend"), "EM implementation: the paper's (numpy) or scikit-learn's.")
+CovarianceType = _options("CovarianceType", COVARIANCE_TYPES, "Covariance structure of the mixture's components.")
+InitParams = _options("InitParams", _estimator_options("init_params"), "How EM's starting parameters are drawn.")
+Granularity = _options(
+    "Granularity", _estimator_options("granularity"),
+    "points: every landmark of every video is one point (the paper: 80 x 21 = 1680 points); "
+    "videos: one 21*d-dimensional vector per video.")
+Mapping = _options("Mapping", _estimator_options("mapping"), "How components become gestures (training labels).")
+VotingRule = _options("VotingRule", _estimator_options("voting"), "How a video's landmark decisions become one gesture.")
 
 
 class ClaimRule(Enum):
@@ -167,7 +147,11 @@ class FeatureConfig:
 
 @dataclass
 class ModelConfig:
-    """Gaussian mixture fitted with EM; K defaults to the number of gestures."""
+    """Gaussian mixture fitted with EM; K defaults to the number of gestures.
+
+    Field names are :class:`~repro.model.classifier.GestureGMMClassifier`'s parameter names,
+    so the pipeline passes them through unchanged.
+    """
 
     backend: Backend = Backend.paper
     n_components: Optional[int] = None
@@ -176,10 +160,11 @@ class ModelConfig:
     tol: float = 1e-3
     max_iter: int = 100
     n_init: int = 1
-    init: InitParams = InitParams.kmeans
+    init_params: InitParams = InitParams.kmeans
     granularity: Granularity = Granularity.points
     mapping: Mapping = Mapping.hungarian
-    seed: int = 0
+    random_state: Optional[int] = None
+    """Seed of EM's initialisation; ``None``: the run's ``seed``."""
 
 
 @dataclass
@@ -209,7 +194,8 @@ class BaselineConfig:
     svm_kernel: str = "rbf"
     svm_c: float = 1.0
     reference: str = "logistic_regression"
-    seed: int = 0
+    seed: Optional[int] = None
+    """Seed of K-means and the reference model; ``None``: the run's ``seed``."""
 
 
 @dataclass
@@ -336,6 +322,10 @@ class SweepConfig:
     resume: bool = True
     """Skip a job whose complete results already exist for the same run key (config hash +
     code version); failed and missing jobs run again."""
+    replicate_keys: List[str] = field(default_factory=lambda: list(DEFAULT_REPLICATE_KEYS))
+    """Override keys (fnmatch patterns) that repeat an experiment rather than change it:
+    aggregate.csv and the report take means and intervals over them and group by the rest
+    (``sweep.replicate_keys=[seed,data.path]`` for a set of recordings)."""
 
 
 @dataclass
@@ -484,6 +474,14 @@ class RunConfig:
     cache: CacheConfig = field(default_factory=CacheConfig)
     sweep: SweepConfig = field(default_factory=SweepConfig)
 
+    def __post_init__(self) -> None:
+        # The one place stage seeds are linked to the run seed: None means "the run's seed",
+        # so RunConfig(seed=3) fits with seed 3 whether it was composed by Hydra or built here.
+        if self.model.random_state is None:
+            self.model = replace(self.model, random_state=self.seed)
+        if self.baseline.seed is None:
+            self.baseline = replace(self.baseline, seed=self.seed)
+
 
 RUN_KEY_EXCLUDE = ("tracking", "cache", "sweep")
 """Sections of :class:`RunConfig` that change how a run is recorded, not what it computes;
@@ -494,8 +492,9 @@ they are left out of the run key (the config hash that resume and the cache matc
 class CalibrationSettings:
     """What ``repro calibrate`` searches for (see :mod:`repro.calibrate`)."""
 
-    target: float = 0.6244
-    """Paper, Table III: training Silhouette score of the GMM."""
+    target: Optional[float] = None
+    """Mean training silhouette to reach; ``None``: the paper's value of the first of
+    ``calibrated_claims`` (Table III's GMM score, from conf/paper/claims.yaml)."""
     tolerance: float = 0.01
     seeds: List[int] = field(default_factory=lambda: list(range(8)))
     """Seeds the mean silhouette is taken over (common to every candidate, so candidates
@@ -556,14 +555,8 @@ class RobotCommandConfig:
 _registered = False
 
 
-def project_root() -> str:
-    """The project directory (parent of ``conf/``; ``REPRO_CONF_DIR`` moves it)."""
-    import os
-    from pathlib import Path
-
-    env = os.environ.get("REPRO_CONF_DIR")
-    conf = Path(env).resolve() if env else Path(__file__).resolve().parents[2] / "conf"
-    return str(conf.parent)
+def _project_root() -> str:
+    return str(paths.project_root())
 
 
 def _pid() -> int:
@@ -579,7 +572,7 @@ def register_resolvers() -> None:
     from omegaconf import OmegaConf
 
     if not OmegaConf.has_resolver("repro_root"):
-        OmegaConf.register_new_resolver("repro_root", project_root)
+        OmegaConf.register_new_resolver("repro_root", _project_root)
     if not OmegaConf.has_resolver("repro_pid"):
         OmegaConf.register_new_resolver("repro_pid", _pid, use_cache=True)
 

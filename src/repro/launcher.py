@@ -49,7 +49,7 @@ class ResumingSlurmLauncher(SlurmLauncher):
 
     def _has_result(self, overrides: list[str]) -> bool:
         from repro.cache import StageCache
-        from repro.pipeline import run_key
+        from repro.experiment import run_key
 
         config = self.hydra_context.config_loader.load_sweep_config(self.config, overrides)
         with open_dict(config):

@@ -12,10 +12,32 @@ import platform
 import shlex
 import subprocess
 import sys
+from importlib import metadata
 from pathlib import Path
 from typing import Any
 
-__all__ = ["git_state", "machine", "cpu_model", "run_provenance"]
+from repro import __version__, paths
+
+__all__ = ["git_state", "machine", "cpu_model", "run_provenance", "package_versions"]
+
+_VERSIONED = ("numpy", "scipy", "scikit-learn", "pandas", "hydra-core", "omegaconf", "mlflow", "robosuite", "mujoco")
+"""Libraries whose versions every run records."""
+
+_versions: dict[str, str] = {}
+
+
+def package_versions() -> dict[str, str]:
+    """Versions of repro, Python and the libraries that decide or record a result."""
+    # Memoised: reading nine packages' metadata costs ~13 ms, a fifth of a cached run, and
+    # installed versions do not change while a process runs.
+    if not _versions:
+        _versions.update({"repro": __version__, "python": platform.python_version()})
+        for name in _VERSIONED:
+            try:
+                _versions[name] = metadata.version(name)
+            except metadata.PackageNotFoundError:
+                _versions[name] = "not installed"
+    return dict(_versions)
 
 
 def _git(root: Path, *args: str) -> str:
@@ -25,14 +47,15 @@ def _git(root: Path, *args: str) -> str:
     return out.stdout.rstrip("\n")  # not strip(): porcelain lines start with a status column
 
 
-def git_state(root: Path | None = None, *, include_untracked: bool = True) -> dict[str, Any]:
+def git_state(root: Path | None = None) -> dict[str, Any]:
     """Commit, branch and dirty flag of the checkout holding the ``repro`` source.
 
-    ``dirty`` counts modified tracked files and (with ``include_untracked``) untracked,
-    not-ignored files: either can change what the code does. ``dirty_files`` lists up to 20.
+    ``dirty`` (the one definition every record uses): tracked files differ from the commit.
+    Untracked files are left out, so the outputs and scratch files of a checkout do not make
+    every run dirty. ``dirty_files`` lists up to 20.
     """
-    root = Path(root) if root else Path(__file__).resolve().parents[2]
-    status_args = ["status", "--porcelain"] + ([] if include_untracked else ["--untracked-files=no"])
+    root = Path(root) if root else paths.source_checkout()
+    status_args = ["status", "--porcelain", "--untracked-files=no"]
     try:
         commit = _git(root, "rev-parse", "HEAD").strip()
         branch = _git(root, "rev-parse", "--abbrev-ref", "HEAD").strip()
