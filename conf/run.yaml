@@ -14,8 +14,9 @@ defaults:
   - robot: default
   - eval: holdout
   - tracking: mlflow
-  - optional experiment: null
   - _self_
+  # last: an experiment preset overrides this file's values too (seed, cache, sweep)
+  - optional experiment: null
   - override hydra/launcher: joblib2   # `-m` runs 2 jobs at a time locally (docs/tracking.md)
 
 seed: 0

@@ -91,7 +91,9 @@ def test_same_config_and_seed_give_identical_results(small_run_config, tmp_path)
 def test_paper_and_sklearn_backends_agree(small_run_config, tmp_path):
     paper = run_pipeline(small_run_config("model.backend=paper"), tmp_path / "p")
     sk = run_pipeline(small_run_config("model.backend=sklearn"), tmp_path / "s")
-    assert paper["mapping"] == sk["mapping"]
+    # With several EM starts, starts that reach the same optimum tie to ~1e-14, so the two
+    # backends may keep differently numbered copies of it: compare the decisions, not the labels.
+    assert [p["predicted"] for p in paper["predictions"]] == [p["predicted"] for p in sk["predictions"]]
     for key, value in _metrics_without_timing(paper).items():
         if isinstance(value, float):
             assert sk["metrics"][key] == pytest.approx(value, abs=1e-6), key

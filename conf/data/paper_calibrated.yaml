@@ -14,6 +14,7 @@
 defaults:
   - synthetic
   - _self_
+calibration_seeds: [0, 1, 2, 3, 4, 5, 6, 7]   # the seeds the search above measured
 calibrated_claims:
 - table3_silhouette_proposed
 - table3_silhouette_baseline

@@ -4,3 +4,5 @@
 # lopo.csv (one row per fold).
 mode: lopo
 splits: [train, test]
+n_seeds: 1
+workers: 2           # processes for the replicate seeds (results do not depend on it)

@@ -4,11 +4,15 @@
 # GMM fitted with the paper's EM, majority vote -- on synthetic data calibrated to Table III's
 # training silhouette (conf/data/paper_calibrated.yaml, written by `repro calibrate`). Table III
 # is therefore labelled *calibrated*; Table IV, the real-time accuracy and the comparison with
-# the baseline are out-of-sample predictions. A single run, not a sweep.
+# the baseline are out-of-sample predictions. One run of 20 replicate seeds (1000-1019, disjoint
+# from the calibration's 0-7): every claim is judged on their distribution, never on one seed.
 defaults:
   - override /data: paper_calibrated
   - override /eval: holdout
 experiment: paper_tables
+seed: 1000
+eval:
+  n_seeds: 20
 # The paper's detection time (0.33 s/frame): MediaPipe timed on real hand footage on this
 # machine (`make pianist`, `make mediapipe-env`; src/repro/video/probe.py). Without them the
 # claim is 'not applicable', with the reason.

@@ -6,7 +6,7 @@ covariance_type: full
 reg_covar: 1.0e-6
 tol: 1.0e-3
 max_iter: 100
-n_init: 1
+n_init: 10           # EM starts, best likelihood kept (the paper runs EM once: interpretation em_restarts)
 init_params: kmeans
 granularity: points
 mapping: hungarian

@@ -255,7 +255,9 @@ def _preset_text(report: dict, difficulty: float, variability: float | None, cla
     from repro.tracking import git_state
 
     git = git_state()
-    body: dict[str, Any] = {"calibrated_claims": claims, "synth": {"difficulty": _round(difficulty)}}
+    # the seeds measured here: a run on this preset refuses them (repro.replicates)
+    body: dict[str, Any] = {"calibration_seeds": [int(x) for x in report["seeds"]], "calibrated_claims": claims,
+                            "synth": {"difficulty": _round(difficulty)}}
     if variability is not None:
         body["synth"]["persons"] = variability_overrides(variability)
     sil = report["verification"]

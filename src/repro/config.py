@@ -130,6 +130,10 @@ class DataConfig:
     calibrate`` writes them into ``conf/data/paper_calibrated.yaml``). Their verdicts are
     labelled ``calibrated`` -- agreement by construction -- and every other claim
     ``out-of-sample``. Does not change the data."""
+    calibration_seeds: List[int] = field(default_factory=list)
+    """Seeds the calibration of this preset measured (``repro calibrate`` records them). A run
+    on this preset refuses them: a seed the data were tuned on is no evidence
+    (:func:`repro.replicates.replicate_seeds`)."""
 
 
 @dataclass
@@ -159,7 +163,8 @@ class ModelConfig:
     reg_covar: float = 1e-6
     tol: float = 1e-3
     max_iter: int = 100
-    n_init: int = 1
+    n_init: int = 10
+    """EM starts; the best likelihood is kept (interpretation ``em_restarts``: the paper runs EM once)."""
     init_params: InitParams = InitParams.kmeans
     granularity: Granularity = Granularity.points
     mapping: Mapping = Mapping.hungarian
@@ -284,6 +289,12 @@ class EvalConfig:
     mode: EvalMode = EvalMode.holdout
     splits: List[str] = field(default_factory=lambda: ["train", "test"])
     """Splits whose persons form the leave-one-person-out pool (``mode=lopo``)."""
+    n_seeds: int = 1
+    """Replicates of the whole protocol in one run: seeds ``seed .. seed + n_seeds - 1``, each
+    with its own data, model and baselines; claims are judged over their distribution
+    (:mod:`repro.replicates`). The first seed is the headline run whose files are written."""
+    workers: int = 2
+    """Processes computing the replicate seeds (results do not depend on it)."""
 
 
 @dataclass

@@ -13,12 +13,12 @@ import numpy as np
 
 from repro.baselines import KMeansBaseline, fit_reference, fit_svm
 from repro.cache import CacheEntry, StageCache
-from repro.claims import evaluate_claims
+from repro.claims import judge_claims
 from repro.config import EvalMode, RunConfig, as_plain
 from repro.crossval import leave_one_person_out
 from repro.data.schema import LANDMARK_NAMES, SPLITS
 from repro.errors import ConfigError
-from repro.experiment import Experiment, build_classifier
+from repro.experiment import TIMING_METRICS, Experiment, build_classifier
 from repro.metrics import (
     accuracy_with_interval,
     best_time,
@@ -28,8 +28,9 @@ from repro.metrics import (
     silhouette,
 )
 from repro.stages import cached_stage, timed
+from repro.variance_axes import AXES, axis_share_metrics
 
-__all__ = ["evaluate"]
+__all__ = ["evaluate", "judge", "replicate_metrics"]
 
 log = logging.getLogger("repro.pipeline")
 
@@ -76,6 +77,16 @@ def _split_metrics(
     metrics["em_n_iter"] = int(clf.n_iter_)
     metrics["em_converged"] = int(bool(clf.converged_))
     metrics["em_lower_bound"] = float(clf.lower_bound_)
+    # every EM start's end (interpretation em_restarts): how often one start alone would have
+    # landed in a worse optimum than the one kept
+    metrics["em_n_starts"] = int(len(clf.start_log_likelihoods_))
+    metrics["em_n_worse_starts"] = int(clf.n_worse_starts_)
+    if exp.features.shape[1:] == (len(LANDMARK_NAMES), len(AXES)):  # per-axis features (Fig. 4 / 6)
+        gestures = meta["gesture"].to_numpy()
+        for split, prefix in (("train", "axis_share_train"), ("test", "axis_share_test")):
+            mask = exp.mask(split)
+            if mask.any():
+                metrics.update(axis_share_metrics(exp.features[mask], gestures[mask], prefix=prefix))
 
 
 def _baseline_metrics(exp: Experiment, cfg: RunConfig, metrics: dict, undefined: dict, tables: dict) -> None:
@@ -227,6 +238,23 @@ def _evaluation_stage(exp: Experiment, cfg: RunConfig, cache: StageCache) -> tup
     )
 
 
+def judge(cfg: RunConfig, metrics: list[dict[str, Any]], undefined: list[dict[str, str]]) -> list[dict[str, Any]]:
+    """Verdict of every claim of ``cfg.paper`` over replicates (one metrics dict per replicate)."""
+    return judge_claims(
+        [as_plain(c) for c in cfg.paper.claims], metrics, undefined=undefined,
+        calibrated=cfg.data.calibrated_claims, data_source=cfg.data.source.value,
+        min_replicates=cfg.paper.min_replicates,
+    )
+
+
+def replicate_metrics(exp: Experiment, cfg: RunConfig, cache: StageCache | None = None) -> tuple[dict, dict]:
+    """The deterministic metrics of one replicate (no timings, no probe, no tables): what a
+    seed adds to the distribution the claims are judged on."""
+    metrics, undefined, _, _ = _evaluation_stage(exp, cfg, cache if cache is not None else StageCache(enabled=False))
+    metrics = {**metrics, **{k: v for k, v in exp.loaded.metrics.items() if k not in TIMING_METRICS}}
+    return metrics, dict(undefined)
+
+
 def evaluate(exp: Experiment, cfg: RunConfig, cache: StageCache | None = None) -> dict[str, Any]:
     """Every metric, table and claim verdict of a fitted experiment (the results dict)."""
     cache = cache if cache is not None else StageCache(enabled=False)
@@ -249,10 +277,7 @@ def evaluate(exp: Experiment, cfg: RunConfig, cache: StageCache | None = None) -
         if isinstance(value, (float, np.floating)) and not np.isfinite(value):
             raise ConfigError(f"metric '{key}' is {value}; refusing to write a non-finite result")
     clf = exp.classifier
-    claims = evaluate_claims(
-        [as_plain(c) for c in cfg.paper.claims], metrics, undefined=undefined,
-        calibrated=cfg.data.calibrated_claims,
-    )
+    claims = judge(cfg, [metrics], [undefined])
     meta = exp.meta
     predictions = [
         {

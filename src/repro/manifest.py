@@ -24,7 +24,7 @@ from repro.claims import claims_markdown
 
 __all__ = [
     "RunProducts", "RunFile", "RUN_FILES", "RESULTS_FILE", "FEATURES_FILE", "MODEL_FILE",
-    "SILHOUETTE_SAMPLES_FILE", "REQUIRED_FILES", "write_run", "copy_run", "file_hashes", "present_files",
+    "SILHOUETTE_SAMPLES_FILE", "REPLICATES_FILE", "REQUIRED_FILES", "write_run", "copy_run", "file_hashes", "present_files",
 ]
 
 RESULTS_FILE = "results.json"
@@ -35,6 +35,7 @@ CLAIMS_FILE = "claims.md"
 CONFIG_FILE = "config.yaml"
 LOPO_FILE = "lopo.csv"
 SILHOUETTE_SAMPLES_FILE = "silhouette_samples.csv"
+REPLICATES_FILE = "replicates.csv"
 
 
 @dataclass
@@ -73,6 +74,15 @@ def _lopo(p: RunProducts) -> str | None:
     return _csv(pd.DataFrame(p.results["lopo"])) if p.results.get("lopo") else None
 
 
+def _replicates(p: RunProducts) -> str | None:
+    reps = p.results.get("replicates")
+    if not reps:
+        return None
+    rows = [{"seed": r["seed"], **{k: v for k, v in r["metrics"].items() if not isinstance(v, (list, dict))}}
+            for r in reps]
+    return _csv(pd.DataFrame(rows))
+
+
 def _samples(p: RunProducts) -> str | None:
     s = p.silhouette_samples
     return None if s is None else _csv(s, float_format="%.6g")
@@ -99,9 +109,12 @@ RUN_FILES: tuple[RunFile, ...] = (
     RunFile(MODEL_FILE, "the fitted classifier, normaliser and feature settings (JSON, no pickle)",
             lambda p: p.model, json=True),
     RunFile(EM_TRACE_FILE, "mean log-likelihood per EM iteration", _em_trace),
-    RunFile(CLAIMS_FILE, "the claims table", lambda p: claims_markdown(p.results["claims"])),
+    RunFile(CLAIMS_FILE, "the claims table and the interpretations they rest on", lambda p: claims_markdown(
+            p.results["claims"], interpretations=p.results["config"]["paper"].get("interpretations") or ())),
     RunFile(CONFIG_FILE, "the resolved config, as users type it", _config_yaml),
     RunFile(LOPO_FILE, "per-person folds (eval=lopo only)", _lopo, required=False),
+    RunFile(REPLICATES_FILE, "one row per replicate seed: its metrics (eval.n_seeds > 1 only)",
+            _replicates, required=False),
     RunFile(SILHOUETTE_SAMPLES_FILE, "per-sample silhouettes of the reviewer notes (notes.enabled only)",
             _samples, required=False),
     # last: its presence marks a complete run (and a complete copy of one)

@@ -18,14 +18,17 @@ from pathlib import Path
 from typing import Any
 
 import pandas as pd
+from threadpoolctl import threadpool_limits
 
 from repro.cache import CacheEntry, StageCache
+from repro.claims import summary_line
 from repro.config import RUN_KEY_EXCLUDE, RunConfig, as_plain
-from repro.evaluation import evaluate
+from repro.evaluation import evaluate, judge
 from repro.experiment import Experiment, fit_experiment, run_key
 from repro.notes import reviewer_notes
 from repro.outputs import write_outputs
 from repro.provenance import package_versions, run_provenance
+from repro.replicates import replicate_seeds, run_replicates
 from repro.stages import cached_stage, timed
 
 __all__ = ["run_pipeline", "robot_stage"]
@@ -68,6 +71,29 @@ def _notes_stage(exp: Experiment, cfg: RunConfig, metrics: dict, cache: StageCac
     )
 
 
+def _stages(cfg: RunConfig, seeds: list[int], cache: StageCache | None):
+    """The stages in order: fit, evaluate, robot, replicates, reviewer notes."""
+    exp = fit_experiment(cfg, cache=cache)
+    results = evaluate(exp, cfg, cache=cache)
+    results["run_key"] = run_key(cfg)
+    if cfg.robot.enabled:
+        robot_stage(exp, results, cfg)
+    if len(seeds) > 1:
+        with timed(exp.timings, "replicates"):
+            others = run_replicates(cfg, seeds, cache=cache, workers=cfg.eval.workers, progress=_log_progress)
+        headline = {"seed": seeds[0], "metrics": results["metrics"], "undefined": results["undefined"]}
+        results["replicates"] = [headline] + others
+        results["claims"] = judge(cfg, [r["metrics"] for r in results["replicates"]],
+                                  [r["undefined"] for r in results["replicates"]])
+    samples = None
+    if cfg.notes.enabled:
+        with timed(exp.timings, "notes"):
+            results["reviewer_notes"], samples = _notes_stage(exp, cfg, results["metrics"], cache)
+    else:
+        results["reviewer_notes"] = {"enabled": False, "reason": "notes.enabled=false"}
+    return results, exp, samples
+
+
 def run_pipeline(cfg: RunConfig, out_dir: str | os.PathLike, *, cache: StageCache | None = None) -> dict[str, Any]:
     """Run the whole experiment and write its files to ``out_dir``; return the results dict.
 
@@ -78,34 +104,30 @@ def run_pipeline(cfg: RunConfig, out_dir: str | os.PathLike, *, cache: StageCach
     cache : StageCache, optional
         Stage cache to read and fill; ``None`` computes every stage.
     """
-    exp = fit_experiment(cfg, cache=cache)
-    results = evaluate(exp, cfg, cache=cache)
-    results["run_key"] = run_key(cfg)
-    if cfg.robot.enabled:
-        robot_stage(exp, results, cfg)
-    samples = None
-    if cfg.notes.enabled:
-        with timed(exp.timings, "notes"):
-            results["reviewer_notes"], samples = _notes_stage(exp, cfg, results["metrics"], cache)
-    else:
-        results["reviewer_notes"] = {"enabled": False, "reason": "notes.enabled=false"}
+    seeds = replicate_seeds(cfg)  # refuses calibration seeds before any work
+    # One BLAS/OpenMP thread: the fits are small, threads only add spin-waiting on a busy machine
+    # (K-means 100x slower, measured) and a machine-dependent summation order.
+    with threadpool_limits(1):
+        results, exp, samples = _stages(cfg, seeds, cache)
     results["provenance"] = run_provenance("run")
     results["config"] = as_plain(cfg)
     results["versions"] = package_versions()
     results["timings"] = {k: round(v, 4) for k, v in exp.timings.items()}
     write_outputs(exp, results, cfg, Path(out_dir), cache=cache, silhouette_samples=samples)
     m = results["metrics"]
-    verdicts = [c["verdict"] for c in results["claims"]]
     log.info(
-        "silhouette train %s / test %s (baseline %s / %s); accuracy test %s, people %s; claims: %d reproduced, "
-        "%d not reproduced, %d not applicable",
+        "silhouette train %s / test %s (baseline %s / %s); accuracy test %s, people %s (seed %d)",
         _short(m.get("silhouette_train")), _short(m.get("silhouette_test")),
         _short(m.get("baseline_silhouette_train")), _short(m.get("baseline_silhouette_test")),
-        _short(m.get("accuracy_test")), _short(m.get("accuracy_people")),
-        verdicts.count("reproduced"), verdicts.count("not reproduced"), verdicts.count("not applicable"),
+        _short(m.get("accuracy_test")), _short(m.get("accuracy_people")), cfg.seed,
     )
+    log.info("over %d seed(s): %s", len(seeds), summary_line(results["claims"]))
     log.info("results in %s", out_dir)
     return results
+
+
+def _log_progress(done: int, total: int, seed: int) -> None:
+    log.info("[replicates] seed %d done (%d of %d)", seed, done, total)
 
 
 def _short(v) -> str:
