@@ -20,7 +20,7 @@ from repro.report.build import SECTION_TITLES, TIMESTAMP_PATTERNS, build_report
 
 XSS = "<script>alert(1)</script>"
 CLAIM_IDS = [c["id"] for c in yaml.safe_load((ROOT / "conf" / "paper" / "claims.yaml").read_text())["claims"]]
-RUN_FIGURES = ("feature_distributions", "scatter", "gmm_ellipses", "em_trace", "silhouette", "confusion", "z_reference")
+RUN_FIGURES = ("claim_distributions", "feature_distributions", "scatter", "gmm_ellipses", "em_trace", "silhouette", "confusion", "z_reference")
 SAMPLE = ROOT / "reports" / "paper_tables"
 
 
@@ -79,7 +79,7 @@ def test_report_has_every_claim_section_and_figure(report):
     text = report.read_text()
     md = report.with_name("report.md").read_text()
     headings = [html.unescape(h) for h in re.findall(r"<h2>(.*?)</h2>", text)]
-    assert headings == list(SECTION_TITLES.values())  # all five, in the issue's order
+    assert headings == list(SECTION_TITLES.values())  # every section, in order
     md_headings = re.findall(r"^## (.*)$", md, flags=re.M)
     assert len(md_headings) == len(SECTION_TITLES)
     for claim in CLAIM_IDS:
@@ -366,3 +366,20 @@ def test_browser_check_catches_network_scripts_and_blank_pages(report, chromium,
     blank = tmp_path / "blank.html"
     blank.write_text("<!DOCTYPE html><html><body></body></html>")
     assert "the first screen is blank" in check_page(blank, chromium=chromium).problems
+
+
+def test_first_screen_counts_only_measured_claims(report, run_dir):
+    """The summary's first table holds exactly the measured claims; every other class sits in
+    the 'not evidence' table; the lead sentence is the verdict engine's own summary line."""
+    from repro.claims import EVIDENCE, summary_line
+
+    results = json.loads((run_dir / "results.json").read_text())
+    text = html.unescape(report.read_text())
+    summary = text[text.index('<section id="summary"'):text.index('<section id="tables"')]
+    assert summary_line(results["claims"]) in summary
+    measured_table, other_table = summary.split("<table")[1:3]
+    for c in results["claims"]:
+        where = measured_table if c["class"] == EVIDENCE else other_table
+        assert f"<code>{c['id']}</code>" in where, c["id"]
+        assert f"<code>{c['id']}</code>" not in (other_table if where is measured_table else measured_table)
+    assert "claim_distributions" in summary  # the strip plot of the replicate values

@@ -22,6 +22,7 @@ from repro.manifest import RESULTS_FILE
 from repro.report.cells import SECTION_TITLES
 from repro.report.document import FigureBlock, Paragraph, Section
 from repro.report.load import Reader, ReportInputError, RunData, load
+from repro.report.section_claims import interpretations_section
 from repro.report.section_notes import notes_section, sweep_notes_table
 from repro.report.section_provenance import provenance_run, provenance_sweep
 from repro.report.section_summary import summary_run, summary_sweep
@@ -66,15 +67,17 @@ def _document(data, out_dir: Path) -> tuple[str, list[Section], list]:
 
     if isinstance(data, RunData):
         run_figs, note_figs = F.run_figures(data)
+        summary, claim_figs = summary_run(data)
         sections = [
-            summary_run(data),
+            summary,
             tables_section_run(data),
             _figures_section(run_figs),
             notes_section(data, note_figs),
+            interpretations_section(data),
             provenance_run(data, out_dir),
         ]
         title = f"Reproduction report: run {data.name}"
-        return title, sections, run_figs + note_figs
+        return title, sections, claim_figs + run_figs + note_figs
     from repro.report.aggregate import group_jobs, varying_axes
 
     groups, source = group_jobs(data)
@@ -92,6 +95,7 @@ def _document(data, out_dir: Path) -> tuple[str, list[Section], list]:
         tables_section_sweep(data, groups, rep),
         _figures_section(run_figs, sweep_figs, rep.name if rep is not None else None),
         notes,
+        interpretations_section(rep),
         provenance_sweep(data, rep, out_dir),
     ]
     if axes:

@@ -10,11 +10,13 @@ SECTION_TITLES = {
     "tables": "The paper's tables, re-made",
     "figures": "Figures",
     "notes": "Reviewer notes (computed by the run)",
+    "interpretations": "Interpretations: readings of this project where the paper is silent",
     "provenance": "Provenance",
 }
 
 
-VERDICT_CLASS = {"reproduced": "ok", "not reproduced": "bad", "not applicable": "na"}
+VERDICT_CLASS = {"reproduced": "ok", "not reproduced": "bad", "contradicted": "bad", "inconclusive": "mixed",
+                 "no detectable difference": "mixed", "not applicable": "na"}
 
 
 def verdict_cell(verdict: str) -> Cell:

@@ -1,24 +1,9 @@
 """Report section 1, the summary: the paper's claims and their verdicts (run and sweep)."""
 from __future__ import annotations
 
-from repro.report.cells import SECTION_TITLES, VERDICT_CLASS, paper_text, reproduced_text, verdict_cell
+from repro.report.cells import SECTION_TITLES, VERDICT_CLASS, paper_text
 from repro.report.document import Cell, Paragraph, Section, Table, fmt, interval
 from repro.report.load import RunData, SweepData
-
-
-def _claims_table(claims: list[dict]) -> Table:
-    rows = []
-    for c in claims:
-        rows.append([
-            Cell(c["id"], code=True),
-            f"{c['statement']} ({c['source']})",
-            paper_text(c),
-            reproduced_text(c),
-            verdict_cell(c["verdict"]),
-            c.get("status", ""),
-            c.get("reason", ""),
-        ])
-    return Table(["claim", "statement (where)", "paper", "reproduced [95 % interval]", "verdict", "status", "why"], rows)
 
 
 def _verdict_counts(verdicts: list[str]) -> str:
@@ -41,13 +26,14 @@ _HOW_TO_READ = (
 )
 
 
-def summary_run(run: RunData) -> Section:
+def summary_run(run: RunData) -> tuple[Section, list]:
+    """The first screen and its figures (the claims' replicate distributions)."""
+    from repro.report.section_claims import claims_overview
+
     s = Section("summary", SECTION_TITLES["summary"])
-    claims = run.results["claims"]
-    s.add(Paragraph(f"{len(claims)} claims of the paper checked against run '{run.name}': "
-                    f"{_verdict_counts([c['verdict'] for c in claims])}.", cls="lead"))
-    s.add(_claims_table(claims), Paragraph(_HOW_TO_READ, cls="small"))
-    return s
+    blocks, fig = claims_overview(run)
+    s.add(*blocks)
+    return s, [fig] if fig is not None else []
 
 
 def stat_text(st) -> str:
