@@ -1,0 +1,31 @@
+"""The words of a verdict: verdicts, evidence classes and what each class means."""
+from __future__ import annotations
+
+__all__ = ["VERDICTS", "EVIDENCE", "EVIDENCE_CLASSES", "CLASS_DOCS", "DEFAULT_MIN_REPLICATES"]
+
+VERDICTS = (
+    "reproduced",
+    "not reproduced",
+    "inconclusive",
+    "no detectable difference",
+    "contradicted",
+    "not applicable",
+)
+"""Every verdict a claim can get."""
+
+EVIDENCE = "measured"
+"""The one evidence class: out-of-sample measurement."""
+
+EVIDENCE_CLASSES = (EVIDENCE, "by construction", "calibrated", "not comparable", "paper inconsistency")
+
+CLASS_DOCS: dict[str, str] = {
+    "measured": "out-of-sample evidence: measured on data that were not tuned to it; the only class counted",
+    "by construction": "set by the configuration (dataset sizes, or what the synthetic generator is "
+    "programmed to do): agreement says nothing about the paper",
+    "calibrated": "the data were tuned to hit this value (the data preset's calibrated_claims): never evidence",
+    "not comparable": "measured with another detector or on other hardware than the paper's",
+    "paper inconsistency": "the paper contradicts itself or its own arithmetic; decided from the paper's numbers",
+}
+
+DEFAULT_MIN_REPLICATES = 5
+"""Fewest replicates that may decide a measured claim (below: ``inconclusive``)."""
