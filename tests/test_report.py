@@ -383,3 +383,10 @@ def test_first_screen_counts_only_measured_claims(report, run_dir):
         assert f"<code>{c['id']}</code>" in where, c["id"]
         assert f"<code>{c['id']}</code>" not in (other_table if where is measured_table else measured_table)
     assert "claim_distributions" in summary  # the strip plot of the replicate values
+
+
+def test_readme_findings_are_generated_from_the_committed_results():
+    """README's 'what the reproduction finds' is the committed sample's claims, not prose from memory."""
+    from repro.report.findings import main
+
+    assert main(["--check"]) == 0
