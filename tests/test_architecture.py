@@ -12,7 +12,7 @@ import repro
 
 SRC = Path(repro.__file__).resolve().parent
 SHELLS = ("repro.cli", "repro.jobs", "repro.sweep", "repro.tracking", "repro.calibrate", "repro.report",
-          "repro.robot", "repro.video", "repro.robosuite_setup", "repro.launcher")
+          "repro.robot", "repro.video", "repro.robosuite_setup", "repro.launcher", "repro.sensitivity")
 """The application layer: commands, tracking, sweeps, reports, robot and video. Everything else
 is the core, usable from a notebook without a config framework."""
 HEAVY = ("hydra", "omegaconf", "mlflow", "robosuite", "mujoco", "cv2", "jinja2", "matplotlib")

@@ -1,7 +1,8 @@
 # Readings this project makes where the paper is silent or unclear. Each names what the paper
 # says, our reading, the alternative and the experiment (conf/experiment/<ablation>.yaml) that
-# measures how the verdicts move under the alternative (null: no experiment can). `sensitivity` stays null until a
-# committed run has measured it: no figure here that was not measured.
+# measures it (null: no experiment can), and `alternative_overrides`: the overrides that switch a
+# run to the alternative, which `python -m repro.sensitivity RUN_DIR` reruns the run under (its
+# sensitivity.json is what the report shows; no measured figure lives in this file).
 # Claims in claims.yaml that rest on a reading list its id under `interpretations`.
 interpretations:
   - id: baseline_kmeans_on_same_points
@@ -11,7 +12,7 @@ interpretations:
     our_reading: "the baseline silhouette is K-means (K = number of gestures) fitted on the same variance points as the GMM, scored with the same silhouette"
     alternative: "Maharani et al. 2018 reported accuracies (K-means 77.4 %, SVM 95.2 %), not silhouettes; the paper's baseline column may come from another pipeline or other data, so the comparison may not be like for like"
     ablation: ablation_baselines
-    sensitivity: null
+    alternative_overrides: []
   - id: front_end_landmarks
     topic: front end
     paper_says: "the region-based segmentation algorithm is used ... processed using the histogram of gradient (HOG3D) algorithm"
@@ -19,7 +20,7 @@ interpretations:
     our_reading: "21 MediaPipe-style hand landmarks per frame (synthetic, or MediaPipe on video), no HOG3D; the paper's 21 x 3 features only make sense on landmarks"
     alternative: "a segmentation + HOG3D front end whose output is turned into landmarks; not implemented here, so the effect is not measurable in this project (the detector backend is the closest knob)"
     ablation: null
-    sensitivity: null
+    alternative_overrides: []
   - id: z_convention
     topic: z coordinate
     paper_says: "x, y, and z variances for 21 landmark points"
@@ -27,7 +28,7 @@ interpretations:
     our_reading: "z is depth in the camera frame (RGB-D camera), so motion towards the camera (push) shows in z"
     alternative: "z relative to the wrist, as MediaPipe reports it, which hides motion along the optical axis"
     ablation: ablation_z
-    sensitivity: null
+    alternative_overrides: [features.z_reference=wrist]
   - id: normalisation_zscore
     topic: normalisation
     paper_says: "The variance is normalized as per the training model"
@@ -35,7 +36,7 @@ interpretations:
     our_reading: "z-score of each variance coordinate with the training points' mean and standard deviation, applied to test points"
     alternative: "no normalisation, log then z-score, or a robust (median / IQR) scale"
     ablation: ablation_normalisation
-    sensitivity: null
+    alternative_overrides: [features.normalise=none]
   - id: component_mapping
     topic: component -> gesture mapping
     paper_says: "The highest probability of a landmark point means it belongs to that particular gesture"
@@ -43,7 +44,7 @@ interpretations:
     our_reading: "components are mapped to gestures with the training labels by a one-to-one (Hungarian) assignment on the component x gesture contingency table"
     alternative: "each component takes its majority gesture (two components may then share a gesture, one gesture may get none)"
     ablation: ablation_mapping
-    sensitivity: null
+    alternative_overrides: [model.mapping=majority]
   - id: vote_tie_rule
     topic: vote and its ties
     paper_says: "The decision is made based on the maximum probability for a particular gesture"
@@ -51,7 +52,7 @@ interpretations:
     our_reading: "majority vote of the 21 landmarks' most responsible components; a tie goes to the gesture with the larger summed log-responsibility, then to the earlier gesture"
     alternative: "the gesture with the largest summed log-responsibility over the landmarks (never ties); the pure tie rule (earlier gesture) has no knob"
     ablation: ablation_voting
-    sensitivity: null
+    alternative_overrides: [voting=sum_log_prob]
   - id: em_restarts
     topic: EM starts
     paper_says: "WHILE no convergence ... update mean, covariance and mixing weights (one run of EM; starts are not mentioned)"
@@ -59,4 +60,4 @@ interpretations:
     our_reading: "EM is started from k-means labels; with model.n_init > 1 several starts are fitted and the highest final mean log-likelihood is kept (every start's value is recorded, with the number that ended in a worse optimum)"
     alternative: "a single start, as the paper describes; on some data about 1 start in 5 ends in a worse optimum that loses a gesture"
     ablation: ablation_restarts
-    sensitivity: null
+    alternative_overrides: [model.n_init=1]

@@ -263,8 +263,10 @@ class InterpretationSpec:
     alternative: str = ""
     ablation: Optional[str] = None
     """``conf/experiment/<ablation>.yaml`` that measures the sensitivity; ``None``: none can."""
-    sensitivity: Optional[str] = None
-    """Measured effect of the alternative on the verdicts; ``None`` until measured."""
+    alternative_overrides: List[str] = field(default_factory=list)
+    """Overrides that switch the run to the alternative reading (empty: not expressible here).
+    ``python -m repro.sensitivity RUN_DIR`` reruns the run's protocol under each and records how
+    the verdicts move (``sensitivity.json``); measured numbers never live in the config."""
 
 
 @dataclass

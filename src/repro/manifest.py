@@ -24,7 +24,7 @@ from repro.claims import claims_markdown
 
 __all__ = [
     "RunProducts", "RunFile", "RUN_FILES", "RESULTS_FILE", "FEATURES_FILE", "MODEL_FILE",
-    "SILHOUETTE_SAMPLES_FILE", "REPLICATES_FILE", "REQUIRED_FILES", "write_run", "copy_run", "file_hashes", "present_files",
+    "SILHOUETTE_SAMPLES_FILE", "REPLICATES_FILE", "SENSITIVITY_FILE", "REQUIRED_FILES", "write_run", "copy_run", "file_hashes", "present_files",
 ]
 
 RESULTS_FILE = "results.json"
@@ -36,6 +36,8 @@ CONFIG_FILE = "config.yaml"
 LOPO_FILE = "lopo.csv"
 SILHOUETTE_SAMPLES_FILE = "silhouette_samples.csv"
 REPLICATES_FILE = "replicates.csv"
+SENSITIVITY_FILE = "sensitivity.json"
+"""Written into a finished run directory by ``python -m repro.sensitivity`` (not by the run)."""
 
 
 @dataclass

@@ -111,11 +111,12 @@ def check_interpretation_refs(
 
 def interpretations_markdown(interpretations: Sequence[Mapping[str, Any]]) -> str:
     """The interpretations section: what the paper says, our reading, the alternative and
-    the ablation that measures the sensitivity (with its figures when recorded)."""
+    the overrides and ablation that measure the sensitivity (``repro.sensitivity``)."""
     out = ["## Interpretations (where the paper is silent or unclear)", ""]
     for item in interpretations:
-        sens = item.get("sensitivity") or "not yet measured in the committed results"
-        measured = (f"Measured by `experiment={item['ablation']}`: {sens}." if item.get("ablation")
+        alt = item.get("alternative_overrides") or []
+        measured = (f"Sensitivity: rerun under `{' '.join(alt)}` (`python -m repro.sensitivity RUN_DIR`); "
+                    f"ablation `experiment={item['ablation']}`." if alt or item.get("ablation")
                     else "No experiment of this project can measure it.")
         out.append(
             f"- `{item['id']}` ({item['topic']}): the paper ({item['source']}): \"{item['paper_says']}\". "

@@ -22,7 +22,7 @@ from typing import Any
 import pandas as pd
 
 from repro.errors import ReproError
-from repro.manifest import FEATURES_FILE, MODEL_FILE, RESULTS_FILE, SILHOUETTE_SAMPLES_FILE
+from repro.manifest import FEATURES_FILE, MODEL_FILE, RESULTS_FILE, SENSITIVITY_FILE, SILHOUETTE_SAMPLES_FILE
 from repro.stats import DEFAULT_REPLICATE_KEYS, split_replicates
 
 __all__ = ["ReportInputError", "Reader", "RunData", "SweepData", "load"]
@@ -99,6 +99,8 @@ class RunData:
     model: dict[str, Any] | None
     silhouette_samples: pd.DataFrame | None
     tracking: list[tuple[str, str]]
+    sensitivity: dict[str, Any] | None = None
+    """``sensitivity.json`` (``python -m repro.sensitivity``), when the run has one."""
 
     @property
     def config(self) -> dict[str, Any]:
@@ -221,6 +223,7 @@ def load_run(path: Path, reader: Reader | None = None) -> RunData:
         model=reader.json(model_path) if model_path.is_file() else None,
         silhouette_samples=reader.csv(samples_path) if samples_path else None,
         tracking=_tracking(reader, path, results),
+        sensitivity=reader.json(path / SENSITIVITY_FILE) if (path / SENSITIVITY_FILE).is_file() else None,
     )
 
 

@@ -82,6 +82,18 @@ def claims_overview(run: RunData) -> tuple[list, Any]:
     return blocks, fig
 
 
+def _sensitivity_text(entry: dict[str, Any] | None, item: dict[str, Any]) -> str:
+    if entry is None:
+        how = ("not measured for this run (python -m repro.sensitivity RUN_DIR)" if item.get("alternative_overrides")
+               else "not measurable here")
+        return how + (f"; ablation: experiment={item['ablation']}" if item.get("ablation") else "")
+    changed = entry.get("changed") or []
+    if not changed:
+        return f"no measured verdict changes (rerun over {entry.get('n_replicates')} replicates)"
+    return "; ".join(f"{c['id']}: {c['from']} -> {c['to']}" for c in changed) + (
+        f" (rerun over {entry.get('n_replicates')} replicates)")
+
+
 def interpretations_section(run: RunData | None) -> Section:
     """The readings this project makes where the paper is silent, with the ablation measuring each."""
     items = [] if run is None else (run.results.get("config", {}).get("paper", {}) or {}).get("interpretations") or []
@@ -92,19 +104,20 @@ def interpretations_section(run: RunData | None) -> Section:
     for c in run.results["claims"]:
         for ref in c.get("interpretations") or []:
             used.setdefault(ref, []).append(c["id"])
+    measured = (run.sensitivity or {}).get("interpretations", {}) if run is not None else {}
     rows = []
     for it in items:
-        sens = it.get("sensitivity")
         rows.append([
             Cell(it["id"], code=True), it.get("topic", ""), f"\u201c{it.get('paper_says', '')}\u201d ({it.get('source', '')})",
             it.get("our_reading", ""), it.get("alternative", ""),
-            Cell(f"experiment={it['ablation']}", code=True) if it.get("ablation") else "no experiment can measure it",
-            str(sens) if sens is not None else "not measured in this run",
+            Cell(" ".join(it.get("alternative_overrides") or []) or "no override expresses it", code=True),
+            _sensitivity_text(measured.get(it["id"]), it),
             ", ".join(used.get(it["id"], [])) or "-",
         ])
     s = Section("interpretations", SECTION_TITLES["interpretations"])
-    s.add(Paragraph("Every entry is this project's interpretation, not the paper's statement. The ablation named "
-                    "beside it reruns the protocol under the alternative reading; its report gives the verdicts there."),
-          Table(["id", "topic", "the paper says", "our reading", "the alternative", "measured by", "sensitivity",
+    s.add(Paragraph("Every entry is this project's interpretation, not the paper's statement. 'Measured "
+                    "sensitivity' is a rerun of this run's protocol (same seeds) with the overrides beside it "
+                    "(python -m repro.sensitivity, sensitivity.json): the measured claims whose verdict changes."),
+          Table(["id", "topic", "the paper says", "our reading", "the alternative", "rerun with", "measured sensitivity",
                  "claims resting on it"], rows))
     return s
