@@ -299,6 +299,8 @@ def evaluate(exp: Experiment, cfg: RunConfig, cache: StageCache | None = None) -
         "per_class": tables["per_class"],
         "table2": _table2(exp, cfg.metrics.table2_videos),
         "em_trace": clf.log_likelihood_trace_.tolist(),
+        # final mean log-likelihood of every EM start (the best is kept: interpretation em_restarts)
+        "em_starts": [float(v) for v in clf.start_log_likelihoods_],
         "predictions": predictions,
         # a cached dataset carries its hash (recomputing it would cost a third of a cached run)
         "dataset_sha256": exp.cache["data"].get("sha256") or exp.loaded.data.sha256(),
