@@ -1,9 +1,9 @@
 # Synthetic data calibrated to the paper's Table III -- WRITTEN BY `repro calibrate`, do not edit
-# by hand (rerun it). 2026-12-13, commit a23768cff5bf.
+# by hand (rerun it). 2026-12-16, commit 3911f8a99b43.
 #
 # Target: mean training silhouette 0.6244 +- 0.01 over seeds [0, 1, 2, 3, 4, 5, 6, 7].
 # data.synth.difficulty alone cannot reach 0.6244: over [0.0, 0.5, 1.0, 2.0, 4.0, 8.0] the mean
-# training silhouette stays within [0.5485, 0.5654] (sensor noise is small next to person-to-
+# training silhouette stays within [0.5484, 0.5654] (sensor noise is small next to person-to-
 # person variation); searching the person variability scale instead
 # Knob: variability = 0.8125 (every person-to-person spread of the generator times this; 1 = defaults)
 # Full pipeline at this preset: silhouette_train mean 0.6275, sd 0.0484 over 8 seeds;
@@ -14,7 +14,15 @@
 defaults:
   - synthetic
   - _self_
-calibration_seeds: [0, 1, 2, 3, 4, 5, 6, 7]   # the seeds the search above measured
+calibration_seeds:
+- 0
+- 1
+- 2
+- 3
+- 4
+- 5
+- 6
+- 7
 calibrated_claims:
 - table3_silhouette_proposed
 - table3_silhouette_baseline
