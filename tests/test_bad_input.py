@@ -315,3 +315,191 @@ def test_half_migrated_store(with_run, long_table, tmp_path, mlflow_template_db)
         client = MlflowClient(tracking_uri=f"sqlite:///{db}")
         runs = client.search_runs([client.get_experiment_by_name("repro").experiment_id])
         assert [r.info.status for r in runs] == ["FINISHED"]
+
+
+# --------------------------------------------------------------------------- config values (defect 6)
+
+# id -> (command, overrides, needles). Every value is refused by repro.validation before the
+# command reads or writes anything, with one line naming the key, the value and what is allowed.
+CONFIG_PROBES: dict[str, tuple[str, tuple[str, ...], tuple[str, ...]]] = {
+    "seed_negative": ("run", ("seed=-5",), ("seed=-5", "0 to 2\\*\\*32-1")),
+    "seed_beyond_2_32": ("run", ("seed=4294967296",), ("seed=4294967296", "0 to 2\\*\\*32-1")),
+    "max_iter_0": ("run", ("model.max_iter=0",), ("model.max_iter=0", ">= 1")),
+    "reg_covar_negative": ("run", ("model.reg_covar=-1",), ("model.reg_covar=-1", ">= 0")),
+    "tol_negative": ("run", ("model.tol=-1",), ("model.tol=-1", ">= 0")),
+    "n_init_0": ("run", ("model.n_init=0",), ("model.n_init=0", ">= 1")),
+    "random_state_negative": ("run", ("model.random_state=-1",), ("model.random_state=-1", "or null")),
+    "silhouette_metric_bogus": ("run", ("metrics.silhouette_metric=bogus",),
+                                ("metrics.silhouette_metric='bogus'", "euclidean", "cosine")),
+    "svm_kernel_bogus": ("run", ("baseline.svm_kernel=bogus",), ("baseline.svm_kernel='bogus'", "rbf", "linear")),
+    "max_frames_0": ("run", ("data.max_frames=0",), ("data.max_frames=0", ">= 1")),
+    "max_frame_ratio_half": ("run", ("data.max_frame_ratio=0.5",), ("data.max_frame_ratio=0.5", ">= 1.0")),
+    "test_person_fraction_1": ("run", ("data.test_person_fraction=1.0",), ("data.test_person_fraction=1.0",)),
+    "table_format_xls": ("generate", ("output.table_format=xls",), ("output.table_format='xls'", "parquet")),
+}
+
+
+@pytest.mark.parametrize("probe", list(CONFIG_PROBES))
+def test_config_probe(probe, tmp_path):
+    command, overrides, needles = CONFIG_PROBES[probe]
+    run_dir, cache = tmp_path / "run", tmp_path / "cache"
+    tracking = ("tracking=none",) if command == "run" else ()
+    out = run_repro(command, *overrides, *tracking, f"hydra.run.dir={run_dir}", env={"REPRO_CACHE_DIR": str(cache)})
+    assert_refused(out, command, *needles)
+    # Exactly one line on stderr, Hydra's log lines included: the value is refused before any work.
+    assert len(out.stderr.strip().splitlines()) == 1, out.stderr
+    assert_no_artefacts(run_dir, cache)
+    assert not (run_dir / "job.json").exists(), "refused before the job record is written"
+
+
+def test_max_frames_reaches_the_table_reader(long_table, tmp_path):
+    """data.max_frames is the reader's cap: 30 refuses the 40-frame clips, naming the value."""
+    path = _csv(long_table, tmp_path / "t.csv")
+    run_dir, cache = tmp_path / "run", tmp_path / "cache"
+    out = run_repro("run", "data=landmarks", f"data.path={path}", "data.max_frames=30", "tracking=none",
+                    f"hydra.run.dir={run_dir}", env={"REPRO_CACHE_DIR": str(cache)})
+    assert_refused(out, "run", re.escape(str(path)), "column 'frame'", "max_frames=30")
+    assert_no_artefacts(run_dir, cache)
+
+
+def test_validation_rules_accept_the_defaults_of_every_command():
+    """The table must not refuse what the project ships: every command's default config passes."""
+    from repro.config import GenerateConfig, RunConfig
+    from repro.validation import RULES, validate_config
+
+    validate_config(RunConfig())
+    validate_config(GenerateConfig())
+    assert "model.max_iter" in RULES and "seed" in RULES
+
+
+# --------------------------------------------------------------------------- I/O errors
+
+
+def test_cache_dir_occupied_by_a_file(long_table, tmp_path):
+    path = _csv(long_table, tmp_path / "t.csv")
+    blocker = tmp_path / "cache"
+    blocker.write_text("not a directory")
+    out = run_repro("run", "data=landmarks", f"data.path={path}", "tracking=none",
+                    f"hydra.run.dir={tmp_path / 'run'}", "metrics.timing_repeats=1",
+                    env={"REPRO_CACHE_DIR": str(blocker)})
+    assert_refused(out, "run", re.escape(str(blocker)), "a file is in the way|not a directory")
+    assert not (tmp_path / "run" / "results.json").exists()
+
+
+def test_run_dir_occupied_by_a_file(tmp_path):
+    blocker = tmp_path / "run"
+    blocker.write_text("not a directory")
+    out = run_repro("run", "tracking=none", f"hydra.run.dir={blocker}", env={"REPRO_CACHE_DIR": str(tmp_path / "c")})
+    assert_refused(out, "run", re.escape(str(blocker)))
+    assert blocker.read_text() == "not a directory"
+
+
+def test_report_out_unwritable(tmp_path, finished_run):
+    blocker = tmp_path / "occupied"
+    blocker.write_text("x")
+    out = run_repro("report", str(finished_run), "--out", str(blocker / "report"), env={})
+    assert_refused(out, "report", re.escape(str(blocker)), "write the report")
+
+
+@pytest.mark.parametrize("errno_, reason", [(28, "disk full"), (30, "read-only file system"),
+                                            (13, "permission denied")])
+def test_an_os_error_inside_a_command_is_one_line(errno_, reason, monkeypatch, capsys):
+    """Disk full (ENOSPC), a read-only file system, a permission: simulated where a run writes."""
+    from repro import cli
+
+    def task(cfg):
+        raise OSError(errno_, os.strerror(errno_), "/some/run/dir/features.csv")
+
+    monkeypatch.setattr(cli, "_is_multirun", lambda: False)
+    with pytest.raises(SystemExit) as exc:
+        cli._guard(task, "run")({})
+    assert exc.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("repro run: error: /some/run/dir/features.csv: cannot "), err
+    assert reason in err[0]
+
+
+def test_unreadable_input_is_named_with_the_operation(tmp_path, monkeypatch):
+    """PermissionError while hashing the input (simulated: the tests run as root, which reads anything)."""
+    from repro import experiment
+    from repro.config import DataConfig, DataSource, RunConfig
+    from repro.errors import StorageError
+
+    table = tmp_path / "t.csv"
+    table.write_text("x")
+
+    def denied(path):
+        raise PermissionError(13, "Permission denied", str(path))
+
+    monkeypatch.setattr(experiment, "file_sha256", denied)
+    cfg = RunConfig(data=DataConfig(source=DataSource.landmarks, path=str(table)))
+    with pytest.raises(StorageError, match=re.escape(str(table)) + ".*cannot read the input table.*permission denied"):
+        experiment.run_key(cfg)
+
+
+# --------------------------------------------------------------------------- run directories (defect 3)
+
+
+@pytest.fixture(scope="module")
+def finished_run(tmp_path_factory, long_table):
+    """A complete run of the small table (seed 0) in a run directory of its own."""
+    d = tmp_path_factory.mktemp("finished")
+    path = _csv(long_table, d / "t.csv")
+    run_dir = d / "run"
+    out = run_repro("run", "data=landmarks", f"data.path={path}", "tracking=none", f"hydra.run.dir={run_dir}",
+                    "metrics.timing_repeats=1", "notes.enabled=false", env={"REPRO_CACHE_DIR": str(d / "cache")})
+    assert out.returncode == 0, out.stderr
+    return run_dir
+
+
+def _rerun(run_dir: Path, table: Path, *extra: str) -> Outcome:
+    return run_repro("run", "data=landmarks", f"data.path={table}", "tracking=none", f"hydra.run.dir={run_dir}",
+                     "metrics.timing_repeats=1", "notes.enabled=false", *extra,
+                     env={"REPRO_CACHE_DIR": str(run_dir.parent / "cache")})
+
+
+def test_a_reused_run_dir_is_refused_then_moved_aside_with_overwrite(finished_run, tmp_path):
+    run_dir = tmp_path / "run"
+    shutil.copytree(finished_run, run_dir)
+    table = finished_run.parent / "t.csv"
+    before = (run_dir / "results.json").read_bytes()
+
+    out = _rerun(run_dir, table, "seed=1")
+    assert_refused(out, "run", re.escape(str(run_dir)), "another run", "\\+overwrite=true")
+    assert (run_dir / "results.json").read_bytes() == before, "a refused run touches nothing"
+
+    out = _rerun(run_dir, table, "seed=1", "+overwrite=true")
+    assert out.returncode == 0, out.stderr
+    (aside,) = run_dir.glob("earlier-run-*")
+    assert (aside / "results.json").read_bytes() == before
+    assert json.loads((run_dir / "results.json").read_text())["config"]["seed"] == 1
+    # only the files a run writes were moved; Hydra's own stay where Hydra writes them
+    assert {p.name for p in aside.iterdir()} <= {"results.json", "features.csv", "model.json", "em_trace.csv",
+                                                 "claims.md", "config.yaml", "job.json", "error.txt"}
+
+
+def test_a_failed_overwrite_leaves_no_results_json_that_is_not_its_own(finished_run, tmp_path):
+    run_dir = tmp_path / "run"
+    shutil.copytree(finished_run, run_dir)
+    out = _rerun(run_dir, tmp_path / "missing.csv", "+overwrite=true")
+    assert out.returncode == 2, out.stderr
+    assert not (run_dir / "results.json").exists()
+    assert json.loads((run_dir / "job.json").read_text())["status"] == "failed"
+    assert list(run_dir.glob("earlier-run-*/results.json"))
+
+
+@pytest.mark.parametrize("tamper", ["job_failed", "other_run_key"])
+def test_report_refuses_a_run_dir_that_is_not_one_run(tamper, finished_run, tmp_path):
+    run_dir = tmp_path / "run"
+    shutil.copytree(finished_run, run_dir)
+    job = json.loads((run_dir / "job.json").read_text())
+    if tamper == "job_failed":
+        job.update(status="failed", error="DataError: boom")
+        needles = ("job.json", "failed")
+    else:
+        job["run_key"] = "0" * 64
+        needles = ("different runs",)
+    (run_dir / "job.json").write_text(json.dumps(job))
+    out = run_repro("report", str(run_dir), "--out", str(tmp_path / "report"), env={})
+    assert_refused(out, "report", *needles)
+    assert not (tmp_path / "report" / "index.html").exists()

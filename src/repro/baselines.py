@@ -14,7 +14,10 @@ import numpy as np
 from repro.metrics import silhouette
 from repro.model.voting import count_votes, majority_decision, map_components
 
-__all__ = ["KMeansBaseline", "fit_svm", "fit_reference"]
+__all__ = ["KMeansBaseline", "fit_svm", "fit_reference", "REFERENCE_MODELS"]
+
+REFERENCE_MODELS: tuple[str, ...] = ("logistic_regression",)
+"""Supervised references :func:`fit_reference` fits (``baseline.reference``)."""
 
 
 class KMeansBaseline:
@@ -68,8 +71,8 @@ def fit_svm(X: np.ndarray, y: np.ndarray, *, kernel: str = "rbf", C: float = 1.0
 
 def fit_reference(X: np.ndarray, y: np.ndarray, *, kind: str = "logistic_regression", seed: int = 0):
     """Supervised reference on per-video feature vectors ``X`` (n_videos, D)."""
-    if kind != "logistic_regression":
-        raise ValueError(f"baseline.reference must be 'logistic_regression', got '{kind}'")
+    if kind not in REFERENCE_MODELS:
+        raise ValueError(f"baseline.reference must be one of {', '.join(REFERENCE_MODELS)}, got '{kind}'")
     from sklearn.linear_model import LogisticRegression
 
     return LogisticRegression(max_iter=2000, random_state=seed).fit(X, y)

@@ -66,21 +66,41 @@ def _is_multirun() -> bool:
 
 
 def _guard(task: Callable, command: str):
-    """Wrap a task so that user errors end a single run cleanly (see module docstring)."""
+    """Wrap a task so that user errors end a single run cleanly (see module docstring).
+
+    Every config value is checked first (:func:`repro.validation.validate_config`), before the
+    task reads or writes anything. An :class:`OSError` the task did not name is reported as a
+    :class:`~repro.errors.StorageError` (its path and errno) rather than as a traceback.
+    """
 
     def wrapped(cfg):
-        from repro.errors import ReproError
+        from repro.errors import ReproError, StorageError
+        from repro.validation import validate_config
 
         try:
+            validate_config(cfg)
             return task(cfg)
         except ReproError as exc:
-            if _is_multirun():
-                raise
-            log.error("%s", exc)
-            print(f"repro {command}: error: {exc}", file=sys.stderr)
-            raise SystemExit(2) from None
+            error = exc
+        except OSError as exc:
+            error = StorageError.from_os_error(exc, operation=f"read or write it during `repro {command}`")
+        if _is_multirun():
+            raise error
+        _log_to_files(error)
+        print(f"repro {command}: error: {error}", file=sys.stderr)
+        raise SystemExit(2) from None
 
     return wrapped
+
+
+def _log_to_files(exc: BaseException) -> None:
+    """Record the error in the run's log file (run.log) but not on the console: the console
+    gets exactly one line, the ``repro <command>: error:`` one."""
+    record = log.makeRecord(log.name, logging.ERROR, __file__, 0, "%s", (exc,), None)
+    for logger in (log, logging.getLogger()):
+        for handler in logger.handlers:
+            if isinstance(handler, logging.FileHandler):
+                handler.handle(record)
 
 
 def _hydra_command(config_name: str, task: Callable, command: str) -> int:
@@ -197,9 +217,7 @@ def extract_task(cfg):
     settings = _to_object(cfg, ExtractConfig)
     if not settings.data.path:
         raise ConfigError("repro extract needs data.path=DIR (a clip directory, a .clip.json or a video file)")
-    fmt = settings.output.table_format
-    if fmt not in ("csv", "csv.gz", "parquet"):
-        raise ConfigError(f"output.table_format must be csv, csv.gz or parquet, got '{fmt}'")
+    fmt = settings.output.table_format  # one of TABLE_FORMATS (repro.validation checked it)
     ex = extract_landmarks(
         settings.data.path, settings.video, gestures=settings.data.gestures,
         test_person_fraction=settings.data.test_person_fraction, seed=settings.seed,
@@ -272,7 +290,7 @@ def report_main(argv: list[str]) -> int:
     parser.add_argument("--snapshot", action="store_true",
                         help="copy the files the report reads into DIR/run/ and build from the copy")
     args = parser.parse_args(argv)
-    from repro.errors import ReproError
+    from repro.errors import ReproError, StorageError
     from repro.report.build import build_report
 
     start = time.perf_counter()
@@ -280,6 +298,9 @@ def report_main(argv: list[str]) -> int:
         index = build_report(args.path, args.out, snapshot=args.snapshot)
     except ReproError as exc:
         print(f"repro report: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # --out unwritable, read-only, full, or a file in the way
+        print(f"repro report: error: {StorageError.from_os_error(exc, operation='write the report')}", file=sys.stderr)
         return 2
     size = sum(p.stat().st_size for p in index.parent.rglob("*") if p.is_file())
     print(f"repro report: wrote {index} and {index.with_name('report.md')} "

@@ -19,7 +19,7 @@ from sklearn.utils._param_validation import StrOptions
 
 from repro import paths
 from repro.claims import DEFAULT_MIN_REPLICATES
-from repro.data.schema import DEFAULT_GESTURES
+from repro.data.schema import DEFAULT_GESTURES, MAX_FRAME_RATIO, MAX_FRAMES
 from repro.features import FEATURE_KINDS, NORMALISATIONS, Z_REFERENCES
 from repro.model.classifier import GestureGMMClassifier
 from repro.model.em import COVARIANCE_TYPES
@@ -130,6 +130,10 @@ class DataConfig:
     calibrate`` writes them into ``conf/data/paper_calibrated.yaml``). Their verdicts are
     labelled ``calibrated`` -- agreement by construction -- and every other claim
     ``out-of-sample``. Does not change the data."""
+    max_frames: int = MAX_FRAMES
+    """Imported tables: a frame index at or above it is an error (the cap on a clip's length)."""
+    max_frame_ratio: float = MAX_FRAME_RATIO
+    """Imported tables: how sparse frame indices may be (:data:`repro.data.schema.MAX_FRAME_RATIO`)."""
 
 
 @dataclass

@@ -18,7 +18,7 @@ from repro.cache import CacheEntry, StageCache, code_version, digest, file_sha25
 from repro.config import RUN_KEY_EXCLUDE, DataSource, RunConfig, as_plain
 from repro.data.table import LandmarkSet
 from repro.data.load import LoadedData, load_landmarks
-from repro.errors import ConfigError
+from repro.errors import ConfigError, io_operation
 from repro.features import PointNormaliser, VarianceFeatures
 from repro.model.classifier import GestureGMMClassifier
 from repro.stages import cached_stage, timed
@@ -77,7 +77,8 @@ def _input_sha256(cfg: RunConfig) -> str | None:
     """Content hash of the file a run reads, or None (synthetic data, or no readable file --
     then the data stage raises its own clear error)."""
     if cfg.data.source == DataSource.landmarks and cfg.data.path and os.path.isfile(cfg.data.path):
-        return file_sha256(cfg.data.path)
+        with io_operation("read the input table (to hash it)", cfg.data.path):
+            return file_sha256(cfg.data.path)
     return None
 
 

@@ -82,6 +82,8 @@ def load_landmarks(cfg: DataConfig, *, seed: int, video: "VideoConfig | None" = 
             cfg.path,
             gestures=cfg.gestures,
             min_valid_frames=cfg.min_valid_frames,
+            max_frames=cfg.max_frames,
+            max_frame_ratio=cfg.max_frame_ratio,
             fps=cfg.fps,
             test_person_fraction=cfg.test_person_fraction,
             split_seed=seed,
@@ -134,9 +136,7 @@ def write_generated(settings: GenerateConfig, out_dir: Path) -> dict:
     """
     if settings.data.source != DataSource.synthetic:
         raise ConfigError("repro generate needs data=synthetic (it writes generated data)")
-    fmt = settings.output.table_format
-    if fmt not in ("csv", "csv.gz", "parquet"):
-        raise ConfigError(f"output.table_format must be csv, csv.gz or parquet, got '{fmt}'")
+    fmt = settings.output.table_format  # one of TABLE_FORMATS (repro.validation checked it)
     data = load_landmarks(settings.data, seed=settings.seed).data
     out_dir.mkdir(parents=True, exist_ok=True)
     table = write_table(data, out_dir / f"landmarks.{fmt}")

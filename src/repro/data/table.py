@@ -34,7 +34,11 @@ from repro.data.schema import (
 )
 from repro.errors import ConfigError, DataError, OptionalDependencyError
 
-__all__ = ["LandmarkSet", "read_table", "write_table", "to_long", "check_gestures", "validate", "META_COLUMNS"]
+__all__ = ["LandmarkSet", "read_table", "write_table", "to_long", "check_gestures", "validate", "META_COLUMNS",
+           "TABLE_FORMATS"]
+
+TABLE_FORMATS: tuple[str, ...] = ("csv", "csv.gz", "parquet")
+"""File formats of the long table, named by the file's suffix."""
 
 META_COLUMNS: tuple[str, ...] = ("video_id", "person_id", "gesture", "split")
 _STRING_COLUMNS = ("video_id", "person_id", "gesture", "split")
@@ -142,15 +146,12 @@ def to_long(data: LandmarkSet, *, with_split: bool = True) -> pd.DataFrame:
 
 def _format_of(path: Path) -> str:
     name = path.name.lower()
-    if name.endswith(".csv.gz"):
-        return "csv.gz"
-    if name.endswith(".csv"):
-        return "csv"
-    if name.endswith(".parquet"):
-        return "parquet"
+    for fmt in sorted(TABLE_FORMATS, key=len, reverse=True):  # .csv.gz before .csv
+        if name.endswith(f".{fmt}"):
+            return fmt
     raise DataError(
-        "unknown table format; expected a file name ending in .csv, .csv.gz or .parquet",
-        source=str(path),
+        "unknown table format; expected a file name ending in "
+        + ", ".join(f".{f}" for f in TABLE_FORMATS), source=str(path),
     )
 
 
