@@ -40,8 +40,8 @@ from repro.synth import GeneratorConfig, SplitPlan, generate
 
 REPRO = Path(sys.executable).with_name("repro")
 ROOT = Path(__file__).resolve().parents[1]
-ERROR_RECORD = {"error.txt", "job.json", "run.log", ".hydra"}
-"""Everything a refused run may leave in its run directory."""
+ERROR_RECORD = {"error.txt", "job.json", "run.log", "generate.log", ".hydra"}
+"""Everything a refused run may leave in its run directory (Hydra writes `<command>.log`)."""
 MAX_RSS_MB = 500
 
 

@@ -103,12 +103,26 @@ def _log_to_files(exc: BaseException) -> None:
                 handler.handle(record)
 
 
+def _claim_explicit_run_dir(argv: list[str]) -> None:
+    """Create an explicit ``hydra.run.dir=DIR`` first, so that a file in the way, a read-only or
+    full disk is one line naming DIR (Hydra itself would fail creating it with a traceback)."""
+    from repro.errors import io_operation
+
+    if "-m" in argv or "--multirun" in argv:
+        return
+    dirs = [a.split("=", 1)[1] for a in argv if a.startswith("hydra.run.dir=")]
+    if dirs and "${" not in dirs[-1]:
+        with io_operation("create the run directory", dirs[-1]):
+            Path(dirs[-1]).mkdir(parents=True, exist_ok=True)
+
+
 def _hydra_command(config_name: str, task: Callable, command: str) -> int:
     import hydra
 
     from repro.config import register
 
     register()
+    _claim_explicit_run_dir(sys.argv[1:])
     app = hydra.main(version_base="1.3", config_path=str(conf_dir()), config_name=config_name)(
         _guard(task, command)
     )
