@@ -34,9 +34,10 @@ from typing import Any, Iterator
 from repro.atomic import write_json_atomic
 from repro.cache import CacheEntry, StageCache, file_sha256
 from repro.config import RunConfig, as_plain
-from repro.errors import ConfigError
+from repro.errors import ConfigError, io_operation
 from repro.experiment import run_key
-from repro.manifest import REQUIRED_FILES, RESULTS_FILE, copy_run, file_hashes
+from repro.manifest import (ERROR_FILE, JOB_FILE, REQUIRED_FILES, RESULTS_FILE, copy_run, earlier_run, file_hashes,
+                             move_aside)
 from repro.pipeline import run_pipeline
 from repro.tracking import RunTracker, flatten, resolve_uri, run_label, run_tags
 
@@ -45,8 +46,8 @@ __all__ = ["JOB_FILE", "SWEEP_FILE", "execute_run", "read_json", "run_job", "wri
 log = logging.getLogger("repro.sweep")
 
 
-JOB_FILE = "job.json"
-
+OVERWRITE_KEY = "overwrite"
+"""``repro run +overwrite=true``: move an earlier run's files aside instead of refusing the directory."""
 
 SWEEP_FILE = "sweep.json"
 
@@ -149,20 +150,52 @@ def execute_run(cfg) -> dict[str, Any]:
     """
     from omegaconf import OmegaConf
 
+    from omegaconf import open_dict
+
+    with open_dict(cfg):  # a flag of this invocation, not of the experiment: not in the schema
+        overwrite = cfg.pop(OVERWRITE_KEY, False)
+    if not isinstance(overwrite, bool):
+        raise ConfigError(f"+{OVERWRITE_KEY}={overwrite!r} is not allowed: expected true or false")
     settings = OmegaConf.to_object(cfg)
     assert isinstance(settings, RunConfig), type(settings)
     job = _hydra_job()
     return run_job(settings, job["output_dir"], overrides=job["overrides"], multirun=job["multirun"],
-                   job_num=job["job_num"], sweep_dir=job["sweep_dir"])
+                   job_num=job["job_num"], sweep_dir=job["sweep_dir"], overwrite=overwrite)
+
+
+def _claim_run_dir(out_dir: Path, key: str, *, multirun: bool, overwrite: bool) -> None:
+    """Make ``out_dir`` this run's: refuse it when it holds another run's files, or with
+    ``overwrite`` move them aside (:func:`repro.manifest.move_aside`). A multirun job meeting its
+    own run key again (a resumed sweep) keeps them: resume decides; one meeting another key (the
+    code changed since the sweep last ran) moves them aside, as a sweep cannot stop to ask."""
+    with io_operation("create the run directory", out_dir):
+        out_dir.mkdir(parents=True, exist_ok=True)
+    earlier = earlier_run(out_dir)
+    if earlier is None or (multirun and earlier["run_key"] == key):
+        return
+    if overwrite or multirun:
+        with io_operation("move the earlier run's files aside", out_dir):
+            moved = move_aside(out_dir, stamp=time.strftime("%Y%m%d-%H%M%S"))
+        log.warning("moved the earlier run's files (%s) to %s", ", ".join(earlier["files"]), moved)
+        return
+    what = f"run key {earlier['run_key'][:12]}" if earlier["run_key"] else "no run key"
+    raise ConfigError(
+        f"{out_dir}: holds the files of another run ({what}, status {earlier['status'] or 'unknown'}: "
+        f"{', '.join(earlier['files'])}); use a new directory, or add +{OVERWRITE_KEY}=true to move them "
+        f"to {out_dir}/earlier-run-<time>/")
 
 
 def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = False,
-            job_num: int | None = None, sweep_dir: Path | None = None) -> dict[str, Any]:
-    """:func:`execute_run` without Hydra: ``settings`` is a :class:`~repro.config.RunConfig`."""
+            job_num: int | None = None, sweep_dir: Path | None = None, overwrite: bool = False) -> dict[str, Any]:
+    """:func:`execute_run` without Hydra: ``settings`` is a :class:`~repro.config.RunConfig`.
+
+    ``overwrite``: an earlier run's files in ``out_dir`` are moved aside instead of refusing
+    the directory (a :class:`~repro.errors.ConfigError` before anything is written).
+    """
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
     started = time.time()
     key = run_key(settings)
+    _claim_run_dir(out_dir, key, multirun=multirun, overwrite=overwrite)
     sweep = read_json(sweep_dir / SWEEP_FILE) if sweep_dir is not None else None
     sweep = sweep or {}
     record: dict[str, Any] = {
@@ -170,7 +203,8 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
         "sweep_id": sweep.get("sweep_id"), "pid": os.getpid(), "host": socket.gethostname(),
         "started": time.strftime("%Y-%m-%dT%H:%M:%S", time.localtime(started)), "output_dir": str(out_dir),
     }
-    write_json(record, out_dir / JOB_FILE)
+    with io_operation("write the job record", out_dir / JOB_FILE):
+        write_json(record, out_dir / JOB_FILE)
 
     tracker = None
     store = None
@@ -182,7 +216,7 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
     try:
         with _sigterm_as_interrupt():
             if settings.tracking.enabled:
-                tracker = _open_run(settings, key, out_dir, overrides, job_num, sweep)
+                tracker = _open_run(settings, key, out_dir, overrides, job_num, sweep, reap_stale=not multirun)
                 record["mlflow_run_id"] = tracker.run_id
                 record["mlflow_run_name"] = tracker.name
                 write_json(record, out_dir / JOB_FILE)  # so that an observer can find the live run
@@ -193,6 +227,10 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
                 record["reused_from"] = reused["source"]
                 log.info("resume: job %s already done in %s; reusing its results", job_num, reused["source"])
             else:
+                # A resumed job's earlier files are only reusable as a whole: from here a failure
+                # must not leave its results.json (or an older error.txt) beside this run's record.
+                for name in (RESULTS_FILE, ERROR_FILE):
+                    (out_dir / name).unlink(missing_ok=True)
                 cache = StageCache(settings.cache.dir, enabled=settings.cache.enabled, verify=settings.cache.verify)
                 results = run_pipeline(settings, out_dir, cache=cache)
                 record["status"] = "ok"
@@ -233,16 +271,18 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
             "mlflow_run_id": record.get("mlflow_run_id")}
 
 
-def _open_run(settings, key: str, out_dir: Path, overrides: list[str], job_num, sweep: dict):
+def _open_run(settings, key: str, out_dir: Path, overrides: list[str], job_num, sweep: dict, *,
+              reap_stale: bool = False):
     """Create the job's MLflow run (RUNNING) with its params and tags; a ConfigError naming
-    the URI if the store cannot be reached."""
+    the URI if the store cannot be reached. ``reap_stale``: first mark KILLED the runs of
+    SIGKILLed processes (a sweep does this once at its start)."""
     t = settings.tracking
     uri = resolve_uri(t.uri)
     label = t.run_name or run_label(overrides, settings.experiment)
     if job_num is not None:
         label = f"{label} #{job_num}"
     tracker = RunTracker(uri, t.experiment_name, label, parent_run_id=sweep.get("parent_run_id"),
-                         sqlite_wal=t.sqlite_wal)
+                         sqlite_wal=t.sqlite_wal, reap_stale=reap_stale)
     tags = run_tags(overrides=overrides, run_dir=out_dir, seed=settings.seed, run_key=key,
                     experiment=settings.experiment or "", job_num=job_num, sweep_id=sweep.get("sweep_id") or None)
     try:
@@ -267,10 +307,13 @@ def _safe_end(tracker, status: str, error) -> None:
 
 def _fail(record: dict, out_dir: Path, exc: BaseException, multirun: bool, started: float) -> dict:
     text = "".join(traceback.format_exception(type(exc), exc, exc.__traceback__))
-    (out_dir / "error.txt").write_text(text)
     record.update(status="failed", error=f"{type(exc).__name__}: {exc}", finished=_now(),
                   duration_s=round(time.time() - started, 3))
-    write_json(record, out_dir / JOB_FILE)
+    try:
+        (out_dir / ERROR_FILE).write_text(text)
+        write_json(record, out_dir / JOB_FILE)
+    except OSError as record_exc:  # e.g. the disk that failed the run is full: report the cause
+        log.warning("could not write the error record in %s: %s", out_dir, record_exc)
     if not multirun:
         raise exc
     log.error("job %s failed: %s (the sweep goes on; see %s)", record.get("job_num"), record["error"],

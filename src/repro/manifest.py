@@ -25,6 +25,7 @@ from repro.claims import claims_markdown
 __all__ = [
     "RunProducts", "RunFile", "RUN_FILES", "RESULTS_FILE", "FEATURES_FILE", "MODEL_FILE",
     "SILHOUETTE_SAMPLES_FILE", "REQUIRED_FILES", "write_run", "copy_run", "file_hashes", "present_files",
+    "JOB_FILE", "ERROR_FILE", "RECORD_FILES", "earlier_run", "move_aside", "run_dir_problem",
 ]
 
 RESULTS_FILE = "results.json"
@@ -35,6 +36,14 @@ CLAIMS_FILE = "claims.md"
 CONFIG_FILE = "config.yaml"
 LOPO_FILE = "lopo.csv"
 SILHOUETTE_SAMPLES_FILE = "silhouette_samples.csv"
+JOB_FILE = "job.json"
+"""The job record: status (running, ok, skipped, failed, killed), run key, pid, MLflow run."""
+ERROR_FILE = "error.txt"
+"""The traceback of a failed run."""
+RECORD_FILES = (JOB_FILE, ERROR_FILE)
+"""The run's own record beside its outputs; with :data:`RUN_FILES` all a run writes itself
+(Hydra's ``.hydra/`` and ``run.log`` are Hydra's)."""
+EARLIER_PREFIX = "earlier-run-"
 
 
 @dataclass
@@ -160,3 +169,62 @@ def copy_run(src: Path, dst: Path, names: list[str] | tuple[str, ...]) -> None:
             continue
         with atomic_path(target) as tmp:
             shutil.copyfile(src / f.name, tmp)
+
+
+def _json_or_none(path: Path) -> Any:
+    import json
+
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+
+
+def earlier_run(run_dir: Path) -> dict[str, Any] | None:
+    """What an earlier run left in ``run_dir`` -- ``{"files", "run_key", "status"}`` -- or None
+    when it holds none of the files a run writes (:data:`RUN_FILES`, :data:`RECORD_FILES`)."""
+    run_dir = Path(run_dir)
+    names = [n for n in (*present_files(run_dir), *RECORD_FILES) if (run_dir / n).is_file()]
+    if not names:
+        return None
+    job = _json_or_none(run_dir / JOB_FILE) or {}
+    results = _json_or_none(run_dir / RESULTS_FILE) or {}
+    return {"files": names, "run_key": job.get("run_key") or results.get("run_key"), "status": job.get("status")}
+
+
+def move_aside(run_dir: Path, *, stamp: str) -> Path | None:
+    """Move the files an earlier run wrote (:func:`earlier_run`'s, nothing else) into
+    ``run_dir/earlier-run-<stamp>/``; return that directory, or None if there were none.
+    results.json goes first, so no moment shows a results.json beside a newer run's files."""
+    found = earlier_run(run_dir)
+    if found is None:
+        return None
+    dest = Path(run_dir) / f"{EARLIER_PREFIX}{stamp}"
+    n = 1
+    while dest.exists():
+        dest, n = Path(run_dir) / f"{EARLIER_PREFIX}{stamp}-{n}", n + 1
+    dest.mkdir()
+    names = sorted(found["files"], key=lambda name: name != RESULTS_FILE)
+    for name in names:
+        (Path(run_dir) / name).rename(dest / name)
+    return dest
+
+
+def run_dir_problem(run_dir: Path) -> str | None:
+    """Why ``run_dir``'s results cannot be read as one complete run, or None if they can: its
+    job record says the run did not succeed, or results.json and job.json name different run keys."""
+    run_dir = Path(run_dir)
+    job = _json_or_none(run_dir / JOB_FILE)
+    if not isinstance(job, dict):
+        return None  # no record to disagree with (a run copied without it, an older repro)
+    status = job.get("status")
+    if status not in ("ok", "skipped"):
+        return (f"{run_dir / JOB_FILE} says the run {status or 'has no status'}"
+                f"{': ' + str(job['error']) if job.get('error') else ''}; its results.json is not that run's "
+                "complete result -- rerun it into a new directory")
+    results = _json_or_none(run_dir / RESULTS_FILE)
+    key = results.get("run_key") if isinstance(results, dict) else None
+    if key and job.get("run_key") and key != job["run_key"]:
+        return (f"{run_dir}: results.json (run key {key[:12]}) and job.json (run key {job['run_key'][:12]}) "
+                "belong to different runs -- rerun it into a new directory")
+    return None

@@ -17,7 +17,7 @@ What a run records (see docs/tracking.md):
 Status is honest: FINISHED only after the results were written and logged; FAILED with the
 error text (tag ``repro.error`` and artefact ``error.txt``) when the pipeline raises; KILLED on
 Ctrl-C / SIGTERM. A process killed with SIGKILL cannot report; its run stays RUNNING until the
-next sweep start reaps it (:func:`reap_stale_runs`), which marks it KILLED.
+next sweep start or single ``repro run`` on this host reaps it (:func:`reap_stale_runs`), which marks it KILLED.
 
 A new SQLite store is created interrupt-safely (:func:`ensure_sqlite_store`): MLflow's schema
 migrations (1.5-5 s) run on a temporary file that is renamed into place when complete, so a
@@ -373,10 +373,15 @@ class RunTracker:
         which makes the name unique (run ids are uuid4s).
     parent_run_id : str, optional
         Makes this a nested run (tag ``mlflow.parentRunId``).
+    reap_stale : bool, default False
+        Before creating the run, mark KILLED the experiment's RUNNING runs of processes that
+        no longer exist on this host (:func:`reap_stale_runs`): a single ``repro run`` cleans
+        up after a SIGKILLed one, as a sweep start does.
     """
 
     def __init__(self, uri: str, experiment: str, label: str, *, parent_run_id: str | None = None,
-                 sqlite_wal: bool = True):
+                 sqlite_wal: bool = True, reap_stale: bool = False):
+        self.reap_stale = reap_stale
         self.uri = uri
         self.sqlite_wal = sqlite_wal
         self.experiment = experiment
@@ -404,6 +409,10 @@ class RunTracker:
 
         client = get_client(self.uri, sqlite_wal=self.sqlite_wal)
         exp_id = experiment_id(client, self.uri, self.experiment)
+        if self.reap_stale:
+            reaped = reap_stale_runs(client, exp_id)
+            if reaped:
+                log.info("marked %d run(s) of killed processes KILLED", len(reaped))
         base_tags = {"repro.host": socket.gethostname(), "repro.pid": str(os.getpid())}
         if self.parent_run_id:
             base_tags["mlflow.parentRunId"] = self.parent_run_id

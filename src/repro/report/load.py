@@ -22,7 +22,7 @@ from typing import Any
 import pandas as pd
 
 from repro.errors import ReproError
-from repro.manifest import FEATURES_FILE, MODEL_FILE, RESULTS_FILE, SILHOUETTE_SAMPLES_FILE
+from repro.manifest import FEATURES_FILE, MODEL_FILE, RESULTS_FILE, SILHOUETTE_SAMPLES_FILE, run_dir_problem
 from repro.stats import DEFAULT_REPLICATE_KEYS, split_replicates
 
 __all__ = ["ReportInputError", "Reader", "RunData", "SweepData", "load"]
@@ -204,6 +204,9 @@ def load_run(path: Path, reader: Reader | None = None) -> RunData:
             f"{path}: no results.json -- expected a run directory written by `repro run` (results.json "
             "is written last, so a failed or unfinished run has none) or a sweep directory of such runs"
         )
+    problem = run_dir_problem(path)  # a failed rerun beside an old results.json, or mixed runs
+    if problem:
+        raise ReportInputError(problem)
     results = reader.json(results_path)
     if not isinstance(results, dict) or "metrics" not in results or "claims" not in results:
         raise ReportInputError(f"{results_path}: expected the results of `repro run` (keys 'metrics' and 'claims')")
