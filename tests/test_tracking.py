@@ -391,3 +391,23 @@ def test_half_migrated_store_without_runs_is_replaced_and_with_runs_named(tmp_pa
     garbage.write_bytes(b"not a database at all" * 100)
     with pytest.raises(ConfigError, match="not a readable SQLite database"):
         ensure_sqlite_store(garbage)
+
+
+def test_a_single_run_reaps_a_sigkilled_run(tmp_path, tracking_env):
+    """Defect 7 (issue 11): a run whose process died without ending it (SIGKILL) is marked
+    KILLED by the next single `repro run` on this host, not only by the next sweep."""
+    from repro.tracking import experiment_id
+
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()  # a pid that no longer exists (pids are not reused this quickly)
+    client = _client(tracking_env)
+    exp_id = experiment_id(client, tracking_env["MLFLOW_TRACKING_URI"], "repro")
+    stale = client.create_run(exp_id, tags={"repro.host": socket.gethostname(), "repro.pid": str(dead.pid)})
+    alive = client.create_run(exp_id, tags={"repro.host": socket.gethostname(), "repro.pid": str(os.getpid())})
+    assert client.get_run(stale.info.run_id).info.status == "RUNNING"
+
+    res = run_cli("run", *SMALL, "notes.enabled=false", f"hydra.run.dir={tmp_path / 'r'}", env=tracking_env)
+    assert res.returncode == 0, res.stderr
+    assert client.get_run(stale.info.run_id).info.status == "KILLED"
+    assert "killed" in client.get_run(stale.info.run_id).data.tags["repro.error"]
+    assert client.get_run(alive.info.run_id).info.status == "RUNNING", "a live process's run is left alone"
