@@ -2,8 +2,8 @@
 
 The dataclasses here are the schema: ``conf/<group>/*.yaml`` files are merged into them, so a
 misspelt key, a wrong type or an unknown choice (the ``Enum`` fields) fails when the config is
-composed, with Hydra's own message, before any work starts. Ranges that a type cannot express
-are checked by the stage that uses the value (:class:`repro.errors.ConfigError`).
+composed, with Hydra's own message, before any work starts. Ranges and string options that a
+type cannot express are checked right after composition by :mod:`repro.validation` (one table).
 
 This module imports no Hydra at import time: the pipeline can build these dataclasses directly
 (``OmegaConf.to_object`` turns a composed config back into them). :func:`register` does the
