@@ -116,6 +116,29 @@ def test_interrupted_run_is_killed(tmp_path, tracking_env, monkeypatch):
     assert json.loads((tmp_path / "x" / "job.json").read_text())["status"] == "killed"
 
 
+def test_an_interrupted_job_says_killed_before_it_talks_to_mlflow(tmp_path, tracking_env, monkeypatch):
+    """Issue 11, defect 7: a Ctrl-C'd sweep's launcher SIGKILLs its workers shortly after the
+    SIGINT, so job.json must say `killed` before the (slow) MLflow call that ends the run."""
+    import repro.jobs
+
+    seen = []
+
+    def interrupted(*a, **k):
+        raise KeyboardInterrupt
+
+    real_end = repro.jobs._safe_end
+
+    def end(tracker, status, error):
+        seen.append(json.loads((tmp_path / "x" / "job.json").read_text())["status"])
+        real_end(tracker, status, error)
+
+    monkeypatch.setattr(repro.jobs, "run_pipeline", interrupted)
+    monkeypatch.setattr(repro.jobs, "_safe_end", end)
+    with pytest.raises(KeyboardInterrupt):
+        run_job(compose("run", SMALL), tmp_path / "x", overrides=[])
+    assert seen == ["killed"]
+
+
 def test_sigint_ends_a_real_run_killed(tmp_path, tracking_env):
     """Ctrl-C of a real `repro run` process: the MLflow run ends KILLED, exit status 130."""
     exe = Path(sys.executable).with_name("repro")

@@ -251,11 +251,14 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
                     tracker.log_artifacts(out_dir)
                 tracker.end("FINISHED")
     except KeyboardInterrupt as exc:
-        if tracker is not None:
-            _safe_end(tracker, "KILLED", f"interrupted ({type(exc).__name__}: {exc or 'Ctrl-C'})")
+        # job.json first (one atomic write, ~1 ms): in a Ctrl-C'd sweep the launcher SIGKILLs its
+        # workers soon after they get the SIGINT, and ending the MLflow run takes ~100 ms. A worker
+        # killed even before this write shows as `incomplete`; the sweep reaps its MLflow run.
         record.update(status="killed", error=f"interrupted: {exc or 'Ctrl-C'}", finished=_now(),
                       duration_s=round(time.time() - started, 3))
         write_json(record, out_dir / JOB_FILE)
+        if tracker is not None:
+            _safe_end(tracker, "KILLED", f"interrupted ({type(exc).__name__}: {exc or 'Ctrl-C'})")
         raise
     except Exception as exc:
         if tracker is not None:
