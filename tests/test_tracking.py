@@ -148,14 +148,19 @@ def test_sigint_ends_a_real_run_killed(tmp_path, tracking_env):
             f"hydra.run.dir={out}"]
     proc = subprocess.Popen(args, env={**os.environ, **tracking_env}, stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True)
+    # Interrupt once the data stage is stored in the (private, so always cold) cache: the run is
+    # then inside the pipeline, seconds from its end, whatever the machine's speed. A fixed delay
+    # after the MLflow run appeared raced: it could land inside MLflow's own set-up or after the
+    # pipeline had finished.
+    data_entries = Path(tracking_env["REPRO_CACHE_DIR"]) / "data"
     deadline = time.time() + 120
-    while time.time() < deadline:
-        job = json.loads((out / "job.json").read_text()) if (out / "job.json").exists() else {}
-        if job.get("mlflow_run_id") or proc.poll() is not None:
+    while time.time() < deadline and proc.poll() is None:
+        if list(data_entries.glob("*/*/manifest.json")):
             break
-        time.sleep(0.05)
+        time.sleep(0.02)
     assert proc.poll() is None, proc.communicate()[0]
-    time.sleep(0.3)
+    job = json.loads((out / "job.json").read_text())
+    assert job.get("mlflow_run_id"), job
     proc.send_signal(signal.SIGINT)
     output, _ = proc.communicate(timeout=60)
     assert proc.returncode == 130, output
