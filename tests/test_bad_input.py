@@ -503,3 +503,18 @@ def test_report_refuses_a_run_dir_that_is_not_one_run(tamper, finished_run, tmp_
     out = run_repro("report", str(run_dir), "--out", str(tmp_path / "report"), env={})
     assert_refused(out, "report", *needles)
     assert not (tmp_path / "report" / "index.html").exists()
+
+
+def test_a_bad_value_in_a_sweep_fails_its_jobs_not_the_sweep(tmp_path):
+    """In a multirun the refused job is a failed job (job.json, error.txt, summary row), no traceback."""
+    sweep = tmp_path / "sweep"
+    out = run_repro("run", "-m", "model.max_iter=0,-1", "tracking=none", f"hydra.sweep.dir={sweep}",
+                    env={"REPRO_CACHE_DIR": str(tmp_path / "cache")})
+    assert out.returncode == 1, out.stderr
+    assert "Traceback" not in out.stderr
+    rows = list(csv.DictReader((sweep / "summary.csv").open()))
+    assert [r["status"] for r in rows] == ["failed", "failed"]
+    assert "model.max_iter=0 is not allowed" in rows[0]["error"]
+    for job in ("0", "1"):
+        assert {p.name for p in (sweep / job).iterdir()} <= ERROR_RECORD
+        assert json.loads((sweep / job / "job.json").read_text())["status"] == "failed"

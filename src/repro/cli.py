@@ -85,6 +85,10 @@ def _guard(task: Callable, command: str):
         except OSError as exc:
             error = StorageError.from_os_error(exc, operation=f"read or write it during `repro {command}`")
         if _is_multirun():
+            if command == "run":  # recorded as a failed job; the sweep goes on (repro.jobs)
+                from repro.jobs import record_refused_job
+
+                return record_refused_job(error)
             raise error
         _log_to_files(error)
         print(f"repro {command}: error: {error}", file=sys.stderr)

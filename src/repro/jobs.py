@@ -198,11 +198,7 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
     _claim_run_dir(out_dir, key, multirun=multirun, overwrite=overwrite)
     sweep = read_json(sweep_dir / SWEEP_FILE) if sweep_dir is not None else None
     sweep = sweep or {}
-    record: dict[str, Any] = {
-        "status": "running", "run_key": key, "overrides": overrides, "job_num": job_num,
-        "sweep_id": sweep.get("sweep_id"), "pid": os.getpid(), "host": socket.gethostname(),
-        "started": time.strftime("%Y-%m-%dT%H:%M:%S", time.localtime(started)), "output_dir": str(out_dir),
-    }
+    record = _job_record(key, overrides, job_num, sweep, out_dir, started)
     with io_operation("write the job record", out_dir / JOB_FILE):
         write_json(record, out_dir / JOB_FILE)
 
@@ -272,6 +268,28 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
     write_json(record, out_dir / JOB_FILE)
     return {"status": record["status"], "metrics": metrics, "run_key": key,
             "mlflow_run_id": record.get("mlflow_run_id")}
+
+
+def _job_record(key: str | None, overrides: list[str], job_num: int | None, sweep: dict, out_dir: Path,
+                started: float) -> dict[str, Any]:
+    return {
+        "status": "running", "run_key": key, "overrides": overrides, "job_num": job_num,
+        "sweep_id": sweep.get("sweep_id"), "pid": os.getpid(), "host": socket.gethostname(),
+        "started": time.strftime("%Y-%m-%dT%H:%M:%S", time.localtime(started)), "output_dir": str(out_dir),
+    }
+
+
+def record_refused_job(exc: Exception) -> dict[str, Any]:
+    """A multirun job whose config :mod:`repro.validation` refused before it started: write its
+    error record (``job.json`` failed, ``error.txt``) and return the failed job, so the sweep
+    goes on and its summary names the job and the error (as for any failing job)."""
+    job = _hydra_job()
+    out_dir = job["output_dir"]
+    out_dir.mkdir(parents=True, exist_ok=True)
+    sweep = (read_json(job["sweep_dir"] / SWEEP_FILE) if job["sweep_dir"] is not None else None) or {}
+    started = time.time()
+    record = _job_record(None, job["overrides"], job["job_num"], sweep, out_dir, started)
+    return _fail(record, out_dir, exc, True, started)
 
 
 def _open_run(settings, key: str, out_dir: Path, overrides: list[str], job_num, sweep: dict, *,
