@@ -518,3 +518,21 @@ def test_a_bad_value_in_a_sweep_fails_its_jobs_not_the_sweep(tmp_path):
     for job in ("0", "1"):
         assert {p.name for p in (sweep / job).iterdir()} <= ERROR_RECORD
         assert json.loads((sweep / job / "job.json").read_text())["status"] == "failed"
+
+
+def test_a_real_full_disk_is_one_line_naming_the_file(tmp_path):
+    """ENOSPC for real: the run directory on a 256 KiB tmpfs (needs mount rights; skipped without)."""
+    mnt = tmp_path / "small"
+    mnt.mkdir()
+    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=256k", "tmpfs", str(mnt)],
+                      capture_output=True).returncode != 0:
+        pytest.skip("cannot mount a tmpfs here")
+    try:
+        out = run_repro("run", "tracking=none", "data.synth.splits.people_persons=0", "metrics.timing_repeats=1",
+                        "notes.enabled=false", f"hydra.run.dir={mnt / 'run'}",
+                        env={"REPRO_CACHE_DIR": str(tmp_path / "cache")})
+        line = assert_refused(out, "run", re.escape(str(mnt / "run")), "disk full")
+        assert "cannot write" in line, line
+        assert not (mnt / "run" / "results.json").exists()
+    finally:
+        subprocess.run(["umount", str(mnt)], check=True)

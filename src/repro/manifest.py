@@ -21,6 +21,7 @@ import pandas as pd
 from repro.atomic import atomic_path, write_json_atomic, write_text_atomic
 from repro.cache import file_sha256
 from repro.claims import claims_markdown
+from repro.errors import io_operation
 
 __all__ = [
     "RunProducts", "RunFile", "RUN_FILES", "RESULTS_FILE", "FEATURES_FILE", "MODEL_FILE",
@@ -139,10 +140,11 @@ def write_run(products: RunProducts, out_dir: Path) -> list[str]:
         if content is None:
             path.unlink(missing_ok=True)
             continue
-        if f.json:
-            write_json_atomic(content, path)
-        else:
-            write_text_atomic(content, path)
+        with io_operation(f"write {f.name}", path):  # disk full, read-only: name the file
+            if f.json:
+                write_json_atomic(content, path)
+            else:
+                write_text_atomic(content, path)
         written.append(f.name)
     return written
 
