@@ -112,8 +112,8 @@ def _claim_explicit_run_dir(argv: list[str]) -> None:
     full disk is one line naming DIR (Hydra itself would fail creating it with a traceback)."""
     from repro.errors import io_operation
 
-    if "-m" in argv or "--multirun" in argv:
-        return
+    if {"-m", "--multirun", "--help", "-h", "--hydra-help", "--cfg", "-c", "--info", "-i"} & set(argv):
+        return  # a sweep's directories are Hydra's; the informational flags write nothing
     dirs = [a.split("=", 1)[1] for a in argv if a.startswith("hydra.run.dir=")]
     if dirs and "${" not in dirs[-1]:
         with io_operation("create the run directory", dirs[-1]):
