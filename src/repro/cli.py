@@ -66,21 +66,58 @@ def _is_multirun() -> bool:
 
 
 def _guard(task: Callable, command: str):
-    """Wrap a task so that user errors end a single run cleanly (see module docstring)."""
+    """Wrap a task so that user errors end a single run cleanly (see module docstring).
+
+    Every config value is checked first (:func:`repro.validation.validate_config`), before the
+    task reads or writes anything. An :class:`OSError` the task did not name is reported as a
+    :class:`~repro.errors.StorageError` (its path and errno) rather than as a traceback.
+    """
 
     def wrapped(cfg):
-        from repro.errors import ReproError
+        from repro.errors import ReproError, StorageError
+        from repro.validation import validate_config
 
         try:
+            validate_config(cfg)
             return task(cfg)
         except ReproError as exc:
-            if _is_multirun():
-                raise
-            log.error("%s", exc)
-            print(f"repro {command}: error: {exc}", file=sys.stderr)
-            raise SystemExit(2) from None
+            error = exc
+        except OSError as exc:
+            error = StorageError.from_os_error(exc, operation=f"read or write it during `repro {command}`")
+        if _is_multirun():
+            if command == "run":  # recorded as a failed job; the sweep goes on (repro.jobs)
+                from repro.jobs import record_refused_job
+
+                return record_refused_job(error)
+            raise error
+        _log_to_files(error)
+        print(f"repro {command}: error: {error}", file=sys.stderr)
+        raise SystemExit(2) from None
 
     return wrapped
+
+
+def _log_to_files(exc: BaseException) -> None:
+    """Record the error in the run's log file (run.log) but not on the console: the console
+    gets exactly one line, the ``repro <command>: error:`` one."""
+    record = log.makeRecord(log.name, logging.ERROR, __file__, 0, "%s", (exc,), None)
+    for logger in (log, logging.getLogger()):
+        for handler in logger.handlers:
+            if isinstance(handler, logging.FileHandler):
+                handler.handle(record)
+
+
+def _claim_explicit_run_dir(argv: list[str]) -> None:
+    """Create an explicit ``hydra.run.dir=DIR`` first, so that a file in the way, a read-only or
+    full disk is one line naming DIR (Hydra itself would fail creating it with a traceback)."""
+    from repro.errors import io_operation
+
+    if {"-m", "--multirun", "--help", "-h", "--hydra-help", "--cfg", "-c", "--info", "-i"} & set(argv):
+        return  # a sweep's directories are Hydra's; the informational flags write nothing
+    dirs = [a.split("=", 1)[1] for a in argv if a.startswith("hydra.run.dir=")]
+    if dirs and "${" not in dirs[-1]:
+        with io_operation("create the run directory", dirs[-1]):
+            Path(dirs[-1]).mkdir(parents=True, exist_ok=True)
 
 
 def _hydra_command(config_name: str, task: Callable, command: str) -> int:
@@ -89,6 +126,7 @@ def _hydra_command(config_name: str, task: Callable, command: str) -> int:
     from repro.config import register
 
     register()
+    _claim_explicit_run_dir(sys.argv[1:])
     app = hydra.main(version_base="1.3", config_path=str(conf_dir()), config_name=config_name)(
         _guard(task, command)
     )
@@ -197,9 +235,7 @@ def extract_task(cfg):
     settings = _to_object(cfg, ExtractConfig)
     if not settings.data.path:
         raise ConfigError("repro extract needs data.path=DIR (a clip directory, a .clip.json or a video file)")
-    fmt = settings.output.table_format
-    if fmt not in ("csv", "csv.gz", "parquet"):
-        raise ConfigError(f"output.table_format must be csv, csv.gz or parquet, got '{fmt}'")
+    fmt = settings.output.table_format  # one of TABLE_FORMATS (repro.validation checked it)
     ex = extract_landmarks(
         settings.data.path, settings.video, gestures=settings.data.gestures,
         test_person_fraction=settings.data.test_person_fraction, seed=settings.seed,
@@ -272,7 +308,7 @@ def report_main(argv: list[str]) -> int:
     parser.add_argument("--snapshot", action="store_true",
                         help="copy the files the report reads into DIR/run/ and build from the copy")
     args = parser.parse_args(argv)
-    from repro.errors import ReproError
+    from repro.errors import ReproError, StorageError
     from repro.report.build import build_report
 
     start = time.perf_counter()
@@ -280,6 +316,9 @@ def report_main(argv: list[str]) -> int:
         index = build_report(args.path, args.out, snapshot=args.snapshot)
     except ReproError as exc:
         print(f"repro report: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # --out unwritable, read-only, full, or a file in the way
+        print(f"repro report: error: {StorageError.from_os_error(exc, operation='write the report')}", file=sys.stderr)
         return 2
     size = sum(p.stat().st_size for p in index.parent.rglob("*") if p.is_file())
     print(f"repro report: wrote {index} and {index.with_name('report.md')} "

@@ -22,7 +22,7 @@ from typing import Any
 import pandas as pd
 
 from repro.errors import ReproError
-from repro.manifest import FEATURES_FILE, MODEL_FILE, RESULTS_FILE, SENSITIVITY_FILE, SILHOUETTE_SAMPLES_FILE
+from repro.manifest import FEATURES_FILE, MODEL_FILE, RESULTS_FILE, SENSITIVITY_FILE, SILHOUETTE_SAMPLES_FILE, run_dir_problem
 from repro.stats import DEFAULT_REPLICATE_KEYS, split_replicates
 
 __all__ = ["ReportInputError", "Reader", "RunData", "SweepData", "load"]
@@ -206,6 +206,9 @@ def load_run(path: Path, reader: Reader | None = None) -> RunData:
             f"{path}: no results.json -- expected a run directory written by `repro run` (results.json "
             "is written last, so a failed or unfinished run has none) or a sweep directory of such runs"
         )
+    problem = run_dir_problem(path)  # a failed rerun beside an old results.json, or mixed runs
+    if problem:
+        raise ReportInputError(problem)
     results = reader.json(results_path)
     if not isinstance(results, dict) or "metrics" not in results or "claims" not in results:
         raise ReportInputError(f"{results_path}: expected the results of `repro run` (keys 'metrics' and 'claims')")
@@ -223,8 +226,18 @@ def load_run(path: Path, reader: Reader | None = None) -> RunData:
         model=reader.json(model_path) if model_path.is_file() else None,
         silhouette_samples=reader.csv(samples_path) if samples_path else None,
         tracking=_tracking(reader, path, results),
-        sensitivity=reader.json(path / SENSITIVITY_FILE) if (path / SENSITIVITY_FILE).is_file() else None,
+        sensitivity=_sensitivity(reader, path, results),
     )
+
+
+def _sensitivity(reader: Reader, path: Path, results: dict[str, Any]) -> dict[str, Any] | None:
+    if not (path / SENSITIVITY_FILE).is_file():
+        return None
+    data = reader.json(path / SENSITIVITY_FILE)
+    if data.get("run_key") != results.get("run_key"):
+        raise ReportInputError(f"{path / SENSITIVITY_FILE} was measured for run key {data.get('run_key')}, not this "
+                               f"run's {results.get('run_key')}; rerun python -m repro.sensitivity {path}")
+    return data
 
 
 def _job_key(path: Path, root: Path) -> tuple:
