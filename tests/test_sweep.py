@@ -211,7 +211,8 @@ def test_resume_after_sigkill_skips_finished_jobs(tmp_path, tracking_env):
 
 def test_experiment_configs_compose_and_sweep_enough_seeds():
     """Every ablation composes job by job (typos in values fail here, not mid-sweep) and runs
-    over at least 5 seeds; paper_tables is a single run."""
+    over at least 5 seeds (a `repro robot` ablation: at least 5 seeded episodes per job);
+    paper_tables is a single run."""
     from hydra import compose as hydra_compose, initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
     from hydra.core.override_parser.overrides_parser import OverridesParser
@@ -224,7 +225,7 @@ def test_experiment_configs_compose_and_sweep_enough_seeds():
     names = sorted(p.stem for p in (CONF / "experiment").glob("*.yaml"))
     assert {"ablation_covariance", "ablation_k", "ablation_feature", "ablation_normalisation",
             "ablation_difficulty", "ablation_frames", "ablation_voting", "ablation_granularity", "ablation_z",
-            "ablation_train_size", "ablation_baselines", "paper_tables"} <= set(names)
+            "ablation_train_size", "ablation_baselines", "ablation_robot_noise", "paper_tables"} <= set(names)
     parser = OverridesParser.create()
     for name in names:
         GlobalHydra.instance().clear()
@@ -238,12 +239,20 @@ def test_experiment_configs_compose_and_sweep_enough_seeds():
                 continue
             sweep = [f"{k}={v}" for k, v in params.items()]
             [jobs] = BasicSweeper.split_arguments(parser.parse_overrides(sweep), None)
-            seeds = {o for job in jobs for o in job if o.startswith("seed=")}
-            assert len(seeds) >= 5, (name, seeds)
+            # A `repro robot` experiment sweeps robot.* only; its replicates are the seeded
+            # episodes of every job (robot.episodes, seeds seed .. seed + episodes - 1), not a seed axis.
+            primary = "robot_cmd" if all(k.startswith("robot.") for k in params) else "run"
+            if primary == "robot_cmd":
+                robot_cfg = OmegaConf.to_object(hydra_compose("robot_cmd", overrides=[f"experiment={name}"]))
+                assert robot_cfg.robot.episodes >= 5, (name, robot_cfg.robot.episodes)
+                assert len(jobs) >= 2, (name, jobs)  # an ablation: at least two levels
+            else:
+                seeds = {o for job in jobs for o in job if o.startswith("seed=")}
+                assert len(seeds) >= 5, (name, seeds)
             # every swept value once (composing the whole product would only repeat them)
             values = {o for job in jobs for o in job if not o.startswith("seed=")}
             for value in sorted(values):
-                job_cfg = hydra_compose("run", overrides=[f"experiment={name}", value])
+                job_cfg = hydra_compose(primary, overrides=[f"experiment={name}", value])
                 OmegaConf.to_object(job_cfg)  # schema check of the value
     GlobalHydra.instance().clear()
 
