@@ -120,7 +120,7 @@ OPTIONAL_SHELL_STAGES = {
     # core module -> shell modules it imports (lazily) only when a config asks for that stage
     "repro.data.load": {"repro.video.extract"},  # data.source=video
     "repro.evaluation": {"repro.video.probe"},  # video.detection_probe
-    "repro.pipeline": {"repro.robot.validation"},  # robot.enabled=true
+    "repro.pipeline": {"repro.robot_stage"},  # robot.enabled=true
 }
 """Plain data the core shares with a shell: video.settings holds dataclasses only (no cv2)."""
 SHARED_SHELL_MODULES = {"repro.video.settings"}

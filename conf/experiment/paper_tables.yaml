@@ -15,3 +15,14 @@ experiment: paper_tables
 video:
   detection_probe: .cache/pianist/pianist.avi
   detection_probe_frames: 300
+# The robot in the reproduction (docs/robot.md, "In the default reproduction"): the recognised
+# gesture of robot.per_task test clips per gesture executed as its task on the simulated Kinova
+# Gen3, scored on the intended task (claim robot_executes_tasks), plus the command latency and
+# one filmstrip per task; cached, so a rerun simulates nothing. The object pose the skills act
+# on is a noisy estimate: 5 mm sd per axis, the largest level measured safe for pick and stack
+# (10/10 each) in the noise ablation (push: 9/10 at 5 mm).
+robot:
+  enabled: true
+  per_task: 2
+  perception:
+    position_sd: 0.005

@@ -40,3 +40,4 @@ perception:
   yaw_sd_deg: 0.0    # degrees
 # Default reproduction's end-to-end stage: recognised test clips executed per true gesture.
 per_task: 2
+filmstrips: true   # + one filmstrip per task (offscreen) in the report's Robot execution section

@@ -74,6 +74,8 @@ STAGES: dict[str, tuple[str, ...]] = {
     "evaluation": ("metrics.py", "stats.py", "baselines.py", "crossval.py", "evaluation.py", "experiment.py"),
     "notes": ("notes.py", "experiment.py", "features.py", "model", "metrics.py", "stats.py"),  # reviewer notes
     "outputs": ("outputs.py", "features.py", "model"),  # deterministic files (features.csv)
+    "robot": ("robot", "robot_stage.py", "config.py"),  # recognised clips executed, command latency
+    "robot_filmstrips": ("robot", "robot_stage.py", "config.py"),  # offscreen filmstrips per task
     "run": (".",),  # the whole package: a finished run is only reused by identical code
 }
 """Stages and the code each depends on (directories are taken whole)."""

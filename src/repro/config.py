@@ -433,6 +433,9 @@ class RobotConfig:
     """End-to-end stage of the default reproduction (:func:`repro.robot.validation.execute_recognised`):
     recognised test clips executed per true gesture (2 x 4 tasks: 21.7 s measured on 2 busy cores with
     robosuite's numba kernels already compiled, docs/robot.md)."""
+    filmstrips: bool = True
+    """End-to-end stage: also render one filmstrip per task (offscreen, :func:`repro.robot.frames.filmstrips`)
+    for the report's "Robot execution" section."""
 
 
 @dataclass

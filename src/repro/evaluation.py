@@ -227,8 +227,12 @@ def _evaluation_stage(exp: Experiment, cfg: RunConfig, cache: StageCache) -> tup
     )
 
 
-def evaluate(exp: Experiment, cfg: RunConfig, cache: StageCache | None = None) -> dict[str, Any]:
-    """Every metric, table and claim verdict of a fitted experiment (the results dict)."""
+def evaluate(exp: Experiment, cfg: RunConfig, cache: StageCache | None = None, *,
+             extra_metrics: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Every metric, table and claim verdict of a fitted experiment (the results dict).
+
+    ``extra_metrics`` (e.g. the robot stage's ``task_success_rate``) join the metrics before
+    the claims are judged, so claims on them get a verdict."""
     cache = cache if cache is not None else StageCache(enabled=False)
     metrics, undefined, tables, lopo = _evaluation_stage(exp, cfg, cache)
     metrics, undefined = dict(metrics), dict(undefined)
@@ -236,6 +240,7 @@ def evaluate(exp: Experiment, cfg: RunConfig, cache: StageCache | None = None) -
     metrics["recognition_time_s_per_clip"] = per_clip
     metrics["recognition_time_s_per_frame"] = None if per_clip is None else per_clip / exp.loaded.data.n_frames
     metrics.update(exp.loaded.metrics)
+    metrics.update(extra_metrics or {})
     if cfg.video.detection_probe and "detection_time_s_per_frame" not in metrics:
         from repro.video.probe import measure_detection  # the video shell (MediaPipe), only when asked
 

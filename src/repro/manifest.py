@@ -24,7 +24,7 @@ from repro.claims import claims_markdown
 
 __all__ = [
     "RunProducts", "RunFile", "RUN_FILES", "RESULTS_FILE", "FEATURES_FILE", "MODEL_FILE",
-    "SILHOUETTE_SAMPLES_FILE", "REQUIRED_FILES", "write_run", "copy_run", "file_hashes", "present_files",
+    "SILHOUETTE_SAMPLES_FILE", "ROBOT_FILE", "NOISE_CURVE_FILE", "REQUIRED_FILES", "write_run", "copy_run", "file_hashes", "present_files",
 ]
 
 RESULTS_FILE = "results.json"
@@ -35,6 +35,10 @@ CLAIMS_FILE = "claims.md"
 CONFIG_FILE = "config.yaml"
 LOPO_FILE = "lopo.csv"
 SILHOUETTE_SAMPLES_FILE = "silhouette_samples.csv"
+ROBOT_FILE = "robot.json"
+"""What ``repro robot`` writes into its run directory (last: its presence means the run completed)."""
+NOISE_CURVE_FILE = "noise_curve.json"
+"""What a ``repro robot -m experiment=ablation_robot_noise`` sweep writes into its sweep directory."""
 
 
 @dataclass

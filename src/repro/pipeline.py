@@ -1,9 +1,9 @@
 """The paper's recognition experiment, stage by stage, from a :class:`~repro.config.RunConfig`.
 
 data -> features -> normalisation -> GMM (fit on train) -> mapping -> voting
-(:mod:`repro.experiment`) -> metrics, baselines, claims (:mod:`repro.evaluation`) -> optional
-robot tasks -> reviewer notes (:mod:`repro.notes`) -> files (:mod:`repro.outputs`, listed once
-in :mod:`repro.manifest`). ``results.json`` is written last and atomically, so its presence
+(:mod:`repro.experiment`) -> optional robot tasks of the recognised gestures
+(:mod:`repro.robot_stage`) -> metrics, baselines, claims (:mod:`repro.evaluation`) -> reviewer
+notes (:mod:`repro.notes`) -> files (:mod:`repro.outputs`, listed once in :mod:`repro.manifest`). ``results.json`` is written last and atomically, so its presence
 means the run completed (a failed run leaves no results.json).
 
 With a :class:`~repro.cache.StageCache`, each deterministic stage is looked up by its content
@@ -17,8 +17,6 @@ import os
 from pathlib import Path
 from typing import Any
 
-import pandas as pd
-
 from repro.cache import CacheEntry, StageCache
 from repro.config import RUN_KEY_EXCLUDE, RunConfig, as_plain
 from repro.evaluation import evaluate
@@ -28,31 +26,9 @@ from repro.outputs import write_outputs
 from repro.provenance import package_versions, run_provenance
 from repro.stages import cached_stage, timed
 
-__all__ = ["run_pipeline", "robot_stage"]
+__all__ = ["run_pipeline"]
 
 log = logging.getLogger("repro.pipeline")
-
-
-ROBOT_SPLITS = ("test", "people")
-"""Splits whose recognised gestures ``robot.enabled=true`` executes (the paper's test videos and
-its 50-person real-time test; training videos are not commands)."""
-
-
-def robot_stage(exp: Experiment, results: dict[str, Any], cfg: RunConfig) -> None:
-    """Execute each test/people video's recognised gesture as a simulated Kinova3 task.
-
-    Adds ``task_success_rate`` (intended task achieved; a misrecognised gesture is a failure),
-    its per-split and Wilson-interval variants to ``results["metrics"]`` and the per-video table
-    (true gesture, predicted, task executed, success) as ``results["robot_videos"]``.
-    """
-    from repro.robot.validation import PREDICTION_COLUMNS, execute_predictions  # imports robosuite
-
-    preds = pd.DataFrame(results["predictions"], columns=list(PREDICTION_COLUMNS))
-    preds = preds[preds["split"].isin(ROBOT_SPLITS)]
-    with timed(exp.timings, "robot"):
-        robot = execute_predictions(preds, cfg.robot, seed=cfg.seed)
-    results["metrics"].update(robot["metrics"])
-    results["robot_videos"] = robot["videos"]
 
 
 def _notes_stage(exp: Experiment, cfg: RunConfig, metrics: dict, cache: StageCache | None):
@@ -79,10 +55,15 @@ def run_pipeline(cfg: RunConfig, out_dir: str | os.PathLike, *, cache: StageCach
         Stage cache to read and fill; ``None`` computes every stage.
     """
     exp = fit_experiment(cfg, cache=cache)
-    results = evaluate(exp, cfg, cache=cache)
-    results["run_key"] = run_key(cfg)
+    robot = None
     if cfg.robot.enabled:
-        robot_stage(exp, results, cfg)
+        from repro.robot_stage import robot_stage  # the robot shell (robosuite), only when asked
+
+        robot = robot_stage(exp, cfg, cache=cache)
+    results = evaluate(exp, cfg, cache=cache, extra_metrics=robot["metrics"] if robot else None)
+    results["run_key"] = run_key(cfg)
+    if robot is not None:
+        results["robot"] = robot
     samples = None
     if cfg.notes.enabled:
         with timed(exp.timings, "notes"):

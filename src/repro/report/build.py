@@ -6,13 +6,15 @@ sentences of the reviewer notes are chosen from those numbers (e.g. "the same pr
 208 of 208 clips"), not written by hand. Two builds of the same inputs give the same bytes
 except for the build timestamp (``SOURCE_DATE_EPOCH`` pins it).
 
-Sections, in order: Summary, The paper's tables, Figures, Reviewer notes, Provenance.
+Sections, in order: Summary, The paper's tables, Figures, Robot execution, Reviewer notes, Provenance.
+A ``repro robot -m`` noise sweep (``noise_curve.json``) gets the robot noise section alone.
 """
 from __future__ import annotations
 
 import base64
 import datetime as _dt
 import gzip
+import io
 import os
 import shutil
 from pathlib import Path
@@ -21,8 +23,9 @@ from repro import __version__
 from repro.manifest import RESULTS_FILE
 from repro.report.cells import SECTION_TITLES
 from repro.report.document import FigureBlock, Paragraph, Section
-from repro.report.load import Reader, ReportInputError, RunData, load
+from repro.report.load import Reader, ReportInputError, RobotSweepData, RunData, load
 from repro.report.section_notes import notes_section, sweep_notes_table
+from repro.report.section_robot import noise_section, robot_figures, robot_section
 from repro.report.section_provenance import provenance_run, provenance_sweep
 from repro.report.section_summary import summary_run, summary_sweep
 from repro.report.section_tables import tables_section_run, tables_section_sweep
@@ -66,15 +69,22 @@ def _document(data, out_dir: Path) -> tuple[str, list[Section], list]:
 
     if isinstance(data, RunData):
         run_figs, note_figs = F.run_figures(data)
+        robot_figs = robot_figures(data)
         sections = [
             summary_run(data),
             tables_section_run(data),
             _figures_section(run_figs),
+            robot_section(data, robot_figs),
             notes_section(data, note_figs),
             provenance_run(data, out_dir),
         ]
         title = f"Reproduction report: run {data.name}"
-        return title, sections, run_figs + note_figs
+        return title, sections, run_figs + robot_figs + note_figs
+    if isinstance(data, RobotSweepData):
+        from repro.report.figures_robot import noise_curve_figure
+
+        figs = [noise_curve_figure(data.curve)]
+        return f"Robot noise ablation: sweep {data.name}", [noise_section(data, figs)], figs
     from repro.report.aggregate import group_jobs, varying_axes
 
     groups, source = group_jobs(data)
@@ -108,13 +118,15 @@ def _block_kind(block) -> str:
     raise TypeError(f"unknown report block {type(block).__name__}")
 
 
-def _png_size(data: bytes) -> tuple[int, int]:
-    """Width and height from a PNG's IHDR chunk (lets the browser lay out before decoding)."""
+def _image_size(data: bytes) -> tuple[int, int]:
+    """Width and height of a PNG (from its IHDR chunk) or JPEG (lets the browser lay out before decoding)."""
     import struct
 
-    if data[:8] != b"\x89PNG\r\n\x1a\n":
-        raise ValueError("not a PNG")
-    return struct.unpack(">II", data[16:24])
+    if data[:8] == b"\x89PNG\r\n\x1a\n":
+        return struct.unpack(">II", data[16:24])
+    from PIL import Image
+
+    return Image.open(io.BytesIO(data)).size
 
 
 def _env():
@@ -132,7 +144,7 @@ def _env():
 
     env.filters.update(md_text=D.md_text, md_cell=D.md_cell, md_code=D.md_code, md_fence=D.md_fence)
     env.globals.update(b64=lambda data: base64.b64encode(data).decode("ascii"), block_kind=_block_kind,
-                       png_size=_png_size)
+                       image_size=_image_size)
     return env
 
 
@@ -203,7 +215,7 @@ def build_report(path: str | Path, out: str | Path | None = None, *, snapshot: b
     title, sections, figs = _document(data, out_dir)
     fig_dir = out_dir / "figures"
     if fig_dir.exists():
-        for old in fig_dir.glob("*.png"):
+        for old in [*fig_dir.glob("*.png"), *fig_dir.glob("*.jpg")]:
             old.unlink()
     fig_dir.mkdir(exist_ok=True)
     for fig in figs:

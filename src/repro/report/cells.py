@@ -9,6 +9,7 @@ SECTION_TITLES = {
     "summary": "Summary: the paper's claims",
     "tables": "The paper's tables, re-made",
     "figures": "Figures",
+    "robot": "Robot execution",
     "notes": "Reviewer notes (computed by the run)",
     "provenance": "Provenance",
 }

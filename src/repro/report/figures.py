@@ -27,16 +27,17 @@ _PAIRS = ((0, 1), (0, 2), (1, 2))
 
 @dataclass
 class Figure:
-    """A rendered figure: file name (``figures/<name>.png``), caption, alt text and PNG bytes."""
+    """A rendered figure: file name (``figures/<name>.png`` or ``.jpg``), caption, alt text and image bytes."""
 
     name: str
     title: str
     caption: str
-    png: bytes
+    png: bytes  # the encoded image: PNG, or what ``mime`` says (robot filmstrips are JPEG)
+    mime: str = "image/png"
 
     @property
     def filename(self) -> str:
-        return f"{self.name}.png"
+        return f"{self.name}.{'jpg' if self.mime == 'image/jpeg' else 'png'}"
 
 
 def _new(width: float, height: float):

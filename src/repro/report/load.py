@@ -22,10 +22,10 @@ from typing import Any
 import pandas as pd
 
 from repro.errors import ReproError
-from repro.manifest import FEATURES_FILE, MODEL_FILE, RESULTS_FILE, SILHOUETTE_SAMPLES_FILE
+from repro.manifest import FEATURES_FILE, MODEL_FILE, NOISE_CURVE_FILE, RESULTS_FILE, ROBOT_FILE, SILHOUETTE_SAMPLES_FILE
 from repro.stats import DEFAULT_REPLICATE_KEYS, split_replicates
 
-__all__ = ["ReportInputError", "Reader", "RunData", "SweepData", "load"]
+__all__ = ["ReportInputError", "Reader", "RunData", "SweepData", "RobotSweepData", "load"]
 
 # Files a run may hold that name its MLflow run (the tracking stage writes one of them).
 _TRACKING_FILES = ("tracking.json", "mlflow.json", "mlflow_run.json")
@@ -149,6 +149,34 @@ class SweepData:
     @property
     def completed(self) -> list[Job]:
         return [j for j in self.jobs if j.run is not None]
+
+
+@dataclass
+class RobotSweepData:
+    """A ``repro robot -m experiment=ablation_robot_noise`` sweep: its ``noise_curve.json`` and job dirs."""
+
+    path: Path
+    name: str
+    curve: dict[str, Any]
+    jobs: list[Path]
+    sweep_overrides: list[str] = field(default_factory=list)
+
+
+def load_robot_sweep(path: Path, reader: Reader) -> RobotSweepData:
+    """Read a robot noise sweep; :class:`ReportInputError` when noise_curve.json is not one."""
+    curve_path = path / NOISE_CURVE_FILE
+    curve = reader.json(curve_path)
+    if not isinstance(curve, dict) or not {"levels_m", "tasks", "collapse_rate"} <= set(curve):
+        raise ReportInputError(f"{curve_path}: expected the noise curve of a `repro robot -m` sweep "
+                               "(keys 'levels_m', 'tasks', 'collapse_rate')")
+    jobs = sorted((p.parent for p in path.glob(f"*/{ROBOT_FILE}")), key=lambda p: _job_key(p, path))
+    for job in jobs:
+        reader.json(job / ROBOT_FILE)  # read (and snapshotted) like a run's results.json
+    multirun = path / "multirun.yaml"
+    task = []
+    if multirun.is_file():
+        task = (((reader.yaml(multirun) or {}).get("hydra") or {}).get("overrides") or {}).get("task") or []
+    return RobotSweepData(path, _snapshot_name(path) or path.name, curve, jobs, [str(o) for o in task])
 
 
 def _flatten(prefix: str, obj: Any, out: list[tuple[str, str]]) -> None:
@@ -302,7 +330,7 @@ def load_sweep(path: Path, reader: Reader | None = None) -> SweepData:
     return SweepData(path, _snapshot_name(path) or path.name, jobs, sweep_overrides, summary, aggregate, _tracking(reader, path, None))
 
 
-def load(path: str | Path) -> tuple[RunData | SweepData, Reader]:
+def load(path: str | Path) -> tuple[RunData | SweepData | RobotSweepData, Reader]:
     """A run or a sweep, whichever ``path`` is, and the reader that read it."""
     path = Path(path)
     if not path.exists():
@@ -312,4 +340,6 @@ def load(path: str | Path) -> tuple[RunData | SweepData, Reader]:
     reader = Reader(path)
     if (path / RESULTS_FILE).is_file():
         return load_run(path, reader), reader
+    if (path / NOISE_CURVE_FILE).is_file():
+        return load_robot_sweep(path, reader), reader
     return load_sweep(path, reader), reader

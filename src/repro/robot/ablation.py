@@ -19,6 +19,7 @@ from typing import Any, Iterable, Mapping
 from hydra.experimental.callback import Callback
 
 from repro.errors import DataError
+from repro.manifest import NOISE_CURVE_FILE, ROBOT_FILE
 from repro.stats import proportion_interval
 
 __all__ = [
@@ -137,7 +138,7 @@ def load_episode_records(sweep_dir: str | Path) -> list[dict]:
         No robot.json under ``sweep_dir``, or one that is not a complete robot.json (names the file).
     """
     sweep_dir = Path(sweep_dir)
-    files = sorted(sweep_dir.glob("*/robot.json"), key=lambda p: (len(p.parent.name), p.parent.name))
+    files = sorted(sweep_dir.glob(f"*/{ROBOT_FILE}"), key=lambda p: (len(p.parent.name), p.parent.name))
     if not files:
         raise DataError(f"no */robot.json under {sweep_dir} (a `repro robot -m` sweep directory expected)")
     records: list[dict] = []
@@ -171,9 +172,9 @@ class NoiseCurveCallback(Callback):
         except DataError as exc:
             log.warning("robot noise ablation: no noise_curve.json (%s)", exc)
             return
-        write_json_atomic(curve, sweep_dir / "noise_curve.json")
+        write_json_atomic(curve, sweep_dir / NOISE_CURVE_FILE)
         print(format_noise_table(curve))
-        log.info("wrote %s", sweep_dir / "noise_curve.json")
+        log.info("wrote %s", sweep_dir / NOISE_CURVE_FILE)
 
 
 def main(argv: list[str] | None = None) -> int:

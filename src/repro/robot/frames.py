@@ -25,8 +25,9 @@ import numpy as np
 from repro.config import RobotConfig
 from repro.errors import ConfigError
 from repro.robot.tasks import TASK_ENVS, check_seed, make_env, run_episode
+from repro.robot.validation import outcome_config, simulator_versions
 
-__all__ = ["render", "record_frames", "filmstrips", "strip_frame_steps", "FILMSTRIP_CAMERA", "FILMSTRIP_FORMATS"]
+__all__ = ["render", "record_frames", "filmstrips", "filmstrip_cache_config", "strip_frame_steps", "FILMSTRIP_CAMERA", "FILMSTRIP_FORMATS"]
 
 FILMSTRIP_CAMERA = "sideview"
 """robosuite camera of the filmstrips: at 160 x 120 it shows the whole arm and the cubes (the
@@ -223,6 +224,22 @@ def filmstrips(cfg: RobotConfig, *, seed: int, tasks: Sequence[str] | None = Non
         finally:
             env.close()
     return {"available": True, "reason": None, "renderer": renderer, "strips": strips}
+
+
+def filmstrip_cache_config(cfg: RobotConfig, *, seed: int, tasks: Sequence[str] | None = None,
+                           **options: Any) -> dict[str, Any]:
+    """Everything the output of :func:`filmstrips` depends on, as JSON-ready content (pure).
+
+    The episode's outcome-relevant robot config, the seed, the tasks, the image options
+    (``options``: :func:`filmstrips`' keyword arguments), the simulator versions and the
+    renderer (``MUJOCO_GL``: another renderer may succeed where this one could not, or draw
+    other pixels). Hash it with the code version for the cache key.
+    """
+    return {
+        "robot": outcome_config(cfg), "seed": int(seed), "tasks": list(cfg.tasks if tasks is None else tasks),
+        "options": dict(sorted(options.items())), "versions": simulator_versions(),
+        "renderer": os.environ.get("MUJOCO_GL") or "",
+    }
 
 
 def _unavailable(renderer: str, exc: BaseException) -> dict[str, Any]:

@@ -335,7 +335,8 @@ def select_clips(predictions, *, seed: int, per_task: int, splits=RECOGNISED_SPL
     return pd.concat(chosen).drop(columns="_key").reset_index(drop=True)
 
 
-def _versions() -> dict[str, str]:
+def simulator_versions() -> dict[str, str]:
+    """Installed robosuite, mujoco, numpy and scipy versions (part of every robot cache key)."""
     from importlib import metadata
 
     out = {}
@@ -347,13 +348,13 @@ def _versions() -> dict[str, str]:
     return out
 
 
-def _outcome_config(cfg: RobotConfig) -> dict:
+def outcome_config(cfg: RobotConfig) -> dict:
     """The part of the robot config that can change an episode's outcome (JSON-ready)."""
     plain = as_plain(cfg)
-    # enabled/tasks/episodes/target/frames choose *whether* or *which* benchmark episodes run or
+    # enabled/tasks/episodes/target/frames/filmstrips choose *whether* or *which* benchmark episodes run or
     # how they are shown, not how an episode ends; per_task is keyed as the effective value.
     for key in ("enabled", "tasks", "episodes", "target_success_rate", "frames", "frame_camera",
-                "frame_width", "frame_height", "per_task"):
+                "frame_width", "frame_height", "per_task", "filmstrips"):
         plain.pop(key, None)
     return plain
 
@@ -391,8 +392,8 @@ def recognised_cache_config(predictions, robot_cfg: RobotConfig, *, seed: int, p
         "per_task": int(per_task),
         "seed": int(seed),
         "splits": [str(s) for s in splits],
-        "robot": _outcome_config(robot_cfg),
-        "versions": _versions(),
+        "robot": outcome_config(robot_cfg),
+        "versions": simulator_versions(),
     }
 
 
