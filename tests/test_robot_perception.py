@@ -192,3 +192,14 @@ def test_ablation_robot_noise_sweep_writes_noise_curve(tmp_path):
         table = json.loads((sweep / job / "robot.json").read_text())["episode_table"]
         assert [row["perception_position_sd_m"] for row in table] == [sd]
     assert "collapses at" in proc.stdout and "50 mm" in proc.stdout
+    # `repro report` on the sweep directory: the noise section, its table and the plotted curve
+    from PIL import Image
+
+    from repro.report.build import build_report
+
+    index = build_report(sweep, tmp_path / "report")
+    html = index.read_text()
+    assert "success rate vs perception noise" in html and "50 mm (not certain)" in html
+    assert "1/1 [0.21, 1.00]" in html and "0/1 [0.00, 0.79]" in html
+    image = Image.open(tmp_path / "report" / "figures" / "robot_noise_curve.png")
+    assert image.size[0] > 300 and "data:image/png;base64," in html

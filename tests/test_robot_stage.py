@@ -209,3 +209,95 @@ def test_command_latency_rejects_bad_input():
         command_latency(np.zeros((2, 5, 3)), **parts)
     with pytest.raises(DataError, match="'jump' has no task"):
         command_latency(np.zeros((1, 5, 21, 3)), **parts)
+
+
+# --------------------------------------------------------------------- the stage in `repro run` (cached)
+
+TINY_ROBOT_RUN = [
+    "data.synth.n_frames=60", "data.synth.splits.train_persons=3", "data.synth.splits.train_videos_per_gesture=6",
+    "data.synth.splits.test_persons=1", "data.synth.splits.test_videos_per_gesture=1",
+    "data.synth.splits.people_persons=1", "data.synth.splits.people_gestures_per_person=4",
+    "data.min_valid_frames=20", "metrics.timing_repeats=1", "notes.enabled=false",
+    "robot.enabled=true", "robot.per_task=1", "robot.tasks=[wave]", "robot.perception.position_sd=0.005",
+]
+"""4 test clips (one per gesture) -> 4 episodes; filmstrip of wave only (robot.tasks)."""
+
+
+def _no_simulation(monkeypatch):
+    """Make every simulating or rendering entry point of the stage fail loudly."""
+    import repro.robot.frames as frames
+    import repro.robot.latency as latency
+    import repro.robot.validation as validation
+
+    def boom(*args, **kwargs):
+        raise AssertionError("the robot stage simulated on a cache hit")
+
+    monkeypatch.setattr(validation, "execute_recognised", boom)
+    monkeypatch.setattr(latency, "command_latency", boom)
+    monkeypatch.setattr(frames, "filmstrips", boom)
+
+
+def test_robot_stage_in_the_pipeline_is_cached_and_feeds_the_claim_and_the_report(tmp_path, monkeypatch):
+    import base64
+    import json
+    import re
+
+    from PIL import Image
+    from conftest import compose
+
+    from repro.cache import StageCache
+    from repro.pipeline import run_pipeline
+    from repro.report.build import build_report
+
+    cfg = compose("run", TINY_ROBOT_RUN)
+    cache = StageCache(tmp_path / "cache")
+    first = run_pipeline(cfg, tmp_path / "run1", cache=cache)
+    robot = first["robot"]
+    assert first["cache"]["robot"]["hit"] is False and first["cache"]["robot_filmstrips"]["hit"] is False
+    assert robot["budget"]["episodes"] == 4 and set(robot["tasks"]) == {"wave", "pick", "stack", "push"}
+    assert {v["split"] for v in robot["videos"]} == {"test"}
+    assert all(v["perception_position_sd_m"] == 0.005 for v in robot["videos"])
+    assert robot["latency"]["measured_in_this_run"] is True and robot["latency"]["clips"] == 4
+    assert robot["latency"]["total_seconds"]["median"] > 0
+    assert robot["filmstrips"]["available"] and list(robot["filmstrips"]["strips"]) == ["wave"]
+    # the claim reads the stage's metric: intended task achieved / clips
+    m = first["metrics"]
+    assert m["task_success_rate"] == sum(v["success"] for v in robot["videos"]) / 4
+    [claim] = [c for c in first["claims"] if c["id"] == "robot_executes_tasks"]
+    # judged on the stage's metric (a single run is one replicate: the engine may call it inconclusive)
+    assert claim["verdict"] != "not applicable" and claim["class"] == "measured", claim
+    assert claim["reproduced"] == m["task_success_rate"] and "arm simulated" in claim["reason"]
+    on_disk = json.loads((tmp_path / "run1" / "results.json").read_text())
+    assert on_disk["robot"]["confusion"] == robot["confusion"]
+
+    # A rerun: cache hits, and nothing simulates or renders (the entry points would raise).
+    _no_simulation(monkeypatch)
+    second = run_pipeline(cfg, tmp_path / "run2", cache=cache)
+    assert second["cache"]["robot"]["hit"] is True and second["cache"]["robot_filmstrips"]["hit"] is True
+    assert second["robot"]["latency"]["measured_in_this_run"] is False
+    assert second["robot"]["videos"] == robot["videos"] and second["metrics"]["task_success_rate"] == m["task_success_rate"]
+    assert second["robot"]["filmstrips"] == robot["filmstrips"]
+
+    # The report: section present, the filmstrip inline as a JPEG that decodes, numbers shown.
+    index = build_report(tmp_path / "run1", tmp_path / "report")
+    html = index.read_text()
+    section = html[html.index('<section id="robot">'):]
+    section = section[:section.index("</section>")]
+    assert "Robot execution" in section and "Wilson 95 %" in section and "330" in section  # paper's 0.33 s/frame
+    images = re.findall(r'src="data:(image/[a-z]+);base64,([^"]+)"', section)
+    assert [mime for mime, _ in images] == ["image/jpeg"]
+    strip = Image.open(io.BytesIO(base64.b64decode(images[0][1])))
+    assert strip.format == "JPEG" and strip.size == (5 * 160, 120)
+    assert (tmp_path / "report" / "figures" / "robot_wave.jpg").is_file()
+    assert "Robot execution" in (tmp_path / "report" / "report.md").read_text()
+
+    # Without a renderer the section says why and shows the numbers only.
+    results = json.loads((tmp_path / "run1" / "results.json").read_text())
+    results["robot"]["filmstrips"] = {"available": False, "renderer": "osmesa", "strips": {},
+                                      "reason": "no offscreen renderer (MUJOCO_GL=osmesa): test"}
+    (tmp_path / "run1" / "results.json").write_text(json.dumps(results))
+    html = build_report(tmp_path / "run1", tmp_path / "report2").read_text()
+    section = html[html.index('<section id="robot">'):]
+    section = section[:section.index("</section>")]
+    assert "No filmstrips: no offscreen renderer (MUJOCO_GL=osmesa)" in section and "data:image" not in section
+    assert "Wilson 95 %" in section
