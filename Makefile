@@ -37,7 +37,15 @@ $(MACROS): $(STAMP)
 	$(BIN)/python -m repro.robosuite_setup
 	@touch $@
 
-venv: $(MACROS)
+# robosuite compiles its controller kernels with numba on first use and caches them in the
+# venv; compiling them here takes them out of the first `make reproduce` (measured: 20.5 s
+# cold vs 2.2 s cached for one warmed-up environment, load average 5; docs/robot.md).
+NUMBA_WARM := $(VENV)/.robosuite-numba
+$(NUMBA_WARM): $(MACROS)
+	$(BIN)/python -m repro.robot.warmup
+	@touch $@
+
+venv: $(NUMBA_WARM)
 
 $(MP_STAMP): requirements-mediapipe.lock
 	@test -x $(MP_VENV)/bin/python || $(PYTHON) -m venv $(MP_VENV)
@@ -65,7 +73,7 @@ video-check: $(MACROS) $(MP_STAMP) $(PIANIST)
 	$(BIN)/python -m pytest -m slow tests/test_video_mediapipe.py $(PYTEST_ARGS)
 
 # MediaPipe and the pianist clip: the detection-time claim is measured on real footage.
-reproduce: $(MACROS) $(MP_STAMP) $(PIANIST)
+reproduce: $(NUMBA_WARM) $(MP_STAMP) $(PIANIST)
 	rm -rf $(REPRO_RUN)
 	$(BIN)/repro run $(EXPERIMENT_OVERRIDE) hydra.run.dir=$(REPRO_RUN)
 	$(BIN)/repro report $(REPRO_RUN) --out reports/$(REPORT_NAME) --snapshot
@@ -83,10 +91,10 @@ report-check: $(STAMP) chromium
 
 # The full suite, slow tests included; it builds the MediaPipe environment (~40 s measured) and
 # fetches the pianist clip first so that the MediaPipe checks run rather than skip.
-test: $(MACROS) $(MP_STAMP) $(PIANIST) $(REAL_HANDS)
+test: $(NUMBA_WARM) $(MP_STAMP) $(PIANIST) $(REAL_HANDS)
 	$(BIN)/python -m pytest $(PYTEST_ARGS)
 
-test-fast: $(MACROS)
+test-fast: $(NUMBA_WARM)
 	$(BIN)/python -m pytest -m "not slow" $(PYTEST_ARGS)
 
 bench: $(MACROS)
