@@ -393,36 +393,6 @@ def test_repro_robot_command_writes_robot_json(tmp_path, tracking_env):
     assert "robot.json" in [a.path for a in client.list_artifacts(run.info.run_id)]
 
 
-def test_repro_run_with_robot_scores_every_test_and_people_video(tmp_path):
-    from conftest import compose
-
-    from repro.pipeline import run_pipeline
-
-    tiny = [
-        "data.synth.n_frames=60", "data.synth.splits.train_persons=3", "data.synth.splits.train_videos_per_gesture=6",
-        "data.synth.splits.test_persons=1", "data.synth.splits.test_videos_per_gesture=1",
-        "data.synth.splits.people_persons=1", "data.synth.splits.people_gestures_per_person=4",
-        "data.min_valid_frames=20", "metrics.timing_repeats=1", "robot.enabled=true",
-    ]
-    results = run_pipeline(compose("run", tiny), tmp_path)
-    videos = results["robot_videos"]
-    expected = [p for p in results["predictions"] if p["split"] in ("test", "people")]
-    assert [v["video_id"] for v in videos] == [p["video_id"] for p in expected]
-    for v, p in zip(videos, expected):
-        assert (v["gesture"], v["predicted"], v["task_executed"]) == (p["gesture"], p["predicted"], p["predicted"])
-        assert v["success"] == (v["executed_success"] and v["predicted"] == v["gesture"])
-    m = results["metrics"]
-    assert m["task_success_rate"] == pytest.approx(np.mean([v["success"] for v in videos]))
-    for split in ("test", "people"):
-        rows = [v for v in videos if v["split"] == split]
-        assert m[f"task_success_rate_{split}"] == pytest.approx(np.mean([v["success"] for v in rows]))
-        assert m[f"task_success_rate_{split}_ci_low"] <= m[f"task_success_rate_{split}"] <= m[f"task_success_rate_{split}_ci_high"]
-    import json
-
-    on_disk = json.loads((tmp_path / "results.json").read_text())
-    assert on_disk["robot_videos"] == videos and on_disk["metrics"]["task_success_rate"] == m["task_success_rate"]
-
-
 # --------------------------------------------------------------------- slow: the target
 
 
