@@ -291,6 +291,10 @@ def _comparable(results: dict) -> dict:
     out["claims"] = [c for c in results["claims"] if c["metric"] not in TIMING_METRICS]
     # the detection probe needs the MediaPipe environment: whether it ran is about the machine
     out["undefined"] = {k: v for k, v in results.get("undefined", {}).items() if k not in TIMING_METRICS}
+    if "robot" in results:  # the robot stage's wall-clock fields (episode seconds, latency)
+        from repro.robot_stage import without_wall_clock
+
+        out["robot"] = without_wall_clock(results["robot"])
     return out
 
 

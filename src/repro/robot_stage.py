@@ -25,10 +25,10 @@ import pandas as pd
 
 from repro.cache import CacheEntry, StageCache
 from repro.config import RunConfig
-from repro.experiment import Experiment
+from repro.experiment import TIMING_METRICS, Experiment
 from repro.stages import cached_stage, timed
 
-__all__ = ["ROBOT_SPLITS", "FILMSTRIP_OPTIONS", "robot_stage"]
+__all__ = ["ROBOT_SPLITS", "FILMSTRIP_OPTIONS", "robot_stage", "without_wall_clock"]
 
 log = logging.getLogger("repro.pipeline")
 
@@ -118,4 +118,19 @@ def robot_stage(exp: Experiment, cfg: RunConfig, *, cache: StageCache | None = N
             log.warning("[robot] %s", out["filmstrips"]["reason"])
     else:
         out["filmstrips"] = {"available": False, "reason": "robot.filmstrips=false", "renderer": None, "strips": {}}
+    return out
+
+
+def without_wall_clock(robot: dict[str, Any]) -> dict[str, Any]:
+    """results.json ``robot`` without its wall-clock fields (what two runs of one config share).
+
+    Drops the latency, ``budget.seconds_total``, per-task ``seconds_per_episode``, per-video
+    ``seconds`` and the metrics of :data:`repro.experiment.TIMING_METRICS`; everything else is
+    identical for the same config and seed.
+    """
+    out = {k: v for k, v in robot.items() if k != "latency"}
+    out["budget"] = {k: v for k, v in robot["budget"].items() if k != "seconds_total"}
+    out["tasks"] = {t: {k: v for k, v in row.items() if k != "seconds_per_episode"} for t, row in robot["tasks"].items()}
+    out["videos"] = [{k: v for k, v in row.items() if k != "seconds"} for row in robot["videos"]]
+    out["metrics"] = {k: v for k, v in robot["metrics"].items() if k not in TIMING_METRICS}
     return out

@@ -97,16 +97,22 @@ def _document(data, out_dir: Path) -> tuple[str, list[Section], list]:
              if rep is not None else Section("notes", SECTION_TITLES["notes"]).add(Paragraph("No completed job.")))
     if rep is not None and len(data.completed) > 1:
         notes.subsections.append(Section("note-groups", "Reviewer notes across the sweep").add(sweep_notes_table(groups)))
+    robot_figs = robot_figures(rep) if rep is not None else []
+    robot = (robot_section(rep, robot_figs) if rep is not None
+             else Section("robot", SECTION_TITLES["robot"]).add(Paragraph("No completed job.")))
+    if rep is not None and rep.results.get("robot"):
+        robot.blocks.insert(0, Paragraph(f"Of the representative job {rep.name}."))
     sections = [
         summary_sweep(data, groups, source),
         tables_section_sweep(data, groups, rep),
         _figures_section(run_figs, sweep_figs, rep.name if rep is not None else None),
+        robot,
         notes,
         provenance_sweep(data, rep, out_dir),
     ]
     if axes:
         sections[2].blocks.insert(0, Paragraph("Ablation axes (overrides that differ between groups): " + ", ".join(axes) + "."))
-    return f"Reproduction report: sweep {data.name}", sections, sweep_figs + run_figs + note_figs
+    return f"Reproduction report: sweep {data.name}", sections, sweep_figs + run_figs + robot_figs + note_figs
 
 
 def _block_kind(block) -> str:
