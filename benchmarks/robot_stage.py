@@ -6,7 +6,7 @@ then measures, in the same process:
 1. **baseline** -- the recognition itself: ``fit_experiment`` (data, features, GMM fit, vote;
    cache off), the cost every ``repro run`` pays;
 2. **robot stage** -- ``import repro.robot`` plus
-   ``repro.robot.validation.execute_recognised(predictions, cfg.robot, seed=cfg.seed)`` with the
+   ``repro.robot.recognised.execute_recognised(predictions, cfg.robot, seed=cfg.seed)`` with the
    default budget (``robot.per_task`` recognised test clips per gesture): environment
    construction, robosuite's numba warm-up and the episodes. The ratio stage / baseline is printed.
    ``--cold-numba`` points ``NUMBA_CACHE_DIR`` at an empty directory first, so robosuite's
@@ -69,7 +69,7 @@ def main(argv: list[str] | None = None) -> int:
     start = time.perf_counter()
     import repro.robot  # noqa: F401  (robosuite import, counted: a first run pays it)
     from repro.robot.latency import command_latency
-    from repro.robot.validation import execute_recognised
+    from repro.robot.recognised import execute_recognised
 
     result = execute_recognised(predictions, cfg.robot, seed=cfg.seed, per_task=args.per_task)
     stage = time.perf_counter() - start

@@ -26,7 +26,7 @@ def _predictions() -> pd.DataFrame:
 
 
 def test_select_clips_is_seeded_per_gesture_and_ignores_row_order():
-    from repro.robot.validation import select_clips
+    from repro.robot.recognised import select_clips
 
     preds = _predictions()
     chosen = select_clips(preds, seed=0, per_task=2)
@@ -46,7 +46,7 @@ def test_select_clips_is_seeded_per_gesture_and_ignores_row_order():
 
 def test_recognised_cache_config_is_the_content_that_decides_the_result():
     from repro.cache import digest
-    from repro.robot.validation import recognised_cache_config
+    from repro.robot.recognised import recognised_cache_config
 
     preds = _predictions()
     cfg = RobotConfig()
@@ -78,7 +78,7 @@ def test_recognised_cache_config_is_the_content_that_decides_the_result():
 def test_execute_recognised_counts_confusion_and_records():
     import json
 
-    from repro.robot.validation import execute_recognised
+    from repro.robot.recognised import execute_recognised
 
     # One clip per gesture: wave right, pick recognised as wave, stack without a decision, no push clip.
     preds = pd.DataFrame({
@@ -227,12 +227,12 @@ def _no_simulation(monkeypatch):
     """Make every simulating or rendering entry point of the stage fail loudly."""
     import repro.robot.frames as frames
     import repro.robot.latency as latency
-    import repro.robot.validation as validation
+    import repro.robot.recognised as recognised
 
     def boom(*args, **kwargs):
         raise AssertionError("the robot stage simulated on a cache hit")
 
-    monkeypatch.setattr(validation, "execute_recognised", boom)
+    monkeypatch.setattr(recognised, "execute_recognised", boom)
     monkeypatch.setattr(latency, "command_latency", boom)
     monkeypatch.setattr(frames, "filmstrips", boom)
 

@@ -430,7 +430,7 @@ class RobotConfig:
     frame_width: int = 480
     frame_height: int = 360
     per_task: int = 2
-    """End-to-end stage of the default reproduction (:func:`repro.robot.validation.execute_recognised`):
+    """End-to-end stage of the default reproduction (:func:`repro.robot.recognised.execute_recognised`):
     recognised test clips executed per true gesture (2 x 4 tasks: 21.7 s measured on 2 busy cores with
     robosuite's numba kernels already compiled, docs/robot.md)."""
     filmstrips: bool = True

@@ -1,7 +1,7 @@
 """The end-to-end robot stage of ``repro run`` (``robot.enabled=true``; on in ``experiment=paper_tables``).
 
 Recognised gesture -> its task on the simulated Kinova Gen3 -> success of the intended task,
-for ``robot.per_task`` test clips per gesture (:func:`repro.robot.validation.execute_recognised`),
+for ``robot.per_task`` test clips per gesture (:func:`repro.robot.recognised.execute_recognised`),
 plus the command latency (:func:`repro.robot.latency.command_latency`) and one filmstrip per task
 (:func:`repro.robot.frames.filmstrips`). Both parts go through :func:`repro.stages.cached_stage`
 under content keys, so a rerun of the same reproduction simulates and renders nothing (it still
@@ -50,7 +50,7 @@ def _predictions(exp: Experiment) -> pd.DataFrame:
 def _execution(exp: Experiment, cfg: RunConfig, preds: pd.DataFrame) -> dict[str, Any]:
     """Episodes of the selected clips, then the latency on the test clips (one robosuite session)."""
     from repro.robot.latency import command_latency  # imports robosuite
-    from repro.robot.validation import execute_recognised
+    from repro.robot.recognised import execute_recognised
 
     out = execute_recognised(preds, cfg.robot, seed=cfg.seed, splits=ROBOT_SPLITS)
     clips = exp.loaded.data.landmarks[exp.mask("test")]
@@ -85,14 +85,14 @@ def robot_stage(exp: Experiment, cfg: RunConfig, *, cache: StageCache | None = N
     -------
     dict
         JSON-ready, stored as results.json ``robot``: ``tasks``, ``confusion``, ``metrics``,
-        ``videos``, ``budget`` (:func:`~repro.robot.validation.execute_recognised`), ``latency``
+        ``videos``, ``budget`` (:func:`~repro.robot.recognised.execute_recognised`), ``latency``
         (:func:`~repro.robot.latency.command_latency` + ``measured_in_this_run``) and
         ``filmstrips`` (``available``, ``reason``, ``renderer``, ``strips``: per task the
         fields of :func:`~repro.robot.frames.filmstrips` with ``image_base64`` for the image;
         ``{"available": False, "reason": "robot.filmstrips=false"}`` when switched off).
     """
     from repro.robot.frames import filmstrip_cache_config  # pure, but imports the robot package
-    from repro.robot.validation import recognised_cache_config
+    from repro.robot.recognised import recognised_cache_config
 
     preds = _predictions(exp)
     record = exp.cache

@@ -11,8 +11,8 @@ Modules
 envs        ``GripperInit`` (wave) and ``Push`` environments
 skills      scripted closed-loop skills on the operational-space controller
 tasks       gesture -> task table, environment construction, one seeded episode
-validation  ``execute_predictions`` (recognised gestures -> task success), ``execute_recognised``
-            (the default reproduction's budgeted stage) and ``run_benchmark``
+validation  ``execute_predictions`` (recognised gestures -> task success) and ``run_benchmark``
+recognised  ``execute_recognised``: the default reproduction's budgeted stage, its cache content
 frames      offscreen frames for reports: start/end PNGs and per-task ``filmstrips``
 ablation    success rate vs perception error (``noise_curve``, ``experiment=ablation_robot_noise``)
 latency     end of a clip -> first command to the arm (``command_latency``)

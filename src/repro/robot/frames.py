@@ -25,7 +25,7 @@ import numpy as np
 from repro.config import RobotConfig
 from repro.errors import ConfigError
 from repro.robot.tasks import TASK_ENVS, check_seed, make_env, run_episode
-from repro.robot.validation import outcome_config, simulator_versions
+from repro.robot.recognised import outcome_config, simulator_versions
 
 __all__ = ["render", "record_frames", "filmstrips", "filmstrip_cache_config", "strip_frame_steps", "FILMSTRIP_CAMERA", "FILMSTRIP_FORMATS"]
 
