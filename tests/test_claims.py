@@ -265,11 +265,14 @@ def test_em_convergence_over_replicates():
     assert v["verdict"] == "not reproduced" and "5/6" in v["reason"]
 
 
-def test_robot_tasks_at_least():
+def test_robot_tasks_pool_the_episodes():
+    """The committed robot claim: episodes are its trials, pooled; one run's 8 episodes cannot
+    decide >= 95 %, 80 successful ones can, a run where half fail is not reproduced."""
     spec = next(c for c in CLAIMS["claims"] if c["id"] == "robot_executes_tasks")
-    assert _one(spec, _reps(task_success_rate=[1.0] * 5))["verdict"] == "reproduced"
-    assert _one(spec, _reps(task_success_rate=[0.5, 0.55, 0.6, 0.5, 0.52]))["verdict"] == "not reproduced"
-    assert _one(spec, _reps(task_success_rate=[1.0, 0.7, 1.0, 0.9, 1.0]))["verdict"] == "inconclusive"
+    one = lambda k, n: _one(spec, [{"task_success_rate": k / n, "task_success_count": k, "task_success_videos": n}])
+    assert one(8, 8)["verdict"] == "inconclusive"
+    assert one(80, 80)["verdict"] == "reproduced"
+    assert one(4, 8)["verdict"] == "not reproduced"
     assert "arm simulated" in spec["note"]
 
 
@@ -361,3 +364,20 @@ def test_claims_markdown_shows_every_claim_class_rule_and_interpretation():
     assert "| calibrated |" in text and "measured claims:" in text
     assert RULE_DOCS["within"] in text and "## Interpretations" in text
     assert "`em_restarts`" in text and "experiment=ablation_restarts" in text
+
+
+def test_rate_at_least_pools_trials_and_needs_enough_of_them():
+    """Robot episodes: 8/8 cannot show >= 95 % (Wilson lower bound 0.68), 200/200 can, 5/10 fails."""
+    from repro.claims import judge_claims
+
+    spec = {"id": "robot", "statement": "", "source": "", "metric": "task_success_rate", "rule": "rate_at_least",
+            "evidence": "measured", "paper_value": 1.0, "tolerance": 0.05, "min_replicates": 1,
+            "successes_metric": "task_success_count", "trials_metric": "task_success_videos"}
+
+    def verdict(k, n):
+        [v] = judge_claims([spec], [{"task_success_rate": k / n, "task_success_count": k, "task_success_videos": n}])
+        return v["verdict"]
+
+    assert verdict(8, 8) == "inconclusive"
+    assert verdict(200, 200) == "reproduced"
+    assert verdict(5, 10) == "not reproduced"

@@ -207,11 +207,14 @@ claims:
     statement: "The robot manipulator accurately executed each task based on the identified gestures"
     source: "Sec. V-B; Fig. 4 (b, d, f, h)"
     metric: task_success_rate
-    rule: at_least
+    rule: rate_at_least
     evidence: measured
     paper_value: 1.0
     tolerance: 0.05
-    note: "arm simulated (robosuite Kinova Gen3, scripted skills), not the paper's physical arm; tolerance is ours"
+    successes_metric: task_success_count
+    trials_metric: task_success_videos
+    min_replicates: 1   # the trials are the robot episodes, pooled (not seeds)
+    note: "arm simulated (robosuite Kinova Gen3, scripted skills), object pose from a noisy estimate (robot.perception); the paper gives no rate: 'accurately ... each task' read as >= 95 % (our tolerance)"
   - id: train_videos
     statement: "80 training videos (20 per gesture x 4 gestures)"
     source: "Sec. V-B"

@@ -91,6 +91,8 @@ class ClaimRule(Enum):
     equals = "equals"
     all_true = "all_true"
     """A property holding in every replicate (EM converges)."""
+    rate_at_least = "rate_at_least"
+    """A pooled success rate whose trials are the replicates (robot episodes), by its Wilson interval."""
     dominant_axes = "dominant_axes"
     """A gesture's variance lies mostly along the named axes (Figs. 4 and 6)."""
     realtime_budget = "realtime_budget"
@@ -447,9 +449,12 @@ class RobotConfig:
     frame_width: int = 480
     frame_height: int = 360
     per_task: int = 2
-    """End-to-end stage of the default reproduction (:func:`repro.robot.validation.execute_recognised`):
+    """End-to-end stage of the default reproduction (:func:`repro.robot.recognised.execute_recognised`):
     recognised test clips executed per true gesture (2 x 4 tasks: 21.7 s measured on 2 busy cores with
     robosuite's numba kernels already compiled, docs/robot.md)."""
+    filmstrips: bool = True
+    """End-to-end stage: also render one filmstrip per task (offscreen, :func:`repro.robot.frames.filmstrips`)
+    for the report's "Robot execution" section."""
 
 
 @dataclass

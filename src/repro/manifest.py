@@ -27,6 +27,7 @@ __all__ = [
     "RunProducts", "RunFile", "RUN_FILES", "RESULTS_FILE", "FEATURES_FILE", "MODEL_FILE",
     "SILHOUETTE_SAMPLES_FILE", "REPLICATES_FILE", "SENSITIVITY_FILE", "DERIVED_FILES", "REQUIRED_FILES", "write_run", "copy_run", "file_hashes", "present_files",
     "JOB_FILE", "ERROR_FILE", "RECORD_FILES", "earlier_run", "move_aside", "run_dir_problem",
+    "ROBOT_FILE", "NOISE_CURVE_FILE",
 ]
 
 RESULTS_FILE = "results.json"
@@ -51,6 +52,10 @@ RECORD_FILES = (JOB_FILE, ERROR_FILE)
 """The run's own record beside its outputs; with :data:`RUN_FILES` all a run writes itself
 (Hydra's ``.hydra/`` and ``run.log`` are Hydra's)."""
 EARLIER_PREFIX = "earlier-run-"
+ROBOT_FILE = "robot.json"
+"""What ``repro robot`` writes into its run directory (last: its presence means the run completed)."""
+NOISE_CURVE_FILE = "noise_curve.json"
+"""What a ``repro robot -m experiment=ablation_robot_noise`` sweep writes into its sweep directory."""
 
 
 @dataclass

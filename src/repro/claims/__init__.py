@@ -132,6 +132,7 @@ _REQUIRED_FIELDS = {
     "equals": ("metric", "paper_value"),
     "all_true": ("metric",),
     "dominant_axes": ("metric", "gesture", "axes"),
+    "rate_at_least": ("paper_value", "successes_metric", "trials_metric"),
     "realtime_budget": ("paper_numbers",),
 }
 
@@ -156,7 +157,7 @@ def _required_metrics(spec: Mapping[str, Any]) -> list[str]:
     rule = spec["rule"]
     if rule in _NEEDS_NO_METRIC:
         return []
-    if rule == "proportion":
+    if rule in ("proportion", "rate_at_least"):
         return [spec.get("successes_metric") or "", spec.get("trials_metric") or ""]
     if rule == "dominant_axes":
         among = spec.get("among") or _AXES

@@ -42,6 +42,10 @@ RULE_DOCS: dict[str, str] = {
     "max share of the others; when every axis of `among` is named dominant ('movement in all of x-y-z'), "
     "min share minus half the equal share 1/(2 m). Reproduced when the 95 % interval of the mean margin "
     "lies above 0, not reproduced when below, inconclusive otherwise.",
+    "rate_at_least": "A success rate whose trials are the replicates (e.g. robot episodes): successes and trials "
+    "pooled over every replicate; reproduced when the Wilson 95 % interval of the pooled rate lies at or above "
+    "paper - tolerance, not reproduced when it lies entirely below, inconclusive otherwise (too few trials to "
+    "tell).",
     "realtime_budget": "The paper's own numbers: seconds_per_frame x frames is the processing time of one "
     "clip; it fits 'real time' only if it does not exceed clip_seconds. No measurement involved.",
 }
@@ -256,6 +260,23 @@ def _rule_dominant_axes(spec, replicates) -> Outcome:
                     reason=reason, details={"metrics": list(keys.values())})
 
 
+def _rule_rate_at_least(spec, replicates) -> Outcome:
+    k_key, n_key = spec["successes_metric"], spec["trials_metric"]
+    edge = float(spec["paper_value"]) - float(spec.get("tolerance") or 0.0)
+    pairs = [(int(k), int(n)) for k, n in zip(_values(replicates, k_key), _values(replicates, n_key))
+             if k is not None and n is not None and n > 0]
+    if not pairs:
+        return Outcome(verdict="inconclusive", check="not measured", values=[], mean=None, ci=[None, None], n=0,
+                       reason=f"no '{k_key}' / '{n_key}' in any replicate", details={})
+    k, n = sum(p[0] for p in pairs), sum(p[1] for p in pairs)
+    low, high = stats.proportion_interval(k, n)
+    verdict = _interval_verdict(low, high, inside=lambda lo, hi: lo >= edge, outside=lambda lo, hi: hi < edge)
+    reason = (f"pooled {k}/{n} = {k / n:.4g}, Wilson 95 % {_ci_text(low, high)} vs paper - tolerance = {edge:.4g}"
+              + ("" if verdict != "inconclusive" else f": {n} trials cannot tell"))
+    return Outcome(verdict=verdict, check="holds" if k / n >= edge else "fails", values=[p[0] / p[1] for p in pairs],
+                   mean=k / n, ci=[low, high], n=n, reason=reason, details={"successes": k, "trials": n})
+
+
 def _rule_realtime_budget(spec, replicates) -> Outcome:
     numbers = spec["paper_numbers"]
     missing = [k for k in ("seconds_per_frame", "frames", "clip_seconds") if k not in numbers]
@@ -281,6 +302,7 @@ RULE_FUNCS = {
     "equals": _rule_equals,
     "all_true": _rule_all_true,
     "dominant_axes": _rule_dominant_axes,
+    "rate_at_least": _rule_rate_at_least,
     "realtime_budget": _rule_realtime_budget,
 }
 assert set(RULE_FUNCS) == set(RULE_DOCS), "every rule is documented"
