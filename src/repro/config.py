@@ -326,6 +326,10 @@ class SweepConfig:
     """Override keys (fnmatch patterns) that repeat an experiment rather than change it:
     aggregate.csv and the report take means and intervals over them and group by the rest
     (``sweep.replicate_keys=[seed,data.path]`` for a set of recordings)."""
+    name: Optional[str] = None
+    """Sweep directory ``multirun/<name>``; null: ``multirun/<experiment>-<digest of the sweep's
+    overrides>``, so rerunning the same command resumes in the same directory
+    (``hydra.sweep.dir=DIR`` overrides both)."""
 
 
 @dataclass

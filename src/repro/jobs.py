@@ -36,19 +36,13 @@ from repro.cache import CacheEntry, StageCache, file_sha256
 from repro.config import RunConfig, as_plain
 from repro.errors import ConfigError
 from repro.experiment import run_key
-from repro.manifest import REQUIRED_FILES, RESULTS_FILE, copy_run, file_hashes
+from repro.manifest import JOB_FILE, REQUIRED_FILES, RESULTS_FILE, SWEEP_FILE, copy_run, file_hashes
 from repro.pipeline import run_pipeline
-from repro.tracking import RunTracker, flatten, resolve_uri, run_label, run_tags
+from repro.tracking import RunTracker, job_params, resolve_uri, run_label, run_tags
 
 __all__ = ["JOB_FILE", "SWEEP_FILE", "execute_run", "read_json", "run_job", "write_json"]
 
 log = logging.getLogger("repro.sweep")
-
-
-JOB_FILE = "job.json"
-
-
-SWEEP_FILE = "sweep.json"
 
 
 def write_json(obj: Any, path: Path) -> None:
@@ -110,16 +104,31 @@ def _reuse(store, key: str, out_dir: Path) -> dict | None:
         return None
     if src.resolve() != out_dir.resolve():
         copy_run(src, out_dir, list(files))
-    return {"results": results, "source": str(src), "mlflow_run_id": entry.data.get("mlflow_run_id")}
+    return {"results": results, "source": str(src), "mlflow_run_id": entry.data.get("mlflow_run_id"),
+            "mlflow": entry.data.get("mlflow")}
 
 
-def _register(store, key: str, out_dir: Path, mlflow_run_id: str | None) -> None:
+def _register(store, key: str, out_dir: Path, tracker=None, *, tracked: bool = False) -> None:
+    """Point run key ``key`` at ``out_dir``'s complete results and, once its MLflow run has
+    ended FINISHED (``tracked``), at that run too."""
     files = file_hashes(out_dir)
     store.discard("run", key)  # the newest complete copy is the one to point at
+    mlflow = ({"run_id": tracker.run_id, "run_name": tracker.name, "tracking_uri": tracker.uri,
+               "experiment_id": tracker.experiment_id} if tracker is not None and tracked else None)
     store.store("run", key, CacheEntry(data={
-        "run_dir": str(out_dir.resolve()), "files": files, "mlflow_run_id": mlflow_run_id,
-        "finished": time.strftime("%Y-%m-%dT%H:%M:%S"),
+        "run_dir": str(out_dir.resolve()), "files": files, "mlflow_run_id": tracker.run_id if tracker else None,
+        "mlflow": mlflow, "finished": time.strftime("%Y-%m-%dT%H:%M:%S"),
     }))
+
+
+def _earlier_run(reused: dict, uri: str | None) -> dict | None:
+    """The FINISHED MLflow run of a reused job in the store this job logs to (registered under
+    the run key when it ended), without opening the store: a resumed sweep's skipped jobs pay no
+    ``import mlflow``. None means: log a new run."""
+    earlier = reused.get("mlflow")
+    if uri is None or not earlier or earlier.get("tracking_uri") != uri:
+        return None
+    return earlier
 
 
 def _hydra_job() -> dict[str, Any]:
@@ -163,6 +172,7 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
     out_dir.mkdir(parents=True, exist_ok=True)
     started = time.time()
     key = run_key(settings)
+    previous = read_json(out_dir / JOB_FILE) or {}  # an earlier attempt of this job, in place
     sweep = read_json(sweep_dir / SWEEP_FILE) if sweep_dir is not None else None
     sweep = sweep or {}
     record: dict[str, Any] = {
@@ -181,12 +191,21 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
     # imported) leaves job.json saying "killed", and the MLflow run, if open, KILLED.
     try:
         with _sigterm_as_interrupt():
-            if settings.tracking.enabled:
-                tracker = _open_run(settings, key, out_dir, overrides, job_num, sweep)
-                record["mlflow_run_id"] = tracker.run_id
-                record["mlflow_run_name"] = tracker.name
-                write_json(record, out_dir / JOB_FILE)  # so that an observer can find the live run
             reused = _reuse(store, key, out_dir) if (multirun and settings.sweep.resume and store) else None
+            uri = resolve_uri(settings.tracking.uri) if settings.tracking.enabled else None
+            earlier = _earlier_run(reused, uri) if reused is not None else None
+            if earlier is not None:
+                # the job and its MLflow run are both done: a resumed sweep counts it once
+                record.update(mlflow_run_id=earlier["run_id"], mlflow_run_name=earlier["run_name"],
+                              mlflow_tracking_uri=uri, mlflow_experiment_id=earlier["experiment_id"])
+            elif settings.tracking.enabled:
+                tracker = _open_run(settings, key, out_dir, overrides, job_num, sweep)
+                record.update(mlflow_run_id=tracker.run_id, mlflow_run_name=tracker.name,
+                              mlflow_tracking_uri=uri, mlflow_experiment_id=tracker.experiment_id)
+                write_json(record, out_dir / JOB_FILE)  # so that an observer can find the live run
+                if multirun and previous.get("mlflow_run_id") and previous.get("mlflow_tracking_uri") == uri:
+                    # this job directory's earlier results are being replaced: so is their run
+                    tracker.supersede(previous["mlflow_run_id"])
             if reused is not None:
                 results = reused["results"]
                 record["status"] = "skipped"
@@ -199,7 +218,7 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
                 if store is not None:
                     # Registered as soon as results.json exists: from here on a resumed sweep
                     # reuses this job even if the process dies while logging to MLflow.
-                    _register(store, key, out_dir, tracker.run_id if tracker else None)
+                    _register(store, key, out_dir, tracker)
             metrics = _scalar_metrics(results["metrics"])
             if tracker is not None:
                 timings = {f"time_{k}_s": v for k, v in results.get("timings", {}).items()}
@@ -209,9 +228,14 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
                     extra["repro.reused_run_dir"] = reused["source"]
                     extra["repro.reused_mlflow_run_id"] = reused["mlflow_run_id"] or ""
                 tracker.log_metrics({**metrics, **timings}, {**verdicts, **extra})
+                if results.get("dataset_sha256"):
+                    tracker.log_dataset(results["dataset_sha256"], name=f"{getattr(settings.data.source, 'value', settings.data.source)}-data",
+                                        source=str(settings.data.path or f"synthetic seed={settings.seed}"))
                 if settings.tracking.log_artifacts and reused is None:
                     tracker.log_artifacts(out_dir)
                 tracker.end("FINISHED")
+                if store is not None:  # a rerun finds this run and logs no duplicate
+                    _register(store, key, out_dir, tracker, tracked=True)
     except KeyboardInterrupt as exc:
         if tracker is not None:
             _safe_end(tracker, "KILLED", f"interrupted ({type(exc).__name__}: {exc or 'Ctrl-C'})")
@@ -246,7 +270,7 @@ def _open_run(settings, key: str, out_dir: Path, overrides: list[str], job_num, 
     tags = run_tags(overrides=overrides, run_dir=out_dir, seed=settings.seed, run_key=key,
                     experiment=settings.experiment or "", job_num=job_num, sweep_id=sweep.get("sweep_id") or None)
     try:
-        tracker.start(flatten(as_plain(settings)), tags)
+        tracker.start(job_params(as_plain(settings)), tags)
     except Exception as exc:
         if tracker.run_id is not None:  # created, then logging failed: do not leave it RUNNING
             _safe_end(tracker, "FAILED", exc)

@@ -24,7 +24,7 @@ from repro.claims import claims_markdown
 
 __all__ = [
     "RunProducts", "RunFile", "RUN_FILES", "RESULTS_FILE", "FEATURES_FILE", "MODEL_FILE",
-    "SILHOUETTE_SAMPLES_FILE", "REQUIRED_FILES", "write_run", "copy_run", "file_hashes", "present_files",
+    "SILHOUETTE_SAMPLES_FILE", "JOB_FILE", "SWEEP_FILE", "REQUIRED_FILES", "write_run", "copy_run", "file_hashes", "present_files",
 ]
 
 RESULTS_FILE = "results.json"
@@ -35,6 +35,10 @@ CLAIMS_FILE = "claims.md"
 CONFIG_FILE = "config.yaml"
 LOPO_FILE = "lopo.csv"
 SILHOUETTE_SAMPLES_FILE = "silhouette_samples.csv"
+JOB_FILE = "job.json"
+"""A job's lifecycle record (status, MLflow run), written by repro.jobs beside the run's files."""
+SWEEP_FILE = "sweep.json"
+"""A sweep directory's record (sweep id, parent MLflow run), written by repro.sweep."""
 
 
 @dataclass

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import logging
 import math
+import re
 import time
 import uuid
 from pathlib import Path
@@ -24,12 +25,14 @@ from typing import Any, Iterable
 import pandas as pd
 import yaml
 from hydra.experimental.callback import Callback
-from omegaconf import OmegaConf
+from omegaconf import OmegaConf, open_dict, read_write
 
 from repro.atomic import atomic_path
-from repro.cache import digest
+from repro.cache import StageCache, digest
 from repro.config import register_resolvers
-from repro.jobs import JOB_FILE, SWEEP_FILE, read_json, write_json
+from repro.experiment import run_key
+from repro.jobs import read_json, write_json
+from repro.manifest import JOB_FILE, SWEEP_FILE
 from repro.stats import DEFAULT_REPLICATE_KEYS, is_replicate_key, mean_interval, metric_bounds, parse_override
 from repro.tracking import RunTracker, experiment_id, get_client, reap_stale_runs, resolve_uri, run_label, run_tags
 
@@ -39,7 +42,7 @@ register_resolvers()
 
 __all__ = [
     "SUMMARY_FILE", "AGGREGATE_FILE", "AGGREGATE_LONG_FILE", "SweepCallback", "collect_jobs", "write_summary",
-    "aggregate_rows", "finish_active", "settle",
+    "aggregate_rows", "finish_active", "settle", "resume_dir", "group_metrics", "sweep_params",
 ]
 
 log = logging.getLogger("repro.sweep")
@@ -195,6 +198,98 @@ def _sweep_key(config) -> str:
     return digest("sweep", config.hydra.job.config_name, sorted(config.hydra.overrides.task), sweeper_params)[:16]
 
 
+def _safe_name(text: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", text).strip("._") or "sweep"
+
+
+def resume_dir(config) -> Path | None:
+    """The sweep directory a rerun of the same command finds again, or None to keep Hydra's.
+
+    A configured ``hydra.sweep.dir`` holding a timestamp (``${now:...}``, conf/hydra/default.yaml)
+    can never be found again, so its fixed leading part (``multirun/``) is kept and the rest
+    becomes ``<sweep.name>``, else ``<experiment>-<sweep key>`` (the digest of the command's
+    overrides and sweeper params). A ``hydra.sweep.dir`` without a timestamp, or given on the
+    command line, is already stable and is used as it is.
+    """
+    if any(str(o).lstrip("+").startswith("hydra.sweep.dir=") for o in config.hydra.overrides.hydra):
+        return None
+    raw = str(OmegaConf.to_container(config.hydra.sweep, resolve=False).get("dir", ""))
+    if "${now:" not in raw:
+        return None
+    name = OmegaConf.select(config, "sweep.name", default=None)
+    if not name:
+        name = f"{OmegaConf.select(config, 'experiment', default=None) or 'sweep'}-{_sweep_key(config)[:12]}"
+    fixed = raw.split("${", 1)[0]
+    root = Path(fixed) if fixed.endswith("/") else Path(fixed).parent
+    return (root / _safe_name(str(name))).resolve()
+
+
+def _use_dir(config, sweep_dir: Path) -> None:
+    """Make the launcher and every job (whose config Hydra recomposes from
+    ``hydra.overrides.hydra`` plus the job's overrides) use ``sweep_dir``."""
+    with read_write(config), open_dict(config):
+        config.hydra.sweep.dir = str(sweep_dir)
+        config.hydra.overrides.hydra.append(f"hydra.sweep.dir={sweep_dir}")
+
+
+def _group_metric_prefix(overrides: str, index: int) -> str:
+    """MLflow-safe metric prefix of a group (keys allow letters, digits, ``_-. /``)."""
+    label = re.sub(r"[^A-Za-z0-9_\-. /]+", "_", overrides.replace("=", "_")) if overrides else "all"
+    return f"group{index}.{label[:120]}"
+
+
+def group_metrics(wide: pd.DataFrame, metrics: Iterable[str] | None = None) -> dict[str, float]:
+    """Per-group mean and 95 % interval (``<group>/<metric>_mean``, ``_ci_low``, ``_ci_high``,
+    ``_n``) from :func:`aggregate_rows`' wide table, as MLflow metrics of the parent run."""
+    out: dict[str, float] = {}
+    names = [c[: -len("_mean")] for c in wide.columns if c.endswith("_mean")]
+    if metrics is not None:
+        names = [m for m in names if m in set(metrics)]
+    for i, row in enumerate(wide.to_dict(orient="records")):
+        prefix = _group_metric_prefix(str(row.get("overrides") or ""), i)
+        out[f"{prefix}/n_jobs"] = float(row["n_jobs"])
+        out[f"{prefix}/n_failed"] = float(row["n_failed"])
+        for m in names:
+            for stat in ("mean", "ci_low", "ci_high", "n"):
+                v = row.get(f"{m}_{stat}")
+                if v is not None and not (isinstance(v, float) and math.isnan(v)):
+                    out[f"{prefix}/{m}_{stat}"] = float(v)
+    return out
+
+
+def sweep_params(overrides: Iterable[str]) -> dict[str, str]:
+    """The sweep's overrides as MLflow params of its parent run (``model.covariance_type`` ->
+    ``full,diag``)."""
+    return {k: v for k, v in (parse_override(o) for o in overrides)}
+
+
+# Hydra's basic launcher (Hydra accepts only its own or hydra_plugins launchers): a resumed
+# sweep with nothing left to compute runs its skipped jobs in the sweep's own process instead
+# of starting workers, whose imports alone cost seconds each. Set by code, never composed.
+_IN_PROCESS_LAUNCHER = "hydra._internal.core_plugins.basic_launcher.BasicLauncher"
+
+
+def _nothing_left(config, planned: list[list[str]] | None, sweep_dir: Path) -> bool:
+    """Whether every planned job already has complete results under its run key in this sweep
+    directory, and (with tracking) a FINISHED MLflow run in this store -- by the same run key
+    and registry as :mod:`repro.jobs` resumes from; any doubt answers False."""
+    if not planned or not OmegaConf.select(config, "sweep.resume", default=False):
+        return False
+    from hydra import compose
+
+    tracking = OmegaConf.select(config, "tracking", default=None)
+    uri = resolve_uri(tracking.uri) if tracking is not None and tracking.enabled else None
+    store = StageCache(str(config.cache.dir), enabled=True, verify=False)
+    for num, overrides in enumerate(planned):
+        settings = OmegaConf.to_object(compose(config_name=config.hydra.job.config_name, overrides=overrides))
+        entry = store.load("run", run_key(settings))
+        if entry is None or Path(entry.data.get("run_dir", "")) != (sweep_dir / str(num)).resolve():
+            return False
+        if uri is not None and (entry.data.get("mlflow") or {}).get("tracking_uri") != uri:
+            return False
+    return True
+
+
 class SweepCallback(Callback):
     """Hydra callback: parent MLflow run, ``summary.csv`` / ``aggregate.csv`` of a multirun.
 
@@ -205,7 +300,12 @@ class SweepCallback(Callback):
         self.state: dict[str, Any] = {}
 
     def on_multirun_start(self, config, **kwargs: Any) -> None:
-        sweep_dir = Path(str(config.hydra.sweep.dir))
+        sweep_dir = resume_dir(config)
+        if sweep_dir is None:
+            sweep_dir = Path(str(config.hydra.sweep.dir))
+        else:
+            _use_dir(config, sweep_dir)
+        resumed = (sweep_dir / SWEEP_FILE).is_file()
         sweep_dir.mkdir(parents=True, exist_ok=True)
         overrides = list(config.hydra.overrides.task)
         self.state = {
@@ -214,8 +314,19 @@ class SweepCallback(Callback):
             "experiment": OmegaConf.select(config, "experiment"),
             "replicate_keys": list(OmegaConf.select(config, "sweep.replicate_keys", default=None)
                                    or DEFAULT_REPLICATE_KEYS),
+            "resumed_in_place": resumed,
         }
         self.state["planned"] = _planned_jobs(config)
+        if resumed:
+            try:
+                idle = _nothing_left(config, self.state["planned"], sweep_dir)
+            except Exception as exc:  # only an optimisation: the jobs then find out themselves
+                log.debug("could not check the sweep's earlier results: %s", exc)
+                idle = False
+            if idle:
+                log.info("resume: all %d jobs of %s are done; checking them in this process", len(self.state["planned"]), sweep_dir)
+                with read_write(config), open_dict(config):
+                    config.hydra.launcher = {"_target_": _IN_PROCESS_LAUNCHER}
         write_json(self.state, sweep_dir / SWEEP_FILE)
         _SWEEPS.active = self
         # Hydra turns an exception in a callback into a warning and goes on, so failures here
@@ -245,12 +356,17 @@ class SweepCallback(Callback):
         tags = run_tags(overrides=self.state["overrides"], sweep_dir=self.state["sweep_dir"],
                         sweep_key=self.state["sweep_key"], sweep_id=self.state["sweep_id"], role="sweep",
                         launcher=str(config.hydra.launcher.get("_target_", "")).rsplit(".", 1)[-1])
-        if len(previous) and previous[0].info.status != "FINISHED":
-            # the last attempt of this command was killed or had failed jobs: this one resumes it
-            tags["repro.resumes"] = previous[0].info.run_id
-        parent.start({}, tags)
+        if len(previous) and previous[0].data.tags.get("repro.sweep_dir") == self.state["sweep_dir"]:
+            # the same command in the same directory: this is the same sweep, resumed -- one
+            # parent run, whose children the reused jobs already are
+            parent.reopen(previous[0].info.run_id, tags)
+            log.info("resuming sweep %s (MLflow parent run %s)", self.state["sweep_dir"], parent.run_id)
+        else:
+            if len(previous) and previous[0].info.status != "FINISHED":
+                tags["repro.resumes"] = previous[0].info.run_id  # same command, another directory
+            parent.start(sweep_params(self.state["overrides"]), tags)
         self.state.update(parent_run_id=parent.run_id, parent_run_name=parent.name, tracking_uri=uri,
-                          experiment_name=tracking["experiment_name"])
+                          experiment_name=tracking["experiment_name"], experiment_id=exp_id)
 
     def on_multirun_end(self, config, **kwargs: Any) -> None:
         try:
@@ -307,7 +423,9 @@ class SweepCallback(Callback):
                 # workers killed before they could end their runs: mark those KILLED now
                 client = get_client(self.state["tracking_uri"])
                 reap_stale_runs(client, experiment_id(client, self.state["tracking_uri"], self.state["experiment_name"]))
-            parent.log_metrics({k: v for k, v in outcome.items() if k.startswith("n_") or k == "wall_s"})
+            wide = pd.read_csv(Path(self.state["sweep_dir"]) / AGGREGATE_FILE)
+            parent.log_metrics({**{k: v for k, v in outcome.items() if k.startswith("n_") or k == "wall_s"},
+                                **group_metrics(wide)})
             client = get_client(self.state["tracking_uri"])
             sweep_dir = Path(self.state["sweep_dir"])
             for name in (SUMMARY_FILE, AGGREGATE_FILE, AGGREGATE_LONG_FILE):

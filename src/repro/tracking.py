@@ -41,6 +41,7 @@ from pathlib import Path
 from typing import Any, Iterable, Iterator, Mapping
 
 from repro import paths, provenance
+from repro.cache import digest
 from repro.errors import ConfigError
 
 __all__ = [
@@ -54,6 +55,9 @@ __all__ = [
     "reap_stale_runs",
     "run_label",
     "ensure_sqlite_store",
+    "job_params",
+    "dataset_input",
+    "attach_report",
 ]
 
 log = logging.getLogger("repro.tracking")
@@ -84,12 +88,11 @@ def flatten(obj: Any, prefix: str = "") -> dict[str, str]:
     if isinstance(obj, Mapping):
         for k, v in obj.items():
             key = f"{prefix}.{k}" if prefix else str(k)
-            if key == "paper.claims":
-                # 13 claims x 10 fields would be 130 params of prose; one digest identifies them.
-                from repro.cache import digest
-
-                out["paper.claims_sha256"] = digest(v)[:16]
-                out["paper.claims_n"] = str(len(v))
+            if key in _DIGESTED:
+                # 13 claims x 10 fields would be 130 params of prose; one digest identifies them
+                # (their text is in the config.yaml artefact).
+                out[f"{key}_sha256"] = digest(v)[:16]
+                out[f"{key}_n"] = str(len(v))
                 continue
             out.update(flatten(v, key))
     elif isinstance(obj, (list, tuple)) and any(isinstance(v, (Mapping, list, tuple)) for v in obj):
@@ -99,6 +102,33 @@ def flatten(obj: Any, prefix: str = "") -> dict[str, str]:
         value = json.dumps(obj) if isinstance(obj, (list, tuple)) else ("null" if obj is None else str(obj))
         out[prefix] = value[:_MAX_VALUE]
     return out
+
+
+_DIGESTED = ("paper.claims", "paper.interpretations")
+
+
+def job_params(config: Mapping[str, Any]) -> dict[str, str]:
+    """The params of a job's MLflow run: its resolved config flattened (:func:`flatten`),
+    without the groups the job does not use -- ``robot.*`` unless ``robot.enabled``, ``video.*``
+    unless the data are clips (``data.source=video``) or the detection probe runs."""
+    data, video, robot = config.get("data") or {}, config.get("video") or {}, config.get("robot") or {}
+    unused = set()
+    if not robot.get("enabled"):
+        unused.add("robot")
+    if str(data.get("source")) != "video" and not video.get("detection_probe"):
+        unused.add("video")
+    return flatten({k: v for k, v in config.items() if k not in unused})
+
+
+def dataset_input(sha256: str, *, name: str, source: str, context: str = "training"):
+    """An MLflow dataset input naming a run's data by its sha256 (:attr:`results.json`
+    ``dataset_sha256``). MLflow caps a dataset digest at 36 characters: the digest is the
+    first 36 hex digits, the full sha256 is the profile and an input tag."""
+    from mlflow.entities import Dataset, DatasetInput, InputTag
+
+    dataset = Dataset(name=name, digest=sha256[:36], source_type="local" if "://" not in source else "url",
+                      source=json.dumps({"uri": source}), profile=json.dumps({"sha256": sha256}))
+    return DatasetInput(dataset, tags=[InputTag("mlflow.data.context", context), InputTag("repro.dataset_sha256", sha256)])
 
 
 def git_state(root: str | os.PathLike | None = None) -> dict[str, str]:
@@ -383,6 +413,7 @@ class RunTracker:
         self.label = label
         self.parent_run_id = parent_run_id
         self.run_id: str | None = None
+        self.experiment_id: str | None = None
         self.name: str | None = None
         self.overhead_s = 0.0
         """Seconds spent in tracking calls (import, store, logging, artefacts)."""
@@ -407,6 +438,7 @@ class RunTracker:
         base_tags = {"repro.host": socket.gethostname(), "repro.pid": str(os.getpid())}
         if self.parent_run_id:
             base_tags["mlflow.parentRunId"] = self.parent_run_id
+        self.experiment_id = exp_id
         run = client.create_run(exp_id, run_name=self.label, tags=base_tags)
         self.run_id = run.info.run_id
         self.name = f"{self.label}-{self.run_id[:12]}"
@@ -424,6 +456,44 @@ class RunTracker:
                 tags=t_batches[i] if i < len(t_batches) else [],
             )
         return self
+
+    def reopen(self, run_id: str, tags: Mapping[str, str]) -> "RunTracker":
+        """Continue an existing run (a resumed sweep's parent): RUNNING again, owned by this
+        process (``repro.pid``, so :func:`reap_stale_runs` judges it by this process), ``tags`` updated."""
+        return self._timed(self._reopen, run_id, tags)
+
+    def _reopen(self, run_id, tags):
+        from mlflow.entities import RunTag
+
+        client = get_client(self.uri, sqlite_wal=self.sqlite_wal)
+        run = client.get_run(run_id)
+        self.run_id, self.experiment_id = run_id, run.info.experiment_id
+        self.name = run.data.tags.get("mlflow.runName") or run.info.run_name
+        client.update_run(run_id, status="RUNNING")
+        own = {"repro.host": socket.gethostname(), "repro.pid": str(os.getpid())}
+        items = [RunTag(k, str(v)[:_MAX_VALUE]) for k, v in {**tags, **own}.items()]
+        for batch in _batches(items, _MAX_TAGS):
+            client.log_batch(run_id, tags=batch)
+        if "repro.error" in run.data.tags:  # the error of the attempt this one resumes
+            client.delete_tag(run_id, "repro.error")
+        return self
+
+    def supersede(self, run_id: str) -> None:
+        """Soft-delete ``run_id`` (restorable with ``mlflow runs restore``), tagged
+        ``repro.superseded_by`` this run: a job rerun in place replaces its earlier run, so a
+        sweep directory has one run per job."""
+        def go():
+            client = get_client(self.uri)
+            try:
+                client.set_tag(run_id, "repro.superseded_by", self.run_id)
+                client.delete_run(run_id)
+            except Exception as exc:  # already deleted, or never in this store
+                log.info("could not retire the earlier run %s: %s", run_id, exc)
+        self._timed(go)
+
+    def log_dataset(self, sha256: str, *, name: str, source: str) -> None:
+        """Record the run's dataset (:func:`dataset_input`) with ``log_inputs``."""
+        self._timed(lambda: get_client(self.uri).log_inputs(self.run_id, [dataset_input(sha256, name=name, source=source)]))
 
     def log_metrics(self, metrics: Mapping[str, Any], tags: Mapping[str, str] | None = None) -> None:
         """Log scalar metrics (None skipped, bools as 0/1) and tags, in as few batches as allowed."""
@@ -486,6 +556,24 @@ class RunTracker:
                 log.warning("could not record the error of run %s: %s", self.run_id, exc)
         client.set_terminated(self.run_id, status=status)
         self.ended = status
+
+
+def attach_report(run: Mapping[str, str], files: Iterable[str | os.PathLike], *, artifact_path: str = "report") -> None:
+    """Log report files as artefacts (under ``report/``) of an existing run.
+
+    ``run`` is the record the report found (``run_id``, ``tracking_uri``: a job's ``job.json``
+    or a sweep's ``sweep.json``); a :class:`ConfigError` names the store if it is unreachable.
+    """
+    uri = run.get("tracking_uri") or resolve_uri(None)
+    try:
+        client = get_client(uri)
+        for path in files:
+            client.log_artifact(run["run_id"], str(path), artifact_path=artifact_path)
+    except ConfigError:
+        raise
+    except Exception as exc:
+        raise ConfigError(f"tracking: cannot attach the report to MLflow run {run['run_id']} at {uri}: "
+                          f"{type(exc).__name__}: {exc}") from exc
 
 
 def reap_stale_runs(client, exp_id: str) -> list[str]:

@@ -13,6 +13,7 @@ from __future__ import annotations
 import base64
 import datetime as _dt
 import gzip
+import logging
 import os
 import shutil
 from pathlib import Path
@@ -21,14 +22,18 @@ from repro import __version__
 from repro.manifest import RESULTS_FILE
 from repro.report.cells import SECTION_TITLES
 from repro.report.document import FigureBlock, Paragraph, Section
-from repro.report.load import Reader, ReportInputError, RunData, load
+from repro.errors import ReproError
+from repro.report.load import Reader, ReportInputError, RunData, snapshot_name, load
 from repro.report.section_notes import notes_section, sweep_notes_table
 from repro.report.section_provenance import provenance_run, provenance_sweep
-from repro.report.section_summary import summary_run, summary_sweep
+from repro.report.section_summary import summary_run
+from repro.report.section_sweep import summary_sweep, sweep_title
 from repro.report.section_tables import tables_section_run, tables_section_sweep
 
 
 __all__ = ["SECTION_TITLES", "build_report", "default_out_dir", "TIMESTAMP_PATTERNS"]
+
+log = logging.getLogger("repro.report")
 
 
 TIMESTAMP_PATTERNS = (r'<time class="built" datetime="[^"]*">[^<]*</time>', r"Built at [0-9T:\-+Z ]+ by")
@@ -96,7 +101,7 @@ def _document(data, out_dir: Path) -> tuple[str, list[Section], list]:
     ]
     if axes:
         sections[2].blocks.insert(0, Paragraph("Ablation axes (overrides that differ between groups): " + ", ".join(axes) + "."))
-    return f"Reproduction report: sweep {data.name}", sections, sweep_figs + run_figs + note_figs
+    return sweep_title(data), sections, sweep_figs + run_figs + note_figs
 
 
 def _block_kind(block) -> str:
@@ -174,7 +179,8 @@ def _snapshot(reader: Reader, source: Path, dest: Path) -> None:
             target.write_bytes(data)
 
 
-def build_report(path: str | Path, out: str | Path | None = None, *, snapshot: bool = False) -> Path:
+def build_report(path: str | Path, out: str | Path | None = None, *, snapshot: bool = False,
+                 attach: bool = True) -> Path:
     """Build the report of a run or sweep directory.
 
     Parameters
@@ -186,6 +192,10 @@ def build_report(path: str | Path, out: str | Path | None = None, *, snapshot: b
     snapshot : bool
         Copy the files the report reads into ``<out>/run/`` and build from that copy, so the
         report directory is self-sufficient and can be rebuilt byte-for-byte.
+    attach : bool
+        Log ``index.html`` and ``report.md`` as artefacts (``report/``) of the MLflow run the
+        run's ``job.json`` (a sweep's ``sweep.json``: its parent run) names; a store that cannot
+        be reached is a warning, the report stands.
 
     Returns
     -------
@@ -194,6 +204,8 @@ def build_report(path: str | Path, out: str | Path | None = None, *, snapshot: b
     path = Path(path)
     out_dir = Path(out) if out is not None else default_out_dir(path)
     data, reader = load(path)
+    # a snapshot copy's run belongs to the directory it was copied from: attach to originals only
+    mlflow_run = data.mlflow if attach and snapshot_name(path) is None else None
     if snapshot:
         if out_dir.resolve() == path.resolve() or path.resolve() in out_dir.resolve().parents:
             raise ReportInputError(f"--snapshot: the output {out_dir} must not be inside the run directory {path}")
@@ -218,4 +230,11 @@ def build_report(path: str | Path, out: str | Path | None = None, *, snapshot: b
     }
     (out_dir / "index.html").write_text(env.get_template("report.html.j2").render(**context), encoding="utf-8")
     (out_dir / "report.md").write_text(env.get_template("report.md.j2").render(**context), encoding="utf-8")
+    if mlflow_run is not None:
+        from repro.tracking import attach_report  # imports mlflow: only for a tracked run
+
+        try:
+            attach_report(mlflow_run, [out_dir / "index.html", out_dir / "report.md"])
+        except ReproError as exc:  # the report itself is complete; say what was not attached
+            log.warning("%s", exc)
     return out_dir / "index.html"

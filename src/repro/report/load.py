@@ -15,22 +15,17 @@ from __future__ import annotations
 import gzip
 import io
 import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import pandas as pd
 
 from repro.errors import ReproError
-from repro.manifest import FEATURES_FILE, MODEL_FILE, RESULTS_FILE, SILHOUETTE_SAMPLES_FILE
+from repro.manifest import FEATURES_FILE, JOB_FILE, SWEEP_FILE, MODEL_FILE, RESULTS_FILE, SILHOUETTE_SAMPLES_FILE
 from repro.stats import DEFAULT_REPLICATE_KEYS, split_replicates
 
 __all__ = ["ReportInputError", "Reader", "RunData", "SweepData", "load"]
-
-# Files a run may hold that name its MLflow run (the tracking stage writes one of them).
-_TRACKING_FILES = ("tracking.json", "mlflow.json", "mlflow_run.json")
-_TRACKING_KEYS = ("tracking", "mlflow")
-
 
 class ReportInputError(ReproError):
     """The directory given to ``repro report`` is not a run or a sweep, or a file in it is unreadable."""
@@ -98,7 +93,9 @@ class RunData:
     features: pd.DataFrame | None
     model: dict[str, Any] | None
     silhouette_samples: pd.DataFrame | None
-    tracking: list[tuple[str, str]]
+    mlflow: dict[str, str] | None = None
+    """The run's MLflow run (``run_id``, ``run_name``, ``tracking_uri``, ``experiment_id``) from
+    its ``job.json``; None when it was not tracked."""
 
     @property
     def config(self) -> dict[str, Any]:
@@ -144,33 +141,23 @@ class SweepData:
     sweep_overrides: list[str]
     summary: pd.DataFrame | None
     aggregate: pd.DataFrame | None
-    tracking: list[tuple[str, str]] = field(default_factory=list)
+    mlflow: dict[str, str] | None = None
+    """The sweep's parent MLflow run (same keys as :attr:`RunData.mlflow`) from ``sweep.json``."""
+    experiment: str | None = None
+    """The sweep's ``experiment`` preset (``sweep.json``), else None."""
 
     @property
     def completed(self) -> list[Job]:
         return [j for j in self.jobs if j.run is not None]
 
 
-def _flatten(prefix: str, obj: Any, out: list[tuple[str, str]]) -> None:
-    if isinstance(obj, dict):
-        for k, v in obj.items():
-            _flatten(f"{prefix}.{k}" if prefix else str(k), v, out)
-    else:
-        out.append((prefix, "" if obj is None else str(obj)))
-
-
-def _tracking(reader: Reader, directory: Path, results: dict | None) -> list[tuple[str, str]]:
-    """MLflow run ids / URIs the run recorded, flattened to (key, value) pairs; [] if none."""
-    found: list[tuple[str, str]] = []
-    for key in _TRACKING_KEYS:
-        if results and isinstance(results.get(key), dict):
-            _flatten(key, results[key], found)
-    for name in _TRACKING_FILES:
-        path = directory / name
-        if path.is_file():
-            data = reader.json(path)
-            _flatten(name, data if isinstance(data, dict) else {"value": data}, found)
-    return found
+def _mlflow_run(record: Any, *, id_key: str) -> dict[str, str] | None:
+    """The MLflow run a ``job.json`` / ``sweep.json`` record names (id under ``id_key``), or None."""
+    if not isinstance(record, dict) or not record.get(id_key):
+        return None
+    return {"run_id": str(record[id_key]), "run_name": str(record.get("mlflow_run_name") or record.get("parent_run_name") or ""),
+            "tracking_uri": str(record.get("mlflow_tracking_uri") or record.get("tracking_uri") or ""),
+            "experiment_id": str(record.get("mlflow_experiment_id") or record.get("experiment_id") or "")}
 
 
 def _overrides(reader: Reader, directory: Path, results: dict) -> tuple[list[str], str]:
@@ -186,7 +173,7 @@ def _overrides(reader: Reader, directory: Path, results: dict) -> tuple[list[str
     return [], "none recorded"
 
 
-def _snapshot_name(path: Path) -> str | None:
+def snapshot_name(path: Path) -> str | None:
     """The original run directory's name, if ``path`` is a ``--snapshot`` copy (named ``run``)."""
     marker = path / ".repro-snapshot"
     try:
@@ -213,14 +200,14 @@ def load_run(path: Path, reader: Reader | None = None) -> RunData:
     samples_path = reader.find(path, SILHOUETTE_SAMPLES_FILE)
     return RunData(
         path=path,
-        name=_snapshot_name(path) or path.name,
+        name=snapshot_name(path) or path.name,
         results=results,
         overrides=overrides,
         overrides_source=source,
         features=reader.csv(features_path) if features_path else None,
         model=reader.json(model_path) if model_path.is_file() else None,
         silhouette_samples=reader.csv(samples_path) if samples_path else None,
-        tracking=_tracking(reader, path, results),
+        mlflow=_mlflow_run(reader.json(path / JOB_FILE), id_key="mlflow_run_id") if (path / JOB_FILE).is_file() else None,
     )
 
 
@@ -263,15 +250,34 @@ def _summary_status(summary: pd.DataFrame | None, job: Path, root: Path) -> tupl
     return None, None
 
 
+# Files only a sweep directory of `repro run -m` holds (Hydra's, then repro's).
+_SWEEP_MARKERS = ("multirun.yaml", SWEEP_FILE, "summary.csv", "summary.csv.gz")
+
+
+def is_sweep_dir(path: Path) -> bool:
+    """Whether ``path`` looks like a sweep directory, decided from its top level only (fast on
+    any directory): a sweep file (``multirun.yaml``, ``sweep.json``, ``summary.csv``), or a job
+    directory named by its number (Hydra's ``0/``, ``1/``, ...) holding ``.hydra/`` or results.json."""
+    if any((path / name).is_file() for name in _SWEEP_MARKERS):
+        return True
+    return any(child.name.isdigit() and ((child / ".hydra").is_dir() or (child / RESULTS_FILE).is_file())
+               for child in path.iterdir() if child.is_dir())
+
+
 def load_sweep(path: Path, reader: Reader | None = None) -> SweepData:
     """Read a multirun sweep directory (see the module docstring)."""
     reader = reader or Reader(path)
+    not_a_sweep = ReportInputError(
+        f"{path}: neither a run nor a sweep directory -- expected results.json (a run of `repro run`) "
+        "or a sweep of `repro run -m` (multirun.yaml / sweep.json and job directories 0/, 1/, ...)"
+    )
+    if not is_sweep_dir(path):
+        raise not_a_sweep
     jobs_dirs = _job_dirs(path)
     if not jobs_dirs:
-        raise ReportInputError(
-            f"{path}: no results.json and no job directories -- expected a run directory written by "
-            "`repro run` (with results.json) or a sweep directory of `repro run -m` (job directories 0/, 1/, ...)"
-        )
+        raise not_a_sweep
+    sweep_file = path / SWEEP_FILE
+    sweep_record = reader.json(sweep_file) if sweep_file.is_file() else {}
     summary_path = reader.find(path, "summary.csv")
     aggregate_path = reader.find(path, "aggregate.csv")
     summary = reader.csv(summary_path) if summary_path else None
@@ -299,7 +305,9 @@ def load_sweep(path: Path, reader: Reader | None = None) -> SweepData:
     keys = next((j.run.replicate_keys for j in jobs if j.run is not None), DEFAULT_REPLICATE_KEYS)
     for job in jobs:
         job.replicate_keys = keys
-    return SweepData(path, _snapshot_name(path) or path.name, jobs, sweep_overrides, summary, aggregate, _tracking(reader, path, None))
+    return SweepData(path, snapshot_name(path) or path.name, jobs, sweep_overrides, summary, aggregate,
+                     mlflow=_mlflow_run(sweep_record, id_key="parent_run_id"),
+                     experiment=sweep_record.get("experiment") if isinstance(sweep_record, dict) else None)
 
 
 def load(path: str | Path) -> tuple[RunData | SweepData, Reader]:

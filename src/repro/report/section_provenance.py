@@ -71,15 +71,32 @@ def _provenance_rows(run: RunData, out_dir: Path) -> list[list]:
     return rows
 
 
-def _tracking_rows(pairs: list[tuple[str, str]]) -> list[list]:
-    if not pairs:
+def mlflow_ui_command(tracking_uri: str) -> str:
+    """How to browse a tracking store: ``mlflow ui`` for a SQLite store, the server's address
+    otherwise."""
+    if tracking_uri.startswith(("http://", "https://")):
+        return f"open {tracking_uri} (a running `mlflow server`)"
+    return shlex.join(["mlflow", "ui", "--backend-store-uri", tracking_uri])
+
+
+def _tracking_rows(mlflow: dict | None, what: str = "run") -> list[list]:
+    if not mlflow:
         return [["MLflow", "none recorded in this run directory (tracking disabled, or the run predates it)"]]
-    return [[f"MLflow {k}", Cell(v, code=True)] for k, v in pairs]
+    rows = [[f"MLflow {what} id", Cell(mlflow["run_id"], code=True)]]
+    if mlflow.get("run_name"):
+        rows.append([f"MLflow {what} name", Cell(mlflow["run_name"], code=True)])
+    if mlflow.get("tracking_uri"):
+        rows.append(["MLflow store", Cell(mlflow["tracking_uri"], code=True)])
+        rows.append(["browse it", Cell(mlflow_ui_command(mlflow["tracking_uri"]), code=True)])
+        if mlflow.get("experiment_id"):
+            rows.append([f"MLflow {what} page", Cell(f"#/experiments/{mlflow['experiment_id']}/runs/{mlflow['run_id']}"
+                                                     " (append to the UI's address)", code=True)])
+    return rows
 
 
 def provenance_run(run: RunData, out_dir: Path) -> Section:
     s = Section("provenance", SECTION_TITLES["provenance"])
-    rows = _provenance_rows(run, out_dir) + _tracking_rows(run.tracking)
+    rows = _provenance_rows(run, out_dir) + _tracking_rows(run.mlflow)
     s.add(Table(["what", "value"], rows))
     git = (run.results.get("provenance") or {}).get("git") or {}
     s.add(Paragraph("To re-run this experiment and rebuild this report:"),
@@ -95,11 +112,11 @@ def provenance_sweep(sweep: SweepData, rep: RunData | None, out_dir: Path) -> Se
             ["jobs", f"{len(sweep.jobs)} ({len(sweep.completed)} completed)"],
             ["summary.csv / aggregate.csv", f"{'present' if sweep.summary is not None else 'absent'} / "
                                             f"{'present' if sweep.aggregate is not None else 'absent'}"]]
-    rows += _tracking_rows(sweep.tracking) if sweep.tracking else []
+    rows += _tracking_rows(sweep.mlflow, "parent run") if sweep.mlflow else []
     s.add(Table(["what", "value"], rows))
     if rep is not None:
         s.add(Paragraph(f"Representative job {rep.name}:"))
-        s.add(Table(["what", "value"], _provenance_rows(rep, out_dir) + _tracking_rows(rep.tracking)))
+        s.add(Table(["what", "value"], _provenance_rows(rep, out_dir) + _tracking_rows(rep.mlflow)))
         git = (rep.results.get("provenance") or {}).get("git") or {}
         overrides = sweep.sweep_overrides or rep.overrides
         s.add(Paragraph("To re-run the sweep and rebuild this report:"),
