@@ -158,6 +158,60 @@ def test_cli_errors_name_the_directory_and_what_was_expected(tmp_path):
     assert not (tmp_path / "reports").exists()
 
 
+def test_a_directory_of_unrelated_folders_is_refused_fast(run_dir, tmp_path):
+    """Neither a run nor a sweep -- even with run directories a few levels down -- is exit 2
+    with one line, decided from the top level alone (the scan that used to build a
+    "sweep" of 180 jobs out of /tmp is never started)."""
+    import time
+
+    from repro.report.load import ReportInputError, load
+
+    junk = tmp_path / "junk"
+    for name in ("a/b/c", "pytest-of-x/0", "notes", "cache/.hydra"):
+        (junk / name).mkdir(parents=True)
+    for i in range(200):  # a deep tree of real run directories under unrelated folders
+        shutil.copytree(run_dir, junk / "a" / "b" / f"run{i}", ignore=shutil.ignore_patterns("*.csv"))
+    start = time.perf_counter()
+    with pytest.raises(ReportInputError, match="neither a run nor a sweep"):
+        load(junk)
+    assert time.perf_counter() - start < 0.5
+    proc = run_cli("report", str(junk), "--out", str(tmp_path / "out"))
+    assert proc.returncode == 2, proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1 and str(junk) in proc.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_sweep_report_opens_with_one_comparison_table_of_group_verdicts(sweep_dir, tmp_path):
+    """The first table of a sweep report is claims x groups, each cell the verdict of
+    judge_claims over that group's replicates; per-group tables follow under their own heading."""
+    from repro.claims import judge_claims
+    from repro.report.aggregate import group_jobs
+    from repro.report.load import load_sweep
+
+    index = build_report(sweep_dir, tmp_path / "s", attach=False)
+    md = index.with_name("report.md").read_text()
+    summary = md.split("## ", 2)[1]
+    first_table = summary[summary.index("| claim |"):].split("\n\n")[0]
+    header = first_table.splitlines()[0]
+    assert "model.covariance_type=full (2 of 3)" in header and "model.covariance_type=diag (2 of 2)" in header
+    assert summary.index("| claim |") < summary.index("Per-group details")
+    groups, _ = group_jobs(load_sweep(sweep_dir))
+    full = next(g for g in groups if g.label == "model.covariance_type=full")
+    runs = [j.run for j in full.completed]
+    expected = judge_claims(runs[0].config["paper"]["claims"], [r.results["metrics"] for r in runs],
+                            undefined=[r.results.get("undefined") or {} for r in runs],
+                            calibrated=runs[0].config["data"].get("calibrated_claims") or [],
+                            data_source=runs[0].config["data"]["source"],
+                            min_replicates=runs[0].config["paper"]["min_replicates"])
+    columns = [c.strip() for c in header.strip("|").split("|")]
+    col = columns.index("model.covariance_type=full (2 of 3)")
+    for line in first_table.splitlines()[2:]:
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        claim = next(c for c in expected if f"`{c['id']}`" == cells[0])
+        assert cells[col].startswith(claim["verdict"] + ":"), (cells, claim["verdict"])
+    assert len(first_table.splitlines()) - 2 == len(expected)
+
+
 def test_cli_snapshot_to_default_dir_rebuilds_identically(run_dir, tmp_path):
     """`repro report RUN --snapshot` from another directory: reports/<name>/, inputs copied beside."""
     proc = run_cli("report", str(run_dir), "--snapshot", cwd=tmp_path)

@@ -134,7 +134,7 @@ def test_multirun_with_mlflow_survives_a_failing_job(tmp_path, tracking_env):
 
 
 def _results_files(root: Path) -> list[Path]:
-    return sorted(root.glob("multirun/*/*/*/results.json"))
+    return sorted(root.glob("multirun/*/*/results.json"))
 
 
 def test_resume_after_sigkill_skips_finished_jobs(tmp_path, tracking_env):
@@ -149,7 +149,7 @@ def test_resume_after_sigkill_skips_finished_jobs(tmp_path, tracking_env):
     deadline = time.time() + 240
 
     def reported_ok() -> list[Path]:
-        return [j for j in tmp_path.glob("multirun/*/*/*/job.json") if '"status": "ok"' in j.read_text()]
+        return [j for j in tmp_path.glob("multirun/*/*/job.json") if '"status": "ok"' in j.read_text()]
 
     while len(reported_ok()) < 2:
         assert proc.poll() is None, proc.stderr.read()[-3000:]
@@ -157,7 +157,7 @@ def test_resume_after_sigkill_skips_finished_jobs(tmp_path, tracking_env):
         time.sleep(0.05)
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
-    [first_dir] = list((tmp_path / "multirun").glob("*/*"))
+    [first_dir] = list((tmp_path / "multirun").iterdir())
     ok_before = {j.parent.name for j in reported_ok()}
     done_before = {p.parent.name: p.stat().st_mtime_ns for p in _results_files(tmp_path)}
     assert 2 <= len(ok_before) <= len(done_before) < 8, (ok_before, done_before)
@@ -166,11 +166,11 @@ def test_resume_after_sigkill_skips_finished_jobs(tmp_path, tracking_env):
 
     rerun = subprocess.run(command, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600)
     assert rerun.returncode == 0, rerun.stderr[-3000:]
-    second_dir = [d for d in (tmp_path / "multirun").glob("*/*") if d != first_dir]
-    assert len(second_dir) == 1
-    rows = _rows(second_dir[0] / "summary.csv")
+    assert list((tmp_path / "multirun").iterdir()) == [first_dir]  # resumed in place
+    rows = _rows(first_dir / "summary.csv")
     assert len(rows) == 8
     status = {r["seed"]: r["status"] for r in rows}
+
     def seeds(jobs):
         return {json.loads((first_dir / job / "job.json").read_text())["overrides"][-1].split("=")[1] for job in jobs}
 
@@ -178,35 +178,31 @@ def test_resume_after_sigkill_skips_finished_jobs(tmp_path, tracking_env):
     # Jobs that reported completion are reused. A job killed after writing results.json but
     # before reporting may be reused too (it registers its result first); nothing else is.
     assert seeds(ok_before) <= skipped <= seeds(done_before)
-    seeds_done = skipped
     assert {s for s, st in status.items() if st == "ok"} == set(map(str, range(8))) - skipped
     for r in rows:
         if r["status"] == "skipped":
-            assert r["reused_from"].startswith(str(first_dir))
-    # finished jobs were not redone: their files are untouched, and the copies are identical
+            assert r["reused_from"] == r["output_dir"]
+    # finished jobs were not redone: their files are untouched
     for job, mtime in done_before.items():
-        assert (first_dir / job / "results.json").stat().st_mtime_ns == mtime
-    assert not list(second_dir[0].glob("*/.*.tmp-*")) and not list(second_dir[0].glob(".*.tmp-*"))
+        if (first_dir / job / "job.json").read_text().count('"skipped"'):
+            assert (first_dir / job / "results.json").stat().st_mtime_ns == mtime
+    assert not list(first_dir.glob("*/.*.tmp-*")) and not list(first_dir.glob(".*.tmp-*"))
     for r in rows:
-        out = Path(r["output_dir"])
-        res = json.loads((out / "results.json").read_text())
-        job = json.loads((out / "job.json").read_text())
-        assert res["run_key"] == job["run_key"]
-        if r["status"] == "skipped":
-            assert (out / "results.json").read_bytes() == (Path(r["reused_from"]) / "results.json").read_bytes()
-    # MLflow: the killed sweep's runs are KILLED (reaped), nothing is left RUNNING
+        res = json.loads((Path(r["output_dir"]) / "results.json").read_text())
+        assert res["run_key"] == json.loads((Path(r["output_dir"]) / "job.json").read_text())["run_key"]
+    # MLflow: one parent (the killed one, resumed and now FINISHED), one active child per job
     client = _client(tracking_env)
     exp = client.get_experiment_by_name("repro")
     runs = client.search_runs([exp.experiment_id], max_results=1000)
     assert not [r for r in runs if r.info.status == "RUNNING"]
-    parents = [r for r in runs if r.data.tags.get("repro.role") == "sweep"]
-    assert sorted(p.info.status for p in parents) == ["FINISHED", "KILLED"]
-    new_parent = next(p for p in parents if p.info.status == "FINISHED")
-    old_parent = next(p for p in parents if p.info.status == "KILLED")
-    assert new_parent.data.tags["repro.resumes"] == old_parent.info.run_id
-    kids = [r for r in runs if r.data.tags.get("mlflow.parentRunId") == new_parent.info.run_id]
-    assert len(kids) == 8 and all(k.info.status == "FINISHED" for k in kids)
-    assert sum(k.data.tags.get("repro.status") == "skipped" for k in kids) == len(seeds_done)
+    [parent] = [r for r in runs if r.data.tags.get("repro.role") == "sweep"]
+    assert parent.info.status == "FINISHED"
+    kids = [r for r in runs if r.data.tags.get("mlflow.parentRunId") == parent.info.run_id]
+    finished = [k for k in kids if k.info.status == "FINISHED"]
+    assert len(finished) == 8, [(k.info.status, k.data.tags.get("repro.job_num")) for k in kids]
+    assert sorted(k.data.tags["repro.job_num"] for k in finished) == sorted(map(str, range(8)))
+    job_runs = {json.loads((first_dir / str(n) / "job.json").read_text())["mlflow_run_id"] for n in range(8)}
+    assert job_runs == {k.info.run_id for k in finished}
 
 
 def test_experiment_configs_compose_and_sweep_enough_seeds():
@@ -328,3 +324,56 @@ def test_ctrl_c_of_a_sweep_writes_a_partial_summary_and_kills_the_parent(tmp_pat
     runs = client.search_runs([client.get_experiment_by_name("repro").experiment_id])
     [parent] = [r for r in runs if r.data.tags.get("repro.role") == "sweep"]
     assert parent.info.status == "KILLED"
+
+
+def test_rerunning_a_sweep_resumes_in_place_and_counts_each_job_once(tmp_path, tracking_env):
+    """The same command twice: one sweep directory, one parent run, one child per job; the
+    docs' search_runs/groupby recipe and `repro report` count each job once; the second run
+    computes nothing and starts no worker."""
+    import mlflow
+
+    command = ["run", "-m", *SWEEP_SMALL, "seed=0,1", "model.covariance_type=full,diag"]
+    first = run_cli(*command, cwd=tmp_path, env=tracking_env)
+    assert first.returncode == 0, first.stderr[-3000:]
+    [sweep_dir] = list((tmp_path / "multirun").iterdir())
+    assert sweep_dir.name.startswith("sweep-")
+    results_mtime = {p: p.stat().st_mtime_ns for p in sweep_dir.glob("*/results.json")}
+    assert len(results_mtime) == 4
+    second = run_cli(*command, cwd=tmp_path, env=tracking_env)
+    assert second.returncode == 0, second.stderr[-3000:]
+    assert list((tmp_path / "multirun").iterdir()) == [sweep_dir]
+    assert "are done; checking them in this process" in second.stdout + second.stderr
+    assert {p: p.stat().st_mtime_ns for p in sweep_dir.glob("*/results.json")} == results_mtime
+    rows = _rows(sweep_dir / "summary.csv")
+    assert [r["status"] for r in rows] == ["skipped"] * 4
+
+    uri = tracking_env["MLFLOW_TRACKING_URI"]
+    client = _client(tracking_env)
+    exp = client.get_experiment_by_name("repro")
+    runs = client.search_runs([exp.experiment_id], max_results=1000)
+    [parent] = [r for r in runs if r.data.tags.get("repro.role") == "sweep"]
+    assert parent.info.status == "FINISHED"
+    assert parent.data.params["model.covariance_type"] == "full,diag" and parent.data.params["seed"] == "0,1"
+    kids = [r for r in runs if r.data.tags.get("mlflow.parentRunId") == parent.info.run_id]
+    assert len(kids) == 4 and len(runs) == 5
+    # per-group mean and interval on the parent, equal to aggregate.csv's
+    aggregate = _rows(sweep_dir / "aggregate.csv")
+    full = next(a for a in aggregate if a["model.covariance_type"] == "full")
+    key = next(k for k in parent.data.metrics if k.endswith("/silhouette_train_mean") and "full" in k)
+    assert parent.data.metrics[key] == pytest.approx(float(full["silhouette_train_mean"]))
+    assert parent.data.metrics[key.replace("_mean", "_ci_low")] == pytest.approx(float(full["silhouette_train_ci_low"]))
+    # the docs' recipe (docs/tracking.md) counts 2 seeds per group
+    df = mlflow.search_runs(experiment_names=["repro"], tracking_uri=uri)
+    df = df[df["tags.mlflow.parentRunId"] == parent.info.run_id]
+    counts = df.groupby("params.model.covariance_type")["metrics.accuracy_test"].count().to_dict()
+    assert counts == {"diag": 2, "full": 2}
+    # child params: only the groups a job uses, claims as digests
+    params = kids[0].data.params
+    assert not [k for k in params if k.startswith(("robot.", "video."))]
+    assert "paper.claims_sha256" in params and not [k for k in params if k.startswith("paper.claims.")]
+    # and the report: 4 jobs, 2 groups, the parent run id shown
+    report = run_cli("report", str(sweep_dir), "--out", str(tmp_path / "report"), cwd=tmp_path, env=tracking_env)
+    assert report.returncode == 0, report.stderr[-3000:]
+    md = (tmp_path / "report" / "report.md").read_text()
+    assert "4 job(s), 4 completed, in 2 group(s)" in md
+    assert parent.info.run_id in md

@@ -192,6 +192,19 @@ def test_real_mlflow_server(tmp_path, mlflow_template_db):
         assert run.data.tags["repro.dataset_sha256"] == results["dataset_sha256"]
         names = {f.path for f in client.list_artifacts(run.info.run_id)}
         assert {"results.json", "config.yaml", "claims.md"} <= names
+        # the dataset's lineage: log_inputs with the dataset's sha256
+        [dataset] = [d.dataset for d in run.inputs.dataset_inputs]
+        assert dataset.digest == results["dataset_sha256"][:36]
+        assert json.loads(dataset.profile)["sha256"] == results["dataset_sha256"]
+        assert not [k for k in run.data.params if k.startswith(("robot.", "video."))]  # groups this run does not use
+        # the report finds the run from job.json, shows its id and how to browse it, and is
+        # attached to the run as an artefact
+        from repro.report.build import build_report
+
+        index = build_report(out, tmp_path / "report")
+        md = index.with_name("report.md").read_text()
+        assert run.info.run_id in md and uri in md
+        assert {f.path for f in client.list_artifacts(run.info.run_id, "report")} == {"report/index.html", "report/report.md"}
     finally:
         os.killpg(server.pid, signal.SIGTERM)
         try:
