@@ -183,6 +183,7 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
     write_json(record, out_dir / JOB_FILE)
 
     tracker = None
+    opening: _OpeningRun | None = None
     store = None
     if settings.sweep.resume or settings.cache.enabled:
         store = StageCache(settings.cache.dir, enabled=True, verify=True)
@@ -199,14 +200,13 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
                 record.update(mlflow_run_id=earlier["run_id"], mlflow_run_name=earlier["run_name"],
                               mlflow_tracking_uri=uri, mlflow_experiment_id=earlier["experiment_id"])
             elif settings.tracking.enabled:
-                tracker = _open_run(settings, key, out_dir, overrides, job_num, sweep)
-                record.update(mlflow_run_id=tracker.run_id, mlflow_run_name=tracker.name,
-                              mlflow_tracking_uri=uri, mlflow_experiment_id=tracker.experiment_id)
-                write_json(record, out_dir / JOB_FILE)  # so that an observer can find the live run
-                if multirun and previous.get("mlflow_run_id") and previous.get("mlflow_tracking_uri") == uri:
-                    # this job directory's earlier results are being replaced: so is their run
-                    tracker.supersede(previous["mlflow_run_id"])
+                # Off the critical path: importing mlflow (~1.4 s), opening the store and
+                # creating the run happen in a thread while the pipeline computes.
+                opening = _OpeningRun(settings, key, out_dir, overrides, job_num, sweep,
+                                      previous=previous if multirun else {})
             if reused is not None:
+                if opening is not None:
+                    tracker = opening.wait(record, out_dir, uri)
                 results = reused["results"]
                 record["status"] = "skipped"
                 record["reused_from"] = reused["source"]
@@ -214,6 +214,8 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
             else:
                 cache = StageCache(settings.cache.dir, enabled=settings.cache.enabled, verify=settings.cache.verify)
                 results = run_pipeline(settings, out_dir, cache=cache)
+                if opening is not None:
+                    tracker = opening.wait(record, out_dir, uri, results_written=True)
                 record["status"] = "ok"
                 if store is not None:
                     # Registered as soon as results.json exists: from here on a resumed sweep
@@ -237,6 +239,7 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
                 if store is not None:  # a rerun finds this run and logs no duplicate
                     _register(store, key, out_dir, tracker, tracked=True)
     except KeyboardInterrupt as exc:
+        tracker = tracker or (opening.settle() if opening is not None else None)
         if tracker is not None:
             _safe_end(tracker, "KILLED", f"interrupted ({type(exc).__name__}: {exc or 'Ctrl-C'})")
         record.update(status="killed", error=f"interrupted: {exc or 'Ctrl-C'}", finished=_now(),
@@ -244,6 +247,7 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
         write_json(record, out_dir / JOB_FILE)
         raise
     except Exception as exc:
+        tracker = tracker or (opening.settle() if opening is not None else None)
         if tracker is not None:
             _safe_end(tracker, "FAILED", exc)
             record["tracking_overhead_s"] = round(tracker.overhead_s, 4)
@@ -255,6 +259,52 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
     write_json(record, out_dir / JOB_FILE)
     return {"status": record["status"], "metrics": metrics, "run_key": key,
             "mlflow_run_id": record.get("mlflow_run_id")}
+
+
+class _OpeningRun:
+    """The job's MLflow run being created in a background thread (:func:`_open_run`).
+
+    :meth:`wait` joins it when the run is needed: it records the run in ``job.json`` and, if
+    the store could not be reached, removes a results.json the pipeline wrote meanwhile (a run
+    that could not be recorded did not complete) and raises the ConfigError. :meth:`settle` is
+    for error paths: the run if it was created, else None, never an exception.
+    """
+
+    def __init__(self, settings, key, out_dir, overrides, job_num, sweep, *, previous: dict):
+        self.tracker = None
+        self.error: BaseException | None = None
+        self.previous = previous
+        self._thread = threading.Thread(target=self._open, name="repro-mlflow-open", daemon=True,
+                                        args=(settings, key, out_dir, overrides, job_num, sweep))
+        self._thread.start()
+
+    def _open(self, *args) -> None:
+        try:
+            self.tracker = _open_run(*args)
+            uri = self.tracker.uri
+            if self.previous.get("mlflow_run_id") and self.previous.get("mlflow_tracking_uri") == uri:
+                # this job directory's earlier results are being replaced: so is their run
+                self.tracker.supersede(self.previous["mlflow_run_id"])
+        except BaseException as exc:  # handed to the main thread by wait()
+            self.error = exc
+
+    def wait(self, record: dict, out_dir: Path, uri: str, *, results_written: bool = False):
+        start = time.perf_counter()
+        self._thread.join()
+        record["tracking_wait_s"] = round(time.perf_counter() - start, 4)
+        if self.error is not None:
+            if results_written:
+                (out_dir / RESULTS_FILE).unlink(missing_ok=True)
+            raise self.error
+        tracker = self.tracker
+        record.update(mlflow_run_id=tracker.run_id, mlflow_run_name=tracker.name,
+                      mlflow_tracking_uri=uri, mlflow_experiment_id=tracker.experiment_id)
+        write_json(record, out_dir / JOB_FILE)
+        return tracker
+
+    def settle(self, timeout: float = 60.0):
+        self._thread.join(timeout)
+        return self.tracker if not self._thread.is_alive() else None
 
 
 def _open_run(settings, key: str, out_dir: Path, overrides: list[str], job_num, sweep: dict):

@@ -245,8 +245,12 @@ def group_metrics(wide: pd.DataFrame, metrics: Iterable[str] | None = None) -> d
     names = [c[: -len("_mean")] for c in wide.columns if c.endswith("_mean")]
     if metrics is not None:
         names = [m for m in names if m in set(metrics)]
-    for i, row in enumerate(wide.to_dict(orient="records")):
-        prefix = _group_metric_prefix(str(row.get("overrides") or ""), i)
+    records = wide.to_dict(orient="records")
+    texts = [str(r.get("overrides") or "") if isinstance(r.get("overrides"), str) else "" for r in records]
+    # name a group by what sets it apart: overrides every group shares are left out
+    common = set.intersection(*(set(t.split()) for t in texts)) if len(texts) > 1 else set()
+    for i, row in enumerate(records):
+        prefix = _group_metric_prefix(" ".join(o for o in texts[i].split() if o not in common), i)
         out[f"{prefix}/n_jobs"] = float(row["n_jobs"])
         out[f"{prefix}/n_failed"] = float(row["n_failed"])
         for m in names:

@@ -1,0 +1,77 @@
+"""What default MLflow tracking adds: `python benchmarks/tracking.py [--rounds N] [--jobs N]`.
+
+Baseline, measured in the same run: the same command with ``tracking=none``.
+
+1. one ``repro run`` (default data) with the default SQLite tracking vs ``tracking=none``:
+   target at most +0.5 s;
+2. a sweep of ``--jobs`` seeds (joblib launcher, 2 workers) with tracking vs without: target at
+   most +0.2 s per job.
+
+Each measurement uses a fresh copy of a migrated store (the one-off schema migration is not
+charged) and a warm stage cache shared by both arms, so both do the same pipeline work. The
+pairs alternate (none, mlflow, mlflow, none, ...) so that a drift of the machine's load hits both
+arms alike; medians are printed.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+REPRO = Path(sys.executable).with_name("repro")
+
+
+def _timed(command: list[str], cwd: Path, env: dict) -> float:
+    start = time.perf_counter()
+    proc = subprocess.run(command, cwd=cwd, env=env, capture_output=True, text=True)
+    wall = time.perf_counter() - start
+    if proc.returncode != 0:
+        sys.exit(f"benchmark: `{' '.join(command)}` failed:\n{proc.stderr[-3000:]}")
+    return wall
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--rounds", type=int, default=2)
+    parser.add_argument("--jobs", type=int, default=6)
+    args = parser.parse_args()
+    from mlflow import MlflowClient
+
+    with tempfile.TemporaryDirectory(prefix="repro-tracking-") as tmp_name:
+        tmp = Path(tmp_name)
+        template = tmp / "template.db"
+        MlflowClient(tracking_uri=f"sqlite:///{template}").search_experiments(max_results=1)
+        base_env = {**os.environ, "REPRO_CACHE_DIR": str(tmp / "cache")}
+        seeds = f"seed=range({args.jobs})"
+        # sweep.resume=false: every job computes (from the warm stage cache) in both arms
+        commands = {"run": ["run"], "sweep": ["run", "-m", seeds, "sweep.resume=false"]}
+        _timed([str(REPRO), "run", "-m", seeds, "tracking=none", f"hydra.sweep.dir={tmp / 'warm'}"], tmp, base_env)
+        times: dict[tuple[str, str], list[float]] = {}
+        for i in range(args.rounds):
+            for arm in (("none", "mlflow") if i % 2 == 0 else ("mlflow", "none")):
+                for what, cmd in commands.items():
+                    db = tmp / f"{what}-{arm}-{i}.db"
+                    shutil.copyfile(template, db)
+                    where = f"hydra.sweep.dir={tmp / f'{what}-{arm}-{i}'}" if what == "sweep" else \
+                        f"hydra.run.dir={tmp / f'{what}-{arm}-{i}'}"
+                    extra = ["tracking=none"] if arm == "none" else []
+                    env = {**base_env, "MLFLOW_TRACKING_URI": f"sqlite:///{db}"}
+                    times.setdefault((what, arm), []).append(_timed([str(REPRO), *cmd, *extra, where], tmp, env))
+        med = {k: statistics.median(v) for k, v in times.items()}
+        run_add = med[("run", "mlflow")] - med[("run", "none")]
+        job_add = (med[("sweep", "mlflow")] - med[("sweep", "none")]) / args.jobs
+        print(f"repro run: tracking=none {med[('run', 'none')]:.2f} s, default MLflow {med[('run', 'mlflow')]:.2f} s "
+              f"-> +{run_add:.2f} s (target <= +0.5 s)")
+        print(f"sweep of {args.jobs} jobs: tracking=none {med[('sweep', 'none')]:.2f} s, default MLflow "
+              f"{med[('sweep', 'mlflow')]:.2f} s -> +{job_add:.2f} s per job (target <= +0.2 s)")
+        print(f"medians of {args.rounds} round(s); load average {os.getloadavg()[0]:.1f}")
+
+
+if __name__ == "__main__":
+    main()
