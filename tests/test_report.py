@@ -420,3 +420,20 @@ def test_browser_check_catches_network_scripts_and_blank_pages(report, chromium,
     blank = tmp_path / "blank.html"
     blank.write_text("<!DOCTYPE html><html><body></body></html>")
     assert "the first screen is blank" in check_page(blank, chromium=chromium).problems
+
+
+def test_one_colour_per_gesture_in_every_figure():
+    """A gesture's colour does not depend on the run's class order; a component takes its
+    mapped gesture's colour; nothing else (ablation series, single lines) uses a gesture colour."""
+    from repro.report import figures
+    from repro.report.palette import SERIES_PALETTE, UNMAPPED, component_colours, gesture_colours
+
+    a = gesture_colours(["wave", "pick", "stack", "push"])
+    b = gesture_colours(["push", "stack", "pick", "wave"])
+    assert a == b and len(set(a.values())) == 4
+    assert gesture_colours(["wave", "clap"])["clap"] not in a.values()
+    comps = component_colours([0, 1, 2], {"0": "stack", "1": "wave"}, ["wave", "pick", "stack", "push"])
+    assert comps == {0: a["stack"], 1: a["wave"], 2: UNMAPPED}
+    assert not set(SERIES_PALETTE) & set(a.values())
+    source = Path(figures.__file__).read_text()
+    assert not re.search(r'color="#(?!bbbbbb|999999|888888)[0-9a-f]{6}"', source), "a colour outside the palette module"

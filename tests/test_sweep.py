@@ -363,7 +363,8 @@ def test_rerunning_a_sweep_resumes_in_place_and_counts_each_job_once(tmp_path, t
     assert parent.data.metrics[key] == pytest.approx(float(full["silhouette_train_mean"]))
     assert parent.data.metrics[key.replace("_mean", "_ci_low")] == pytest.approx(float(full["silhouette_train_ci_low"]))
     # the docs' recipe (docs/tracking.md) counts 2 seeds per group
-    df = mlflow.search_runs(experiment_names=["repro"], tracking_uri=uri)
+    mlflow.set_tracking_uri(uri)
+    df = mlflow.search_runs(experiment_names=["repro"])
     df = df[df["tags.mlflow.parentRunId"] == parent.info.run_id]
     counts = df.groupby("params.model.covariance_type")["metrics.accuracy_test"].count().to_dict()
     assert counts == {"diag": 2, "full": 2}

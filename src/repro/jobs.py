@@ -203,7 +203,7 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
                 # Off the critical path: importing mlflow (~1.4 s), opening the store and
                 # creating the run happen in a thread while the pipeline computes.
                 opening = _OpeningRun(settings, key, out_dir, overrides, job_num, sweep,
-                                      previous=previous if multirun else {})
+                                      previous=previous if multirun else {}, record=record, uri=uri)
             if reused is not None:
                 if opening is not None:
                     tracker = opening.wait(record, out_dir, uri)
@@ -270,10 +270,13 @@ class _OpeningRun:
     for error paths: the run if it was created, else None, never an exception.
     """
 
-    def __init__(self, settings, key, out_dir, overrides, job_num, sweep, *, previous: dict):
+    def __init__(self, settings, key, out_dir, overrides, job_num, sweep, *, previous: dict, record: dict, uri: str):
         self.tracker = None
         self.error: BaseException | None = None
         self.previous = previous
+        # The main thread leaves job.json alone until it joins this thread (wait / settle), so
+        # the thread can name the live run in it as soon as the run exists.
+        self._record, self._job_file, self._uri = record, Path(out_dir) / JOB_FILE, uri
         self._thread = threading.Thread(target=self._open, name="repro-mlflow-open", daemon=True,
                                         args=(settings, key, out_dir, overrides, job_num, sweep))
         self._thread.start()
@@ -282,6 +285,8 @@ class _OpeningRun:
         try:
             self.tracker = _open_run(*args)
             uri = self.tracker.uri
+            self._name_run(self._record)
+            write_json(self._record, self._job_file)  # so that an observer can find the live run
             if self.previous.get("mlflow_run_id") and self.previous.get("mlflow_tracking_uri") == uri:
                 # this job directory's earlier results are being replaced: so is their run
                 self.tracker.supersede(self.previous["mlflow_run_id"])
@@ -296,11 +301,14 @@ class _OpeningRun:
             if results_written:
                 (out_dir / RESULTS_FILE).unlink(missing_ok=True)
             raise self.error
-        tracker = self.tracker
-        record.update(mlflow_run_id=tracker.run_id, mlflow_run_name=tracker.name,
-                      mlflow_tracking_uri=uri, mlflow_experiment_id=tracker.experiment_id)
+        self._name_run(record)
         write_json(record, out_dir / JOB_FILE)
-        return tracker
+        return self.tracker
+
+    def _name_run(self, record: dict) -> None:
+        t = self.tracker
+        record.update(mlflow_run_id=t.run_id, mlflow_run_name=t.name, mlflow_tracking_uri=self._uri,
+                      mlflow_experiment_id=t.experiment_id)
 
     def settle(self, timeout: float = 60.0):
         self._thread.join(timeout)

@@ -15,13 +15,12 @@ from typing import Callable
 
 import numpy as np
 
+from repro.report.palette import SERIES_PALETTE, component_colours, gesture_colours
 from repro.stats import parse_override
 
 __all__ = ["Figure", "render_png", "run_figures", "sweep_figures", "DPI"]
 
 DPI = 100
-_GESTURE_COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf")
-_COMPONENT_COLOURS = ("#e6ab02", "#1b9e77", "#7570b3", "#e7298a", "#66a61e", "#a6761d", "#666666", "#d95f02")
 _PAIRS = ((0, 1), (0, 2), (1, 2))
 
 
@@ -75,7 +74,12 @@ def _feature_columns(frame) -> list[str]:
 
 
 def _gesture_colour(classes: list[str]) -> dict[str, str]:
-    return {c: _GESTURE_COLOURS[i % len(_GESTURE_COLOURS)] for i, c in enumerate(classes)}
+    return gesture_colours(classes)
+
+
+def _component_colour(run, components) -> dict[int, str]:
+    """Each component in its mapped gesture's colour (repro.report.palette)."""
+    return component_colours(components, run.results.get("mapping", {}), run.results["classes"])
 
 
 # --------------------------------------------------------------------------- single-run figures
@@ -129,11 +133,12 @@ def scatter(run) -> Figure | None:
     fig = _new(7.5, 5.0)
     axes = fig.subplots(2, len(pairs), squeeze=False)
     comps = np.sort(train["component"].unique())
+    comp_colours = _component_colour(run, comps)
     for j, (a, b) in enumerate(pairs):
         top, bottom = axes[0, j], axes[1, j]
         for k in comps:
             sub = train[train["component"] == k]
-            top.scatter(sub[cols[a]], sub[cols[b]], s=3, color=_COMPONENT_COLOURS[int(k) % 8], alpha=0.6,
+            top.scatter(sub[cols[a]], sub[cols[b]], s=3, color=comp_colours[int(k)], alpha=0.6,
                         linewidths=0, label=f"component {k} -> {mapping.get(str(k), '?')}")
         for g in classes:
             sub = train[train["gesture"] == g]
@@ -188,6 +193,7 @@ def ellipses(run) -> Figure | None:
     pairs = [p for p in _PAIRS if p[1] < len(cols)]
     fig = _new(7.5, 2.7)
     axes = fig.subplots(1, len(pairs), squeeze=False)[0]
+    comp_colours = _component_colour(run, range(len(means)))
     for ax, (a, b) in zip(axes, pairs):
         ax.scatter(train[cols[a]], train[cols[b]], s=2, color="#bbbbbb", linewidths=0)
         for k, (mu, cov) in enumerate(zip(means, covs)):
@@ -195,7 +201,7 @@ def ellipses(run) -> Figure | None:
             vals, vecs = np.linalg.eigh(sub)
             vals = np.clip(vals, 0, None)
             angle = float(np.degrees(np.arctan2(vecs[1, -1], vecs[0, -1])))
-            colour = _COMPONENT_COLOURS[k % 8]
+            colour = comp_colours[k]
             for n_sigma, style in ((1, "-"), (2, "--")):
                 ax.add_patch(Ellipse((mu[a], mu[b]), 2 * n_sigma * np.sqrt(vals[-1]), 2 * n_sigma * np.sqrt(vals[0]),
                                      angle=angle, fill=False, color=colour, linestyle=style, linewidth=1.2))
@@ -217,7 +223,7 @@ def em_trace(run) -> Figure | None:
         return None
     fig = _new(4.5, 2.6)
     ax = fig.subplots()
-    ax.plot(np.arange(len(trace)), trace, marker="o", markersize=3, color="#1f77b4")
+    ax.plot(np.arange(len(trace)), trace, marker="o", markersize=3, color=SERIES_PALETTE[0])
     ax.set_xlabel("EM iteration (0 = initial parameters)")
     ax.set_ylabel("mean log-likelihood")
     m = run.results["metrics"]
@@ -242,12 +248,12 @@ def silhouette_plot(run) -> Figure | None:
         for k in np.sort(sub["component"].unique()):
             vals = np.sort(sub.loc[sub["component"] == k, "silhouette"].to_numpy())
             ys = np.arange(y, y + len(vals))
-            ax.fill_betweenx(ys, 0, vals, color=_COMPONENT_COLOURS[int(k) % 8], linewidth=0)
+            ax.fill_betweenx(ys, 0, vals, color=_component_colour(run, [k])[int(k)], linewidth=0)
             ax.text(-0.02, y + len(vals) / 2, f"{k}->{mapping.get(str(k), '?')}", ha="right", va="center", fontsize=7)
             y += len(vals) + max(2, len(sub) // 100)
         score = run.results["metrics"].get(f"silhouette_{split}")  # the run's score, not re-averaged here
         if score is not None:
-            ax.axvline(score, color="#d62728", linestyle="--", linewidth=1)
+            ax.axvline(score, color=SERIES_PALETTE[0], linestyle="--", linewidth=1)
         ax.set_xlim(min(-0.3, float(sub["silhouette"].min()) - 0.05), 1.0)
         ax.set_yticks([])
         ax.set_xlabel("silhouette value")
@@ -317,7 +323,7 @@ def z_reference(run) -> Figure | None:
     for i, (name, summary) in enumerate(sorted(conventions.items())):
         vals = [summary["mean_abs_raw_z_feature"].get(c, np.nan) for c in classes]
         ax.bar(np.arange(len(classes)) + (i - 0.5) * width, vals, width, label=f"z = {name}",
-               color=("#1f77b4", "#ff7f0e")[i])
+               color=SERIES_PALETTE[i % len(SERIES_PALETTE)])
     ax.set_yscale("log")
     ax.set_xticks(range(len(classes)), classes)
     ax.set_ylabel("mean |raw z feature| (train)")
@@ -375,14 +381,14 @@ def axis_plot(groups, axis: str, index: int) -> Figure:
                 ax.plot([x + 0.06] * len(seeds), seeds, ".", color="#888888", markersize=3)
                 if st.low is not None:
                     ax.errorbar(x, st.mean, yerr=[[st.mean - st.low], [st.high - st.mean]], fmt="o",
-                                color=_GESTURE_COLOURS[s % 8], capsize=3, markersize=4)
+                                color=SERIES_PALETTE[s % len(SERIES_PALETTE)], capsize=3, markersize=4)
                 else:
-                    ax.plot(x, st.mean, "o", color=_GESTURE_COLOURS[s % 8], markersize=4, fillstyle="none")
+                    ax.plot(x, st.mean, "o", color=SERIES_PALETTE[s % len(SERIES_PALETTE)], markersize=4, fillstyle="none")
         ax.set_xticks(range(len(values)), values, rotation=30, ha="right")
         ax.set_title(label)
         ax.set_xlim(-0.5, len(values) - 0.5)
     if n_series > 1:
-        handles = [axes[0].plot([], [], "o", color=_GESTURE_COLOURS[s % 8])[0] for s in range(n_series)]
+        handles = [axes[0].plot([], [], "o", color=SERIES_PALETTE[s % len(SERIES_PALETTE)])[0] for s in range(n_series)]
         fig.legend(handles, list(series), loc="outside lower center", ncol=min(3, n_series), frameon=False)
     fig.suptitle(f"ablation axis: {axis}")
     caption = (f"Mean over seeds of each group of jobs by the value of {axis} (filled: with 95 % interval "
