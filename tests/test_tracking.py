@@ -134,7 +134,9 @@ def test_sigint_ends_a_real_run_killed(tmp_path, tracking_env):
     assert proc.poll() is None, proc.communicate()[0]
     time.sleep(0.3)
     proc.send_signal(signal.SIGINT)
-    output, _ = proc.communicate(timeout=60)
+    # Python raises KeyboardInterrupt between bytecodes: on a loaded machine the silhouette of
+    # the large people split is one long C call (45 s measured under load 6)
+    output, _ = proc.communicate(timeout=180)
     assert proc.returncode == 130, output
     run = _client(tracking_env).get_run(job["mlflow_run_id"])
     assert run.info.status == "KILLED", output
