@@ -229,7 +229,8 @@ def _use_dir(config, sweep_dir: Path) -> None:
     ``hydra.overrides.hydra`` plus the job's overrides) use ``sweep_dir``."""
     with read_write(config), open_dict(config):
         config.hydra.sweep.dir = str(sweep_dir)
-        config.hydra.overrides.hydra.append(f"hydra.sweep.dir={sweep_dir}")
+        # quoted: a path with a comma or a space would otherwise parse as a sweep or break
+        config.hydra.overrides.hydra.append("hydra.sweep.dir='{}'".format(str(sweep_dir).replace("'", "\\'")))
 
 
 def _group_metric_prefix(overrides: str, index: int) -> str:
