@@ -190,7 +190,7 @@ def test_sweep_report_opens_with_one_comparison_table_of_group_verdicts(sweep_di
 
     index = build_report(sweep_dir, tmp_path / "s", attach=False)
     md = index.with_name("report.md").read_text()
-    summary = md.split("## ", 2)[1]
+    summary = md.split("\n## ")[1]
     first_table = summary[summary.index("| claim |"):].split("\n\n")[0].replace("\\_", "_")
     header = first_table.splitlines()[0]
     assert "model.covariance_type=full (2 of 3)" in header and "model.covariance_type=diag (2 of 2)" in header
