@@ -202,8 +202,11 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
             elif settings.tracking.enabled:
                 # Off the critical path: importing mlflow (~1.4 s), opening the store and
                 # creating the run happen in a thread while the pipeline computes.
+                # (A sweep job opens it in line: its worker pays the import once for all its
+                # jobs, and a thread there was seen to break Ctrl-C of the whole sweep.)
                 opening = _OpeningRun(settings, key, out_dir, overrides, job_num, sweep,
-                                      previous=previous if multirun else {}, record=record, uri=uri)
+                                      previous=previous if multirun else {}, record=record, uri=uri,
+                                      background=not multirun)
             if reused is not None:
                 if opening is not None:
                     tracker = opening.wait(record, out_dir, uri)
@@ -270,7 +273,8 @@ class _OpeningRun:
     for error paths: the run if it was created, else None, never an exception.
     """
 
-    def __init__(self, settings, key, out_dir, overrides, job_num, sweep, *, previous: dict, record: dict, uri: str):
+    def __init__(self, settings, key, out_dir, overrides, job_num, sweep, *, previous: dict, record: dict, uri: str,
+                 background: bool = True):
         self.tracker = None
         self.error: BaseException | None = None
         self.previous = previous
@@ -279,7 +283,16 @@ class _OpeningRun:
         self._record, self._job_file, self._uri = record, Path(out_dir) / JOB_FILE, uri
         self._thread = threading.Thread(target=self._open, name="repro-mlflow-open", daemon=True,
                                         args=(settings, key, out_dir, overrides, job_num, sweep))
-        self._thread.start()
+        if background:
+            self._thread.start()
+        else:
+            self._open(settings, key, out_dir, overrides, job_num, sweep)
+            if self.error is not None:  # in line: fail (or stop) before any work, as before
+                raise self.error
+
+    def _join(self, timeout: float | None = None) -> None:
+        if self._thread.ident is not None:
+            self._thread.join(timeout)
 
     def _open(self, *args) -> None:
         try:
@@ -295,7 +308,7 @@ class _OpeningRun:
 
     def wait(self, record: dict, out_dir: Path, uri: str, *, results_written: bool = False):
         start = time.perf_counter()
-        self._thread.join()
+        self._join()
         record["tracking_wait_s"] = round(time.perf_counter() - start, 4)
         if self.error is not None:
             if results_written:
@@ -311,7 +324,7 @@ class _OpeningRun:
                       mlflow_experiment_id=t.experiment_id)
 
     def settle(self, timeout: float = 60.0):
-        self._thread.join(timeout)
+        self._join(timeout)
         return self.tracker if not self._thread.is_alive() else None
 
 
