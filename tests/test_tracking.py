@@ -162,7 +162,9 @@ def test_sigint_ends_a_real_run_killed(tmp_path, tracking_env):
     job = json.loads((out / "job.json").read_text())
     assert job.get("mlflow_run_id"), job
     proc.send_signal(signal.SIGINT)
-    output, _ = proc.communicate(timeout=60)
+    # Python raises KeyboardInterrupt between bytecodes: on a loaded machine the silhouette of
+    # the large people split is one long C call (45 s measured under load 6)
+    output, _ = proc.communicate(timeout=180)
     assert proc.returncode == 130, output
     run = _client(tracking_env).get_run(job["mlflow_run_id"])
     assert run.info.status == "KILLED", output
@@ -220,6 +222,19 @@ def test_real_mlflow_server(tmp_path, mlflow_template_db):
         assert run.data.tags["repro.dataset_sha256"] == results["dataset_sha256"]
         names = {f.path for f in client.list_artifacts(run.info.run_id)}
         assert {"results.json", "config.yaml", "claims.md"} <= names
+        # the dataset's lineage: log_inputs with the dataset's sha256
+        [dataset] = [d.dataset for d in run.inputs.dataset_inputs]
+        assert dataset.digest == results["dataset_sha256"][:36]
+        assert json.loads(dataset.profile)["sha256"] == results["dataset_sha256"]
+        assert not [k for k in run.data.params if k.startswith(("robot.", "video."))]  # groups this run does not use
+        # the report finds the run from job.json, shows its id and how to browse it, and is
+        # attached to the run as an artefact
+        from repro.report.build import build_report
+
+        index = build_report(out, tmp_path / "report")
+        md = index.with_name("report.md").read_text()
+        assert run.info.run_id in md and uri in md
+        assert {f.path for f in client.list_artifacts(run.info.run_id, "report")} == {"report/index.html", "report/report.md"}
     finally:
         os.killpg(server.pid, signal.SIGTERM)
         try:

@@ -36,10 +36,10 @@ from repro.cache import CacheEntry, StageCache, file_sha256
 from repro.config import RunConfig, as_plain
 from repro.errors import ConfigError, io_operation
 from repro.experiment import run_key
-from repro.manifest import (ERROR_FILE, JOB_FILE, REQUIRED_FILES, RESULTS_FILE, copy_run, earlier_run, file_hashes,
-                             move_aside)
+from repro.manifest import (ERROR_FILE, JOB_FILE, REQUIRED_FILES, RESULTS_FILE, SWEEP_FILE, copy_run, earlier_run,
+                             file_hashes, move_aside)
 from repro.pipeline import run_pipeline
-from repro.tracking import RunTracker, flatten, resolve_uri, run_label, run_tags
+from repro.tracking import RunTracker, job_params, resolve_uri, run_label, run_tags
 
 __all__ = ["JOB_FILE", "SWEEP_FILE", "execute_run", "read_json", "run_job", "write_json"]
 
@@ -48,8 +48,6 @@ log = logging.getLogger("repro.sweep")
 
 OVERWRITE_KEY = "overwrite"
 """``repro run +overwrite=true``: move an earlier run's files aside instead of refusing the directory."""
-
-SWEEP_FILE = "sweep.json"
 
 
 def write_json(obj: Any, path: Path) -> None:
@@ -111,16 +109,31 @@ def _reuse(store, key: str, out_dir: Path) -> dict | None:
         return None
     if src.resolve() != out_dir.resolve():
         copy_run(src, out_dir, list(files))
-    return {"results": results, "source": str(src), "mlflow_run_id": entry.data.get("mlflow_run_id")}
+    return {"results": results, "source": str(src), "mlflow_run_id": entry.data.get("mlflow_run_id"),
+            "mlflow": entry.data.get("mlflow")}
 
 
-def _register(store, key: str, out_dir: Path, mlflow_run_id: str | None) -> None:
+def _register(store, key: str, out_dir: Path, tracker=None, *, tracked: bool = False) -> None:
+    """Point run key ``key`` at ``out_dir``'s complete results and, once its MLflow run has
+    ended FINISHED (``tracked``), at that run too."""
     files = file_hashes(out_dir)
     store.discard("run", key)  # the newest complete copy is the one to point at
+    mlflow = ({"run_id": tracker.run_id, "run_name": tracker.name, "tracking_uri": tracker.uri,
+               "experiment_id": tracker.experiment_id} if tracker is not None and tracked else None)
     store.store("run", key, CacheEntry(data={
-        "run_dir": str(out_dir.resolve()), "files": files, "mlflow_run_id": mlflow_run_id,
-        "finished": time.strftime("%Y-%m-%dT%H:%M:%S"),
+        "run_dir": str(out_dir.resolve()), "files": files, "mlflow_run_id": tracker.run_id if tracker else None,
+        "mlflow": mlflow, "finished": time.strftime("%Y-%m-%dT%H:%M:%S"),
     }))
+
+
+def _earlier_run(reused: dict, uri: str | None) -> dict | None:
+    """The FINISHED MLflow run of a reused job in the store this job logs to (registered under
+    the run key when it ended), without opening the store: a resumed sweep's skipped jobs pay no
+    ``import mlflow``. None means: log a new run."""
+    earlier = reused.get("mlflow")
+    if uri is None or not earlier or earlier.get("tracking_uri") != uri:
+        return None
+    return earlier
 
 
 def _hydra_job() -> dict[str, Any]:
@@ -195,7 +208,10 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
     out_dir = Path(out_dir)
     started = time.time()
     key = run_key(settings)
+    previous = read_json(out_dir / JOB_FILE) or {}  # an earlier attempt of this job, in place
     _claim_run_dir(out_dir, key, multirun=multirun, overwrite=overwrite)
+    if not (out_dir / JOB_FILE).is_file():  # moved aside: it was another run's
+        previous = {}
     sweep = read_json(sweep_dir / SWEEP_FILE) if sweep_dir is not None else None
     sweep = sweep or {}
     record = _job_record(key, overrides, job_num, sweep, out_dir, started)
@@ -203,6 +219,7 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
         write_json(record, out_dir / JOB_FILE)
 
     tracker = None
+    opening: _OpeningRun | None = None
     store = None
     if settings.sweep.resume or settings.cache.enabled:
         store = StageCache(settings.cache.dir, enabled=True, verify=True)
@@ -211,13 +228,24 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
     # imported) leaves job.json saying "killed", and the MLflow run, if open, KILLED.
     try:
         with _sigterm_as_interrupt():
-            if settings.tracking.enabled:
-                tracker = _open_run(settings, key, out_dir, overrides, job_num, sweep, reap_stale=not multirun)
-                record["mlflow_run_id"] = tracker.run_id
-                record["mlflow_run_name"] = tracker.name
-                write_json(record, out_dir / JOB_FILE)  # so that an observer can find the live run
             reused = _reuse(store, key, out_dir) if (multirun and settings.sweep.resume and store) else None
+            uri = resolve_uri(settings.tracking.uri) if settings.tracking.enabled else None
+            earlier = _earlier_run(reused, uri) if reused is not None else None
+            if earlier is not None:
+                # the job and its MLflow run are both done: a resumed sweep counts it once
+                record.update(mlflow_run_id=earlier["run_id"], mlflow_run_name=earlier["run_name"],
+                              mlflow_tracking_uri=uri, mlflow_experiment_id=earlier["experiment_id"])
+            elif settings.tracking.enabled:
+                # Off the critical path: importing mlflow (~1.4 s), opening the store and
+                # creating the run happen in a thread while the pipeline computes.
+                # (A sweep job opens it in line: its worker pays the import once for all its
+                # jobs, and a thread there was seen to break Ctrl-C of the whole sweep.)
+                opening = _OpeningRun(settings, key, out_dir, overrides, job_num, sweep,
+                                      previous=previous if multirun else {}, record=record, uri=uri,
+                                      background=not multirun, reap_stale=not multirun)
             if reused is not None:
+                if opening is not None:
+                    tracker = opening.wait(record, out_dir, uri)
                 results = reused["results"]
                 record["status"] = "skipped"
                 record["reused_from"] = reused["source"]
@@ -229,11 +257,13 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
                     (out_dir / name).unlink(missing_ok=True)
                 cache = StageCache(settings.cache.dir, enabled=settings.cache.enabled, verify=settings.cache.verify)
                 results = run_pipeline(settings, out_dir, cache=cache)
+                if opening is not None:
+                    tracker = opening.wait(record, out_dir, uri, results_written=True)
                 record["status"] = "ok"
                 if store is not None:
                     # Registered as soon as results.json exists: from here on a resumed sweep
                     # reuses this job even if the process dies while logging to MLflow.
-                    _register(store, key, out_dir, tracker.run_id if tracker else None)
+                    _register(store, key, out_dir, tracker)
             metrics = _scalar_metrics(results["metrics"])
             if tracker is not None:
                 timings = {f"time_{k}_s": v for k, v in results.get("timings", {}).items()}
@@ -243,10 +273,16 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
                     extra["repro.reused_run_dir"] = reused["source"]
                     extra["repro.reused_mlflow_run_id"] = reused["mlflow_run_id"] or ""
                 tracker.log_metrics({**metrics, **timings}, {**verdicts, **extra})
+                if results.get("dataset_sha256"):
+                    tracker.log_dataset(results["dataset_sha256"], name=f"{getattr(settings.data.source, 'value', settings.data.source)}-data",
+                                        source=str(settings.data.path or f"synthetic seed={settings.seed}"))
                 if settings.tracking.log_artifacts and reused is None:
                     tracker.log_artifacts(out_dir)
                 tracker.end("FINISHED")
+                if store is not None:  # a rerun finds this run and logs no duplicate
+                    _register(store, key, out_dir, tracker, tracked=True)
     except KeyboardInterrupt as exc:
+        tracker = tracker or (opening.settle() if opening is not None else None)
         # job.json first (one atomic write, ~1 ms): in a Ctrl-C'd sweep the launcher SIGKILLs its
         # workers soon after they get the SIGINT, and ending the MLflow run takes ~100 ms. A worker
         # killed even before this write shows as `incomplete`; the sweep reaps its MLflow run.
@@ -257,6 +293,7 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
             _safe_end(tracker, "KILLED", f"interrupted ({type(exc).__name__}: {exc or 'Ctrl-C'})")
         raise
     except Exception as exc:
+        tracker = tracker or (opening.settle() if opening is not None else None)
         if tracker is not None:
             _safe_end(tracker, "FAILED", exc)
             record["tracking_overhead_s"] = round(tracker.overhead_s, 4)
@@ -292,6 +329,71 @@ def record_refused_job(exc: Exception) -> dict[str, Any]:
     return _fail(record, out_dir, exc, True, started)
 
 
+class _OpeningRun:
+    """The job's MLflow run being created in a background thread (:func:`_open_run`).
+
+    :meth:`wait` joins it when the run is needed: it records the run in ``job.json`` and, if
+    the store could not be reached, removes a results.json the pipeline wrote meanwhile (a run
+    that could not be recorded did not complete) and raises the ConfigError. :meth:`settle` is
+    for error paths: the run if it was created, else None, never an exception.
+    """
+
+    def __init__(self, settings, key, out_dir, overrides, job_num, sweep, *, previous: dict, record: dict, uri: str,
+                 background: bool = True, reap_stale: bool = False):
+        self.tracker = None
+        self.error: BaseException | None = None
+        self.previous = previous
+        self._reap_stale = reap_stale
+        # The main thread leaves job.json alone until it joins this thread (wait / settle), so
+        # the thread can name the live run in it as soon as the run exists.
+        self._record, self._job_file, self._uri = record, Path(out_dir) / JOB_FILE, uri
+        self._thread = threading.Thread(target=self._open, name="repro-mlflow-open", daemon=True,
+                                        args=(settings, key, out_dir, overrides, job_num, sweep))
+        if background:
+            self._thread.start()
+        else:
+            self._open(settings, key, out_dir, overrides, job_num, sweep)
+            if self.error is not None:  # in line: fail (or stop) before any work, as before
+                raise self.error
+
+    def _join(self, timeout: float | None = None) -> None:
+        if self._thread.ident is not None:
+            self._thread.join(timeout)
+
+    def _open(self, *args) -> None:
+        try:
+            self.tracker = _open_run(*args, reap_stale=self._reap_stale)
+            uri = self.tracker.uri
+            self._name_run(self._record)
+            write_json(self._record, self._job_file)  # so that an observer can find the live run
+            if self.previous.get("mlflow_run_id") and self.previous.get("mlflow_tracking_uri") == uri:
+                # this job directory's earlier results are being replaced: so is their run
+                self.tracker.supersede(self.previous["mlflow_run_id"])
+        except BaseException as exc:  # handed to the main thread by wait()
+            self.error = exc
+
+    def wait(self, record: dict, out_dir: Path, uri: str, *, results_written: bool = False):
+        start = time.perf_counter()
+        self._join()
+        record["tracking_wait_s"] = round(time.perf_counter() - start, 4)
+        if self.error is not None:
+            if results_written:
+                (out_dir / RESULTS_FILE).unlink(missing_ok=True)
+            raise self.error
+        self._name_run(record)
+        write_json(record, out_dir / JOB_FILE)
+        return self.tracker
+
+    def _name_run(self, record: dict) -> None:
+        t = self.tracker
+        record.update(mlflow_run_id=t.run_id, mlflow_run_name=t.name, mlflow_tracking_uri=self._uri,
+                      mlflow_experiment_id=t.experiment_id)
+
+    def settle(self, timeout: float = 60.0):
+        self._join(timeout)
+        return self.tracker if not self._thread.is_alive() else None
+
+
 def _open_run(settings, key: str, out_dir: Path, overrides: list[str], job_num, sweep: dict, *,
               reap_stale: bool = False):
     """Create the job's MLflow run (RUNNING) with its params and tags; a ConfigError naming
@@ -307,7 +409,7 @@ def _open_run(settings, key: str, out_dir: Path, overrides: list[str], job_num, 
     tags = run_tags(overrides=overrides, run_dir=out_dir, seed=settings.seed, run_key=key,
                     experiment=settings.experiment or "", job_num=job_num, sweep_id=sweep.get("sweep_id") or None)
     try:
-        tracker.start(flatten(as_plain(settings)), tags)
+        tracker.start(job_params(as_plain(settings)), tags)
     except Exception as exc:
         if tracker.run_id is not None:  # created, then logging failed: do not leave it RUNNING
             _safe_end(tracker, "FAILED", exc)

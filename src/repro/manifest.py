@@ -28,6 +28,7 @@ __all__ = [
     "SILHOUETTE_SAMPLES_FILE", "REPLICATES_FILE", "SENSITIVITY_FILE", "DERIVED_FILES", "REQUIRED_FILES", "write_run", "copy_run", "file_hashes", "present_files",
     "JOB_FILE", "ERROR_FILE", "RECORD_FILES", "earlier_run", "move_aside", "run_dir_problem",
     "ROBOT_FILE", "NOISE_CURVE_FILE",
+    "SWEEP_FILE",
 ]
 
 RESULTS_FILE = "results.json"
@@ -56,6 +57,8 @@ ROBOT_FILE = "robot.json"
 """What ``repro robot`` writes into its run directory (last: its presence means the run completed)."""
 NOISE_CURVE_FILE = "noise_curve.json"
 """What a ``repro robot -m experiment=ablation_robot_noise`` sweep writes into its sweep directory."""
+SWEEP_FILE = "sweep.json"
+"""A sweep directory's record (sweep id, parent MLflow run), written by repro.sweep."""
 
 
 @dataclass
