@@ -1,15 +1,9 @@
-# DRAFT (issue 15, not yet composable): real hand-landmark sequences from .pose files.
+# Real hand-landmark sequences from .pose files (MediaPipe Holistic, read with pose-format):
 #   repro run data=pose data.path=DIR_OR_FILE
-# Needs, in the shell (the lead's wiring): `pose` in config.DataSource, the keys below in
-# config.DataConfig, and in datasets.load_landmarks for source=pose:
-#   repro.data.pose.read_pose(cfg.path, hand=cfg.hand, languages=cfg.languages,
-#       letters=cfg.gestures, min_valid_frames=cfg.min_valid_frames,
-#       skip_missing_hand=cfg.skip_missing_hand)
-# then the table import's language-disjoint split (person_id = sign language) and validation.
-# Until then: repro.data.pose.write_pose_table(DIR, OUT.csv.gz, letters=[...]) and
-#   repro run data=landmarks data.path=OUT.csv.gz data.gestures=[...] data.min_valid_frames=6
-# The fingerspelling lexicon (`make real-hands`):
-#   .cache/realhands/spoken_to_signed/assets/fingerspelling_lexicon
+# e.g. the fingerspelling lexicon that `make real-hands` fetches (docs/real_hands.md):
+#   data.path=.cache/realhands/spoken_to_signed/assets/fingerspelling_lexicon
+# Gesture = letter (index.csv), person = sign language (the lexicon names no signer): the
+# train/test split is the table import's seeded person- (language-) disjoint one.
 source: pose
 path: ???
 hand: right            # right | left (Irish, ise, signs with the left hand)

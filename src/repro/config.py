@@ -19,10 +19,11 @@ from sklearn.utils._param_validation import StrOptions
 
 from repro import paths
 from repro.claims import DEFAULT_MIN_REPLICATES
-from repro.data.schema import DEFAULT_GESTURES
+from repro.data.schema import DATA_SOURCES, DEFAULT_GESTURES
 from repro.features import FEATURE_KINDS, NORMALISATIONS, Z_REFERENCES
 from repro.model.classifier import GestureGMMClassifier
 from repro.model.em import COVARIANCE_TYPES
+from repro.realism_calibration import SEARCH_SEED
 from repro.stats import DEFAULT_REPLICATE_KEYS
 from repro.synth.generate import GeneratorConfig
 from repro.video.settings import VideoConfig
@@ -35,7 +36,7 @@ __all__ = [
     "ExtractConfig", "VideoConfig", "RobotStepBudgets", "SkillConfig", "PerceptionConfig", "RobotConfig", "RobotCommandConfig",
     "register",
     "EvalMode", "EvalConfig", "TrackingConfig", "CacheConfig", "SweepConfig", "CalibrationSettings",
-    "CalibrateConfig", "register_resolvers", "RUN_KEY_EXCLUDE",
+    "CalibrationTarget", "RealismCalibrationSettings", "CalibrateConfig", "register_resolvers", "RUN_KEY_EXCLUDE",
 ]
 
 
@@ -53,11 +54,10 @@ def _estimator_options(param: str) -> list[str]:
     return sorted(constraint.options)
 
 
-class DataSource(Enum):
-    synthetic = "synthetic"
-    landmarks = "landmarks"
-    video = "video"
-    """RGB-D clips (``data.path`` = clip directory) through ``video.backend`` (repro.video)."""
+DataSource = _options(
+    "DataSource", DATA_SOURCES,
+    "Where landmarks come from: synthetic generator, landmark table (data.path = file), RGB-D clips "
+    "(data.path = clip directory, through video.backend) or .pose files (data.path = file or directory).")
 
 
 FeatureKind = _options("FeatureKind", FEATURE_KINDS, "Per-landmark clip feature (repro.features).")
@@ -114,7 +114,15 @@ class DataConfig:
     source: DataSource = DataSource.synthetic
     path: Optional[str] = None
     """Landmark table (.csv, .csv.gz, .parquet) for ``source=landmarks``; clip directory (or one
-    sidecar / video file) for ``source=video``."""
+    sidecar / video file) for ``source=video``; a ``.pose`` file or a directory of them for
+    ``source=pose``."""
+    hand: str = "right"
+    """``source=pose``: which hand's 21 landmarks to read (``right`` or ``left``)."""
+    languages: Optional[List[str]] = None
+    """``source=pose``: keep only clips of these sign languages (``index.csv``); null = all."""
+    skip_missing_hand: bool = True
+    """``source=pose``: drop clips in which the chosen hand is complete in fewer than
+    ``min_valid_frames`` frames (e.g. Irish signers use the left hand) instead of failing."""
     gestures: List[str] = field(default_factory=lambda: list(DEFAULT_GESTURES))
     min_valid_frames: int = 30
     """A video with fewer frames in which the hand was detected is rejected."""
@@ -125,6 +133,10 @@ class DataConfig:
     synth: GeneratorConfig = field(default_factory=GeneratorConfig)
     workers: int = 1
     """Processes generating synthetic chunks; the data do not depend on it."""
+    realism_evidence: bool = False
+    """Write ``realism.json`` (:mod:`repro.realism_evidence`): realism statistics of this
+    generator, the uncalibrated one and the real lexicon (if fetched), for the report's "How
+    real is the synthetic hand?" section. Set by the realism-calibrated preset."""
     calibrated_claims: List[str] = field(default_factory=list)
     """Ids of paper claims whose metric this data preset was tuned to match (``repro
     calibrate`` writes them into ``conf/data/paper_calibrated.yaml``). Their verdicts are
@@ -514,11 +526,40 @@ class CalibrationSettings:
     """Claims the preset marks ``calibrated`` (Table III: measured on the data that was tuned)."""
 
 
+class CalibrationTarget(Enum):
+    """What ``repro calibrate`` tunes the generator to."""
+
+    table3 = "table3"
+    """Table III's training silhouette (``calibrate.*``; writes conf/data/paper_calibrated.yaml)."""
+    realism = "realism"
+    """Real hands' realism statistics (``realism.*``; never a silhouette or an accuracy)."""
+
+
+@dataclass
+class RealismCalibrationSettings:
+    """``repro calibrate target=realism`` (:func:`repro.calibrate.calibrate_to_realism`)."""
+
+    lexicon: Optional[str] = None
+    """Directory of real ``.pose`` clips with ``index.csv``; ``None``: the fetched lexicon
+    (``make real-hands``)."""
+    hand: str = "right"
+    seed: int = SEARCH_SEED
+    """Search seed (>= 100000: disjoint from the reported seeds 0-99); checked on seed + 1."""
+    videos_per_gesture: int = 20
+    """Synthetic clips per view-matched gesture for each candidate."""
+    rounds: int = 2
+    """Passes of the coordinate search over the knobs."""
+    install: bool = False
+    """Also install the preset as ``conf/data/realistic.yaml`` (else only the run directory)."""
+
+
 @dataclass
 class CalibrateConfig(RunConfig):
     """``repro calibrate``: the run config being calibrated plus the search settings."""
 
+    target: CalibrationTarget = CalibrationTarget.table3
     calibrate: CalibrationSettings = field(default_factory=CalibrationSettings)
+    realism: RealismCalibrationSettings = field(default_factory=RealismCalibrationSettings)
 
 
 @dataclass

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from repro.errors import DataError
+from repro.paths import project_root  # the one definition of the project root
 
 __all__ = [
     "PinnedWheel", "WHEELS", "LEXICON_SUBDIR", "INTERPOLATION_RULE", "INTERPOLATED_LANGUAGES", "LEFT_HAND_ZEROED_LANGUAGES",
@@ -87,8 +88,6 @@ def real_hands_dir() -> Path:
     env = os.environ.get("REPRO_REAL_HANDS_DIR")
     if env:
         return Path(env)
-    from repro.config import project_root  # the one definition of the project root
-
     return Path(project_root()) / ".cache" / "realhands"
 
 

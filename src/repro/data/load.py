@@ -15,7 +15,8 @@ from repro import __version__
 from repro.atomic import write_json_atomic
 from repro.cache import file_sha256
 from repro.config import DataConfig, DataSource, GenerateConfig, as_plain
-from repro.data.table import LandmarkSet, read_table, validate, write_table
+from repro.data.pose import read_pose
+from repro.data.table import LandmarkSet, person_disjoint_split, read_table, validate, write_table
 from repro.errors import ConfigError
 from repro.synth.generate import generate, plan_videos
 
@@ -98,10 +99,26 @@ def load_landmarks(cfg: DataConfig, *, seed: int, video: "VideoConfig | None" = 
         )
         warnings = validate(ex.data, gestures=cfg.gestures, min_valid_frames=cfg.min_valid_frames)
         return LoadedData(ex.data, ex.warnings + warnings, ex.metrics)
+    elif cfg.source == DataSource.pose:
+        data = _load_pose(cfg, seed=seed)
     else:  # pragma: no cover - the enum admits nothing else
         raise ConfigError(f"data.source={cfg.source} is not supported")
     warnings = validate(data, gestures=cfg.gestures, min_valid_frames=cfg.min_valid_frames)
     return LoadedData(data, warnings)
+
+
+def _load_pose(cfg: DataConfig, *, seed: int) -> LandmarkSet:
+    """``.pose`` clips (:func:`~repro.data.pose.read_pose`, letters = ``cfg.gestures``) with the
+    table import's seeded person-disjoint split (person = sign language)."""
+    if not cfg.path:
+        raise ConfigError("data=pose needs data.path=DIR_OR_FILE (a .pose file or a directory of them)")
+    data = read_pose(
+        cfg.path, hand=cfg.hand, languages=cfg.languages, letters=cfg.gestures,
+        min_valid_frames=cfg.min_valid_frames, skip_missing_hand=cfg.skip_missing_hand,
+    )
+    meta = data.meta.copy()
+    meta["split"] = person_disjoint_split(meta, cfg.test_person_fraction, seed, data.source)
+    return LandmarkSet(data.landmarks, meta, fps=data.fps, source=data.source)
 
 
 def manifest_of(data: LandmarkSet, settings: GenerateConfig, table: Path) -> dict:

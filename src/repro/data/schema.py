@@ -40,6 +40,11 @@ BONES: tuple[tuple[int, int], ...] = tuple(
 )
 """(parent, child) landmark pairs of the hand skeleton: 20 bones, wrist-rooted."""
 
+DATA_SOURCES: tuple[str, ...] = ("synthetic", "landmarks", "video", "pose")
+"""Where a dataset's landmarks come from (``data.source``; :func:`repro.data.load.load_landmarks`):
+the synthetic generator, a landmark table, RGB-D clips through a landmark backend, or ``.pose``
+files of real MediaPipe Holistic hands (pose-format)."""
+
 AXES: tuple[str, ...] = ("x", "y", "z")
 SPLITS: tuple[str, ...] = ("train", "test", "people")
 """train: fits the model; test: the paper's held-out videos (Table IV); people: the 50-person

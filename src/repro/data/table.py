@@ -425,7 +425,7 @@ def read_table(
     landmarks[video_codes, frame, landmark] = xyz
 
     if not has_split:
-        meta["split"] = _person_disjoint_split(meta, test_person_fraction, split_seed, source)
+        meta["split"] = person_disjoint_split(meta, test_person_fraction, split_seed, source)
     meta = meta.loc[:, list(META_COLUMNS)]
     data = LandmarkSet(landmarks, meta, fps=float(fps), source=source)
     validate(data, gestures=vocabulary, min_valid_frames=min_valid_frames)
@@ -484,7 +484,10 @@ def check_gestures(names: Iterable[str], vocabulary: Sequence[str], *, source: s
         )
 
 
-def _person_disjoint_split(meta: pd.DataFrame, fraction: float, seed: int, source: str) -> np.ndarray:
+def person_disjoint_split(meta: pd.DataFrame, fraction: float, seed: int, source: str) -> np.ndarray:
+    """Seeded ``train``/``test`` labels per row of ``meta``, no person in both (the table
+    import's rule for tables without a ``split`` column; also the ``.pose`` import's, where
+    person = sign language)."""
     persons = np.array(sorted(meta["person_id"].unique()), dtype=object)
     if len(persons) < 2:
         raise DataError(
