@@ -29,8 +29,11 @@ def _letter_clip(letter: str, seed: int, frames: int = 12) -> np.ndarray:
 
 @pytest.fixture
 def lexicon(tmp_path):
-    """4 languages x 2 letters x 3 clips, plus one clip without the right hand."""
-    root = tmp_path / "lexicon"
+    return make_lexicon(tmp_path / "lexicon")
+
+
+def make_lexicon(root):
+    """4 languages x 2 letters x 3 clips with index.csv, plus one clip without the right hand."""
     index = ["path,spoken_language,signed_language,start,end,words,glosses,priority"]
     for li, lang in enumerate(LANGUAGES):
         (root / lang).mkdir(parents=True)

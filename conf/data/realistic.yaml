@@ -20,6 +20,7 @@
 defaults:
 - synthetic
 - _self_
+realism_evidence: true
 synth:
   sensor:
     xy_noise_px: 4.0

@@ -304,6 +304,9 @@ def preset_text(result: RealismCalibration, *, provenance: str, real_note: str) 
     ]
     body = {
         "defaults": ["synthetic", "_self_"],
+        # the preset matches hand statistics, not a claim: no calibrated_claims; runs on it
+        # save the realism evidence (realism.json) for the report
+        "realism_evidence": True,
         "synth": {
             "sensor": {
                 "xy_noise_px": float(k.xy_noise_px),

@@ -1,0 +1,121 @@
+"""The evidence of "how real is the synthetic hand?": per-sequence realism statistics of three sets.
+
+A run on realism-calibrated data (``data.realism_evidence=true``, set by
+``conf/data/realistic.yaml``) and ``repro calibrate target=realism`` save this dict as
+``realism.json``; the report's section reads it and never recomputes. The three sets:
+
+* ``uncalibrated`` -- the generator's defaults (:class:`~repro.synth.generate.GeneratorConfig`),
+* ``calibrated`` -- the generator the run used (the realism-calibrated preset),
+* ``real`` -- the fetched fingerspelling lexicon (right hand, 2-D; ``make real-hands``), or
+  ``None`` with the reason when it is not fetched.
+
+Synthetic sets are the view-matched gestures (:data:`~repro.realism_calibration.VIEW_MATCHED_GESTURES`)
+on :data:`EVIDENCE_SEED`, a seed of the search range (disjoint from the reported seeds 0-99 and
+from the search's own seeds), so the distances are out-of-sample for the calibration too.
+"""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from repro.data.lexicon import INTERPOLATION_RULE, lexicon_dir
+from repro.data.pose import read_pose
+from repro.realism import STATISTICS, compare, summary
+from repro.realism_calibration import (
+    MATCHED, SEARCH_SEED, VIEW_MATCHED_GESTURES, objective, real_statistics, synthetic_statistics,
+)
+from repro.synth.generate import GeneratorConfig
+
+__all__ = ["EVIDENCE_SEED", "SETS", "real_lexicon_statistics", "realism_evidence"]
+
+EVIDENCE_SEED = SEARCH_SEED + 10
+"""Seed of the synthetic sets of the evidence (the search uses 100000 and checks on 100001)."""
+SETS: tuple[str, ...] = ("uncalibrated", "calibrated", "real")
+"""The compared sets, in the order the report shows them."""
+
+
+def real_lexicon_statistics(path: str | os.PathLike | None = None, *, hand: str = "right") -> tuple[
+        dict[str, np.ndarray] | None, dict[str, Any]]:
+    """Realism statistics of the fetched lexicon, or ``None`` and why not.
+
+    Returns the statistics and a description (``path``, ``clips``, ``languages``,
+    ``noise_certified``, and ``missing`` when not fetched).
+    """
+    root = Path(path) if path is not None else lexicon_dir()
+    if not (root / "index.csv").exists():
+        return None, {"path": str(root), "missing": f"real hands not fetched ({root}/index.csv absent): run `make real-hands`"}
+    data = read_pose(root, hand=hand, skip_missing_hand=True)
+    stats, certified = real_statistics(data)
+    info = {"path": str(root), "hand": hand, "clips": data.n_videos,
+            "frames": int(data.meta["n_frames"].sum()), "languages": int(data.meta["language"].nunique()),
+            "noise_certified": certified}
+    if not certified:
+        info["note"] = f"noise statistics use every clip ({INTERPOLATION_RULE})"
+    return stats, info
+
+
+def _json_ready(obj: Any) -> Any:
+    """NaN -> None throughout (a run's JSON files hold finite numbers or null)."""
+    if isinstance(obj, Mapping):
+        return {k: _json_ready(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_json_ready(v) for v in obj]
+    if isinstance(obj, (float, np.floating)):
+        return float(obj) if np.isfinite(obj) else None
+    if isinstance(obj, np.integer):
+        return int(obj)
+    return obj
+
+
+def _values(stats: Mapping[str, np.ndarray]) -> dict[str, list[float | None]]:
+    return {name: [None if not np.isfinite(v) else float(v) for v in np.asarray(stats[name], dtype=float)]
+            for name in STATISTICS}
+
+
+def realism_evidence(calibrated: GeneratorConfig, *, real: Mapping[str, np.ndarray] | None,
+                     real_info: Mapping[str, Any], seed: int = EVIDENCE_SEED,
+                     videos_per_gesture: int = 20) -> dict[str, Any]:
+    """Per-sequence statistics of the three :data:`SETS`, their summaries and distances to real.
+
+    Parameters
+    ----------
+    calibrated : GeneratorConfig
+        The realism-calibrated generator (the run's ``data.synth``).
+    real : mapping of str -> ndarray of shape (n_real,), or None
+        :func:`real_lexicon_statistics`' statistics (None: not fetched).
+    real_info : mapping
+        Its description (kept in the evidence).
+    seed : int
+        Seed of both synthetic sets (>= :data:`~repro.realism_calibration.SEARCH_SEED`).
+    videos_per_gesture : int
+
+    Returns
+    -------
+    dict
+        ``statistics``, ``matched``, ``gestures``, ``seed``, ``real`` (``real_info``),
+        ``values`` (set -> statistic -> list, None for undefined), ``summary`` (set ->
+        statistic -> median/q10/q90/n), ``distances`` (synthetic set -> statistic ->
+        wasserstein/ks/n; empty without real data), ``objective`` (synthetic set -> the
+        calibration's objective; empty without real data). JSON-ready.
+    """
+    sets = {
+        "uncalibrated": synthetic_statistics(GeneratorConfig(), seed=seed, videos_per_gesture=videos_per_gesture),
+        "calibrated": synthetic_statistics(calibrated, seed=seed, videos_per_gesture=videos_per_gesture),
+    }
+    if real is not None:
+        sets["real"] = dict(real)
+    distances, objectives = {}, {}
+    if real is not None:
+        for name in ("uncalibrated", "calibrated"):
+            distances[name] = {k: v.to_dict() for k, v in compare(sets[name], real).items()}
+            objectives[name] = objective(real, sets[name])
+    return _json_ready({
+        "statistics": list(STATISTICS), "matched": list(MATCHED), "gestures": list(VIEW_MATCHED_GESTURES),
+        "seed": seed, "videos_per_gesture": videos_per_gesture, "real": dict(real_info),
+        "values": {name: _values(s) for name, s in sets.items()},
+        "summary": {name: summary(s) for name, s in sets.items()},
+        "distances": distances, "objective": objectives,
+    })

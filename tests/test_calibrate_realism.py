@@ -1,0 +1,90 @@
+"""`repro calibrate target=realism`: the preset, the evidence, the seeds, and what it never computes."""
+from __future__ import annotations
+
+import json
+
+import pytest
+import yaml
+
+from conftest import compose, run_cli
+from repro.calibrate import calibrate_to_realism
+from repro.config import CalibrationTarget, RealismCalibrationSettings
+from repro.errors import ConfigError
+from repro.realism import STATISTICS
+from repro.realism_calibration import SEARCH_SEED
+
+pytest.importorskip("pose_format")
+from test_data_pose_source import make_lexicon  # noqa: E402
+
+TINY = dict(videos_per_gesture=2, rounds=1)
+
+
+@pytest.fixture
+def lexicon(tmp_path):
+    return make_lexicon(tmp_path / "lexicon")
+
+
+@pytest.fixture
+def forbid_claim_metrics(monkeypatch):
+    """Any silhouette, fitted experiment or accuracy during the calibration fails the test."""
+    import sklearn.metrics
+
+    import repro.experiment
+    import repro.metrics
+
+    def boom(*a, **k):
+        raise AssertionError("the realism calibration computed a claim metric")
+
+    monkeypatch.setattr(sklearn.metrics, "silhouette_score", boom)
+    monkeypatch.setattr(repro.metrics, "silhouette", boom)
+    monkeypatch.setattr(repro.experiment, "fit_experiment", boom)
+    monkeypatch.setattr(repro.metrics, "wilson_interval", boom, raising=False)
+
+
+def test_writes_preset_and_evidence_into_the_run_dir_only(lexicon, tmp_path, forbid_claim_metrics):
+    conf = tmp_path / "conf"
+    out = tmp_path / "run"
+    report = calibrate_to_realism(RealismCalibrationSettings(lexicon=str(lexicon), **TINY), out, conf=conf)
+    assert not (conf / "data" / "realistic.yaml").exists()  # not installed without the flag
+    preset = yaml.safe_load((out / "realistic.yaml").read_text())
+    assert preset["realism_evidence"] is True and "calibrated_claims" not in preset
+    assert preset["synth"]["sensor"]["xy_noise_px"] == report["knobs"]["xy_noise_px"]
+    assert report["seed"] >= SEARCH_SEED and report["check_seed"] == report["seed"] + 1
+    assert report["objective_search"] == pytest.approx(min([report["objective_search"]] + [t["objective"] for t in report["trace"]]))
+    evidence = json.loads((out / "realism.json").read_text())
+    assert set(evidence["values"]) == {"uncalibrated", "calibrated", "real"}
+    assert evidence["seed"] >= SEARCH_SEED and evidence["seed"] not in (report["seed"], report["check_seed"])
+    assert len(evidence["values"]["real"]["bone_cv"]) == 24  # 4 languages x 2 letters x 3, left-only skipped
+    assert set(evidence["distances"]["calibrated"]) == set(STATISTICS)
+
+
+def test_install_flag_installs_into_conf(lexicon, tmp_path):
+    conf = tmp_path / "conf"
+    calibrate_to_realism(RealismCalibrationSettings(lexicon=str(lexicon), install=True, **TINY), tmp_path / "r", conf=conf)
+    assert (conf / "data" / "realistic.yaml").read_text() == (tmp_path / "r" / "realistic.yaml").read_text()
+
+
+def test_reported_seeds_are_refused(lexicon, tmp_path):
+    with pytest.raises(ConfigError, match=f">= {SEARCH_SEED}"):
+        calibrate_to_realism(RealismCalibrationSettings(lexicon=str(lexicon), seed=3, **TINY), tmp_path / "r", conf=tmp_path)
+
+
+def test_missing_lexicon_is_a_one_line_config_error(tmp_path):
+    with pytest.raises(ConfigError, match="make real-hands") as err:
+        calibrate_to_realism(RealismCalibrationSettings(lexicon=str(tmp_path / "none")), tmp_path / "r", conf=tmp_path)
+    assert "\n" not in str(err.value)
+
+
+def test_target_is_a_config_choice():
+    cfg = compose("calibrate", ["target=realism", "realism.rounds=1"])
+    assert cfg.target == CalibrationTarget.realism and cfg.realism.seed == SEARCH_SEED
+    assert compose("calibrate").target == CalibrationTarget.table3
+
+
+@pytest.mark.slow
+def test_repro_calibrate_target_realism_cli(lexicon, tmp_path):
+    out = tmp_path / "run"
+    proc = run_cli("calibrate", "target=realism", f"realism.lexicon={lexicon}", "realism.videos_per_gesture=2",
+                   "realism.rounds=1", f"hydra.run.dir={out}")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert {"realistic.yaml", "realism.json", "realism_calibration.json"} <= {p.name for p in out.iterdir()}
