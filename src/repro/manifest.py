@@ -24,7 +24,7 @@ from repro.claims import claims_markdown
 
 __all__ = [
     "RunProducts", "RunFile", "RUN_FILES", "RESULTS_FILE", "FEATURES_FILE", "MODEL_FILE",
-    "SILHOUETTE_SAMPLES_FILE", "REQUIRED_FILES", "write_run", "copy_run", "file_hashes", "present_files",
+    "SILHOUETTE_SAMPLES_FILE", "REALISM_FILE", "REQUIRED_FILES", "write_run", "copy_run", "file_hashes", "present_files",
 ]
 
 RESULTS_FILE = "results.json"
@@ -35,6 +35,7 @@ CLAIMS_FILE = "claims.md"
 CONFIG_FILE = "config.yaml"
 LOPO_FILE = "lopo.csv"
 SILHOUETTE_SAMPLES_FILE = "silhouette_samples.csv"
+REALISM_FILE = "realism.json"
 
 
 @dataclass
@@ -51,6 +52,8 @@ class RunProducts:
     features_text: str
     model: dict[str, Any]
     silhouette_samples: pd.DataFrame | None = None
+    realism: dict[str, Any] | None = None
+    """Realism statistics of synthetic and real hands (``data.realism_evidence`` only)."""
 
 
 def _csv(frame: pd.DataFrame, **kwargs: Any) -> str:
@@ -104,6 +107,8 @@ RUN_FILES: tuple[RunFile, ...] = (
     RunFile(LOPO_FILE, "per-person folds (eval=lopo only)", _lopo, required=False),
     RunFile(SILHOUETTE_SAMPLES_FILE, "per-sample silhouettes of the reviewer notes (notes.enabled only)",
             _samples, required=False),
+    RunFile(REALISM_FILE, "realism statistics: uncalibrated / calibrated generator / real hands "
+            "(data.realism_evidence only)", lambda p: p.realism, required=False, json=True),
     # last: its presence marks a complete run (and a complete copy of one)
     RunFile(RESULTS_FILE, "metrics, claims, mapping, predictions, config, versions, provenance",
             lambda p: p.results, json=True),

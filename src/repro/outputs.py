@@ -48,11 +48,12 @@ def _cached_text(cache: StageCache | None, exp: Experiment, name: str, make) -> 
 
 
 def write_outputs(exp: Experiment, results: dict, cfg: RunConfig, out_dir: Path,
-                  cache: StageCache | None = None, silhouette_samples: pd.DataFrame | None = None) -> None:
+                  cache: StageCache | None = None, silhouette_samples: pd.DataFrame | None = None,
+                  realism: dict | None = None) -> None:
     """Write the run directory (every file of :data:`repro.manifest.RUN_FILES`; results.json
     last, so it marks a complete run)."""
     features_text = _cached_text(cache, exp, FEATURES_FILE, lambda: _features_frame(
         exp, cfg.features.temporal_segments).to_csv(index=False, lineterminator="\n"))
     model = {"classifier": exp.classifier.to_dict(), "normaliser": exp.normaliser.to_dict(),
              "features": exp.extractor.get_params()}
-    write_run(RunProducts(results, features_text, model, silhouette_samples), out_dir)
+    write_run(RunProducts(results, features_text, model, silhouette_samples, realism), out_dir)

@@ -26,9 +26,10 @@ from repro.experiment import Experiment, fit_experiment, run_key
 from repro.notes import reviewer_notes
 from repro.outputs import write_outputs
 from repro.provenance import package_versions, run_provenance
+from repro.realism_evidence import real_lexicon_statistics, realism_evidence
 from repro.stages import cached_stage, timed
 
-__all__ = ["run_pipeline", "robot_stage"]
+__all__ = ["run_pipeline", "robot_stage", "realism_stage"]
 
 log = logging.getLogger("repro.pipeline")
 
@@ -53,6 +54,19 @@ def robot_stage(exp: Experiment, results: dict[str, Any], cfg: RunConfig) -> Non
         robot = execute_predictions(preds, cfg.robot, seed=cfg.seed)
     results["metrics"].update(robot["metrics"])
     results["robot_videos"] = robot["videos"]
+
+
+def realism_stage(exp: Experiment, results: dict[str, Any], cfg: RunConfig) -> dict[str, Any]:
+    """The realism evidence of ``realism.json`` (:mod:`repro.realism_evidence`); its headline
+    (objective per synthetic set, whether real hands were there) goes into results.json."""
+    with timed(exp.timings, "realism"):
+        real, info = real_lexicon_statistics()
+        evidence = realism_evidence(cfg.data.synth, real=real, real_info=info)
+    results["realism"] = {"file": "realism.json", "real_fetched": real is not None,
+                          "objective": evidence["objective"], "seed": evidence["seed"]}
+    if real is None:
+        results.setdefault("warnings", []).append(f"realism evidence without real hands: {info['missing']}")
+    return evidence
 
 
 def _notes_stage(exp: Experiment, cfg: RunConfig, metrics: dict, cache: StageCache | None):
@@ -89,11 +103,12 @@ def run_pipeline(cfg: RunConfig, out_dir: str | os.PathLike, *, cache: StageCach
             results["reviewer_notes"], samples = _notes_stage(exp, cfg, results["metrics"], cache)
     else:
         results["reviewer_notes"] = {"enabled": False, "reason": "notes.enabled=false"}
+    realism = realism_stage(exp, results, cfg) if cfg.data.realism_evidence else None
     results["provenance"] = run_provenance("run")
     results["config"] = as_plain(cfg)
     results["versions"] = package_versions()
     results["timings"] = {k: round(v, 4) for k, v in exp.timings.items()}
-    write_outputs(exp, results, cfg, Path(out_dir), cache=cache, silhouette_samples=samples)
+    write_outputs(exp, results, cfg, Path(out_dir), cache=cache, silhouette_samples=samples, realism=realism)
     m = results["metrics"]
     verdicts = [c["verdict"] for c in results["claims"]]
     log.info(

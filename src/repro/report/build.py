@@ -24,6 +24,7 @@ from repro.report.document import FigureBlock, Paragraph, Section
 from repro.report.load import Reader, ReportInputError, RunData, load
 from repro.report.section_notes import notes_section, sweep_notes_table
 from repro.report.section_provenance import provenance_run, provenance_sweep
+from repro.report.section_realism import load_realism, realism_section
 from repro.report.section_summary import summary_run, summary_sweep
 from repro.report.section_tables import tables_section_run, tables_section_sweep
 
@@ -73,8 +74,12 @@ def _document(data, out_dir: Path) -> tuple[str, list[Section], list]:
             notes_section(data, note_figs),
             provenance_run(data, out_dir),
         ]
+        realism_figs = []
+        if load_realism(data.path) is not None:  # runs on data=realistic (data.realism_evidence)
+            realism, realism_figs = realism_section(data)
+            sections.insert(4, realism)
         title = f"Reproduction report: run {data.name}"
-        return title, sections, run_figs + note_figs
+        return title, sections, run_figs + note_figs + realism_figs
     from repro.report.aggregate import group_jobs, varying_axes
 
     groups, source = group_jobs(data)
