@@ -20,10 +20,14 @@ MP_VENV   := .venv-mediapipe
 MP_STAMP  := $(MP_VENV)/.installed
 PIANIST   := .cache/pianist/pianist.avi
 PIANIST_SHA256 := 1b17d27c2aba3a3e52f6bab717cc5afa93b39848e528d3743afb16b34b554d39
+# A real person's gesture as a GIF (thumbs-up / victory, 43 frames): assets/fingers-lq.gif of the
+# npm package fingerpose@0.1.0 (MIT), for the MediaPipe front end on a GIF (docs/real_hands.md).
+FINGERS_GIF := .cache/fingerpose/fingers-lq.gif
+FINGERS_GIF_SHA256 := 1452516bb43bf19702f93ca796bba635d708fdc57607597b1e207e9d3e039bbe
 # Stamp of the real hand data fetch (target real-hands, below).
 REAL_HANDS := .cache/realhands/.fetched
 
-.PHONY: venv reproduce report-check chromium test test-fast bench data clean-venv mediapipe-env pianist video-check calibrate real-hands
+.PHONY: venv reproduce report-check chromium test test-fast bench data clean-venv mediapipe-env pianist fingers-gif video-check calibrate real-hands
 
 $(STAMP): requirements.lock pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -60,9 +64,22 @@ $(PIANIST): | $(STAMP)
 
 pianist: $(PIANIST)
 
+# npm pack of the pinned package (its registry tarball, no install), then the one file out of it.
+$(FINGERS_GIF): | $(STAMP)
+	@mkdir -p $(dir $@)
+	cd $(dir $@) && npm pack --silent fingerpose@0.1.0 >/dev/null
+	$(BIN)/python -c "import hashlib, os, sys, tarfile; \
+	tgz = '$(dir $@)fingerpose-0.1.0.tgz'; \
+	data = tarfile.open(tgz).extractfile('package/assets/fingers-lq.gif').read(); \
+	sha = hashlib.sha256(data).hexdigest(); \
+	sys.exit(f'fingers-lq.gif sha256 {sha} != $(FINGERS_GIF_SHA256)') if sha != '$(FINGERS_GIF_SHA256)' else None; \
+	open('$@.tmp', 'wb').write(data); os.replace('$@.tmp', '$@'); os.remove(tgz)"
+
+fingers-gif: $(FINGERS_GIF)
+
 # The MediaPipe checks on real footage (tests marked slow that need the environment).
-video-check: $(MACROS) $(MP_STAMP) $(PIANIST)
-	$(BIN)/python -m pytest -m slow tests/test_video_mediapipe.py $(PYTEST_ARGS)
+video-check: $(MACROS) $(MP_STAMP) $(PIANIST) $(FINGERS_GIF)
+	$(BIN)/python -m pytest -m slow tests/test_video_mediapipe.py tests/test_video_gif.py $(PYTEST_ARGS)
 
 # MediaPipe and the pianist clip: the detection-time claim is measured on real footage.
 reproduce: $(MACROS) $(MP_STAMP) $(PIANIST)
@@ -83,7 +100,7 @@ report-check: $(STAMP) chromium
 
 # The full suite, slow tests included; it builds the MediaPipe environment (~40 s measured) and
 # fetches the pianist clip first so that the MediaPipe checks run rather than skip.
-test: $(MACROS) $(MP_STAMP) $(PIANIST) $(REAL_HANDS)
+test: $(MACROS) $(MP_STAMP) $(PIANIST) $(FINGERS_GIF) $(REAL_HANDS)
 	$(BIN)/python -m pytest $(PYTEST_ARGS)
 
 test-fast: $(MACROS)

@@ -10,7 +10,7 @@ A clip is three files sharing a stem, ``<video_id>``:
     in pixels, for the colour image; depth is registered to it), ``depth_scale_m`` (metres per
     depth unit, 0.001), and optionally ``markers`` (``radius_px``, ``colors_bgr``: 21 BGR
     triples in landmark order) and ``ground_truth`` (``table`` file and ``video_id`` in it).
-``<video_id>.color.avi`` (or any container OpenCV reads: .mp4, .mkv, ...)
+``<video_id>.color.avi`` (or any container OpenCV reads: .mp4, .mkv, ..., animated .gif)
     8-bit BGR frames.
 ``<video_id>.depth.npz``
     One uint16 array of shape (height, width) per frame, members ``d00000``, ``d00001``, ...
@@ -44,7 +44,28 @@ __all__ = [
 
 FORMAT = "repro-rgbd-clip/1"
 SIDECAR_SUFFIX = ".clip.json"
-VIDEO_SUFFIXES = (".avi", ".mp4", ".mkv", ".mov", ".webm")
+VIDEO_SUFFIXES = (".avi", ".mp4", ".mkv", ".mov", ".webm", ".gif")
+"""Colour files the ingest reads (OpenCV's FFmpeg backend decodes each of them, GIFs included)."""
+
+
+def gif_fps(path: Path) -> float | None:
+    """A GIF's own frame rate: 1 / its median frame duration (Pillow), or ``None`` without one.
+
+    OpenCV's FFmpeg backend reports a nominal rate for GIFs; the durations stored per frame are
+    the file's truth (fingerpose's fingers-lq.gif: 100 ms, 10 fps).
+    """
+    from PIL import Image, UnidentifiedImageError  # Pillow: only for GIF timing
+
+    try:
+        with Image.open(path) as im:
+            durations = []
+            for i in range(getattr(im, "n_frames", 1)):
+                im.seek(i)
+                durations.append(im.info.get("duration") or 0)
+    except (OSError, UnidentifiedImageError, EOFError) as exc:
+        raise DataError(f"not a readable GIF ({exc})", source=str(path)) from exc
+    positive = [d for d in durations if d > 0]
+    return 1000.0 / float(np.median(positive)) if positive else None
 
 
 @dataclass(frozen=True)
@@ -196,6 +217,8 @@ def bare_video_info(path: Path, *, intrinsics: Intrinsics | None = None) -> Clip
         fps = float(cap.get(cv2.CAP_PROP_FPS)) or 30.0
     finally:
         cap.release()
+    if path.suffix.lower() == ".gif":
+        fps = gif_fps(path) or fps
     return ClipInfo(
         video_id=path.name.split(".")[0], person_id="unknown", gesture="unknown", split=None, color=path,
         depth=None, n_frames=None, fps=fps, width=width, height=height, intrinsics=intrinsics,
