@@ -112,3 +112,26 @@ def test_repro_run_bad_pose_path_exits_2(tmp_path):
     assert "nope" in proc.stderr and "no such file or directory" in proc.stderr
     assert "Traceback" not in proc.stderr
     assert not (tmp_path / "r" / "results.json").exists()
+
+
+@pytest.mark.slow
+def test_real_fingerspelling_leave_one_language_out(tmp_path):
+    """The exploratory real-motion run at a small budget (no baselines, notes or tracking)."""
+    import pandas as pd
+
+    from repro.data.lexicon import lexicon_dir
+
+    if not (lexicon_dir() / "index.csv").exists():
+        pytest.skip(f"real hands not fetched ({lexicon_dir()}): run `make real-hands`")
+    out = tmp_path / "fs"
+    proc = run_cli("run", "experiment=real_fingerspelling", "tracking=none", "baseline=none",
+                   "notes.enabled=false", "metrics.timing_repeats=1", f"hydra.run.dir={out}")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    results = json.loads((out / "results.json").read_text())
+    folds = pd.read_csv(out / "lopo.csv")
+    assert results["config"]["experiment"] == "real_fingerspelling"
+    assert len(folds) == results["metrics"]["lopo_n_folds"] == 15  # one fold per sign language
+    assert set(folds["n_videos"]) == {4} and folds["person_id"].is_unique  # A, B, J, Z once each
+    m = results["metrics"]
+    assert m["lopo_accuracy"] == pytest.approx(folds["correct"].sum() / 60)
+    assert m["lopo_accuracy_ci_low"] < m["lopo_accuracy"] < m["lopo_accuracy_ci_high"]

@@ -19,6 +19,7 @@ from sklearn.utils._param_validation import StrOptions
 
 from repro import paths
 from repro.claims import DEFAULT_MIN_REPLICATES
+from repro.data.lexicon import lexicon_dir
 from repro.data.schema import DATA_SOURCES, DEFAULT_GESTURES
 from repro.features import FEATURE_KINDS, NORMALISATIONS, Z_REFERENCES
 from repro.model.classifier import GestureGMMClassifier
@@ -600,6 +601,10 @@ def _project_root() -> str:
     return str(paths.project_root())
 
 
+def _lexicon() -> str:
+    return str(lexicon_dir())
+
+
 def _pid() -> int:
     import os
 
@@ -616,6 +621,8 @@ def register_resolvers() -> None:
         OmegaConf.register_new_resolver("repro_root", _project_root)
     if not OmegaConf.has_resolver("repro_pid"):
         OmegaConf.register_new_resolver("repro_pid", _pid, use_cache=True)
+    if not OmegaConf.has_resolver("repro_lexicon"):
+        OmegaConf.register_new_resolver("repro_lexicon", _lexicon)
 
 
 def register() -> None:
@@ -623,7 +630,9 @@ def register() -> None:
 
     Resolvers: ``${repro_root:}`` the project directory (absolute, so runs started from any
     directory share one MLflow store and one cache); ``${repro_pid:}`` the process id, which
-    keeps output directories of processes started in the same microsecond apart.
+    keeps output directories of processes started in the same microsecond apart;
+    ``${repro_lexicon:}`` the fetched real-hands fingerspelling lexicon
+    (:func:`repro.data.lexicon.lexicon_dir`, ``make real-hands``).
     """
     global _registered
     if _registered:
