@@ -8,13 +8,13 @@ Synthetic sets: 20 clips per gesture of the view-matched gestures (wave, push) o
 search range (>= 100000, disjoint from reported seeds), plus the uncalibrated generator on all
 four gestures for reference.
 
-``--write`` first reruns the calibration (:func:`repro.realism_calibration.calibrate_realism`,
-a few seconds of one core) and writes the preset.
+``--write`` first reruns the calibration and installs the preset, exactly as ``repro calibrate
+target=realism realism.install=true`` does (:func:`repro.calibrate.calibrate_to_realism`, the one
+writer of the preset; a few seconds of one core; its run files go to outputs/realism_calibration/).
 """
 from __future__ import annotations
 
 import argparse
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -25,19 +25,15 @@ from repro.data.lexicon import INTERPOLATION_RULE, lexicon_dir
 from repro.data.pose import read_pose
 from repro.data.schema import DEFAULT_GESTURES
 from repro.realism import STATISTICS, compare, summary
+from repro.calibrate import calibrate_to_realism, realistic_preset_path
+from repro.config import RealismCalibrationSettings
 from repro.realism_calibration import (
-    MATCHED, SEARCH_SEED, apply_overrides, calibrate_realism, objective, preset_text, real_statistics,
-    synthetic_statistics,
+    MATCHED, SEARCH_SEED, apply_overrides, objective, real_statistics, synthetic_statistics,
 )
 from repro.synth.generate import GeneratorConfig
 
 ROOT = Path(__file__).resolve().parents[1]
-PRESET = ROOT / "conf" / "data" / "realistic.yaml"
-
-
-def _commit() -> str:
-    done = subprocess.run(["git", "rev-parse", "--short=12", "HEAD"], cwd=ROOT, capture_output=True, text=True)
-    return done.stdout.strip() or "unknown"
+PRESET = realistic_preset_path(ROOT / "conf")
 
 
 def main() -> int:
@@ -62,17 +58,12 @@ def main() -> int:
 
     if args.write:
         t0 = time.perf_counter()
-        result = calibrate_realism(real)
+        report = calibrate_to_realism(RealismCalibrationSettings(install=True), ROOT / "outputs" / "realism_calibration",
+                                      conf=ROOT / "conf")
         took = time.perf_counter() - t0
-        k = result.knobs
-        print(f"calibration: {result.evaluations} candidates in {took:.1f} s -> xy_noise_px={k.xy_noise_px}, "
-              f"frame_dropout={k.frame_dropout}, landmark_dropout={k.landmark_dropout}, rest_curl={k.rest_curl}; "
-              f"objective {result.baseline_objective:.3f} (uncalibrated) -> {result.check_objective:.3f}")
-        note = (f"{data.n_videos} clips of spoken-to-signed 0.4.0's fingerspelling lexicon, right hand, 2-D; "
-                f"noise statistics on all clips (interpolated languages not determinable)"
-                if not certified else f"{data.n_videos} clips, noise statistics on non-interpolated languages")
-        PRESET.write_text(preset_text(result, provenance=f"{time.strftime('%Y-%m-%d')}, commit {_commit()}.", real_note=note))
-        print(f"wrote {PRESET.relative_to(ROOT)}")
+        print(f"calibration: {report['evaluations']} candidates in {took:.1f} s -> {report['knobs']}; "
+              f"objective {report['objective_uncalibrated']:.3f} (uncalibrated) -> {report['objective_check']:.3f}")
+        print(f"wrote {report['installed']}")
 
     base = GeneratorConfig()
     sets = {"uncalibrated": synthetic_statistics(base, seed=args.seed)}

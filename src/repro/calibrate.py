@@ -333,6 +333,7 @@ def calibrate_to_realism(settings, out_dir: str | Path, *, conf: str | Path) -> 
     """
     from repro.atomic import write_json_atomic, write_text_atomic
     from repro.errors import ConfigError
+    from repro.paths import project_root
     from repro.provenance import git_state
     from repro.realism_calibration import SEARCH_SEED, calibrate_realism, preset_text
     from repro.realism_evidence import real_lexicon_statistics, realism_evidence
@@ -346,7 +347,12 @@ def calibrate_to_realism(settings, out_dir: str | Path, *, conf: str | Path) -> 
     result = calibrate_realism(real, seed=settings.seed, videos_per_gesture=settings.videos_per_gesture,
                                rounds=settings.rounds)
     git = git_state()
-    note = (f"{info['clips']} clips, {info['languages']} languages, {settings.hand} hand, 2-D ({info['path']}); "
+    where = Path(info["path"])
+    try:  # a preset names project files relative to the project, not to this machine
+        where = where.resolve().relative_to(project_root().resolve())
+    except ValueError:
+        pass
+    note = (f"{info['clips']} clips, {info['languages']} languages, {settings.hand} hand, 2-D ({where}); "
             + ("noise statistics on non-interpolated languages" if info["noise_certified"]
                else "noise statistics on all clips (interpolated languages not determinable)"))
     text = preset_text(result, provenance=f"repro calibrate target=realism, {time.strftime('%Y-%m-%d')}, "

@@ -279,8 +279,8 @@ def preset_text(result: RealismCalibration, *, provenance: str, real_note: str) 
     k = result.knobs
     cfg = result.config
     lines = [
-        "# Synthetic data whose hands match real MediaPipe hand statistics -- WRITTEN BY",
-        "# benchmarks/realism.py --write (repro.realism_calibration.calibrate_realism); rerun, do not edit.",
+        "# Synthetic data whose hands match real MediaPipe hand statistics -- WRITTEN BY `repro calibrate",
+        "# target=realism realism.install=true` (repro.realism_calibration.calibrate_realism); rerun, do not edit.",
         f"# {provenance}",
         f"# Real targets: {real_note}",
         f"# Search: seed {result.seed} (disjoint from reported seeds 0-99), {result.evaluations} candidates,",
