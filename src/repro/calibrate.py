@@ -349,7 +349,7 @@ def calibrate_to_realism(settings, out_dir: str | Path, *, conf: str | Path) -> 
     git = git_state()
     where = Path(info["path"])
     try:  # a preset names project files relative to the project, not to this machine
-        where = where.resolve().relative_to(project_root().resolve())
+        where = where.absolute().relative_to(project_root().absolute())
     except ValueError:
         pass
     note = (f"{info['clips']} clips, {info['languages']} languages, {settings.hand} hand, 2-D ({where}); "
