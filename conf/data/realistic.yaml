@@ -1,7 +1,7 @@
-# Synthetic data whose hands match real MediaPipe hand statistics -- WRITTEN BY
-# benchmarks/realism.py --write (repro.realism_calibration.calibrate_realism); rerun, do not edit.
-# 2026-12-16, commit 2819e354cf49.
-# Real targets: 559 clips of spoken-to-signed 0.4.0's fingerspelling lexicon, right hand, 2-D; noise statistics on all clips (interpolated languages not determinable)
+# Synthetic data whose hands match real MediaPipe hand statistics -- WRITTEN BY `repro calibrate
+# target=realism realism.install=true` (repro.realism_calibration.calibrate_realism); rerun, do not edit.
+# repro calibrate target=realism, 2026-12-16, commit 8754894e9fb4.
+# Real targets: 559 clips, 18 languages, right hand, 2-D (.cache/realhands/spoken_to_signed/assets/fingerspelling_lexicon); noise statistics on all clips (interpolated languages not determinable)
 # Search: seed 100000 (disjoint from reported seeds 0-99), 47 candidates,
 # gestures ['wave', 'push'] (palm towards the camera); checked on seed 100001.
 # Objective (sum of Wasserstein / real 10-90% spread over ['bone_cv', 'jitter', 'dropout_rate', 'finger_spread']):
