@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import yaml
 
-from repro.calibrate import _bisect, calibrate, training_silhouette, variability_overrides
+from repro.calibrate import CALIBRATE_KEYS, _bisect, calibrate, training_silhouette, variability_overrides
 from repro.pipeline import run_pipeline
 from repro.synth.persons import PersonDistribution
 
@@ -56,7 +56,8 @@ def test_calibrate_writes_a_preset_that_reproduces_its_target(tmp_path):
 
     def at(seed, v):
         c = OmegaConf.create(OmegaConf.to_container(probe, resolve=False))
-        del c["calibrate"]
+        for key in CALIBRATE_KEYS:  # the command's keys: what remains is the run's config
+            c.pop(key, None)
         c.seed = seed
         c.data.synth.persons = OmegaConf.merge(c.data.synth.persons, variability_overrides(v))
         return OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(RunConfig), c))

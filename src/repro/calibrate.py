@@ -35,11 +35,13 @@ from typing import Any, Callable
 
 import numpy as np
 
-__all__ = ["calibrate", "calibrate_to_realism", "realistic_preset_path", "variability_overrides", "training_silhouette"]
+__all__ = ["CALIBRATE_KEYS", "calibrate", "calibrate_to_realism", "realistic_preset_path", "variability_overrides", "training_silhouette"]
 
 REALISTIC_PRESET = "realistic.yaml"
 """The realism-calibrated preset: ``conf/data/realistic.yaml`` (``data=realistic``)."""
 REALISM_CALIBRATION_FILE = "realism_calibration.json"
+CALIBRATE_KEYS = ("calibrate", "target", "realism")
+"""Keys of the ``repro calibrate`` config that are the command's, not the calibrated run's."""
 
 log = logging.getLogger("repro.calibrate")
 
@@ -138,7 +140,8 @@ def calibrate(cfg, out_dir: str | Path, *, conf: str | Path) -> dict[str, Any]:
     s = OmegaConf.to_object(cfg.calibrate)
     base = OmegaConf.create(OmegaConf.to_container(cfg, resolve=False))
     with __import__("omegaconf").open_dict(base):
-        del base["calibrate"]
+        for key in CALIBRATE_KEYS:
+            base.pop(key, None)
         base.tracking.enabled = False
         base.cache.enabled = False  # 100s of candidate datasets would only fill the disk
     out_dir = Path(out_dir)
