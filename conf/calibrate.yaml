@@ -3,6 +3,9 @@
 # The run being calibrated is composed exactly like `repro run` (same groups, same overrides);
 # `calibrate.*` sets the search (src/repro/calibrate.py). Example:
 #   repro calibrate calibrate.seeds='[0,1,2,3,4,5,6,7,8,9]'
+# `repro calibrate target=realism` instead matches the generator to real hands' statistics
+# (never a silhouette; realism.*, docs/real_hands.md); realism.install=true installs the preset
+# as conf/data/realistic.yaml, otherwise it stays in the run directory.
 defaults:
   - base_calibrate
   - hydra: default   # run/sweep directories (conf/hydra/default.yaml)
@@ -18,6 +21,7 @@ defaults:
   - _self_
 
 seed: 0
+target: table3            # table3 (calibrate.*) | realism (realism.*)
 cache:
   enabled: false
   dir: ${oc.env:REPRO_CACHE_DIR,${repro_root:}/.cache/repro}
