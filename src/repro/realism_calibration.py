@@ -307,6 +307,8 @@ def preset_text(result: RealismCalibration, *, provenance: str, real_note: str) 
         # the preset matches hand statistics, not a claim: no calibrated_claims; runs on it
         # save the realism evidence (realism.json) for the report
         "realism_evidence": True,
+        # the search and check seeds: a run on one of them is refused (repro.replicates)
+        "calibration_seeds": [int(result.seed), int(result.seed) + 1],
         "synth": {
             "sensor": {
                 "xy_noise_px": float(k.xy_noise_px),
