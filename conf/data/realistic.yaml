@@ -1,6 +1,6 @@
 # Synthetic data whose hands match real MediaPipe hand statistics -- WRITTEN BY `repro calibrate
 # target=realism realism.install=true` (repro.realism_calibration.calibrate_realism); rerun, do not edit.
-# repro calibrate target=realism, 2026-12-16, commit 8754894e9fb4.
+# repro calibrate target=realism, 2026-12-16, commit 5b3a3c3b16a5.
 # Real targets: 559 clips, 18 languages, right hand, 2-D (.cache/realhands/spoken_to_signed/assets/fingerspelling_lexicon); noise statistics on all clips (interpolated languages not determinable)
 # Search: seed 100000 (disjoint from reported seeds 0-99), 47 candidates,
 # gestures ['wave', 'push'] (palm towards the camera); checked on seed 100001.
@@ -21,6 +21,9 @@ defaults:
 - synthetic
 - _self_
 realism_evidence: true
+calibration_seeds:
+- 100000
+- 100001
 synth:
   sensor:
     xy_noise_px: 4.0
