@@ -116,6 +116,29 @@ def test_interrupted_run_is_killed(tmp_path, tracking_env, monkeypatch):
     assert json.loads((tmp_path / "x" / "job.json").read_text())["status"] == "killed"
 
 
+def test_an_interrupted_job_says_killed_before_it_talks_to_mlflow(tmp_path, tracking_env, monkeypatch):
+    """Issue 11, defect 7: a Ctrl-C'd sweep's launcher SIGKILLs its workers shortly after the
+    SIGINT, so job.json must say `killed` before the (slow) MLflow call that ends the run."""
+    import repro.jobs
+
+    seen = []
+
+    def interrupted(*a, **k):
+        raise KeyboardInterrupt
+
+    real_end = repro.jobs._safe_end
+
+    def end(tracker, status, error):
+        seen.append(json.loads((tmp_path / "x" / "job.json").read_text())["status"])
+        real_end(tracker, status, error)
+
+    monkeypatch.setattr(repro.jobs, "run_pipeline", interrupted)
+    monkeypatch.setattr(repro.jobs, "_safe_end", end)
+    with pytest.raises(KeyboardInterrupt):
+        run_job(compose("run", SMALL), tmp_path / "x", overrides=[])
+    assert seen == ["killed"]
+
+
 def test_sigint_ends_a_real_run_killed(tmp_path, tracking_env):
     """Ctrl-C of a real `repro run` process: the MLflow run ends KILLED, exit status 130."""
     exe = Path(sys.executable).with_name("repro")
@@ -125,14 +148,19 @@ def test_sigint_ends_a_real_run_killed(tmp_path, tracking_env):
             f"hydra.run.dir={out}"]
     proc = subprocess.Popen(args, env={**os.environ, **tracking_env}, stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True)
+    # Interrupt once the data stage is stored in the (private, so always cold) cache: the run is
+    # then inside the pipeline, seconds from its end, whatever the machine's speed. A fixed delay
+    # after the MLflow run appeared raced: it could land inside MLflow's own set-up or after the
+    # pipeline had finished.
+    data_entries = Path(tracking_env["REPRO_CACHE_DIR"]) / "data"
     deadline = time.time() + 120
-    while time.time() < deadline:
-        job = json.loads((out / "job.json").read_text()) if (out / "job.json").exists() else {}
-        if job.get("mlflow_run_id") or proc.poll() is not None:
+    while time.time() < deadline and proc.poll() is None:
+        if list(data_entries.glob("*/*/manifest.json")):
             break
-        time.sleep(0.05)
+        time.sleep(0.02)
     assert proc.poll() is None, proc.communicate()[0]
-    time.sleep(0.3)
+    job = json.loads((out / "job.json").read_text())
+    assert job.get("mlflow_run_id"), job
     proc.send_signal(signal.SIGINT)
     output, _ = proc.communicate(timeout=60)
     assert proc.returncode == 130, output
@@ -391,3 +419,23 @@ def test_half_migrated_store_without_runs_is_replaced_and_with_runs_named(tmp_pa
     garbage.write_bytes(b"not a database at all" * 100)
     with pytest.raises(ConfigError, match="not a readable SQLite database"):
         ensure_sqlite_store(garbage)
+
+
+def test_a_single_run_reaps_a_sigkilled_run(tmp_path, tracking_env):
+    """Defect 7 (issue 11): a run whose process died without ending it (SIGKILL) is marked
+    KILLED by the next single `repro run` on this host, not only by the next sweep."""
+    from repro.tracking import experiment_id
+
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()  # a pid that no longer exists (pids are not reused this quickly)
+    client = _client(tracking_env)
+    exp_id = experiment_id(client, tracking_env["MLFLOW_TRACKING_URI"], "repro")
+    stale = client.create_run(exp_id, tags={"repro.host": socket.gethostname(), "repro.pid": str(dead.pid)})
+    alive = client.create_run(exp_id, tags={"repro.host": socket.gethostname(), "repro.pid": str(os.getpid())})
+    assert client.get_run(stale.info.run_id).info.status == "RUNNING"
+
+    res = run_cli("run", *SMALL, "notes.enabled=false", f"hydra.run.dir={tmp_path / 'r'}", env=tracking_env)
+    assert res.returncode == 0, res.stderr
+    assert client.get_run(stale.info.run_id).info.status == "KILLED"
+    assert "killed" in client.get_run(stale.info.run_id).data.tags["repro.error"]
+    assert client.get_run(alive.info.run_id).info.status == "RUNNING", "a live process's run is left alone"

@@ -2,8 +2,8 @@
 
 The dataclasses here are the schema: ``conf/<group>/*.yaml`` files are merged into them, so a
 misspelt key, a wrong type or an unknown choice (the ``Enum`` fields) fails when the config is
-composed, with Hydra's own message, before any work starts. Ranges that a type cannot express
-are checked by the stage that uses the value (:class:`repro.errors.ConfigError`).
+composed, with Hydra's own message, before any work starts. Ranges and string options that a
+type cannot express are checked right after composition by :mod:`repro.validation` (one table).
 
 This module imports no Hydra at import time: the pipeline can build these dataclasses directly
 (``OmegaConf.to_object`` turns a composed config back into them). :func:`register` does the
@@ -20,7 +20,7 @@ from sklearn.utils._param_validation import StrOptions
 from repro import paths
 from repro.claims import DEFAULT_MIN_REPLICATES
 from repro.data.lexicon import lexicon_dir
-from repro.data.schema import DATA_SOURCES, DEFAULT_GESTURES
+from repro.data.schema import DATA_SOURCES, DEFAULT_GESTURES, MAX_FRAME_RATIO, MAX_FRAMES
 from repro.features import FEATURE_KINDS, NORMALISATIONS, Z_REFERENCES
 from repro.model.classifier import GestureGMMClassifier
 from repro.model.em import COVARIANCE_TYPES
@@ -147,6 +147,10 @@ class DataConfig:
     """Seeds the calibration of this preset measured (``repro calibrate`` records them). A run
     on this preset refuses them: a seed the data were tuned on is no evidence
     (:func:`repro.replicates.replicate_seeds`)."""
+    max_frames: int = MAX_FRAMES
+    """Imported tables: a frame index at or above it is an error (the cap on a clip's length)."""
+    max_frame_ratio: float = MAX_FRAME_RATIO
+    """Imported tables: how sparse frame indices may be (:data:`repro.data.schema.MAX_FRAME_RATIO`)."""
 
 
 @dataclass
