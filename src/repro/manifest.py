@@ -25,7 +25,8 @@ from repro.errors import io_operation
 
 __all__ = [
     "RunProducts", "RunFile", "RUN_FILES", "RESULTS_FILE", "FEATURES_FILE", "MODEL_FILE",
-    "SILHOUETTE_SAMPLES_FILE", "REPLICATES_FILE", "SENSITIVITY_FILE", "DERIVED_FILES", "REQUIRED_FILES", "write_run", "copy_run", "file_hashes", "present_files",
+    "SILHOUETTE_SAMPLES_FILE", "REPLICATES_FILE", "SENSITIVITY_FILE", "REALISM_FILE", "DERIVED_FILES", "REQUIRED_FILES",
+    "write_run", "copy_run", "file_hashes", "present_files",
     "JOB_FILE", "ERROR_FILE", "RECORD_FILES", "earlier_run", "move_aside", "run_dir_problem",
     "ROBOT_FILE", "NOISE_CURVE_FILE",
     "SWEEP_FILE",
@@ -42,6 +43,8 @@ SILHOUETTE_SAMPLES_FILE = "silhouette_samples.csv"
 REPLICATES_FILE = "replicates.csv"
 SENSITIVITY_FILE = "sensitivity.json"
 """Written into a finished run directory by ``python -m repro.sensitivity`` (not by the run)."""
+REALISM_FILE = "realism.json"
+"""Realism evidence of a data=realistic run (written by the run: one of :data:`RUN_FILES`)."""
 DERIVED_FILES = (SENSITIVITY_FILE,)
 """Files other commands derive from a finished run, in its directory: a new run there removes
 them (they would describe the earlier run) and moving an earlier run aside takes them along."""
@@ -75,6 +78,8 @@ class RunProducts:
     features_text: str
     model: dict[str, Any]
     silhouette_samples: pd.DataFrame | None = None
+    realism: dict[str, Any] | None = None
+    """Realism statistics of synthetic and real hands (``data.realism_evidence`` only)."""
 
 
 def _csv(frame: pd.DataFrame, **kwargs: Any) -> str:
@@ -140,6 +145,8 @@ RUN_FILES: tuple[RunFile, ...] = (
             _replicates, required=False),
     RunFile(SILHOUETTE_SAMPLES_FILE, "per-sample silhouettes of the reviewer notes (notes.enabled only)",
             _samples, required=False),
+    RunFile(REALISM_FILE, "realism statistics: uncalibrated / calibrated generator / real hands "
+            "(data.realism_evidence only)", lambda p: p.realism, required=False, json=True),
     # last: its presence marks a complete run (and a complete copy of one)
     RunFile(RESULTS_FILE, "metrics, claims, mapping, predictions, config, versions, provenance",
             lambda p: p.results, json=True),

@@ -279,8 +279,8 @@ def preset_text(result: RealismCalibration, *, provenance: str, real_note: str) 
     k = result.knobs
     cfg = result.config
     lines = [
-        "# Synthetic data whose hands match real MediaPipe hand statistics -- WRITTEN BY",
-        "# benchmarks/realism.py --write (repro.realism_calibration.calibrate_realism); rerun, do not edit.",
+        "# Synthetic data whose hands match real MediaPipe hand statistics -- WRITTEN BY `repro calibrate",
+        "# target=realism realism.install=true` (repro.realism_calibration.calibrate_realism); rerun, do not edit.",
         f"# {provenance}",
         f"# Real targets: {real_note}",
         f"# Search: seed {result.seed} (disjoint from reported seeds 0-99), {result.evaluations} candidates,",
@@ -304,6 +304,11 @@ def preset_text(result: RealismCalibration, *, provenance: str, real_note: str) 
     ]
     body = {
         "defaults": ["synthetic", "_self_"],
+        # the preset matches hand statistics, not a claim: no calibrated_claims; runs on it
+        # save the realism evidence (realism.json) for the report
+        "realism_evidence": True,
+        # the search and check seeds: a run on one of them is refused (repro.replicates)
+        "calibration_seeds": [int(result.seed), int(result.seed) + 1],
         "synth": {
             "sensor": {
                 "xy_noise_px": float(k.xy_noise_px),
