@@ -97,8 +97,8 @@ def test_parameter_validation_is_sklearn_style():
 
 def test_bad_inputs_are_clear_errors():
     X, y = _toy()
-    with pytest.raises(DataError, match="shape"):
-        GestureGMMClassifier().fit(X.reshape(20, -1), y)
+    with pytest.raises(DataError, match="shape.*VarianceFeatures"):  # raw clips, not features
+        GestureGMMClassifier().fit(X[:, None], y)
     bad = X.copy()
     bad[3, 2, 1] = np.nan
     with pytest.raises(DataError, match="NaN"):

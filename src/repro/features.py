@@ -202,19 +202,53 @@ class VarianceFeatures(TransformerMixin, BaseEstimator):
         self.fps = fps
         self.n_segments = n_segments
 
-    def fit(self, X, y=None):
+    def _check_params(self) -> None:
         if self.z_reference not in Z_REFERENCES:
             raise ConfigError(f"z_reference must be one of {Z_REFERENCES}, got '{self.z_reference}'")
+
+    def fit(self, X, y=None):
+        """Check the parameters and the clips' shape; nothing is learnt (the transform is stateless).
+
+        Parameters
+        ----------
+        X : array-like of shape (n_videos, n_frames, 21, 3)
+        y : ignored
+
+        Returns
+        -------
+        self, with ``clip_shape_`` = (n_frames, 21, 3) of the clips seen
+        """
+        self._check_params()
+        arr, _ = _validate_landmarks(_dense(X), min_valid_frames=0, video_ids=None, source=None)
+        self.clip_shape_ = arr.shape[1:]
         return self
 
     def transform(self, X, *, video_ids: Sequence[str] | None = None, source: str | None = None):
-        self.fit(X)
+        """Features of each clip, shape (n_videos, 21, d) (see :func:`landmark_features`)."""
+        self._check_params()
+        X = _dense(X)
         if self.z_reference == "wrist":
-            X = wrist_relative(np.asarray(X, dtype=float))
+            X = wrist_relative(X)
         return landmark_features(
             X, kind=self.kind, min_valid_frames=self.min_valid_frames, fps=self.fps,
             n_segments=self.n_segments, video_ids=video_ids, source=source,
         )
+
+    def __sklearn_tags__(self):
+        tags = super().__sklearn_tags__()
+        tags.requires_fit = False  # stateless: transform works on any clips without fit
+        tags.input_tags.allow_nan = True  # NaN = landmark not detected in that frame
+        return tags
+
+
+def _dense(X) -> np.ndarray:
+    """Clips as a float64 array; sparse or complex input is a :class:`DataError` (a ValueError)."""
+    if hasattr(X, "toarray") or type(X).__module__.startswith("scipy.sparse"):
+        raise DataError("landmarks: sparse input is not supported; pass an array (n_videos, n_frames, 21, 3)")
+    arr = np.asarray(X)
+    if np.iscomplexobj(arr):
+        raise DataError("landmarks: Complex data not supported")
+    return np.asarray(arr, dtype=float)
 
 
 class PointNormaliser(TransformerMixin, BaseEstimator):

@@ -13,9 +13,11 @@ import warnings
 from numbers import Integral, Real
 
 import numpy as np
+import scipy.sparse as sp
 from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.utils._param_validation import Interval, StrOptions
-from sklearn.utils.validation import check_is_fitted, check_random_state
+from sklearn.utils.multiclass import check_classification_targets
+from sklearn.utils.validation import check_array, column_or_1d, check_is_fitted, check_random_state
 
 from repro.errors import DataError, ModelError
 from repro.model.voting import count_votes, majority_decision, map_components
@@ -43,16 +45,27 @@ _INITS = ("kmeans", "k-means++", "random", "random_from_data")
 
 
 def _check_features(X, *, name: str = "X") -> np.ndarray:
-    """Validate features of shape (n_videos, n_landmarks, d); NaN/inf are errors, not metrics."""
-    X = np.asarray(X, dtype=float)
+    """Validate features: (n_videos, n_landmarks, d), or (n_samples, d) read as one landmark
+    per sample (generic tabular data). NaN/inf are errors, not metrics.
+
+    Raises :class:`DataError` (a ``ValueError``) with scikit-learn's own wording for sparse,
+    complex, non-numeric or empty input, so the estimator checks recognise it.
+    """
+    if sp.issparse(X):
+        raise DataError(f"{name}: sparse input is not supported; pass a dense array of "
+                        "shape (n_videos, n_landmarks, n_features)")
+    try:
+        X = check_array(X, allow_nd=True, dtype=np.float64, ensure_all_finite=False, input_name=name)
+    except ValueError as exc:
+        raise DataError(str(exc)) from exc
+    if X.ndim == 2:
+        X = X[:, None, :]
     if X.ndim != 3:
         raise DataError(
             f"{name} must have shape (n_videos, n_landmarks, n_features) -- e.g. (n, 21, 3) "
             f"variance features -- got shape {X.shape}; use make_pipeline(VarianceFeatures(), ...) "
             "for raw landmark clips"
         )
-    if X.shape[0] == 0:
-        raise DataError(f"{name} has no videos")
     bad = ~np.isfinite(X)
     if bad.any():
         video = int(np.flatnonzero(bad.any(axis=(1, 2)))[0])
@@ -217,7 +230,8 @@ class GestureGMMClassifier(ClassifierMixin, BaseEstimator):
             classes = None
             labels = None
         else:
-            y = np.asarray(y)
+            y = column_or_1d(y, warn=True)  # (n, 1) -> (n,) with sklearn's DataConversionWarning
+            check_classification_targets(y)  # a continuous target is a ValueError, as in sklearn
             if y.shape != (X.shape[0],):
                 raise DataError(f"y must have one label per video ({X.shape[0]}), got shape {y.shape}")
             classes, labels = np.unique(y, return_inverse=True)
@@ -225,7 +239,10 @@ class GestureGMMClassifier(ClassifierMixin, BaseEstimator):
             len(classes) if classes is not None else None
         )
         if K is None:
-            raise ModelError("n_components=None needs labels y to count the classes")
+            raise ModelError(
+                f"{type(self).__name__} requires y to be passed, but the target y is None "
+                "(n_components=None takes K from the number of classes in y; set n_components to fit without labels)"
+            )
         if K > points.shape[0]:
             raise ModelError(
                 f"n_components={K} exceeds the number of points ({points.shape[0]}); "
@@ -244,6 +261,7 @@ class GestureGMMClassifier(ClassifierMixin, BaseEstimator):
         self.n_worse_starts_ = _count_worse(start_lls)
         self.n_components_ = K
         self.n_landmarks_ = X.shape[1]
+        self.n_features_in_ = X.shape[2]  # features per landmark (3 variances for the paper)
         self.weights_ = best.weights
         self.means_ = best.means
         self.covariances_ = best.covariances
@@ -348,11 +366,12 @@ class GestureGMMClassifier(ClassifierMixin, BaseEstimator):
         X = _check_features(X)
         if X.shape[1] != self.n_landmarks_:
             raise DataError(f"X has {X.shape[1]} landmarks per video; the model was fitted on {self.n_landmarks_}")
-        points, voters = self._voters(X)
-        if points.shape[1] != self.means_.shape[1]:
+        if X.shape[2] != self.n_features_in_:
             raise DataError(
-                f"X has {points.shape[1]} features per point; the model was fitted on {self.means_.shape[1]}"
+                f"X has {X.shape[2]} features, but {type(self).__name__} is expecting "
+                f"{self.n_features_in_} features as input (per landmark)"
             )
+        points, voters = self._voters(X)
         _, log_resp = e_step(points, self.weights_, self.means_, self.precisions_cholesky_, self.covariance_type)
         return log_resp.reshape(X.shape[0], voters, -1)
 
@@ -378,6 +397,7 @@ class GestureGMMClassifier(ClassifierMixin, BaseEstimator):
 
     def vote_counts(self, X) -> np.ndarray:
         """Landmark votes per class, shape (n_videos, n_classes) (the paper's Table II count)."""
+        check_is_fitted(self, "means_")
         votes = self.mapping_[self.predict_components(X)]  # (n, voters) class index or -1
         return count_votes(votes, len(self.classes_))
 
@@ -409,6 +429,7 @@ class GestureGMMClassifier(ClassifierMixin, BaseEstimator):
 
     def predict(self, X) -> np.ndarray:
         """Gesture of each video, shape (n_videos,)."""
+        check_is_fitted(self, "means_")  # before classes_ is read: NotFittedError, not AttributeError
         return self.classes_[self.decide(X)["predicted"]]
 
     def predict_proba(self, X) -> np.ndarray:
@@ -467,6 +488,8 @@ class GestureGMMClassifier(ClassifierMixin, BaseEstimator):
         clf.n_landmarks_ = int(state["n_landmarks"])
         clf.weights_ = np.asarray(state["weights"])
         clf.means_ = np.asarray(state["means"])
+        per_point = clf.means_.shape[1]
+        clf.n_features_in_ = per_point if clf.granularity == "points" else per_point // clf.n_landmarks_
         clf.covariances_ = np.asarray(state["covariances"])
         clf.precisions_cholesky_ = precision_cholesky(clf.covariances_, clf.covariance_type)
         clf.mapping_ = np.asarray(state["mapping"], dtype=np.int64)
