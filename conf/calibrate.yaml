@@ -1,5 +1,6 @@
 # `repro calibrate`: tune the synthetic data so the default pipeline's mean training silhouette
-# matches the paper's Table III (within 0.01) and write conf/data/paper_calibrated.yaml.
+# matches the paper's Table III (within 0.01); writes the preset paper_calibrated.yaml to the run
+# directory, and installs it as conf/data/paper_calibrated.yaml only with calibrate.install=true.
 # The run being calibrated is composed exactly like `repro run` (same groups, same overrides);
 # `calibrate.*` sets the search (src/repro/calibrate.py). Example:
 #   repro calibrate calibrate.seeds='[0,1,2,3,4,5,6,7,8,9]'
@@ -28,7 +29,8 @@ calibrate:
   difficulty_grid: [0.0, 0.5, 1.0, 2.0, 4.0, 8.0]
   variability_bounds: [0.0, 1.0]
   max_evals: 20
-  output: null            # null: <conf>/data/paper_calibrated.yaml
+  output: null            # where install=true writes; null: <conf>/data/paper_calibrated.yaml
+  install: false          # true: also overwrite the committed preset in conf/
   calibrated_claims: [table3_silhouette_proposed, table3_silhouette_baseline]
 
 hydra:

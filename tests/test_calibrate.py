@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import logging
 import re
 
 import numpy as np
@@ -46,7 +47,7 @@ def _calibrate_cfg(tmp_path, *extra):
     return cfg
 
 
-def test_calibrate_writes_a_preset_that_reproduces_its_target(tmp_path):
+def test_calibrate_writes_a_preset_that_reproduces_its_target(tmp_path, caplog):
     """A small, quick calibration whose target is known to be reachable: the silhouette the
     pipeline gives at variability 0.5 on two seeds."""
     probe = _calibrate_cfg(tmp_path)
@@ -63,9 +64,17 @@ def test_calibrate_writes_a_preset_that_reproduces_its_target(tmp_path):
 
     target = float(np.mean([training_silhouette(at(s, 0.5)) for s in (0, 1)]))
     out = tmp_path / "preset.yaml"
+    committed = (CONF / "data" / "paper_calibrated.yaml").read_bytes()
     cfg = _calibrate_cfg(tmp_path, f"calibrate.target={target}", "calibrate.seeds=[0,1]",
                          "calibrate.difficulty_grid=[0.0,1.0]", f"calibrate.output={out}")
-    report = calibrate(cfg, tmp_path / "run", conf=CONF)
+    with caplog.at_level(logging.INFO, logger="repro"):
+        report = calibrate(cfg, tmp_path / "run", conf=CONF)
+    # quiet by default: the search's own summary lines, not one per fit (~10 fits here)
+    assert len([r for r in caplog.records if r.levelno == logging.INFO]) <= 3, [r.getMessage() for r in caplog.records]
+    # the preset goes to the run directory only; conf/ and calibrate.output wait for install=true
+    assert report["preset"] == str(tmp_path / "run" / "paper_calibrated.yaml") and "installed" not in report
+    assert not out.exists() and (CONF / "data" / "paper_calibrated.yaml").read_bytes() == committed
+    out.write_text((tmp_path / "run" / "paper_calibrated.yaml").read_text())
     if report["knob"] == "difficulty":  # possible in principle; the data decide
         assert report["difficulty_reaches_target"]
     else:

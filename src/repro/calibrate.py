@@ -29,15 +29,22 @@ from __future__ import annotations
 import json
 import logging
 import time
+from contextlib import contextmanager
 from dataclasses import fields
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Iterator
 
 import numpy as np
+from tqdm import tqdm
+
+from repro.atomic import write_text_atomic
 
 __all__ = ["calibrate", "variability_overrides", "training_silhouette"]
 
 log = logging.getLogger("repro.calibrate")
+
+PRESET_NAME = "paper_calibrated.yaml"
+"""File name of the preset, in the run directory and (``calibrate.install=true``) in conf/data/."""
 
 _SCALED_SPREADS = ("style_deg", "tilt_deg", "repeat_jitter", "repeat_onset_s", "repeat_position_m")
 
@@ -111,6 +118,25 @@ def _claim_value(cfg, claim_ids) -> float:
     return float(claims[claim_ids[0]].paper_value)
 
 
+@contextmanager
+def _quiet_fits() -> Iterator[None]:
+    """Each of the search's hundreds of fits logs its stages (``repro.experiment``,
+    ``repro.stages``, ...) at INFO: raise the ``repro`` logger to WARNING while searching,
+    unless DEBUG was asked for (``-v``), and keep this module's own INFO lines."""
+    root, own = logging.getLogger("repro"), log
+    if root.isEnabledFor(logging.DEBUG):
+        yield
+        return
+    saved = root.level, own.level
+    root.setLevel(logging.WARNING)
+    own.setLevel(logging.INFO)
+    try:
+        yield
+    finally:
+        root.setLevel(saved[0])
+        own.setLevel(saved[1])
+
+
 def calibrate(cfg, out_dir: str | Path, *, conf: str | Path) -> dict[str, Any]:
     """Run the search described in the module docstring; write the preset and ``calibration.json``.
 
@@ -119,11 +145,22 @@ def calibrate(cfg, out_dir: str | Path, *, conf: str | Path) -> dict[str, Any]:
     cfg : DictConfig
         The composed ``calibrate`` config (a run config plus ``calibrate``).
     out_dir : path-like
-        Run directory (``calibration.json``).
+        Run directory: ``calibration.json``, the preset ``paper_calibrated.yaml`` and the
+        verification runs.
     conf : path-like
-        The project's ``conf/`` (the preset goes to ``conf/data/paper_calibrated.yaml`` unless
-        ``calibrate.output`` says otherwise).
+        The project's ``conf/``: ``calibrate.install=true`` copies the preset to
+        ``conf/data/paper_calibrated.yaml`` (or ``calibrate.output``); nothing in it is
+        written otherwise.
+
+    Progress: one tqdm line on an interactive stderr (fits done, ETA); each fit's stage logs
+    are DEBUG-only (``-v``) during the search.
     """
+    with _quiet_fits(), tqdm(total=0, desc="calibrate", unit="fit", disable=None, leave=False) as bar:
+        return _calibrate(cfg, out_dir, conf=conf, bar=bar)
+
+
+def _calibrate(cfg, out_dir: str | Path, *, conf: str | Path, bar) -> dict[str, Any]:
+    # bar: the tqdm progress of the fits (its total grows as bisection steps are taken)
     from omegaconf import OmegaConf
 
     from repro.config import RunConfig
@@ -153,12 +190,20 @@ def calibrate(cfg, out_dir: str | Path, *, conf: str | Path) -> dict[str, Any]:
         obj = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(RunConfig), c))
         return obj
 
+    def fit(seed, difficulty, variability) -> float:
+        value = training_silhouette(run_config(seed, difficulty, variability))
+        bar.update()
+        return value
+
     def objective(difficulty: float | None = None, variability: float | None = None) -> tuple[float, list[float]]:
         nonlocal n_fits
-        per_seed = [training_silhouette(run_config(seed, difficulty, variability)) for seed in seeds]
+        if bar.n + len(seeds) > bar.total:  # bisection steps are not known in advance
+            bar.total = bar.n + len(seeds)
+            bar.refresh()
+        per_seed = [fit(seed, difficulty, variability) for seed in seeds]
         n_fits += len(per_seed)
         mean = float(np.mean(per_seed))
-        log.info("calibrate: difficulty=%s variability=%s -> mean silhouette_train %.4f (seeds %s)",
+        log.debug("calibrate: difficulty=%s variability=%s -> mean silhouette_train %.4f (seeds %s)",
                  difficulty, variability, mean, np.round(per_seed, 3).tolist())
         return mean, per_seed
 
@@ -167,6 +212,7 @@ def calibrate(cfg, out_dir: str | Path, *, conf: str | Path) -> dict[str, Any]:
 
     # 1. difficulty
     grid = sorted(s.difficulty_grid)
+    bar.total = len(grid) * len(seeds)  # the first phase is known: ETA from the first fits
     response = []
     for d in grid:
         mean, per_seed = objective(difficulty=d)
@@ -218,8 +264,11 @@ def calibrate(cfg, out_dir: str | Path, *, conf: str | Path) -> dict[str, Any]:
     difficulty = value if knob == "difficulty" else float(base.data.synth.difficulty)
     variability = value if knob == "variability" else None
     verify = []
+    bar.total = bar.n + len(seeds)
+    bar.set_description("calibrate (verify)")
     for seed in seeds:
         res = run_pipeline(run_config(seed, difficulty, variability), out_dir / f"verify_seed{seed}")
+        bar.update()
         m = res["metrics"]
         verify.append({k: m.get(k) for k in ("silhouette_train", "baseline_silhouette_train", "silhouette_test",
                                                "baseline_silhouette_test", "accuracy_test", "accuracy_people")})
@@ -237,15 +286,18 @@ def calibrate(cfg, out_dir: str | Path, *, conf: str | Path) -> dict[str, Any]:
             f"not within {tol} of {target}"
         )
     preset = _preset_text(report, difficulty, variability, list(s.calibrated_claims), base)
-    output = Path(s.output) if s.output else Path(conf) / "data" / "paper_calibrated.yaml"
-    output.parent.mkdir(parents=True, exist_ok=True)
-    tmp = output.with_name(f".{output.name}.tmp")
-    tmp.write_text(preset)
-    tmp.replace(output)
-    report["preset"] = str(output)
+    write_text_atomic(preset, out_dir / PRESET_NAME)
+    report["preset"] = str(out_dir / PRESET_NAME)
+    if s.install:  # only on request: the installed preset is a committed file
+        installed = Path(s.output) if s.output else Path(conf) / "data" / PRESET_NAME
+        installed.parent.mkdir(parents=True, exist_ok=True)
+        write_text_atomic(preset, installed)
+        report["installed"] = str(installed)
     (out_dir / "calibration.json").write_text(json.dumps(report, indent=1) + "\n")
-    log.info("calibrate: %s=%.6g gives mean silhouette_train %.4f (sd %.4f, %d seeds); wrote %s",
-             knob, value, sil.mean(), sil.std(ddof=1), len(seeds), output)
+    log.info("calibrate: %s=%.6g gives mean silhouette_train %.4f (sd %.4f, %d seeds); wrote %s%s",
+             knob, value, sil.mean(), sil.std(ddof=1), len(seeds), report["preset"],
+             f" and installed it as {report['installed']}" if s.install else
+             " (calibrate.install=true installs it into conf/data/)")
     return report
 
 

@@ -21,7 +21,7 @@ log = logging.getLogger("repro")
 USAGE = """\
 usage: repro <command> [overrides...]
 
-Hydra commands (accept Hydra overrides, --cfg job, --help, -m):
+Hydra commands (accept Hydra overrides, --cfg job, --help, -m; -v: debug logs):
   generate    write a synthetic landmark table + manifest.json to the run directory
   run         the paper's recognition experiment: features, GMM, voting, metrics, claims
   render      write synthetic RGB-D clips (colour video + depth + sidecar) of a generated dataset
@@ -420,6 +420,8 @@ def main(argv: list[str] | None = None) -> int:
     if "--help" in rest or "-h" in rest:
         _fast_help(command)
         return 0
+    if "-v" in rest or "--verbose" in rest:  # detail: the repro loggers at DEBUG (Hydra's own switch)
+        rest = [a for a in rest if a not in ("-v", "--verbose")] + ["hydra.verbose=repro"]
     if "--all-groups" in rest:  # --cfg job of every group: Hydra's own printing
         rest = [a for a in rest if a != "--all-groups"]
     elif rest[-2:] == ["--cfg", "job"] and not set(rest) & set(_HYDRA_ONLY_FLAGS):

@@ -259,7 +259,8 @@ def command_help(command: str, conf: Path, *, summary: str) -> str:
         "",
         "Also: -m / --multirun (sweep over comma-separated values), hydra.run.dir=DIR (output directory),",
         "--cfg job (the composed config of the groups this run uses; add --all-groups for every group),",
-        "--hydra-help (Hydra's own flags). Shell completion: eval \"$(repro completion bash)\".",
+        "-v (debug logs of every stage; progress bars show on a terminal either way), --hydra-help (Hydra's",
+        "own flags). Shell completion: eval \"$(repro completion bash)\".",
     ]
     return "\n".join(lines) + "\n"
 

@@ -507,7 +507,10 @@ class CalibrationSettings:
     max_evals: int = 20
     """Bisection steps at most (each is one pipeline fit per seed)."""
     output: Optional[str] = None
-    """Preset file to write; ``None``: ``<conf>/data/paper_calibrated.yaml``."""
+    """Where ``install=true`` puts the preset; ``None``: ``<conf>/data/paper_calibrated.yaml``."""
+    install: bool = False
+    """Also install the preset into ``conf/`` (a committed file); by default it is written to the
+    run directory only (``paper_calibrated.yaml`` beside ``calibration.json``)."""
     calibrated_claims: List[str] = field(
         default_factory=lambda: ["table3_silhouette_proposed", "table3_silhouette_baseline"]
     )
