@@ -7,10 +7,14 @@ STAMP  := $(VENV)/.installed
 MACROS := $(VENV)/.robosuite-macros
 PYTEST_ARGS ?=
 
-# The default reproduction and its committed report (reports/$(REPORT_NAME)/).
+# The default reproduction: run and report under outputs/ (nothing committed is rewritten);
+# `make sample-report` regenerates the committed sample report in reports/$(REPORT_NAME)/.
 EXPERIMENT  ?= paper_tables
 REPORT_NAME ?= $(EXPERIMENT)
 REPRO_RUN   := outputs/reproduce/$(REPORT_NAME)
+REPRO_REPORT := $(REPRO_RUN)/report
+# Extra overrides of the reproduction's `repro run` (tests use a tiny config: tests/test_clean_tree.py).
+REPRO_OVERRIDES ?=
 # experiment=<name> only once conf/experiment/<name>.yaml exists (until then: the defaults).
 EXPERIMENT_OVERRIDE = $(if $(wildcard conf/experiment/$(EXPERIMENT).yaml),experiment=$(EXPERIMENT))
 
@@ -23,7 +27,7 @@ PIANIST_SHA256 := 1b17d27c2aba3a3e52f6bab717cc5afa93b39848e528d3743afb16b34b554d
 # Stamp of the real hand data fetch (target real-hands, below).
 REAL_HANDS := .cache/realhands/.fetched
 
-.PHONY: venv reproduce report-check chromium test test-fast bench data clean-venv mediapipe-env pianist video-check calibrate real-hands
+.PHONY: venv reproduce sample-report report-check chromium test test-fast bench data clean-venv mediapipe-env pianist video-check calibrate real-hands
 
 $(STAMP): requirements.lock pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -65,9 +69,15 @@ video-check: $(MACROS) $(MP_STAMP) $(PIANIST)
 	$(BIN)/python -m pytest -m slow tests/test_video_mediapipe.py $(PYTEST_ARGS)
 
 # MediaPipe and the pianist clip: the detection-time claim is measured on real footage.
+# Writes only under outputs/ (and the git-ignored stores: mlruns.db, .cache/).
 reproduce: $(MACROS) $(MP_STAMP) $(PIANIST)
 	rm -rf $(REPRO_RUN)
-	$(BIN)/repro run $(EXPERIMENT_OVERRIDE) hydra.run.dir=$(REPRO_RUN)
+	$(BIN)/repro run $(EXPERIMENT_OVERRIDE) $(REPRO_OVERRIDES) hydra.run.dir=$(REPRO_RUN)
+	$(BIN)/repro report $(REPRO_RUN) --out $(REPRO_REPORT) --snapshot
+
+# The committed sample report (reports/$(REPORT_NAME)/): the reproduction's report, copied in.
+sample-report: reproduce
+	rm -rf reports/$(REPORT_NAME)
 	$(BIN)/repro report $(REPRO_RUN) --out reports/$(REPORT_NAME) --snapshot
 
 # Debian's Chromium for the browser check of the report (CI runs as root on Debian).
@@ -86,15 +96,17 @@ report-check: $(STAMP) chromium
 test: $(MACROS) $(MP_STAMP) $(PIANIST) $(REAL_HANDS)
 	$(BIN)/python -m pytest $(PYTEST_ARGS)
 
+# Everything not marked slow, on 2 pytest-xdist workers, with the 15 slowest tests listed.
 test-fast: $(MACROS)
-	$(BIN)/python -m pytest -m "not slow" $(PYTEST_ARGS)
+	$(BIN)/python -m pytest -m "not slow" -n 2 --durations=15 $(PYTEST_ARGS)
 
 bench: $(MACROS)
 	$(BIN)/python benchmarks/run_all.py
 
-# Re-tune the synthetic data to Table III (writes conf/data/paper_calibrated.yaml; docs/tracking.md).
+# Re-tune the synthetic data to Table III and install the preset as conf/data/paper_calibrated.yaml
+# (an explicit target: `repro calibrate` alone writes the preset to its run directory only).
 calibrate: $(STAMP)
-	$(BIN)/repro calibrate
+	$(BIN)/repro calibrate calibrate.install=true
 
 # The reference dataset: manifest committed, table regenerated here (git-ignored).
 data: $(STAMP)
