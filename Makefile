@@ -12,7 +12,7 @@ PYTEST_ARGS ?=
 EXPERIMENT  ?= paper_tables
 REPORT_NAME ?= $(EXPERIMENT)
 REPRO_RUN   := outputs/reproduce/$(REPORT_NAME)
-REPRO_REPORT := $(REPRO_RUN)/report
+REPRO_REPORT := outputs/reports/$(REPORT_NAME)
 # Extra overrides of the reproduction's `repro run` (tests use a tiny config: tests/test_clean_tree.py).
 REPRO_OVERRIDES ?=
 # experiment=<name> only once conf/experiment/<name>.yaml exists (until then: the defaults).

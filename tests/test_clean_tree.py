@@ -37,7 +37,7 @@ def test_make_reproduce_leaves_git_status_clean(tmp_path):
     )
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
     assert (clone / "outputs" / "reproduce" / "paper_tables" / "results.json").is_file()
-    assert (clone / "outputs" / "reproduce" / "paper_tables" / "report" / "index.html").is_file()
+    assert (clone / "outputs" / "reports" / "paper_tables" / "index.html").is_file()
     status = subprocess.run(["git", "-C", str(clone), "status", "--porcelain", "--untracked-files=all"],
                             capture_output=True, text=True, check=True).stdout
     assert status == "", f"make reproduce changed the tree:\n{status}"
