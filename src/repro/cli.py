@@ -371,6 +371,10 @@ _HYDRA_ONLY_FLAGS = ("-m", "--multirun", "--package", "-p", "--resolve", "--info
                      "--config-path", "-cp", "--config-name", "-cn", "--config-dir", "-cd")
 
 
+def _cfg_job(args: list[str]) -> bool:
+    return "--cfg" in args and args[args.index("--cfg") + 1:][:1] == ["job"]
+
+
 def _used_config(config_name: str, command: str, overrides: list[str]) -> int:
     """``--cfg job``: the composed config without the sections this run never reads."""
     from hydra import compose, initialize_config_dir
@@ -424,8 +428,9 @@ def main(argv: list[str] | None = None) -> int:
         rest = [a for a in rest if a not in ("-v", "--verbose")] + ["hydra.verbose=repro"]
     if "--all-groups" in rest:  # --cfg job of every group: Hydra's own printing
         rest = [a for a in rest if a != "--all-groups"]
-    elif rest[-2:] == ["--cfg", "job"] and not set(rest) & set(_HYDRA_ONLY_FLAGS):
-        return _used_config(config_name, command, rest[:-2])
+    elif _cfg_job(rest) and not set(rest) & set(_HYDRA_ONLY_FLAGS):
+        i = rest.index("--cfg")
+        return _used_config(config_name, command, rest[:i] + rest[i + 2:])
     sys.argv = [f"repro-{command}", *rest]  # Hydra parses sys.argv
     try:
         return _hydra_command(config_name, task, command)
