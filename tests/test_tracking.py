@@ -120,9 +120,11 @@ def test_sigint_ends_a_real_run_killed(tmp_path, tracking_env):
     """Ctrl-C of a real `repro run` process: the MLflow run ends KILLED, exit status 130."""
     exe = Path(sys.executable).with_name("repro")
     out = tmp_path / "run"
-    # a large people split makes the evaluation last long enough to interrupt it
+    # a large people split makes the evaluation last long enough to interrupt it -- when it is
+    # computed: with the session's stage cache warm (an earlier test ran the same config) the run
+    # finished before the signal (the flaky race of issue 13), so this run computes every stage
     args = [str(exe), "run", *SMALL, "data.synth.splits.people_persons=400", "metrics.people_silhouette=true",
-            f"hydra.run.dir={out}"]
+            "cache.enabled=false", f"hydra.run.dir={out}"]
     proc = subprocess.Popen(args, env={**os.environ, **tracking_env}, stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True)
     deadline = time.time() + 120
