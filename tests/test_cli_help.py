@@ -10,7 +10,8 @@ import pytest
 
 from conftest import ROOT, run_cli
 from repro import cli_help
-from repro.cli import COMMAND_LIST
+from repro import cli_completion as completion
+from repro.cli_completion import COMMANDS as COMMAND_LIST
 from repro.features import FEATURE_KINDS
 from repro.model.em import COVARIANCE_TYPES
 
@@ -99,11 +100,11 @@ def test_unused_sections(source, probe, robot, unused):
 
 
 def test_completion_of_commands_groups_options_and_enum_values(conf_copy):
-    assert cli_help.complete("repro ru", conf_copy, COMMAND_LIST) == ["run"]
-    assert cli_help.complete("repro run voting=", conf_copy, COMMAND_LIST) == ["voting=majority", "voting=sum_log_prob"]
-    assert cli_help.complete("repro run model.covariance_type=d", conf_copy, COMMAND_LIST) == ["model.covariance_type=diag"]
-    assert "model.covariance_type=" in cli_help.complete("repro run model.cov", conf_copy, COMMAND_LIST)
-    assert cli_help.complete("repro describe mod", conf_copy, COMMAND_LIST) == ["model"]
+    assert completion.complete("repro ru", conf_copy, COMMAND_LIST) == ["run"]
+    assert completion.complete("repro run voting=", conf_copy, COMMAND_LIST) == ["voting=majority", "voting=sum_log_prob"]
+    assert completion.complete("repro run model.covariance_type=d", conf_copy, COMMAND_LIST) == ["model.covariance_type=diag"]
+    assert "model.covariance_type=" in completion.complete("repro run model.cov", conf_copy, COMMAND_LIST)
+    assert completion.complete("repro describe mod", conf_copy, COMMAND_LIST) == ["model"]
 
 
 def test_completion_hook_answers_bash(conf_copy):

@@ -40,9 +40,6 @@ Other commands:
 Run `repro <command> --help` for the command's config groups and options.
 """
 
-COMMAND_LIST = ["generate", "run", "render", "extract", "robot", "calibrate", "report", "cache",
-                "describe", "completion", "help"]
-"""Every command of ``repro`` (shell completion offers these)."""
 
 
 def conf_dir() -> Path:
@@ -321,86 +318,6 @@ def cache_command(args: list[str]) -> int:
     return 0
 
 
-def describe_command(args: list[str]) -> int:
-    """``repro describe GROUP [--command CMD]``: a config group's schema, from its docstrings."""
-    import argparse
-
-    from repro import cli_help
-
-    parser = argparse.ArgumentParser(prog="repro describe", description="Fields of a config group: "
-                                     "type, default, allowed values and what each one does.")
-    parser.add_argument("group")
-    parser.add_argument("--command", default="run", choices=list(cli_help.COMMAND_SCHEMAS))
-    ns = parser.parse_args(args)
-    from repro.errors import ReproError
-
-    try:
-        text = cli_help.cached(conf_dir(), f"describe|{ns.command}|{ns.group}",
-                               lambda: cli_help.describe(ns.group, command=ns.command))
-    except ReproError as exc:
-        print(f"repro describe: error: {exc}", file=sys.stderr)
-        return 2
-    print(text, end="")
-    return 0
-
-
-def completion_command(args: list[str]) -> int:
-    """``repro completion bash|zsh``: print the completion hook to ``eval``."""
-    from repro import cli_help
-    from repro.errors import ReproError
-
-    try:
-        print(cli_help.completion_script(args[0] if args else "bash"), end="")
-    except ReproError as exc:
-        print(f"repro completion: error: {exc}", file=sys.stderr)
-        return 2
-    return 0
-
-
-def _fast_help(command: str) -> None:
-    """``repro COMMAND --help`` without Hydra (see :mod:`repro.cli_help`)."""
-    from repro import cli_help
-
-    summary = next((" ".join(line.split()[1:]) for line in USAGE.splitlines()
-                    if line.split()[:1] == [command]), "")
-    print(cli_help.cached(conf_dir(), f"help|{command}",
-                          lambda: cli_help.command_help(command, conf_dir(), summary=summary)), end="")
-
-
-_HYDRA_ONLY_FLAGS = ("-m", "--multirun", "--package", "-p", "--resolve", "--info", "-i", "--run", "-r",
-                     "--config-path", "-cp", "--config-name", "-cn", "--config-dir", "-cd")
-
-
-def _cfg_job(args: list[str]) -> bool:
-    return "--cfg" in args and args[args.index("--cfg") + 1:][:1] == ["job"]
-
-
-def _used_config(config_name: str, command: str, overrides: list[str]) -> int:
-    """``--cfg job``: the composed config without the sections this run never reads."""
-    from hydra import compose, initialize_config_dir
-    from hydra.errors import HydraException
-    from omegaconf import OmegaConf
-    from omegaconf.errors import OmegaConfBaseException
-
-    from repro.cli_help import unused_sections
-    from repro.config import register
-
-    register()
-    try:
-        with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3", job_name=command):
-            cfg = compose(config_name, overrides=overrides)
-    except (HydraException, OmegaConfBaseException) as exc:  # Hydra's own message, no traceback
-        cause = f" ({str(exc.__cause__).splitlines()[0]})" if exc.__cause__ else ""
-        print(f"repro {command}: error: {str(exc).splitlines()[0]}{cause}", file=sys.stderr)
-        return 2
-    dropped = unused_sections(cfg)
-    plain = {k: v for k, v in OmegaConf.to_container(cfg, resolve=False).items() if k not in dropped}
-    if dropped:
-        print(f"# not used by this run (add --all-groups to show): {', '.join(dropped)}")
-    print(OmegaConf.to_yaml(plain), end="")
-    return 0
-
-
 def main(argv: list[str] | None = None) -> int:
     args = list(sys.argv[1:] if argv is None else argv)
     if not args or args[0] in ("-h", "--help", "help"):
@@ -412,25 +329,30 @@ def main(argv: list[str] | None = None) -> int:
     if command == "cache":
         return cache_command(rest)
     if command == "describe":
-        return describe_command(rest)
+        from repro.cli_help import describe_main
+
+        return describe_main(rest, conf_dir())
     if command == "completion":
-        return completion_command(rest)
+        from repro import cli_completion as completion
+
+        return completion.main(rest)
     if command not in COMMANDS:
         print(f"repro: error: unknown command '{command}'\n\n{USAGE}", file=sys.stderr, end="")
         return 2
     from repro.errors import ReproError
 
     config_name, task = COMMANDS[command]
+    from repro import cli_help  # help, describe and --cfg job without Hydra's slow listing
+
     if "--help" in rest or "-h" in rest:
-        _fast_help(command)
+        cli_help.print_help(command, conf_dir(), usage=USAGE)
         return 0
     if "-v" in rest or "--verbose" in rest:  # detail: the repro loggers at DEBUG (Hydra's own switch)
         rest = [a for a in rest if a not in ("-v", "--verbose")] + ["hydra.verbose=repro"]
     if "--all-groups" in rest:  # --cfg job of every group: Hydra's own printing
         rest = [a for a in rest if a != "--all-groups"]
-    elif _cfg_job(rest) and not set(rest) & set(_HYDRA_ONLY_FLAGS):
-        i = rest.index("--cfg")
-        return _used_config(config_name, command, rest[:i] + rest[i + 2:])
+    elif cli_help.wants_used_config(rest):
+        return cli_help.print_used_config(command, rest, conf_dir())
     sys.argv = [f"repro-{command}", *rest]  # Hydra parses sys.argv
     try:
         return _hydra_command(config_name, task, command)

@@ -10,7 +10,7 @@ and config file they are derived from: an edit to either rebuilds them on the ne
 
 It also holds the one rule of which config sections a run actually uses
 (:func:`unused_sections`), so ``--cfg job`` (and anything else listing a run's settings) can
-leave out robot and video blocks that the run never reads.
+leave out robot and video blocks that the run never reads. Shell completion: :mod:`repro.cli_completion`.
 """
 from __future__ import annotations
 
@@ -33,14 +33,18 @@ from repro.atomic import write_text_atomic
 __all__ = [
     "COMMAND_SCHEMAS",
     "FieldInfo",
+    "schema_of",
     "group_options",
     "default_choices",
     "field_infos",
     "command_help",
     "describe",
     "unused_sections",
-    "completion_script",
-    "complete",
+    "cached",
+    "print_help",
+    "describe_main",
+    "print_used_config",
+    "wants_used_config",
 ]
 
 COMMAND_SCHEMAS: dict[str, tuple[str, str]] = {
@@ -71,7 +75,8 @@ class FieldInfo:
     doc: str
 
 
-def _schema(command: str) -> type:
+def schema_of(command: str) -> type:
+    """The schema dataclass of a command (imports :mod:`repro.config`)."""
     # Imported here, not at module level: it costs seconds and a cached text does not need it.
     from repro import config
 
@@ -233,7 +238,7 @@ def _group_schema(root: type, group: str) -> type | None:
 def command_help(command: str, conf: Path, *, summary: str) -> str:
     """``repro COMMAND --help``: usage, each group with its description, options and default."""
     config_name = COMMAND_SCHEMAS[command][0]
-    root = _schema(command)
+    root = schema_of(command)
     defaults = default_choices(conf, config_name)
     options = group_options(conf)
     lines = [f"usage: repro {command} [GROUP=OPTION | KEY=VALUE ...] [-m] [--cfg job [--all-groups]]", "",
@@ -267,7 +272,7 @@ def command_help(command: str, conf: Path, *, summary: str) -> str:
 
 def describe(group: str, *, command: str = "run") -> str:
     """``repro describe GROUP``: every key of a group's schema with type, default, allowed values."""
-    root = _schema(command)
+    root = schema_of(command)
     sub = _group_schema(root, group)
     if sub is None:
         from repro.errors import ConfigError
@@ -302,65 +307,69 @@ def unused_sections(cfg: Any) -> tuple[str, ...]:
     return tuple(unused)
 
 
-# --------------------------------------------------------------------------- completion
+# --------------------------------------------------------------------------- entry points of repro.cli
 
 
-def completion_script(shell: str = "bash") -> str:
-    """A completion hook for ``repro`` (bash's ``complete -C``, zsh through bashcompinit)."""
-    if shell not in ("bash", "zsh"):
-        from repro.errors import ConfigError
-
-        raise ConfigError(f"shell completion is available for bash and zsh, not '{shell}'")
-    prefix = "autoload -U +X bashcompinit && bashcompinit\n" if shell == "zsh" else ""
-    return f"{prefix}complete -o nospace -C '{sys.executable} -m repro.cli_help' repro\n"
+def print_help(command: str, conf: Path, *, usage: str) -> None:
+    """``repro COMMAND --help``; ``usage`` is ``repro --help``'s text (its line on the command)."""
+    summary = next((" ".join(line.split()[1:]) for line in usage.splitlines()
+                    if line.split()[:1] == [command]), "")
+    print(cached(conf, f"help|{command}", lambda: command_help(command, conf, summary=summary)), end="")
 
 
-def _setting_values(command: str) -> str:
-    """One line per leaf setting of a command: ``name<TAB>value,value`` (enum values, bools)."""
-    lines = []
-    for info in field_infos(_schema(command)):
-        values = info.allowed or (("true", "false") if info.type == "bool" else ())
-        lines.append(f"{info.name}\t{','.join(values)}")
-    return "\n".join(lines) + "\n"
+def describe_main(args: list[str], conf: Path) -> int:
+    """``repro describe GROUP [--command CMD]``: a config group's schema, from its docstrings."""
+    import argparse
 
+    from repro.errors import ReproError
 
-def complete(line: str, conf: Path, commands: list[str]) -> list[str]:
-    """Candidates for the last word of a ``repro ...`` command line (``COMP_LINE``)."""
-    words = line.split()
-    current = "" if line.endswith(" ") or not words else words.pop()
-    if not words:  # nothing but the program name
-        return [c for c in commands if c.startswith(current)]
-    if len(words) == 1:
-        return [c for c in commands if c.startswith(current)]
-    command = words[1]
-    options = group_options(conf)
-    if command == "describe":
-        return [g for g in options if g.startswith(current)]
-    if command not in COMMAND_SCHEMAS:
-        return []
-    groups = [g for g in default_choices(conf, COMMAND_SCHEMAS[command][0]) if g in options]
-    settings = dict(
-        row.split("\t") for row in cached(conf, f"values|{command}", lambda: _setting_values(command)).splitlines()
-    )
-    if "=" in current:
-        key, _, value = current.partition("=")
-        values = options[key] if key in groups else [v for v in settings.get(key, "").split(",") if v]
-        return [f"{key}={v}" for v in values if v.startswith(value)]
-    keys = [f"{g}=" for g in groups] + [f"{name}=" for name in settings]
-    return sorted({k for k in keys if k.startswith(current)})
-
-
-def _main() -> int:  # bash's `complete -C` calls: PROG WORD PREVIOUS, the line in COMP_LINE
-    import os
-
-    from repro.cli import COMMAND_LIST
-    from repro.paths import conf_dir
-
-    line = os.environ.get("COMP_LINE", "")[: int(os.environ.get("COMP_POINT", "10000"))]
-    for candidate in complete(line, conf_dir(), COMMAND_LIST):
-        print(candidate)
+    parser = argparse.ArgumentParser(prog="repro describe", description="Fields of a config group: "
+                                     "type, default, allowed values and what each one does.")
+    parser.add_argument("group")
+    parser.add_argument("--command", default="run", choices=list(COMMAND_SCHEMAS))
+    ns = parser.parse_args(args)
+    try:
+        text = cached(conf, f"describe|{ns.command}|{ns.group}", lambda: describe(ns.group, command=ns.command))
+    except ReproError as exc:
+        print(f"repro describe: error: {exc}", file=sys.stderr)
+        return 2
+    print(text, end="")
     return 0
 
 
-if __name__ == "__main__":  # pragma: no cover - exercised through a subprocess in tests
-    sys.exit(_main())
+HYDRA_ONLY_FLAGS = ("-m", "--multirun", "--package", "-p", "--resolve", "--info", "-i", "--run", "-r",
+                    "--config-path", "-cp", "--config-name", "-cn", "--config-dir", "-cd")
+"""Flags after which ``--cfg job`` is left to Hydra's own printing."""
+
+
+def wants_used_config(args: list[str]) -> bool:
+    """``--cfg job`` among the arguments, and nothing only Hydra can honour."""
+    return ("--cfg" in args and args[args.index("--cfg") + 1:][:1] == ["job"]
+            and not set(args) & set(HYDRA_ONLY_FLAGS))
+
+
+def print_used_config(command: str, args: list[str], conf: Path) -> int:
+    """``--cfg job``: the composed config without the sections this run never reads."""
+    from hydra import compose, initialize_config_dir
+    from hydra.errors import HydraException
+    from omegaconf import OmegaConf
+    from omegaconf.errors import OmegaConfBaseException
+
+    from repro.config import register
+
+    i = args.index("--cfg")
+    overrides = args[:i] + args[i + 2:]
+    register()
+    try:
+        with initialize_config_dir(config_dir=str(conf), version_base="1.3", job_name=command):
+            cfg = compose(COMMAND_SCHEMAS[command][0], overrides=overrides)
+    except (HydraException, OmegaConfBaseException) as exc:  # Hydra's own message, no traceback
+        cause = f" ({str(exc.__cause__).splitlines()[0]})" if exc.__cause__ else ""
+        print(f"repro {command}: error: {str(exc).splitlines()[0]}{cause}", file=sys.stderr)
+        return 2
+    dropped = unused_sections(cfg)
+    plain = {k: v for k, v in OmegaConf.to_container(cfg, resolve=False).items() if k not in dropped}
+    if dropped:
+        print(f"# not used by this run (add --all-groups to show): {', '.join(dropped)}")
+    print(OmegaConf.to_yaml(plain), end="")
+    return 0
