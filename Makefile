@@ -96,9 +96,9 @@ report-check: $(STAMP) chromium
 test: $(MACROS) $(MP_STAMP) $(PIANIST) $(REAL_HANDS)
 	$(BIN)/python -m pytest $(PYTEST_ARGS)
 
-# Everything not marked slow, on 2 pytest-xdist workers, with the 15 slowest tests listed.
+# Everything not marked slow, on 2 pytest-xdist workers (pyproject lists the 15 slowest tests).
 test-fast: $(MACROS)
-	$(BIN)/python -m pytest -m "not slow" -n 2 --durations=15 $(PYTEST_ARGS)
+	$(BIN)/python -m pytest -m "not slow" -n 2 $(PYTEST_ARGS)
 
 bench: $(MACROS)
 	$(BIN)/python benchmarks/run_all.py
