@@ -8,8 +8,9 @@ import sys
 
 import pytest
 
-from conftest import ROOT, run_cli
+from conftest import ROOT
 from repro import cli_help
+from repro.cli import USAGE, main
 from repro import cli_completion as completion
 from repro.cli_completion import COMMANDS as COMMAND_LIST
 from repro.features import FEATURE_KINDS
@@ -36,10 +37,18 @@ def test_run_help_lists_every_group_option_with_the_schema_description(conf_copy
     assert "MetricsConfig(" not in text  # an undocumented dataclass's signature is not a description
 
 
-def test_help_is_cached_and_rebuilt_when_a_config_file_changes(conf_copy):
+def _cli(capsys, *args):
+    """``repro ARGS`` in this process: (exit status, stdout, stderr)."""
+    code = main(list(args))
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def test_help_is_cached_and_rebuilt_when_a_config_file_changes(conf_copy, monkeypatch, capsys):
     env = {"REPRO_CONF_DIR": str(conf_copy)}
-    first = run_cli("run", "--help", env=env)
-    assert first.returncode == 0 and "sum_log_prob" in first.stdout
+    monkeypatch.setenv("REPRO_CONF_DIR", str(conf_copy))
+    code, first, _ = _cli(capsys, "run", "--help")
+    assert code == 0 and "sum_log_prob" in first
     # the cached path never imports the schemas (which import scikit-learn)
     probe = subprocess.run(
         [sys.executable, "-c", "import sys; from repro.cli import main; main(['run', '--help']); "
@@ -48,8 +57,8 @@ def test_help_is_cached_and_rebuilt_when_a_config_file_changes(conf_copy):
     )
     assert probe.stdout.rstrip().endswith("LIGHT"), probe.stdout[-200:] + probe.stderr
     (conf_copy / "voting" / "weighted.yaml").write_text("# A new voting rule for this test.\nrule: majority\n")
-    second = run_cli("run", "--help", env=env)
-    assert "weighted" in second.stdout and "A new voting rule for this test." in second.stdout
+    _, second, _ = _cli(capsys, "run", "--help")
+    assert "weighted" in second and "A new voting rule for this test." in second
 
 
 def test_describe_shows_types_defaults_and_allowed_values():
@@ -61,26 +70,32 @@ def test_describe_shows_types_defaults_and_allowed_values():
     assert all(kind in features for kind in FEATURE_KINDS)
 
 
-def test_describe_unknown_group_is_one_line_exit_2():
-    proc = run_cli("describe", "modle")
-    assert proc.returncode == 2
-    assert proc.stderr.count("\n") == 1 and "'modle' is not a config group" in proc.stderr
+def test_describe_unknown_group_is_one_line_exit_2(capsys):
+    code, _, err = _cli(capsys, "describe", "modle")
+    assert code == 2
+    assert err.count("\n") == 1 and "'modle' is not a config group" in err
 
 
-def test_cfg_job_leaves_out_the_sections_the_run_does_not_use():
-    default = run_cli("run", "--cfg", "job")
-    assert default.returncode == 0
-    assert "\nrobot:" not in default.stdout and "\nvideo:" not in default.stdout
-    assert "\nmodel:" in default.stdout and "not used by this run" in default.stdout
-    robot = run_cli("run", "robot.enabled=true", "--cfg", "job")
-    assert "\nrobot:" in robot.stdout and "\nvideo:" not in robot.stdout
-    everything = run_cli("run", "--cfg", "job", "--all-groups")
-    assert "\nrobot:" in everything.stdout and "\nvideo:" in everything.stdout
+def test_cfg_job_leaves_out_the_sections_the_run_does_not_use(capsys):
+    code, default, _ = _cli(capsys, "run", "--cfg", "job")
+    assert code == 0
+    assert "\nrobot:" not in default and "\nvideo:" not in default
+    assert "\nmodel:" in default and "not used by this run" in default
+    _, robot, _ = _cli(capsys, "run", "robot.enabled=true", "--cfg", "job")
+    assert "\nrobot:" in robot and "\nvideo:" not in robot
+    _, probe, _ = _cli(capsys, "run", "video.detection_probe=clip.avi", "--cfg", "job")
+    assert "\nvideo:" in probe and "\nrobot:" not in probe
 
 
-def test_cfg_job_with_a_typo_is_one_line_exit_2():
-    proc = run_cli("run", "model.covarance_type=full", "--cfg", "job")
-    assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "covarance_type" in proc.stderr
+def test_cfg_job_is_printed_here_unless_a_hydra_only_flag_is_given():
+    assert not cli_help.wants_used_config(["--cfg", "job", "-m"])
+    assert cli_help.wants_used_config(["seed=1", "--cfg", "job", "hydra.verbose=repro"])
+    assert not cli_help.wants_used_config(["--cfg", "hydra"])
+
+
+def test_cfg_job_with_a_typo_is_one_line_exit_2(capsys):
+    code, _, err = _cli(capsys, "run", "model.covarance_type=full", "--cfg", "job")
+    assert code == 2 and err.count("\n") == 1 and "covarance_type" in err
 
 
 class _Cfg:  # unused_sections reads attributes only: a DictConfig or a dataclass
@@ -107,12 +122,12 @@ def test_completion_of_commands_groups_options_and_enum_values(conf_copy):
     assert completion.complete("repro describe mod", conf_copy, COMMAND_LIST) == ["model"]
 
 
-def test_completion_hook_answers_bash(conf_copy):
-    script = run_cli("completion", "bash").stdout
+def test_completion_hook_answers_bash(conf_copy, capsys):
+    code, script, _ = _cli(capsys, "completion", "bash")
     assert script.startswith("complete ") and script.rstrip().endswith(" repro")
     # what bash runs for `complete -C`: the hook with COMP_LINE set
     hook = script.split("-C '")[1].split("'")[0].split()
     proc = subprocess.run(hook + ["repro", "vot", "run"], capture_output=True, text=True, timeout=120,
                           env={**os.environ, "COMP_LINE": "repro run vot", "REPRO_CONF_DIR": str(conf_copy)})
     assert sorted(proc.stdout.split()) == ["voting.rule=", "voting="]
-    assert run_cli("completion", "fish").returncode == 2
+    assert _cli(capsys, "completion", "fish")[0] == 2
