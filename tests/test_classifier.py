@@ -107,7 +107,7 @@ def test_bad_inputs_are_clear_errors():
         GestureGMMClassifier(n_components=25, granularity="videos").fit(X, y)
     with pytest.raises(ModelError, match="distinct"):
         GestureGMMClassifier(n_components=3).fit(np.zeros((4, 1, 3)), ["a", "b", "a", "b"])
-    with pytest.raises(ModelError, match="needs labels"):
+    with pytest.raises(ModelError, match="requires y to be passed"):
         GestureGMMClassifier().fit(X)
     clf = GestureGMMClassifier(random_state=0).fit(X, y)
     with pytest.raises(DataError, match="landmarks"):
