@@ -105,3 +105,17 @@ def tracking_env(tmp_path, mlflow_template_db):
             os.environ.pop(k, None)
         else:
             os.environ[k] = v
+
+
+# --------------------------------------------------------------------------- slow tests
+
+SLOW_TESTS_FILE = Path(__file__).with_name("slow_tests.txt")
+
+
+def pytest_collection_modifyitems(config, items):
+    """Mark the measured-long tests of tests/slow_tests.txt slow (one list, with its timings),
+    beside those marked in their modules; `make test-fast` deselects them with -m "not slow"."""
+    listed = {line.split("#")[0].strip() for line in SLOW_TESTS_FILE.read_text().splitlines()} - {""}
+    for item in items:
+        if item.nodeid in listed:
+            item.add_marker(pytest.mark.slow)
