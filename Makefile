@@ -7,10 +7,14 @@ STAMP  := $(VENV)/.installed
 MACROS := $(VENV)/.robosuite-macros
 PYTEST_ARGS ?=
 
-# The default reproduction and its committed report (reports/$(REPORT_NAME)/).
+# The default reproduction: run and report under outputs/ (nothing committed is rewritten);
+# `make sample-report` regenerates the committed sample report in reports/$(REPORT_NAME)/.
 EXPERIMENT  ?= paper_tables
 REPORT_NAME ?= $(EXPERIMENT)
 REPRO_RUN   := outputs/reproduce/$(REPORT_NAME)
+REPRO_REPORT := outputs/reports/$(REPORT_NAME)
+# Extra overrides of the reproduction's `repro run` (tests use a tiny config: tests/test_clean_tree.py).
+REPRO_OVERRIDES ?=
 # experiment=<name> only once conf/experiment/<name>.yaml exists (until then: the defaults).
 EXPERIMENT_OVERRIDE = $(if $(wildcard conf/experiment/$(EXPERIMENT).yaml),experiment=$(EXPERIMENT))
 
@@ -27,7 +31,7 @@ FINGERS_GIF_SHA256 := 1452516bb43bf19702f93ca796bba635d708fdc57607597b1e207e9d3e
 # Stamp of the real hand data fetch (target real-hands, below).
 REAL_HANDS := .cache/realhands/.fetched
 
-.PHONY: venv reproduce report-check chromium test test-fast bench data clean-venv mediapipe-env pianist fingers-gif video-check calibrate real-hands
+.PHONY: venv reproduce sample-report report-check chromium test test-fast bench data clean-venv mediapipe-env pianist fingers-gif video-check calibrate real-hands sensitivity
 
 $(STAMP): requirements.lock pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -90,10 +94,24 @@ video-check: $(MACROS) $(MP_STAMP) $(PIANIST) $(FINGERS_GIF)
 	$(BIN)/python -m pytest -m slow tests/test_video_mediapipe.py tests/test_video_gif.py $(PYTEST_ARGS)
 
 # MediaPipe and the pianist clip: the detection-time claim is measured on real footage.
+# Writes only under outputs/ (and the git-ignored stores: mlruns.db, .cache/).
 reproduce: $(NUMBA_WARM) $(MP_STAMP) $(PIANIST)
 	rm -rf $(REPRO_RUN)
-	$(BIN)/repro run $(EXPERIMENT_OVERRIDE) hydra.run.dir=$(REPRO_RUN)
+	$(BIN)/repro run $(EXPERIMENT_OVERRIDE) $(REPRO_OVERRIDES) hydra.run.dir=$(REPRO_RUN)
+	$(BIN)/repro report $(REPRO_RUN) --out $(REPRO_REPORT) --snapshot
+
+# The committed sample report (reports/$(REPORT_NAME)/): the reproduction's report, copied in.
+# It also measures the interpretations' sensitivity (reruns under each alternative reading,
+# python -m repro.sensitivity) and regenerates README's findings block from the new sample.
+sample-report: reproduce
+	$(BIN)/python -m repro.sensitivity $(REPRO_RUN)
+	rm -rf reports/$(REPORT_NAME)
 	$(BIN)/repro report $(REPRO_RUN) --out reports/$(REPORT_NAME) --snapshot
+	$(BIN)/python -m repro.report.findings --results reports/$(REPORT_NAME)/run/results.json
+
+# How the verdicts of the last reproduction move under each interpretation's alternative.
+sensitivity: $(STAMP)
+	$(BIN)/python -m repro.sensitivity $(REPRO_RUN)
 
 # Debian's Chromium for the browser check of the report (CI runs as root on Debian).
 chromium:
@@ -111,15 +129,17 @@ report-check: $(STAMP) chromium
 test: $(NUMBA_WARM) $(MP_STAMP) $(PIANIST) $(FINGERS_GIF) $(REAL_HANDS)
 	$(BIN)/python -m pytest $(PYTEST_ARGS)
 
+# Everything not marked slow, on 2 pytest-xdist workers (pyproject lists the 15 slowest tests).
 test-fast: $(NUMBA_WARM)
-	$(BIN)/python -m pytest -m "not slow" $(PYTEST_ARGS)
+	$(BIN)/python -m pytest -m "not slow" -n 2 $(PYTEST_ARGS)
 
 bench: $(MACROS)
 	$(BIN)/python benchmarks/run_all.py
 
-# Re-tune the synthetic data to Table III (writes conf/data/paper_calibrated.yaml; docs/tracking.md).
+# Re-tune the synthetic data to Table III and install the preset as conf/data/paper_calibrated.yaml
+# (an explicit target: `repro calibrate` alone writes the preset to its run directory only).
 calibrate: $(STAMP)
-	$(BIN)/repro calibrate
+	$(BIN)/repro calibrate calibrate.install=true
 
 # The reference dataset: manifest committed, table regenerated here (git-ignored).
 data: $(STAMP)

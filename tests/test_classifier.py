@@ -97,8 +97,8 @@ def test_parameter_validation_is_sklearn_style():
 
 def test_bad_inputs_are_clear_errors():
     X, y = _toy()
-    with pytest.raises(DataError, match="shape"):
-        GestureGMMClassifier().fit(X.reshape(20, -1), y)
+    with pytest.raises(DataError, match="shape.*VarianceFeatures"):  # raw clips, not features
+        GestureGMMClassifier().fit(X[:, None], y)
     bad = X.copy()
     bad[3, 2, 1] = np.nan
     with pytest.raises(DataError, match="NaN"):
@@ -107,7 +107,7 @@ def test_bad_inputs_are_clear_errors():
         GestureGMMClassifier(n_components=25, granularity="videos").fit(X, y)
     with pytest.raises(ModelError, match="distinct"):
         GestureGMMClassifier(n_components=3).fit(np.zeros((4, 1, 3)), ["a", "b", "a", "b"])
-    with pytest.raises(ModelError, match="needs labels"):
+    with pytest.raises(ModelError, match="requires y to be passed"):
         GestureGMMClassifier().fit(X)
     clf = GestureGMMClassifier(random_state=0).fit(X, y)
     with pytest.raises(DataError, match="landmarks"):

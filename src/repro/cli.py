@@ -21,22 +21,25 @@ log = logging.getLogger("repro")
 USAGE = """\
 usage: repro <command> [overrides...]
 
-Hydra commands (accept Hydra overrides, --cfg job, --help, -m):
+Hydra commands (accept Hydra overrides, --cfg job, --help, -m; -v: debug logs):
   generate    write a synthetic landmark table + manifest.json to the run directory
   run         the paper's recognition experiment: features, GMM, voting, metrics, claims
   render      write synthetic RGB-D clips (colour video + depth + sidecar) of a generated dataset
   extract     clips (data.path=DIR) through video.backend=marker|mediapipe -> landmark table
   robot       each gesture's task with robosuite's Kinova3 over N seeds -> robot.json + table
-  calibrate   tune the generator so the training silhouette matches Table III and
-              write conf/data/paper_calibrated.yaml
+  calibrate   tune the generator so the training silhouette matches Table III; writes the
+              preset to its run directory (calibrate.install=true: into conf/data/)
 
 Other commands:
   report      repro report RUN_OR_SWEEP_DIR [--out DIR] [--snapshot]: HTML + Markdown report
   cache       `repro cache info` / `repro cache clear [STAGE]`: the stage cache
+  describe    repro describe GROUP [--command CMD]: a group's keys, types, defaults, allowed values
+  completion  repro completion bash|zsh: shell completion (eval "$(repro completion bash)")
   help        show this message
 
 Run `repro <command> --help` for the command's config groups and options.
 """
+
 
 
 def conf_dir() -> Path:
@@ -364,12 +367,31 @@ def main(argv: list[str] | None = None) -> int:
         return report_main(rest)
     if command == "cache":
         return cache_command(rest)
+    if command == "describe":
+        from repro.cli_help import describe_main
+
+        return describe_main(rest, conf_dir())
+    if command == "completion":
+        from repro import cli_completion as completion
+
+        return completion.main(rest)
     if command not in COMMANDS:
         print(f"repro: error: unknown command '{command}'\n\n{USAGE}", file=sys.stderr, end="")
         return 2
     from repro.errors import ReproError
 
     config_name, task = COMMANDS[command]
+    from repro import cli_help  # help, describe and --cfg job without Hydra's slow listing
+
+    if "--help" in rest or "-h" in rest:
+        cli_help.print_help(command, conf_dir(), usage=USAGE)
+        return 0
+    if "-v" in rest or "--verbose" in rest:  # detail: the repro loggers at DEBUG (Hydra's own switch)
+        rest = [a for a in rest if a not in ("-v", "--verbose")] + ["hydra.verbose=repro"]
+    if "--all-groups" in rest:  # --cfg job of every group: Hydra's own printing
+        rest = [a for a in rest if a != "--all-groups"]
+    elif cli_help.wants_used_config(rest):
+        return cli_help.print_used_config(command, rest, conf_dir())
     sys.argv = [f"repro-{command}", *rest]  # Hydra parses sys.argv
     try:
         return _hydra_command(config_name, task, command)
