@@ -11,9 +11,10 @@ from repro.sensitivity import changed_verdicts, measure_sensitivity
 def test_changed_verdicts_lists_measured_claims_only():
     base = [{"id": "a", "class": "measured", "verdict": "reproduced"},
             {"id": "b", "class": "by construction", "verdict": "not applicable"},
-            {"id": "c", "class": "measured", "verdict": "inconclusive"}]
+            {"id": "c", "class": "measured", "verdict": "inconclusive"},
+            {"id": "d", "class": "measured", "verdict": "inconclusive"}]
     other = [{"id": "a", "verdict": "contradicted"}, {"id": "b", "verdict": "reproduced"},
-             {"id": "c", "verdict": "inconclusive"}]
+             {"id": "c", "verdict": "inconclusive"}, {"id": "d", "verdict": "not applicable", "check": "not measured"}]
     assert changed_verdicts(base, other) == [{"id": "a", "from": "reproduced", "to": "contradicted"}]
 
 

@@ -35,12 +35,15 @@ OFF_FOR_SENSITIVITY = ("tracking=none", "notes.enabled=false", "robot.enabled=fa
 
 
 def changed_verdicts(base: list[dict[str, Any]], other: list[dict[str, Any]]) -> list[dict[str, str]]:
-    """Measured claims whose verdict differs between two verdict lists (matched by id)."""
+    """Measured claims whose verdict differs between two verdict lists (matched by id); a claim
+    the rerun did not measure (its stage is off: ``check == "not measured"``) is no change."""
     by_id = {c["id"]: c for c in other}
     out = []
     for c in base:
         o = by_id.get(c["id"])
-        if c.get("class") == EVIDENCE and o is not None and o["verdict"] != c["verdict"]:
+        if o is None or c.get("class") != EVIDENCE or o.get("check") == "not measured":
+            continue
+        if o["verdict"] != c["verdict"]:
             out.append({"id": c["id"], "from": c["verdict"], "to": o["verdict"]})
     return out
 
@@ -84,6 +87,7 @@ def measure_sensitivity(run_dir: Path, *, only: list[str] | None = None) -> dict
             "seconds": round(time.perf_counter() - t, 1),
             "n_replicates": len(alt.get("replicates") or [None]),
             "verdicts": {c["id"]: c["verdict"] for c in alt["claims"]},
+            "not_rerun": [c["id"] for c in alt["claims"] if c.get("check") == "not measured"],
             "changed": changed_verdicts(results["claims"], alt["claims"]),
         }
         log.info("sensitivity %d/%d %s: %d measured verdict(s) change", n + 1, len(items), item["id"],
