@@ -62,7 +62,7 @@ def _evidence(tmp_path, with_real: bool):
         info = {"clips": 30, "languages": 3, "path": "x", "noise_certified": True}
     ev = realism_evidence(GeneratorConfig(), real=real, real_info=info, videos_per_gesture=2)
     (tmp_path / REALISM_FILE).write_text(json.dumps(ev))
-    return SimpleNamespace(path=tmp_path)
+    return SimpleNamespace(path=tmp_path, realism=json.loads((tmp_path / REALISM_FILE).read_text()))
 
 
 def _text(section) -> str:
@@ -96,5 +96,16 @@ def test_section_reads_the_saved_evidence(tmp_path, with_real):
 def test_section_without_evidence_says_so(tmp_path):
     from repro.report.section_realism import realism_section
 
-    section, figures = realism_section(SimpleNamespace(path=tmp_path))
+    section, figures = realism_section(SimpleNamespace(path=tmp_path, realism=None))
     assert figures == [] and "saved no realism evidence" in _text(section)
+
+
+def test_a_snapshot_report_keeps_the_realism_section(tmp_path):
+    """The report reads realism.json through its Reader, so --snapshot copies it and the
+    committed report of a data=realistic run still has the section."""
+    from repro.report.load import load
+
+    run = _evidence(tmp_path / "run", False) if (tmp_path / "run").mkdir() is None else None
+    (tmp_path / "run" / "results.json").write_text(json.dumps({"metrics": {}, "claims": [], "config": {}}))
+    data, reader = load(tmp_path / "run")
+    assert data.realism == run.realism and (tmp_path / "run" / REALISM_FILE) in reader.read

@@ -30,7 +30,7 @@ from repro.report.section_claims import interpretations_section
 from repro.report.section_notes import notes_section, sweep_notes_table
 from repro.report.section_robot import noise_section, robot_figures, robot_section
 from repro.report.section_provenance import provenance_run, provenance_sweep
-from repro.report.section_realism import load_realism, realism_section
+from repro.report.section_realism import realism_section
 from repro.report.section_summary import summary_run
 from repro.report.section_sweep import summary_sweep, sweep_title
 from repro.report.section_tables import tables_section_run, tables_section_sweep
@@ -88,7 +88,7 @@ def _document(data, out_dir: Path) -> tuple[str, list[Section], list]:
             provenance_run(data, out_dir),
         ]
         realism_figs = []
-        if load_realism(data.path) is not None:  # runs on data=realistic (data.realism_evidence)
+        if data.realism is not None:  # runs on data=realistic (data.realism_evidence)
             realism, realism_figs = realism_section(data)
             sections.insert(4, realism)
         title = f"Reproduction report: run {data.name}"

@@ -23,7 +23,7 @@ import pandas as pd
 
 from repro.errors import ReproError
 from repro.manifest import (
-    FEATURES_FILE, JOB_FILE, MODEL_FILE, NOISE_CURVE_FILE, RESULTS_FILE, ROBOT_FILE, SENSITIVITY_FILE,
+    FEATURES_FILE, JOB_FILE, MODEL_FILE, NOISE_CURVE_FILE, REALISM_FILE, RESULTS_FILE, ROBOT_FILE, SENSITIVITY_FILE,
     SILHOUETTE_SAMPLES_FILE, SWEEP_FILE, run_dir_problem,
 )
 from repro.stats import DEFAULT_REPLICATE_KEYS, split_replicates
@@ -100,6 +100,9 @@ class RunData:
     """The run's MLflow run (``run_id``, ``run_name``, ``tracking_uri``, ``experiment_id``) from
     its ``job.json``; None when it was not tracked."""
     sensitivity: dict[str, Any] | None = None
+    realism: dict[str, Any] | None = None
+    """``realism.json`` (runs with ``data.realism_evidence``), read through the Reader so a
+    snapshot keeps it."""
     """``sensitivity.json`` (``python -m repro.sensitivity``), when the run has one."""
 
     @property
@@ -245,6 +248,7 @@ def load_run(path: Path, reader: Reader | None = None) -> RunData:
         silhouette_samples=reader.csv(samples_path) if samples_path else None,
         mlflow=_mlflow_run(reader.json(path / JOB_FILE), id_key="mlflow_run_id") if (path / JOB_FILE).is_file() else None,
         sensitivity=_sensitivity(reader, path, results),
+        realism=reader.json(path / REALISM_FILE) if (path / REALISM_FILE).is_file() else None,
     )
 
 

@@ -8,29 +8,18 @@ real one (Wasserstein-1 and Kolmogorov-Smirnov, :func:`repro.stats.two_sample_di
 """
 from __future__ import annotations
 
-import json
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from repro.manifest import REALISM_FILE
 from repro.report.document import FigureBlock, Paragraph, Section, Table, fmt
 
-__all__ = ["REALISM_TITLE", "load_realism", "realism_section"]
+__all__ = ["REALISM_TITLE", "realism_section"]
 
 REALISM_TITLE = "How real is the synthetic hand?"
 _SET_LABELS = {"uncalibrated": "synthetic, uncalibrated", "calibrated": "synthetic, realism-calibrated",
                "real": "real (fingerspelling lexicon)"}
 _SET_COLOURS = {"uncalibrated": "#999999", "calibrated": "#1f77b4", "real": "#d62728"}
-
-
-def load_realism(run_dir: Path) -> dict[str, Any] | None:
-    """The run's realism evidence, or ``None`` when it saved none."""
-    path = Path(run_dir) / REALISM_FILE
-    if not path.is_file():
-        return None
-    return json.loads(path.read_text())
 
 
 def _quantiles(s: dict[str, Any] | None) -> str:
@@ -92,7 +81,7 @@ def _figure(ev: dict[str, Any]):
 def realism_section(run) -> tuple[Section, list]:
     """The section and its figures (empty when the run saved no evidence)."""
     s = Section("realism", REALISM_TITLE)
-    ev = load_realism(run.path)
+    ev = run.realism
     if ev is None:
         s.add(Paragraph(
             "This run saved no realism evidence (realism.json): runs on the realism-calibrated preset "

@@ -1,0 +1,3 @@
+- experiment=paper_tables
+- data=realistic
+- tracking=none
