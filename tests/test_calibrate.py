@@ -91,7 +91,7 @@ def test_calibrate_writes_a_preset_that_reproduces_its_target(tmp_path, caplog):
 
 
 def test_calibrated_preset_labels_table3_calibrated_and_the_rest_out_of_sample(tmp_path):
-    res = run_pipeline(compose("run", ["data=paper_calibrated", *SMALL]), tmp_path)
+    res = run_pipeline(compose("run", ["data=paper_calibrated", "seed=8", *SMALL]), tmp_path)  # 0-7 calibrated it
     status = {c["id"]: c["status"] for c in res["claims"]}
     assert status["table3_silhouette_proposed"] == "calibrated"
     assert status["table3_silhouette_baseline"] == "calibrated"
@@ -110,7 +110,10 @@ def test_committed_preset_reproduces_table3_over_its_seeds(tmp_path):
     silhouette fails this test: rerun `repro calibrate`.)"""
     text = (CONF / "data" / "paper_calibrated.yaml").read_text()
     seeds = json.loads(re.search(r"over seeds (\[[0-9, ]+\])", text).group(1))
-    cfgs = [compose("run", ["data=paper_calibrated", f"seed={s}", "metrics.timing_repeats=1"]) for s in seeds]
+    # the calibration's own seeds, which a run refuses: here the calibration itself is checked
+    assert seeds == compose("run", ["data=paper_calibrated", "seed=8"]).data.calibration_seeds
+    cfgs = [compose("run", ["data=paper_calibrated", f"seed={s}", "data.calibration_seeds=[]", "metrics.timing_repeats=1"])
+            for s in seeds]
     (paper,) = [c.paper_value for c in cfgs[0].paper.claims if c.id == "table3_silhouette_proposed"]
     values = [run_pipeline(c, tmp_path / str(s))["metrics"]["silhouette_train"] for c, s in zip(cfgs, seeds)]
     assert abs(np.mean(values) - paper) <= 0.01, values
