@@ -232,7 +232,7 @@ def build_report(path: str | Path, out: str | Path | None = None, *, snapshot: b
     out_dir = Path(out) if out is not None else default_out_dir(path)
     data, reader = load(path)
     # a snapshot copy's run belongs to the directory it was copied from: attach to originals only
-    mlflow_run = data.mlflow if attach and snapshot_name(path) is None else None
+    mlflow_run = getattr(data, "mlflow", None) if attach and snapshot_name(path) is None else None  # robot sweeps: none
     if snapshot:
         if out_dir.resolve() == path.resolve() or path.resolve() in out_dir.resolve().parents:
             raise ReportInputError(f"--snapshot: the output {out_dir} must not be inside the run directory {path}")
