@@ -342,6 +342,9 @@ def _comparable(results: dict) -> dict:
     # tracking / cache / sweep settings: where a run is recorded (paths differ per machine)
     out["config"] = {k: v for k, v in results["config"].items() if k not in RUN_KEY_EXCLUDE}
     out["metrics"] = {k: v for k, v in results["metrics"].items() if k not in TIMING_METRICS}
+    if results.get("replicates"):  # the headline replicate carries the run's timings too
+        out["replicates"] = [{**r, "metrics": {k: v for k, v in r["metrics"].items() if k not in TIMING_METRICS}}
+                             for r in results["replicates"]]
     out["claims"] = [c for c in results["claims"] if c["metric"] not in TIMING_METRICS]
     # the detection probe needs the MediaPipe environment: whether it ran is about the machine
     out["undefined"] = {k: v for k, v in results.get("undefined", {}).items() if k not in TIMING_METRICS}
