@@ -208,7 +208,7 @@ def test_resume_after_sigkill_skips_finished_jobs(tmp_path, tracking_env):
 def test_experiment_configs_compose_and_sweep_enough_seeds():
     """Every ablation composes job by job (typos in values fail here, not mid-sweep) and runs
     over at least 5 seeds (a `repro robot` ablation: at least 5 seeded episodes per job);
-    paper_tables is a single run."""
+    paper_tables is one run of 20 replicate seeds; a single-run preset has folds or seeds of its own."""
     from hydra import compose as hydra_compose, initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
     from hydra.core.override_parser.overrides_parser import OverridesParser
@@ -232,6 +232,11 @@ def test_experiment_configs_compose_and_sweep_enough_seeds():
             if name == "paper_tables":
                 assert not params
                 assert cfg.data.calibrated_claims  # the calibrated preset
+                assert cfg.eval.n_seeds >= 20  # a set of replicate seeds, not one
+                continue
+            if not params:  # a single-run preset (real_fingerspelling: leave-one-language-out folds)
+                single = OmegaConf.to_object(hydra_compose("run", overrides=[f"experiment={name}"]))
+                assert single.eval.mode.value == "lopo" or single.eval.n_seeds >= 5, name
                 continue
             sweep = [f"{k}={v}" for k, v in params.items()]
             [jobs] = BasicSweeper.split_arguments(parser.parse_overrides(sweep), None)
