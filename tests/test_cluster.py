@@ -253,13 +253,13 @@ def test_cancelled_sweep_resumes_submitting_only_unfinished_jobs(tmp_path, clust
     rows = {int(r["job"]): r for r in _rows(sweep_dir / "summary.csv")}
     assert {n for n, r in rows.items() if r["status"] == "skipped"} == done_before
     assert {n for n, r in rows.items() if r["status"] == "ok"} == set(range(4)) - done_before
-    # the new parent run has 4 FINISHED children
+    # resumed in place: the one parent run is reopened and ends with 4 FINISHED children (each
+    # job once: a recomputed job's killed run is superseded, a skipped job keeps its run)
     runs = _runs(cluster["uri"], [_experiment_id(cluster["uri"], experiment)])
-    parents = sorted((r for r in runs if _tags(r).get("repro.role") == "sweep"), key=lambda r: r["info"]["start_time"])
-    assert len(parents) == 2 and parents[-1]["info"]["status"] == "FINISHED"
-    kids = [r for r in runs if _tags(r).get("mlflow.parentRunId") == parents[-1]["info"]["run_id"]]
+    parents = [r for r in runs if _tags(r).get("repro.role") == "sweep"]
+    assert len(parents) == 1 and parents[0]["info"]["status"] == "FINISHED"
+    kids = [r for r in runs if _tags(r).get("mlflow.parentRunId") == parents[0]["info"]["run_id"]]
     assert len(kids) == 4 and {k["info"]["status"] for k in kids} == {"FINISHED"}
-    assert _tags(parents[-1])["repro.resumes"] == parents[0]["info"]["run_id"]
 
 
 # One writer of the concurrency test: the project's RunTracker (what every job logs with),

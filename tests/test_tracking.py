@@ -143,11 +143,10 @@ def test_sigint_ends_a_real_run_killed(tmp_path, tracking_env):
     """Ctrl-C of a real `repro run` process: the MLflow run ends KILLED, exit status 130."""
     exe = Path(sys.executable).with_name("repro")
     out = tmp_path / "run"
-    # a large people split makes the evaluation last long enough to interrupt it -- when it is
-    # computed: with the session's stage cache warm (an earlier test ran the same config) the run
-    # finished before the signal (the flaky race of issue 13), so this run computes every stage
+    # a large people split makes the evaluation last long enough to interrupt it; the test's stage
+    # cache (REPRO_CACHE_DIR of tracking_env) is its own, so every stage is computed here
     args = [str(exe), "run", *SMALL, "data.synth.splits.people_persons=400", "metrics.people_silhouette=true",
-            "cache.enabled=false", f"hydra.run.dir={out}"]
+            f"hydra.run.dir={out}"]
     proc = subprocess.Popen(args, env={**os.environ, **tracking_env}, stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True)
     # Interrupt once the data stage is stored in the (private, so always cold) cache: the run is
@@ -156,8 +155,15 @@ def test_sigint_ends_a_real_run_killed(tmp_path, tracking_env):
     # pipeline had finished.
     data_entries = Path(tracking_env["REPRO_CACHE_DIR"]) / "data"
     deadline = time.time() + 120
+    # (and once the MLflow run, opened in a background thread, is named in job.json)
+    def live_run():
+        try:
+            return json.loads((out / "job.json").read_text()).get("mlflow_run_id")
+        except (OSError, ValueError):
+            return None
+
     while time.time() < deadline and proc.poll() is None:
-        if list(data_entries.glob("*/*/manifest.json")):
+        if list(data_entries.glob("*/*/manifest.json")) and live_run():
             break
         time.sleep(0.02)
     assert proc.poll() is None, proc.communicate()[0]
