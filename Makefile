@@ -42,7 +42,7 @@ $(STAMP): requirements.lock pyproject.toml
 # robosuite's private macro file (robosuite/macros_private.py), which robosuite's import looks
 # for and warns about on every import when missing; never overwrites an existing one.
 $(MACROS): $(STAMP)
-	$(BIN)/python -m repro.robosuite_setup
+	$(BIN)/python -m repro.app.robosuite_setup
 	@touch $@
 
 # robosuite compiles its controller kernels with numba on first use and caches them in the
@@ -50,7 +50,7 @@ $(MACROS): $(STAMP)
 # cold vs 2.2 s cached for one warmed-up environment, load average 5; docs/robot.md).
 NUMBA_WARM := $(VENV)/.robosuite-numba
 $(NUMBA_WARM): $(MACROS)
-	$(BIN)/python -m repro.robot.warmup
+	$(BIN)/python -m repro.app.robot.warmup
 	@touch $@
 
 venv: $(NUMBA_WARM)
@@ -102,16 +102,16 @@ reproduce: $(NUMBA_WARM) $(MP_STAMP) $(PIANIST)
 
 # The committed sample report (reports/$(REPORT_NAME)/): the reproduction's report, copied in.
 # It also measures the interpretations' sensitivity (reruns under each alternative reading,
-# python -m repro.sensitivity) and regenerates README's findings block from the new sample.
+# python -m repro.app.sensitivity) and regenerates README's findings block from the new sample.
 sample-report: reproduce
-	$(BIN)/python -m repro.sensitivity $(REPRO_RUN)
+	$(BIN)/python -m repro.app.sensitivity $(REPRO_RUN)
 	rm -rf reports/$(REPORT_NAME)
 	$(BIN)/repro report $(REPRO_RUN) --out reports/$(REPORT_NAME) --snapshot
-	$(BIN)/python -m repro.report.findings --results reports/$(REPORT_NAME)/run/results.json
+	$(BIN)/python -m repro.app.report.findings --results reports/$(REPORT_NAME)/run/results.json
 
 # How the verdicts of the last reproduction move under each interpretation's alternative.
 sensitivity: $(STAMP)
-	$(BIN)/python -m repro.sensitivity $(REPRO_RUN)
+	$(BIN)/python -m repro.app.sensitivity $(REPRO_RUN)
 
 # Debian's Chromium for the browser check of the report (CI runs as root on Debian).
 chromium:
@@ -122,7 +122,7 @@ chromium:
 # requests, every figure decodes, the first screen is not blank.
 report-check: $(STAMP) chromium
 	@mkdir -p outputs
-	$(BIN)/python -m repro.report.browser reports/$(REPORT_NAME)/index.html --screenshot outputs/report-first-screen.png
+	$(BIN)/python -m repro.app.report.browser reports/$(REPORT_NAME)/index.html --screenshot outputs/report-first-screen.png
 
 # The full suite, slow tests included; it builds the MediaPipe environment (~40 s measured) and
 # fetches the pianist clip first so that the MediaPipe checks run rather than skip.

@@ -12,7 +12,7 @@ import sys
 import time
 from pathlib import Path
 
-from repro import cli_help, paths
+from repro.app import cli_help, paths
 
 REPEATS = 5
 

@@ -38,12 +38,12 @@ def main() -> int:
     import cv2
 
     from repro.synth.generate import GeneratorConfig, SplitPlan, generate
-    from repro.video.clip import ClipReader, find_clips
-    from repro.video.markers import MarkerFinder
-    from repro.video.mediapipe_backend import mediapipe_available, run_mediapipe
-    from repro.video.render import render_dataset
-    from repro.video.segment import segment_hand
-    from repro.video.settings import MarkerConfig, MediaPipeConfig, RenderConfig, SegmentConfig
+    from repro.app.video.clip import ClipReader, find_clips
+    from repro.app.video.markers import MarkerFinder
+    from repro.app.video.mediapipe_backend import mediapipe_available, run_mediapipe
+    from repro.app.video.render import render_dataset
+    from repro.app.video.segment import segment_hand
+    from repro.config.video import MarkerConfig, MediaPipeConfig, RenderConfig, SegmentConfig
 
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})

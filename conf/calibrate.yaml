@@ -2,7 +2,7 @@
 # matches the paper's Table III (within 0.01); writes the preset paper_calibrated.yaml to the run
 # directory, and installs it as conf/data/paper_calibrated.yaml only with calibrate.install=true.
 # The run being calibrated is composed exactly like `repro run` (same groups, same overrides);
-# `calibrate.*` sets the search (src/repro/calibrate.py). Example:
+# `calibrate.*` sets the search (src/repro/app/calibrate.py). Example:
 #   repro calibrate calibrate.seeds='[0,1,2,3,4,5,6,7,8,9]'
 # `repro calibrate target=realism` instead matches the generator to real hands' statistics
 # (never a silhouette; realism.*, docs/real_hands.md); realism.install=true installs the preset

@@ -34,4 +34,4 @@ hydra:
   callbacks:
     sweep:
       # Parent MLflow run per multirun, summary.csv / aggregate.csv, failure accounting.
-      _target_: repro.sweep.SweepCallback
+      _target_: repro.app.sweep.SweepCallback

@@ -11,10 +11,10 @@ from pathlib import Path
 import repro
 
 SRC = Path(repro.__file__).resolve().parent
-SHELLS = ("repro.cli", "repro.jobs", "repro.sweep", "repro.tracking", "repro.calibrate", "repro.report",
-          "repro.robot", "repro.video", "repro.robosuite_setup", "repro.launcher", "repro.sensitivity")
-"""The application layer: commands, tracking, sweeps, reports, robot and video. Everything else
-is the core, usable from a notebook without a config framework."""
+SHELLS = ("repro.app",)
+"""The application layer (commands, tracking, sweeps, calibration, reports, robot and video) is the
+``repro.app`` subpackage. Everything else is the core, usable from a notebook without a config
+framework."""
 HEAVY = ("hydra", "omegaconf", "mlflow", "robosuite", "mujoco", "cv2", "jinja2", "matplotlib")
 
 MODULES = sorted(m.name for m in pkgutil.walk_packages(repro.__path__, "repro."))
@@ -26,6 +26,12 @@ def _loaded_heavy(modules: list[str]) -> list[str]:
             + f"print(' '.join(sorted({{k.split('.')[0] for k in sys.modules}} & set({HEAVY!r}))))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     return out.stdout.split()
+
+
+def test_the_application_layer_is_one_subpackage():
+    top = {m.split(".")[1] for m in MODULES}
+    assert "app" in top and not top & {"cli", "sweep", "jobs", "tracking", "calibrate", "report", "robot", "video"}
+    assert "repro.app.cli" in MODULES and "repro.config.video" in CORE
 
 
 def test_core_modules_load_no_shell_dependency():
@@ -118,17 +124,15 @@ def test_no_import_cycles():
 
 OPTIONAL_SHELL_STAGES = {
     # core module -> shell modules it imports (lazily) only when a config asks for that stage
-    "repro.data.load": {"repro.video.extract"},  # data.source=video
-    "repro.evaluation": {"repro.video.probe"},  # video.detection_probe
-    "repro.pipeline": {"repro.robot_stage"},  # robot.enabled=true
+    "repro.data.load": {"repro.app.video.extract"},  # data.source=video
+    "repro.evaluation": {"repro.app.video.probe"},  # video.detection_probe
+    "repro.pipeline": {"repro.app.robot_stage"},  # robot.enabled=true
 }
-"""Plain data the core shares with a shell: video.settings holds dataclasses only (no cv2)."""
-SHARED_SHELL_MODULES = {"repro.video.settings"}
 
 
 def test_core_imports_shell_modules_only_for_optional_stages():
     graph = import_graph()
-    used = {m: {d for d in deps if d.startswith(SHELLS)} - SHARED_SHELL_MODULES for m, deps in graph.items() if m in CORE}
+    used = {m: {d for d in deps if d.startswith(SHELLS)} for m, deps in graph.items() if m in CORE}
     assert {m: d for m, d in used.items() if d} == OPTIONAL_SHELL_STAGES
 
 

@@ -405,7 +405,7 @@ def test_report_out_unwritable(tmp_path, finished_run):
                                             (13, "permission denied")])
 def test_an_os_error_inside_a_command_is_one_line(errno_, reason, monkeypatch, capsys):
     """Disk full (ENOSPC), a read-only file system, a permission: simulated where a run writes."""
-    from repro import cli
+    from repro.app import cli
 
     def task(cfg):
         raise OSError(errno_, os.strerror(errno_), "/some/run/dir/features.csv")

@@ -136,7 +136,7 @@ def test_no_pickle(tmp_path):
 
 
 def test_cache_cli_info_and_clear(tmp_path, capsys):
-    from repro.cli import main
+    from repro.app.cli import main
 
     _run(compose("run", SMALL), tmp_path, "run", StageCache(tmp_path / "cache"))
     (tmp_path / "cache" / "data" / "ab").mkdir(parents=True, exist_ok=True)

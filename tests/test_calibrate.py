@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import yaml
 
-from repro.calibrate import CALIBRATE_KEYS, _bisect, calibrate, training_silhouette, variability_overrides
+from repro.app.calibrate import CALIBRATE_KEYS, _bisect, calibrate, training_silhouette, variability_overrides
 from repro.pipeline import run_pipeline
 from repro.synth.persons import PersonDistribution
 

@@ -1,4 +1,4 @@
-"""`repro COMMAND --help`, `repro describe`, `--cfg job` and completion (repro.cli_help)."""
+"""`repro COMMAND --help`, `repro describe`, `--cfg job` and completion (repro.app.cli_help)."""
 from __future__ import annotations
 
 import os
@@ -9,10 +9,10 @@ import sys
 import pytest
 
 from conftest import ROOT
-from repro import cli_help
-from repro.cli import USAGE, main
-from repro import cli_completion as completion
-from repro.cli_completion import COMMANDS as COMMAND_LIST
+from repro.app import cli_help
+from repro.app.cli import USAGE, main
+from repro.app import cli_completion as completion
+from repro.app.cli_completion import COMMANDS as COMMAND_LIST
 from repro.features import FEATURE_KINDS
 from repro.model.em import COVARIANCE_TYPES
 
@@ -51,7 +51,7 @@ def test_help_is_cached_and_rebuilt_when_a_config_file_changes(conf_copy, monkey
     assert code == 0 and "sum_log_prob" in first
     # the cached path never imports the schemas (which import scikit-learn)
     probe = subprocess.run(
-        [sys.executable, "-c", "import sys; from repro.cli import main; main(['run', '--help']); "
+        [sys.executable, "-c", "import sys; from repro.app.cli import main; main(['run', '--help']); "
          "print('LOADED' if 'repro.config' in sys.modules or 'hydra' in sys.modules else 'LIGHT')"],
         env={**os.environ, **env}, capture_output=True, text=True, timeout=120,
     )

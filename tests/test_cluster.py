@@ -186,7 +186,7 @@ def test_sweep_through_sbatch_with_a_failing_job(tmp_path, cluster):
     runs = _runs(cluster["uri"], [_experiment_id(cluster["uri"], experiment)])
     [parent] = [r for r in runs if _tags(r).get("repro.role") == "sweep"]
     assert parent["info"]["status"] == "FAILED" and _metrics(parent)["n_failed"] == 2
-    assert _tags(parent)["repro.launcher"] == "ResumingSlurmLauncher"
+    assert _tags(parent)["repro.app.launcher"] == "ResumingSlurmLauncher"
     children = {r["info"]["run_id"]: r for r in runs if _tags(r).get("mlflow.parentRunId") == parent["info"]["run_id"]}
     assert len(children) == 4 and len(runs) == 5
     for key, row in status.items():
@@ -266,9 +266,9 @@ def test_cancelled_sweep_resumes_submitting_only_unfinished_jobs(tmp_path, clust
 # started when the go file appears so that all 8 create their experiment at the same moment.
 _WRITER = """
 import os, sys, time
-from repro.tracking import RunTracker
+from repro.app.tracking import RunTracker
 uri, experiment, index, go = sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4]
-from repro.tracking import get_client
+from repro.app.tracking import get_client
 get_client(uri)  # import mlflow and connect before the start line
 open(f"{go}.ready{index}", "w").close()
 while not os.path.exists(go):

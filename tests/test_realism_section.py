@@ -75,7 +75,7 @@ def _text(section) -> str:
 
 @pytest.mark.parametrize("with_real", [True, False])
 def test_section_reads_the_saved_evidence(tmp_path, with_real):
-    from repro.report.section_realism import REALISM_TITLE, realism_section
+    from repro.app.report.section_realism import REALISM_TITLE, realism_section
 
     run = _evidence(tmp_path, with_real)
     section, figures = realism_section(run)
@@ -94,7 +94,7 @@ def test_section_reads_the_saved_evidence(tmp_path, with_real):
 
 
 def test_section_without_evidence_says_so(tmp_path):
-    from repro.report.section_realism import realism_section
+    from repro.app.report.section_realism import realism_section
 
     section, figures = realism_section(SimpleNamespace(path=tmp_path, realism=None))
     assert figures == [] and "saved no realism evidence" in _text(section)
@@ -103,7 +103,7 @@ def test_section_without_evidence_says_so(tmp_path):
 def test_a_snapshot_report_keeps_the_realism_section(tmp_path):
     """The report reads realism.json through its Reader, so --snapshot copies it and the
     committed report of a data=realistic run still has the section."""
-    from repro.report.load import load
+    from repro.app.report.load import load
 
     run = _evidence(tmp_path / "run", False) if (tmp_path / "run").mkdir() is None else None
     (tmp_path / "run" / "results.json").write_text(json.dumps({"metrics": {}, "claims": [], "config": {}}))

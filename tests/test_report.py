@@ -16,7 +16,7 @@ import yaml
 
 from conftest import ROOT, SMALL, run_cli
 
-from repro.report.build import SECTION_TITLES, TIMESTAMP_PATTERNS, build_report
+from repro.app.report.build import SECTION_TITLES, TIMESTAMP_PATTERNS, build_report
 
 XSS = "<script>alert(1)</script>"
 CLAIM_IDS = [c["id"] for c in yaml.safe_load((ROOT / "conf" / "paper" / "claims.yaml").read_text())["claims"]]
@@ -164,7 +164,7 @@ def test_a_directory_of_unrelated_folders_is_refused_fast(run_dir, tmp_path):
     "sweep" of 180 jobs out of /tmp is never started)."""
     import time
 
-    from repro.report.load import ReportInputError, load
+    from repro.app.report.load import ReportInputError, load
 
     junk = tmp_path / "junk"
     for name in ("a/b/c", "pytest-of-x/0", "notes", "cache/.hydra"):
@@ -185,8 +185,8 @@ def test_sweep_report_opens_with_one_comparison_table_of_group_verdicts(sweep_di
     """The first table of a sweep report is claims x groups, each cell the verdict of
     judge_claims over that group's replicates; per-group tables follow under their own heading."""
     from repro.claims import judge_claims
-    from repro.report.aggregate import group_jobs
-    from repro.report.load import load_sweep
+    from repro.app.report.aggregate import group_jobs
+    from repro.app.report.load import load_sweep
 
     index = build_report(sweep_dir, tmp_path / "s", attach=False)
     md = index.with_name("report.md").read_text()
@@ -229,7 +229,7 @@ def test_cli_snapshot_to_default_dir_rebuilds_identically(run_dir, tmp_path):
     again = build_report(snap, out)
     assert _strip_timestamps(again.read_text()) == first
     (tmp_path / "other" / "run").mkdir(parents=True)
-    from repro.report.load import ReportInputError
+    from repro.app.report.load import ReportInputError
 
     with pytest.raises(ReportInputError, match="not a report snapshot"):
         build_report(run_dir, tmp_path / "other", snapshot=True)
@@ -266,12 +266,12 @@ def test_sweep_report_groups_seeds_and_plots_each_axis(sweep_dir, tmp_path):
 def test_sweep_statistics_come_from_aggregate_csv_when_it_matches(sweep_dir, tmp_path):
     import pandas as pd
 
-    from repro.report.aggregate import group_jobs
-    from repro.report.load import load_sweep
+    from repro.app.report.aggregate import group_jobs
+    from repro.app.report.load import load_sweep
 
     copy = tmp_path / "sweep"
     shutil.copytree(sweep_dir, copy)
-    (copy / "aggregate.csv").unlink(missing_ok=True)  # written by the sweep callback (repro.sweep)
+    (copy / "aggregate.csv").unlink(missing_ok=True)  # written by the sweep callback (repro.app.sweep)
     groups, source = group_jobs(load_sweep(copy))
     assert "computed from the per-job results.json" in source
     full = next(g for g in groups if g.label == "model.covariance_type=full")
@@ -349,7 +349,7 @@ def _comparable(results: dict) -> dict:
     # the detection probe needs the MediaPipe environment: whether it ran is about the machine
     out["undefined"] = {k: v for k, v in results.get("undefined", {}).items() if k not in TIMING_METRICS}
     if "robot" in results:  # the robot stage's wall-clock fields (episode seconds, latency)
-        from repro.robot_stage import without_wall_clock
+        from repro.app.robot_stage import without_wall_clock
 
         out["robot"] = without_wall_clock(results["robot"])
     return out
@@ -387,7 +387,7 @@ def test_committed_sample_run_is_what_the_default_reproduction_gives(tmp_path):
 
 @pytest.fixture(scope="session")
 def chromium():
-    from repro.report.browser import find_chromium
+    from repro.app.report.browser import find_chromium
 
     exe = find_chromium()
     if exe is None and shutil.which("apt-get") and os.geteuid() == 0:
@@ -402,7 +402,7 @@ def chromium():
 
 @pytest.mark.slow
 def test_report_in_headless_chromium(report, chromium, tmp_path):
-    from repro.report.browser import check_page, is_blank
+    from repro.app.report.browser import check_page, is_blank
 
     check = check_page(report, chromium=chromium)
     assert check.problems == [], check.problems
@@ -416,7 +416,7 @@ def test_report_in_headless_chromium(report, chromium, tmp_path):
 @pytest.mark.slow
 def test_browser_check_catches_network_scripts_and_blank_pages(report, chromium, tmp_path):
     """The check itself can fail: a page that reaches out, runs a script or shows nothing."""
-    from repro.report.browser import check_page
+    from repro.app.report.browser import check_page
 
     bad = tmp_path / "bad.html"
     bad.write_text(report.read_text().replace(
@@ -448,7 +448,7 @@ def test_first_screen_counts_only_measured_claims(report, run_dir):
 
 def test_readme_findings_are_generated_from_the_committed_results():
     """README's 'what the reproduction finds' is the committed sample's claims, not prose from memory."""
-    from repro.report.findings import main
+    from repro.app.report.findings import main
 
     assert main(["--check"]) == 0
 
@@ -456,8 +456,8 @@ def test_readme_findings_are_generated_from_the_committed_results():
 def test_one_colour_per_gesture_in_every_figure():
     """A gesture's colour does not depend on the run's class order; a component takes its
     mapped gesture's colour; nothing else (ablation series, single lines) uses a gesture colour."""
-    from repro.report import figures
-    from repro.report.palette import SERIES_PALETTE, UNMAPPED, component_colours, gesture_colours
+    from repro.app.report import figures
+    from repro.app.report.palette import SERIES_PALETTE, UNMAPPED, component_colours, gesture_colours
 
     a = gesture_colours(["wave", "pick", "stack", "push"])
     b = gesture_colours(["push", "stack", "pick", "wave"])

@@ -1,4 +1,4 @@
-"""Robot validation (src/repro/robot/): real robosuite simulation of the Kinova3, no mocks of physics.
+"""Robot validation (src/repro/app/robot/): real robosuite simulation of the Kinova3, no mocks of physics.
 
 The default suite runs every task's skill on a few fixed seeds, checks the Push and GripperInit
 success tests through the simulation state, the end-to-end scoring of wrong predictions, and
@@ -38,7 +38,7 @@ def test_import_repro_does_not_load_robosuite():
     proc = _run_python(
         """
         import sys
-        import repro, repro.config, repro.cli
+        import repro, repro.config, repro.app.cli
         assert "robosuite" not in sys.modules, "import repro must stay light"
         assert "mujoco" not in sys.modules
         """
@@ -51,7 +51,7 @@ def test_import_repro_robot_is_quiet_and_registers_envs():
     # `make venv` writes) and none of the two known-harmless start-up warnings.
     proc = _run_python(
         """
-        import repro.robot
+        import repro.app.robot
         from robosuite.environments.base import REGISTERED_ENVS
         assert "Push" in REGISTERED_ENVS and "GripperInit" in REGISTERED_ENVS
         """
@@ -59,7 +59,7 @@ def test_import_repro_robot_is_quiet_and_registers_envs():
     assert proc.returncode == 0, proc.stderr
     output = proc.stdout + proc.stderr
     assert "No private macro file" not in output, (
-        "robosuite's private macro file is missing: run `python -m repro.robosuite_setup` (make venv does)"
+        "robosuite's private macro file is missing: run `python -m repro.app.robosuite_setup` (make venv does)"
     )
     assert "robosuite_models" not in output
     assert output.strip() == ""
@@ -68,7 +68,7 @@ def test_import_repro_robot_is_quiet_and_registers_envs():
 def test_write_private_macros(tmp_path, monkeypatch):
     import importlib.util
 
-    from repro import robosuite_setup
+    from repro.app import robosuite_setup
 
     pkg = tmp_path / "robosuite"
     pkg.mkdir()
@@ -87,7 +87,7 @@ def test_write_private_macros(tmp_path, monkeypatch):
 
 
 def test_missing_robosuite_is_a_clear_error(monkeypatch):
-    from repro.robot._deps import require_robosuite
+    from repro.app.robot._deps import require_robosuite
 
     monkeypatch.setitem(sys.modules, "robosuite", None)  # what `import robosuite` sees when absent
     with pytest.raises(OptionalDependencyError, match=r"pip install \"robosuite==1\.5\.1\" \"mujoco>=3\.3,<3\.8\""):
@@ -95,7 +95,7 @@ def test_missing_robosuite_is_a_clear_error(monkeypatch):
 
 
 def test_unsupported_mujoco_version_is_a_clear_error(monkeypatch):
-    from repro import robosuite_setup
+    from repro.app import robosuite_setup
 
     real = robosuite_setup.metadata.version
     monkeypatch.setattr(
@@ -111,7 +111,7 @@ def test_broken_robosuite_fails_repro_robot_with_one_line(tmp_path):
     fake.mkdir()
     (fake / "__init__.py").write_text("raise RuntimeError('simulated broken install')\n")
     proc = subprocess.run(
-        [sys.executable, "-m", "repro.cli", "robot", f"hydra.run.dir={tmp_path / 'out'}"],
+        [sys.executable, "-m", "repro.app.cli", "robot", f"hydra.run.dir={tmp_path / 'out'}"],
         capture_output=True, text=True, timeout=120, cwd=tmp_path,
         env={**os.environ, "PYTHONPATH": str(tmp_path)},
     )
@@ -154,7 +154,7 @@ def test_run_config_has_robot_group_and_rejects_typos():
     ],
 )
 def test_bad_robot_config_is_a_config_error(change, match):
-    from repro.robot.tasks import check_config
+    from repro.app.robot.tasks import check_config
 
     with pytest.raises(ConfigError, match=match):
         check_config(RobotConfig(**change))
@@ -165,7 +165,7 @@ def test_bad_robot_config_is_a_config_error(change, match):
 
 @pytest.fixture(scope="module")
 def envs():
-    from repro.robot.tasks import TaskEnvs
+    from repro.app.robot.tasks import TaskEnvs
 
     with TaskEnvs(RobotConfig()) as pool:
         yield pool
@@ -213,7 +213,7 @@ def test_episodes_differ_between_seeds(fixed_results):
 
 
 def test_step_budget_stops_the_skill(envs):
-    from repro.robot.skills import run_skill
+    from repro.app.robot.skills import run_skill
 
     env = envs.get("stack")
     np.random.seed(0)
@@ -254,7 +254,7 @@ def test_push_success_check_through_sim_state(envs):
 
 
 def test_push_latches_a_real_grasp(envs):
-    from repro.robot.skills import Servo, _grasp
+    from repro.app.robot.skills import Servo, _grasp
 
     env = envs.get("push")
     np.random.seed(4)
@@ -267,7 +267,7 @@ def test_push_latches_a_real_grasp(envs):
 
 
 def test_gripper_init_success_needs_home_and_measured_cycle(envs):
-    from repro.robot.envs import fingerpad_distance
+    from repro.app.robot.envs import fingerpad_distance
 
     env = envs.get("wave")
     np.random.seed(5)
@@ -305,7 +305,7 @@ def test_gripper_cycle_is_measured_not_commanded(envs):
 def test_wrong_prediction_fails_the_intended_task():
     from scipy.stats import binomtest
 
-    from repro.robot.validation import execute_predictions
+    from repro.app.robot.validation import execute_predictions
 
     predictions = pd.DataFrame(
         {
@@ -349,14 +349,14 @@ def test_wrong_prediction_fails_the_intended_task():
     ],
 )
 def test_bad_predictions_are_data_errors(frame, match):
-    from repro.robot.validation import execute_predictions
+    from repro.app.robot.validation import execute_predictions
 
     with pytest.raises(DataError, match=match):
         execute_predictions(frame, RobotConfig(), seed=0)
 
 
 def test_robot_rates_carry_textbook_wilson_intervals():
-    from repro.robot.validation import _rate_metrics
+    from repro.app.robot.validation import _rate_metrics
 
     # Wilson 95 % for 19/20 and 20/20 (z = 1.96), computed by hand from the formula.
     m = _rate_metrics("rate", 19, 20)
@@ -372,7 +372,7 @@ def test_repro_robot_command_writes_robot_json(tmp_path, tracking_env):
 
     out = tmp_path / "run"
     proc = subprocess.run(
-        [sys.executable, "-m", "repro.cli", "robot", "robot.episodes=1", "robot.tasks=[wave]", "seed=3",
+        [sys.executable, "-m", "repro.app.cli", "robot", "robot.episodes=1", "robot.tasks=[wave]", "seed=3",
          f"hydra.run.dir={out}"],
         capture_output=True, text=True, timeout=300, cwd=tmp_path,
     )
@@ -398,7 +398,7 @@ def test_repro_robot_command_writes_robot_json(tmp_path, tracking_env):
 
 @pytest.mark.slow
 def test_twenty_seed_success_rate_meets_target():
-    from repro.robot.validation import format_table, run_benchmark
+    from repro.app.robot.validation import format_table, run_benchmark
 
     cfg = RobotConfig()
     result = run_benchmark(cfg, seed=0)
@@ -412,7 +412,7 @@ def test_offscreen_frames_are_rendered(tmp_path):
     # Headless EGL (Mesa) works on this machine; see docs/robot.md.
     from PIL import Image
 
-    from repro.robot.frames import record_frames
+    from repro.app.robot.frames import record_frames
 
     cfg = RobotConfig(tasks=["wave"], frame_width=64, frame_height=48)
     records = record_frames(cfg, seed=0, out_dir=tmp_path)

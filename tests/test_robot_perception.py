@@ -27,7 +27,7 @@ def _cfg(position_sd=0.0, yaw_sd_deg=0.0, **kw) -> RobotConfig:
 
 @pytest.fixture(scope="module")
 def pick_env():
-    from repro.robot.tasks import TaskEnvs
+    from repro.app.robot.tasks import TaskEnvs
 
     with TaskEnvs(RobotConfig()) as envs:
         yield envs.get("pick")
@@ -43,14 +43,14 @@ def pick_env():
     ],
 )
 def test_bad_perception_config_is_a_config_error(perception, match):
-    from repro.robot.tasks import check_config
+    from repro.app.robot.tasks import check_config
 
     with pytest.raises(ConfigError, match=match):
         check_config(RobotConfig(perception=perception))
 
 
 def test_pose_error_is_seeded_scales_with_sd_and_is_exact_at_zero(pick_env):
-    from repro.robot.tasks import pose_estimate
+    from repro.app.robot.tasks import pose_estimate
 
     env = pick_env
     np.random.seed(4)
@@ -88,7 +88,7 @@ def test_pose_error_is_seeded_scales_with_sd_and_is_exact_at_zero(pick_env):
 
 
 def test_noise_leaves_the_scene_and_reaches_the_skill(pick_env):
-    from repro.robot.tasks import run_episode
+    from repro.app.robot.tasks import run_episode
 
     env = pick_env
     starts = {}
@@ -120,7 +120,7 @@ def _records(task, sd, successes, n):
 
 
 def test_noise_curve_rates_intervals_and_collapse():
-    from repro.robot.ablation import noise_curve
+    from repro.app.robot.ablation import noise_curve
     from repro.stats import proportion_interval
 
     records = (
@@ -142,7 +142,7 @@ def test_noise_curve_rates_intervals_and_collapse():
 
 
 def test_noise_curve_skips_unexecuted_videos_and_rejects_bad_records():
-    from repro.robot.ablation import noise_curve
+    from repro.app.robot.ablation import noise_curve
 
     # End-to-end records: the executed task's own success counts (a wrong prediction executed well
     # is a success of the skill), videos with nothing executed are no episode.
@@ -159,7 +159,7 @@ def test_noise_curve_skips_unexecuted_videos_and_rejects_bad_records():
 
 
 def test_load_episode_records_names_a_bad_file(tmp_path):
-    from repro.robot.ablation import load_episode_records
+    from repro.app.robot.ablation import load_episode_records
 
     with pytest.raises(DataError, match="no \\*/robot.json"):
         load_episode_records(tmp_path)
@@ -177,7 +177,7 @@ def test_ablation_robot_noise_sweep_writes_noise_curve(tmp_path):
     the 5 cm level's estimate is 10 cm off, see test_noise_leaves_the_scene_and_reaches_the_skill)."""
     sweep = tmp_path / "sweep"
     proc = subprocess.run(
-        [sys.executable, "-m", "repro.cli", "robot", "-m", "experiment=ablation_robot_noise",
+        [sys.executable, "-m", "repro.app.cli", "robot", "-m", "experiment=ablation_robot_noise",
          "seed=3", "robot.episodes=1", "robot.tasks=[pick]", "robot.perception.position_sd=0,0.05", "tracking=none",
          f"hydra.sweep.dir={sweep}"],
         capture_output=True, text=True, timeout=300, cwd=tmp_path,
@@ -195,7 +195,7 @@ def test_ablation_robot_noise_sweep_writes_noise_curve(tmp_path):
     # `repro report` on the sweep directory: the noise section, its table and the plotted curve
     from PIL import Image
 
-    from repro.report.build import build_report
+    from repro.app.report.build import build_report
 
     index = build_report(sweep, tmp_path / "report")
     html = index.read_text()

@@ -1,11 +1,11 @@
-"""repro.sensitivity: verdicts rerun under each interpretation's alternative reading."""
+"""repro.app.sensitivity: verdicts rerun under each interpretation's alternative reading."""
 from __future__ import annotations
 
 import json
 
 from conftest import SMALL, run_cli
-from repro.report.build import build_report
-from repro.sensitivity import changed_verdicts, measure_sensitivity
+from repro.app.report.build import build_report
+from repro.app.sensitivity import changed_verdicts, measure_sensitivity
 
 
 def test_changed_verdicts_lists_measured_claims_only():

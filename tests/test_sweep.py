@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from repro.sweep import aggregate_rows
+from repro.app.sweep import aggregate_rows
 
 from conftest import CONF, SMALL, compose, run_cli
 
@@ -287,7 +287,7 @@ def test_submitit_local_launcher(tmp_path, tracking_env):
     exp = client.get_experiment_by_name("repro")
     runs = client.search_runs([exp.experiment_id])
     [parent] = [r for r in runs if r.data.tags.get("repro.role") == "sweep"]
-    assert parent.data.tags["repro.launcher"] == "LocalLauncher"
+    assert parent.data.tags["repro.app.launcher"] == "LocalLauncher"
     kids = [r for r in runs if r.data.tags.get("mlflow.parentRunId") == parent.info.run_id]
     assert len(kids) == 2 and all(k.info.status == "FINISHED" for k in kids)
 

@@ -13,8 +13,8 @@ from pathlib import Path
 
 import pytest
 
-from repro.jobs import run_job
-from repro.tracking import flatten, run_label
+from repro.app.jobs import run_job
+from repro.app.tracking import flatten, run_label
 
 from conftest import SMALL, compose, run_cli
 
@@ -103,12 +103,12 @@ def test_failed_run_is_failed_with_its_error(tmp_path, tracking_env):
 
 
 def test_interrupted_run_is_killed(tmp_path, tracking_env, monkeypatch):
-    import repro.jobs
+    import repro.app.jobs
 
     def interrupted(*a, **k):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(repro.jobs, "run_pipeline", interrupted)  # the name the job calls
+    monkeypatch.setattr(repro.app.jobs, "run_pipeline", interrupted)  # the name the job calls
     with pytest.raises(KeyboardInterrupt):
         run_job(compose("run", SMALL), tmp_path / "x", overrides=[])
     [run] = _runs(tracking_env)
@@ -119,21 +119,21 @@ def test_interrupted_run_is_killed(tmp_path, tracking_env, monkeypatch):
 def test_an_interrupted_job_says_killed_before_it_talks_to_mlflow(tmp_path, tracking_env, monkeypatch):
     """Issue 11, defect 7: a Ctrl-C'd sweep's launcher SIGKILLs its workers shortly after the
     SIGINT, so job.json must say `killed` before the (slow) MLflow call that ends the run."""
-    import repro.jobs
+    import repro.app.jobs
 
     seen = []
 
     def interrupted(*a, **k):
         raise KeyboardInterrupt
 
-    real_end = repro.jobs._safe_end
+    real_end = repro.app.jobs._safe_end
 
     def end(tracker, status, error):
         seen.append(json.loads((tmp_path / "x" / "job.json").read_text())["status"])
         real_end(tracker, status, error)
 
-    monkeypatch.setattr(repro.jobs, "run_pipeline", interrupted)
-    monkeypatch.setattr(repro.jobs, "_safe_end", end)
+    monkeypatch.setattr(repro.app.jobs, "run_pipeline", interrupted)
+    monkeypatch.setattr(repro.app.jobs, "_safe_end", end)
     with pytest.raises(KeyboardInterrupt):
         run_job(compose("run", SMALL), tmp_path / "x", overrides=[])
     assert seen == ["killed"]
@@ -237,7 +237,7 @@ def test_real_mlflow_server(tmp_path, mlflow_template_db):
         assert not [k for k in run.data.params if k.startswith(("robot.", "video."))]  # groups this run does not use
         # the report finds the run from job.json, shows its id and how to browse it, and is
         # attached to the run as an artefact
-        from repro.report.build import build_report
+        from repro.app.report.build import build_report
 
         index = build_report(out, tmp_path / "report")
         md = index.with_name("report.md").read_text()
@@ -266,7 +266,7 @@ def test_unreachable_server_fails_fast_and_clearly(tmp_path):
 
 def test_tracking_none_does_not_import_mlflow(tmp_path):
     code = (
-        "import sys; from repro.cli import main; "
+        "import sys; from repro.app.cli import main; "
         f"main(['run', *{SMALL!r}, 'tracking=none', 'hydra.run.dir={tmp_path}']); "
         "print('MLFLOW' if 'mlflow' in sys.modules else 'NO-MLFLOW')"
     )
@@ -283,7 +283,7 @@ import json, os, signal, sys, time
 from pathlib import Path
 
 import mlflow  # noqa: F401 -- imported once: each forked child only creates its store
-from repro.tracking import get_client
+from repro.app.tracking import get_client
 
 
 def create(uri, delay):
@@ -316,7 +316,7 @@ print(json.dumps({"creation_s": creation, "moments": moments}))
 
 _USE_STORES = """
 import sys
-from repro.tracking import experiment_id, get_client
+from repro.app.tracking import experiment_id, get_client
 for uri in sys.argv[1:]:
     client = get_client(uri)
     run = client.create_run(experiment_id(client, uri, "repro"))
@@ -380,7 +380,7 @@ def test_store_is_created_under_its_name_only_when_complete(tmp_path, monkeypatc
     store's name and no temporary file; the next opening creates a complete store."""
     import mlflow.store.db.utils as db_utils
 
-    from repro import tracking
+    from repro.app import tracking
 
     db = tmp_path / "mlruns.db"
     real = db_utils._upgrade_db
@@ -406,7 +406,7 @@ def test_half_migrated_store_without_runs_is_replaced_and_with_runs_named(tmp_pa
     from mlflow import MlflowClient
 
     from repro.errors import ConfigError
-    from repro.tracking import ensure_sqlite_store
+    from repro.app.tracking import ensure_sqlite_store
 
     def set_back(db):
         con = sqlite3.connect(db)
@@ -447,7 +447,7 @@ def test_half_migrated_store_without_runs_is_replaced_and_with_runs_named(tmp_pa
 def test_a_single_run_reaps_a_sigkilled_run(tmp_path, tracking_env):
     """Defect 7 (issue 11): a run whose process died without ending it (SIGKILL) is marked
     KILLED by the next single `repro run` on this host, not only by the next sweep."""
-    from repro.tracking import experiment_id
+    from repro.app.tracking import experiment_id
 
     dead = subprocess.Popen([sys.executable, "-c", "pass"])
     dead.wait()  # a pid that no longer exists (pids are not reused this quickly)

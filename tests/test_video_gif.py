@@ -12,8 +12,8 @@ import pytest
 
 from conftest import run_cli
 from repro.errors import DataError
-from repro.video.clip import ClipReader, find_clips, gif_fps
-from repro.video.mediapipe_backend import mediapipe_available
+from repro.app.video.clip import ClipReader, find_clips, gif_fps
+from repro.app.video.mediapipe_backend import mediapipe_available
 
 ROOT = Path(__file__).resolve().parents[1]
 FINGERS_GIF = ROOT / ".cache" / "fingerpose" / "fingers-lq.gif"

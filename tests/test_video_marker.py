@@ -12,8 +12,8 @@ from video_helpers import rendered
 
 from repro.errors import DataError
 from repro.features import VarianceFeatures
-from repro.video.extract import extract_landmarks
-from repro.video.settings import SegmentConfig, VideoConfig
+from repro.app.video.extract import extract_landmarks
+from repro.config.video import SegmentConfig, VideoConfig
 
 QUIET = VideoConfig(progress=False)
 
@@ -93,7 +93,7 @@ def _digest(directory):
 
 def test_render_is_deterministic(tmp_path):
     from repro.synth.generate import generate
-    from repro.video.render import render_dataset
+    from repro.app.video.render import render_dataset
     from video_helpers import SETS
 
     gen, cfg = SETS["tiny"]
@@ -108,7 +108,7 @@ def test_render_is_deterministic(tmp_path):
 
 def test_render_refuses_a_directory_with_clips():
     from repro.synth.generate import generate
-    from repro.video.render import render_dataset
+    from repro.app.video.render import render_dataset
     from video_helpers import SETS
 
     gen, cfg = SETS["tiny"]
@@ -135,7 +135,7 @@ def _scene():
 
 @pytest.mark.parametrize("downscale", [1, 2])
 def test_segmentation_needs_colour_and_depth(downscale):
-    from repro.video.segment import segment_hand
+    from repro.app.video.segment import segment_hand
 
     color, depth = _scene()
     both = segment_hand(color, depth, cfg=SegmentConfig(downscale=downscale, roi_margin_px=0))
@@ -150,7 +150,7 @@ def test_segmentation_needs_colour_and_depth(downscale):
 
 
 def test_segmentation_reports_no_hand():
-    from repro.video.segment import segment_hand
+    from repro.app.video.segment import segment_hand
 
     color = np.full((120, 160, 3), (40, 120, 60), np.uint8)
     depth = np.full((120, 160), 600, np.uint16)

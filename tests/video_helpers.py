@@ -7,8 +7,8 @@ import tempfile
 from pathlib import Path
 
 from repro.synth.generate import GeneratorConfig, SplitPlan, generate
-from repro.video.render import render_dataset
-from repro.video.settings import RenderConfig
+from repro.app.video.render import render_dataset
+from repro.config.video import RenderConfig
 
 _CACHE: dict[str, Path] = {}
 _ROOT = Path(tempfile.mkdtemp(prefix="repro-video-tests-"))

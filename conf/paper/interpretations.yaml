@@ -1,7 +1,7 @@
 # Readings this project makes where the paper is silent or unclear. Each names what the paper
 # says, our reading, the alternative and the experiment (conf/experiment/<ablation>.yaml) that
 # measures it (null: no experiment can), and `alternative_overrides`: the overrides that switch a
-# run to the alternative, which `python -m repro.sensitivity RUN_DIR` reruns the run under (its
+# run to the alternative, which `python -m repro.app.sensitivity RUN_DIR` reruns the run under (its
 # sensitivity.json is what the report shows; no measured figure lives in this file).
 # Claims in claims.yaml that rest on a reading list its id under `interpretations`.
 interpretations:

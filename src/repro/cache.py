@@ -3,7 +3,7 @@
 Stages: ``data``, ``features``, ``model``, ``evaluation`` (silhouettes, baselines, folds) and
 ``notes`` (the reviewer notes' extra fits), ``outputs`` (the text of deterministic run files
 such as features.csv); ``run`` holds the
-resume index (run key -> directory of a finished run, see :mod:`repro.jobs`).
+resume index (run key -> directory of a finished run, see :mod:`repro.app.jobs`).
 
 An entry's key is the sha256 of
 
@@ -64,18 +64,18 @@ __all__ = [
 
 log = logging.getLogger("repro.cache")
 
-_SRC = Path(__file__).resolve().parent
+_SRC = paths.package_dir()
 
 STAGES: dict[str, tuple[str, ...]] = {
     # stage -> source files (relative to src/repro) whose code decides the stage's output
-    "data": ("synth", "data", "config.py"),
+    "data": ("synth", "data", "config"),
     "features": ("features.py",),
     "model": ("model",),
     "evaluation": ("metrics.py", "stats.py", "baselines.py", "crossval.py", "evaluation.py", "experiment.py"),
     "notes": ("notes.py", "experiment.py", "features.py", "model", "metrics.py", "stats.py"),  # reviewer notes
     "outputs": ("outputs.py", "features.py", "model"),  # deterministic files (features.csv)
-    "robot": ("robot", "robot_stage.py", "config.py"),  # recognised clips executed, command latency
-    "robot_filmstrips": ("robot", "robot_stage.py", "config.py"),  # offscreen filmstrips per task
+    "robot": ("app/robot", "app/robot_stage.py", "config"),  # recognised clips executed, command latency
+    "robot_filmstrips": ("app/robot", "app/robot_stage.py", "config"),  # offscreen filmstrips per task
     "run": (".",),  # the whole package: a finished run is only reused by identical code
 }
 """Stages and the code each depends on (directories are taken whole)."""

@@ -270,7 +270,7 @@ def evaluate(exp: Experiment, cfg: RunConfig, cache: StageCache | None = None, *
     metrics.update(exp.loaded.metrics)
     metrics.update(extra_metrics or {})
     if cfg.video.detection_probe and "detection_time_s_per_frame" not in metrics:
-        from repro.video.probe import measure_detection  # the video shell (MediaPipe), only when asked
+        from repro.app.video.probe import measure_detection  # the video shell (MediaPipe), only when asked
 
         with timed(exp.timings, "detection_probe"):
             probe, reason = measure_detection(cfg.video)

@@ -42,7 +42,7 @@ LOPO_FILE = "lopo.csv"
 SILHOUETTE_SAMPLES_FILE = "silhouette_samples.csv"
 REPLICATES_FILE = "replicates.csv"
 SENSITIVITY_FILE = "sensitivity.json"
-"""Written into a finished run directory by ``python -m repro.sensitivity`` (not by the run)."""
+"""Written into a finished run directory by ``python -m repro.app.sensitivity`` (not by the run)."""
 REALISM_FILE = "realism.json"
 """Realism evidence of a data=realistic run (written by the run: one of :data:`RUN_FILES`)."""
 DERIVED_FILES = (SENSITIVITY_FILE,)
@@ -61,7 +61,7 @@ ROBOT_FILE = "robot.json"
 NOISE_CURVE_FILE = "noise_curve.json"
 """What a ``repro robot -m experiment=ablation_robot_noise`` sweep writes into its sweep directory."""
 SWEEP_FILE = "sweep.json"
-"""A sweep directory's record (sweep id, parent MLflow run), written by repro.sweep."""
+"""A sweep directory's record (sweep id, parent MLflow run), written by repro.app.sweep."""
 
 
 @dataclass

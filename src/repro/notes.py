@@ -1,6 +1,6 @@
 """Reviewer notes: the checks a careful reader of the paper would ask for, measured by the run.
 
-The report (:mod:`repro.report`) never recomputes anything, so every number its "Reviewer
+The report (:mod:`repro.app.report`) never recomputes anything, so every number its "Reviewer
 notes" section shows is produced here, at run time, from the fitted experiment, and written
 into ``results.json`` under ``reviewer_notes`` (plus ``silhouette_samples.csv`` for the
 per-sample silhouette plot). The stage is switched by ``notes.enabled`` and costs a few

@@ -10,9 +10,14 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-__all__ = ["source_checkout", "conf_dir", "project_root", "cache_dir", "tracking_uri", "in_project"]
+__all__ = ["package_dir", "source_checkout", "conf_dir", "project_root", "cache_dir", "tracking_uri", "in_project"]
 
 _PACKAGE = Path(__file__).resolve().parent
+
+
+def package_dir() -> Path:
+    """The installed `repro` package (`src/repro/`): every module this project runs."""
+    return _PACKAGE
 
 
 def source_checkout() -> Path:

@@ -2,7 +2,7 @@
 
 data -> features -> normalisation -> GMM (fit on train) -> mapping -> voting
 (:mod:`repro.experiment`) -> optional robot tasks of the recognised gestures
-(:mod:`repro.robot_stage`) -> metrics, baselines, claims (:mod:`repro.evaluation`) -> reviewer
+(:mod:`repro.app.robot_stage`) -> metrics, baselines, claims (:mod:`repro.evaluation`) -> reviewer
 notes (:mod:`repro.notes`) -> files (:mod:`repro.outputs`, listed once in :mod:`repro.manifest`). ``results.json`` is written last and atomically, so its presence
 means the run completed (a failed run leaves no results.json).
 
@@ -67,7 +67,7 @@ def _stages(cfg: RunConfig, seeds: list[int], cache: StageCache | None):
     exp = fit_experiment(cfg, cache=cache)
     robot = None
     if cfg.robot.enabled:  # once, on the headline seed (its replicates are episodes)
-        from repro.robot_stage import robot_stage  # the robot shell (robosuite), only when asked
+        from repro.app.robot_stage import robot_stage  # the robot shell (robosuite), only when asked
 
         robot = robot_stage(exp, cfg, cache=cache)
     results = evaluate(exp, cfg, cache=cache, extra_metrics=robot["metrics"] if robot else None)

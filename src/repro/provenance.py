@@ -106,7 +106,7 @@ def run_provenance(command: str = "run", argv: list[str] | None = None) -> dict[
     """Git state, the command line and the machine.
 
     The command line is ``repro <command> <args>`` when the process is the ``repro`` command
-    (``repro.cli`` renames ``sys.argv[0]`` to ``repro-<command>`` for Hydra); called from
+    (``repro.app.cli`` renames ``sys.argv[0]`` to ``repro-<command>`` for Hydra); called from
     Python (a test, a notebook) it is ``None``, since ``sys.argv`` then belongs to another program.
     """
     if argv is None and Path(sys.argv[0]).name == f"repro-{command}":

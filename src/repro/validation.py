@@ -4,7 +4,7 @@ The schema (:mod:`repro.config`) fixes keys, types and the choices of its ``Enum
 Hydra composes a config; ranges and the options of plain-string fields (a metric name, an SVM
 kernel) are what a type cannot say. :data:`RULES` says them, keyed by dotted config path, and
 :func:`validate_config` applies every rule whose key the composed config has -- right after
-composition, before a file is read or a directory written (``repro.cli`` calls it). The first
+composition, before a file is read or a directory written (``repro.app.cli`` calls it). The first
 broken rule is a :class:`~repro.errors.ConfigError` of one line: key, value, what is allowed.
 
 Option lists come from the code that consumes the value (scikit-learn's own parameter

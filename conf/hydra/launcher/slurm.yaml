@@ -1,5 +1,5 @@
 # `repro run -m hydra/launcher=slurm`: every job a SLURM job (Hydra's submitit SLURM launcher),
-# and a rerun submits only the jobs without results (repro.launcher.ResumingSlurmLauncher).
+# and a rerun submits only the jobs without results (repro.app.launcher.ResumingSlurmLauncher).
 # Set the cluster's resources on the command line or here (docs/cluster.md), e.g.
 #   hydra.launcher.partition=cpu hydra.launcher.timeout_min=30 hydra.launcher.mem_gb=4
 defaults:

@@ -111,11 +111,11 @@ def check_interpretation_refs(
 
 def interpretations_markdown(interpretations: Sequence[Mapping[str, Any]]) -> str:
     """The interpretations section: what the paper says, our reading, the alternative and
-    the overrides and ablation that measure the sensitivity (``repro.sensitivity``)."""
+    the overrides and ablation that measure the sensitivity (``repro.app.sensitivity``)."""
     out = ["## Interpretations (where the paper is silent or unclear)", ""]
     for item in interpretations:
         alt = item.get("alternative_overrides") or []
-        measured = (f"Sensitivity: rerun under `{' '.join(alt)}` (`python -m repro.sensitivity RUN_DIR`); "
+        measured = (f"Sensitivity: rerun under `{' '.join(alt)}` (`python -m repro.app.sensitivity RUN_DIR`); "
                     f"ablation `experiment={item['ablation']}`." if alt or item.get("ablation")
                     else "No experiment of this project can measure it.")
         out.append(

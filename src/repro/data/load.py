@@ -21,7 +21,7 @@ from repro.errors import ConfigError
 from repro.synth.generate import generate, plan_videos
 
 if TYPE_CHECKING:
-    from repro.video.settings import VideoConfig
+    from repro.config.video import VideoConfig
 
 __all__ = ["LoadedData", "load_landmarks", "write_generated", "manifest_of", "write_json_atomic"]
 
@@ -92,8 +92,8 @@ def load_landmarks(cfg: DataConfig, *, seed: int, video: "VideoConfig | None" = 
     elif cfg.source == DataSource.video:
         if not cfg.path:
             raise ConfigError("data=video needs data.path=DIR (a directory of clips, see docs/video.md)")
-        from repro.video.extract import extract_landmarks
-        from repro.video.settings import VideoConfig
+        from repro.app.video.extract import extract_landmarks
+        from repro.config.video import VideoConfig
 
         ex = extract_landmarks(
             cfg.path, video if video is not None else VideoConfig(), gestures=cfg.gestures,

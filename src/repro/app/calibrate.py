@@ -1,0 +1,443 @@
+"""``repro calibrate``: tune the synthetic data so the training silhouette matches Table III.
+
+The paper reports one training Silhouette score (Table III; its value lives in
+``conf/paper/claims.yaml`` with every other number of the paper) for its GMM on its own
+recordings. Synthetic data has knobs the paper's data does not; calibrating one knob to that
+single number makes Table III agree *by construction* and leaves everything else -- Table IV,
+the real-time accuracy, the comparison with the baseline -- as out-of-sample predictions. The
+preset this writes says so (``calibrated_claims``), and results/claims.md label each claim
+``calibrated`` or ``out-of-sample``.
+
+Procedure (every step is measured, nothing assumed):
+
+1. Measure the mean training silhouette over ``calibrate.seeds`` on ``calibrate.difficulty_grid``
+   (the sensor noise scale, ``data.synth.difficulty``). If the target lies between two grid
+   points, bisect between them.
+2. If difficulty alone cannot reach the target, say so, and search the *person variability
+   scale* ``v`` instead: every person-to-person spread of the generator (the half-widths of
+   the uniform traits around their centres, the style and tilt angles, the repetition jitter)
+   multiplied by ``v`` (1 = the generator's defaults, 0 = identical persons). Bisect ``v``.
+3. Verify: run the full pipeline at the result for every seed and report its silhouette_train
+   (this, not the search objective, is what the preset's comment records).
+
+Every candidate uses the same seeds (common random numbers), so candidates differ only by the
+knob. The search objective is the mean over seeds, and the result is accepted only if it lies
+within ``calibrate.tolerance`` of the target.
+"""
+from __future__ import annotations
+
+import json
+import logging
+import time
+from contextlib import contextmanager
+from dataclasses import fields
+from pathlib import Path
+from typing import Any, Callable, Iterator
+
+import numpy as np
+from tqdm import tqdm
+
+from repro.atomic import write_text_atomic
+
+__all__ = ["CALIBRATE_KEYS", "calibrate", "calibrate_to_realism", "realistic_preset_path", "variability_overrides", "training_silhouette"]
+
+REALISTIC_PRESET = "realistic.yaml"
+"""The realism-calibrated preset: ``conf/data/realistic.yaml`` (``data=realistic``)."""
+REALISM_CALIBRATION_FILE = "realism_calibration.json"
+CALIBRATE_KEYS = ("calibrate", "target", "realism")
+"""Keys of the ``repro calibrate`` config that are the command's, not the calibrated run's."""
+
+log = logging.getLogger("repro.app.calibrate")
+
+PRESET_NAME = "paper_calibrated.yaml"
+"""File name of the preset, in the run directory and (``calibrate.install=true``) in conf/data/."""
+
+_SCALED_SPREADS = ("style_deg", "tilt_deg", "repeat_jitter", "repeat_onset_s", "repeat_position_m")
+
+
+def variability_overrides(scale: float) -> dict[str, Any]:
+    """Person-distribution values with every spread multiplied by ``scale`` (centres kept).
+
+    Returns a nested dict for ``data.synth.persons`` (uniform traits as ``{low, high}``).
+    """
+    from repro.synth.persons import PersonDistribution, Uniform
+
+    default = PersonDistribution()
+    out: dict[str, Any] = {}
+    for f in fields(default):
+        value = getattr(default, f.name)
+        if isinstance(value, Uniform):
+            centre, half = (value.low + value.high) / 2, (value.high - value.low) / 2
+            out[f.name] = {"low": _round(centre - scale * half), "high": _round(centre + scale * half)}
+        elif f.name in _SCALED_SPREADS:
+            out[f.name] = _round(value * scale)
+    return out
+
+
+def _round(x: float) -> float:
+    return float(f"{x:.6g}")
+
+
+def training_silhouette(run_cfg) -> float:
+    """silhouette_train of the pipeline's model on ``run_cfg`` -- the same computation as
+    :func:`repro.evaluation._split_metrics`, without the other splits and baselines."""
+    from repro.metrics import silhouette
+    from repro.experiment import fit_experiment
+
+    exp = fit_experiment(run_cfg)
+    train = exp.mask("train")
+    points = exp.classifier.points(exp.normalised[train])
+    labels = exp.decision["components"][train].reshape(-1)
+    score, reason = silhouette(points, labels, metric=run_cfg.metrics.silhouette_metric)
+    if score is None:
+        return float("nan")
+    return score
+
+
+def _bisect(f: Callable[[float], float], lo: float, hi: float, f_lo: float, f_hi: float, target: float,
+            tol: float, max_evals: int, trace: list) -> tuple[float, float] | None:
+    """Bisection for f(x) = target on [lo, hi] with f(lo), f(hi) on opposite sides."""
+    best = min(((lo, f_lo), (hi, f_hi)), key=lambda p: abs(p[1] - target))
+    for _ in range(max_evals):
+        if abs(best[1] - target) <= tol / 2:  # well inside the tolerance: stop
+            break
+        mid = (lo + hi) / 2
+        f_mid = f(mid)
+        trace.append((mid, f_mid))
+        if abs(f_mid - target) < abs(best[1] - target):
+            best = (mid, f_mid)
+        if (f_mid - target) * (f_lo - target) > 0:
+            lo, f_lo = mid, f_mid
+        else:
+            hi, f_hi = mid, f_mid
+    return best if abs(best[1] - target) <= tol else None
+
+
+def _claim_value(cfg, claim_ids) -> float:
+    """The paper's value of the first calibrated claim (conf/paper/claims.yaml)."""
+    from repro.errors import ConfigError
+
+    claims = {c.id: c for c in cfg.paper.claims}
+    if not claim_ids or claim_ids[0] not in claims or claims[claim_ids[0]].paper_value is None:
+        raise ConfigError(f"calibrate.target is null and calibrate.calibrated_claims[0] ({claim_ids[:1]}) "
+                          "names no claim with a paper_value in paper.claims")
+    return float(claims[claim_ids[0]].paper_value)
+
+
+@contextmanager
+def _quiet_fits() -> Iterator[None]:
+    """Each of the search's hundreds of fits logs its stages (``repro.experiment``,
+    ``repro.stages``, ...) at INFO: raise the ``repro`` logger to WARNING while searching,
+    unless DEBUG was asked for (``-v``), and keep this module's own INFO lines."""
+    root, own = logging.getLogger("repro"), log
+    if root.isEnabledFor(logging.DEBUG):
+        yield
+        return
+    saved = root.level, own.level
+    root.setLevel(logging.WARNING)
+    own.setLevel(logging.INFO)
+    try:
+        yield
+    finally:
+        root.setLevel(saved[0])
+        own.setLevel(saved[1])
+
+
+def calibrate(cfg, out_dir: str | Path, *, conf: str | Path) -> dict[str, Any]:
+    """Run the search described in the module docstring; write the preset and ``calibration.json``.
+
+    Parameters
+    ----------
+    cfg : DictConfig
+        The composed ``calibrate`` config (a run config plus ``calibrate``).
+    out_dir : path-like
+        Run directory: ``calibration.json``, the preset ``paper_calibrated.yaml`` and the
+        verification runs.
+    conf : path-like
+        The project's ``conf/``: ``calibrate.install=true`` copies the preset to
+        ``conf/data/paper_calibrated.yaml`` (or ``calibrate.output``); nothing in it is
+        written otherwise.
+
+    Progress: one tqdm line on an interactive stderr (fits done, ETA); each fit's stage logs
+    are DEBUG-only (``-v``) during the search.
+    """
+    with _quiet_fits(), tqdm(total=0, desc="calibrate", unit="fit", disable=None, leave=False) as bar:
+        return _calibrate(cfg, out_dir, conf=conf, bar=bar)
+
+
+def _calibrate(cfg, out_dir: str | Path, *, conf: str | Path, bar) -> dict[str, Any]:
+    # bar: the tqdm progress of the fits (its total grows as bisection steps are taken)
+    from omegaconf import OmegaConf
+
+    from repro.config import CalibrationTarget, RunConfig
+    from repro.errors import ConfigError
+
+    if cfg.get("target") in (CalibrationTarget.realism, CalibrationTarget.realism.value):
+        return calibrate_to_realism(OmegaConf.to_object(cfg.realism), out_dir, conf=conf)
+    s = OmegaConf.to_object(cfg.calibrate)
+    base = OmegaConf.create(OmegaConf.to_container(cfg, resolve=False))
+    with __import__("omegaconf").open_dict(base):
+        for key in CALIBRATE_KEYS:
+            base.pop(key, None)
+        base.tracking.enabled = False
+        base.cache.enabled = False  # 100s of candidate datasets would only fill the disk
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    seeds = list(s.seeds)
+    if len(seeds) < 2:
+        raise ConfigError("calibrate.seeds needs at least 2 seeds (the target is a mean over seeds)")
+    started = time.time()
+    n_fits = 0
+
+    def run_config(seed: int, difficulty: float | None, variability: float | None) -> RunConfig:
+        c = base.copy()
+        c.seed = seed
+        if difficulty is not None:
+            c.data.synth.difficulty = difficulty
+        if variability is not None:
+            c.data.synth.persons = OmegaConf.merge(c.data.synth.persons, variability_overrides(variability))
+        obj = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(RunConfig), c))
+        return obj
+
+    def fit(seed, difficulty, variability) -> float:
+        value = training_silhouette(run_config(seed, difficulty, variability))
+        bar.update()
+        return value
+
+    def objective(difficulty: float | None = None, variability: float | None = None) -> tuple[float, list[float]]:
+        nonlocal n_fits
+        if bar.n + len(seeds) > bar.total:  # bisection steps are not known in advance
+            bar.total = bar.n + len(seeds)
+            bar.refresh()
+        per_seed = [fit(seed, difficulty, variability) for seed in seeds]
+        n_fits += len(per_seed)
+        mean = float(np.mean(per_seed))
+        log.debug("calibrate: difficulty=%s variability=%s -> mean silhouette_train %.4f (seeds %s)",
+                 difficulty, variability, mean, np.round(per_seed, 3).tolist())
+        return mean, per_seed
+
+    target, tol = (s.target if s.target is not None else _claim_value(cfg, s.calibrated_claims)), s.tolerance
+    report: dict[str, Any] = {"target": target, "tolerance": tol, "seeds": seeds}
+
+    # 1. difficulty
+    grid = sorted(s.difficulty_grid)
+    bar.total = len(grid) * len(seeds)  # the first phase is known: ETA from the first fits
+    response = []
+    for d in grid:
+        mean, per_seed = objective(difficulty=d)
+        response.append({"difficulty": d, "mean": mean, "per_seed": per_seed})
+    report["difficulty_response"] = response
+    means = [r["mean"] for r in response]
+    knob, value, result = None, None, None
+    trace: list = []
+    for (d0, m0), (d1, m1) in zip(zip(grid, means), zip(grid[1:], means[1:])):
+        if (m0 - target) * (m1 - target) <= 0:
+            found = _bisect(lambda d: objective(difficulty=d)[0], d0, d1, m0, m1, target, tol, s.max_evals, trace)
+            if found:
+                knob, value, result = "difficulty", found[0], found[1]
+                break
+    report["difficulty_reaches_target"] = knob == "difficulty"
+    if knob is None:
+        note = (
+            f"data.synth.difficulty alone cannot reach {target}: over {grid} the mean training "
+            f"silhouette stays within [{min(means):.4f}, {max(means):.4f}] (sensor noise is small "
+            "next to person-to-person variation); searching the person variability scale instead"
+        )
+        log.warning("calibrate: %s", note)
+        report["note"] = note
+        # 2. person variability, at the config's own difficulty
+        lo, hi = s.variability_bounds
+        f_lo, _ = objective(variability=lo)
+        f_hi, _ = objective(variability=hi)
+        report["variability_bounds_response"] = {str(lo): f_lo, str(hi): f_hi}
+        if (f_lo - target) * (f_hi - target) > 0:
+            raise ConfigError(
+                f"calibrate: neither difficulty ({min(means):.4f}..{max(means):.4f}) nor the person "
+                f"variability scale on [{lo}, {hi}] ({f_lo:.4f}, {f_hi:.4f}) brackets the target "
+                f"{target}; widen calibrate.variability_bounds"
+            )
+        found = _bisect(lambda v: objective(variability=v)[0], lo, hi, f_lo, f_hi, target, tol, s.max_evals, trace)
+        if found is None:
+            raise ConfigError(
+                f"calibrate: bisection of the variability scale did not get within {tol} of {target} in "
+                f"{s.max_evals} steps (trace {trace}); the response is not smooth enough -- add seeds"
+            )
+        knob, value, result = "variability", found[0], found[1]
+    report["search_trace"] = [{"x": x, "mean": m} for x, m in trace]
+    report["knob"] = knob
+    report["value"] = value
+
+    # 3. verify with the full pipeline
+    from repro.pipeline import run_pipeline
+
+    difficulty = value if knob == "difficulty" else float(base.data.synth.difficulty)
+    variability = value if knob == "variability" else None
+    verify = []
+    bar.total = bar.n + len(seeds)
+    bar.set_description("calibrate (verify)")
+    for seed in seeds:
+        res = run_pipeline(run_config(seed, difficulty, variability), out_dir / f"verify_seed{seed}")
+        bar.update()
+        m = res["metrics"]
+        verify.append({k: m.get(k) for k in ("silhouette_train", "baseline_silhouette_train", "silhouette_test",
+                                               "baseline_silhouette_test", "accuracy_test", "accuracy_people")})
+        verify[-1]["seed"] = seed
+    sil = np.array([v["silhouette_train"] for v in verify], dtype=float)
+    report["verification"] = verify
+    report["silhouette_train_mean"] = float(sil.mean())
+    report["silhouette_train_sd"] = float(sil.std(ddof=1))
+    report["within_tolerance"] = bool(abs(sil.mean() - target) <= tol)
+    report["fits"] = n_fits + len(seeds)
+    report["seconds"] = round(time.time() - started, 1)
+    if not report["within_tolerance"]:
+        raise ConfigError(
+            f"calibrate: the full pipeline gives mean silhouette_train {sil.mean():.4f} at {knob}={value}, "
+            f"not within {tol} of {target}"
+        )
+    preset = _preset_text(report, difficulty, variability, list(s.calibrated_claims), base)
+    write_text_atomic(preset, out_dir / PRESET_NAME)
+    report["preset"] = str(out_dir / PRESET_NAME)
+    if s.install:  # only on request: the installed preset is a committed file
+        installed = Path(s.output) if s.output else Path(conf) / "data" / PRESET_NAME
+        installed.parent.mkdir(parents=True, exist_ok=True)
+        write_text_atomic(preset, installed)
+        report["installed"] = str(installed)
+    (out_dir / "calibration.json").write_text(json.dumps(report, indent=1) + "\n")
+    log.info("calibrate: %s=%.6g gives mean silhouette_train %.4f (sd %.4f, %d seeds); wrote %s%s",
+             knob, value, sil.mean(), sil.std(ddof=1), len(seeds), report["preset"],
+             f" and installed it as {report['installed']}" if s.install else
+             " (calibrate.install=true installs it into conf/data/)")
+    return report
+
+
+def _preset_text(report: dict, difficulty: float, variability: float | None, claims: list[str], base) -> str:
+    import yaml
+
+    from repro.app.tracking import git_state
+
+    git = git_state()
+    # the seeds measured here: a run on this preset refuses them (repro.replicates)
+    body: dict[str, Any] = {"calibration_seeds": [int(x) for x in report["seeds"]], "calibrated_claims": claims,
+                            "synth": {"difficulty": _round(difficulty)}}
+    if variability is not None:
+        body["synth"]["persons"] = variability_overrides(variability)
+    sil = report["verification"]
+    lines = [
+        "# Synthetic data calibrated to the paper's Table III -- WRITTEN BY `repro calibrate`, do not edit",
+        f"# by hand (rerun it). {time.strftime('%Y-%m-%d')}, commit {git['commit'][:12]}"
+        f"{' (dirty)' if git['dirty'] == 'true' else ''}.",
+        "#",
+        f"# Target: mean training silhouette {report['target']} +- {report['tolerance']} over seeds {report['seeds']}.",
+    ]
+    if report.get("note"):
+        lines += ["# " + line for line in _wrap(report["note"])]
+    lines += [
+        f"# Knob: {report['knob']} = {report['value']:.6g}"
+        + (" (every person-to-person spread of the generator times this; 1 = defaults)" if report["knob"] == "variability" else ""),
+        f"# Full pipeline at this preset: silhouette_train mean {report['silhouette_train_mean']:.4f}, "
+        f"sd {report['silhouette_train_sd']:.4f} over {len(sil)} seeds;",
+        "#   per seed " + ", ".join(f"{v['silhouette_train']:.3f}" for v in sil) + ".",
+        "# Claims listed in calibrated_claims are labelled 'calibrated' (agreement by construction:",
+        "# they were measured on the data this search tuned); every other claim -- Table IV, the",
+        "# real-time accuracy, proposed-vs-baseline -- is an out-of-sample prediction.",
+        "defaults:",
+        f"  - {_data_option(base)}",
+        "  - _self_",
+        "",
+    ]
+    return "\n".join(lines) + yaml.safe_dump(body, sort_keys=False)
+
+
+def _data_option(base) -> str:
+    from hydra.core.hydra_config import HydraConfig
+
+    try:
+        choice = HydraConfig.get().runtime.choices.get("data", "synthetic")
+    except Exception:
+        return "synthetic"
+    # a preset calibrated from itself would include itself
+    return "synthetic" if choice == "paper_calibrated" else choice
+
+
+def _wrap(text: str, width: int = 96) -> list[str]:
+    import textwrap
+
+    return textwrap.wrap(text, width)
+
+
+def realistic_preset_path(conf: str | Path) -> Path:
+    """Where ``data=realistic`` lives under the project's ``conf/``."""
+    return Path(conf) / "data" / REALISTIC_PRESET
+
+
+def calibrate_to_realism(settings, out_dir: str | Path, *, conf: str | Path) -> dict[str, Any]:
+    """``repro calibrate target=realism``: match the generator to real hands' statistics.
+
+    Reads the real clips (``settings.lexicon`` or the fetched lexicon), runs
+    :func:`repro.realism_calibration.calibrate_realism` (realism statistics only: no feature,
+    silhouette or accuracy is computed), and writes into ``out_dir`` the preset
+    (``realistic.yaml``), ``realism_calibration.json`` (knobs, objectives, trace) and
+    ``realism.json`` (the evidence the report's realism section reads). With
+    ``settings.install`` the preset is also installed as ``conf/data/realistic.yaml``.
+
+    Parameters
+    ----------
+    settings : RealismCalibrationSettings
+    out_dir : path-like
+        The run directory.
+    conf : path-like
+        The project's ``conf/``.
+    """
+    from repro.atomic import write_json_atomic, write_text_atomic
+    from repro.errors import ConfigError
+    from repro.paths import project_root
+    from repro.provenance import git_state
+    from repro.realism_calibration import SEARCH_SEED, calibrate_realism, preset_text
+    from repro.realism_evidence import real_lexicon_statistics, realism_evidence
+
+    if settings.seed < SEARCH_SEED:
+        raise ConfigError(f"realism.seed must be >= {SEARCH_SEED} (disjoint from the reported seeds), got {settings.seed}")
+    started = time.time()
+    real, info = real_lexicon_statistics(settings.lexicon, hand=settings.hand)
+    if real is None:
+        raise ConfigError(f"realism.lexicon: {info['missing']}")
+    result = calibrate_realism(real, seed=settings.seed, videos_per_gesture=settings.videos_per_gesture,
+                               rounds=settings.rounds)
+    git = git_state()
+    where = Path(info["path"])
+    try:  # a preset names project files relative to the project, not to this machine
+        where = where.absolute().relative_to(project_root().absolute())
+    except ValueError:
+        pass
+    note = (f"{info['clips']} clips, {info['languages']} languages, {settings.hand} hand, 2-D ({where}); "
+            + ("noise statistics on non-interpolated languages" if info["noise_certified"]
+               else "noise statistics on all clips (interpolated languages not determinable)"))
+    text = preset_text(result, provenance=f"repro calibrate target=realism, {time.strftime('%Y-%m-%d')}, "
+                       f"commit {(git['commit'] or 'unknown')[:12]}{' (dirty)' if git['dirty'] else ''}.", real_note=note)
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    evidence = realism_evidence(result.config, real=real, real_info=info,
+                                videos_per_gesture=settings.videos_per_gesture)
+    k = result.knobs
+    report = {
+        "target": "realism", "seed": result.seed, "check_seed": result.seed + 1, "real": info,
+        "knobs": {"xy_noise_px": k.xy_noise_px, "frame_dropout": k.frame_dropout,
+                  "landmark_dropout": k.landmark_dropout, "rest_curl": k.rest_curl},
+        "objective_search": result.objective, "objective_check": result.check_objective,
+        "objective_uncalibrated": result.baseline_objective, "evaluations": result.evaluations,
+        "trace": [{"knob": n, "value": v, "objective": o} for n, v, o in result.trace],
+        "seconds": round(time.time() - started, 1),
+    }
+    write_json_atomic(evidence, out_dir / "realism.json")
+    write_text_atomic(text, out_dir / REALISTIC_PRESET)
+    if settings.install:
+        target = realistic_preset_path(conf)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        write_text_atomic(text, target)
+        report["installed"] = str(target)
+    write_json_atomic(report, out_dir / REALISM_CALIBRATION_FILE)
+    log.info("calibrate target=realism: %d candidates, objective %.3f (uncalibrated) -> %.3f (check seed %d); "
+             "wrote %s%s", result.evaluations, result.baseline_objective, result.check_objective, result.seed + 1,
+             out_dir / REALISTIC_PRESET, f" and installed {report['installed']}" if settings.install else
+             " (realism.install=true installs it as conf/data/realistic.yaml)")
+    return report

@@ -1,0 +1,404 @@
+"""The ``repro`` command: ``repro <command> [hydra overrides...]``.
+
+Each Hydra command is a full Hydra app (``--cfg job``, ``--help``, ``-m``, ``hydra.run.dir=DIR``
+behave as usual) whose task function only turns the composed config into dataclasses and calls
+the library. User errors (:class:`repro.errors.ReproError`) end a single run with one clear
+line on stderr and exit status 2; inside a multirun they are re-raised so the launcher records
+the job as failed.
+"""
+from __future__ import annotations
+
+import logging
+import os
+import sys
+from pathlib import Path
+from typing import Callable
+
+from repro import paths
+
+log = logging.getLogger("repro")
+
+USAGE = """\
+usage: repro <command> [overrides...]
+
+Hydra commands (accept Hydra overrides, --cfg job, --help, -m; -v: debug logs):
+  generate    write a synthetic landmark table + manifest.json to the run directory
+  run         the paper's recognition experiment: features, GMM, voting, metrics, claims
+  render      write synthetic RGB-D clips (colour video + depth + sidecar) of a generated dataset
+  extract     clips (data.path=DIR) through video.backend=marker|mediapipe -> landmark table
+  robot       each gesture's task with robosuite's Kinova3 over N seeds -> robot.json + table
+  calibrate   tune the generator so the training silhouette matches Table III; writes the
+              preset to its run directory (calibrate.install=true: into conf/data/)
+
+Other commands:
+  report      repro report RUN_OR_SWEEP_DIR [--out DIR] [--snapshot]: HTML + Markdown report
+  cache       `repro cache info` / `repro cache clear [STAGE]`: the stage cache
+  describe    repro describe GROUP [--command CMD]: a group's keys, types, defaults, allowed values
+  completion  repro completion bash|zsh: shell completion (eval "$(repro completion bash)")
+  help        show this message
+
+Run `repro <command> --help` for the command's config groups and options.
+"""
+
+
+
+def conf_dir() -> Path:
+    """The ``conf/`` directory of the project (``REPRO_CONF_DIR`` overrides)."""
+    path = paths.conf_dir()
+    if not (path / "run.yaml").is_file():
+        from repro.errors import ConfigError
+
+        raise ConfigError(
+            f"config directory {path} not found (expected run.yaml in it); install repro "
+            "editable from its checkout (`make venv`) or set REPRO_CONF_DIR"
+        )
+    return path
+
+
+def _output_dir() -> Path:
+    from hydra.core.hydra_config import HydraConfig
+
+    return Path(HydraConfig.get().runtime.output_dir)
+
+
+def _is_multirun() -> bool:
+    from hydra.core.hydra_config import HydraConfig
+    from hydra.types import RunMode
+
+    return HydraConfig.get().mode == RunMode.MULTIRUN
+
+
+def _guard(task: Callable, command: str):
+    """Wrap a task so that user errors end a single run cleanly (see module docstring).
+
+    Every config value is checked first (:func:`repro.validation.validate_config`), before the
+    task reads or writes anything. An :class:`OSError` the task did not name is reported as a
+    :class:`~repro.errors.StorageError` (its path and errno) rather than as a traceback.
+    """
+
+    def wrapped(cfg):
+        from repro.errors import ReproError, StorageError
+        from repro.validation import validate_config
+
+        try:
+            validate_config(cfg)
+            return task(cfg)
+        except ReproError as exc:
+            error = exc
+        except OSError as exc:
+            error = StorageError.from_os_error(exc, operation=f"read or write it during `repro {command}`")
+        if _is_multirun():
+            if command == "run":  # recorded as a failed job; the sweep goes on (repro.app.jobs)
+                from repro.app.jobs import record_refused_job
+
+                return record_refused_job(error)
+            raise error
+        _log_to_files(error)
+        print(f"repro {command}: error: {error}", file=sys.stderr)
+        raise SystemExit(2) from None
+
+    return wrapped
+
+
+def _log_to_files(exc: BaseException) -> None:
+    """Record the error in the run's log file (run.log) but not on the console: the console
+    gets exactly one line, the ``repro <command>: error:`` one."""
+    record = log.makeRecord(log.name, logging.ERROR, __file__, 0, "%s", (exc,), None)
+    for logger in (log, logging.getLogger()):
+        for handler in logger.handlers:
+            if isinstance(handler, logging.FileHandler):
+                handler.handle(record)
+
+
+def _claim_explicit_run_dir(argv: list[str]) -> None:
+    """Create an explicit ``hydra.run.dir=DIR`` first, so that a file in the way, a read-only or
+    full disk is one line naming DIR (Hydra itself would fail creating it with a traceback)."""
+    from repro.errors import io_operation
+
+    if {"-m", "--multirun", "--help", "-h", "--hydra-help", "--cfg", "-c", "--info", "-i"} & set(argv):
+        return  # a sweep's directories are Hydra's; the informational flags write nothing
+    dirs = [a.split("=", 1)[1] for a in argv if a.startswith("hydra.run.dir=")]
+    if dirs and "${" not in dirs[-1]:
+        with io_operation("create the run directory", dirs[-1]):
+            Path(dirs[-1]).mkdir(parents=True, exist_ok=True)
+
+
+def _hydra_command(config_name: str, task: Callable, command: str) -> int:
+    import hydra
+
+    from repro.config import register
+
+    register()
+    _claim_explicit_run_dir(sys.argv[1:])
+    app = hydra.main(version_base="1.3", config_path=str(conf_dir()), config_name=config_name)(
+        _guard(task, command)
+    )
+    if command != "run":
+        app()
+        return 0
+    from repro.app import sweep
+
+    try:
+        app()
+    except BaseException as exc:
+        # Interrupted (Ctrl-C) or aborted (a launcher error) multirun: still write
+        # summary.csv / aggregate.csv of the jobs that reported and end the parent run.
+        outcome = sweep.finish_active(exc if not isinstance(exc, SystemExit) or exc.code else None)
+        if isinstance(exc, KeyboardInterrupt):
+            print(f"repro {command}: interrupted" + (f"; partial summary in {outcome['sweep_dir']}" if outcome else ""),
+                  file=sys.stderr)
+            return 130
+        raise
+    outcome = sweep.settle()
+    if outcome is None:
+        print(f"repro {command}: the sweep summary could not be written (see the log above)", file=sys.stderr)
+        return 1
+    if outcome.get("n_bad"):
+        print(
+            f"repro {command}: {outcome['n_bad']} of {outcome['n_jobs']} jobs did not succeed; see "
+            f"{Path(outcome['sweep_dir']) / sweep.SUMMARY_FILE}",
+            file=sys.stderr,
+        )
+        return 1
+    return 0
+
+
+# --------------------------------------------------------------------------- tasks
+
+
+def _to_object(cfg, schema):
+    from omegaconf import OmegaConf
+
+    obj = OmegaConf.to_object(cfg)
+    assert isinstance(obj, schema), type(obj)
+    return obj
+
+
+def generate_task(cfg) -> None:
+    from repro.config import GenerateConfig
+    from repro.data.load import write_generated
+
+    settings = _to_object(cfg, GenerateConfig)
+    out = _output_dir()
+    manifest = write_generated(settings, out)
+    log.info("wrote %s (%d videos) and manifest.json to %s", manifest["table"], manifest["n_videos"], out)
+
+
+def run_task(cfg):
+    # Tracking, resume and job status live in repro.app.jobs; the pipeline itself is
+    # repro.pipeline.run_pipeline (see repro.app.jobs.run_job).
+    from repro.app.jobs import execute_run
+
+    return execute_run(cfg)
+
+
+def calibrate_task(cfg):
+    from repro.app.calibrate import calibrate
+    from repro.config import CalibrateConfig
+
+    _to_object(cfg, CalibrateConfig)  # validate the whole config before the search starts
+    calibrate(cfg, _output_dir(), conf=conf_dir())  # candidates are derived from the DictConfig
+
+
+def render_task(cfg) -> None:
+    from repro.config import RenderCommandConfig, as_plain
+    from repro.atomic import write_json_atomic
+    from repro.data.load import load_landmarks
+    from repro.errors import ConfigError
+    from repro.config import DataSource
+    from repro.app.video.render import render_dataset
+
+    settings = _to_object(cfg, RenderCommandConfig)
+    if settings.data.source != DataSource.synthetic:
+        raise ConfigError("repro render needs data=synthetic (it draws generated landmarks)")
+    settings.video.validate()
+    out = _output_dir()
+    data = load_landmarks(settings.data, seed=settings.seed).data
+    manifest = render_dataset(
+        data, out, cfg=settings.video.render, seed=settings.seed,
+        depth_noise_coeff=settings.data.synth.sensor.depth_noise_coeff, progress=settings.video.progress,
+    )
+    manifest = {
+        "format": "repro-rgbd-clip/1", "seed": settings.seed, "gestures": list(settings.data.gestures),
+        "generator": as_plain(settings.data.synth), "render": as_plain(settings.video.render), **manifest,
+    }
+    write_json_atomic(manifest, out / "manifest.json")  # last: the directory is complete
+    log.info(
+        "rendered %d clips x %d frames to %s (%.1f ms/frame, %.1f MB colour, %.1f MB depth)",
+        manifest["n_clips"], manifest["n_frames"], out, manifest["render_ms_per_frame"],
+        manifest["color_bytes"] / 1e6, manifest["depth_bytes"] / 1e6,
+    )
+
+
+def extract_task(cfg):
+    from repro.config import ExtractConfig, as_plain
+    from repro.errors import ConfigError
+    from repro.app.video.extract import extract_landmarks, write_extraction
+
+    settings = _to_object(cfg, ExtractConfig)
+    if not settings.data.path:
+        raise ConfigError("repro extract needs data.path=DIR (a clip directory, a .clip.json or a video file)")
+    fmt = settings.output.table_format  # one of TABLE_FORMATS (repro.validation checked it)
+    ex = extract_landmarks(
+        settings.data.path, settings.video, gestures=settings.data.gestures,
+        test_person_fraction=settings.data.test_person_fraction, seed=settings.seed,
+    )
+    out = _output_dir()
+    write_extraction(ex, out, table_format=fmt, config=as_plain(settings))
+    for w in ex.warnings:
+        log.warning("%s", w)
+    log.info("wrote landmarks.%s and manifest.json to %s; metrics: %s", fmt, out,
+             ", ".join(f"{k}={v:.4g}" for k, v in ex.metrics.items()))
+    return ex.metrics
+
+
+def robot_task(cfg):
+    from repro.config import RobotCommandConfig
+    from repro.atomic import write_json_atomic
+
+    settings = _to_object(cfg, RobotCommandConfig)
+    # Imports robosuite: a missing or broken install is an OptionalDependencyError (one line).
+    from repro.app.robot.validation import format_table, run_benchmark
+
+    from hydra.core.hydra_config import HydraConfig
+
+    from repro.config import as_plain
+    from repro.app.tracking import flatten, run_label, run_tags, tracked_command
+
+    out = _output_dir()
+    overrides = list(HydraConfig.get().overrides.task)
+    tags = run_tags(overrides=overrides, run_dir=out, command="robot", seed=settings.seed)
+    with tracked_command(settings.tracking, label=f"robot {run_label(overrides, None, 'defaults')}",
+                         params=flatten(as_plain(settings)), tags=tags, out_dir=out) as tracker:
+        result = run_benchmark(settings.robot, seed=settings.seed)
+        out.mkdir(parents=True, exist_ok=True)
+        if settings.robot.frames:
+            from repro.app.robot.frames import record_frames
+
+            result["frames"] = record_frames(settings.robot, seed=settings.seed, out_dir=out / "frames")
+            log.info("wrote %d frames to %s", 2 * len(result["frames"]), out / "frames")
+        if tracker is not None:
+            result["mlflow"] = {"run_id": tracker.run_id, "run_name": tracker.name, "tracking_uri": tracker.uri}
+            tracker.log_metrics(result["metrics"])  # one batch
+        write_json_atomic(result, out / "robot.json")  # last: a robot.json means a complete run
+    print(format_table(result))
+    log.info("wrote robot.json to %s", out)
+    return result["metrics"]
+
+
+COMMANDS: dict[str, tuple[str, Callable]] = {
+    "generate": ("generate", generate_task),
+    "run": ("run", run_task),
+    "render": ("render", render_task),
+    "extract": ("extract", extract_task),
+    "robot": ("robot_cmd", robot_task),
+    "calibrate": ("calibrate", calibrate_task),
+}
+
+
+def report_main(argv: list[str]) -> int:
+    """``repro report``: argparse-style (it reads a finished run; there is nothing to compose)."""
+    import argparse
+    import time
+
+    parser = argparse.ArgumentParser(
+        prog="repro report",
+        description="Write a self-contained HTML report (index.html) and a Markdown report (report.md) "
+        "of a run directory or a multirun sweep directory of `repro run`.",
+    )
+    parser.add_argument("path", metavar="RUN_OR_SWEEP_DIR", help="run directory (holds results.json) or sweep directory")
+    parser.add_argument("--out", metavar="DIR", help="output directory (default: reports/<experiment or directory name>)")
+    parser.add_argument("--snapshot", action="store_true",
+                        help="copy the files the report reads into DIR/run/ and build from the copy")
+    args = parser.parse_args(argv)
+    from repro.errors import ReproError, StorageError
+    from repro.app.report.build import build_report
+
+    start = time.perf_counter()
+    try:
+        index = build_report(args.path, args.out, snapshot=args.snapshot)
+    except ReproError as exc:
+        print(f"repro report: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # --out unwritable, read-only, full, or a file in the way
+        print(f"repro report: error: {StorageError.from_os_error(exc, operation='write the report')}", file=sys.stderr)
+        return 2
+    size = sum(p.stat().st_size for p in index.parent.rglob("*") if p.is_file())
+    print(f"repro report: wrote {index} and {index.with_name('report.md')} "
+          f"({size / 1024:.0f} KiB in {index.parent}, {time.perf_counter() - start:.1f} s)", file=sys.stderr)
+    print(index)
+    return 0
+
+
+def cache_command(args: list[str]) -> int:
+    """``repro cache info|clear [STAGE] [--dir DIR]``."""
+    import argparse
+
+    from repro.cache import STAGES, StageCache
+
+    parser = argparse.ArgumentParser(prog="repro cache", description="Inspect or clear the stage cache.")
+    parser.add_argument("action", choices=["info", "clear"])
+    parser.add_argument("stage", nargs="?", choices=list(STAGES), help="only this stage (clear)")
+    parser.add_argument("--dir", help="cache directory (default: $REPRO_CACHE_DIR or <project>/.cache/repro)")
+    ns = parser.parse_args(args)
+    cache = StageCache(ns.dir)
+    if ns.action == "clear":
+        removed = cache.clear(ns.stage)
+        stale = cache.clean_stale()
+        print(f"removed {removed} entr{'y' if removed == 1 else 'ies'}"
+              f"{f' and {stale} stale temporary dir(s)' if stale else ''} from {cache.root}")
+        return 0
+    info = cache.info()
+    print(f"cache {info['root']}: {info['entries']} entries, {info['bytes'] / 1e6:.1f} MB")
+    for stage, s in info["stages"].items():
+        print(f"  {stage:<11} {s['entries']:>6} entries {s['bytes'] / 1e6:>9.1f} MB")
+    if info["stale_temp"]:
+        print(f"  {info['stale_temp']} temporary dir(s) of interrupted writers (`repro cache clear` removes them)")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = list(sys.argv[1:] if argv is None else argv)
+    if not args or args[0] in ("-h", "--help", "help"):
+        print(USAGE, end="")
+        return 0
+    command, rest = args[0], args[1:]
+    if command == "report":
+        return report_main(rest)
+    if command == "cache":
+        return cache_command(rest)
+    if command == "describe":
+        from repro.app.cli_help import describe_main
+
+        return describe_main(rest, conf_dir())
+    if command == "completion":
+        from repro.app import cli_completion as completion
+
+        return completion.main(rest)
+    if command not in COMMANDS:
+        print(f"repro: error: unknown command '{command}'\n\n{USAGE}", file=sys.stderr, end="")
+        return 2
+    from repro.errors import ReproError
+
+    config_name, task = COMMANDS[command]
+    from repro.app import cli_help  # help, describe and --cfg job without Hydra's slow listing
+
+    if "--help" in rest or "-h" in rest:
+        cli_help.print_help(command, conf_dir(), usage=USAGE)
+        return 0
+    if "-v" in rest or "--verbose" in rest:  # detail: the repro loggers at DEBUG (Hydra's own switch)
+        rest = [a for a in rest if a not in ("-v", "--verbose")] + ["hydra.verbose=repro"]
+    if "--all-groups" in rest:  # --cfg job of every group: Hydra's own printing
+        rest = [a for a in rest if a != "--all-groups"]
+    elif cli_help.wants_used_config(rest):
+        return cli_help.print_used_config(command, rest, conf_dir())
+    sys.argv = [f"repro-{command}", *rest]  # Hydra parses sys.argv
+    try:
+        return _hydra_command(config_name, task, command)
+    except ReproError as exc:  # raised before Hydra took over (e.g. no conf/ directory)
+        print(f"repro {command}: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,375 @@
+"""Help, ``repro describe`` and shell completion of the ``repro`` command, without Hydra.
+
+Hydra's own ``--help`` composes the config and, to list each group's options, deep-copies its
+config repository once per option (4-11 s here). This module answers the same questions from
+the two places they are defined -- the option files ``conf/<group>/*.yaml`` and the schema
+dataclasses of :mod:`repro.config` with their attribute docstrings -- without importing Hydra.
+Importing the schemas costs seconds (they import scikit-learn for its option lists), so the
+rendered texts are cached under ``.cache/cli-help/``, keyed by the sha256 of every source file
+and config file they are derived from: an edit to either rebuilds them on the next call.
+
+It also holds the one rule of which config sections a run actually uses
+(:func:`unused_sections`), so ``--cfg job`` (and anything else listing a run's settings) can
+leave out robot and video blocks that the run never reads. Shell completion: :mod:`repro.app.cli_completion`.
+"""
+from __future__ import annotations
+
+import ast
+import dataclasses
+import functools
+import hashlib
+import inspect
+import sys
+import typing
+from enum import Enum
+from pathlib import Path
+from typing import Any, Iterator
+
+import yaml
+
+from repro import paths
+from repro.atomic import write_text_atomic
+
+__all__ = [
+    "COMMAND_SCHEMAS",
+    "FieldInfo",
+    "schema_of",
+    "group_options",
+    "default_choices",
+    "field_infos",
+    "command_help",
+    "describe",
+    "unused_sections",
+    "cached",
+    "print_help",
+    "describe_main",
+    "print_used_config",
+    "wants_used_config",
+]
+
+COMMAND_SCHEMAS: dict[str, tuple[str, str]] = {
+    "generate": ("generate", "GenerateConfig"),
+    "run": ("run", "RunConfig"),
+    "render": ("render", "RenderCommandConfig"),
+    "extract": ("extract", "ExtractConfig"),
+    "robot": ("robot_cmd", "RobotCommandConfig"),
+    "calibrate": ("calibrate", "CalibrateConfig"),
+}
+"""Command -> (primary config name in ``conf/``, schema dataclass name in :mod:`repro.config`)."""
+
+CACHE_SUBDIR = "cli-help"
+"""Directory under ``<project>/.cache/`` holding the rendered help texts."""
+
+_NOT_GROUPS = ("hydra",)  # conf/hydra/ configures Hydra itself, not the run
+
+
+@dataclasses.dataclass(frozen=True)
+class FieldInfo:
+    """One leaf setting of a schema: dotted ``name``, ``type`` text, ``default``, the
+    ``allowed`` values of an enum (empty otherwise) and its one-line ``doc``."""
+
+    name: str
+    type: str
+    default: Any
+    allowed: tuple[str, ...]
+    doc: str
+
+
+def schema_of(command: str) -> type:
+    """The schema dataclass of a command (imports :mod:`repro.config`)."""
+    # Imported here, not at module level: it costs seconds and a cached text does not need it.
+    from repro import config
+
+    return getattr(config, COMMAND_SCHEMAS[command][1])
+
+
+def _sources_digest(conf: Path) -> str:
+    """sha256 over the package's sources and the config files (what the texts derive from)."""
+    h = hashlib.sha256()
+    package = paths.package_dir()
+    for path in sorted(package.rglob("*.py")) + sorted(conf.rglob("*.yaml")):
+        h.update(str(path).encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()
+
+
+def cached(conf: Path, key: str, build) -> str:
+    """``build()``'s text, from ``.cache/cli-help/`` when the sources are unchanged."""
+    digest = hashlib.sha256(f"{_sources_digest(conf)}|{key}".encode()).hexdigest()[:32]
+    path = paths.project_root() / ".cache" / CACHE_SUBDIR / f"{digest}.txt"
+    try:
+        return path.read_text()
+    except OSError:
+        pass
+    text = build()
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        write_text_atomic(text, path)
+    except OSError:  # a read-only checkout still gets its help, only uncached
+        pass
+    return text
+
+
+# --------------------------------------------------------------------------- config files
+
+
+def group_options(conf: Path) -> dict[str, list[str]]:
+    """Options of every config group: ``{group: [option, ...]}`` from ``conf/<group>/*.yaml``."""
+    out = {}
+    for d in sorted(p for p in conf.iterdir() if p.is_dir() and p.name not in _NOT_GROUPS):
+        out[d.name] = sorted(f.stem for f in d.glob("*.yaml"))
+    return out
+
+
+def default_choices(conf: Path, config_name: str) -> dict[str, str | None]:
+    """``{group: default option}`` of a primary config's defaults list (``None``: optional, off)."""
+    text = (conf / f"{config_name}.yaml").read_text()
+    choices: dict[str, str | None] = {}
+    for entry in (yaml.safe_load(text) or {}).get("defaults", []):
+        if not isinstance(entry, dict):
+            continue
+        for key, value in entry.items():
+            if key.startswith("override "):
+                continue
+            choices[key.replace("optional ", "").strip()] = value
+    return choices
+
+
+def option_summary(path: Path) -> str:
+    """First line of an option file's leading comment (``@package`` lines skipped)."""
+    for line in path.read_text().splitlines():
+        line = line.strip()
+        if not line.startswith("#"):
+            break
+        text = line.lstrip("#").strip()
+        if text and not text.startswith("@package"):
+            return text
+    return ""
+
+
+# --------------------------------------------------------------------------- schemas
+
+
+@functools.lru_cache(maxsize=None)
+def _attribute_docs(cls: type) -> dict[str, str]:
+    """``{field: docstring}`` of a dataclass: the string literal right after each annotated
+    field (the convention of :mod:`repro.config`; Python keeps no record of it at run time)."""
+    try:
+        tree = ast.parse(inspect.getsource(cls))
+    except (OSError, TypeError):
+        return {}
+    body = tree.body[0].body if tree.body and isinstance(tree.body[0], ast.ClassDef) else []
+    docs = {}
+    for node, after in zip(body, body[1:]):
+        if (isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name)
+                and isinstance(after, ast.Expr) and isinstance(after.value, ast.Constant)
+                and isinstance(after.value.value, str)):
+            docs[node.target.id] = " ".join(after.value.value.split())
+    return docs
+
+
+def _first_sentence(text: str | None, *, width: int = 110) -> str:
+    """The summary of a docstring: its first paragraph on one line, at most ``width`` characters."""
+    text = " ".join((text or "").strip().split("\n\n")[0].split())
+    return text if len(text) <= width else text[: width - 3].rstrip() + "..."
+
+
+def _class_doc(cls: type | None) -> str:
+    doc = (cls.__doc__ or "") if cls else ""
+    # a dataclass without a docstring gets its signature as __doc__: not a description
+    return "" if cls is None or doc.startswith(f"{cls.__name__}(") else doc
+
+
+def _type_text(tp: Any) -> tuple[str, tuple[str, ...]]:
+    """A readable type and, for an enum, its allowed values."""
+    origin, args = typing.get_origin(tp), typing.get_args(tp)
+    if origin is typing.Union:
+        inner = [a for a in args if a is not type(None)]
+        text, allowed = _type_text(inner[0]) if len(inner) == 1 else (" | ".join(map(str, inner)), ())
+        return f"{text} or null", allowed
+    if origin in (list, tuple):
+        inner = ", ".join(_type_text(a)[0] for a in args if a is not Ellipsis)
+        return f"list[{inner}]", ()
+    if origin is dict:
+        return "dict", ()
+    if isinstance(tp, type) and issubclass(tp, Enum):
+        return "choice", tuple(str(m.value) for m in tp)
+    return getattr(tp, "__name__", str(tp)), ()
+
+
+def _default(f: dataclasses.Field) -> Any:
+    if f.default is not dataclasses.MISSING:
+        value = f.default
+    elif f.default_factory is not dataclasses.MISSING:
+        value = f.default_factory()
+    else:
+        return "???"
+    return value.value if isinstance(value, Enum) else value
+
+
+def field_infos(cls: type, prefix: str = "") -> Iterator[FieldInfo]:
+    """Every leaf setting of a schema dataclass, nested dataclasses as dotted names."""
+    hints = typing.get_type_hints(cls)
+    docs = _attribute_docs(cls)
+    for f in dataclasses.fields(cls):
+        tp = hints.get(f.name, f.type)
+        name = f"{prefix}{f.name}"
+        if dataclasses.is_dataclass(tp):
+            yield from field_infos(tp, prefix=f"{name}.")
+            continue
+        text, allowed = _type_text(tp)
+        default = _default(f)
+        if isinstance(default, list):
+            default = [d.value if isinstance(d, Enum) else d for d in default]
+        yield FieldInfo(name, text, default, allowed, _first_sentence(docs.get(f.name, "")))
+
+
+def _group_schema(root: type, group: str) -> type | None:
+    for f in dataclasses.fields(root):
+        tp = typing.get_type_hints(root).get(f.name)
+        if f.name == group and dataclasses.is_dataclass(tp):
+            return tp
+    return None
+
+
+# --------------------------------------------------------------------------- output
+
+
+def command_help(command: str, conf: Path, *, summary: str) -> str:
+    """``repro COMMAND --help``: usage, each group with its description, options and default."""
+    config_name = COMMAND_SCHEMAS[command][0]
+    root = schema_of(command)
+    defaults = default_choices(conf, config_name)
+    options = group_options(conf)
+    lines = [f"usage: repro {command} [GROUP=OPTION | KEY=VALUE ...] [-m] [--cfg job [--all-groups]]", "",
+             f"{summary}", "", "Config groups (GROUP=OPTION; * = default; `repro describe GROUP` lists its keys):"]
+    for group in defaults:
+        if group not in options:
+            continue
+        sub = _group_schema(root, group)
+        doc = _first_sentence(_class_doc(sub) or _attribute_docs(root).get(group, "")
+                              or option_summary(conf / group / f"{defaults[group]}.yaml")
+                              or f"(see `repro describe {group}`)")
+        if group == "experiment":
+            doc = "Presets that override several groups at once (conf/experiment/)."
+        lines.append(f"  {group:<11} {doc}")
+        for option in options[group]:
+            mark = "*" if option == defaults[group] else " "
+            lines.append(f"    {mark}{option:<28} {option_summary(conf / group / f'{option}.yaml')[:90]}".rstrip())
+    scalars = [i for i in field_infos(root) if "." not in i.name and i.name not in options]
+    if scalars:
+        lines += ["", "Top-level keys:"]
+        lines += [f"  {f'{i.name}={i.default}':<14} ({i.type}) {i.doc}".rstrip() for i in scalars]
+    lines += [
+        "",
+        "Also: -m / --multirun (sweep over comma-separated values), hydra.run.dir=DIR (output directory),",
+        "--cfg job (the composed config of the groups this run uses; add --all-groups for every group),",
+        "-v (debug logs of every stage; progress bars show on a terminal either way), --hydra-help (Hydra's",
+        "own flags). Shell completion: eval \"$(repro completion bash)\".",
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def describe(group: str, *, command: str = "run") -> str:
+    """``repro describe GROUP``: every key of a group's schema with type, default, allowed values."""
+    root = schema_of(command)
+    sub = _group_schema(root, group)
+    if sub is None:
+        from repro.errors import ConfigError
+
+        known = [f.name for f in dataclasses.fields(root) if _group_schema(root, f.name)]
+        raise ConfigError(f"'{group}' is not a config group of repro {command}; expected one of {', '.join(known)}")
+    lines = [f"{group}: {_first_sentence(_class_doc(sub))}", f"(schema {sub.__qualname__} in repro.config; "
+             f"options: conf/{group}/*.yaml)", ""]
+    for info in field_infos(sub, prefix=f"{group}."):
+        allowed = f"  one of: {', '.join(info.allowed)}" if info.allowed else ""
+        lines.append(f"  {info.name} : {info.type} = {info.default!r}{allowed}")
+        if info.doc:
+            lines.append(f"      {info.doc}")
+    return "\n".join(lines) + "\n"
+
+
+def unused_sections(cfg: Any) -> tuple[str, ...]:
+    """Sections of a composed run config (DictConfig or dataclass) that the run never reads.
+
+    ``video`` is read only for video data (``data.source=video``) or the detection probe
+    (``video.detection_probe``); ``robot`` only with ``robot.enabled=true``.
+    """
+    unused = []
+    source = getattr(getattr(cfg, "data", None), "source", None)
+    source = getattr(source, "value", source)
+    video = getattr(cfg, "video", None)
+    if video is not None and source != "video" and not getattr(video, "detection_probe", False):
+        unused.append("video")
+    robot = getattr(cfg, "robot", None)
+    if robot is not None and not getattr(robot, "enabled", False):
+        unused.append("robot")
+    return tuple(unused)
+
+
+# --------------------------------------------------------------------------- entry points of repro.app.cli
+
+
+def print_help(command: str, conf: Path, *, usage: str) -> None:
+    """``repro COMMAND --help``; ``usage`` is ``repro --help``'s text (its line on the command)."""
+    summary = next((" ".join(line.split()[1:]) for line in usage.splitlines()
+                    if line.split()[:1] == [command]), "")
+    print(cached(conf, f"help|{command}", lambda: command_help(command, conf, summary=summary)), end="")
+
+
+def describe_main(args: list[str], conf: Path) -> int:
+    """``repro describe GROUP [--command CMD]``: a config group's schema, from its docstrings."""
+    import argparse
+
+    from repro.errors import ReproError
+
+    parser = argparse.ArgumentParser(prog="repro describe", description="Fields of a config group: "
+                                     "type, default, allowed values and what each one does.")
+    parser.add_argument("group")
+    parser.add_argument("--command", default="run", choices=list(COMMAND_SCHEMAS))
+    ns = parser.parse_args(args)
+    try:
+        text = cached(conf, f"describe|{ns.command}|{ns.group}", lambda: describe(ns.group, command=ns.command))
+    except ReproError as exc:
+        print(f"repro describe: error: {exc}", file=sys.stderr)
+        return 2
+    print(text, end="")
+    return 0
+
+
+HYDRA_ONLY_FLAGS = ("-m", "--multirun", "--package", "-p", "--resolve", "--info", "-i", "--run", "-r",
+                    "--config-path", "-cp", "--config-name", "-cn", "--config-dir", "-cd")
+"""Flags after which ``--cfg job`` is left to Hydra's own printing."""
+
+
+def wants_used_config(args: list[str]) -> bool:
+    """``--cfg job`` among the arguments, and nothing only Hydra can honour."""
+    return ("--cfg" in args and args[args.index("--cfg") + 1:][:1] == ["job"]
+            and not set(args) & set(HYDRA_ONLY_FLAGS))
+
+
+def print_used_config(command: str, args: list[str], conf: Path) -> int:
+    """``--cfg job``: the composed config without the sections this run never reads."""
+    from hydra import compose, initialize_config_dir
+    from hydra.errors import HydraException
+    from omegaconf import OmegaConf
+    from omegaconf.errors import OmegaConfBaseException
+
+    from repro.config import register
+
+    i = args.index("--cfg")
+    overrides = args[:i] + args[i + 2:]
+    register()
+    try:
+        with initialize_config_dir(config_dir=str(conf), version_base="1.3", job_name=command):
+            cfg = compose(COMMAND_SCHEMAS[command][0], overrides=overrides)
+    except (HydraException, OmegaConfBaseException) as exc:  # Hydra's own message, no traceback
+        cause = f" ({str(exc.__cause__).splitlines()[0]})" if exc.__cause__ else ""
+        print(f"repro {command}: error: {str(exc).splitlines()[0]}{cause}", file=sys.stderr)
+        return 2
+    dropped = unused_sections(cfg)
+    plain = {k: v for k, v in OmegaConf.to_container(cfg, resolve=False).items() if k not in dropped}
+    if dropped:
+        print(f"# not used by this run (add --all-groups to show): {', '.join(dropped)}")
+    print(OmegaConf.to_yaml(plain), end="")
+    return 0

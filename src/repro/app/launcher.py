@@ -1,0 +1,90 @@
+"""The SLURM launcher of ``repro run -m hydra/launcher=slurm`` (conf/hydra/launcher/slurm.yaml).
+
+Hydra's submitit SLURM launcher submits every job of a sweep. Rerunning a cancelled sweep
+would then queue (and wait for a node for) jobs whose results already exist, only for each to
+find them and copy them (status ``skipped``). This launcher asks the resume index first
+(:func:`repro.pipeline.run_key` -> ``<cache dir>/run/``, the same lookup the job does) and
+submits only the jobs without a registered result; the finished ones are reused in the
+sweep's own process, through the ordinary job code, so summary.csv and MLflow record them as
+``skipped`` exactly as in a local resume. (A registered result whose files no longer check
+out is recomputed by that in-process job: correct, only not on the cluster.)
+"""
+from __future__ import annotations
+
+import logging
+from typing import Any, Sequence
+
+from hydra.core.singleton import Singleton
+from hydra.core.utils import JobReturn, filter_overrides, run_job
+from hydra_plugins.hydra_submitit_launcher.config import BaseQueueConf
+from hydra_plugins.hydra_submitit_launcher.submitit_launcher import SlurmLauncher
+from omegaconf import OmegaConf, open_dict
+
+__all__ = ["ResumingSlurmLauncher"]
+
+log = logging.getLogger("repro.app.launcher")
+
+
+class ResumingSlurmLauncher(SlurmLauncher):
+    """Submitit SLURM launcher that submits only the jobs a resumed sweep still lacks.
+
+    Takes the parameters of Hydra's ``submitit_slurm`` launcher (partition, timeout_min,
+    cpus_per_task, mem_gb, array_parallelism, ...).
+    """
+
+    def launch(self, job_overrides: Sequence[Sequence[str]], initial_job_idx: int) -> Sequence[JobReturn]:
+        numbered = list(enumerate((list(o) for o in job_overrides), start=initial_job_idx))
+        done = [(idx, o) for idx, o in numbered if self._has_result(o)]
+        done_idx = {idx for idx, _ in done}
+        todo = [(idx, o) for idx, o in numbered if idx not in done_idx]
+        log.info("resume: %d of %d jobs already have results and are not submitted; submitting %d",
+                 len(done), len(numbered), len(todo))
+        # Submit first (sbatch returns at once), then reuse the finished jobs while they queue.
+        jobs = self._submit(todo) if todo else []
+        returns = {idx: self._run_here(idx, o) for idx, o in done}
+        returns.update((idx, job.results()[0]) for (idx, _), job in zip(todo, jobs))
+        return [returns[idx] for idx, _ in numbered]
+
+    # ------------------------------------------------------------------ which jobs are done
+
+    def _has_result(self, overrides: list[str]) -> bool:
+        from repro.cache import StageCache
+        from repro.experiment import run_key
+
+        config = self.hydra_context.config_loader.load_sweep_config(self.config, overrides)
+        with open_dict(config):
+            del config["hydra"]
+        settings = OmegaConf.to_object(config)
+        if not settings.sweep.resume:
+            return False
+        store = StageCache(settings.cache.dir, enabled=True, verify=True)
+        return store.load("run", run_key(settings)) is not None
+
+    # ------------------------------------------------------------------ running them
+
+    def _run_here(self, idx: int, overrides: list[str]) -> JobReturn:
+        """A finished job through the ordinary job code in this process (it reuses the result)."""
+        config = self.hydra_context.config_loader.load_sweep_config(self.config, overrides)
+        with open_dict(config.hydra.job):
+            config.hydra.job.id = f"reused_{idx}"
+            config.hydra.job.num = idx
+        return run_job(hydra_context=self.hydra_context, task_function=self.task_function, config=config,
+                       job_dir_key="hydra.sweep.dir", job_subdir_key="hydra.sweep.subdir")
+
+    def _submit(self, numbered: list[tuple[int, list[str]]]) -> list[Any]:
+        """One SLURM job array of the given (job number, overrides), as the parent class
+        builds it (same executor parameters), but keeping each job's own number."""
+        import submitit
+
+        init_keys = {"submitit_folder", "max_num_timeout"}
+        executor = submitit.AutoExecutor(cluster=self._EXECUTOR, folder=self.params["submitit_folder"],
+                                         slurm_max_num_timeout=self.params["max_num_timeout"])
+        base = set(OmegaConf.structured(BaseQueueConf).keys())
+        executor.update_parameters(**{k if k in base else f"{self._EXECUTOR}_{k}": v
+                                      for k, v in self.params.items() if k not in init_keys})
+        state = Singleton.get_state()
+        for idx, overrides in numbered:
+            log.info("\t#%d : %s", idx, " ".join(filter_overrides(overrides)))
+        return executor.map_array(self, [o for _, o in numbered], ["hydra.sweep.dir"] * len(numbered),
+                                  [idx for idx, _ in numbered], [f"job_id_for_{idx}" for idx, _ in numbered],
+                                  [state] * len(numbered))
