@@ -268,7 +268,7 @@ _WRITER = """
 import os, sys, time
 from repro.app.tracking import RunTracker
 uri, experiment, index, go = sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4]
-from repro.app.tracking import get_client
+from repro.app.mlflow_store import get_client
 get_client(uri)  # import mlflow and connect before the start line
 open(f"{go}.ready{index}", "w").close()
 while not os.path.exists(go):

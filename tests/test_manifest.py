@@ -6,8 +6,8 @@ import json
 
 import pytest
 
-from repro.manifest import REQUIRED_FILES, RESULTS_FILE, RUN_FILES, SILHOUETTE_SAMPLES_FILE, present_files
-from repro.app.jobs import JOB_FILE, run_job
+from repro.manifest import JOB_FILE, REQUIRED_FILES, RESULTS_FILE, RUN_FILES, SILHOUETTE_SAMPLES_FILE, present_files
+from repro.app.jobs import run_job
 
 
 def _files(d):

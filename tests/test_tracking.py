@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 
 from repro.app.jobs import run_job
-from repro.app.tracking import flatten, run_label
+from repro.app.run_record import flatten, run_label
 
 from conftest import SMALL, compose, run_cli
 
@@ -126,14 +126,14 @@ def test_an_interrupted_job_says_killed_before_it_talks_to_mlflow(tmp_path, trac
     def interrupted(*a, **k):
         raise KeyboardInterrupt
 
-    real_end = repro.app.jobs._safe_end
+    real_end = repro.app.jobs.safe_end
 
     def end(tracker, status, error):
         seen.append(json.loads((tmp_path / "x" / "job.json").read_text())["status"])
         real_end(tracker, status, error)
 
     monkeypatch.setattr(repro.app.jobs, "run_pipeline", interrupted)
-    monkeypatch.setattr(repro.app.jobs, "_safe_end", end)
+    monkeypatch.setattr(repro.app.jobs, "safe_end", end)
     with pytest.raises(KeyboardInterrupt):
         run_job(compose("run", SMALL), tmp_path / "x", overrides=[])
     assert seen == ["killed"]
@@ -283,7 +283,7 @@ import json, os, signal, sys, time
 from pathlib import Path
 
 import mlflow  # noqa: F401 -- imported once: each forked child only creates its store
-from repro.app.tracking import get_client
+from repro.app.mlflow_store import get_client
 
 
 def create(uri, delay):
@@ -316,7 +316,7 @@ print(json.dumps({"creation_s": creation, "moments": moments}))
 
 _USE_STORES = """
 import sys
-from repro.app.tracking import experiment_id, get_client
+from repro.app.mlflow_store import experiment_id, get_client
 for uri in sys.argv[1:]:
     client = get_client(uri)
     run = client.create_run(experiment_id(client, uri, "repro"))
@@ -380,7 +380,7 @@ def test_store_is_created_under_its_name_only_when_complete(tmp_path, monkeypatc
     store's name and no temporary file; the next opening creates a complete store."""
     import mlflow.store.db.utils as db_utils
 
-    from repro.app import tracking
+    from repro.app import mlflow_store
 
     db = tmp_path / "mlruns.db"
     real = db_utils._upgrade_db
@@ -391,10 +391,10 @@ def test_store_is_created_under_its_name_only_when_complete(tmp_path, monkeypatc
 
     monkeypatch.setattr(db_utils, "_upgrade_db", interrupted)
     with pytest.raises(KeyboardInterrupt):
-        tracking.ensure_sqlite_store(db)
+        mlflow_store.ensure_sqlite_store(db)
     assert sorted(p.name for p in tmp_path.iterdir()) == []
     monkeypatch.setattr(db_utils, "_upgrade_db", real)
-    tracking.ensure_sqlite_store(db)
+    mlflow_store.ensure_sqlite_store(db)
     assert _revision(db) == _head_revision()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["mlruns.db"]
 
@@ -406,7 +406,7 @@ def test_half_migrated_store_without_runs_is_replaced_and_with_runs_named(tmp_pa
     from mlflow import MlflowClient
 
     from repro.errors import ConfigError
-    from repro.app.tracking import ensure_sqlite_store
+    from repro.app.mlflow_store import ensure_sqlite_store
 
     def set_back(db):
         con = sqlite3.connect(db)
@@ -447,7 +447,7 @@ def test_half_migrated_store_without_runs_is_replaced_and_with_runs_named(tmp_pa
 def test_a_single_run_reaps_a_sigkilled_run(tmp_path, tracking_env):
     """Defect 7 (issue 11): a run whose process died without ending it (SIGKILL) is marked
     KILLED by the next single `repro run` on this host, not only by the next sweep."""
-    from repro.app.tracking import experiment_id
+    from repro.app.mlflow_store import experiment_id
 
     dead = subprocess.Popen([sys.executable, "-c", "pass"])
     dead.wait()  # a pid that no longer exists (pids are not reused this quickly)

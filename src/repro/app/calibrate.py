@@ -313,7 +313,7 @@ def _calibrate(cfg, out_dir: str | Path, *, conf: str | Path, bar) -> dict[str, 
 def _preset_text(report: dict, difficulty: float, variability: float | None, claims: list[str], base) -> str:
     import yaml
 
-    from repro.app.tracking import git_state
+    from repro.app.run_record import git_state
 
     git = git_state()
     # the seeds measured here: a run on this preset refuses them (repro.replicates)

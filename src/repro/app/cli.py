@@ -263,7 +263,8 @@ def robot_task(cfg):
     from hydra.core.hydra_config import HydraConfig
 
     from repro.config import as_plain
-    from repro.app.tracking import flatten, run_label, run_tags, tracked_command
+    from repro.app.run_record import flatten, run_label, run_tags
+    from repro.app.tracking import tracked_command
 
     out = _output_dir()
     overrides = list(HydraConfig.get().overrides.task)

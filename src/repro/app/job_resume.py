@@ -1,0 +1,72 @@
+"""Resume by run key: a finished job's results reused in place of recomputing them.
+
+The resume index lives in the stage cache (``<cache dir>/run/<run key>``): :func:`register`
+points a run key at a complete run directory (and, once its MLflow run ended FINISHED, at that
+run); :func:`reuse` copies such a result into a new job directory after checking its files'
+hashes; :func:`finished_run` says whether a reused job's MLflow run is in the store this job
+logs to, without opening the store.
+"""
+from __future__ import annotations
+
+import json
+import logging
+import time
+from pathlib import Path
+
+from repro.cache import CacheEntry, file_sha256
+from repro.manifest import REQUIRED_FILES, RESULTS_FILE, copy_run, file_hashes
+
+__all__ = ["finished_run", "register", "reuse"]
+
+log = logging.getLogger("repro.app.sweep")
+
+
+def reuse(store, key: str, out_dir: Path) -> dict | None:
+    """Results of a finished run with run key ``key``, copied into ``out_dir``; None if there
+    is none or it no longer checks out (then its pointer is dropped)."""
+    entry = store.load("run", key)
+    if entry is None:
+        return None
+    src = Path(entry.data["run_dir"])
+    files: dict[str, str] = entry.data["files"]
+    try:
+        missing = [name for name in REQUIRED_FILES if name not in files]
+        if missing:
+            raise ValueError(f"it lacks {', '.join(missing)}")
+        for name, sha in files.items():
+            if file_sha256(src / name) != sha:
+                raise ValueError(f"{name} changed since the run finished")
+        results = json.loads((src / RESULTS_FILE).read_text())
+        if results.get("run_key") != key:
+            raise ValueError("results.json belongs to another run key")
+    except (OSError, ValueError) as exc:
+        log.info("resume: earlier result in %s unusable (%s); running the job", src, exc)
+        store.discard("run", key)
+        return None
+    if src.resolve() != out_dir.resolve():
+        copy_run(src, out_dir, list(files))
+    return {"results": results, "source": str(src), "mlflow_run_id": entry.data.get("mlflow_run_id"),
+            "mlflow": entry.data.get("mlflow")}
+
+
+def register(store, key: str, out_dir: Path, tracker=None, *, tracked: bool = False) -> None:
+    """Point run key ``key`` at ``out_dir``'s complete results and, once its MLflow run has
+    ended FINISHED (``tracked``), at that run too."""
+    files = file_hashes(out_dir)
+    store.discard("run", key)  # the newest complete copy is the one to point at
+    mlflow = ({"run_id": tracker.run_id, "run_name": tracker.name, "tracking_uri": tracker.uri,
+               "experiment_id": tracker.experiment_id} if tracker is not None and tracked else None)
+    store.store("run", key, CacheEntry(data={
+        "run_dir": str(out_dir.resolve()), "files": files, "mlflow_run_id": tracker.run_id if tracker else None,
+        "mlflow": mlflow, "finished": time.strftime("%Y-%m-%dT%H:%M:%S"),
+    }))
+
+
+def finished_run(reused: dict, uri: str | None) -> dict | None:
+    """The FINISHED MLflow run of a reused job in the store this job logs to (registered under
+    the run key when it ended), without opening the store: a resumed sweep's skipped jobs pay no
+    ``import mlflow``. None means: log a new run."""
+    earlier = reused.get("mlflow")
+    if uri is None or not earlier or earlier.get("tracking_uri") != uri:
+        return None
+    return earlier

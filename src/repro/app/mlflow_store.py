@@ -1,0 +1,292 @@
+"""The MLflow store of a tracking URI: opened once per process, created interrupt-safely.
+
+A new SQLite store is created interrupt-safely (:func:`ensure_sqlite_store`): MLflow's schema
+migrations (1.5-5 s) run on a temporary file that is renamed into place when complete, so a
+Ctrl-C at any moment leaves either no store or a complete one. A half-migrated store found on
+start (left by an older version, or another tool) is replaced when it holds no data, and
+otherwise named in a one-line error with the fix.
+
+Runs of SIGKILLed processes, which cannot end their runs, are marked KILLED by
+:func:`reap_stale_runs` at the next sweep start or single ``repro run`` on this host.
+"""
+from __future__ import annotations
+
+import fcntl
+import logging
+import os
+import socket
+import sqlite3
+import uuid
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any, Iterator
+
+from repro import paths
+from repro.errors import ConfigError
+
+__all__ = ["resolve_uri", "sqlite_path", "ensure_sqlite_store", "get_client", "experiment_id", "reap_stale_runs"]
+
+log = logging.getLogger("repro.app.tracking")
+
+_clients: dict[str, Any] = {}
+_experiments: dict[tuple[str, str], str] = {}
+
+
+def resolve_uri(uri: str | None) -> str:
+    """``uri``, else :func:`repro.paths.tracking_uri`."""
+    return uri or paths.tracking_uri()
+
+
+def sqlite_path(uri: str) -> Path | None:
+    """The database file of a ``sqlite:///`` URI, else None."""
+    if uri.startswith("sqlite:///"):
+        return Path(uri[len("sqlite:///"):])
+    return None
+
+
+@contextmanager
+def _store_lock(uri: str) -> Iterator[None]:
+    """Serialise the first opening of a SQLite store: two processes creating a new store
+    would both run its schema migrations and one would fail."""
+    path = sqlite_path(uri)
+    if path is None:
+        yield
+        return
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(f"{path}.lock", "w") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
+
+
+# Tables whose rows are a user's data: a half-migrated store holding none of them can be replaced.
+_DATA_TABLES = ("runs", "registered_models", "logged_models", "trace_info")
+_SQLITE_SIDE_FILES = ("-wal", "-shm", "-journal")
+
+
+def _store_revision(path: Path) -> tuple[str | None, int]:
+    """(alembic revision or None, rows of user data) of an existing SQLite file.
+
+    Raises :class:`ConfigError` for a file that is not an SQLite database or holds tables that
+    are not MLflow's.
+    """
+    try:
+        con = sqlite3.connect(str(path), timeout=30)
+        try:
+            tables = {r[0] for r in con.execute("SELECT name FROM sqlite_master WHERE type='table'")}
+            if tables and not tables & {"alembic_version", "experiments"}:
+                raise ConfigError(
+                    f"{path}: an SQLite database that is not an MLflow store (tables {sorted(tables)[:5]}); "
+                    "point tracking.uri at another file"
+                )
+            revision = None
+            if "alembic_version" in tables:
+                row = con.execute("SELECT version_num FROM alembic_version").fetchone()
+                revision = row[0] if row else None
+            rows = sum(con.execute(f"SELECT COUNT(*) FROM {t}").fetchone()[0] for t in _DATA_TABLES if t in tables)
+            if "experiments" in tables:  # the Default experiment is created with every store
+                rows += con.execute("SELECT COUNT(*) FROM experiments WHERE name != 'Default'").fetchone()[0]
+        finally:
+            con.close()
+    except sqlite3.DatabaseError as exc:
+        raise ConfigError(f"{path}: not a readable SQLite database ({exc}); point tracking.uri at another file") from exc
+    return revision, rows
+
+
+def _remove_sqlite_file(path: Path) -> None:
+    # A stale -wal beside a new database file would be replayed into it: remove it with its file.
+    for name in [path.name] + [path.name + s for s in _SQLITE_SIDE_FILES]:
+        (path.parent / name).unlink(missing_ok=True)
+
+
+def _create_sqlite_store(path: Path) -> None:
+    """Create and migrate a new MLflow store at ``path`` via a temporary file and a rename."""
+    from mlflow.store.tracking.sqlalchemy_store import SqlAlchemyStore
+    from mlflow.tracking._tracking_service.utils import _get_sqlalchemy_store
+
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}-{uuid.uuid4().hex[:8]}")
+    tmp_uri = f"sqlite:///{tmp}"
+    engines = getattr(SqlAlchemyStore, "_engine_map", {})  # MLflow keeps one engine per URI
+    try:
+        store = _get_sqlalchemy_store(tmp_uri, None)  # migrates; the same defaults MLflow uses
+        # Close every connection to the temporary name before the rename: a connection
+        # surviving it would journal to the old name's side files.
+        store.engine.dispose()
+        engines.pop(tmp_uri, None)
+        _remove_sqlite_file(path)
+        os.rename(tmp, path)
+    finally:
+        engine = engines.pop(tmp_uri, None)
+        if engine is not None:
+            engine.dispose()
+        _remove_sqlite_file(tmp)
+
+
+def _remove_stale_temporaries(path: Path) -> None:
+    """Temporary stores of processes that died while creating one (SIGKILL skips ``finally``)."""
+    for tmp in path.parent.glob(f".{path.name}.tmp-*"):
+        try:
+            pid = int(tmp.name[len(f".{path.name}.tmp-"):].split("-")[0])
+        except ValueError:
+            continue
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            tmp.unlink(missing_ok=True)
+        except PermissionError:
+            pass
+
+
+def ensure_sqlite_store(path: str | os.PathLike) -> None:
+    """Make ``path`` a complete MLflow store, interrupt-safely; call with the store lock held.
+
+    * absent, empty, or half-migrated without data: (re)created on a temporary file, migrated,
+      then renamed into place, so an interrupt at any moment leaves no half-migrated store;
+    * complete (schema at MLflow's head revision): left alone;
+    * half-migrated or at another schema revision, holding runs or models: :class:`ConfigError`
+      naming the file, both revisions and the fix, before anything is written.
+    """
+    from mlflow.store.db.utils import _get_latest_schema_revision
+
+    path = Path(path)
+    _remove_stale_temporaries(path)
+    if path.is_file() and path.stat().st_size > 0:
+        revision, rows = _store_revision(path)
+        head = _get_latest_schema_revision()
+        if revision == head:
+            return
+        if rows:
+            raise ConfigError(
+                f"{path}: MLflow store schema is at revision {revision or 'none'} but this MLflow expects {head}, "
+                f"and it holds {rows} run(s)/model(s): back the file up, then run "
+                f"`mlflow db upgrade sqlite:///{path}` (an interrupted upgrade needs the backup restored first), "
+                "or point tracking.uri at a new file"
+            )
+        log.warning("%s: half-migrated MLflow store (schema revision %s, no runs): creating it anew", path, revision)
+    elif path.exists() and not path.is_file():
+        raise ConfigError(f"{path}: the MLflow store path is occupied by a directory; point tracking.uri at a file")
+    _create_sqlite_store(path)
+
+
+_sqlite_tuned = False
+
+
+def _tune_sqlite() -> None:
+    """Make every SQLite connection of this process commit without a full fsync
+    (``synchronous=NORMAL``). Together with the WAL journal this turns each MLflow transaction
+    from ~11 ms into ~1 ms, and lets a reader (``mlflow ui``) work while two jobs write. The
+    database stays consistent after a crash of any process; only a power cut can lose the
+    last transactions. Set ``tracking.sqlite_wal=false`` on network file systems, where WAL
+    is unsafe."""
+    global _sqlite_tuned
+    if _sqlite_tuned:
+        return
+    import sqlite3
+
+    from sqlalchemy import event
+    from sqlalchemy.engine import Engine
+
+    @event.listens_for(Engine, "connect")
+    def _pragma(dbapi_connection, connection_record):  # pragma: no cover - trivial
+        if isinstance(dbapi_connection, sqlite3.Connection):
+            dbapi_connection.execute("PRAGMA synchronous=NORMAL")
+
+    _sqlite_tuned = True
+
+
+def _enable_wal(path: Path) -> None:
+    import sqlite3
+
+    try:
+        con = sqlite3.connect(str(path), timeout=5)
+        try:
+            con.execute("PRAGMA journal_mode=WAL")  # persistent: stored in the database file
+        finally:
+            con.close()
+    except sqlite3.Error as exc:  # an optimisation only
+        log.debug("could not switch %s to WAL: %s", path, exc)
+
+
+def get_client(uri: str, *, sqlite_wal: bool = True):
+    """A cached :class:`mlflow.MlflowClient` for ``uri`` (one per process: opening a SQLite
+    store imports and configures MLflow's ORM, ~1 s; a worker that runs many jobs pays it once).
+
+    For an ``http(s)`` URI the request retries are capped (unless ``MLFLOW_HTTP_REQUEST_MAX_RETRIES``
+    is set), so a server that is down fails a run in seconds rather than minutes.
+    """
+    if uri not in _clients:
+        path = sqlite_path(uri)
+        if uri.startswith(("http://", "https://")):
+            os.environ.setdefault("MLFLOW_HTTP_REQUEST_MAX_RETRIES", "2")
+            os.environ.setdefault("MLFLOW_HTTP_REQUEST_BACKOFF_FACTOR", "1")
+        if path is not None and sqlite_wal:
+            _tune_sqlite()
+        with _store_lock(uri):
+            from mlflow import MlflowClient
+
+            if path is not None:
+                ensure_sqlite_store(path)
+
+            client = MlflowClient(tracking_uri=uri)
+            client.search_experiments(max_results=1)  # open (and if new, migrate) the store now
+            if path is not None and sqlite_wal:
+                _enable_wal(path)
+        _clients[uri] = client
+    return _clients[uri]
+
+
+def experiment_id(client, uri: str, name: str) -> str:
+    """Id of experiment ``name``, created if missing (artefacts beside a SQLite store)."""
+    cache_key = (uri, name)
+    if cache_key in _experiments:
+        return _experiments[cache_key]
+    exp = client.get_experiment_by_name(name)
+    if exp is None:
+        path = sqlite_path(uri)
+        # MLflow's default artefact root is relative to the working directory; pin it next
+        # to the database so runs from any directory keep their artefacts in one place.
+        location = (path.parent / "mlartifacts" / name).as_uri() if path else None
+        try:
+            exp_id = client.create_experiment(name, artifact_location=location)
+        except Exception:  # another process created it between our lookup and create
+            exp = client.get_experiment_by_name(name)
+            if exp is None:
+                raise
+            exp_id = exp.experiment_id
+    else:
+        exp_id = exp.experiment_id
+    _experiments[cache_key] = exp_id
+    return exp_id
+
+
+def reap_stale_runs(client, exp_id: str) -> list[str]:
+    """Mark KILLED the RUNNING runs whose process (on this host) no longer exists.
+
+    A SIGKILLed sweep cannot end its runs; the next sweep start calls this so that MLflow
+    shows them KILLED rather than forever RUNNING. Runs of other hosts, and of processes
+    that are alive, are left alone.
+    """
+    host = socket.gethostname()
+    reaped = []
+    runs = client.search_runs([exp_id], filter_string="attributes.status = 'RUNNING'", max_results=1000)
+    for run in runs:
+        tags = run.data.tags
+        if tags.get("repro.host") != host:
+            continue
+        try:
+            pid = int(tags.get("repro.pid", ""))
+        except ValueError:
+            continue
+        try:
+            os.kill(pid, 0)
+            continue  # alive
+        except ProcessLookupError:
+            pass
+        except PermissionError:
+            continue
+        client.set_tag(run.info.run_id, "repro.error", f"process {pid} ended without closing the run (killed)")
+        client.set_terminated(run.info.run_id, status="KILLED")
+        reaped.append(run.info.run_id)
+    return reaped

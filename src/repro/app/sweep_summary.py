@@ -1,0 +1,176 @@
+"""A sweep's tables: ``summary.csv`` (one row per job), ``aggregate.csv`` / ``aggregate_long.csv``
+(one row per group of overrides except replicates, with n, mean, std and 95 % t-interval of
+every metric) and the parent run's per-group metrics and params.
+
+Read from the jobs' ``job.json`` records; :class:`repro.app.sweep.SweepCallback` writes them
+when a sweep ends, ``repro report`` reads them.
+"""
+from __future__ import annotations
+
+import math
+import re
+from pathlib import Path
+from typing import Any, Iterable
+
+import pandas as pd
+import yaml
+
+from repro.atomic import atomic_path
+from repro.app.job_record import read_json
+from repro.manifest import JOB_FILE
+from repro.stats import DEFAULT_REPLICATE_KEYS, is_replicate_key, mean_interval, metric_bounds, parse_override
+
+__all__ = [
+    "SUMMARY_FILE", "AGGREGATE_FILE", "AGGREGATE_LONG_FILE", "collect_jobs", "write_summary", "aggregate_rows",
+    "group_metrics", "sweep_params",
+]
+
+
+SUMMARY_FILE = "summary.csv"
+
+
+AGGREGATE_FILE = "aggregate.csv"
+
+
+AGGREGATE_LONG_FILE = "aggregate_long.csv"
+
+
+def collect_jobs(sweep_dir: Path, sweep_id: str | None = None, since: float | None = None) -> list[dict]:
+    """One record per job directory of this sweep: its ``job.json``, or an ``incomplete`` row
+    for a directory Hydra created whose job never reported (killed worker)."""
+    rows = []
+    for d in sorted((p for p in Path(sweep_dir).iterdir() if p.is_dir()), key=lambda p: (len(p.name), p.name)):
+        job = read_json(d / JOB_FILE)
+        if job is not None and (sweep_id is None or job.get("sweep_id") == sweep_id):
+            if job.get("status") == "running":
+                job = dict(job, status="incomplete", error=f"process {job.get('pid')} ended without reporting")
+            rows.append(job)
+            continue
+        overrides_file = d / ".hydra" / "overrides.yaml"
+        if overrides_file.is_file() and (since is None or overrides_file.stat().st_mtime >= since - 1):
+            overrides = yaml.safe_load(overrides_file.read_text()) or []
+            rows.append({"status": "incomplete", "overrides": overrides, "output_dir": str(d),
+                         "job_num": int(d.name) if d.name.isdigit() else None,
+                         "error": "the job did not report (its process was killed?)"})
+    return rows
+
+
+def write_summary(rows: list[dict], path: Path) -> list[str]:
+    """``summary.csv``: job, overrides (one column each), status, error, every metric."""
+    keys = list(dict.fromkeys(parse_override(o)[0] for r in rows for o in r.get("overrides", [])))
+    metric_names = list(dict.fromkeys(m for r in rows for m in (r.get("metrics") or {})))
+    records = []
+    for r in rows:
+        ov = dict(parse_override(o) for o in r.get("overrides", []))
+        rec = {"job": r.get("job_num"), "overrides": " ".join(r.get("overrides", [])), **{k: ov.get(k) for k in keys},
+               "status": r.get("status"), "error": r.get("error", ""), "duration_s": r.get("duration_s"),
+               "tracking_overhead_s": r.get("tracking_overhead_s"), "run_key": r.get("run_key"),
+               "mlflow_run_id": r.get("mlflow_run_id"), "output_dir": r.get("output_dir"),
+               "reused_from": r.get("reused_from", "")}
+        metrics = r.get("metrics") or {}
+        rec.update({m: metrics.get(m) for m in metric_names})
+        records.append(rec)
+    frame = pd.DataFrame(records)
+    with atomic_path(path) as tmp:
+        frame.to_csv(tmp, index=False, lineterminator="\n")
+    return keys
+
+
+def aggregate_rows(rows: list[dict], group_keys: list[str] | None = None, *,
+                   replicate_keys: Iterable[str] = DEFAULT_REPLICATE_KEYS):
+    """Per group of overrides except replicates: n, mean, std and 95 % Student-t interval of
+    the mean of every metric over the group's successful jobs (:func:`repro.stats.mean_interval`,
+    clipped to the range of bounded metrics).
+
+    Parameters
+    ----------
+    rows : list of dict
+        One record per job (``overrides``, ``status``, ``metrics``), as :func:`collect_jobs`.
+    group_keys : list of str, optional
+        Override keys in column order (default: every key of ``rows``, first seen first).
+    replicate_keys : iterable of str
+        Override keys (fnmatch patterns) that repeat an experiment (``sweep.replicate_keys``);
+        the rest name a group.
+
+    Returns
+    -------
+    wide : DataFrame
+        ``aggregate.csv``: one row per group -- ``overrides`` (the group's overrides as text), one
+        column per override key, ``n_jobs``, ``n_failed``, then ``<metric>_n``, ``_mean``, ``_std``,
+        ``_ci_low``, ``_ci_high`` for every metric (the layout ``repro report`` reads).
+    long : DataFrame
+        ``aggregate_long.csv``: the same numbers, one row per (group, metric).
+    """
+    replicate_keys = tuple(replicate_keys)
+    if group_keys is None:
+        group_keys = list(dict.fromkeys(parse_override(o)[0] for r in rows for o in r.get("overrides", [])))
+    group_keys = [k for k in group_keys if not is_replicate_key(k, replicate_keys)]
+    groups: dict[tuple, dict[str, Any]] = {}
+    for r in rows:
+        overrides = r.get("overrides", [])
+        ov = dict(parse_override(o) for o in overrides)
+        g = tuple(ov.get(k) for k in group_keys)
+        entry = groups.setdefault(g, {"metrics": {}, "n_failed": 0, "n_jobs": 0, "overrides": [
+            o for o in overrides if not is_replicate_key(parse_override(o)[0], replicate_keys)]})
+        entry["n_jobs"] += 1
+        if r.get("status") not in ("ok", "skipped"):
+            entry["n_failed"] += 1
+            continue
+        for m, v in (r.get("metrics") or {}).items():
+            if v is not None:
+                entry["metrics"].setdefault(m, []).append(float(v))
+    metric_names = list(dict.fromkeys(m for e in groups.values() for m in e["metrics"]))
+    nan = lambda v: math.nan if v is None else v  # noqa: E731 -- CSV cells: empty either way
+    wide, long = [], []
+    for g, entry in groups.items():
+        head = {"overrides": " ".join(entry["overrides"]), **dict(zip(group_keys, g)),
+                "n_jobs": entry["n_jobs"], "n_failed": entry["n_failed"]}
+        row = dict(head)
+        for m in metric_names:
+            s = mean_interval(entry["metrics"].get(m, []), bounds=metric_bounds(m))
+            stat = {"n": s.n, "mean": nan(s.mean), "std": nan(s.sd), "ci_low": nan(s.low), "ci_high": nan(s.high)}
+            row.update({f"{m}_{k}": v for k, v in stat.items()})
+            if s.n:
+                long.append({**head, "metric": m, **stat})
+        wide.append(row)
+    head_cols = ["overrides", *group_keys, "n_jobs", "n_failed"]
+    wide_cols = head_cols + [f"{m}_{k}" for m in metric_names for k in ("n", "mean", "std", "ci_low", "ci_high")]
+    long_cols = head_cols + ["metric", "n", "mean", "std", "ci_low", "ci_high"]
+    return pd.DataFrame(wide, columns=wide_cols), pd.DataFrame(long, columns=long_cols)
+
+
+def _group_metric_prefix(overrides: str, index: int) -> str:
+    """MLflow-safe metric prefix of a group (keys allow letters, digits, ``_-. /``)."""
+    label = re.sub(r"[^A-Za-z0-9_\-. /]+", "_", overrides.replace("=", "_")) if overrides else "all"
+    return f"group{index}.{label[:120]}"
+
+
+def group_metrics(wide: pd.DataFrame, metrics: Iterable[str] | None = None) -> dict[str, float]:
+    """Per-group mean and 95 % interval (``<group>/<metric>_mean``, ``_ci_low``, ``_ci_high``,
+    ``_n``) from :func:`aggregate_rows`' wide table, as MLflow metrics of the parent run."""
+    out: dict[str, float] = {}
+    names = [c[: -len("_mean")] for c in wide.columns if c.endswith("_mean")]
+    if metrics is not None:
+        names = [m for m in names if m in set(metrics)]
+    records = wide.to_dict(orient="records")
+    texts = [str(r.get("overrides") or "") if isinstance(r.get("overrides"), str) else "" for r in records]
+    # name a group by what sets it apart: overrides every group shares are left out
+    common = set.intersection(*(set(t.split()) for t in texts)) if len(texts) > 1 else set()
+    for i, row in enumerate(records):
+        prefix = _group_metric_prefix(" ".join(o for o in texts[i].split() if o not in common), i)
+        out[f"{prefix}/n_jobs"] = float(row["n_jobs"])
+        out[f"{prefix}/n_failed"] = float(row["n_failed"])
+        for m in names:
+            for stat in ("mean", "ci_low", "ci_high", "n"):
+                v = row.get(f"{m}_{stat}")
+                if v is not None and not (isinstance(v, float) and math.isnan(v)):
+                    out[f"{prefix}/{m}_{stat}"] = float(v)
+    return out
+
+
+def sweep_params(overrides: Iterable[str]) -> dict[str, str]:
+    """The sweep's overrides as MLflow params of its parent run (``model.covariance_type`` ->
+    ``full,diag``)."""
+    return {k: v for k, v in (parse_override(o) for o in overrides)}
+
+
