@@ -18,15 +18,15 @@ import argparse
 import logging
 import os
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
+from _subprocess_timing import REPRO, timed_run
+
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
-REPRO = Path(sys.executable).with_name("repro")
 
 
 def main() -> None:
@@ -71,12 +71,8 @@ def main() -> None:
             for kind in ("cold", "cached"):
                 if kind == "cold":
                     env["REPRO_CACHE_DIR"] = str(tmp / f"cli-cache{i}")
-                t = time.perf_counter()
-                proc = subprocess.run([str(REPRO), "run", "tracking=none", f"hydra.run.dir={tmp / f'cli-{kind}{i}'}"],
-                                      env=env, capture_output=True, text=True)
-                walls[kind].append(time.perf_counter() - t)
-                if proc.returncode:
-                    sys.exit(proc.stderr[-3000:])
+                walls[kind].append(timed_run([REPRO, "run", "tracking=none", f"hydra.run.dir={tmp / f'cli-{kind}{i}'}"],
+                                             env=env))
         wc, wh = statistics.median(walls["cold"]), statistics.median(walls["cached"])
         print(f"whole command `repro run tracking=none`, median of {len(walls['cold'])}:")
         print(f"  baseline, cold               : {wc:.2f} s")

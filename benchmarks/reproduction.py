@@ -14,23 +14,19 @@ from __future__ import annotations
 import argparse
 import os
 import statistics
-import subprocess
-import sys
 import tempfile
-import time
 from pathlib import Path
 
+from _subprocess_timing import REPRO, timed_run
+
 ROOT = Path(__file__).resolve().parents[1]
-REPRO = Path(sys.executable).with_name("repro")
 
 
 def _run(n_seeds: int, extra: list[str]) -> float:
     with tempfile.TemporaryDirectory() as tmp:
-        cmd = [str(REPRO), "run", "experiment=paper_tables", f"eval.n_seeds={n_seeds}", "tracking=none",
+        cmd = [REPRO, "run", "experiment=paper_tables", f"eval.n_seeds={n_seeds}", "tracking=none",
                f"cache.dir={tmp}/cache", f"hydra.run.dir={tmp}/run", *extra]
-        t = time.perf_counter()
-        subprocess.run(cmd, cwd=ROOT, check=True, capture_output=True)
-        return time.perf_counter() - t
+        return timed_run(cmd, cwd=ROOT)
 
 
 def main() -> None:

@@ -16,25 +16,14 @@ from __future__ import annotations
 import argparse
 import os
 import shutil
-import subprocess
-import sys
 import tempfile
-import time
 from pathlib import Path
 
-REPRO = Path(sys.executable).with_name("repro")
+from _subprocess_timing import REPRO, timed_run
+
 SMALL = ["data.synth.n_frames=60", "data.synth.splits.train_persons=3", "data.synth.splits.train_videos_per_gesture=6",
          "data.synth.splits.test_videos_per_gesture=2", "data.synth.splits.people_persons=6",
          "data.synth.splits.people_gestures_per_person=2", "data.min_valid_frames=20", "metrics.timing_repeats=1"]
-
-
-def _run(command: list[str], cwd: Path, env: dict) -> float:
-    start = time.perf_counter()
-    proc = subprocess.run(command, cwd=cwd, env=env, capture_output=True, text=True)
-    wall = time.perf_counter() - start
-    if proc.returncode != 0:
-        sys.exit(f"benchmark: `{' '.join(command)}` failed:\n{proc.stderr[-3000:]}")
-    return wall
 
 
 def main() -> None:
@@ -50,8 +39,8 @@ def main() -> None:
         MlflowClient(tracking_uri=f"sqlite:///{db}").search_experiments(max_results=1)  # migrate once, not timed
         env = {**os.environ, "MLFLOW_TRACKING_URI": f"sqlite:///{db}", "REPRO_CACHE_DIR": str(tmp / "cache")}
         command = [str(REPRO), "run", "-m", f"experiment={args.experiment}", *(SMALL if args.small else [])]
-        first = _run(command, tmp, env)
-        second = _run(command, tmp, env)
+        first = timed_run(command, cwd=tmp, env=env)
+        second = timed_run(command, cwd=tmp, env=env)
         sweeps = list((tmp / "multirun").iterdir())
         client = MlflowClient(tracking_uri=f"sqlite:///{db}")
         runs = client.search_runs([client.get_experiment_by_name("repro").experiment_id], max_results=5000)

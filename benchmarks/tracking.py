@@ -18,23 +18,10 @@ import argparse
 import os
 import shutil
 import statistics
-import subprocess
-import sys
 import tempfile
-import time
 from pathlib import Path
 
-REPRO = Path(sys.executable).with_name("repro")
-
-
-def _timed(command: list[str], cwd: Path, env: dict) -> float:
-    start = time.perf_counter()
-    proc = subprocess.run(command, cwd=cwd, env=env, capture_output=True, text=True)
-    wall = time.perf_counter() - start
-    if proc.returncode != 0:
-        sys.exit(f"benchmark: `{' '.join(command)}` failed:\n{proc.stderr[-3000:]}")
-    return wall
-
+from _subprocess_timing import REPRO, timed_run
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -51,7 +38,7 @@ def main() -> None:
         seeds = f"seed=range({args.jobs})"
         # sweep.resume=false: every job computes (from the warm stage cache) in both arms
         commands = {"run": ["run"], "sweep": ["run", "-m", seeds, "sweep.resume=false"]}
-        _timed([str(REPRO), "run", "-m", seeds, "tracking=none", f"hydra.sweep.dir={tmp / 'warm'}"], tmp, base_env)
+        timed_run([REPRO, "run", "-m", seeds, "tracking=none", f"hydra.sweep.dir={tmp / 'warm'}"], cwd=tmp, env=base_env)
         times: dict[tuple[str, str], list[float]] = {}
         for i in range(args.rounds):
             for arm in (("none", "mlflow") if i % 2 == 0 else ("mlflow", "none")):
@@ -62,7 +49,7 @@ def main() -> None:
                         f"hydra.run.dir={tmp / f'{what}-{arm}-{i}'}"
                     extra = ["tracking=none"] if arm == "none" else []
                     env = {**base_env, "MLFLOW_TRACKING_URI": f"sqlite:///{db}"}
-                    times.setdefault((what, arm), []).append(_timed([str(REPRO), *cmd, *extra, where], tmp, env))
+                    times.setdefault((what, arm), []).append(timed_run([REPRO, *cmd, *extra, where], cwd=tmp, env=env))
         med = {k: statistics.median(v) for k, v in times.items()}
         run_add = med[("run", "mlflow")] - med[("run", "none")]
         job_add = (med[("sweep", "mlflow")] - med[("sweep", "none")]) / args.jobs
