@@ -343,7 +343,8 @@ def test_ctrl_c_of_a_sweep_writes_a_partial_summary_and_kills_the_parent(tmp_pat
 def test_rerunning_a_sweep_resumes_in_place_and_counts_each_job_once(tmp_path, tracking_env):
     """The same command twice: one sweep directory, one parent run, one child per job; the
     docs' search_runs/groupby recipe and `repro report` count each job once; the second run
-    computes nothing and starts no worker."""
+    finds the sweep complete and launches nothing, leaving every record as it was; once a
+    job's file changed, a third run no longer trusts it and redoes that job alone."""
     import mlflow
 
     command = ["run", "-m", *SWEEP_SMALL, "seed=0,1", "model.covariance_type=full,diag"]
@@ -352,14 +353,18 @@ def test_rerunning_a_sweep_resumes_in_place_and_counts_each_job_once(tmp_path, t
     [sweep_dir] = list((tmp_path / "multirun").iterdir())
     assert sweep_dir.name.startswith("sweep-")
     results_mtime = {p: p.stat().st_mtime_ns for p in sweep_dir.glob("*/results.json")}
-    assert len(results_mtime) == 4
+    records = {p: p.read_bytes() for p in sweep_dir.glob("*/job.json")}
+    assert len(results_mtime) == 4 and len(records) == 4
+    summary = (sweep_dir / "summary.csv").read_bytes()
     second = run_cli(*command, cwd=tmp_path, env=tracking_env)
     assert second.returncode == 0, second.stderr[-3000:]
     assert list((tmp_path / "multirun").iterdir()) == [sweep_dir]
-    assert "are done; checking them in this process" in second.stdout + second.stderr
+    assert "nothing changed since" in second.stdout + second.stderr
     assert {p: p.stat().st_mtime_ns for p in sweep_dir.glob("*/results.json")} == results_mtime
+    assert {p: p.read_bytes() for p in sweep_dir.glob("*/job.json")} == records
+    assert (sweep_dir / "summary.csv").read_bytes() == summary
     rows = _rows(sweep_dir / "summary.csv")
-    assert [r["status"] for r in rows] == ["skipped"] * 4
+    assert [r["status"] for r in rows] == ["ok"] * 4
 
     uri = tracking_env["MLFLOW_TRACKING_URI"]
     client = _client(tracking_env)
@@ -392,3 +397,12 @@ def test_rerunning_a_sweep_resumes_in_place_and_counts_each_job_once(tmp_path, t
     md = (tmp_path / "report" / "report.md").read_text()
     assert "4 job(s), 4 completed, in 2 group(s)" in md
     assert parent.info.run_id in md
+    # a result file changed behind the sweep's back: not complete any more; only that job reruns
+    features = sweep_dir / "0" / "features.csv"
+    features.write_text(features.read_text() + "\n")
+    third = run_cli(*command, cwd=tmp_path, env=tracking_env)
+    assert third.returncode == 0, third.stderr[-3000:]
+    assert "nothing changed since" not in third.stdout + third.stderr
+    assert [r["status"] for r in _rows(sweep_dir / "summary.csv")] == ["ok", "skipped", "skipped", "skipped"]
+    live = client.search_runs([exp.experiment_id], max_results=1000)
+    assert len(live) == 5 and len([r for r in live if r.data.tags.get("mlflow.parentRunId") == parent.info.run_id]) == 4

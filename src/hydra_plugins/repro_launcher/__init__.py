@@ -1,10 +1,27 @@
-"""Hydra instantiates launcher plugins only from classes defined in the ``hydra_plugins``
-namespace: this is the project's SLURM launcher under that name (the code is
-:mod:`repro.app.launcher`; conf/hydra/launcher/slurm.yaml selects it)."""
+"""Hydra instantiates launcher and sweeper plugins only from classes defined in the
+``hydra_plugins`` namespace: the project's SLURM launcher under that name (the code is
+:mod:`repro.app.launcher`; conf/hydra/launcher/slurm.yaml selects it), and the sweeper a
+resumed sweep found complete runs with (:mod:`repro.app.sweep_resume`)."""
+from typing import Any, List
+
+from hydra.plugins.sweeper import Sweeper
+
 from repro.app.launcher import ResumingSlurmLauncher as _ResumingSlurmLauncher
 
-__all__ = ["ResumingSlurmLauncher"]
+__all__ = ["FinishedSweeper", "ResumingSlurmLauncher"]
 
 
 class ResumingSlurmLauncher(_ResumingSlurmLauncher):
     """:class:`repro.app.launcher.ResumingSlurmLauncher`, registered with Hydra."""
+
+
+class FinishedSweeper(Sweeper):
+    """The sweeper of a rerun whose sweep is already complete
+    (:func:`repro.app.sweep_resume.finished_sweep`): it composes and launches no job. Set by
+    :class:`repro.app.sweep.SweepCallback` only, never composed from a config."""
+
+    def setup(self, *, hydra_context: Any, task_function: Any, config: Any) -> None:
+        self.config = config
+
+    def sweep(self, arguments: List[str]) -> Any:
+        return []

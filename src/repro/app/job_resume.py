@@ -3,20 +3,22 @@
 The resume index lives in the stage cache (``<cache dir>/run/<run key>``): :func:`register`
 points a run key at a complete run directory (and, once its MLflow run ended FINISHED, at that
 run); :func:`reuse` copies such a result into a new job directory after checking its files'
-hashes; :func:`finished_run` says whether a reused job's MLflow run is in the store this job
-logs to, without opening the store.
+hashes; :func:`untouched` is the cheap check (sizes and modification times, as ``make`` and
+git do) a sweep with nothing left to do relies on; :func:`finished_run` says whether a reused
+job's MLflow run is in the store this job logs to, without opening the store.
 """
 from __future__ import annotations
 
 import json
 import logging
+import os
 import time
 from pathlib import Path
 
 from repro.cache import CacheEntry, file_sha256
 from repro.manifest import REQUIRED_FILES, RESULTS_FILE, copy_run, file_hashes
 
-__all__ = ["finished_run", "register", "reuse"]
+__all__ = ["file_stats", "finished_run", "input_stats", "register", "reuse", "untouched"]
 
 log = logging.getLogger("repro.app.sweep")
 
@@ -49,17 +51,52 @@ def reuse(store, key: str, out_dir: Path) -> dict | None:
             "mlflow": entry.data.get("mlflow")}
 
 
-def register(store, key: str, out_dir: Path, tracker=None, *, tracked: bool = False) -> None:
+def file_stats(run_dir: Path, names) -> dict[str, list[int]]:
+    """``[size, mtime_ns]`` of each of ``names`` in ``run_dir``."""
+    return {name: [(st := (Path(run_dir) / name).stat()).st_size, st.st_mtime_ns] for name in names}
+
+
+def input_stats(settings) -> dict[str, list[int]]:
+    """``[size, mtime_ns]`` of the data file a run reads (``data.path``, whose content is part of
+    its run key), by absolute path; empty for synthetic data."""
+    path = settings.data.path
+    if not path or not os.path.isfile(path):
+        return {}
+    st = os.stat(path)
+    return {os.path.abspath(path): [st.st_size, st.st_mtime_ns]}
+
+
+def untouched(entry, run_dir: Path) -> bool:
+    """Whether the files a resume-index entry registered in ``run_dir`` still have the sizes and
+    modification times they had then (no hashing: a changed stat sends the caller to the full
+    check of :func:`reuse`)."""
+    stats = entry.data.get("stats")
+    if not stats or set(stats) != set(entry.data.get("files") or {}):
+        return False
+    try:
+        return file_stats(run_dir, stats) == stats
+    except OSError:
+        return False
+
+
+def register(store, key: str, out_dir: Path, tracker=None, *, tracked: bool = False,
+             files: dict[str, str] | None = None) -> dict[str, str]:
     """Point run key ``key`` at ``out_dir``'s complete results and, once its MLflow run has
-    ended FINISHED (``tracked``), at that run too."""
-    files = file_hashes(out_dir)
+    ended FINISHED (``tracked``), at that run too.
+
+    ``files``: the hashes an earlier call of this job returned (its files have not changed
+    since), so that they are not hashed twice. Returns the hashes.
+    """
+    files = files if files is not None else file_hashes(out_dir)
     store.discard("run", key)  # the newest complete copy is the one to point at
     mlflow = ({"run_id": tracker.run_id, "run_name": tracker.name, "tracking_uri": tracker.uri,
                "experiment_id": tracker.experiment_id} if tracker is not None and tracked else None)
     store.store("run", key, CacheEntry(data={
-        "run_dir": str(out_dir.resolve()), "files": files, "mlflow_run_id": tracker.run_id if tracker else None,
-        "mlflow": mlflow, "finished": time.strftime("%Y-%m-%dT%H:%M:%S"),
+        "run_dir": str(out_dir.resolve()), "files": files, "stats": file_stats(out_dir, files),
+        "mlflow_run_id": tracker.run_id if tracker else None, "mlflow": mlflow,
+        "finished": time.strftime("%Y-%m-%dT%H:%M:%S"),
     }))
+    return files
 
 
 def finished_run(reused: dict, uri: str | None) -> dict | None:

@@ -7,6 +7,7 @@ import logging
 import threading
 import time
 from pathlib import Path
+from typing import Any
 
 from repro.config import as_plain
 from repro.errors import ConfigError
@@ -22,51 +23,55 @@ log = logging.getLogger("repro.app.sweep")
 
 
 class OpeningRun:
-    """The job's MLflow run being created in a background thread (:func:`open_run`).
+    """The job's MLflow run being created in a background thread (:func:`open_run`), so that
+    importing mlflow (~1.4 s, once per process), opening the store and creating the run with
+    its params overlap the pipeline's work -- in a single run and in every job of a sweep.
 
     :meth:`wait` joins it when the run is needed: it records the run in ``job.json`` and, if
     the store could not be reached, removes a results.json the pipeline wrote meanwhile (a run
     that could not be recorded did not complete) and raises the ConfigError. :meth:`settle` is
-    for error paths: the run if it was created, else None, never an exception.
+    for error paths: the run if it was created, else None, never an exception; a run the thread
+    creates after :meth:`settle` gave up on it is ended by the thread itself with the status
+    the job ended with, so an interrupted job never waits for the store, and never leaves its
+    run RUNNING.
     """
 
     def __init__(self, settings, key, out_dir, overrides, job_num, sweep, *, previous: dict, record: dict, uri: str,
-                 background: bool = True, reap_stale: bool = False):
+                 reap_stale: bool = False):
         self.tracker = None
         self.error: BaseException | None = None
         self.previous = previous
         self._reap_stale = reap_stale
-        # The main thread leaves job.json alone until it joins this thread (wait / settle), so
-        # the thread can name the live run in it as soon as the run exists.
+        # Until the main thread joins (wait) or gives up (settle), the thread owns job.json and
+        # names the live run in it; the lock orders that write against the main thread's.
+        self._lock = threading.Lock()
+        self._abandoned: tuple[str, Any] | None = None
         self._record, self._job_file, self._uri = record, Path(out_dir) / JOB_FILE, uri
         self._thread = threading.Thread(target=self._open, name="repro-mlflow-open", daemon=True,
                                         args=(settings, key, out_dir, overrides, job_num, sweep))
-        if background:
-            self._thread.start()
-        else:
-            self._open(settings, key, out_dir, overrides, job_num, sweep)
-            if self.error is not None:  # in line: fail (or stop) before any work, as before
-                raise self.error
-
-    def _join(self, timeout: float | None = None) -> None:
-        if self._thread.ident is not None:
-            self._thread.join(timeout)
+        self._thread.start()
 
     def _open(self, *args) -> None:
         try:
-            self.tracker = open_run(*args, reap_stale=self._reap_stale)
-            uri = self.tracker.uri
-            self._name_run(self._record)
-            write_json(self._record, self._job_file)  # so that an observer can find the live run
-            if self.previous.get("mlflow_run_id") and self.previous.get("mlflow_tracking_uri") == uri:
+            tracker = open_run(*args, reap_stale=self._reap_stale)
+            with self._lock:
+                abandoned = self._abandoned
+                if abandoned is None:
+                    self.tracker = tracker
+                    self._name_run(self._record)
+                    write_json(self._record, self._job_file)  # so that an observer can find the live run
+            if abandoned is not None:
+                safe_end(tracker, *abandoned)
+                return
+            if self.previous.get("mlflow_run_id") and self.previous.get("mlflow_tracking_uri") == tracker.uri:
                 # this job directory's earlier results are being replaced: so is their run
-                self.tracker.supersede(self.previous["mlflow_run_id"])
+                tracker.supersede(self.previous["mlflow_run_id"])
         except BaseException as exc:  # handed to the main thread by wait()
             self.error = exc
 
     def wait(self, record: dict, out_dir: Path, uri: str, *, results_written: bool = False):
         start = time.perf_counter()
-        self._join()
+        self._thread.join()
         record["tracking_wait_s"] = round(time.perf_counter() - start, 4)
         if self.error is not None:
             if results_written:
@@ -81,9 +86,14 @@ class OpeningRun:
         record.update(mlflow_run_id=t.run_id, mlflow_run_name=t.name, mlflow_tracking_uri=self._uri,
                       mlflow_experiment_id=t.experiment_id)
 
-    def settle(self, timeout: float = 60.0):
-        self._join(timeout)
-        return self.tracker if not self._thread.is_alive() else None
+    def settle(self, status: str, error: Any, *, timeout: float):
+        """The run, if it exists within ``timeout`` seconds, for the caller to end as ``status``;
+        else None, and the thread ends the run as ``status`` (with ``error``) once it exists."""
+        self._thread.join(timeout)
+        with self._lock:
+            if self.tracker is None:
+                self._abandoned = (status, error)
+            return self.tracker
 
 
 def open_run(settings, key: str, out_dir: Path, overrides: list[str], job_num, sweep: dict, *,

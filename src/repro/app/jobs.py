@@ -34,7 +34,7 @@ from repro.experiment import run_key
 from repro.manifest import ERROR_FILE, JOB_FILE, RESULTS_FILE, SWEEP_FILE, earlier_run, move_aside
 from repro.pipeline import run_pipeline
 from repro.app.job_record import fail, new_record, now, read_json, write_json
-from repro.app.job_resume import finished_run, register, reuse
+from repro.app.job_resume import finished_run, input_stats, register, reuse
 from repro.app.job_tracking import OpeningRun, safe_end
 from repro.app.mlflow_store import resolve_uri
 
@@ -150,6 +150,7 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
     sweep = read_json(sweep_dir / SWEEP_FILE) if sweep_dir is not None else None
     sweep = sweep or {}
     record = new_record(key, overrides, job_num, sweep, out_dir, started)
+    record["inputs"] = input_stats(settings)  # what a rerun of a finished sweep checks is unchanged
     with io_operation("write the job record", out_dir / JOB_FILE):
         write_json(record, out_dir / JOB_FILE)
 
@@ -159,6 +160,7 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
     if settings.sweep.resume or settings.cache.enabled:
         store = StageCache(settings.cache.dir, enabled=True, verify=True)
     reused = None
+    hashes = None  # of the results registered for resume, reused when the MLflow run is added
     # One handler for the whole job: an interrupt at any point (even while mlflow is being
     # imported) leaves job.json saying "killed", and the MLflow run, if open, KILLED.
     try:
@@ -173,11 +175,9 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
             elif settings.tracking.enabled:
                 # Off the critical path: importing mlflow (~1.4 s), opening the store and
                 # creating the run happen in a thread while the pipeline computes.
-                # (A sweep job opens it in line: its worker pays the import once for all its
-                # jobs, and a thread there was seen to break Ctrl-C of the whole sweep.)
                 opening = OpeningRun(settings, key, out_dir, overrides, job_num, sweep,
-                                      previous=previous if multirun else {}, record=record, uri=uri,
-                                      background=not multirun, reap_stale=not multirun)
+                                     previous=previous if multirun else {}, record=record, uri=uri,
+                                     reap_stale=not multirun)
             if reused is not None:
                 if opening is not None:
                     tracker = opening.wait(record, out_dir, uri)
@@ -198,7 +198,7 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
                 if store is not None:
                     # Registered as soon as results.json exists: from here on a resumed sweep
                     # reuses this job even if the process dies while logging to MLflow.
-                    register(store, key, out_dir, tracker)
+                    hashes = register(store, key, out_dir, tracker)
             metrics = _scalar_metrics(results["metrics"])
             if tracker is not None:
                 timings = {f"time_{k}_s": v for k, v in results.get("timings", {}).items()}
@@ -215,9 +215,14 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
                     tracker.log_artifacts(out_dir)
                 tracker.end("FINISHED")
                 if store is not None:  # a rerun finds this run and logs no duplicate
-                    register(store, key, out_dir, tracker, tracked=True)
+                    register(store, key, out_dir, tracker, tracked=True, files=hashes)
     except KeyboardInterrupt as exc:
-        tracker = tracker or (opening.settle() if opening is not None else None)
+        why = f"interrupted ({type(exc).__name__}: {exc or 'Ctrl-C'})"
+        # A sweep job does not wait long for a store still being opened: the launcher of a
+        # Ctrl-C'd sweep kills its workers soon, and a worker stuck here would hold up the
+        # sweep's own shutdown. The opening thread ends the run KILLED if it gets that far.
+        wait_s = 1.0 if multirun else 60.0
+        tracker = tracker or (opening.settle("KILLED", why, timeout=wait_s) if opening is not None else None)
         # job.json first (one atomic write, ~1 ms): in a Ctrl-C'd sweep the launcher SIGKILLs its
         # workers soon after they get the SIGINT, and ending the MLflow run takes ~100 ms. A worker
         # killed even before this write shows as `incomplete`; the sweep reaps its MLflow run.
@@ -225,10 +230,10 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
                       duration_s=round(time.time() - started, 3))
         write_json(record, out_dir / JOB_FILE)
         if tracker is not None:
-            safe_end(tracker, "KILLED", f"interrupted ({type(exc).__name__}: {exc or 'Ctrl-C'})")
+            safe_end(tracker, "KILLED", why)
         raise
     except Exception as exc:
-        tracker = tracker or (opening.settle() if opening is not None else None)
+        tracker = tracker or (opening.settle("FAILED", exc, timeout=60.0) if opening is not None else None)
         if tracker is not None:
             safe_end(tracker, "FAILED", exc)
             record["tracking_overhead_s"] = round(tracker.overhead_s, 4)

@@ -24,8 +24,9 @@ from omegaconf import OmegaConf, open_dict, read_write
 
 from repro.atomic import atomic_path
 from repro.config import register_resolvers
-from repro.app.job_record import write_json
-from repro.app.sweep_resume import IN_PROCESS_LAUNCHER, nothing_left, planned_jobs, resume_dir, sweep_key, use_dir
+from repro.app.job_record import read_json, write_json
+from repro.app.sweep_resume import (FINISHED_SWEEPER, IN_PROCESS_LAUNCHER, completion, fingerprint, finished_sweep,
+                                    nothing_left, planned_jobs, resume_dir, sweep_key, use_dir)
 from repro.app.sweep_summary import (AGGREGATE_FILE, AGGREGATE_LONG_FILE, SUMMARY_FILE, aggregate_rows, collect_jobs,
                                      group_metrics, sweep_params, write_summary)
 from repro.manifest import SWEEP_FILE
@@ -82,6 +83,14 @@ class SweepCallback(Callback):
             "resumed_in_place": resumed,
         }
         self.state["planned"] = planned_jobs(config)
+        self.state["cache_dir"] = str(OmegaConf.select(config, "cache.dir", default=""))
+        if OmegaConf.select(config, "sweep.resume", default=False):
+            try:
+                self.state["fingerprint"] = fingerprint(config)
+            except Exception as exc:  # only an optimisation: such a sweep is never found complete
+                log.debug("could not fingerprint the sweep: %s", exc)
+        if resumed and self._resume_finished(config, sweep_dir):
+            return
         if resumed:
             try:
                 idle = nothing_left(config, self.state["planned"], sweep_dir)
@@ -104,6 +113,31 @@ class SweepCallback(Callback):
         except Exception as exc:
             log.error("sweep: could not open the parent MLflow run (%s: %s); jobs run without one",
                       type(exc).__name__, exc)
+
+    def _resume_finished(self, config, sweep_dir: Path) -> bool:
+        """A rerun of a sweep that ended complete, with nothing changed since
+        (:func:`~repro.app.sweep_resume.finished_sweep`): it stays the earlier sweep (same sweep
+        id and FINISHED parent run, which is not touched), launches nothing, and only writes its
+        tables again from the jobs' records."""
+        previous = read_json(sweep_dir / SWEEP_FILE) or {}
+        try:
+            done = bool(self.state.get("fingerprint")) and finished_sweep(
+                config, previous, self.state["planned"], sweep_dir, fingerprint_now=self.state["fingerprint"])
+        except Exception as exc:  # only an optimisation: the slower checks follow
+            log.debug("could not check whether the sweep is complete: %s", exc)
+            done = False
+        if not done:
+            return False
+        keep = ("sweep_id", "parent_run_id", "parent_run_name", "tracking_uri", "experiment_name", "experiment_id",
+                "complete")
+        self.state.update({k: previous.get(k) for k in keep}, finished_before=True)
+        log.info("resume: all %d jobs of %s are done and nothing changed since (parent run %s); nothing to run",
+                 len(self.state["planned"]), sweep_dir, self.state.get("parent_run_id") or "none")
+        with read_write(config), open_dict(config):
+            config.hydra.sweeper = {"_target_": FINISHED_SWEEPER}
+        write_json(self.state, sweep_dir / SWEEP_FILE)
+        _SWEEPS.active = self
+        return True
 
     def _open_parent(self, tracking: dict, config) -> None:
         uri = resolve_uri(tracking.get("uri"))
@@ -163,11 +197,17 @@ class SweepCallback(Callback):
         outcome = {"sweep_dir": str(sweep_dir), "n_jobs": len(rows), **{f"n_{k}": v for k, v in counts.items()},
                    "n_bad": n_bad, "parent_run_id": self.state.get("parent_run_id"),
                    "interrupted": interrupted is not None, "wall_s": round(time.time() - self.state["started"], 3)}
-        if self.state.get("parent_run_id"):
+        closed = True
+        if self.state.get("parent_run_id") and not self.state.get("finished_before"):
             try:
                 self._close_parent(outcome, interrupted)
             except Exception as exc:  # the summary on disk and the exit status still stand
+                closed = False
                 log.error("sweep: could not close the parent MLflow run %s: %s", self.state["parent_run_id"], exc)
+        if not self.state.get("finished_before"):
+            # what a rerun checks to find it has nothing to do (only if everything succeeded)
+            self.state["complete"] = completion(self.state, rows) if closed and interrupted is None and not n_bad else None
+            write_json(self.state, sweep_dir / SWEEP_FILE)
         _SWEEPS.last = dict(outcome)
         self.state = {}
         _SWEEPS.active = None

@@ -1,23 +1,37 @@
 """Where a rerun of a sweep finds its earlier self, and whether anything is left to do.
 
 :func:`resume_dir` names the sweep directory after the command (or ``sweep.name``) so that the
-same command resumes in place; :func:`nothing_left` tells, before any worker starts, whether
-every planned job already has its results and its FINISHED MLflow run -- by the same run key
-and resume index as :mod:`repro.app.jobs` -- so the sweep can check them in its own process.
+same command resumes in place. Two answers to "is anything left?", cheapest first:
+
+* :func:`finished_sweep` -- the sweep ended complete last time (``sweep.json`` ``complete``,
+  written by :func:`completion`) and nothing its jobs were composed or keyed from has changed
+  since (:func:`fingerprint`: the command, every file of the config search path, the code
+  version), nor any file a job wrote or read (sizes and modification times): then no job
+  config is composed, no job launched and MLflow is not opened;
+* :func:`nothing_left` -- every planned job, composed again, has its results and its FINISHED
+  MLflow run under its run key (the resume index :mod:`repro.app.jobs` resumes from): the
+  jobs are then checked in the sweep's own process instead of starting workers.
 """
 from __future__ import annotations
 
 import logging
+import os
 import re
 from pathlib import Path
+from typing import Any
 
 from omegaconf import OmegaConf, open_dict, read_write
 
-from repro.cache import StageCache, digest
+from repro import paths
+from repro.cache import StageCache, code_version, digest, file_sha256
 from repro.experiment import run_key
+from repro.manifest import JOB_FILE
+from repro.app.job_record import read_json
+from repro.app.job_resume import untouched
 from repro.app.mlflow_store import resolve_uri
 
-__all__ = ["IN_PROCESS_LAUNCHER", "nothing_left", "planned_jobs", "resume_dir", "sweep_key", "use_dir"]
+__all__ = ["IN_PROCESS_LAUNCHER", "FINISHED_SWEEPER", "completion", "fingerprint", "finished_sweep", "nothing_left",
+           "planned_jobs", "resume_dir", "sweep_key", "use_dir"]
 
 log = logging.getLogger("repro.app.sweep")
 
@@ -108,4 +122,93 @@ def nothing_left(config, planned: list[list[str]] | None, sweep_dir: Path) -> bo
             return False
     return True
 
+
+# A sweeper that launches nothing (src/hydra_plugins/repro_launcher): a sweep found complete.
+FINISHED_SWEEPER = "hydra_plugins.repro_launcher.FinishedSweeper"
+
+# Environment variables the configs read (conf/*.yaml ``oc.env``): part of the fingerprint.
+_ENV = ("MLFLOW_TRACKING_URI", "REPRO_CACHE_DIR")
+
+
+def fingerprint(config) -> str:
+    """Digest of what a sweep's job configs and run keys are made from, besides the resume
+    index: the command (:func:`sweep_key`), the content of every file of Hydra's config search
+    path, the package's code version, the project root and the environment the configs read.
+    Equal fingerprints compose equal job configs."""
+    sources: list[Any] = []
+    for src in OmegaConf.select(config, "hydra.runtime.config_sources", default=None) or []:
+        root = Path(str(src.path))
+        if src.schema == "file" and root.is_dir():
+            files = sorted(p for p in root.rglob("*") if p.is_file() and "__pycache__" not in p.parts)
+            sources.append([str(root), [[str(f.relative_to(root)), file_sha256(f)] for f in files]])
+        else:  # packaged configs (hydra's own, structured schemas): versioned with the code
+            sources.append([str(src.schema), str(src.path)])
+    from hydra import __version__ as hydra_version
+
+    env = {k: os.environ.get(k) for k in _ENV}
+    return digest("sweep-complete", sweep_key(config), sources, code_version("run"), hydra_version,
+                  str(paths.project_root()), env)[:32]
+
+
+def completion(state: dict[str, Any], rows: list[dict]) -> dict[str, Any] | None:
+    """``sweep.json``'s ``complete`` record of a sweep whose every planned job succeeded (and,
+    with tracking, whose parent run ended FINISHED): the fingerprint and each job's run key,
+    MLflow run and input files -- what :func:`finished_sweep` checks on a rerun. None otherwise."""
+    planned = state.get("planned")
+    if not planned or not state.get("fingerprint") or len(rows) != len(planned):
+        return None
+    jobs = []
+    for num, row in enumerate(rows):
+        if row.get("job_num") != num or row.get("status") not in ("ok", "skipped") or not row.get("run_key"):
+            return None
+        if state.get("tracking_uri") and (row.get("mlflow_tracking_uri") != state["tracking_uri"]
+                                          or not row.get("mlflow_run_id")):
+            return None
+        jobs.append({"run_key": row["run_key"], "mlflow_run_id": row.get("mlflow_run_id")})
+    return {"fingerprint": state["fingerprint"], "tracking_uri": state.get("tracking_uri"), "jobs": jobs,
+            "cache_dir": state.get("cache_dir")}
+
+
+def finished_sweep(config, previous: dict[str, Any], planned: list[list[str]] | None, sweep_dir: Path, *,
+                   fingerprint_now: str) -> bool:
+    """Whether the sweep in ``sweep_dir`` (its ``sweep.json``: ``previous``) ended complete and
+    nothing it was made from has changed since, so that rerunning it has nothing to do
+    (``fingerprint_now``: :func:`fingerprint` of this command).
+
+    Checked without composing a job config or opening MLflow: the :func:`fingerprint`; the
+    tracking URI (a run tracked nowhere, or elsewhere, must be logged); per job its
+    ``job.json`` (same sweep, run key, success), its resume-index entry (pointing at this job
+    directory, its files untouched) and the data file it read. Any doubt answers False.
+    """
+    done = previous.get("complete")
+    if not done or not planned or len(done.get("jobs", [])) != len(planned):
+        return False
+    if done.get("fingerprint") != fingerprint_now:
+        return False
+    tracking = OmegaConf.select(config, "tracking", default=None)
+    uri = resolve_uri(tracking.uri) if tracking is not None and tracking.enabled else None
+    if uri is not None and done.get("tracking_uri") != uri:
+        return False
+    if done.get("cache_dir") != str(config.cache.dir):
+        return False
+    store = StageCache(str(config.cache.dir), enabled=True, verify=False)
+    for num, job in enumerate(done["jobs"]):
+        job_dir = (sweep_dir / str(num)).resolve()
+        record = read_json(job_dir / JOB_FILE) or {}
+        if (record.get("status") not in ("ok", "skipped") or record.get("run_key") != job["run_key"]
+                or record.get("sweep_id") != previous.get("sweep_id") or "inputs" not in record):
+            return False
+        entry = store.load("run", job["run_key"])
+        if entry is None or Path(entry.data.get("run_dir", "")) != job_dir or not untouched(entry, job_dir):
+            return False
+        if uri is not None and (entry.data.get("mlflow") or {}).get("run_id") != job["mlflow_run_id"]:
+            return False
+        for path, stat in (record.get("inputs") or {}).items():
+            try:
+                st = os.stat(path)
+            except OSError:
+                return False
+            if [st.st_size, st.st_mtime_ns] != stat:
+                return False
+    return True
 

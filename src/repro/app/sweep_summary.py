@@ -17,16 +17,13 @@ import yaml
 
 from repro.atomic import atomic_path
 from repro.app.job_record import read_json
-from repro.manifest import JOB_FILE
+from repro.file_names import JOB_FILE, SUMMARY_FILE
 from repro.stats import DEFAULT_REPLICATE_KEYS, is_replicate_key, mean_interval, metric_bounds, parse_override
 
 __all__ = [
     "SUMMARY_FILE", "AGGREGATE_FILE", "AGGREGATE_LONG_FILE", "collect_jobs", "write_summary", "aggregate_rows",
     "group_metrics", "sweep_params",
 ]
-
-
-SUMMARY_FILE = "summary.csv"
 
 
 AGGREGATE_FILE = "aggregate.csv"
