@@ -181,6 +181,26 @@ def test_a_directory_of_unrelated_folders_is_refused_fast(run_dir, tmp_path):
     assert not (tmp_path / "out").exists()
 
 
+def test_the_cli_refuses_a_directory_before_loading_the_report(tmp_path):
+    """`repro report` on a directory that is neither a run nor a sweep exits 2 before pandas,
+    scipy, jinja2, matplotlib or mlflow are imported (their imports made the refusal take
+    seconds); a run directory is still accepted by the same check."""
+    import subprocess
+    import sys
+
+    (tmp_path / "junk" / "0").mkdir(parents=True)  # a numbered folder that is not a job
+    (tmp_path / "run").mkdir()
+    (tmp_path / "run" / "results.json").write_text("{}")
+    code = ("import sys; from repro.app.cli import report_main; from repro.app.report.kind import refusal; "
+            "rc = report_main([sys.argv[1]]); "
+            "print(rc, [m for m in ('pandas', 'scipy', 'jinja2', 'matplotlib', 'mlflow') if m in sys.modules], "
+            "refusal(sys.argv[2]))")
+    proc = subprocess.run([sys.executable, "-c", code, str(tmp_path / "junk"), str(tmp_path / "run")],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.stdout.split() == ["2", "[]", "None"], proc.stdout + proc.stderr
+    assert proc.stderr.count("\n") == 1 and "neither a run nor a sweep" in proc.stderr
+
+
 def test_sweep_report_opens_with_one_comparison_table_of_group_verdicts(sweep_dir, tmp_path):
     """The first table of a sweep report is claims x groups, each cell the verdict of
     judge_claims over that group's replicates; per-group tables follow under their own heading."""

@@ -22,6 +22,7 @@ from repro.atomic import atomic_path, write_json_atomic, write_text_atomic
 from repro.cache import file_sha256
 from repro.claims import claims_markdown
 from repro.errors import io_operation
+from repro.file_names import JOB_FILE, NOISE_CURVE_FILE, RESULTS_FILE, SWEEP_FILE
 
 __all__ = [
     "RunProducts", "RunFile", "RUN_FILES", "RESULTS_FILE", "FEATURES_FILE", "MODEL_FILE",
@@ -32,7 +33,6 @@ __all__ = [
     "SWEEP_FILE",
 ]
 
-RESULTS_FILE = "results.json"
 FEATURES_FILE = "features.csv"
 MODEL_FILE = "model.json"
 EM_TRACE_FILE = "em_trace.csv"
@@ -48,8 +48,6 @@ REALISM_FILE = "realism.json"
 DERIVED_FILES = (SENSITIVITY_FILE,)
 """Files other commands derive from a finished run, in its directory: a new run there removes
 them (they would describe the earlier run) and moving an earlier run aside takes them along."""
-JOB_FILE = "job.json"
-"""The job record: status (running, ok, skipped, failed, killed), run key, pid, MLflow run."""
 ERROR_FILE = "error.txt"
 """The traceback of a failed run."""
 RECORD_FILES = (JOB_FILE, ERROR_FILE)
@@ -58,10 +56,6 @@ RECORD_FILES = (JOB_FILE, ERROR_FILE)
 EARLIER_PREFIX = "earlier-run-"
 ROBOT_FILE = "robot.json"
 """What ``repro robot`` writes into its run directory (last: its presence means the run completed)."""
-NOISE_CURVE_FILE = "noise_curve.json"
-"""What a ``repro robot -m experiment=ablation_robot_noise`` sweep writes into its sweep directory."""
-SWEEP_FILE = "sweep.json"
-"""A sweep directory's record (sweep id, parent MLflow run), written by repro.app.sweep."""
 
 
 @dataclass

@@ -312,6 +312,12 @@ def report_main(argv: list[str]) -> int:
     parser.add_argument("--snapshot", action="store_true",
                         help="copy the files the report reads into DIR/run/ and build from the copy")
     args = parser.parse_args(argv)
+    from repro.app.report.kind import refusal
+
+    problem = refusal(args.path)  # before the report's heavy imports: `repro report /tmp` is refused at once
+    if problem:
+        print(f"repro report: error: {problem}", file=sys.stderr)
+        return 2
     from repro.errors import ReproError, StorageError
     from repro.app.report.build import build_report
 

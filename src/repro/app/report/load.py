@@ -22,6 +22,7 @@ from typing import Any
 import pandas as pd
 
 from repro.errors import ReproError
+from repro.app.report.kind import is_sweep_dir, not_a_run_or_sweep, refusal
 from repro.manifest import (
     FEATURES_FILE, JOB_FILE, MODEL_FILE, NOISE_CURVE_FILE, REALISM_FILE, RESULTS_FILE, ROBOT_FILE, SENSITIVITY_FILE,
     SILHOUETTE_SAMPLES_FILE, SWEEP_FILE, run_dir_problem,
@@ -301,27 +302,10 @@ def _summary_status(summary: pd.DataFrame | None, job: Path, root: Path) -> tupl
     return None, None
 
 
-# Files only a sweep directory of `repro run -m` holds (Hydra's, then repro's).
-_SWEEP_MARKERS = ("multirun.yaml", SWEEP_FILE, "summary.csv", "summary.csv.gz")
-
-
-def is_sweep_dir(path: Path) -> bool:
-    """Whether ``path`` looks like a sweep directory, decided from its top level only (fast on
-    any directory): a sweep file (``multirun.yaml``, ``sweep.json``, ``summary.csv``), or a job
-    directory named by its number (Hydra's ``0/``, ``1/``, ...) holding ``.hydra/`` or results.json."""
-    if any((path / name).is_file() for name in _SWEEP_MARKERS):
-        return True
-    return any(child.name.isdigit() and ((child / ".hydra").is_dir() or (child / RESULTS_FILE).is_file())
-               for child in path.iterdir() if child.is_dir())
-
-
 def load_sweep(path: Path, reader: Reader | None = None) -> SweepData:
     """Read a multirun sweep directory (see the module docstring)."""
     reader = reader or Reader(path)
-    not_a_sweep = ReportInputError(
-        f"{path}: neither a run nor a sweep directory -- expected results.json (a run of `repro run`) "
-        "or a sweep of `repro run -m` (multirun.yaml / sweep.json and job directories 0/, 1/, ...)"
-    )
+    not_a_sweep = ReportInputError(not_a_run_or_sweep(path))
     if not is_sweep_dir(path):
         raise not_a_sweep
     jobs_dirs = _job_dirs(path)
@@ -364,10 +348,9 @@ def load_sweep(path: Path, reader: Reader | None = None) -> SweepData:
 def load(path: str | Path) -> tuple[RunData | SweepData | RobotSweepData, Reader]:
     """A run or a sweep, whichever ``path`` is, and the reader that read it."""
     path = Path(path)
-    if not path.exists():
-        raise ReportInputError(f"{path}: no such directory (expected a run or sweep directory of `repro run`)")
-    if not path.is_dir():
-        raise ReportInputError(f"{path}: not a directory (expected a run or sweep directory of `repro run`)")
+    problem = refusal(path)
+    if problem:
+        raise ReportInputError(problem)
     reader = Reader(path)
     if (path / RESULTS_FILE).is_file():
         return load_run(path, reader), reader
