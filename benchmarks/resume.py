@@ -40,7 +40,7 @@ def main() -> None:
         env = {**os.environ, "MLFLOW_TRACKING_URI": f"sqlite:///{db}", "REPRO_CACHE_DIR": str(tmp / "cache")}
         command = [str(REPRO), "run", "-m", f"experiment={args.experiment}", *(SMALL if args.small else [])]
         first = timed_run(command, cwd=tmp, env=env)
-        second = timed_run(command, cwd=tmp, env=env)
+        second = timed_run(command, cwd=tmp, env=env, log=tmp / "second.log")
         sweeps = list((tmp / "multirun").iterdir())
         client = MlflowClient(tracking_uri=f"sqlite:///{db}")
         runs = client.search_runs([client.get_experiment_by_name("repro").experiment_id], max_results=5000)
@@ -50,8 +50,10 @@ def main() -> None:
         print(f"first run (baseline, everything computed): {first:.1f} s")
         print(f"second run (nothing left, resumed in place): {second:.1f} s")
         print(f"second / first: {second / first:.1%} (target < 10 %)")
+        resumed = [line.split("] ", 1)[-1] for line in (tmp / "second.log").read_text().splitlines() if "resume:" in line]
+        print(f"second run: {resumed[0] if resumed else 'no resume line in its log'}")
         print(f"sweep directories: {len(sweeps)}; parent runs: {len(parents)}; child runs: {len(runs) - len(parents)} "
-              f"(target: 1, 1, {n_jobs})")
+              f"(target: 1, 1, {n_jobs}); load average {os.getloadavg()[0]:.1f}")
         shutil.rmtree(tmp / "multirun", ignore_errors=True)
 
 
