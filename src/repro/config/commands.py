@@ -1,0 +1,174 @@
+"""Top-level schemas of the commands (run, generate, render, extract, calibrate, robot)."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from enum import Enum
+from typing import List, Optional
+
+from repro.config.paper import PaperConfig
+from repro.config.robot import RobotConfig
+from repro.config.stages import (
+    BaselineConfig, CacheConfig, DataConfig, EvalConfig, FeatureConfig, MetricsConfig, ModelConfig,
+    NotesConfig, SweepConfig, TrackingConfig, VotingConfig,
+)
+from repro.config.video import VideoConfig
+from repro.realism_calibration import SEARCH_SEED
+
+__all__ = [
+    "OutputConfig", "DataCommandConfig", "GenerateConfig", "RunConfig", "RUN_KEY_EXCLUDE",
+    "CalibrationSettings", "CalibrationTarget", "RealismCalibrationSettings", "CalibrateConfig",
+    "RenderCommandConfig", "ExtractConfig", "RobotCommandConfig",
+]
+
+
+@dataclass
+class OutputConfig:
+    table_format: str = "csv.gz"
+    """Landmark table format written by ``repro generate``: csv, csv.gz or parquet."""
+
+
+@dataclass
+class DataCommandConfig:
+    """What every command that reads or makes a dataset starts from: the seed and the data group.
+
+    The other command schemas extend it (dataclass fields of a base come first), so the seed and
+    the data schema of ``generate``, ``run``, ``render``, ``extract`` and ``calibrate`` are one.
+    """
+
+    seed: int = 0
+    data: DataConfig = field(default_factory=DataConfig)
+
+
+@dataclass
+class GenerateConfig(DataCommandConfig):
+    """``repro generate``: synthetic data to a landmark table + manifest."""
+
+    output: OutputConfig = field(default_factory=OutputConfig)
+
+
+@dataclass
+class RunConfig(DataCommandConfig):
+    """``repro run``: the paper's recognition experiment."""
+
+    features: FeatureConfig = field(default_factory=FeatureConfig)
+    model: ModelConfig = field(default_factory=ModelConfig)
+    voting: VotingConfig = field(default_factory=VotingConfig)
+    metrics: MetricsConfig = field(default_factory=MetricsConfig)
+    baseline: BaselineConfig = field(default_factory=BaselineConfig)
+    paper: PaperConfig = field(default_factory=PaperConfig)
+    notes: NotesConfig = field(default_factory=NotesConfig)
+    video: VideoConfig = field(default_factory=VideoConfig)
+    """Used when ``data.source=video``."""
+    robot: RobotConfig = field(default_factory=RobotConfig)
+    """``robot.enabled=true``: execute each recognised test/people video's task in simulation."""
+    experiment: Optional[str] = None
+    """Name of the experiment preset (set by conf/experiment/*.yaml)."""
+    eval: EvalConfig = field(default_factory=EvalConfig)
+    tracking: TrackingConfig = field(default_factory=TrackingConfig)
+    cache: CacheConfig = field(default_factory=CacheConfig)
+    sweep: SweepConfig = field(default_factory=SweepConfig)
+
+    def __post_init__(self) -> None:
+        # The one place stage seeds are linked to the run seed: None means "the run's seed",
+        # so RunConfig(seed=3) fits with seed 3 whether it was composed by Hydra or built here.
+        if self.model.random_state is None:
+            self.model = replace(self.model, random_state=self.seed)
+        if self.baseline.seed is None:
+            self.baseline = replace(self.baseline, seed=self.seed)
+
+
+RUN_KEY_EXCLUDE = ("tracking", "cache", "sweep")
+"""Sections of :class:`RunConfig` that change how a run is recorded, not what it computes;
+they are left out of the run key (the config hash that resume and the cache match on)."""
+
+
+@dataclass
+class CalibrationSettings:
+    """What ``repro calibrate`` searches for (see :mod:`repro.app.calibrate`)."""
+
+    target: Optional[float] = None
+    """Mean training silhouette to reach; ``None``: the paper's value of the first of
+    ``calibrated_claims`` (Table III's GMM score, from conf/paper/claims.yaml)."""
+    tolerance: float = 0.01
+    seeds: List[int] = field(default_factory=lambda: list(range(8)))
+    """Seeds the mean silhouette is taken over (common to every candidate, so candidates
+    differ by the knob only)."""
+    difficulty_grid: List[float] = field(default_factory=lambda: [0.0, 0.5, 1.0, 2.0, 4.0, 8.0])
+    """Where the response of the silhouette to ``data.synth.difficulty`` is measured first."""
+    variability_bounds: List[float] = field(default_factory=lambda: [0.0, 1.0])
+    """Search interval of the person-variability scale (1 = the generator's defaults), used
+    when difficulty alone cannot reach the target."""
+    max_evals: int = 20
+    """Bisection steps at most (each is one pipeline fit per seed)."""
+    output: Optional[str] = None
+    """Where ``install=true`` puts the preset; ``None``: ``<conf>/data/paper_calibrated.yaml``."""
+    install: bool = False
+    """Also install the preset into ``conf/`` (a committed file); by default it is written to the
+    run directory only (``paper_calibrated.yaml`` beside ``calibration.json``)."""
+    calibrated_claims: List[str] = field(
+        default_factory=lambda: ["table3_silhouette_proposed", "table3_silhouette_baseline"]
+    )
+    """Claims the preset marks ``calibrated`` (Table III: measured on the data that was tuned)."""
+
+
+class CalibrationTarget(Enum):
+    """What ``repro calibrate`` tunes the generator to."""
+
+    table3 = "table3"
+    """Table III's training silhouette (``calibrate.*``; writes conf/data/paper_calibrated.yaml)."""
+    realism = "realism"
+    """Real hands' realism statistics (``realism.*``; never a silhouette or an accuracy)."""
+
+
+@dataclass
+class RealismCalibrationSettings:
+    """``repro calibrate target=realism`` (:func:`repro.app.calibrate.calibrate_to_realism`)."""
+
+    lexicon: Optional[str] = None
+    """Directory of real ``.pose`` clips with ``index.csv``; ``None``: the fetched lexicon
+    (``make real-hands``)."""
+    hand: str = "right"
+    seed: int = SEARCH_SEED
+    """Search seed (>= 100000: disjoint from the reported seeds 0-99); checked on seed + 1."""
+    videos_per_gesture: int = 20
+    """Synthetic clips per view-matched gesture for each candidate."""
+    rounds: int = 2
+    """Passes of the coordinate search over the knobs."""
+    install: bool = False
+    """Also install the preset as ``conf/data/realistic.yaml`` (else only the run directory)."""
+
+
+@dataclass
+class CalibrateConfig(RunConfig):
+    """``repro calibrate``: the run config being calibrated plus the search settings."""
+
+    target: CalibrationTarget = CalibrationTarget.table3
+    calibrate: CalibrationSettings = field(default_factory=CalibrationSettings)
+    realism: RealismCalibrationSettings = field(default_factory=RealismCalibrationSettings)
+
+
+@dataclass
+class RenderCommandConfig(DataCommandConfig):
+    """``repro render``: synthetic RGB-D clips of a generated dataset."""
+
+    video: VideoConfig = field(default_factory=VideoConfig)
+
+
+@dataclass
+class ExtractConfig(DataCommandConfig):
+    """``repro extract``: a clip directory through a landmark backend -> a landmark table."""
+
+    video: VideoConfig = field(default_factory=VideoConfig)
+    output: OutputConfig = field(default_factory=OutputConfig)
+
+
+@dataclass
+class RobotCommandConfig:
+    """``repro robot``: ``robot.episodes`` seeded episodes of every task -> robot.json."""
+
+    seed: int = 0
+    """Seed of each task's first episode."""
+    experiment: Optional[str] = None
+    """Name of the ``experiment=`` preset (e.g. ``ablation_robot_noise``), recorded with the run."""
+    robot: RobotConfig = field(default_factory=RobotConfig)
+    tracking: TrackingConfig = field(default_factory=TrackingConfig)

@@ -1,0 +1,107 @@
+"""Schema of the paper group: the paper's claims, how each is judged, and the readings made."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import Enum
+from typing import Dict, List, Optional
+
+from repro.claims import DEFAULT_MIN_REPLICATES
+
+__all__ = ["ClaimRule", "EvidenceClass", "ClaimSpec", "InterpretationSpec", "PaperConfig"]
+
+
+class ClaimRule(Enum):
+    """How a claim is judged over replicates (the texts: ``repro.claims.RULE_DOCS``)."""
+
+    within = "within"
+    """95 % CI of the replicate mean inside paper +/- tolerance (equivalence)."""
+    greater = "greater"
+    """Paired differences metric - compare_to: CI above 0, below 0, or no detectable difference."""
+    proportion = "proportion"
+    """The paper's count (48 of 50) against the pooled reproduction: predictive interval + Fisher."""
+    at_most = "at_most"
+    at_least = "at_least"
+    equals = "equals"
+    all_true = "all_true"
+    """A property holding in every replicate (EM converges)."""
+    rate_at_least = "rate_at_least"
+    """A pooled success rate whose trials are the replicates (robot episodes), by its Wilson interval."""
+    dominant_axes = "dominant_axes"
+    """A gesture's variance lies mostly along the named axes (Figs. 4 and 6)."""
+    realtime_budget = "realtime_budget"
+    """The paper's own arithmetic: s/frame x frames against the clip's duration."""
+
+
+class EvidenceClass(Enum):
+    """What agreement with a claim is worth (the texts: ``repro.claims.CLASS_DOCS``)."""
+
+    measured = "measured"
+    by_construction = "by construction"
+    calibrated = "calibrated"
+    not_comparable = "not comparable"
+    paper_inconsistency = "paper inconsistency"
+
+
+@dataclass
+class ClaimSpec:
+    """One number or statement of the paper and how a reproduction is judged against it."""
+
+    id: str = "?"
+    statement: str = ""
+    source: str = ""
+    """Where the paper says it (table, section)."""
+    metric: str = ""
+    """Key in results.json ``metrics`` (for ``dominant_axes``: the prefix of
+    ``<metric>_<gesture>_<axis>``)."""
+    rule: ClaimRule = ClaimRule.within
+    evidence: EvidenceClass = EvidenceClass.measured
+    evidence_by_source: Optional[Dict[str, EvidenceClass]] = None
+    """Class per ``data.source`` when it depends on the data (axis claims: by construction on
+    synthetic data, measured on imported or real data)."""
+    paper_value: Optional[float] = None
+    tolerance: float = 0.0
+    compare_to: Optional[str] = None
+    paper_interval: Optional[List[float]] = None
+    paper_successes: Optional[int] = None
+    paper_trials: Optional[int] = None
+    successes_metric: Optional[str] = None
+    trials_metric: Optional[str] = None
+    """``proportion``: the paper's k of n and the metrics giving each replicate's k and n."""
+    gesture: Optional[str] = None
+    axes: List[str] = field(default_factory=list)
+    among: List[str] = field(default_factory=lambda: ["x", "y", "z"])
+    """``dominant_axes``: the gesture, its dominant axes and the axes compared."""
+    paper_numbers: Dict[str, float] = field(default_factory=dict)
+    """``realtime_budget``: seconds_per_frame, frames, clip_seconds as the paper states them."""
+    min_replicates: Optional[int] = None
+    """Replicates needed to decide this (measured) claim; ``None``: ``paper.min_replicates``."""
+    interpretations: List[str] = field(default_factory=list)
+    """Ids in ``paper.interpretations`` this claim's verdict depends on."""
+    note: str = ""
+
+
+@dataclass
+class InterpretationSpec:
+    """A reading this project makes where the paper is silent or unclear."""
+
+    id: str = "?"
+    topic: str = ""
+    paper_says: str = ""
+    """Quote or paraphrase of the paper."""
+    source: str = ""
+    our_reading: str = ""
+    alternative: str = ""
+    ablation: Optional[str] = None
+    """``conf/experiment/<ablation>.yaml`` that measures the sensitivity; ``None``: none can."""
+    alternative_overrides: List[str] = field(default_factory=list)
+    """Overrides that switch the run to the alternative reading (empty: not expressible here).
+    ``python -m repro.app.sensitivity RUN_DIR`` reruns the run's protocol under each and records how
+    the verdicts move (``sensitivity.json``); measured numbers never live in the config."""
+
+
+@dataclass
+class PaperConfig:
+    claims: List[ClaimSpec] = field(default_factory=list)
+    interpretations: List[InterpretationSpec] = field(default_factory=list)
+    min_replicates: int = DEFAULT_MIN_REPLICATES
+    """Fewest replicates that decide a measured claim (below: ``inconclusive``)."""
