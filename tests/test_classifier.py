@@ -9,6 +9,8 @@ from sklearn.utils._param_validation import InvalidParameterError
 
 from repro import GestureGMMClassifier
 from repro.errors import DataError, ModelError
+from repro.model import em
+from repro.model.em import COVARIANCE_TYPES
 from repro.model.voting import count_votes, majority_decision, map_components
 
 
@@ -93,6 +95,41 @@ def test_parameter_validation_is_sklearn_style():
         GestureGMMClassifier(covariance_type="fulll").fit(X, y)
     with pytest.raises(InvalidParameterError, match="n_components"):
         GestureGMMClassifier(n_components=0).fit(X, y)
+
+
+def test_unknown_covariance_type_fails_at_fit_with_one_line_naming_value_and_options():
+    X, y = _toy()
+    with pytest.raises(InvalidParameterError) as info:
+        GestureGMMClassifier(covariance_type="fulll").fit(X, y)
+    message = str(info.value)
+    assert "\n" not in message
+    assert "'fulll'" in message
+    assert all(f"'{t}'" in message for t in COVARIANCE_TYPES)
+
+
+def test_covariance_type_is_checked_once_per_em_run_not_per_iteration(monkeypatch):
+    X, y = _toy()
+    calls = []
+    checked = em.check_covariance_type
+    monkeypatch.setattr(em, "check_covariance_type", lambda t: calls.append(t) or checked(t))
+    clf = GestureGMMClassifier(n_init=3, tol=0.0, max_iter=6, random_state=0)
+    with pytest.warns(RuntimeWarning, match="did not converge"):
+        clf.fit(X, y)
+    assert clf.n_iter_ == 6
+    assert calls == ["full"] * 3  # fit_em's boundary, once per start; the loop does not check
+
+
+@pytest.mark.parametrize("step", ["m_step", "precision_cholesky", "log_gaussian_prob"])
+def test_per_iteration_steps_still_refuse_an_unknown_covariance_type(step):
+    X = np.random.default_rng(0).normal(size=(20, 3))
+    resp = np.full((20, 2), 0.5)
+    call = {
+        "m_step": lambda: em.m_step(X, resp, reg_covar=1e-6, covariance_type="fulll"),
+        "precision_cholesky": lambda: em.precision_cholesky(np.ones((2, 3)), "fulll"),
+        "log_gaussian_prob": lambda: em.log_gaussian_prob(X, np.zeros((2, 3)), np.ones((2, 3)), "fulll"),
+    }[step]
+    with pytest.raises(ModelError, match=r"covariance_type must be one of .*'fulll'"):
+        call()
 
 
 def test_bad_inputs_are_clear_errors():

@@ -10,78 +10,30 @@ component's gesture, and the video takes the majority over its 21 landmarks (Tab
 from __future__ import annotations
 
 import warnings
+from dataclasses import KW_ONLY, dataclass
 from numbers import Integral, Real
 
 import numpy as np
-import scipy.sparse as sp
 from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.multiclass import check_classification_targets
-from sklearn.utils.validation import check_array, column_or_1d, check_is_fitted, check_random_state
+from sklearn.utils.validation import check_is_fitted, column_or_1d
 
 from repro.errors import DataError, ModelError
+from repro.model.em import COVARIANCE_TYPES, e_step, logsumexp
+from repro.model.inputs import check_features
+from repro.model.starts import BACKENDS, WORSE_OPTIMUM_TOLERANCE, best_of_starts, count_worse_starts
+from repro.model.state import classifier_state, restore_classifier
 from repro.model.voting import count_votes, majority_decision, map_components
-from repro.model.em import (
-    COVARIANCE_TYPES,
-    EMResult,
-    e_step,
-    fit_em,
-    initial_responsibilities,
-    logsumexp,
-    m_step,
-    precision_cholesky,
-)
 
 __all__ = ["GestureGMMClassifier", "WORSE_OPTIMUM_TOLERANCE"]
-
-WORSE_OPTIMUM_TOLERANCE = 0.01
-"""A start ended in a *worse optimum* when its final mean log-likelihood (per point, in nats)
-lies more than this below the best start's. EM stops when one iteration changes the mean
-log-likelihood by less than ``tol`` (1e-3 by default), so starts that reach the same optimum
-agree to about that; the bad optima met on landmark features lie about 1 nat per point lower
-(issue 10), far beyond this threshold."""
 
 _INITS = ("kmeans", "k-means++", "random", "random_from_data")
 
 
-def _check_features(X, *, name: str = "X") -> np.ndarray:
-    """Validate features: (n_videos, n_landmarks, d), or (n_samples, d) read as one landmark
-    per sample (generic tabular data). NaN/inf are errors, not metrics.
-
-    Raises :class:`DataError` (a ``ValueError``) with scikit-learn's own wording for sparse,
-    complex, non-numeric or empty input, so the estimator checks recognise it.
-    """
-    if sp.issparse(X):
-        raise DataError(f"{name}: sparse input is not supported; pass a dense array of "
-                        "shape (n_videos, n_landmarks, n_features)")
-    try:
-        X = check_array(X, allow_nd=True, dtype=np.float64, ensure_all_finite=False, input_name=name)
-    except ValueError as exc:
-        raise DataError(str(exc)) from exc
-    if X.ndim == 2:
-        X = X[:, None, :]
-    if X.ndim != 3:
-        raise DataError(
-            f"{name} must have shape (n_videos, n_landmarks, n_features) -- e.g. (n, 21, 3) "
-            f"variance features -- got shape {X.shape}; use make_pipeline(VarianceFeatures(), ...) "
-            "for raw landmark clips"
-        )
-    bad = ~np.isfinite(X)
-    if bad.any():
-        video = int(np.flatnonzero(bad.any(axis=(1, 2)))[0])
-        raise DataError(
-            f"{name} contains {int(bad.sum())} NaN/inf feature value(s) (first in video index "
-            f"{video}); features must be finite -- check the landmark data for landmarks never detected"
-        )
-    return X
-
-
-def _sklearn_precisions(covariances: np.ndarray, covariance_type: str) -> np.ndarray:
-    if covariance_type in ("full", "tied"):
-        return np.linalg.inv(covariances)
-    return 1.0 / covariances
-
-
+# A dataclass writes scikit-learn's __init__ (each parameter stored unchanged, as get_params and
+# clone require) from the one list of fields below; eq/repr stay BaseEstimator's.
+@dataclass(eq=False, repr=False)
 class GestureGMMClassifier(ClassifierMixin, BaseEstimator):
     """Gaussian-mixture gesture recogniser with landmark voting.
 
@@ -147,9 +99,9 @@ class GestureGMMClassifier(ClassifierMixin, BaseEstimator):
         Landmarks per video seen in fit (21 for the paper's features).
     """
 
-    _parameter_constraints: dict = {
+    _parameter_constraints = {  # not a field: no annotation
         "n_components": [Interval(Integral, 1, None, closed="left"), None],
-        "backend": [StrOptions({"paper", "sklearn"})],
+        "backend": [StrOptions(set(BACKENDS))],
         "covariance_type": [StrOptions(set(COVARIANCE_TYPES))],
         "reg_covar": [Interval(Real, 0.0, None, closed="left")],
         "tol": [Interval(Real, 0.0, None, closed="left")],
@@ -162,41 +114,26 @@ class GestureGMMClassifier(ClassifierMixin, BaseEstimator):
         "voting": [StrOptions({"majority", "sum_log_prob"})],
     }
 
-    def __init__(
-        self,
-        n_components: int | None = None,
-        *,
-        backend: str = "paper",
-        covariance_type: str = "full",
-        reg_covar: float = 1e-6,
-        tol: float = 1e-3,
-        max_iter: int = 100,
-        n_init: int = 1,
-        init_params: str = "kmeans",
-        random_state=None,
-        granularity: str = "points",
-        mapping: str = "hungarian",
-        voting: str = "majority",
-    ):
-        self.n_components = n_components
-        self.backend = backend
-        self.covariance_type = covariance_type
-        self.reg_covar = reg_covar
-        self.tol = tol
-        self.max_iter = max_iter
-        self.n_init = n_init
-        self.init_params = init_params
-        self.random_state = random_state
-        self.granularity = granularity
-        self.mapping = mapping
-        self.voting = voting
+    n_components: int | None = None
+    _: KW_ONLY
+    backend: str = "paper"
+    covariance_type: str = "full"
+    reg_covar: float = 1e-6
+    tol: float = 1e-3
+    max_iter: int = 100
+    n_init: int = 1
+    init_params: str = "kmeans"
+    random_state: int | np.random.RandomState | None = None
+    granularity: str = "points"
+    mapping: str = "hungarian"
+    voting: str = "majority"
 
     # ------------------------------------------------------------------ geometry
 
     def points(self, X) -> np.ndarray:
         """The points the mixture lives on: (n_videos * n_landmarks, d) for ``points``
         granularity, (n_videos, n_landmarks * d) for ``videos``."""
-        X = _check_features(X)
+        X = check_features(X)
         return X.reshape(-1, X.shape[2]) if self.granularity == "points" else X.reshape(X.shape[0], -1)
 
     def _voters(self, X: np.ndarray) -> tuple[np.ndarray, int]:
@@ -224,7 +161,7 @@ class GestureGMMClassifier(ClassifierMixin, BaseEstimator):
         self
         """
         self._validate_params()
-        X = _check_features(X)
+        X = check_features(X)
         points, voters = self._voters(X)
         if y is None:
             classes = None
@@ -255,10 +192,14 @@ class GestureGMMClassifier(ClassifierMixin, BaseEstimator):
                 "cannot separate identical points"
             )
 
-        best, start_lls = self._fit_mixture(points, K)
+        best, start_lls = best_of_starts(
+            points, K, backend=self.backend, n_init=self.n_init, init_params=self.init_params,
+            random_state=self.random_state, covariance_type=self.covariance_type,
+            reg_covar=self.reg_covar, tol=self.tol, max_iter=self.max_iter,
+        )
         self.start_log_likelihoods_ = start_lls
         self.best_start_ = int(np.argmax(start_lls))
-        self.n_worse_starts_ = _count_worse(start_lls)
+        self.n_worse_starts_ = count_worse_starts(start_lls)
         self.n_components_ = K
         self.n_landmarks_ = X.shape[1]
         self.n_features_in_ = X.shape[2]  # features per landmark (3 variances for the paper)
@@ -294,67 +235,6 @@ class GestureGMMClassifier(ClassifierMixin, BaseEstimator):
             self.mapping_ = map_components(contingency, self.mapping)
         return self
 
-    def _fit_mixture(self, points: np.ndarray, K: int) -> tuple[EMResult, np.ndarray]:
-        """Best of ``n_init`` EM starts and every start's final mean log-likelihood (n_init,)."""
-        rng = check_random_state(self.random_state)
-        best: EMResult | None = None
-        finals: list[float] = []
-        for _ in range(self.n_init):
-            resp = initial_responsibilities(points, K, init=self.init_params, random_state=rng)
-            w0, m0, c0 = m_step(points, resp, reg_covar=self.reg_covar, covariance_type=self.covariance_type)
-            if self.backend == "paper":
-                result = fit_em(
-                    points, weights=w0, means=m0, covariances=c0, covariance_type=self.covariance_type,
-                    reg_covar=self.reg_covar, tol=self.tol, max_iter=self.max_iter,
-                )
-            else:
-                result = self._fit_sklearn(points, K, w0, m0, c0)
-            # the mean log-likelihood *after* the last M-step (the trace's last entry is the one
-            # entering it): the number lower_bound_ reports, so starts and the kept fit agree
-            final, _ = e_step(points, result.weights, result.means, result.precisions_cholesky, self.covariance_type)
-            if best is None or final > max(finals):
-                best = result
-            finals.append(final)
-        assert best is not None
-        return best, np.asarray(finals, dtype=float)
-
-    def _fit_sklearn(self, points, K, w0, m0, c0) -> EMResult:
-        from sklearn.exceptions import ConvergenceWarning
-        from sklearn.mixture import GaussianMixture
-
-        # Explicit initial parameters make scikit-learn start where the paper backend starts;
-        # its own init is then unused ("random_from_data" is merely the cheapest to skip).
-        gm = GaussianMixture(
-            n_components=K,
-            covariance_type=self.covariance_type,
-            tol=self.tol,
-            reg_covar=self.reg_covar,
-            max_iter=self.max_iter,
-            n_init=1,
-            init_params="random_from_data",
-            weights_init=w0,
-            means_init=m0,
-            precisions_init=_sklearn_precisions(c0, self.covariance_type),
-            random_state=0,
-        )
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", ConvergenceWarning)
-            try:
-                gm.fit(points)
-            except ValueError as exc:  # scikit-learn's message for an ill-defined covariance
-                raise ModelError(
-                    f"scikit-learn GaussianMixture failed: {exc} (increase model.reg_covar)"
-                ) from exc
-        return EMResult(
-            weights=gm.weights_,
-            means=gm.means_,
-            covariances=gm.covariances_,
-            precisions_cholesky=gm.precisions_cholesky_,
-            log_likelihood_trace=np.asarray(gm.lower_bounds_, dtype=float),
-            n_iter=int(gm.n_iter_),
-            converged=bool(gm.converged_),
-        )
-
     # ------------------------------------------------------------------ predict
 
     def predict_log_resp(self, X) -> np.ndarray:
@@ -363,7 +243,7 @@ class GestureGMMClassifier(ClassifierMixin, BaseEstimator):
         ``n_voters`` is the number of landmarks (``points``) or 1 (``videos``).
         """
         check_is_fitted(self, "means_")
-        X = _check_features(X)
+        X = check_features(X)
         if X.shape[1] != self.n_landmarks_:
             raise DataError(f"X has {X.shape[1]} landmarks per video; the model was fitted on {self.n_landmarks_}")
         if X.shape[2] != self.n_features_in_:
@@ -449,61 +329,10 @@ class GestureGMMClassifier(ClassifierMixin, BaseEstimator):
     # ------------------------------------------------------------------ persistence
 
     def to_dict(self) -> dict:
-        """Parameters and fitted state as JSON-ready lists (no pickle)."""
-        check_is_fitted(self, "means_")
-        params = self.get_params()
-        if not isinstance(params["random_state"], (int, type(None))):
-            params["random_state"] = None
-        return {
-            "estimator": "repro.GestureGMMClassifier",
-            "params": params,
-            "classes": [str(c) for c in self.classes_],
-            "n_components": int(self.n_components_),
-            "n_landmarks": int(self.n_landmarks_),
-            "weights": self.weights_.tolist(),
-            "means": self.means_.tolist(),
-            "covariances": np.asarray(self.covariances_).tolist(),
-            "mapping": self.mapping_.tolist(),
-            "contingency": self.contingency_.tolist(),
-            "converged": bool(self.converged_),
-            "n_iter": int(self.n_iter_),
-            "lower_bound": float(self.lower_bound_),
-            "log_likelihood_trace": self.log_likelihood_trace_.tolist(),
-            "start_log_likelihoods": self.start_log_likelihoods_.tolist(),
-            "n_worse_starts": int(self.n_worse_starts_),
-        }
+        """Parameters and fitted state as JSON-ready lists (no pickle; :mod:`repro.model.state`)."""
+        return classifier_state(self)
 
     @classmethod
     def from_dict(cls, state: dict) -> "GestureGMMClassifier":
         """Rebuild a fitted classifier written by :meth:`to_dict`."""
-        missing = [k for k in ("params", "start_log_likelihoods", "n_worse_starts") if k not in state]
-        if missing:
-            raise ModelError(
-                f"model state lacks {missing}: it was written by an older repro without EM-start "
-                "records; refit the model"
-            )
-        clf = cls(**state["params"])
-        clf.classes_ = np.asarray(state["classes"], dtype=object)
-        clf.n_components_ = int(state["n_components"])
-        clf.n_landmarks_ = int(state["n_landmarks"])
-        clf.weights_ = np.asarray(state["weights"])
-        clf.means_ = np.asarray(state["means"])
-        per_point = clf.means_.shape[1]
-        clf.n_features_in_ = per_point if clf.granularity == "points" else per_point // clf.n_landmarks_
-        clf.covariances_ = np.asarray(state["covariances"])
-        clf.precisions_cholesky_ = precision_cholesky(clf.covariances_, clf.covariance_type)
-        clf.mapping_ = np.asarray(state["mapping"], dtype=np.int64)
-        clf.contingency_ = np.asarray(state["contingency"], dtype=np.int64)
-        clf.converged_ = bool(state["converged"])
-        clf.n_iter_ = int(state["n_iter"])
-        clf.lower_bound_ = float(state["lower_bound"])
-        clf.log_likelihood_trace_ = np.asarray(state["log_likelihood_trace"])
-        clf.start_log_likelihoods_ = np.asarray(state["start_log_likelihoods"], dtype=float)
-        clf.best_start_ = int(np.argmax(clf.start_log_likelihoods_))
-        clf.n_worse_starts_ = int(state["n_worse_starts"])
-        return clf
-
-
-def _count_worse(start_lls: np.ndarray, *, tolerance: float = WORSE_OPTIMUM_TOLERANCE) -> int:
-    """Starts whose final mean log-likelihood lies more than ``tolerance`` below the best."""
-    return int(np.sum(start_lls < start_lls.max() - tolerance))
+        return restore_classifier(cls, state)

@@ -26,6 +26,7 @@ from repro.errors import ModelError
 
 __all__ = [
     "COVARIANCE_TYPES",
+    "check_covariance_type",
     "EMResult",
     "fit_em",
     "m_step",
@@ -85,9 +86,20 @@ def logsumexp(a: np.ndarray, axis: int) -> np.ndarray:
     return np.squeeze(out, axis=axis)
 
 
-def _check_type(covariance_type: str) -> None:
+def _unknown_type(covariance_type: str) -> ModelError:
+    return ModelError(f"covariance_type must be one of {COVARIANCE_TYPES}, got '{covariance_type}'")
+
+
+def check_covariance_type(covariance_type: str) -> None:
+    """Refuse a covariance type outside :data:`COVARIANCE_TYPES` (one-line :class:`ModelError`).
+
+    Called once where a fit starts (:func:`fit_em`; the estimator's ``fit`` checks its
+    parameters itself). The per-iteration functions (:func:`m_step`, :func:`precision_cholesky`,
+    :func:`log_gaussian_prob`) do not check: their branch on the type ends in the same error,
+    so a direct caller's typo still fails, at no cost to the EM loop.
+    """
     if covariance_type not in COVARIANCE_TYPES:
-        raise ModelError(f"covariance_type must be one of {COVARIANCE_TYPES}, got '{covariance_type}'")
+        raise _unknown_type(covariance_type)
 
 
 def m_step(
@@ -110,7 +122,6 @@ def m_step(
     means : ndarray of shape (K, d)
     covariances : ndarray (shape by ``covariance_type``)
     """
-    _check_type(covariance_type)
     n, d = X.shape
     nk = resp.sum(axis=0) + _EPS  # N_k; eps keeps an empty component finite
     means = (resp.T @ X) / nk[:, None]  # eq. (8)
@@ -127,10 +138,12 @@ def m_step(
             covariances = np.einsum("kni,knj->kij", weighted, diff) / nk[:, None, None]  # eq. (9)
             idx = np.arange(d)
             covariances[:, idx, idx] += reg_covar
-        else:
+        elif covariance_type in ("diag", "spherical"):
             var = np.einsum("kni,kni->ki", weighted, diff) / nk[:, None]
             var += reg_covar
             covariances = var if covariance_type == "diag" else var.mean(axis=1)
+        else:
+            raise _unknown_type(covariance_type)
     weights = nk / nk.sum()  # eq. (12): N_k / N (normalised so the eps does not leak)
     return weights, means, covariances
 
@@ -143,7 +156,6 @@ def precision_cholesky(covariances: np.ndarray, covariance_type: str) -> np.ndar
     ModelError
         If a covariance is not positive definite (a collapsed component): increase reg_covar.
     """
-    _check_type(covariance_type)
     message = (
         "a fitted covariance is not positive definite (a component collapsed onto too few "
         "distinct points); increase model.reg_covar or reduce model.n_components"
@@ -157,9 +169,11 @@ def precision_cholesky(covariances: np.ndarray, covariance_type: str) -> np.ndar
         d = cov.shape[-1]
         prec = np.linalg.solve(chol, np.broadcast_to(np.eye(d), cov.shape)).transpose(0, 2, 1)
         return prec if covariance_type == "full" else prec[0]
-    if np.any(covariances <= 0.0) or not np.all(np.isfinite(covariances)):
-        raise ModelError(message)
-    return 1.0 / np.sqrt(covariances)
+    if covariance_type in ("diag", "spherical"):
+        if np.any(covariances <= 0.0) or not np.all(np.isfinite(covariances)):
+            raise ModelError(message)
+        return 1.0 / np.sqrt(covariances)
+    raise _unknown_type(covariance_type)
 
 
 def log_gaussian_prob(
@@ -181,7 +195,7 @@ def log_gaussian_prob(
             - 2.0 * X @ (means * p2).T
             + (X**2) @ p2.T
         )
-    else:  # spherical
+    elif covariance_type == "spherical":
         log_det = d * np.log(precisions_chol)
         p2 = precisions_chol**2
         maha = (
@@ -189,6 +203,8 @@ def log_gaussian_prob(
             - 2.0 * (X @ means.T) * p2
             + np.outer((X**2).sum(axis=1), p2)
         )
+    else:
+        raise _unknown_type(covariance_type)
     return -0.5 * (d * np.log(2.0 * np.pi) + maha) + log_det
 
 
@@ -228,7 +244,7 @@ def fit_em(
     -------
     EMResult
     """
-    _check_type(covariance_type)
+    check_covariance_type(covariance_type)  # once per run; the loop below does not check
     prec = precision_cholesky(covariances, covariance_type)
     trace: list[float] = []
     converged = False
