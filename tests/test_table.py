@@ -199,7 +199,7 @@ def test_truncated_gzip(small_set, tmp_path):
 
 
 def test_person_overlap_is_a_warning_not_an_error(small_set, tmp_path):
-    from repro.data.table import validate
+    from repro.data.validate import validate
 
     meta = small_set.meta.copy()
     meta.loc[meta["split"] == "test", "person_id"] = meta.loc[meta["split"] == "train", "person_id"].iloc[0]
@@ -290,7 +290,7 @@ def test_ids_spelled_like_missing_values_are_names(small_set, tmp_path):
 
 
 def test_in_memory_set_with_a_gesture_outside_the_vocabulary(small_set):
-    from repro.data.table import validate
+    from repro.data.validate import validate
 
     meta = small_set.meta.copy()
     meta.loc[0, "gesture"] = "clap"

@@ -16,7 +16,8 @@ from repro.atomic import write_json_atomic
 from repro.cache import file_sha256
 from repro.config import DataConfig, DataSource, GenerateConfig, as_plain
 from repro.data.pose import read_pose
-from repro.data.table import LandmarkSet, person_disjoint_split, read_table, validate, write_table
+from repro.data.table import LandmarkSet, read_table, write_table
+from repro.data.validate import person_disjoint_split, validate
 from repro.errors import ConfigError
 from repro.synth.generate import generate, plan_videos
 

@@ -34,7 +34,8 @@ import numpy as np
 import pandas as pd
 
 from repro.data.schema import DEFAULT_GESTURES, N_LANDMARKS, SPLITS
-from repro.data.table import META_COLUMNS, LandmarkSet, check_gestures, write_table
+from repro.data.table import META_COLUMNS, LandmarkSet, write_table
+from repro.data.validate import check_gestures
 from repro.errors import DataError
 from repro.app.video.clip import ClipInfo, ClipReader, Intrinsics, find_clips
 from repro.config.video import VideoBackend, VideoConfig
