@@ -7,7 +7,7 @@ import logging
 import numpy as np
 import pytest
 
-from repro import cache as cache_mod
+from repro import cache_keys
 from repro.cache import CacheEntry, StageCache
 from repro.experiment import TIMING_METRICS
 from repro.pipeline import run_pipeline
@@ -60,7 +60,7 @@ def test_keys_follow_config_inputs_and_code(tmp_path, monkeypatch):
     assert k != c.key("data", {"seed": 1})
     assert c.key("features", {"kind": "variance"}, {"data": "a"}) != c.key("features", {"kind": "variance"}, {"data": "b"})
     # editing a stage's code changes its key (the code version is a hash of its sources)
-    monkeypatch.setitem(cache_mod._code_versions, "data", "edited")
+    monkeypatch.setitem(cache_keys._code_versions, "data", "edited")
     assert c.key("data", {"seed": 0}) != k
     with pytest.raises(ValueError, match="unknown stage"):
         c.key("nope", {})

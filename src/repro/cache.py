@@ -14,6 +14,9 @@ An entry's key is the sha256 of
 * the keys of the stage's inputs (a feature entry names the dataset entry it was computed from,
   a dataset read from a file names the file's sha256).
 
+Keys are :mod:`repro.cache_keys` (re-exported here: most callers import them from this module),
+an entry's files :mod:`repro.cache_entry`; this module is the store around them.
+
 So an ablation of the voting rule reuses the dataset, features and fitted GMM of the run
 before it, and only the voting-dependent part is recomputed.
 
@@ -34,8 +37,6 @@ This module imports neither Hydra nor MLflow.
 """
 from __future__ import annotations
 
-import hashlib
-import io
 import json
 import logging
 import os
@@ -43,14 +44,12 @@ import re
 import shutil
 import time
 import uuid
-from dataclasses import dataclass, field
-from importlib import metadata
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
-import numpy as np
-
 from repro import paths
+from repro.cache_entry import CacheEntry, read_entry, write_entry_files
+from repro.cache_keys import STAGES, canonical_json, code_version, digest, file_sha256
 
 __all__ = [
     "STAGES",
@@ -64,111 +63,10 @@ __all__ = [
 
 log = logging.getLogger("repro.cache")
 
-_SRC = paths.package_dir()
-
-STAGES: dict[str, tuple[str, ...]] = {
-    # stage -> source files (relative to src/repro) whose code decides the stage's output
-    "data": ("synth", "data", "config"),
-    "features": ("features.py",),
-    "model": ("model",),
-    "evaluation": ("metrics.py", "stats.py", "baselines.py", "crossval.py", "evaluation.py", "experiment.py"),
-    "notes": ("notes.py", "experiment.py", "features.py", "model", "metrics.py", "stats.py"),  # reviewer notes
-    "outputs": ("outputs.py", "features.py", "model"),  # deterministic files (features.csv)
-    "robot": ("app/robot", "app/robot_stage.py", "config"),  # recognised clips executed, command latency
-    "robot_filmstrips": ("app/robot", "app/robot_stage.py", "config"),  # offscreen filmstrips per task
-    "run": (".",),  # the whole package: a finished run is only reused by identical code
-}
-"""Stages and the code each depends on (directories are taken whole)."""
-
 _KEY = re.compile(r"[0-9a-f]{64}")
 _SHARD = re.compile(r"[0-9a-f]{2}")
 _TEMP = re.compile(r"\.(?:tmp|trash)-(\d+)-[0-9a-f]{8}")
 _LIST_KEPT = 10  # how many kept paths `clear` names
-
-_LIBRARIES = ("numpy", "scipy", "scikit-learn", "pandas")
-_code_versions: dict[str, str] = {}
-
-
-def canonical_json(obj: Any) -> str:
-    """JSON with sorted keys and no whitespace: equal configs give equal strings."""
-    return json.dumps(obj, sort_keys=True, separators=(",", ":"), allow_nan=False, default=str)
-
-
-def digest(*parts: Any) -> str:
-    """sha256 hex of the canonical JSON of ``parts``."""
-    return hashlib.sha256(canonical_json(list(parts)).encode()).hexdigest()
-
-
-def _source_files(names: Iterable[str]) -> list[Path]:
-    files: list[Path] = []
-    for name in names:
-        path = _SRC / name
-        if path.is_dir():
-            files += sorted(p for p in path.rglob("*.py") if "__pycache__" not in p.parts)
-        elif path.is_file():
-            files.append(path)
-    return sorted(set(files))
-
-
-def code_version(stage: str) -> str:
-    """Hash of the stage's source files and of the numerical libraries' versions (memoised)."""
-    if stage not in _code_versions:
-        h = hashlib.sha256()
-        for path in _source_files(STAGES[stage]):
-            h.update(str(path.relative_to(_SRC)).encode())
-            h.update(path.read_bytes())
-        for lib in _LIBRARIES:
-            try:
-                h.update(f"{lib}={metadata.version(lib)}".encode())
-            except metadata.PackageNotFoundError:
-                h.update(f"{lib}=none".encode())
-        _code_versions[stage] = h.hexdigest()[:16]
-    return _code_versions[stage]
-
-
-def file_sha256(path: str | os.PathLike) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
-
-
-@dataclass
-class CacheEntry:
-    """What a stage stored: arrays, data frames and a JSON document."""
-
-    arrays: dict[str, np.ndarray] = field(default_factory=dict)
-    frames: dict[str, Any] = field(default_factory=dict)
-    data: dict[str, Any] = field(default_factory=dict)
-
-
-def _read_exact(path: Path, size: int) -> np.ndarray:
-    """The file's bytes as a uint8 array; ValueError unless it has exactly ``size`` bytes.
-
-    ``np.empty`` + ``readinto``: one pass over the data, no zero-filling, no second copy."""
-    buf = np.empty(size, dtype=np.uint8)
-    with open(path, "rb") as fh:
-        n = fh.readinto(memoryview(buf))
-        extra = fh.read(1)
-    if n != size or extra:
-        raise ValueError(f"{path.name} is not {size} bytes long (truncated or overwritten)")
-    return buf
-
-
-def _npy_from_buffer(buf: np.ndarray) -> np.ndarray:
-    """A writable array over the bytes of a .npy file (no pickle, no copy)."""
-    stream = io.BytesIO(buf[: 1 << 16].tobytes())  # the header is at most 64 KiB
-    major, _ = np.lib.format.read_magic(stream)
-    read_header = {1: np.lib.format.read_array_header_1_0, 2: np.lib.format.read_array_header_2_0}.get(major)
-    if read_header is None:
-        raise ValueError(f".npy format version {major} is not supported")
-    shape, fortran, dtype = read_header(stream)
-    if dtype.hasobject:
-        raise ValueError("object arrays are not allowed (they need pickle)")
-    count = int(np.prod(shape)) if shape else 1
-    arr = buf[stream.tell(): stream.tell() + count * dtype.itemsize].view(dtype)
-    return arr.reshape(shape, order="F" if fortran else "C")
 
 
 def _pid_alive(pid: int) -> bool:
@@ -223,34 +121,13 @@ class StageCache:
         entry = None
         if (path / "manifest.json").is_file():
             try:
-                entry = self._read(path)
+                entry = read_entry(path, verify=self.verify)
             except Exception as exc:  # any defect means: do not trust it, rebuild it
                 log.warning("cache: %s entry %s is corrupt (%s); removing it and rebuilding", stage, key[:12], exc)
                 self._remove(path)
                 entry = None
         self.events.append({"stage": stage, "key": key, "hit": entry is not None,
                             "seconds": time.perf_counter() - start})
-        return entry
-
-    def _read(self, path: Path) -> CacheEntry:
-        manifest = json.loads((path / "manifest.json").read_text())
-        files = manifest["files"]
-        entry = CacheEntry()
-        for name, info in files.items():
-            # Each file is read once, into a buffer that becomes the array: the bytes that are
-            # checked are the bytes that are used, and a 22 MB dataset is not copied again.
-            raw = _read_exact(path / name, info["bytes"])
-            if self.verify and hashlib.sha256(raw).hexdigest() != info["sha256"]:
-                raise ValueError(f"{name} does not match its sha256")
-            stem, suffix = name.rsplit(".", 1)
-            if suffix == "npy":
-                entry.arrays[stem] = _npy_from_buffer(raw)
-            elif suffix == "parquet":
-                import pandas as pd
-
-                entry.frames[stem] = pd.read_parquet(io.BytesIO(raw.tobytes()))
-            elif name == "data.json":
-                entry.data = json.loads(raw.tobytes())
         return entry
 
     # ------------------------------------------------------------------ write
@@ -266,21 +143,7 @@ class StageCache:
         tmp = final.parent / f".tmp-{os.getpid()}-{uuid.uuid4().hex[:8]}"
         tmp.mkdir()
         try:
-            files: dict[str, dict[str, Any]] = {}
-            for name, arr in entry.arrays.items():
-                arr = np.asarray(arr)
-                if arr.dtype == object:
-                    raise TypeError(f"cache: array '{name}' has dtype object (would need pickle)")
-                np.save(tmp / f"{name}.npy", arr, allow_pickle=False)
-                files[f"{name}.npy"] = {}
-            for name, frame in entry.frames.items():
-                frame.to_parquet(tmp / f"{name}.parquet", index=False)
-                files[f"{name}.parquet"] = {}
-            (tmp / "data.json").write_text(json.dumps(entry.data, allow_nan=False))
-            files["data.json"] = {}
-            for name in files:
-                f = tmp / name
-                files[name] = {"bytes": f.stat().st_size, "sha256": file_sha256(f)}
+            files = write_entry_files(tmp, entry)
             manifest = {
                 "stage": stage, "key": key, "code_version": code_version(stage),
                 "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "files": files, "describe": describe,
