@@ -18,7 +18,7 @@ from __future__ import annotations
 import csv
 import os
 from pathlib import Path
-from typing import Iterable, Sequence
+from typing import Iterable
 
 import numpy as np
 import pandas as pd
@@ -212,16 +212,7 @@ def read_pose(
     return LandmarkSet(landmarks, meta, fps=float(np.median(meta["fps"])), source=source)
 
 
-def write_pose_table(
-    path: str | os.PathLike,
-    out: str | os.PathLike,
-    *,
-    hand: str = "right",
-    languages: Sequence[str] | None = None,
-    letters: Sequence[str] | None = None,
-    min_valid_frames: int = 2,
-    skip_missing_hand: bool = True,
-) -> LandmarkSet:
+def write_pose_table(path: str | os.PathLike, out: str | os.PathLike, **read_options) -> LandmarkSet:
     """Import ``.pose`` clips (:func:`read_pose`) and write them as the project's landmark table.
 
     The table (``.csv``, ``.csv.gz`` or ``.parquet`` by suffix) is what ``repro run
@@ -230,14 +221,22 @@ def write_pose_table(
     person- (here: language-) disjoint split. The padding after a clip's end is written as
     missing detections; the variance feature ignores those.
 
+    Parameters
+    ----------
+    path : path-like
+        A ``.pose`` file or a directory of them.
+    out : path-like
+        The table to write.
+    **read_options
+        Keyword arguments of :func:`read_pose` (``hand``, ``languages``, ``letters``,
+        ``min_valid_frames``, ``skip_missing_hand``); ``skip_missing_hand`` defaults to true
+        here, as ``data.skip_missing_hand`` does: a clip without the chosen hand is dropped.
+
     Returns
     -------
     LandmarkSet
         What was written.
     """
-    data = read_pose(
-        path, hand=hand, languages=languages, letters=letters, min_valid_frames=min_valid_frames,
-        skip_missing_hand=skip_missing_hand,
-    )
+    data = read_pose(path, **{"skip_missing_hand": True, **read_options})
     write_table(data, out, with_split=False)
     return data

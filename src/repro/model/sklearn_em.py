@@ -19,30 +19,10 @@ def _precisions(covariances: np.ndarray, covariance_type: str) -> np.ndarray:
 
 
 def fit_em_sklearn(
-    X: np.ndarray,
-    *,
-    weights: np.ndarray,
-    means: np.ndarray,
-    covariances: np.ndarray,
-    covariance_type: str = "full",
-    reg_covar: float = 1e-6,
-    tol: float = 1e-3,
-    max_iter: int = 100,
+    X: np.ndarray, *, weights: np.ndarray, means: np.ndarray, covariances: np.ndarray,
+    covariance_type: str, reg_covar: float, tol: float, max_iter: int,
 ) -> EMResult:
-    """scikit-learn's EM from the given initial parameters (the signature of :func:`~repro.model.em.fit_em`).
-
-    Parameters
-    ----------
-    X : ndarray of shape (n, d)
-    weights, means, covariances : initial parameters (shapes as in :class:`~repro.model.em.EMResult`)
-    covariance_type : {'full', 'diag', 'spherical', 'tied'}
-    reg_covar, tol : float
-    max_iter : int
-
-    Returns
-    -------
-    EMResult
-    """
+    """:func:`~repro.model.em.fit_em` (same parameters, same result) computed by scikit-learn."""
     from sklearn.exceptions import ConvergenceWarning
     from sklearn.mixture import GaussianMixture
 
