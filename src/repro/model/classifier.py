@@ -20,15 +20,16 @@ from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, column_or_1d
 
 from repro.errors import DataError, ModelError
-from repro.model.em import COVARIANCE_TYPES, e_step, logsumexp
+from repro.model.em import COVARIANCE_TYPES, INIT_PARAMS, e_step, logsumexp
 from repro.model.inputs import check_features
 from repro.model.starts import BACKENDS, WORSE_OPTIMUM_TOLERANCE, best_of_starts, count_worse_starts
 from repro.model.state import classifier_state, restore_classifier
-from repro.model.voting import count_votes, majority_decision, map_components
+from repro.model.voting import MAPPINGS, VOTING_RULES, count_votes, majority_decision, map_components
 
-__all__ = ["GestureGMMClassifier", "WORSE_OPTIMUM_TOLERANCE"]
+__all__ = ["GestureGMMClassifier", "GRANULARITIES", "WORSE_OPTIMUM_TOLERANCE"]
 
-_INITS = ("kmeans", "k-means++", "random", "random_from_data")
+GRANULARITIES = ("points", "videos")
+"""What one mixture point is: a landmark of a video, or a whole video."""
 
 
 # A dataclass writes scikit-learn's __init__ (each parameter stored unchanged, as get_params and
@@ -99,7 +100,7 @@ class GestureGMMClassifier(ClassifierMixin, BaseEstimator):
         Landmarks per video seen in fit (21 for the paper's features).
     """
 
-    _parameter_constraints = {  # not a field: no annotation
+    _parameter_constraints = {  # no annotation: a class attribute, not a dataclass field
         "n_components": [Interval(Integral, 1, None, closed="left"), None],
         "backend": [StrOptions(set(BACKENDS))],
         "covariance_type": [StrOptions(set(COVARIANCE_TYPES))],
@@ -107,11 +108,11 @@ class GestureGMMClassifier(ClassifierMixin, BaseEstimator):
         "tol": [Interval(Real, 0.0, None, closed="left")],
         "max_iter": [Interval(Integral, 1, None, closed="left")],
         "n_init": [Interval(Integral, 1, None, closed="left")],
-        "init_params": [StrOptions(set(_INITS))],
+        "init_params": [StrOptions(set(INIT_PARAMS))],
         "random_state": ["random_state"],
-        "granularity": [StrOptions({"points", "videos"})],
-        "mapping": [StrOptions({"hungarian", "majority"})],
-        "voting": [StrOptions({"majority", "sum_log_prob"})],
+        "granularity": [StrOptions(set(GRANULARITIES))],
+        "mapping": [StrOptions(set(MAPPINGS))],
+        "voting": [StrOptions(set(VOTING_RULES))],
     }
 
     n_components: int | None = None

@@ -26,6 +26,7 @@ from repro.errors import ModelError
 
 __all__ = [
     "COVARIANCE_TYPES",
+    "INIT_PARAMS",
     "check_covariance_type",
     "EMResult",
     "fit_em",
@@ -38,6 +39,8 @@ __all__ = [
 ]
 
 COVARIANCE_TYPES = ("full", "diag", "spherical", "tied")
+INIT_PARAMS = ("kmeans", "k-means++", "random", "random_from_data")
+"""How :func:`initial_responsibilities` draws a start (scikit-learn's ``init_params``)."""
 _EPS = 10 * np.finfo(float).eps
 
 
@@ -300,5 +303,5 @@ def initial_responsibilities(
         indices = random_state.choice(n, size=n_components, replace=False)
         resp[indices, np.arange(n_components)] = 1.0
     else:
-        raise ModelError(f"init must be kmeans, k-means++, random or random_from_data, got '{init}'")
+        raise ModelError(f"init must be one of {INIT_PARAMS}, got '{init}'")
     return resp

@@ -7,7 +7,12 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-__all__ = ["map_components", "count_votes", "majority_decision"]
+__all__ = ["MAPPINGS", "VOTING_RULES", "map_components", "count_votes", "majority_decision"]
+
+MAPPINGS = ("hungarian", "majority")
+"""How components become classes (:func:`map_components`)."""
+VOTING_RULES = ("majority", "sum_log_prob")
+"""How a video's voter decisions become one class (the classifier's ``voting``)."""
 
 
 def map_components(contingency: np.ndarray, how: str = "hungarian") -> np.ndarray:
@@ -21,7 +26,7 @@ def map_components(contingency: np.ndarray, how: str = "hungarian") -> np.ndarra
     if how == "majority":
         return majority
     if how != "hungarian":
-        raise ValueError(f"mapping must be 'hungarian' or 'majority', got '{how}'")
+        raise ValueError(f"mapping must be one of {MAPPINGS}, got '{how}'")
     rows, cols = linear_sum_assignment(contingency, maximize=True)
     mapping = majority.copy()
     mapping[rows] = cols
