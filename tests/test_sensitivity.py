@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import shutil
 
 from conftest import SMALL, run_cli
 from repro.app.report.build import build_report
@@ -31,3 +32,18 @@ def test_sensitivity_reruns_the_run_and_the_report_shows_it(tmp_path):
     assert json.loads((run / "sensitivity.json").read_text()) == out
     text = build_report(run, tmp_path / "report").read_text()
     assert "model.n_init=1" in text and "rerun over 2 replicates" in text
+
+
+def test_alternatives_share_the_runs_stage_cache(tmp_path):
+    """Two readings that change only the features share one dataset: the first alternative
+    generates it into the run's cache (emptied after the run), the second reads it back."""
+    run, cache_dir = tmp_path / "run", tmp_path / "cache"
+    done = run_cli("run", *SMALL, "seed=301", "tracking=none", "notes.enabled=false",
+                   f"cache.dir={cache_dir}", f"hydra.run.dir={run}")
+    assert done.returncode == 0, done.stderr
+    shutil.rmtree(cache_dir)
+    out = measure_sensitivity(run, only=["z_convention", "normalisation_zscore"])["interpretations"]
+    first, second = out["z_convention"]["cache_hits"], out["normalisation_zscore"]["cache_hits"]
+    assert first["data"] is False and second["data"] is True
+    assert second["features"] is False  # its own features: features.normalise differs
+    assert (cache_dir / "data").is_dir()

@@ -201,6 +201,12 @@ class StageCache:
         self.events: list[dict[str, Any]] = []
         """One record per lookup in this process: stage, key, hit, seconds."""
 
+    @classmethod
+    def from_config(cls, settings: Any) -> "StageCache":
+        """The cache a run's ``cache`` config asks for (a :class:`repro.config.CacheConfig`:
+        ``dir``, ``enabled``, ``verify``): the one way a run builds its cache."""
+        return cls(settings.dir, enabled=settings.enabled, verify=settings.verify)
+
     # ------------------------------------------------------------------ keys
 
     def key(self, stage: str, config: Any, inputs: Mapping[str, str] | None = None) -> str:

@@ -255,7 +255,7 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
                 # must not leave its results.json (or an older error.txt) beside this run's record.
                 for name in (RESULTS_FILE, ERROR_FILE):
                     (out_dir / name).unlink(missing_ok=True)
-                cache = StageCache(settings.cache.dir, enabled=settings.cache.enabled, verify=settings.cache.verify)
+                cache = StageCache.from_config(settings.cache)
                 results = run_pipeline(settings, out_dir, cache=cache)
                 if opening is not None:
                     tracker = opening.wait(record, out_dir, uri, results_written=True)

@@ -21,10 +21,19 @@ import time
 from pathlib import Path
 from typing import Any
 
+import yaml
+from hydra import compose, initialize_config_dir
+from hydra.core.global_hydra import GlobalHydra
+from omegaconf import OmegaConf
+
 from repro.atomic import write_json_atomic
+from repro.cache import StageCache
 from repro.claims import EVIDENCE
+from repro.config import register
 from repro.errors import ReproError
 from repro.manifest import SENSITIVITY_FILE
+from repro.paths import conf_dir
+from repro.pipeline import run_pipeline
 
 __all__ = ["SENSITIVITY_FILE", "OFF_FOR_SENSITIVITY", "measure_sensitivity", "changed_verdicts"]
 
@@ -49,8 +58,6 @@ def changed_verdicts(base: list[dict[str, Any]], other: list[dict[str, Any]]) ->
 
 
 def _run_overrides(run_dir: Path) -> list[str]:
-    import yaml
-
     path = run_dir / ".hydra" / "overrides.yaml"
     if not path.is_file():
         raise ReproError(f"{run_dir}: no .hydra/overrides.yaml (not a directory written by `repro run`)")
@@ -59,15 +66,12 @@ def _run_overrides(run_dir: Path) -> list[str]:
 
 def measure_sensitivity(run_dir: Path, *, only: list[str] | None = None) -> dict[str, Any]:
     """Rerun ``run_dir``'s protocol under each interpretation's alternative; write and return
-    ``sensitivity.json``'s content."""
-    from hydra import compose, initialize_config_dir
-    from hydra.core.global_hydra import GlobalHydra
-    from omegaconf import OmegaConf
+    ``sensitivity.json``'s content.
 
-    from repro.config import register
-    from repro.paths import conf_dir
-    from repro.pipeline import run_pipeline
-
+    Each rerun reads and fills the run's own stage cache (``cache`` as the run recorded it), so
+    readings that change only the features or the model reuse the run's dataset; each entry's
+    ``cache_hits`` records which stages came from the cache.
+    """
     results = json.loads((run_dir / "results.json").read_text())
     base = _run_overrides(run_dir)
     register()
@@ -81,7 +85,9 @@ def measure_sensitivity(run_dir: Path, *, only: list[str] | None = None) -> dict
             cfg = OmegaConf.to_object(compose(config_name="run", overrides=overrides))
         t = time.perf_counter()
         with tempfile.TemporaryDirectory() as tmp:
-            alt = run_pipeline(cfg, Path(tmp) / "run")
+            # the run's own cache: alternatives that change only features or the model reuse
+            # the dataset (and each other's features) instead of regenerating it per reading
+            alt = run_pipeline(cfg, Path(tmp) / "run", cache=StageCache.from_config(cfg.cache))
         entries[item["id"]] = {
             "overrides": list(item["alternative_overrides"]),
             "seconds": round(time.perf_counter() - t, 1),
@@ -89,6 +95,7 @@ def measure_sensitivity(run_dir: Path, *, only: list[str] | None = None) -> dict
             "verdicts": {c["id"]: c["verdict"] for c in alt["claims"]},
             "not_rerun": [c["id"] for c in alt["claims"] if c.get("check") == "not measured"],
             "changed": changed_verdicts(results["claims"], alt["claims"]),
+            "cache_hits": {stage: bool(rec["hit"]) for stage, rec in (alt.get("cache") or {}).items()},
         }
         log.info("sensitivity %d/%d %s: %d measured verdict(s) change", n + 1, len(items), item["id"],
                  len(entries[item["id"]]["changed"]))
