@@ -9,7 +9,7 @@ search range (>= 100000, disjoint from reported seeds), plus the uncalibrated ge
 four gestures for reference.
 
 ``--write`` first reruns the calibration and installs the preset, exactly as ``repro calibrate
-target=realism realism.install=true`` does (:func:`repro.app.calibrate.calibrate_to_realism`, the one
+target=realism realism.install=true`` does (:func:`repro.app.calibrate_realism.calibrate_to_realism`, the one
 writer of the preset; a few seconds of one core; its run files go to outputs/realism_calibration/).
 """
 from __future__ import annotations
@@ -25,7 +25,7 @@ from repro.data.lexicon import INTERPOLATION_RULE, lexicon_dir
 from repro.data.pose import read_pose
 from repro.data.schema import DEFAULT_GESTURES
 from repro.realism import STATISTICS, compare, summary
-from repro.app.calibrate import calibrate_to_realism, realistic_preset_path
+from repro.app.calibrate_realism import calibrate_to_realism, realistic_preset_path
 from repro.config import RealismCalibrationSettings
 from repro.realism_calibration import (
     MATCHED, SEARCH_SEED, apply_overrides, objective, real_statistics, synthetic_statistics,

@@ -7,7 +7,7 @@ import pytest
 import yaml
 
 from conftest import compose, run_cli
-from repro.app.calibrate import calibrate_to_realism
+from repro.app.calibrate_realism import calibrate_to_realism
 from repro.config import CalibrationTarget, RealismCalibrationSettings
 from repro.errors import ConfigError
 from repro.realism import STATISTICS

@@ -567,7 +567,7 @@ class CalibrationTarget(Enum):
 
 @dataclass
 class RealismCalibrationSettings:
-    """``repro calibrate target=realism`` (:func:`repro.app.calibrate.calibrate_to_realism`)."""
+    """``repro calibrate target=realism`` (:func:`repro.app.calibrate_realism.calibrate_to_realism`)."""
 
     lexicon: Optional[str] = None
     """Directory of real ``.pose`` clips with ``index.csv``; ``None``: the fetched lexicon
