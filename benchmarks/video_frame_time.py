@@ -38,7 +38,8 @@ def main() -> int:
     import cv2
 
     from repro.synth.generate import GeneratorConfig, SplitPlan, generate
-    from repro.app.video.clip import ClipReader, find_clips
+    from repro.app.video.clip import find_clips
+    from repro.app.video.clip_stream import ClipReader
     from repro.app.video.markers import MarkerFinder
     from repro.app.video.mediapipe_backend import mediapipe_available, run_mediapipe
     from repro.app.video.render import render_dataset

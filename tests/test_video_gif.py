@@ -12,7 +12,8 @@ import pytest
 
 from conftest import run_cli
 from repro.errors import DataError
-from repro.app.video.clip import ClipReader, find_clips, gif_fps
+from repro.app.video.clip import find_clips, gif_fps
+from repro.app.video.clip_stream import ClipReader
 from repro.app.video.mediapipe_backend import mediapipe_available
 
 ROOT = Path(__file__).resolve().parents[1]

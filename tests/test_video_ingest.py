@@ -12,7 +12,8 @@ from conftest import run_cli
 from video_helpers import copy_of, rendered
 
 from repro.errors import DataError
-from repro.app.video.clip import ClipReader, DepthWriter, find_clips, read_sidecar
+from repro.app.video.clip import find_clips, read_sidecar
+from repro.app.video.clip_stream import ClipReader, DepthWriter
 from repro.app.video.extract import extract_landmarks
 from repro.config.video import VideoConfig
 

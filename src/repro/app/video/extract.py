@@ -1,7 +1,7 @@
 """Clips in, landmarks out: run a backend over every clip of a directory (``repro extract``,
 ``repro run data=video``).
 
-Per clip the reader (:class:`~repro.app.video.clip.ClipReader`) streams colour + depth; the marker
+Per clip the reader (:class:`~repro.app.video.clip_stream.ClipReader`) streams colour + depth; the marker
 backend segments the hand and finds its markers frame by frame, the MediaPipe backend runs
 MediaPipe over the colour file and then converts with the depth frames. The result is a
 :class:`~repro.data.table.LandmarkSet` (the landmark table format, camera-frame metres, NaN =
@@ -36,7 +36,8 @@ import pandas as pd
 from repro.data.schema import DEFAULT_GESTURES, N_LANDMARKS, SPLITS
 from repro.data.table import META_COLUMNS, LandmarkSet, check_gestures, write_table
 from repro.errors import DataError
-from repro.app.video.clip import ClipInfo, ClipReader, Intrinsics, find_clips
+from repro.app.video.clip import ClipInfo, Intrinsics, find_clips
+from repro.app.video.clip_stream import ClipReader
 from repro.config.video import VideoBackend, VideoConfig
 
 log = logging.getLogger(__name__)

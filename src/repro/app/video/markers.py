@@ -1,6 +1,6 @@
 """The marker backend: the renderer's joint markers -> 21 camera-frame landmarks per frame.
 
-Every landmark has its own marker colour (:func:`repro.app.video.render.marker_colors`, listed in
+Every landmark has its own marker colour (:func:`repro.app.video.scene.marker_colors`, listed in
 the clip's sidecar). Within the segmented hand's bounding box, each pixel's colour is looked up
 in a 2^24-entry table (colour -> landmark), so one pass labels every marker pixel; a
 landmark's pixel position is the centroid of its pixels and its depth the median of their valid
