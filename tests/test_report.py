@@ -456,7 +456,7 @@ def test_readme_findings_are_generated_from_the_committed_results():
 def test_one_colour_per_gesture_in_every_figure():
     """A gesture's colour does not depend on the run's class order; a component takes its
     mapped gesture's colour; nothing else (ablation series, single lines) uses a gesture colour."""
-    from repro.app.report import figures
+    from repro.app.report import figures, figures_sweep
     from repro.app.report.palette import SERIES_PALETTE, UNMAPPED, component_colours, gesture_colours
 
     a = gesture_colours(["wave", "pick", "stack", "push"])
@@ -466,5 +466,6 @@ def test_one_colour_per_gesture_in_every_figure():
     comps = component_colours([0, 1, 2], {"0": "stack", "1": "wave"}, ["wave", "pick", "stack", "push"])
     assert comps == {0: a["stack"], 1: a["wave"], 2: UNMAPPED}
     assert not set(SERIES_PALETTE) & set(a.values())
-    source = Path(figures.__file__).read_text()
-    assert not re.search(r'color="#(?!bbbbbb|999999|888888)[0-9a-f]{6}"', source), "a colour outside the palette module"
+    for module in (figures, figures_sweep):
+        source = Path(module.__file__).read_text()
+        assert not re.search(r'color="#(?!bbbbbb|999999|888888)[0-9a-f]{6}"', source), f"a colour outside the palette module in {module.__name__}"

@@ -72,10 +72,11 @@ def _built_at() -> str:
 
 
 def _document(data, out_dir: Path) -> tuple[str, list[Section], list]:
-    from repro.app.report import figures as F
+    from repro.app.report.figures import run_figures
+    from repro.app.report.figures_sweep import sweep_figures
 
     if isinstance(data, RunData):
-        run_figs, note_figs = F.run_figures(data)
+        run_figs, note_figs = run_figures(data)
         summary, claim_figs = summary_run(data)
         robot_figs = robot_figures(data)
         sections = [
@@ -103,8 +104,8 @@ def _document(data, out_dir: Path) -> tuple[str, list[Section], list]:
     groups, source = group_jobs(data)
     rep = data.completed[0].run if data.completed else None
     axes = varying_axes(groups)
-    sweep_figs = F.sweep_figures([g for g in groups if g.completed], axes) if data.completed else []
-    run_figs, note_figs = F.run_figures(rep) if rep is not None else ([], [])
+    sweep_figs = sweep_figures([g for g in groups if g.completed], axes) if data.completed else []
+    run_figs, note_figs = run_figures(rep) if rep is not None else ([], [])
     notes = (notes_section(rep, note_figs, f"Notes of the representative job {rep.name}; the table after them "
                                             "gives their main numbers for every group.")
              if rep is not None else Section("notes", SECTION_TITLES["notes"]).add(Paragraph("No completed job.")))

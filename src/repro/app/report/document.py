@@ -47,7 +47,7 @@ class Paragraph:
 
 @dataclass
 class FigureBlock:
-    figure: Any  # repro.app.report.figures.Figure
+    figure: Any  # repro.app.report.figure_canvas.Figure
 
 
 @dataclass

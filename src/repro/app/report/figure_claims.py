@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from repro.app.report.figures import Figure, _new, _style, render_png
+from repro.app.report.figure_canvas import Figure, new_figure, render_png, use_report_style
 
 __all__ = ["claim_distributions"]
 
@@ -39,8 +39,8 @@ def claim_distributions(claims: list[dict[str, Any]]):
     rows = [c for c in claims if any(v is not None for v in (c.get("values") or []))]
     if not rows:
         return None
-    _style()
-    fig = _new(7.0, 0.42 * len(rows) + 0.9)
+    use_report_style()
+    fig = new_figure(7.0, 0.42 * len(rows) + 0.9)
     axes = fig.subplots(len(rows), 1, squeeze=False)[:, 0]
     rng = np.random.default_rng(0)  # jitter only: fixed so two builds give the same bytes
     for ax, c in zip(axes, rows):

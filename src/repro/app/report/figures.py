@@ -1,73 +1,22 @@
-"""The report's figures, drawn with matplotlib's Agg canvas from what the run wrote.
+"""The report's figures of one run, drawn with matplotlib's Agg canvas from what the run wrote.
 
 Every figure is drawn from a run's files (features.csv, model.json, silhouette_samples.csv,
-results.json) or, for sweeps, from the jobs' metrics: nothing is fitted or measured here.
-Figures are PNG, reduced to a 128-colour palette (a 3-4x smaller file at no visible loss for
-line art and scatter plots) so the committed sample report stays small. ``matplotlib.figure.Figure``
-is used directly, without pyplot, so no global state or interactive backend is involved and
-two builds give the same bytes.
+results.json): nothing is fitted or measured here. The canvas, PNG encoding and
+:class:`~repro.app.report.figure_canvas.Figure` record are :mod:`repro.app.report.figure_canvas`;
+a sweep's figures are :mod:`repro.app.report.figures_sweep`.
 """
 from __future__ import annotations
 
-import io
-from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
 
+from repro.app.report.figure_canvas import Figure, new_figure, render_png, use_report_style
 from repro.app.report.palette import SERIES_PALETTE, component_colours, gesture_colours
-from repro.stats import parse_override
 
-__all__ = ["Figure", "render_png", "run_figures", "sweep_figures", "DPI"]
+__all__ = ["RUN_FIGURES", "NOTE_FIGURES", "run_figures"]
 
-DPI = 100
 _PAIRS = ((0, 1), (0, 2), (1, 2))
-
-
-@dataclass
-class Figure:
-    """A rendered figure: file name (``figures/<name>.png`` or ``.jpg``), caption, alt text and image bytes."""
-
-    name: str
-    title: str
-    caption: str
-    png: bytes  # the encoded image: PNG, or what ``mime`` says (robot filmstrips are JPEG)
-    mime: str = "image/png"
-
-    @property
-    def filename(self) -> str:
-        return f"{self.name}.{'jpg' if self.mime == 'image/jpeg' else 'png'}"
-
-
-def _new(width: float, height: float):
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure as MplFigure
-
-    fig = MplFigure(figsize=(width, height), dpi=DPI, layout="constrained")
-    FigureCanvasAgg(fig)
-    return fig
-
-
-def render_png(fig) -> bytes:
-    """PNG bytes of a matplotlib figure, palette-reduced; deterministic for the same inputs."""
-    from PIL import Image
-
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=DPI, metadata={"Software": None})
-    image = Image.open(io.BytesIO(buf.getvalue())).convert("RGB")
-    small = image.quantize(colors=128, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE)
-    out = io.BytesIO()
-    small.save(out, format="PNG", optimize=True)
-    return out.getvalue()
-
-
-def _style():
-    import matplotlib
-
-    matplotlib.rcParams.update(
-        {"font.size": 8, "axes.titlesize": 9, "axes.labelsize": 8, "legend.fontsize": 7,
-         "xtick.labelsize": 7, "ytick.labelsize": 7, "axes.spines.top": False, "axes.spines.right": False}
-    )
 
 
 def _feature_columns(frame) -> list[str]:
@@ -95,7 +44,7 @@ def feature_distributions(run) -> Figure | None:
     cols = _feature_columns(frame)[:3]
     classes = run.results["classes"]
     colours = _gesture_colour(classes)
-    fig = _new(7.5, 1.9 * len(cols) + 0.4)
+    fig = new_figure(7.5, 1.9 * len(cols) + 0.4)
     axes = fig.subplots(len(cols), 1, sharex=True, squeeze=False)[:, 0]
     landmarks = np.sort(train["landmark"].unique())
     for ax, col in zip(axes, cols):
@@ -131,7 +80,7 @@ def scatter(run) -> Figure | None:
     colours = _gesture_colour(classes)
     mapping = run.results.get("mapping", {})
     pairs = [p for p in _PAIRS if p[1] < len(cols)]
-    fig = _new(7.5, 5.0)
+    fig = new_figure(7.5, 5.0)
     axes = fig.subplots(2, len(pairs), squeeze=False)
     comps = np.sort(train["component"].unique())
     comp_colours = _component_colour(run, comps)
@@ -192,7 +141,7 @@ def ellipses(run) -> Figure | None:
     mapping = run.results.get("mapping", {})
     weights = clf["weights"]
     pairs = [p for p in _PAIRS if p[1] < len(cols)]
-    fig = _new(7.5, 2.7)
+    fig = new_figure(7.5, 2.7)
     axes = fig.subplots(1, len(pairs), squeeze=False)[0]
     comp_colours = _component_colour(run, range(len(means)))
     for ax, (a, b) in zip(axes, pairs):
@@ -222,7 +171,7 @@ def em_trace(run) -> Figure | None:
     trace = run.results.get("em_trace") or []
     if not trace:
         return None
-    fig = _new(4.5, 2.6)
+    fig = new_figure(4.5, 2.6)
     ax = fig.subplots()
     ax.plot(np.arange(len(trace)), trace, marker="o", markersize=3, color=SERIES_PALETTE[0])
     ax.set_xlabel("EM iteration (0 = initial parameters)")
@@ -241,7 +190,7 @@ def silhouette_plot(run) -> Figure | None:
         return None
     splits = [s for s in ("train", "test") if (samples["split"] == s).any()]
     mapping = run.results.get("mapping", {})
-    fig = _new(7.5, 3.4)
+    fig = new_figure(7.5, 3.4)
     axes = fig.subplots(1, len(splits), squeeze=False)[0]
     for ax, split in zip(axes, splits):
         sub = samples[samples["split"] == split]
@@ -281,7 +230,7 @@ def confusion(run) -> Figure | None:
     models = [(p, name) for p, name in _CONFUSION_MODELS if any(f"{p}{s}" in conf for s in splits)]
     if not splits or not models:
         return None
-    fig = _new(7.5, 2.3 * len(splits) + 0.6)
+    fig = new_figure(7.5, 2.3 * len(splits) + 0.6)
     axes = fig.subplots(len(splits), len(models), squeeze=False)
     for i, split in enumerate(splits):
         for j, (prefix, name) in enumerate(models):
@@ -318,7 +267,7 @@ def z_reference(run) -> Figure | None:
     if len(conventions) < 2:
         return None
     classes = run.results["classes"]
-    fig = _new(4.8, 2.6)
+    fig = new_figure(4.8, 2.6)
     ax = fig.subplots()
     width = 0.38
     for i, (name, summary) in enumerate(sorted(conventions.items())):
@@ -341,64 +290,7 @@ NOTE_FIGURES: tuple[Callable, ...] = (z_reference,)
 
 def run_figures(run) -> tuple[list[Figure], list[Figure]]:
     """Figures of one run: (figures section, reviewer-notes figures); missing inputs skip a figure."""
-    _style()
+    use_report_style()
     main = [f for f in (fn(run) for fn in RUN_FIGURES) if f is not None]
     notes = [f for f in (fn(run) for fn in NOTE_FIGURES) if f is not None]
     return main, notes
-
-
-# --------------------------------------------------------------------------- sweep figures
-
-AXIS_METRICS = (
-    ("silhouette_train", "silhouette (train)"),
-    ("silhouette_test", "silhouette (test)"),
-    ("accuracy_test", "accuracy (test)"),
-    ("accuracy_people", "accuracy (people)"),
-)
-
-
-def axis_plot(groups, axis: str, index: int) -> Figure:
-    """One ablation axis: mean and 95 % interval over seeds of the headline metrics per value."""
-    from repro.app.report.aggregate import axis_value
-
-    values = list(dict.fromkeys(axis_value(g, axis) for g in groups))
-    # Groups that differ only in this axis form one series; other axes give other series.
-    series: dict[str, list] = {}
-    for g in groups:
-        rest = " ".join(o for o in g.overrides if parse_override(o)[0] != axis and o not in g.common) or "(no other axis)"
-        series.setdefault(rest, []).append(g)
-    fig = _new(7.5, 2.4)
-    axes = fig.subplots(1, len(AXIS_METRICS), squeeze=False)[0]
-    n_series = len(series)
-    for ax, (metric, label) in zip(axes, AXIS_METRICS):
-        for s, (rest, members) in enumerate(series.items()):
-            offset = (s - (n_series - 1) / 2) * 0.12
-            for g in members:
-                st = g.stat(metric)
-                if st.mean is None:
-                    continue
-                x = values.index(axis_value(g, axis)) + offset
-                seeds = g.values(metric)  # each seed's own value, beside the mean
-                ax.plot([x + 0.06] * len(seeds), seeds, ".", color="#888888", markersize=3)
-                if st.low is not None:
-                    ax.errorbar(x, st.mean, yerr=[[st.mean - st.low], [st.high - st.mean]], fmt="o",
-                                color=SERIES_PALETTE[s % len(SERIES_PALETTE)], capsize=3, markersize=4)
-                else:
-                    ax.plot(x, st.mean, "o", color=SERIES_PALETTE[s % len(SERIES_PALETTE)], markersize=4, fillstyle="none")
-        ax.set_xticks(range(len(values)), values, rotation=30, ha="right")
-        ax.set_title(label)
-        ax.set_xlim(-0.5, len(values) - 0.5)
-    if n_series > 1:
-        handles = [axes[0].plot([], [], "o", color=SERIES_PALETTE[s % len(SERIES_PALETTE)])[0] for s in range(n_series)]
-        fig.legend(handles, list(series), loc="outside lower center", ncol=min(3, n_series), frameon=False)
-    fig.suptitle(f"ablation axis: {axis}")
-    caption = (f"Mean over seeds of each group of jobs by the value of {axis} (filled: with 95 % interval "
-               "over seeds, clipped to the score's range; open: a single seed, no interval); grey dots: "
-               "the seeds' own values. Series: the other overrides of the group.")
-    safe = "".join(ch if ch.isalnum() else "_" for ch in axis)
-    return Figure(f"axis_{index:02d}_{safe}", f"Ablation axis {axis}", caption, render_png(fig))
-
-
-def sweep_figures(groups, axes: list[str]) -> list[Figure]:
-    _style()
-    return [axis_plot(groups, axis, i) for i, axis in enumerate(axes)]

@@ -5,7 +5,7 @@ Drawn from ``noise_curve.json`` of a ``repro robot -m experiment=ablation_robot_
 """
 from __future__ import annotations
 
-from repro.app.report.figures import Figure, _new, _style, render_png
+from repro.app.report.figure_canvas import Figure, new_figure, render_png, use_report_style
 
 __all__ = ["noise_curve_figure"]
 
@@ -14,8 +14,8 @@ _TASK_COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e")
 
 def noise_curve_figure(curve: dict) -> Figure:
     """Per task: success rate vs position-noise sd (mm) with Wilson 95 % error bars; collapse line."""
-    _style()
-    fig = _new(6.0, 3.2)
+    use_report_style()
+    fig = new_figure(6.0, 3.2)
     ax = fig.subplots()
     tasks = list(curve["tasks"].items())
     width = 0.25 * min((b - a for a, b in zip(curve["levels_m"], curve["levels_m"][1:])), default=0.004) * 1e3

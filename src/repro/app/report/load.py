@@ -84,8 +84,20 @@ class Reader:
             raise ReportInputError(f"{path}: not a readable CSV ({exc})") from None
 
 
+class _Grouped:
+    """A run or job named by its overrides: ``group_overrides`` is the one rule for its group."""
+
+    overrides: list[str]
+    replicate_keys: tuple[str, ...]
+
+    @property
+    def group_overrides(self) -> list[str]:
+        """The overrides except replicates (:func:`repro.stats.split_replicates`), sorted."""
+        return list(split_replicates(self.overrides, self.replicate_keys)[0])
+
+
 @dataclass
-class RunData:
+class RunData(_Grouped):
     """One completed run, as read from its directory."""
 
     path: Path
@@ -115,13 +127,9 @@ class RunData:
         keys = (self.config.get("sweep") or {}).get("replicate_keys")
         return tuple(keys) if keys else DEFAULT_REPLICATE_KEYS
 
-    @property
-    def group_overrides(self) -> list[str]:
-        return list(split_replicates(self.overrides, self.replicate_keys)[0])
-
 
 @dataclass
-class Job:
+class Job(_Grouped):
     """One job of a sweep: completed (``run`` set) or not (``reason`` says why)."""
 
     name: str
@@ -132,11 +140,6 @@ class Job:
     reason: str | None = None
     replicate_keys: tuple[str, ...] = DEFAULT_REPLICATE_KEYS
     """Override keys that repeat the experiment (the sweep's ``sweep.replicate_keys``)."""
-
-    @property
-    def group_overrides(self) -> list[str]:
-        """The job's overrides except replicates (what names its group), sorted."""
-        return list(split_replicates(self.overrides, self.replicate_keys)[0])
 
 
 @dataclass

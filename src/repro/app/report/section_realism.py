@@ -48,14 +48,14 @@ def _table(ev: dict[str, Any]) -> Table:
 
 
 def _figure(ev: dict[str, Any]):
-    from repro.app.report.figures import Figure, _new, _style, render_png  # matplotlib: lazily
+    from repro.app.report.figure_canvas import Figure, new_figure, render_png, use_report_style  # matplotlib: lazily
 
-    _style()
+    use_report_style()
     stats = ev["statistics"]
     sets = [s for s in ("uncalibrated", "calibrated", "real") if s in ev["values"]]
     cols = 4
     rows = int(np.ceil(len(stats) / cols))
-    fig = _new(7.5, 1.7 * rows + 0.5)
+    fig = new_figure(7.5, 1.7 * rows + 0.5)
     axes = fig.subplots(rows, cols, squeeze=False).ravel()
     for ax, stat in zip(axes, stats):
         data = [np.array([v for v in ev["values"][s][stat] if v is not None], dtype=float) for s in sets]

@@ -25,7 +25,7 @@ PAPER_DETECTION_S_PER_FRAME = 0.33
 
 def robot_figures(run: RunData) -> list:
     """One figure per task's filmstrip (JPEG as the run stored it); [] without filmstrips."""
-    from repro.app.report.figures import Figure
+    from repro.app.report.figure_canvas import Figure
 
     strips = ((run.results.get("robot") or {}).get("filmstrips") or {}).get("strips") or {}
     out = []
