@@ -254,7 +254,8 @@ def test_push_success_check_through_sim_state(envs):
 
 
 def test_push_latches_a_real_grasp(envs):
-    from repro.app.robot.skills import Servo, _grasp
+    from repro.app.robot.servo import Servo
+    from repro.app.robot.skills import _grasp
 
     env = envs.get("push")
     np.random.seed(4)
@@ -267,7 +268,7 @@ def test_push_latches_a_real_grasp(envs):
 
 
 def test_gripper_init_success_needs_home_and_measured_cycle(envs):
-    from repro.app.robot.envs import fingerpad_distance
+    from repro.app.robot.servo import fingerpad_distance
 
     env = envs.get("wave")
     np.random.seed(5)

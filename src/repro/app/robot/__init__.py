@@ -9,7 +9,8 @@ install command) and registers this project's environments, so afterwards
 Modules
 -------
 envs        ``GripperInit`` (wave) and ``Push`` environments
-skills      scripted closed-loop skills on the operational-space controller
+servo       the end-effector servo (OSC actions, step budget), object-pose estimate, grasp yaw
+skills      scripted closed-loop skills for the four tasks, driving the servo
 tasks       gesture -> task table, environment construction, one seeded episode
 validation  ``execute_predictions`` (recognised gestures -> task success) and ``run_benchmark``
 recognised  ``execute_recognised``: the default reproduction's budgeted stage, its cache content

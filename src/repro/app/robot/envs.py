@@ -25,32 +25,21 @@ from robosuite.utils.mjcf_utils import CustomMaterial, new_site  # noqa: E402
 from robosuite.utils.observables import Observable, sensor  # noqa: E402
 from robosuite.utils.placement_samplers import UniformRandomSampler  # noqa: E402
 
-__all__ = ["GripperInit", "Push", "fingerpad_distance"]
+from repro.app.robot.servo import fingerpad_distance  # noqa: E402
 
+__all__ = ["GripperInit", "Push"]
+
+# The table both environments stand on: robosuite's Lift/Stack table (size, friction, height).
 _TABLE_OFFSET = (0.0, 0.0, 0.8)
+_TABLE_FULL_SIZE = (0.8, 0.8, 0.05)
+_TABLE_FRICTION = (1.0, 5e-3, 1e-4)
 
 
-def fingerpad_distance(env) -> float:
-    """Distance (m) between the centres of the two finger-pad collision geoms of robot 0.
-
-    This is the gripper opening *measured* in the simulation (Robotiq 85 on the Kinova3:
-    about 0.110 m fully open, 0.015 m fully closed on nothing).
-
-    Parameters
-    ----------
-    env : robosuite ManipulationEnv
-        A single-arm environment after ``reset()``.
-
-    Returns
-    -------
-    float
-    """
-    gripper = env.robots[0].gripper[env.robots[0].arms[0]]
-    pads = []
-    for group in ("left_fingerpad", "right_fingerpad"):
-        ids = [env.sim.model.geom_name2id(name) for name in gripper.important_geoms[group]]
-        pads.append(np.mean(env.sim.data.geom_xpos[ids], axis=0))
-    return float(np.linalg.norm(pads[0] - pads[1]))
+def _set_table(env, *, full_size, friction) -> None:
+    """Give ``env`` the table attributes :func:`_table_arena` and the tasks read (height fixed)."""
+    env.table_full_size = full_size
+    env.table_friction = friction
+    env.table_offset = np.array(_TABLE_OFFSET)
 
 
 def _table_arena(env) -> TableArena:
@@ -74,7 +63,7 @@ class GripperInit(ManipulationEnv):
     re-drawn until the end effector is at least ``min_clearance`` above the table so the start
     is collision free. The gripper starts at robosuite's initial (open) configuration.
 
-    The environment watches the measured gripper opening (:func:`fingerpad_distance`) after
+    The environment watches the measured gripper opening (:func:`~repro.app.robot.servo.fingerpad_distance`) after
     every control step and records the cycle open -> closed -> open. Success
     (:meth:`_check_success`) is: that cycle has been observed, the gripper is measured open now,
     and every arm joint is within ``home_tolerance`` rad of home.
@@ -106,8 +95,8 @@ class GripperInit(ManipulationEnv):
         open_width: float = 0.10,
         closed_width: float = 0.03,
         min_clearance: float = 0.08,
-        table_full_size=(0.8, 0.8, 0.05),
-        table_friction=(1.0, 5e-3, 1e-4),
+        table_full_size=_TABLE_FULL_SIZE,
+        table_friction=_TABLE_FRICTION,
         initialization_noise=None,
         use_camera_obs: bool = False,
         **kwargs,
@@ -124,9 +113,7 @@ class GripperInit(ManipulationEnv):
         self.open_width = float(open_width)
         self.closed_width = float(closed_width)
         self.min_clearance = float(min_clearance)
-        self.table_full_size = table_full_size
-        self.table_friction = table_friction
-        self.table_offset = np.array(_TABLE_OFFSET)
+        _set_table(self, full_size=table_full_size, friction=table_friction)
         self.home_qpos: np.ndarray | None = None
         self.cycle_phase = 0
         """0: not yet seen open, 1: seen open, 2: then seen closed, 3: then seen open again."""
@@ -246,8 +233,8 @@ class Push(ManipulationEnv):
         cube_half_size: float = 0.025,
         cube_x_range=(-0.06, 0.0),
         cube_y_range=(-0.10, -0.05),
-        table_full_size=(0.8, 0.8, 0.05),
-        table_friction=(1.0, 5e-3, 1e-4),
+        table_full_size=_TABLE_FULL_SIZE,
+        table_friction=_TABLE_FRICTION,
         use_camera_obs: bool = False,
         use_object_obs: bool = True,
         placement_initializer=None,
@@ -264,9 +251,7 @@ class Push(ManipulationEnv):
         self.cube_half_size = float(cube_half_size)
         self.cube_x_range = tuple(cube_x_range)
         self.cube_y_range = tuple(cube_y_range)
-        self.table_full_size = table_full_size
-        self.table_friction = table_friction
-        self.table_offset = np.array(_TABLE_OFFSET)
+        _set_table(self, full_size=table_full_size, friction=table_friction)
         self.use_object_obs = use_object_obs
         self.placement_initializer = placement_initializer
         self.goal_pos = np.zeros(3)

@@ -27,7 +27,8 @@ from repro.config import RobotConfig
 from repro.data.schema import DEFAULT_GESTURES
 from repro.errors import ConfigError
 from repro.app.robot._deps import require_robosuite
-from repro.app.robot.skills import PoseEstimate, run_skill
+from repro.app.robot.servo import PoseEstimate, fingerpad_distance
+from repro.app.robot.skills import run_skill
 
 __all__ = [
     "ROBOT", "TASK_ENVS", "PERCEPTION_STREAM", "EpisodeResult", "TaskEnvs", "check_config", "check_seed",
@@ -214,8 +215,6 @@ def _final_info(task: str, env) -> dict:
     """A few final measurements from the simulation state, for the per-episode record."""
     data = env.sim.data
     if task == "wave":
-        from repro.app.robot.envs import fingerpad_distance
-
         return {
             "joint_error_rad": env.joint_error(),
             "gripper_width_m": fingerpad_distance(env),
@@ -299,7 +298,7 @@ def run_episode(env, task: str, *, seed: int, cfg: RobotConfig, observe=None, on
         Called as ``observe("start")`` after the reset and ``observe("end")`` after the skill
         (e.g. to render frames); its time counts in ``seconds``.
     on_command : callable, optional
-        ``on_command(step)`` before every action of the skill (see :class:`repro.app.robot.skills.Servo`).
+        ``on_command(step)`` before every action of the skill (see :class:`repro.app.robot.servo.Servo`).
 
     Returns
     -------
