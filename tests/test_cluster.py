@@ -186,7 +186,7 @@ def test_sweep_through_sbatch_with_a_failing_job(tmp_path, cluster):
     runs = _runs(cluster["uri"], [_experiment_id(cluster["uri"], experiment)])
     [parent] = [r for r in runs if _tags(r).get("repro.role") == "sweep"]
     assert parent["info"]["status"] == "FAILED" and _metrics(parent)["n_failed"] == 2
-    assert _tags(parent)["repro.app.launcher"] == "ResumingSlurmLauncher"
+    assert _tags(parent)["repro.launcher"] == "ResumingSlurmLauncher"
     children = {r["info"]["run_id"]: r for r in runs if _tags(r).get("mlflow.parentRunId") == parent["info"]["run_id"]}
     assert len(children) == 4 and len(runs) == 5
     for key, row in status.items():

@@ -287,7 +287,7 @@ def test_submitit_local_launcher(tmp_path, tracking_env):
     exp = client.get_experiment_by_name("repro")
     runs = client.search_runs([exp.experiment_id])
     [parent] = [r for r in runs if r.data.tags.get("repro.role") == "sweep"]
-    assert parent.data.tags["repro.app.launcher"] == "LocalLauncher"
+    assert parent.data.tags["repro.launcher"] == "LocalLauncher"
     kids = [r for r in runs if r.data.tags.get("mlflow.parentRunId") == parent.info.run_id]
     assert len(kids) == 2 and all(k.info.status == "FINISHED" for k in kids)
 
