@@ -2,11 +2,11 @@
 from __future__ import annotations
 
 import os
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
+
+from warm_repro import run_repro
 
 ROOT = Path(__file__).resolve().parents[1]
 CONF = ROOT / "conf"
@@ -50,13 +50,9 @@ def small_run_config():
 
 
 def run_cli(*args: str, cwd: Path | None = None, env: dict | None = None, timeout: float = 600):
-    """Run the installed `repro` command in a subprocess; returns CompletedProcess."""
-    exe = Path(sys.executable).with_name("repro")
-    full_env = dict(os.environ)
-    full_env.update(env or {})
-    return subprocess.run(
-        [str(exe), *args], cwd=cwd or ROOT, env=full_env, capture_output=True, text=True, timeout=timeout
-    )
+    """Run `repro ARGS` in a child process (forked from a pre-imported server: tests/warm_repro.py);
+    returns its args, returncode, stdout, stderr (and max_rss_kib) like CompletedProcess."""
+    return run_repro(*args, cwd=cwd or ROOT, env=env, timeout=timeout)
 
 
 # --------------------------------------------------------------------------- tracking / cache isolation

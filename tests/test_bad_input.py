@@ -11,7 +11,7 @@ directory, MLflow store) made here, and checks what a user sees and what is left
   ``run.log``) and writes no cache entry.
 
 The frame-index probes also measure the child's peak memory (the rusage ``os.wait4`` returns
-for that one process, see ``_LAUNCHER``): a table of a megabyte must never cost 500 MB, whatever value a row
+for that one process, see tests/warm_repro.py): a table of a megabyte must never cost 500 MB, whatever value a row
 holds. The time target (< 5 s) is measured in ``benchmarks/bad_input.py``.
 """
 from __future__ import annotations
@@ -22,11 +22,8 @@ import json
 import os
 import re
 import shutil
-import signal
 import sqlite3
 import subprocess
-import sys
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
@@ -34,11 +31,12 @@ from typing import Callable
 import pandas as pd
 import pytest
 
+import warm_repro
+
 from repro.cache import StageCache
 from repro.data.table import to_long
 from repro.synth import GeneratorConfig, SplitPlan, generate
 
-REPRO = Path(sys.executable).with_name("repro")
 ROOT = Path(__file__).resolve().parents[1]
 ERROR_RECORD = {"error.txt", "job.json", "run.log", "generate.log", ".hydra"}
 """Everything a refused run may leave in its run directory (Hydra writes `<command>.log`)."""
@@ -59,35 +57,14 @@ class Outcome:
         return [line for line in self.stderr.splitlines() if line.strip() and not line.startswith("[20")]
 
 
-# Launches its argv[2:] and writes that child's peak RSS (KiB) to argv[1]. A child forked from
-# the test process itself would report the test process's own size at the fork as its peak
-# (Linux keeps the pre-exec high-water mark), so the measured child is forked from this small one.
-_LAUNCHER = """
-import os, sys
-pid = os.fork()
-if pid == 0:
-    os.execv(sys.argv[2], sys.argv[2:])
-_, status, usage = os.wait4(pid, 0)
-with open(sys.argv[1], "w") as fh:
-    fh.write(str(usage.ru_maxrss))
-sys.exit(os.waitstatus_to_exitcode(status) % 256)
-"""
-
-
 def run_repro(*args: str, env: dict[str, str], cwd: Path = ROOT, timeout: float = 300) -> Outcome:
-    """Run ``repro ARGS``; exit status, stderr, and the peak resident memory of that process."""
-    with tempfile.TemporaryDirectory(prefix="repro-probe-") as d:
-        rss = Path(d) / "maxrss"
-        proc = subprocess.Popen([sys.executable, "-c", _LAUNCHER, str(rss), str(REPRO), *args], cwd=cwd,
-                                env={**os.environ, **env}, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                                start_new_session=True)
-        try:
-            _, err = proc.communicate(timeout=timeout)
-        except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.communicate()
-            pytest.fail(f"repro {' '.join(args)} did not end within {timeout} s")
-        return Outcome(proc.returncode, err.decode(errors="replace"), int(rss.read_text()) / 1024)
+    """Run ``repro ARGS``; exit status, stderr, and the peak resident memory of that process
+    (``os.wait4`` of the child itself, see tests/warm_repro.py)."""
+    try:
+        done = warm_repro.run_repro(*args, cwd=cwd, env=env, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        pytest.fail(f"repro {' '.join(args)} did not end within {timeout} s")
+    return Outcome(done.returncode, done.stderr, done.max_rss_kib / 1024)
 
 
 def assert_refused(out: Outcome, command: str, *needles: str) -> str:
