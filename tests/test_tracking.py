@@ -143,16 +143,17 @@ def test_sigint_ends_a_real_run_killed(tmp_path, tracking_env):
     """Ctrl-C of a real `repro run` process: the MLflow run ends KILLED, exit status 130."""
     exe = Path(sys.executable).with_name("repro")
     out = tmp_path / "run"
-    # a large people split makes the evaluation last long enough to interrupt it; the test's stage
-    # cache (REPRO_CACHE_DIR of tracking_env) is its own, so every stage is computed here
-    args = [str(exe), "run", *SMALL, "data.synth.splits.people_persons=400", "metrics.people_silhouette=true",
-            f"hydra.run.dir={out}"]
+    # A million timing repeats (a Python loop, so Ctrl-C lands between two of them) keep the run
+    # inside its pipeline for minutes, however late the background thread names the MLflow run
+    # on a loaded machine: a long silhouette (one C call) ended first under load 10 and the run
+    # finished with exit 0. The test's stage cache (REPRO_CACHE_DIR of tracking_env) is its own.
+    small = [o for o in SMALL if not o.startswith("metrics.timing_repeats=")]
+    args = [str(exe), "run", *small, "metrics.timing_repeats=1000000", f"hydra.run.dir={out}"]
     proc = subprocess.Popen(args, env={**os.environ, **tracking_env}, stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True)
     # Interrupt once the data stage is stored in the (private, so always cold) cache: the run is
-    # then inside the pipeline, seconds from its end, whatever the machine's speed. A fixed delay
-    # after the MLflow run appeared raced: it could land inside MLflow's own set-up or after the
-    # pipeline had finished.
+    # then inside the pipeline, whatever the machine's speed. A fixed delay after the MLflow run
+    # appeared raced: it could land inside MLflow's own set-up or after the pipeline had finished.
     data_entries = Path(tracking_env["REPRO_CACHE_DIR"]) / "data"
     deadline = time.time() + 120
     # (and once the MLflow run, opened in a background thread, is named in job.json)
@@ -162,17 +163,22 @@ def test_sigint_ends_a_real_run_killed(tmp_path, tracking_env):
         except (OSError, ValueError):
             return None
 
-    while time.time() < deadline and proc.poll() is None:
-        if list(data_entries.glob("*/*/manifest.json")) and live_run():
-            break
-        time.sleep(0.02)
-    assert proc.poll() is None, proc.communicate()[0]
-    job = json.loads((out / "job.json").read_text())
-    assert job.get("mlflow_run_id"), job
-    proc.send_signal(signal.SIGINT)
-    # Python raises KeyboardInterrupt between bytecodes: on a loaded machine the silhouette of
-    # the large people split is one long C call (45 s measured under load 6)
-    output, _ = proc.communicate(timeout=180)
+    try:
+        while time.time() < deadline and proc.poll() is None:
+            if list(data_entries.glob("*/*/manifest.json")) and live_run():
+                break
+            time.sleep(0.02)
+        assert proc.poll() is None, proc.communicate()[0]
+        job = json.loads((out / "job.json").read_text())
+        assert job.get("mlflow_run_id"), job
+        proc.send_signal(signal.SIGINT)
+        # Python raises KeyboardInterrupt between bytecodes; a stage before the timing loop may
+        # be inside one C call when the signal comes
+        output, _ = proc.communicate(timeout=180)
+    finally:
+        if proc.poll() is None:  # a failed wait: the million repeats must not outlive the test
+            proc.kill()
+            proc.communicate()
     assert proc.returncode == 130, output
     run = _client(tracking_env).get_run(job["mlflow_run_id"])
     assert run.info.status == "KILLED", output
