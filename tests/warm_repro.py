@@ -32,6 +32,13 @@ _SERVER = r"""
 import json, os, sys
 import numpy, pandas, scipy.stats, sklearn.base, hydra, omegaconf  # noqa: F401  (the warm part)
 import repro.app.cli, repro.app.jobs, repro.pipeline  # noqa: F401
+import repro.app.cli_help, repro.app.launcher, repro.app.sweep, repro.validation  # noqa: F401
+import importlib, pkgutil
+import hydra._internal.core_plugins, hydra_plugins  # the modules Hydra's plugin scan imports (not the scan)
+for _pkg in (hydra._internal.core_plugins, hydra_plugins):
+    for _mod in pkgutil.walk_packages(_pkg.__path__, _pkg.__name__ + "."):
+        importlib.import_module(_mod.name)
+import antlr4.LL1Analyzer, email.parser  # noqa: F401  (override parsing, importlib.metadata)
 _never = [m for m in ("mlflow", "robosuite", "mujoco", "cv2", "matplotlib", "jinja2") if m in sys.modules]
 if _never:
     sys.exit(f"warm repro server: preloading pulled in {_never}; they must stay lazy")
