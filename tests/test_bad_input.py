@@ -485,7 +485,8 @@ def test_report_refuses_a_run_dir_that_is_not_one_run(tamper, finished_run, tmp_
 def test_a_bad_value_in_a_sweep_fails_its_jobs_not_the_sweep(tmp_path):
     """In a multirun the refused job is a failed job (job.json, error.txt, summary row), no traceback."""
     sweep = tmp_path / "sweep"
-    out = run_repro("run", "-m", "model.max_iter=0,-1", "tracking=none", f"hydra.sweep.dir={sweep}",
+    # (the jobs in this process: Hydra's basic launcher; a joblib worker would import everything again)
+    out = run_repro("run", "-m", "model.max_iter=0,-1", "tracking=none", "hydra/launcher=basic", f"hydra.sweep.dir={sweep}",
                     env={"REPRO_CACHE_DIR": str(tmp_path / "cache")})
     assert out.returncode == 1, out.stderr
     assert "Traceback" not in out.stderr

@@ -49,11 +49,13 @@ def sweep_dir(tmp_path_factory):
     Every job also carries ``data.path='<script>...'``: synthetic data ignores ``data.path``, so
     the runs succeed and the value reaches .hydra/overrides.yaml and the resolved config, both of
     which the report shows. One more job directory imitates a failed job (overrides written by
-    Hydra, no results.json). One multirun process serves both the run and the sweep tests.
+    Hydra, no results.json). One multirun process serves both the run and the sweep tests; its
+    jobs run in that process (Hydra's basic launcher: no worker pays the imports again; the
+    joblib launcher has its own tests in test_sweep.py).
     """
     out = tmp_path_factory.mktemp("sweep") / "sweep"
     proc = run_cli("run", "-m", *SMALL, "seed=0,1", "model.covariance_type=full,diag", f"data.path='{XSS}'",
-                   f"hydra.sweep.dir={out}")
+                   "hydra/launcher=basic", f"hydra.sweep.dir={out}")
     assert proc.returncode == 0, proc.stderr[-3000:]
     overrides = yaml.safe_load((out / "0" / ".hydra" / "overrides.yaml").read_text())
     failed = out / "4"
