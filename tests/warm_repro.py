@@ -3,10 +3,11 @@
 A fresh ``repro`` process spends most of a refused or tiny run importing numpy, pandas, scipy,
 scikit-learn, Hydra and the package. One *warm* server process per pytest worker imports them
 once; every command is then a ``fork()`` of it that sets argv, cwd, environment and standard
-streams and calls ``repro.app.cli:main`` exactly as the console script does (``sys.exit(main())``,
-then the interpreter's normal shutdown: atexit handlers, logging flush, non-daemon threads).
-The child is a real process in its own session: its exit status (negative for a signal), its
-stdout/stderr and its peak RSS (``os.wait4``) are what the test sees.
+streams and calls ``repro.app.cli:main`` as the console script does (``sys.exit(main())``), then
+exits as the interpreter does as far as can be observed (non-daemon threads joined, atexit
+handlers run, stdio flushed) but skips tearing down its modules. The child is a real process in
+its own session: its exit status (negative for a signal), its stdout/stderr and its peak RSS
+(``os.wait4``) are what the test sees.
 
 The server imports only what every Hydra command imports anyway; MLflow, robosuite, MuJoCo,
 OpenCV, matplotlib and jinja2 stay for the child to import (tests check that some commands never
@@ -29,7 +30,7 @@ REPRO = Path(sys.executable).with_name("repro")
 # Runs in the server: reads one JSON request per line, forks, answers the child's pid and then
 # its exit status and peak RSS (KiB). Requests come one at a time (one pytest worker each).
 _SERVER = r"""
-import json, os, sys
+import atexit, json, os, sys, threading, traceback
 import numpy, pandas, scipy.stats, sklearn.base, hydra, omegaconf  # noqa: F401  (the warm part)
 import repro.app.cli, repro.app.jobs, repro.pipeline  # noqa: F401
 import repro.app.cli_help, repro.app.launcher, repro.app.sweep, repro.validation  # noqa: F401
@@ -60,7 +61,24 @@ for line in commands:
         os.environ.update(req["env"])
         sys.argv = [req["exe"], *req["argv"]]
         del commands, answers, line, req, pid
-        sys.exit(repro.app.cli.main())  # as the console script; normal interpreter shutdown follows
+        try:  # as the console script: sys.exit(main())
+            code = repro.app.cli.main()
+        except SystemExit as exc:
+            code = exc.code
+        except BaseException:
+            traceback.print_exc()  # what the interpreter prints for an uncaught exception
+            code = 1
+        if code is not None and not isinstance(code, int):
+            print(code, file=sys.stderr)
+            code = 1
+        # The interpreter's exit as far as anyone can see it: non-daemon threads joined, atexit
+        # callbacks run (logging.shutdown, MLflow's end of run), stdio flushed; then leave without
+        # tearing the modules down (~0.4 CPU-s in a forked copy of numpy, pandas and sklearn).
+        threading._shutdown()
+        atexit._run_exitfuncs()
+        for stream in (sys.stdout, sys.stderr):
+            stream.flush()
+        os._exit((code or 0) & 0xFF)
     print(json.dumps({"pid": pid}), file=answers)
     _, status, usage = os.wait4(pid, 0)
     print(json.dumps({"returncode": os.waitstatus_to_exitcode(status), "max_rss_kib": usage.ru_maxrss}),
