@@ -129,9 +129,11 @@ report-check: $(STAMP) chromium
 test: $(NUMBA_WARM) $(MP_STAMP) $(PIANIST) $(FINGERS_GIF) $(REAL_HANDS)
 	$(BIN)/python -m pytest $(PYTEST_ARGS)
 
-# Everything not marked slow, on 2 pytest-xdist workers (pyproject lists the 15 slowest tests).
+# Everything not marked slow (tests/slow_tests.txt), on 2 pytest-xdist workers that each take
+# whole files (--dist loadfile: a module's fixtures, e.g. robosuite environments or a small sweep,
+# are built once, not once per worker); pytest prints the 15 slowest tests (pyproject addopts).
 test-fast: $(NUMBA_WARM)
-	$(BIN)/python -m pytest -m "not slow" -n 2 $(PYTEST_ARGS)
+	$(BIN)/python -m pytest -m "not slow" -n 2 --dist loadfile $(PYTEST_ARGS)
 
 bench: $(MACROS)
 	$(BIN)/python benchmarks/run_all.py

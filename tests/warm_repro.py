@@ -43,6 +43,8 @@ import antlr4.LL1Analyzer, email.parser  # noqa: F401  (override parsing, import
 _never = [m for m in ("mlflow", "robosuite", "mujoco", "cv2", "matplotlib", "jinja2") if m in sys.modules]
 if _never:
     sys.exit(f"warm repro server: preloading pulled in {_never}; they must stay lazy")
+import gc
+gc.freeze()  # the imported objects out of the collector's reach: a child's collections copy no pages of them
 commands, answers = sys.stdin, os.fdopen(os.dup(1), "w", buffering=1)
 for line in commands:
     req = json.loads(line)
