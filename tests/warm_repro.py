@@ -62,6 +62,7 @@ for line in commands:
         os.environ.clear()
         os.environ.update(req["env"])
         sys.argv = [req["exe"], *req["argv"]]
+        sys.path.insert(0, os.path.dirname(req["exe"]))
         del commands, answers, line, req, pid
         try:  # as the console script: sys.exit(main())
             code = repro.app.cli.main()
@@ -102,7 +103,9 @@ class Completed:
 
 class _Server:
     def __init__(self) -> None:
-        self.proc = subprocess.Popen([sys.executable, "-c", _SERVER], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+        # -P: no working directory at the head of sys.path (the child puts the script's directory
+        # there, as the console script has it)
+        self.proc = subprocess.Popen([sys.executable, "-P", "-c", _SERVER], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                      text=True, start_new_session=True, cwd=tempfile.gettempdir())
         self._buffer = b""  # answers read from the pipe but not yet returned (os.read, no text buffer)
 
