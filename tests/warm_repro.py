@@ -11,7 +11,10 @@ its own session: its exit status (negative for a signal), its stdout/stderr and 
 
 The server imports only what every Hydra command imports anyway; MLflow, robosuite, MuJoCo,
 OpenCV, matplotlib and jinja2 stay for the child to import (tests check that some commands never
-load them). ``REPRO_TEST_COLD_CLI=1`` runs each command as a fresh process instead.
+load them). Variables that the preloaded libraries read only when imported (e.g.
+``OPENBLAS_NUM_THREADS``) keep the values of the test process when the server started; none of
+repro's own variables is read at import. ``REPRO_TEST_COLD_CLI=1`` runs each command as a fresh
+process instead.
 """
 from __future__ import annotations
 
