@@ -12,7 +12,8 @@ import sys
 import time
 from pathlib import Path
 
-from repro.app import cli_help, paths
+from repro import paths
+from repro.app import cli_help
 
 REPEATS = 5
 

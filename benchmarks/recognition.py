@@ -96,11 +96,11 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         env = dict(os.environ, PYTHONWARNINGS="ignore")
         exe = Path(sys.executable)
-        repro_cmd = [str(exe.with_name("repro")), "run", f"hydra.run.dir={tmp}/run"]
-        if (ROOT / "conf" / "tracking" / "none.yaml").exists():
-            repro_cmd.append("tracking=none")  # tracking is measured by its own benchmark
         t_bare = t_repro = float("inf")
-        for _ in range(3):  # interleaved, best of 3
+        for i in range(3):  # interleaved, best of 3
+            # a fresh run directory each time: repro refuses one that holds another run's files
+            repro_cmd = [str(exe.with_name("repro")), "run", f"hydra.run.dir={tmp}/run{i}",
+                         "tracking=none"]  # tracking is measured by its own benchmark
             t0 = time.perf_counter()
             subprocess.run([str(exe), "-c", BARE], check=True, capture_output=True, env=env)
             t_bare = min(t_bare, time.perf_counter() - t0)
