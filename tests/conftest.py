@@ -115,3 +115,22 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if item.nodeid in listed:
             item.add_marker(pytest.mark.slow)
+
+
+def require_real_hands():
+    """The fetched real-hands lexicon's directory, or skip the test (``make real-hands`` fetches it;
+    ``make test`` does, so CI always runs these)."""
+    from repro.data.lexicon import lexicon_dir
+
+    root = lexicon_dir()
+    if not (root / "index.csv").exists():
+        pytest.skip(f"real hands not fetched ({root}): run `make real-hands`")
+    return root
+
+
+@pytest.fixture(scope="session")
+def real_hands():
+    """The real lexicon read once per session (every sequence with a right hand)."""
+    from repro.data.pose import read_pose
+
+    return read_pose(require_real_hands(), skip_missing_hand=True)

@@ -6,7 +6,7 @@ import json
 import numpy as np
 import pytest
 
-from conftest import compose, run_cli
+from conftest import compose, require_real_hands, run_cli
 from repro.config import DataSource
 from repro.data.load import load_landmarks
 from repro.data.schema import DATA_SOURCES
@@ -119,10 +119,7 @@ def test_real_fingerspelling_leave_one_language_out(tmp_path):
     """The exploratory real-motion run at a small budget (no baselines, notes or tracking)."""
     import pandas as pd
 
-    from repro.data.lexicon import lexicon_dir
-
-    if not (lexicon_dir() / "index.csv").exists():
-        pytest.skip(f"real hands not fetched ({lexicon_dir()}): run `make real-hands`")
+    require_real_hands()
     out = tmp_path / "fs"
     proc = run_cli("run", "experiment=real_fingerspelling", "tracking=none", "baseline=none",
                    "notes.enabled=false", "metrics.timing_repeats=1", f"hydra.run.dir={out}")

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from repro.data.lexicon import LEXICON_SUBDIR, WHEELS, lexicon_dir
+from repro.data.lexicon import LEXICON_SUBDIR, WHEELS
 from repro.data.pose import POSE_META_COLUMNS, read_pose, write_pose_table
 from repro.data.schema import LANDMARK_NAMES
 from repro.data.table import read_table
@@ -135,11 +135,8 @@ def test_skip_missing_hand_drops_and_says_so(tmp_path):
 
 
 @pytest.mark.slow
-def test_real_lexicon_imports_at_least_500_sequences():
-    root = lexicon_dir()
-    if not (root / "index.csv").exists():
-        pytest.skip(f"real hands not fetched ({root}): run `make real-hands`")
-    data = read_pose(root, skip_missing_hand=True)
+def test_real_lexicon_imports_at_least_500_sequences(real_hands):
+    data = real_hands
     assert data.n_videos >= 500
     assert data.meta["language"].nunique() >= 18
     seen = np.isfinite(data.landmarks).all(axis=(2, 3)).sum()

@@ -200,14 +200,7 @@ statistics of Wasserstein / real 10-90 % spread) of the real ones on fresh seeds
 uncalibrated generator scores about 10.9 (mostly its 10 % incomplete frames against the real 0)."""
 
 
-def _real_statistics():
-    from repro.data.lexicon import lexicon_dir
-    from repro.data.pose import read_pose
-
-    root = lexicon_dir()
-    if not (root / "index.csv").exists():
-        pytest.skip(f"real hands not fetched ({root}): run `make real-hands`")
-    data = read_pose(root, skip_missing_hand=True)
+def _real_statistics(data):
     assert data.n_videos >= 500
     stats, certified = real_statistics(data)
     assert not certified  # the wheel does not say which languages were re-interpolated
@@ -215,8 +208,8 @@ def _real_statistics():
 
 
 @pytest.mark.slow
-def test_real_statistics_and_small_calibration():
-    real = _real_statistics()
+def test_real_statistics_and_small_calibration(real_hands):
+    real = _real_statistics(real_hands)
     for name in STATISTICS:
         assert np.isfinite(real[name]).sum() >= (40 if name == "dropout_run" else 500)
     result = calibrate_realism(
@@ -228,8 +221,8 @@ def test_real_statistics_and_small_calibration():
 
 
 @pytest.mark.slow
-def test_committed_preset_matches_the_real_statistics():
-    real = _real_statistics()
+def test_committed_preset_matches_the_real_statistics(real_hands):
+    real = _real_statistics(real_hands)
     body = yaml.safe_load(PRESET.read_text())
     cfg = apply_overrides(GeneratorConfig(), body["synth"])
     for seed in (SEARCH_SEED + 10, SEARCH_SEED + 11):
