@@ -209,6 +209,14 @@ def cache_command(args: list[str]) -> int:
     return 0
 
 
+def _may_track(args: list[str]) -> bool:
+    """Whether a ``repro run`` with ``args`` may log to MLflow in this process: not a multirun
+    (its jobs run in the launcher's workers, each of which starts its own tracking worker) and
+    not ``tracking=none`` / ``tracking.enabled=false``."""
+    off = {"tracking=none", "tracking.enabled=false", "tracking.enabled=False"}
+    return not ({"-m", "--multirun"} & set(args) or off & set(args))
+
+
 def main(argv: list[str] | None = None) -> int:
     args = list(sys.argv[1:] if argv is None else argv)
     if not args or args[0] in ("-h", "--help", "help"):
@@ -244,6 +252,10 @@ def main(argv: list[str] | None = None) -> int:
         rest = [a for a in rest if a != "--all-groups"]
     elif cli_help.wants_used_config(rest):
         return cli_help.print_used_config(command, rest, conf_dir())
+    if command == "run" and _may_track(rest):
+        from repro.app.tracking_client import prestart
+
+        prestart()  # the tracking worker imports mlflow on the other core while Hydra starts
     sys.argv = [f"repro-{command}", *rest]  # Hydra parses sys.argv
     try:
         return _hydra_command(config_name, task, command)

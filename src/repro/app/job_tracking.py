@@ -1,6 +1,6 @@
-"""A job's MLflow run: created (:func:`open_run`) in a background thread while the pipeline
-computes (:class:`OpeningRun`), joined when the run is needed, ended without masking the
-job's own error (:func:`safe_end`)."""
+"""A job's MLflow run: created (:func:`open_run`) by this process's tracking worker
+(:mod:`repro.app.tracking_client`) while the pipeline computes (:class:`OpeningRun`), joined
+when the run is needed, ended without masking the job's own error (:func:`safe_end`)."""
 from __future__ import annotations
 
 import logging
@@ -15,7 +15,7 @@ from repro.manifest import JOB_FILE, RESULTS_FILE
 from repro.app.job_record import write_json
 from repro.app.mlflow_store import resolve_uri
 from repro.app.run_record import job_params, run_label, run_tags
-from repro.app.tracking import RunTracker
+from repro.app.tracking_client import RemoteTracker
 
 __all__ = ["OpeningRun", "open_run", "safe_end"]
 
@@ -23,9 +23,10 @@ log = logging.getLogger("repro.app.sweep")
 
 
 class OpeningRun:
-    """The job's MLflow run being created in a background thread (:func:`open_run`), so that
-    importing mlflow (~1.4 s, once per process), opening the store and creating the run with
-    its params overlap the pipeline's work -- in a single run and in every job of a sweep.
+    """The job's MLflow run being created (:func:`open_run`) while the pipeline computes. The
+    work -- importing mlflow (~1.4 s, once per worker), opening the store, creating the run with
+    its params -- is the tracking worker's, on another core; a background thread here waits for
+    its reply, so the run is named in ``job.json`` as soon as it exists.
 
     :meth:`wait` joins it when the run is needed: it records the run in ``job.json`` and, if
     the store could not be reached, removes a results.json the pipeline wrote meanwhile (a run
@@ -106,8 +107,8 @@ def open_run(settings, key: str, out_dir: Path, overrides: list[str], job_num, s
     label = t.run_name or run_label(overrides, settings.experiment)
     if job_num is not None:
         label = f"{label} #{job_num}"
-    tracker = RunTracker(uri, t.experiment_name, label, parent_run_id=sweep.get("parent_run_id"),
-                         sqlite_wal=t.sqlite_wal, reap_stale=reap_stale)
+    tracker = RemoteTracker(uri, t.experiment_name, label, parent_run_id=sweep.get("parent_run_id"),
+                            sqlite_wal=t.sqlite_wal, reap_stale=reap_stale)
     tags = run_tags(overrides=overrides, run_dir=out_dir, seed=settings.seed, run_key=key,
                     experiment=settings.experiment or "", job_num=job_num, sweep_id=sweep.get("sweep_id") or None)
     try:

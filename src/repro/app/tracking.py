@@ -38,7 +38,7 @@ from repro.errors import ConfigError
 from repro.app.mlflow_store import experiment_id, get_client, reap_stale_runs, resolve_uri
 from repro.app.run_record import MAX_VALUE, dataset_input
 
-__all__ = ["RunTracker", "attach_report", "tracked_command"]
+__all__ = ["RunTracker", "attach_report", "describe_error", "tracked_command"]
 
 log = logging.getLogger("repro.app.tracking")
 
@@ -73,8 +73,11 @@ class RunTracker:
     """
 
     def __init__(self, uri: str, experiment: str, label: str, *, parent_run_id: str | None = None,
-                 sqlite_wal: bool = True, reap_stale: bool = False):
+                 sqlite_wal: bool = True, reap_stale: bool = False, owner_pid: int | None = None):
         self.reap_stale = reap_stale
+        # the process whose death ends the run (repro.pid, judged by reap_stale_runs): the
+        # run process, also when a tracking worker (repro.app.tracking_worker) logs for it
+        self.owner_pid = owner_pid or os.getpid()
         self.uri = uri
         self.sqlite_wal = sqlite_wal
         self.experiment = experiment
@@ -107,7 +110,7 @@ class RunTracker:
             reaped = reap_stale_runs(client, exp_id)
             if reaped:
                 log.info("marked %d run(s) of killed processes KILLED", len(reaped))
-        base_tags = {"repro.host": socket.gethostname(), "repro.pid": str(os.getpid())}
+        base_tags = {"repro.host": socket.gethostname(), "repro.pid": str(self.owner_pid)}
         if self.parent_run_id:
             base_tags["mlflow.parentRunId"] = self.parent_run_id
         self.experiment_id = exp_id
@@ -212,22 +215,34 @@ class RunTracker:
         """Terminate the run; ``error`` (FAILED / KILLED) is stored as tag and ``error.txt``."""
         if self.run_id is None or self.ended:
             return
+        self._timed(self._end, status, describe_error(error) if error is not None else None)
+
+    def end_described(self, status: str, error: tuple[str, str] | None) -> None:
+        """:meth:`end` with the error already described (:func:`describe_error`), as a
+        tracking worker receives it."""
+        if self.run_id is None or self.ended:
+            return
         self._timed(self._end, status, error)
 
     def _end(self, status, error):
         client = get_client(self.uri)
         if error is not None:
-            text = error if isinstance(error, str) else "".join(
-                traceback.format_exception(type(error), error, error.__traceback__)
-            )
-            summary = error if isinstance(error, str) else f"{type(error).__name__}: {error}"
+            summary, text = error
             try:
-                client.set_tag(self.run_id, "repro.error", summary[:MAX_VALUE] or type(error).__name__)
+                client.set_tag(self.run_id, "repro.error", summary[:MAX_VALUE] or "error")
                 client.log_text(self.run_id, text, "error.txt")
             except Exception as exc:  # the status below matters more than the text
                 log.warning("could not record the error of run %s: %s", self.run_id, exc)
         client.set_terminated(self.run_id, status=status)
         self.ended = status
+
+
+def describe_error(error: BaseException | str) -> tuple[str, str]:
+    """(one-line summary, full text with traceback) of a run's error."""
+    if isinstance(error, str):
+        return error, error
+    text = "".join(traceback.format_exception(type(error), error, error.__traceback__))
+    return f"{type(error).__name__}: {error}", text
 
 
 def attach_report(run: Mapping[str, str], files: Iterable[str | os.PathLike], *, artifact_path: str = "report") -> None:

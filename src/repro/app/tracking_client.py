@@ -1,0 +1,178 @@
+"""The run process's side of the tracking worker (:mod:`repro.app.tracking_worker`).
+
+:func:`prestart` starts this process's worker (``repro run`` calls it first thing, before Hydra
+and the pipeline's imports); :class:`RemoteTracker` is a :class:`~repro.app.tracking.RunTracker`
+whose calls go to it. One worker per process, kept warm: the jobs a sweep worker runs one after
+another share it, so only the first pays for importing mlflow and opening the store.
+
+Only :meth:`RemoteTracker.start` and :meth:`RemoteTracker.end` wait for the worker; the logging
+calls between them are queued, and their errors are raised by ``end`` (before the run could be
+ended FINISHED). When ``end`` returns, the run is ended with everything logged.
+"""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+from typing import Any, Mapping
+
+from repro.errors import ConfigError
+from repro.app.tracking import describe_error
+
+__all__ = ["RemoteTracker", "TrackingWorkerError", "prestart"]
+
+
+class TrackingWorkerError(RuntimeError):
+    """A request the tracking worker could not carry out, or a worker that died."""
+
+
+class _Channel:
+    """The pipe to one worker process; replies come in request order."""
+
+    def __init__(self):
+        self.proc = subprocess.Popen(
+            [sys.executable, "-m", "repro.app.tracking_worker"], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+            text=True, encoding="utf-8", bufsize=1,
+            # its own session: a terminal's Ctrl-C is the run process's to handle
+            start_new_session=True)
+        self.lock = threading.RLock()
+        self.pending = 0
+        self.errors: list[dict] = []
+
+    def alive(self) -> bool:
+        return self.proc.poll() is None
+
+    def post(self, op: str, **fields: Any) -> None:
+        line = json.dumps({"op": op, **fields}) + "\n"
+        with self.lock:
+            try:
+                self.proc.stdin.write(line)
+                self.proc.stdin.flush()
+            except (BrokenPipeError, OSError, ValueError) as exc:
+                raise TrackingWorkerError(f"the tracking worker is gone ({exc})") from exc
+            self.pending += 1
+
+    def drain(self) -> dict:
+        """Read every outstanding reply; the last one is returned, failures are collected."""
+        reply: dict = {"ok": True}
+        with self.lock:
+            while self.pending:
+                line = self.proc.stdout.readline()
+                if not line:
+                    self.pending = 0
+                    raise TrackingWorkerError(f"the tracking worker ended (exit status {self.proc.wait()})")
+                self.pending -= 1
+                reply = json.loads(line)
+                if not reply.get("ok"):
+                    self.errors.append(reply)
+        return reply
+
+    def call(self, op: str, **fields: Any) -> dict:
+        with self.lock:
+            self.drain()
+            self.errors.clear()  # of an earlier run, not this request's
+            self.post(op, **fields)
+            reply = self.drain()
+            self.errors.clear()
+        if not reply.get("ok"):
+            _raise(reply)
+        return reply
+
+
+def _raise(reply: dict):
+    if reply.get("kind") == "ConfigError":
+        raise ConfigError(reply["error"])
+    raise TrackingWorkerError(f"{reply.get('kind')}: {reply.get('error')}")
+
+
+_channel: _Channel | None = None
+_channel_lock = threading.Lock()
+
+
+def prestart() -> None:
+    """Start this process's tracking worker now, if it is not running."""
+    _acquire()
+
+
+def _acquire() -> _Channel:
+    global _channel
+    with _channel_lock:
+        if _channel is None or not _channel.alive():
+            _channel = _Channel()
+        return _channel
+
+
+class RemoteTracker:
+    """A :class:`~repro.app.tracking.RunTracker` (same parameters, attributes and calls) whose
+    MLflow calls run in this process's tracking worker. ``overhead_s`` is the time the run
+    process spent on tracking: sending requests and waiting for the worker."""
+
+    def __init__(self, uri: str, experiment: str, label: str, *, parent_run_id: str | None = None,
+                 sqlite_wal: bool = True, reap_stale: bool = False):
+        self.uri, self.experiment, self.label = uri, experiment, label
+        self.parent_run_id, self.sqlite_wal, self.reap_stale = parent_run_id, sqlite_wal, reap_stale
+        self.run_id: str | None = None
+        self.experiment_id: str | None = None
+        self.name: str | None = None
+        self.overhead_s = 0.0
+        self.ended: str | None = None
+        self._channel = _acquire()
+
+    def _timed(self, fn, *args, **kwargs):
+        start = time.perf_counter()
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            self.overhead_s += time.perf_counter() - start
+
+    def start(self, params: Mapping[str, str], tags: Mapping[str, str]) -> "RemoteTracker":
+        reply = self._timed(
+            self._channel.call, "start", uri=self.uri, experiment=self.experiment, label=self.label,
+            parent_run_id=self.parent_run_id, sqlite_wal=self.sqlite_wal, reap_stale=self.reap_stale,
+            owner_pid=os.getpid(), params={k: str(v) for k, v in params.items()},
+            tags={k: str(v) for k, v in tags.items()})
+        self.run_id, self.name, self.experiment_id = reply["run_id"], reply["name"], reply["experiment_id"]
+        return self
+
+    def supersede(self, run_id: str) -> None:
+        self._timed(self._channel.post, "supersede", run_id=run_id)
+
+    def log_dataset(self, sha256: str, *, name: str, source: str) -> None:
+        self._timed(self._channel.post, "dataset", sha256=sha256, name=name, source=source)
+
+    def log_metrics(self, metrics: Mapping[str, Any], tags: Mapping[str, str] | None = None) -> None:
+        values = {k: float(v) for k, v in metrics.items()
+                  if v is not None and isinstance(v, (int, float)) and not isinstance(v, str)}
+        self._timed(self._channel.post, "metrics", metrics=values,
+                    tags={k: str(v) for k, v in (tags or {}).items()})
+
+    def log_artifacts(self, directory: str | os.PathLike) -> None:
+        self._timed(self._channel.post, "artifacts", directory=str(Path(directory).resolve()))
+
+    def log_text(self, text: str, name: str) -> None:
+        self._timed(self._channel.post, "text", text=text, name=name)
+
+    def end(self, status: str = "FINISHED", error: BaseException | str | None = None) -> None:
+        """End the run as ``status`` once every queued call is done; if one of them failed, a
+        FINISHED run is not ended and the failure is raised (the caller then ends it FAILED)."""
+        if self.run_id is None or self.ended:
+            return
+        self._timed(self._end, status, error)
+
+    def _end(self, status, error):
+        channel = self._channel
+        with channel.lock:
+            try:
+                channel.drain()
+            except TrackingWorkerError:
+                raise
+            failed = list(channel.errors)
+            channel.errors.clear()
+            if failed and status == "FINISHED":
+                _raise(failed[0])
+            channel.call("end", status=status, error=list(describe_error(error)) if error is not None else None)
+        self.ended = status
