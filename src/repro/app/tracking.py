@@ -1,7 +1,7 @@
 """MLflow tracking: one MLflow run per ``repro run``, nested under a sweep's parent run.
 
-With :mod:`repro.app.mlflow_store` and :mod:`repro.app.run_record` the only modules that import
-mlflow, and only inside functions: ``import mlflow`` costs about a second, which ``repro --help``
+With :mod:`repro.app.mlflow_store`, :mod:`repro.app.run_record` and the tracking worker the only
+modules that import mlflow, and only inside functions: ``import mlflow`` costs about a second, which ``repro --help``
 and ``tracking=none`` runs should not pay.
 
 What a run records (see docs/tracking.md):
@@ -17,8 +17,10 @@ What a run records (see docs/tracking.md):
 
 Status is honest: FINISHED only after the results were written and logged; FAILED with the
 error text (tag ``repro.error`` and artefact ``error.txt``) when the pipeline raises; KILLED on
-Ctrl-C / SIGTERM. A process killed with SIGKILL cannot report; its run stays RUNNING until the
-next sweep start or single ``repro run`` on this host reaps it (:func:`reap_stale_runs`), which marks it KILLED.
+Ctrl-C / SIGTERM. A job's run is logged by its tracking worker (:mod:`repro.app.tracking_worker`),
+which ends it KILLED when the run process dies without ending it (SIGKILL). A run left RUNNING
+anyway (both processes killed, a host crash) is marked KILLED by the next sweep start or single
+``repro run`` on this host (:func:`reap_stale_runs`).
 
 The store itself (SQLite creation, WAL, clients) is :mod:`repro.app.mlflow_store`'s; what a
 run records (params, tags, dataset input) is :mod:`repro.app.run_record`'s.

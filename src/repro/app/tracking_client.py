@@ -39,6 +39,7 @@ class _Channel:
             text=True, encoding="utf-8", bufsize=1,
             # its own session: a terminal's Ctrl-C is the run process's to handle
             start_new_session=True)
+        self.owner = os.getpid()  # a forked child must not share its parent's pipe
         self.lock = threading.RLock()
         self.pending = 0
         self.errors: list[dict] = []
@@ -101,7 +102,7 @@ def prestart() -> None:
 def _acquire() -> _Channel:
     global _channel
     with _channel_lock:
-        if _channel is None or not _channel.alive():
+        if _channel is None or _channel.owner != os.getpid() or not _channel.alive():
             _channel = _Channel()
         return _channel
 
