@@ -87,3 +87,29 @@ def test_returned_repro_run_has_its_run_complete(tmp_path, tracking_env):
     names = {f.path for f in client.list_artifacts(run.info.run_id)}
     assert {"config.yaml", "results.json", "features.csv", "claims.md", "model.json"} <= names
     assert [i.dataset.digest for i in run.inputs.dataset_inputs] == [results["dataset_sha256"][:36]]
+
+
+def test_a_sweeps_jobs_log_through_its_service_and_a_killed_job_ends_killed(tracking_env):
+    """Under a sweep's tracking service (this process) a job process starts no worker of its
+    own; when it is SIGKILLed the service ends its run KILLED."""
+    from repro.app import tracking_service
+
+    path = tracking_service.start()
+    try:
+        probe = _OPEN_AND_HANG.replace("print(t.run_id, flush=True)",
+                                       "import repro.app.tracking_client as c\n"
+                                       "print(t.run_id, c._channel.proc is None, flush=True)")
+        proc = subprocess.Popen([sys.executable, "-c", probe, tracking_env["MLFLOW_TRACKING_URI"]],
+                                stdout=subprocess.PIPE, text=True,
+                                env={**os.environ, **tracking_env, tracking_service.SOCKET_ENV: path})
+        run_id, no_worker = proc.stdout.readline().split()
+        assert no_worker == "True", "the job started a tracking worker instead of using the service"
+        client = _client(tracking_env)
+        assert client.get_run(run_id).info.status == "RUNNING"
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+        assert _status_within(client, run_id, 60) == "KILLED"
+        assert client.get_run(run_id).data.tags["repro.pid"] == str(proc.pid)
+    finally:
+        tracking_service.stop()
+    assert not os.path.exists(path) and tracking_service.SOCKET_ENV not in os.environ

@@ -33,6 +33,7 @@ from repro.manifest import SWEEP_FILE
 from repro.stats import DEFAULT_REPLICATE_KEYS
 from repro.app.mlflow_store import experiment_id, get_client, reap_stale_runs, resolve_uri
 from repro.app.run_record import run_label, run_tags
+from repro.app import tracking_service
 from repro.app.tracking import RunTracker
 
 # A launcher's worker process unpickles this module's callback before it resolves the job's
@@ -110,6 +111,7 @@ class SweepCallback(Callback):
             if tracking.get("enabled"):
                 self._open_parent(tracking, config)
                 write_json(self.state, sweep_dir / SWEEP_FILE)
+                tracking_service.start()  # this process, mlflow imported, logs the jobs' runs
         except Exception as exc:
             log.error("sweep: could not open the parent MLflow run (%s: %s); jobs run without one",
                       type(exc).__name__, exc)
@@ -175,6 +177,7 @@ class SweepCallback(Callback):
 
     def finish(self, interrupted: BaseException | None = None) -> dict[str, Any]:
         """Write summary/aggregate and end the parent run (also after an interrupted sweep)."""
+        tracking_service.stop()
         if not self.state:
             return {}
         sweep_dir = Path(self.state["sweep_dir"])

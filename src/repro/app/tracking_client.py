@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import os
+import socket
 import subprocess
 import sys
 import threading
@@ -22,6 +23,7 @@ from typing import Any, Mapping
 
 from repro.errors import ConfigError
 from repro.app.tracking import describe_error
+from repro.app.tracking_service import SOCKET_ENV
 
 __all__ = ["RemoteTracker", "TrackingWorkerError", "prestart"]
 
@@ -34,25 +36,34 @@ class _Channel:
     """The pipe to one worker process; replies come in request order."""
 
     def __init__(self):
-        self.proc = subprocess.Popen(
-            [sys.executable, "-m", "repro.app.tracking_worker"], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-            text=True, encoding="utf-8", bufsize=1,
-            # its own session: a terminal's Ctrl-C is the run process's to handle
-            start_new_session=True)
+        self.proc = None
+        self.sock = _connect(os.environ.get(SOCKET_ENV))
+        if self.sock is not None:  # a sweep's service (repro.app.tracking_service)
+            self.writer = self.sock.makefile("w", encoding="utf-8")
+            self.reader = self.sock.makefile("r", encoding="utf-8")
+        else:
+            self.proc = subprocess.Popen(
+                [sys.executable, "-m", "repro.app.tracking_worker"], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                text=True, encoding="utf-8", bufsize=1,
+                # its own session: a terminal's Ctrl-C is the run process's to handle
+                start_new_session=True)
+            self.writer, self.reader = self.proc.stdin, self.proc.stdout
         self.owner = os.getpid()  # a forked child must not share its parent's pipe
         self.lock = threading.RLock()
         self.pending = 0
         self.errors: list[dict] = []
 
     def alive(self) -> bool:
-        return self.proc.poll() is None
+        return self.proc.poll() is None if self.proc is not None else not self._closed
+
+    _closed = False
 
     def post(self, op: str, **fields: Any) -> None:
         line = json.dumps({"op": op, **fields}) + "\n"
         with self.lock:
             try:
-                self.proc.stdin.write(line)
-                self.proc.stdin.flush()
+                self.writer.write(line)
+                self.writer.flush()
             except (BrokenPipeError, OSError, ValueError) as exc:
                 raise TrackingWorkerError(f"the tracking worker is gone ({exc})") from exc
             self.pending += 1
@@ -62,10 +73,11 @@ class _Channel:
         reply: dict = {"ok": True}
         with self.lock:
             while self.pending:
-                line = self.proc.stdout.readline()
+                line = self.reader.readline()
                 if not line:
-                    self.pending = 0
-                    raise TrackingWorkerError(f"the tracking worker ended (exit status {self.proc.wait()})")
+                    self.pending, self._closed = 0, True
+                    how = f"exit status {self.proc.wait()}" if self.proc is not None else "connection closed"
+                    raise TrackingWorkerError(f"the tracking worker ended ({how})")
                 self.pending -= 1
                 reply = json.loads(line)
                 if not reply.get("ok"):
@@ -88,6 +100,19 @@ def _raise(reply: dict):
     if reply.get("kind") == "ConfigError":
         raise ConfigError(reply["error"])
     raise TrackingWorkerError(f"{reply.get('kind')}: {reply.get('error')}")
+
+
+def _connect(path: str | None) -> socket.socket | None:
+    """A connection to the sweep's tracking service at ``path``, or None (none, or gone)."""
+    if not path:
+        return None
+    sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+    try:
+        sock.connect(path)
+    except OSError:
+        sock.close()
+        return None
+    return sock
 
 
 _channel: _Channel | None = None

@@ -15,6 +15,7 @@ run KILLED through ``end``. Anything MLflow prints goes to stderr, never into th
 """
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import signal
@@ -73,21 +74,29 @@ def _handle(state: dict, msg: dict) -> dict:
     return {}
 
 
-def serve(requests: IO[str], replies: IO[str]) -> None:
-    """Answer ``requests`` (JSON lines) until end of input, then end an open run KILLED."""
+def serve(requests: IO[str], replies: IO[str], *, lock: Any = None) -> None:
+    """Answer ``requests`` (JSON lines) until end of input, then end an open run KILLED.
+
+    ``lock`` (held around each request) serialises the MLflow calls of several connections
+    served by one process (:mod:`repro.app.tracking_service`)."""
+    lock = lock or contextlib.nullcontext()
     state: dict[str, Any] = {}
-    for line in requests:
-        if not line.strip():
-            continue
-        try:
-            reply = {"ok": True, **_handle(state, json.loads(line))}
-        except Exception as exc:
-            reply = {"ok": False, "kind": type(exc).__name__, "error": str(exc) or type(exc).__name__}
-        replies.write(json.dumps(reply) + "\n")
-        replies.flush()
-    tracker = state.get("tracker")
-    if tracker is not None and tracker.run_id is not None and not tracker.ended:
-        tracker.end("KILLED", KILLED_BY_EOF)
+    try:
+        for line in requests:
+            if not line.strip():
+                continue
+            try:
+                with lock:
+                    reply = {"ok": True, **_handle(state, json.loads(line))}
+            except Exception as exc:
+                reply = {"ok": False, "kind": type(exc).__name__, "error": str(exc) or type(exc).__name__}
+            replies.write(json.dumps(reply) + "\n")
+            replies.flush()
+    finally:  # end of input, or a connection reset by a killed run process
+        tracker = state.get("tracker")
+        if tracker is not None and tracker.run_id is not None and not tracker.ended:
+            with lock:
+                tracker.end("KILLED", KILLED_BY_EOF)
 
 
 def main() -> None:
