@@ -40,7 +40,7 @@ from repro.errors import ConfigError
 from repro.app.mlflow_store import experiment_id, get_client, reap_stale_runs, resolve_uri
 from repro.app.run_record import MAX_VALUE, dataset_input
 
-__all__ = ["RunTracker", "attach_report", "describe_error", "tracked_command"]
+__all__ = ["RunTracker", "attach_report", "describe_error", "metric_values", "tracked_command"]
 
 log = logging.getLogger("repro.app.tracking")
 
@@ -180,10 +180,7 @@ class RunTracker:
         from mlflow.entities import Metric, RunTag
 
         now = int(time.time() * 1000)
-        items = [
-            Metric(k[:250], float(v), now, 0) for k, v in metrics.items()
-            if v is not None and isinstance(v, (int, float)) and not isinstance(v, str)
-        ]
+        items = [Metric(k[:250], v, now, 0) for k, v in metric_values(metrics).items()]
         tag_items = [RunTag(k, str(v)[:MAX_VALUE]) for k, v in tags.items()]
         client = get_client(self.uri)
         m_batches = list(_batches(items, _MAX_METRICS)) or [[]]
@@ -237,6 +234,11 @@ class RunTracker:
                 log.warning("could not record the error of run %s: %s", self.run_id, exc)
         client.set_terminated(self.run_id, status=status)
         self.ended = status
+
+
+def metric_values(metrics: Mapping[str, Any]) -> dict[str, float]:
+    """The loggable metrics of ``metrics``: numbers as floats (bools as 0/1), the rest left out."""
+    return {k: float(v) for k, v in metrics.items() if v is not None and isinstance(v, (int, float))}
 
 
 def describe_error(error: BaseException | str) -> tuple[str, str]:

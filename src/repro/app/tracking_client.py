@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from repro.errors import ConfigError
-from repro.app.tracking import describe_error
+from repro.app.tracking import describe_error, metric_values
 from repro.app.tracking_service import SOCKET_ENV
 
 __all__ = ["RemoteTracker", "TrackingWorkerError", "prestart"]
@@ -171,9 +171,7 @@ class RemoteTracker:
         self._timed(self._channel.post, "dataset", sha256=sha256, name=name, source=source)
 
     def log_metrics(self, metrics: Mapping[str, Any], tags: Mapping[str, str] | None = None) -> None:
-        values = {k: float(v) for k, v in metrics.items()
-                  if v is not None and isinstance(v, (int, float)) and not isinstance(v, str)}
-        self._timed(self._channel.post, "metrics", metrics=values,
+        self._timed(self._channel.post, "metrics", metrics=metric_values(metrics),
                     tags={k: str(v) for k, v in (tags or {}).items()})
 
     def log_artifacts(self, directory: str | os.PathLike) -> None:
