@@ -52,11 +52,10 @@ class _Channel:
         self.lock = threading.RLock()
         self.pending = 0
         self.errors: list[dict] = []
+        self._closed = False  # the service closed the connection
 
     def alive(self) -> bool:
         return self.proc.poll() is None if self.proc is not None else not self._closed
-
-    _closed = False
 
     def post(self, op: str, **fields: Any) -> None:
         line = json.dumps({"op": op, **fields}) + "\n"
@@ -190,10 +189,7 @@ class RemoteTracker:
     def _end(self, status, error):
         channel = self._channel
         with channel.lock:
-            try:
-                channel.drain()
-            except TrackingWorkerError:
-                raise
+            channel.drain()  # a dead worker raises TrackingWorkerError here
             failed = list(channel.errors)
             channel.errors.clear()
             if failed and status == "FINISHED":
