@@ -76,3 +76,12 @@ def test_bad_input_is_one_clear_line_and_exit_2(tmp_path):
 def test_missing_data_path_is_a_clear_error(tmp_path):
     proc = run_cli("run", "data=landmarks", f"hydra.run.dir={tmp_path}")
     assert proc.returncode != 0 and "data.path" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_the_tracking_worker_is_prestarted_only_for_a_run_that_tracks():
+    from repro.app.cli import _may_track
+
+    assert _may_track(["seed=3"])
+    for args in (["-m", "seed=1,2"], ["tracking=none"], ["tracking.enabled=false"], ["--cfg", "hydra"],
+                 ["--info"], ["--hydra-help"]):
+        assert not _may_track(args), args

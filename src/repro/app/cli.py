@@ -211,10 +211,12 @@ def cache_command(args: list[str]) -> int:
 
 def _may_track(args: list[str]) -> bool:
     """Whether a ``repro run`` with ``args`` may log to MLflow in this process: not a multirun
-    (its jobs run in the launcher's workers, each of which starts its own tracking worker) and
-    not ``tracking=none`` / ``tracking.enabled=false``."""
+    (its jobs run in the launcher's workers, each of which starts its own tracking worker), not
+    one of Hydra's flags that print instead of running (``--cfg``, ``--info``, ...) and not
+    ``tracking=none`` / ``tracking.enabled=false``."""
     off = {"tracking=none", "tracking.enabled=false", "tracking.enabled=False"}
-    return not ({"-m", "--multirun"} & set(args) or off & set(args))
+    no_run = {"-m", "--multirun", "--cfg", "-c", "--info", "-i", "--shell-completion", "-sc", "--hydra-help"}
+    return not ((no_run | off) & set(args))
 
 
 def main(argv: list[str] | None = None) -> int:
