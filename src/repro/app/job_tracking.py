@@ -112,10 +112,10 @@ def open_run(settings, key: str, out_dir: Path, overrides: list[str], job_num, s
     tags = run_tags(overrides=overrides, run_dir=out_dir, seed=settings.seed, run_key=key,
                     experiment=settings.experiment or "", job_num=job_num, sweep_id=sweep.get("sweep_id") or None)
     try:
+        # a run created whose params then failed to log is ended FAILED by the worker itself
+        # (repro.app.tracking_worker._start); here start either names the run or raises
         tracker.start(job_params(as_plain(settings)), tags)
     except Exception as exc:
-        if tracker.run_id is not None:  # created, then logging failed: do not leave it RUNNING
-            safe_end(tracker, "FAILED", exc)
         raise ConfigError(f"tracking: cannot log to MLflow at {uri}: {type(exc).__name__}: {exc}") from exc
     return tracker
 
