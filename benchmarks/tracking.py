@@ -18,10 +18,25 @@ import argparse
 import os
 import shutil
 import statistics
+import sys
 import tempfile
 from pathlib import Path
 
 from _subprocess_timing import REPRO, timed_run
+
+def _check_recorded(db: Path, n_runs: int) -> None:
+    """Exit unless the store at ``db`` holds ``n_runs`` FINISHED runs, each with metrics and
+    (all but a sweep's parent) artefacts: the tracked arm must have recorded what it timed."""
+    from mlflow import MlflowClient
+
+    client = MlflowClient(tracking_uri=f"sqlite:///{db}")
+    runs = [r for e in client.search_experiments() for r in client.search_runs([e.experiment_id])]
+    finished = [r for r in runs if r.info.status == "FINISHED" and r.data.metrics]
+    jobs = [r for r in finished if r.data.tags.get("repro.role") != "sweep"]
+    if len(finished) != n_runs or not all(client.list_artifacts(r.info.run_id) for r in jobs):
+        sys.exit(f"benchmark: {db} holds {len(finished)} finished run(s) with metrics (expected {n_runs}) "
+                 f"or a job run without artefacts: the tracked command did not record what was timed")
+
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -50,6 +65,8 @@ def main() -> None:
                     extra = ["tracking=none"] if arm == "none" else []
                     env = {**base_env, "MLFLOW_TRACKING_URI": f"sqlite:///{db}"}
                     times.setdefault((what, arm), []).append(timed_run([REPRO, *cmd, *extra, where], cwd=tmp, env=env))
+                    if arm == "mlflow":  # a figure of a run that was not recorded is not a measurement
+                        _check_recorded(db, 1 if what == "run" else args.jobs + 1)
         med = {k: statistics.median(v) for k, v in times.items()}
         run_add = med[("run", "mlflow")] - med[("run", "none")]
         job_add = (med[("sweep", "mlflow")] - med[("sweep", "none")]) / args.jobs

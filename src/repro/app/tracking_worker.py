@@ -109,6 +109,10 @@ def main() -> None:
     import mlflow.store.tracking.sqlalchemy_store  # noqa: F401
 
     serve(sys.stdin, replies)
+    # Every run is ended and committed by now; skip the interpreter's teardown (SQLAlchemy's
+    # pools, MLflow's atexit hooks: ~0.4 s) that would hold the caller's inherited stderr open.
+    sys.stderr.flush()
+    os._exit(0)
 
 
 if __name__ == "__main__":  # pragma: no cover
