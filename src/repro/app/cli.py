@@ -210,13 +210,27 @@ def cache_command(args: list[str]) -> int:
 
 
 def _may_track(args: list[str]) -> bool:
-    """Whether a ``repro run`` with ``args`` may log to MLflow in this process: not a multirun
-    (its jobs run in the launcher's workers, each of which starts its own tracking worker), not
-    one of Hydra's flags that print instead of running (``--cfg``, ``--info``, ...) and not
-    ``tracking=none`` / ``tracking.enabled=false``."""
+    """Whether a ``repro run`` with ``args`` may log to MLflow (a single run, or a multirun's
+    parent run and jobs): not one of Hydra's flags that print instead of running (``--cfg``,
+    ``--info``, ...) and not ``tracking=none`` / ``tracking.enabled=false``."""
     off = {"tracking=none", "tracking.enabled=false", "tracking.enabled=False"}
-    no_run = {"-m", "--multirun", "--cfg", "-c", "--info", "-i", "--shell-completion", "-sc", "--hydra-help"}
+    no_run = {"--cfg", "-c", "--info", "-i", "--shell-completion", "-sc", "--hydra-help"}
     return not ((no_run | off) & set(args))
+
+
+def _prestart_tracking(args: list[str]) -> None:
+    """Start the tracking worker of a ``repro run`` that may track, first thing: it imports
+    mlflow on the other core while Hydra starts. A multirun's is the sweep's worker
+    (:func:`repro.app.tracking_client.prestart_sweep`: parent run, and the jobs' runs through
+    its socket), stopped by the sweep's callback if the composed sweep does not track."""
+    if not _may_track(args):
+        return
+    from repro.app import tracking_client
+
+    if {"-m", "--multirun"} & set(args):
+        tracking_client.prestart_sweep()
+    else:
+        tracking_client.prestart()
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -254,10 +268,8 @@ def main(argv: list[str] | None = None) -> int:
         rest = [a for a in rest if a != "--all-groups"]
     elif cli_help.wants_used_config(rest):
         return cli_help.print_used_config(command, rest, conf_dir())
-    if command == "run" and _may_track(rest):
-        from repro.app.tracking_client import prestart
-
-        prestart()  # the tracking worker imports mlflow on the other core while Hydra starts
+    if command == "run":
+        _prestart_tracking(rest)
     sys.argv = [f"repro-{command}", *rest]  # Hydra parses sys.argv
     try:
         return _hydra_command(config_name, task, command)

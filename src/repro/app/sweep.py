@@ -4,15 +4,22 @@ Jobs run in :mod:`repro.app.jobs`; the tables are :mod:`repro.app.sweep_summary`
 rerun resumes, and whether anything is left to do, is :mod:`repro.app.sweep_resume`'s.
 
 :class:`SweepCallback` (in ``conf/run.yaml``'s ``hydra.callbacks``): ``on_multirun_start``
-reaps runs of killed processes, opens (or, resumed in place, reopens) the parent MLflow run
-and writes ``sweep.json`` (parent run id, sweep id) into the sweep directory, where every job
--- in any launcher's process or on any SLURM node sharing the file system -- reads it.
-``on_multirun_end`` reads every job's ``job.json``, writes ``summary.csv`` and
-``aggregate.csv`` / ``aggregate_long.csv``, logs them to the parent run and ends it.
+has the sweep's tracking worker reap runs of killed processes and open (or, resumed in place,
+reopen) the parent MLflow run, and writes ``sweep.json`` (parent run id, sweep id) into the
+sweep directory, where every job -- in any launcher's process or on any SLURM node sharing the
+file system -- reads it. ``on_multirun_end`` reads every job's ``job.json``, writes
+``summary.csv`` and ``aggregate.csv`` / ``aggregate_long.csv``, and has the worker log them to
+the parent run and end it.
+
+This process never imports mlflow: the MLflow work of the parent run is done by the sweep's
+tracking worker (:func:`repro.app.tracking_client.sweep_worker`, :mod:`repro.app.sweep_parent`),
+a process prestarted by ``repro run -m`` that imports mlflow on the other core while Hydra
+composes the sweep, and that also serves the jobs' runs (:mod:`repro.app.tracking_service`).
 """
 from __future__ import annotations
 
 import logging
+import os
 import time
 import uuid
 from pathlib import Path
@@ -31,10 +38,11 @@ from repro.app.sweep_summary import (AGGREGATE_FILE, AGGREGATE_LONG_FILE, SUMMAR
                                      group_metrics, sweep_params, write_summary)
 from repro.manifest import SWEEP_FILE
 from repro.stats import DEFAULT_REPLICATE_KEYS
-from repro.app.mlflow_store import experiment_id, get_client, reap_stale_runs, resolve_uri
+from repro.app.mlflow_store import resolve_uri
 from repro.app.run_record import run_label, run_tags
-from repro.app import tracking_service
-from repro.app.tracking import RunTracker
+from repro.app import tracking_client
+from repro.app.tracking import describe_error, metric_values
+from repro.app.tracking_service import SOCKET_ENV
 
 # A launcher's worker process unpickles this module's callback before it resolves the job's
 # config, so registering here makes ${repro_root:} and ${repro_pid:} resolvable there.
@@ -108,13 +116,22 @@ class SweepCallback(Callback):
         # are logged as errors; the jobs then run (and are tracked) without a parent run.
         try:
             tracking = OmegaConf.to_container(config.tracking, resolve=True) if "tracking" in config else {}
-            if tracking.get("enabled"):
-                self._open_parent(tracking, config)
-                write_json(self.state, sweep_dir / SWEEP_FILE)
-                tracking_service.start()  # this process, mlflow imported, logs the jobs' runs
+        except Exception as exc:
+            log.error("sweep: could not read the tracking settings (%s: %s); jobs run without a parent run",
+                      type(exc).__name__, exc)
+            tracking = {}
+        if not tracking.get("enabled"):
+            tracking_client.stop_sweep_worker()  # prestarted by `repro run -m`, not needed
+            return
+        try:
+            self._open_parent(tracking, config)
+            write_json(self.state, sweep_dir / SWEEP_FILE)
         except Exception as exc:
             log.error("sweep: could not open the parent MLflow run (%s: %s); jobs run without one",
                       type(exc).__name__, exc)
+        worker = tracking_client.sweep_worker()
+        if worker.alive():  # the jobs' processes log through it (they inherit the variable)
+            os.environ[SOCKET_ENV] = worker.socket_path
 
     def _resume_finished(self, config, sweep_dir: Path) -> bool:
         """A rerun of a sweep that ended complete, with nothing changed since
@@ -139,35 +156,30 @@ class SweepCallback(Callback):
             config.hydra.sweeper = {"_target_": FINISHED_SWEEPER}
         write_json(self.state, sweep_dir / SWEEP_FILE)
         _SWEEPS.active = self
+        tracking_client.stop_sweep_worker()  # nothing to track: MLflow is not opened at all
         return True
 
     def _open_parent(self, tracking: dict, config) -> None:
+        """Have the sweep's tracking worker reap, then reopen or start the parent run
+        (:func:`repro.app.sweep_parent.open_parent`); waited for, so that ``sweep.json`` names
+        the parent before any job starts (a cluster job reads it from there)."""
         uri = resolve_uri(tracking.get("uri"))
-        client = get_client(uri, sqlite_wal=tracking.get("sqlite_wal", True))
-        exp_id = experiment_id(client, uri, tracking["experiment_name"])
-        reaped = reap_stale_runs(client, exp_id)
-        if reaped:
-            log.info("marked %d run(s) of killed processes KILLED", len(reaped))
-        previous = client.search_runs(
-            [exp_id], filter_string=f"tags.`repro.sweep_key` = '{self.state['sweep_key']}'",
-            order_by=["attributes.start_time DESC"], max_results=1,
-        )
         label = "sweep " + run_label(self.state["overrides"], self.state["experiment"], fallback="multirun")
-        parent = RunTracker(uri, tracking["experiment_name"], label, sqlite_wal=tracking.get("sqlite_wal", True))
         tags = run_tags(overrides=self.state["overrides"], sweep_dir=self.state["sweep_dir"],
                         sweep_key=self.state["sweep_key"], sweep_id=self.state["sweep_id"], role="sweep",
                         launcher=str(config.hydra.launcher.get("_target_", "")).rsplit(".", 1)[-1])
-        if len(previous) and previous[0].data.tags.get("repro.sweep_dir") == self.state["sweep_dir"]:
-            # the same command in the same directory: this is the same sweep, resumed -- one
-            # parent run, whose children the reused jobs already are
-            parent.reopen(previous[0].info.run_id, tags)
-            log.info("resuming sweep %s (MLflow parent run %s)", self.state["sweep_dir"], parent.run_id)
-        else:
-            if len(previous) and previous[0].info.status != "FINISHED":
-                tags["repro.resumes"] = previous[0].info.run_id  # same command, another directory
-            parent.start(sweep_params(self.state["overrides"]), tags)
-        self.state.update(parent_run_id=parent.run_id, parent_run_name=parent.name, tracking_uri=uri,
-                          experiment_name=tracking["experiment_name"], experiment_id=exp_id)
+        reply = tracking_client.sweep_worker().call(
+            "sweep_open", uri=uri, experiment=tracking["experiment_name"], label=label,
+            sqlite_wal=tracking.get("sqlite_wal", True), sweep_key=self.state["sweep_key"],
+            sweep_dir=self.state["sweep_dir"], owner_pid=os.getpid(),
+            params={k: str(v) for k, v in sweep_params(self.state["overrides"]).items()},
+            tags={k: str(v) for k, v in tags.items()})
+        if reply["reaped"]:
+            log.info("marked %d run(s) of killed processes KILLED", reply["reaped"])
+        if reply["resumed"]:
+            log.info("resuming sweep %s (MLflow parent run %s)", self.state["sweep_dir"], reply["run_id"])
+        self.state.update(parent_run_id=reply["run_id"], parent_run_name=reply["name"], tracking_uri=uri,
+                          experiment_name=tracking["experiment_name"], experiment_id=reply["experiment_id"])
 
     def on_multirun_end(self, config, **kwargs: Any) -> None:
         try:
@@ -177,7 +189,12 @@ class SweepCallback(Callback):
 
     def finish(self, interrupted: BaseException | None = None) -> dict[str, Any]:
         """Write summary/aggregate and end the parent run (also after an interrupted sweep)."""
-        tracking_service.stop()
+        try:
+            return self._finish(interrupted)
+        finally:  # every job has returned: its run is ended (or its process is gone)
+            tracking_client.stop_sweep_worker()
+
+    def _finish(self, interrupted: BaseException | None) -> dict[str, Any]:
         if not self.state:
             return {}
         sweep_dir = Path(self.state["sweep_dir"])
@@ -224,27 +241,29 @@ class SweepCallback(Callback):
         return outcome
 
     def _close_parent(self, outcome: dict, interrupted: BaseException | None) -> None:
-        parent = RunTracker(self.state["tracking_uri"], self.state["experiment_name"], "")
-        parent.run_id = self.state["parent_run_id"]
+        """Have the sweep's tracking worker log the outcome, the group metrics and the tables
+        to the parent run and end it (:func:`repro.app.sweep_parent.close_parent`)."""
+        sweep_dir = Path(self.state["sweep_dir"])
+        metrics = {k: v for k, v in outcome.items() if k.startswith("n_") or k == "wall_s"}
+        unreadable = None
         try:
-            if interrupted is not None or outcome["n_incomplete"]:
-                # workers killed before they could end their runs: mark those KILLED now
-                client = get_client(self.state["tracking_uri"])
-                reap_stale_runs(client, experiment_id(client, self.state["tracking_uri"], self.state["experiment_name"]))
-            wide = pd.read_csv(Path(self.state["sweep_dir"]) / AGGREGATE_FILE)
-            parent.log_metrics({**{k: v for k, v in outcome.items() if k.startswith("n_") or k == "wall_s"},
-                                **group_metrics(wide)})
-            client = get_client(self.state["tracking_uri"])
-            sweep_dir = Path(self.state["sweep_dir"])
-            for name in (SUMMARY_FILE, AGGREGATE_FILE, AGGREGATE_LONG_FILE):
-                client.log_artifact(parent.run_id, str(sweep_dir / name))
-        finally:
-            if interrupted is not None:
-                parent.end("KILLED", f"sweep interrupted: {type(interrupted).__name__} {interrupted}")
-            elif outcome["n_bad"]:
-                parent.end("FAILED", f"{outcome['n_bad']} of {outcome['n_jobs']} jobs did not succeed (see summary.csv)")
-            else:
-                parent.end("FINISHED")
+            metrics.update(group_metrics(pd.read_csv(sweep_dir / AGGREGATE_FILE)))
+        except Exception as exc:  # the parent is ended all the same; the error is raised after
+            unreadable = exc
+        if interrupted is not None:
+            status, error = "KILLED", f"sweep interrupted: {type(interrupted).__name__} {interrupted}"
+        elif outcome["n_bad"]:
+            status, error = "FAILED", f"{outcome['n_bad']} of {outcome['n_jobs']} jobs did not succeed (see summary.csv)"
+        else:
+            status, error = "FINISHED", None
+        tracking_client.sweep_worker().call(
+            "sweep_close", uri=self.state["tracking_uri"], experiment=self.state["experiment_name"],
+            run_id=self.state["parent_run_id"], reap=interrupted is not None or bool(outcome["n_incomplete"]),
+            metrics=metric_values(metrics), status=status,
+            error=list(describe_error(error)) if error is not None else None,
+            artifacts=[str(sweep_dir / name) for name in (SUMMARY_FILE, AGGREGATE_FILE, AGGREGATE_LONG_FILE)])
+        if unreadable is not None:
+            raise unreadable
 
 
 def finish_active(interrupted: BaseException | None = None) -> dict[str, Any]:

@@ -135,8 +135,9 @@ class RunTracker:
         return self
 
     def reopen(self, run_id: str, tags: Mapping[str, str]) -> "RunTracker":
-        """Continue an existing run (a resumed sweep's parent): RUNNING again, owned by this
-        process (``repro.pid``, so :func:`reap_stale_runs` judges it by this process), ``tags`` updated."""
+        """Continue an existing run (a resumed sweep's parent): RUNNING again, owned by
+        ``owner_pid`` (``repro.pid``: :func:`reap_stale_runs` judges it by that process, the
+        sweep's, also when its tracking worker reopens it), ``tags`` updated."""
         return self._timed(self._reopen, run_id, tags)
 
     def _reopen(self, run_id, tags):
@@ -147,7 +148,7 @@ class RunTracker:
         self.run_id, self.experiment_id = run_id, run.info.experiment_id
         self.name = run.data.tags.get("mlflow.runName") or run.info.run_name
         client.update_run(run_id, status="RUNNING")
-        own = {"repro.host": socket.gethostname(), "repro.pid": str(os.getpid())}
+        own = {"repro.host": socket.gethostname(), "repro.pid": str(self.owner_pid)}
         items = [RunTag(k, str(v)[:MAX_VALUE]) for k, v in {**tags, **own}.items()]
         for batch in _batches(items, _MAX_TAGS):
             client.log_batch(run_id, tags=batch)

@@ -8,6 +8,11 @@ another share it, so only the first pays for importing mlflow and opening the st
 Only :meth:`RemoteTracker.start` and :meth:`RemoteTracker.end` wait for the worker; the logging
 calls between them are queued, and their errors are raised by ``end`` (before the run could be
 ended FINISHED). When ``end`` returns, the run is ended with everything logged.
+
+A sweep's process has a worker of its own (:func:`sweep_worker`, prestarted by ``repro run -m``
+through :func:`prestart_sweep`): it opens and closes the parent run and listens on a Unix socket
+(:attr:`_Channel.socket_path`) that the sweep names in ``REPRO_TRACKING_SOCKET`` for its jobs'
+processes; a job's :class:`RemoteTracker` connects there rather than starting a worker.
 """
 from __future__ import annotations
 
@@ -16,6 +21,7 @@ import os
 import socket
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from pathlib import Path
@@ -25,7 +31,7 @@ from repro.errors import ConfigError
 from repro.app.tracking import describe_error, metric_values
 from repro.app.tracking_service import SOCKET_ENV
 
-__all__ = ["RemoteTracker", "TrackingWorkerError", "prestart"]
+__all__ = ["RemoteTracker", "TrackingWorkerError", "prestart", "prestart_sweep", "stop_sweep_worker", "sweep_worker"]
 
 
 class TrackingWorkerError(RuntimeError):
@@ -33,18 +39,22 @@ class TrackingWorkerError(RuntimeError):
 
 
 class _Channel:
-    """The pipe to one worker process; replies come in request order."""
+    """The pipe to one worker process; replies come in request order.
 
-    def __init__(self):
+    ``listen``: start a sweep's worker, serving jobs on a Unix socket at that path; otherwise
+    connect to the sweep's service named in ``REPRO_TRACKING_SOCKET``, else start a worker."""
+
+    def __init__(self, *, listen: str | None = None):
         self.proc = None
-        self.sock = _connect(os.environ.get(SOCKET_ENV))
+        self.socket_path = listen
+        self.sock = None if listen else _connect(os.environ.get(SOCKET_ENV))
         if self.sock is not None:  # a sweep's service (repro.app.tracking_service)
             self.writer = self.sock.makefile("w", encoding="utf-8")
             self.reader = self.sock.makefile("r", encoding="utf-8")
         else:
             self.proc = subprocess.Popen(
-                [sys.executable, "-m", "repro.app.tracking_worker"], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                text=True, encoding="utf-8", bufsize=1,
+                [sys.executable, "-m", "repro.app.tracking_worker", *(["--listen", listen] if listen else [])],
+                stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, encoding="utf-8", bufsize=1,
                 # its own session: a terminal's Ctrl-C is the run process's to handle
                 start_new_session=True)
             self.writer, self.reader = self.proc.stdin, self.proc.stdout
@@ -115,12 +125,54 @@ def _connect(path: str | None) -> socket.socket | None:
 
 
 _channel: _Channel | None = None
+_sweep: _Channel | None = None
+_released: list[_Channel] = []
 _channel_lock = threading.Lock()
 
 
 def prestart() -> None:
     """Start this process's tracking worker now, if it is not running."""
     _acquire()
+
+
+def prestart_sweep() -> None:
+    """Start this process's sweep tracking worker now (``repro run -m``), so that it imports
+    mlflow on the other core while Hydra composes the sweep."""
+    sweep_worker()
+
+
+def sweep_worker() -> _Channel:
+    """This process's sweep tracking worker (started if it is not running): the channel for
+    ``sweep_open`` / ``sweep_close``, whose :attr:`~_Channel.socket_path` the jobs connect to."""
+    global _sweep
+    with _channel_lock:
+        if _sweep is None or _sweep.owner != os.getpid() or not _sweep.alive():
+            _sweep = _Channel(listen=os.path.join(tempfile.mkdtemp(prefix="repro-tracking-"), "socket"))
+        return _sweep
+
+
+def stop_sweep_worker() -> None:
+    """Let the sweep's worker go: no new job connects (the socket is removed and no longer
+    named in ``REPRO_TRACKING_SOCKET``); the worker ends once its jobs' runs are ended. Not
+    waited for: it exits without the interpreter's teardown, on its own."""
+    global _sweep
+    with _channel_lock:
+        channel, _sweep = _sweep, None
+    if channel is None or channel.owner != os.getpid():
+        return
+    if os.environ.get(SOCKET_ENV) == channel.socket_path:
+        del os.environ[SOCKET_ENV]
+    try:
+        channel.writer.close()  # end of input: the worker ends a parent left open KILLED
+    except OSError:
+        pass
+    _released.append(channel)  # its process is not waited for, but not forgotten (Popen.__del__ warns)
+    path = Path(channel.socket_path)
+    path.unlink(missing_ok=True)
+    try:
+        path.parent.rmdir()
+    except OSError:
+        pass
 
 
 def _acquire() -> _Channel:
