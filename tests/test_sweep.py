@@ -406,3 +406,75 @@ def test_rerunning_a_sweep_resumes_in_place_and_counts_each_job_once(tmp_path, t
     assert [r["status"] for r in _rows(sweep_dir / "summary.csv")] == ["ok", "skipped", "skipped", "skipped"]
     live = client.search_runs([exp.experiment_id], max_results=1000)
     assert len(live) == 5 and len([r for r in live if r.data.tags.get("mlflow.parentRunId") == parent.info.run_id]) == 4
+
+
+# A sweep in this child process, then what it imported: the sweep's tracking is its worker's.
+_SWEEP_AND_REPORT_MODULES = """
+import sys
+from repro.app.cli import main
+rc = main(sys.argv[1:])
+print("RC", rc, "MLFLOW" if "mlflow" in sys.modules else "NO-MLFLOW")
+"""
+
+
+def _sweep_in_child(*args: str, env: dict, cwd: Path) -> tuple[int, bool, str]:
+    proc = subprocess.run([sys.executable, "-c", _SWEEP_AND_REPORT_MODULES, "run", "-m", *args], cwd=cwd,
+                          env={**os.environ, **env}, capture_output=True, text=True, timeout=600)
+    last = proc.stdout.strip().splitlines()[-1].split() if proc.stdout.strip() else ["RC", "?", "?"]
+    assert last[0] == "RC", proc.stderr[-3000:]
+    return int(last[1]), last[2] == "MLFLOW", proc.stdout + proc.stderr  # Hydra logs to stdout
+
+
+def test_a_tracked_sweep_process_imports_no_mlflow_and_its_parent_is_complete(tmp_path, tracking_env):
+    """A tracked joblib sweep: the sweep's process never imports mlflow (the parent run is its
+    tracking worker's) and the jobs log through that worker; the parent still has the sweep's
+    params, the count and per-group metrics, the tables as artefacts, FINISHED, owned by the
+    sweep's process."""
+    sweep_dir = tmp_path / "sweep"
+    rc, imported, err = _sweep_in_child(*SWEEP_SMALL, "seed=0,1", "model.covariance_type=full,diag",
+                                        f"hydra.sweep.dir={sweep_dir}", env=tracking_env, cwd=tmp_path)
+    assert rc == 0, err[-3000:]
+    assert not imported, "the sweep's process imported mlflow"
+    jobs = [json.loads(p.read_text()) for p in sorted(sweep_dir.glob("*/job.json"))]
+    assert len(jobs) == 4 and {j["tracking_via"] for j in jobs} == {"sweep worker"}
+    sweep = json.loads((sweep_dir / "sweep.json").read_text())
+    client = _client(tracking_env)
+    parent = client.get_run(sweep["parent_run_id"])
+    assert parent.info.status == "FINISHED" and parent.data.tags["repro.role"] == "sweep"
+    assert parent.data.params["seed"] == "0,1" and parent.data.params["model.covariance_type"] == "full,diag"
+    assert parent.data.metrics["n_ok"] == 4 and parent.data.metrics["n_failed"] == 0
+    assert [k for k in parent.data.metrics if k.endswith("/accuracy_test_mean")], sorted(parent.data.metrics)[:20]
+    assert {f.path for f in client.list_artifacts(parent.info.run_id)} == {"summary.csv", "aggregate.csv",
+                                                                            "aggregate_long.csv"}
+    assert parent.data.tags["repro.pid"] != "" and parent.data.tags["repro.sweep_dir"] == str(sweep_dir)
+    kids = client.search_runs([sweep["experiment_id"]], filter_string=f"tags.`mlflow.parentRunId` = '{parent.info.run_id}'")
+    assert sorted(k.info.run_id for k in kids) == sorted(j["mlflow_run_id"] for j in jobs)
+    assert all(k.info.status == "FINISHED" for k in kids)
+
+
+def test_a_sweep_whose_parent_cannot_be_opened_still_runs_its_jobs(tmp_path):
+    """No MLflow server at the URI: the parent cannot be opened (one logged error, no
+    traceback), the jobs still run -- in this process (basic launcher), through the sweep's
+    worker -- and each is recorded failed for its own tracking error; the summary names them."""
+    port = _free_port()
+    sweep_dir = tmp_path / "sweep"
+    rc, imported, err = _sweep_in_child(*SWEEP_SMALL, "seed=0,1", "hydra/launcher=basic", f"hydra.sweep.dir={sweep_dir}",
+                                        f"tracking.uri=http://127.0.0.1:{port}",
+                                        env={"MLFLOW_HTTP_REQUEST_MAX_RETRIES": "0"}, cwd=tmp_path)
+    assert rc == 1, err[-3000:]
+    assert "could not open the parent MLflow run" in err and "Traceback" not in err
+    assert not imported
+    assert json.loads((sweep_dir / "sweep.json").read_text())["parent_run_id"] is None
+    rows = _rows(sweep_dir / "summary.csv")
+    assert [r["status"] for r in rows] == ["failed", "failed"]
+    assert all("cannot log to MLflow" in r["error"] for r in rows)
+    jobs = [json.loads(p.read_text()) for p in sorted(sweep_dir.glob("*/job.json"))]
+    assert [j["status"] for j in jobs] == ["failed", "failed"]
+
+
+def _free_port() -> int:
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]

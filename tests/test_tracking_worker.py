@@ -89,21 +89,23 @@ def test_returned_repro_run_has_its_run_complete(tmp_path, tracking_env):
     assert [i.dataset.digest for i in run.inputs.dataset_inputs] == [results["dataset_sha256"][:36]]
 
 
-def test_a_sweeps_jobs_log_through_its_service_and_a_killed_job_ends_killed(tracking_env):
-    """Under a sweep's tracking service (this process) a job process starts no worker of its
-    own; when it is SIGKILLed the service ends its run KILLED."""
-    from repro.app import tracking_service
+def test_a_sweeps_jobs_log_through_its_worker_and_a_killed_job_ends_killed(tracking_env):
+    """Under a sweep's tracking worker (listening on its socket) a job process starts no worker
+    of its own; when it is SIGKILLed the worker ends its run KILLED; once the sweep lets the
+    worker go, the socket is gone and the worker exits."""
+    from repro.app import tracking_client, tracking_service
 
-    path = tracking_service.start()
+    worker = tracking_client.sweep_worker()
+    assert worker.listening()
     try:
         probe = _OPEN_AND_HANG.replace("print(t.run_id, flush=True)",
                                        "import repro.app.tracking_client as c\n"
                                        "print(t.run_id, c._channel.proc is None, flush=True)")
         proc = subprocess.Popen([sys.executable, "-c", probe, tracking_env["MLFLOW_TRACKING_URI"]],
                                 stdout=subprocess.PIPE, text=True,
-                                env={**os.environ, **tracking_env, tracking_service.SOCKET_ENV: path})
+                                env={**os.environ, **tracking_env, tracking_service.SOCKET_ENV: worker.socket_path})
         run_id, no_worker = proc.stdout.readline().split()
-        assert no_worker == "True", "the job started a tracking worker instead of using the service"
+        assert no_worker == "True", "the job started a tracking worker instead of using the sweep's"
         client = _client(tracking_env)
         assert client.get_run(run_id).info.status == "RUNNING"
         proc.send_signal(signal.SIGKILL)
@@ -111,5 +113,34 @@ def test_a_sweeps_jobs_log_through_its_service_and_a_killed_job_ends_killed(trac
         assert _status_within(client, run_id, 60) == "KILLED"
         assert client.get_run(run_id).data.tags["repro.pid"] == str(proc.pid)
     finally:
-        tracking_service.stop()
-    assert not os.path.exists(path) and tracking_service.SOCKET_ENV not in os.environ
+        os.environ[tracking_service.SOCKET_ENV] = worker.socket_path  # as a sweep names it
+        tracking_client.stop_sweep_worker()
+    assert not os.path.exists(worker.socket_path) and tracking_service.SOCKET_ENV not in os.environ
+    assert worker.proc.wait(timeout=30) == 0
+
+
+def test_a_sweeps_parent_run_ends_killed_when_the_sweep_process_dies(tracking_env):
+    """The sweep's process opens its parent through its worker, then is SIGKILLed: the worker
+    (its own session, so it survives) ends the parent KILLED, owned by the sweep's process."""
+    code = """
+import os, sys, time
+from repro.app import tracking_client
+reply = tracking_client.sweep_worker().call(
+    "sweep_open", uri=sys.argv[1], experiment="repro", label="sweep doomed", sweep_key="k1", sweep_dir="/nowhere",
+    owner_pid=os.getpid(), params={"seed": "0,1"}, tags={"repro.role": "sweep", "repro.sweep_key": "k1",
+                                                          "repro.sweep_dir": "/nowhere"})
+print(reply["run_id"], reply["resumed"], flush=True)
+time.sleep(600)
+"""
+    proc = subprocess.Popen([sys.executable, "-c", code, tracking_env["MLFLOW_TRACKING_URI"]],
+                            stdout=subprocess.PIPE, text=True, env={**os.environ, **tracking_env})
+    run_id, resumed = proc.stdout.readline().split()
+    assert resumed == "False"
+    client = _client(tracking_env)
+    run = client.get_run(run_id)
+    assert run.info.status == "RUNNING" and run.data.params == {"seed": "0,1"}
+    assert run.data.tags["repro.pid"] == str(proc.pid), "owned by the sweep's process, not by its worker"
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert _status_within(client, run_id, 60) == "KILLED"
+    assert "sweep's process ended" in client.get_run(run_id).data.tags["repro.error"]

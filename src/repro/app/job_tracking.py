@@ -85,7 +85,7 @@ class OpeningRun:
     def _name_run(self, record: dict) -> None:
         t = self.tracker
         record.update(mlflow_run_id=t.run_id, mlflow_run_name=t.name, mlflow_tracking_uri=self._uri,
-                      mlflow_experiment_id=t.experiment_id)
+                      mlflow_experiment_id=t.experiment_id, tracking_via=t.via)
 
     def settle(self, status: str, error: Any, *, timeout: float):
         """The run, if it exists within ``timeout`` seconds, for the caller to end as ``status``;

@@ -130,7 +130,7 @@ class SweepCallback(Callback):
             log.error("sweep: could not open the parent MLflow run (%s: %s); jobs run without one",
                       type(exc).__name__, exc)
         worker = tracking_client.sweep_worker()
-        if worker.alive():  # the jobs' processes log through it (they inherit the variable)
+        if worker.listening():  # the jobs' processes log through it (they inherit the variable)
             os.environ[SOCKET_ENV] = worker.socket_path
 
     def _resume_finished(self, config, sweep_dir: Path) -> bool:

@@ -67,6 +67,18 @@ class _Channel:
     def alive(self) -> bool:
         return self.proc.poll() is None if self.proc is not None else not self._closed
 
+    def listening(self, timeout: float = 10.0) -> bool:
+        """Whether a sweep's worker accepts connections on :attr:`socket_path`: it binds it
+        first thing (~0.1 s after starting, before importing mlflow); waits up to ``timeout``."""
+        deadline = time.monotonic() + timeout
+        while self.socket_path and self.alive():
+            if os.path.exists(self.socket_path):
+                return True
+            if time.monotonic() > deadline:
+                return False
+            time.sleep(0.01)
+        return False
+
     def post(self, op: str, **fields: Any) -> None:
         line = json.dumps({"op": op, **fields}) + "\n"
         with self.lock:
@@ -198,6 +210,12 @@ class RemoteTracker:
         self.overhead_s = 0.0
         self.ended: str | None = None
         self._channel = _acquire()
+
+    @property
+    def via(self) -> str:
+        """Which worker logs this run: ``"sweep worker"`` (a sweep's, through its socket) or
+        ``"own worker"`` (this process's); recorded in ``job.json`` as ``tracking_via``."""
+        return "sweep worker" if self._channel.sock is not None else "own worker"
 
     def _timed(self, fn, *args, **kwargs):
         start = time.perf_counter()
