@@ -168,12 +168,15 @@ class SweepCallback(Callback):
         tags = run_tags(overrides=self.state["overrides"], sweep_dir=self.state["sweep_dir"],
                         sweep_key=self.state["sweep_key"], sweep_id=self.state["sweep_id"], role="sweep",
                         launcher=str(config.hydra.launcher.get("_target_", "")).rsplit(".", 1)[-1])
+        start = time.perf_counter()
         reply = tracking_client.sweep_worker().call(
             "sweep_open", uri=uri, experiment=tracking["experiment_name"], label=label,
             sqlite_wal=tracking.get("sqlite_wal", True), sweep_key=self.state["sweep_key"],
             sweep_dir=self.state["sweep_dir"], owner_pid=os.getpid(),
             params={k: str(v) for k, v in sweep_params(self.state["overrides"]).items()},
             tags={k: str(v) for k, v in tags.items()})
+        log.debug("sweep: parent run %s opened by the tracking worker in %.2f s", reply["run_id"],
+                  time.perf_counter() - start)
         if reply["reaped"]:
             log.info("marked %d run(s) of killed processes KILLED", reply["reaped"])
         if reply["resumed"]:
