@@ -478,3 +478,27 @@ def _free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
+
+
+def test_two_sweeps_in_one_process_each_log_through_their_own_worker(tmp_path, tracking_env):
+    """A process that runs two sweeps (basic launcher: the jobs in this process) must not
+    reuse the first sweep's connection, whose worker is gone: every job of both is FINISHED."""
+    code = f"""
+import json, sys
+from repro.app.cli import main
+for name in ("a", "b"):
+    assert main(["run", "-m", *{SWEEP_SMALL!r}, "seed=0,1", "hydra/launcher=basic", "sweep.resume=false",
+                 "hydra.sweep.dir={tmp_path}/" + name]) == 0
+print("MLFLOW" if "mlflow" in sys.modules else "NO-MLFLOW")
+"""
+    proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env={**os.environ, **tracking_env},
+                          capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert proc.stdout.strip().endswith("NO-MLFLOW")
+    client = _client(tracking_env)
+    for name in ("a", "b"):
+        jobs = [json.loads(p.read_text()) for p in sorted((tmp_path / name).glob("*/job.json"))]
+        assert [j["status"] for j in jobs] == ["ok", "ok"] and {j["tracking_via"] for j in jobs} == {"sweep worker"}
+        parent = json.loads((tmp_path / name / "sweep.json").read_text())["parent_run_id"]
+        assert client.get_run(parent).info.status == "FINISHED"
+        assert all(client.get_run(j["mlflow_run_id"]).data.tags["mlflow.parentRunId"] == parent for j in jobs)

@@ -46,8 +46,8 @@ class _Channel:
 
     def __init__(self, *, listen: str | None = None):
         self.proc = None
-        self.socket_path = listen
-        self.sock = None if listen else _connect(os.environ.get(SOCKET_ENV))
+        self.socket_path = listen or os.environ.get(SOCKET_ENV) or None
+        self.sock = None if listen else _connect(self.socket_path)
         if self.sock is not None:  # a sweep's service (repro.app.tracking_service)
             self.writer = self.sock.makefile("w", encoding="utf-8")
             self.reader = self.sock.makefile("r", encoding="utf-8")
@@ -58,6 +58,8 @@ class _Channel:
                 # its own session: a terminal's Ctrl-C is the run process's to handle
                 start_new_session=True)
             self.writer, self.reader = self.proc.stdin, self.proc.stdout
+            if not listen:
+                self.socket_path = None
         self.owner = os.getpid()  # a forked child must not share its parent's pipe
         self.lock = threading.RLock()
         self.pending = 0
@@ -65,7 +67,16 @@ class _Channel:
         self._closed = False  # the service closed the connection
 
     def alive(self) -> bool:
-        return self.proc.poll() is None if self.proc is not None else not self._closed
+        if self.proc is not None:
+            return self.proc.poll() is None
+        # a sweep's worker removes its socket when the sweep ends: this connection is then stale
+        return not self._closed and os.path.exists(self.socket_path)
+
+    def current(self) -> bool:
+        """Whether this channel is still the one to use: alive, in this process, and (a job
+        process reused by a later sweep, e.g. a joblib worker) for the sweep now named."""
+        return self.owner == os.getpid() and self.alive() and (
+            self.sock is None or self.socket_path == os.environ.get(SOCKET_ENV))
 
     def listening(self, timeout: float = 10.0) -> bool:
         """Whether a sweep's worker accepts connections on :attr:`socket_path`: it binds it
@@ -190,7 +201,9 @@ def stop_sweep_worker() -> None:
 def _acquire() -> _Channel:
     global _channel
     with _channel_lock:
-        if _channel is None or _channel.owner != os.getpid() or not _channel.alive():
+        service = os.environ.get(SOCKET_ENV)
+        if _channel is None or not _channel.current() or (
+                _channel.sock is None and service and os.path.exists(service)):  # a sweep's worker serves now
             _channel = _Channel()
         return _channel
 
