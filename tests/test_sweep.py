@@ -502,3 +502,26 @@ print("MLFLOW" if "mlflow" in sys.modules else "NO-MLFLOW")
         parent = json.loads((tmp_path / name / "sweep.json").read_text())["parent_run_id"]
         assert client.get_run(parent).info.status == "FINISHED"
         assert all(client.get_run(j["mlflow_run_id"]).data.tags["mlflow.parentRunId"] == parent for j in jobs)
+
+
+def test_a_job_waits_for_a_parent_run_still_being_opened(tmp_path):
+    """A local sweep's jobs start while its parent run is being opened (sweep.json says
+    parent_pending): a job's run gets the parent once sweep.json names it, and none (not a
+    hang) if it never comes."""
+    import threading
+
+    from repro.app.job_record import write_json
+    from repro.app.job_tracking import parent_run_id
+
+    state = {"sweep_id": "s1", "sweep_dir": str(tmp_path), "parent_run_id": None, "parent_pending": True}
+    write_json(state, tmp_path / "sweep.json")
+    later = threading.Timer(0.3, write_json, args=({**state, "parent_run_id": "p" * 32, "parent_pending": False},
+                                                   tmp_path / "sweep.json"))
+    later.start()
+    assert parent_run_id(state) == "p" * 32
+    write_json({**state, "parent_pending": False}, tmp_path / "sweep.json")  # the opening failed
+    assert parent_run_id(state) is None
+    write_json(state, tmp_path / "sweep.json")  # never opened
+    start = time.monotonic()
+    assert parent_run_id(state, timeout=0.3) is None and time.monotonic() - start < 5
+    assert parent_run_id({"parent_run_id": "q" * 32}) == "q" * 32 and parent_run_id({}) is None

@@ -11,15 +11,19 @@ from typing import Any
 
 from repro.config import as_plain
 from repro.errors import ConfigError
-from repro.manifest import JOB_FILE, RESULTS_FILE
-from repro.app.job_record import write_json
+from repro.manifest import JOB_FILE, RESULTS_FILE, SWEEP_FILE
+from repro.app.job_record import read_json, write_json
 from repro.app.mlflow_store import resolve_uri
 from repro.app.run_record import job_params, run_label, run_tags
 from repro.app.tracking_client import RemoteTracker
 
-__all__ = ["OpeningRun", "open_run", "safe_end"]
+__all__ = ["OpeningRun", "open_run", "parent_run_id", "safe_end"]
 
 log = logging.getLogger("repro.app.sweep")
+
+PARENT_WAIT_S = 120.0
+"""How long a job waits for its sweep's parent run still being opened before it opens its run
+without one (the sweep's tracking worker gone, or the store unreachable for that long)."""
 
 
 class OpeningRun:
@@ -107,7 +111,7 @@ def open_run(settings, key: str, out_dir: Path, overrides: list[str], job_num, s
     label = t.run_name or run_label(overrides, settings.experiment)
     if job_num is not None:
         label = f"{label} #{job_num}"
-    tracker = RemoteTracker(uri, t.experiment_name, label, parent_run_id=sweep.get("parent_run_id"),
+    tracker = RemoteTracker(uri, t.experiment_name, label, parent_run_id=parent_run_id(sweep),
                             sqlite_wal=t.sqlite_wal, reap_stale=reap_stale)
     tags = run_tags(overrides=overrides, run_dir=out_dir, seed=settings.seed, run_key=key,
                     experiment=settings.experiment or "", job_num=job_num, sweep_id=sweep.get("sweep_id") or None)
@@ -118,6 +122,19 @@ def open_run(settings, key: str, out_dir: Path, overrides: list[str], job_num, s
     except Exception as exc:
         raise ConfigError(f"tracking: cannot log to MLflow at {uri}: {type(exc).__name__}: {exc}") from exc
     return tracker
+
+
+def parent_run_id(sweep: dict, *, timeout: float = PARENT_WAIT_S, poll_s: float = 0.02) -> str | None:
+    """The sweep's parent run id (None outside a sweep, or if it has none). A sweep on a local
+    launcher opens its parent while its jobs start (``sweep.json`` says ``parent_pending``): then
+    wait, in the run-opening thread (off the job's critical path), until ``sweep.json`` names it."""
+    deadline = time.monotonic() + timeout
+    while sweep.get("parent_pending") and sweep.get("sweep_dir") and time.monotonic() < deadline:
+        time.sleep(poll_s)
+        sweep = read_json(Path(sweep["sweep_dir"]) / SWEEP_FILE) or sweep
+    if sweep.get("parent_pending"):
+        log.warning("the sweep's parent MLflow run was not opened within %.0f s; this job's run has no parent", timeout)
+    return sweep.get("parent_run_id")
 
 
 def safe_end(tracker, status: str, error) -> None:

@@ -18,8 +18,10 @@ composes the sweep, and that also serves the jobs' runs (:mod:`repro.app.trackin
 """
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
+import threading
 import time
 import uuid
 from pathlib import Path
@@ -60,9 +62,20 @@ class _ProcessSweeps:
     def __init__(self) -> None:
         self.active: "SweepCallback | None" = None
         self.last: dict[str, Any] = {}
+        # the parent run being opened while the jobs launch: (thread, its result); kept here,
+        # not in the callback, which the launcher pickles meanwhile
+        self.opening: tuple[threading.Thread, dict, threading.Lock] | None = None
 
 
 _SWEEPS = _ProcessSweeps()
+
+_LOCAL_LAUNCHERS = (IN_PROCESS_LAUNCHER, "hydra_plugins.hydra_joblib_launcher.joblib_launcher.JoblibLauncher")
+"""Launchers whose jobs run on this host: their jobs start while the parent run is still being
+opened (``sweep.json`` says ``parent_pending``; a job waits for it in its run-opening thread,
+:func:`repro.app.job_tracking.open_run`). Any other launcher (SLURM, submitit) gets a parent run
+that exists before its jobs are submitted."""
+PARENT_JOIN_S = 120.0
+"""How long the sweep's end waits for a parent run still being opened."""
 
 
 class SweepCallback(Callback):
@@ -123,13 +136,28 @@ class SweepCallback(Callback):
         if not tracking.get("enabled"):
             tracking_client.stop_sweep_worker()  # prestarted by `repro run -m`, not needed
             return
+        worker = tracking_client.sweep_worker()
         try:
-            self._open_parent(tracking, config)
-            write_json(self.state, sweep_dir / SWEEP_FILE)
+            request = self._parent_request(tracking, config)
+            if str(config.hydra.launcher.get("_target_", "")) in _LOCAL_LAUNCHERS:
+                # Opened while Hydra checks the sweep's job configs (~0.2 s per job) and the jobs
+                # start: nothing waits for it but a job's own run-opening thread.
+                self.state["parent_pending"] = True
+                write_json(self.state, sweep_dir / SWEEP_FILE)
+                result: dict = {}
+                lock = threading.Lock()
+                thread = threading.Thread(target=self._open_parent, args=(worker, request, dict(self.state), result),
+                                          kwargs={"lock": lock}, name="repro-sweep-parent", daemon=True)
+                _SWEEPS.opening = (thread, result, lock)
+                thread.start()
+            else:
+                result = {}
+                self._open_parent(worker, request, self.state, result)
+                self.state.update(result)
+                self.state.pop("parent_pending", None)
         except Exception as exc:
             log.error("sweep: could not open the parent MLflow run (%s: %s); jobs run without one",
                       type(exc).__name__, exc)
-        worker = tracking_client.sweep_worker()
         if worker.listening():  # the jobs' processes log through it (they inherit the variable)
             os.environ[SOCKET_ENV] = worker.socket_path
 
@@ -159,30 +187,61 @@ class SweepCallback(Callback):
         tracking_client.stop_sweep_worker()  # nothing to track: MLflow is not opened at all
         return True
 
-    def _open_parent(self, tracking: dict, config) -> None:
-        """Have the sweep's tracking worker reap, then reopen or start the parent run
-        (:func:`repro.app.sweep_parent.open_parent`); waited for, so that ``sweep.json`` names
-        the parent before any job starts (a cluster job reads it from there)."""
-        uri = resolve_uri(tracking.get("uri"))
+    def _parent_request(self, tracking: dict, config) -> dict:
+        """The ``sweep_open`` request: what the parent run is (:mod:`repro.app.sweep_parent`)."""
         label = "sweep " + run_label(self.state["overrides"], self.state["experiment"], fallback="multirun")
         tags = run_tags(overrides=self.state["overrides"], sweep_dir=self.state["sweep_dir"],
                         sweep_key=self.state["sweep_key"], sweep_id=self.state["sweep_id"], role="sweep",
                         launcher=str(config.hydra.launcher.get("_target_", "")).rsplit(".", 1)[-1])
+        return dict(uri=resolve_uri(tracking.get("uri")), experiment=tracking["experiment_name"], label=label,
+                    sqlite_wal=tracking.get("sqlite_wal", True), sweep_key=self.state["sweep_key"],
+                    sweep_dir=self.state["sweep_dir"], owner_pid=os.getpid(),
+                    params={k: str(v) for k, v in sweep_params(self.state["overrides"]).items()},
+                    tags={k: str(v) for k, v in tags.items()})
+
+    @staticmethod
+    def _open_parent(worker, request: dict, state: dict, result: dict, *, lock: Any = None) -> None:
+        """Have the sweep's tracking worker reap, then reopen or start the parent run; put the
+        parent's fields in ``result`` and write ``state`` with them to ``sweep.json`` (where the
+        jobs find the parent). In a thread (local launchers) a failure is logged here."""
         start = time.perf_counter()
-        reply = tracking_client.sweep_worker().call(
-            "sweep_open", uri=uri, experiment=tracking["experiment_name"], label=label,
-            sqlite_wal=tracking.get("sqlite_wal", True), sweep_key=self.state["sweep_key"],
-            sweep_dir=self.state["sweep_dir"], owner_pid=os.getpid(),
-            params={k: str(v) for k, v in sweep_params(self.state["overrides"]).items()},
-            tags={k: str(v) for k, v in tags.items()})
-        log.debug("sweep: parent run %s opened by the tracking worker in %.2f s", reply["run_id"],
-                  time.perf_counter() - start)
-        if reply["reaped"]:
-            log.info("marked %d run(s) of killed processes KILLED", reply["reaped"])
-        if reply["resumed"]:
-            log.info("resuming sweep %s (MLflow parent run %s)", self.state["sweep_dir"], reply["run_id"])
-        self.state.update(parent_run_id=reply["run_id"], parent_run_name=reply["name"], tracking_uri=uri,
-                          experiment_name=tracking["experiment_name"], experiment_id=reply["experiment_id"])
+        try:
+            reply = worker.call("sweep_open", **request)
+        except Exception as exc:
+            if threading.current_thread() is threading.main_thread():
+                raise
+            log.error("sweep: could not open the parent MLflow run (%s: %s); jobs run without one",
+                      type(exc).__name__, exc)
+        else:
+            log.debug("sweep: parent run %s opened by the tracking worker in %.2f s", reply["run_id"],
+                      time.perf_counter() - start)
+            if reply["reaped"]:
+                log.info("marked %d run(s) of killed processes KILLED", reply["reaped"])
+            if reply["resumed"]:
+                log.info("resuming sweep %s (MLflow parent run %s)", state["sweep_dir"], reply["run_id"])
+            result.update(parent_run_id=reply["run_id"], parent_run_name=reply["name"], tracking_uri=request["uri"],
+                          experiment_name=request["experiment"], experiment_id=reply["experiment_id"])
+        finally:
+            with lock or contextlib.nullcontext():
+                result["parent_pending"] = False
+                if not result.get("abandoned"):  # else the sweep's end has written sweep.json
+                    write_json({**state, **result}, Path(state["sweep_dir"]) / SWEEP_FILE)
+
+    def _join_parent(self) -> None:
+        """The parent run opened in the background, if any, into this sweep's state."""
+        opening, _SWEEPS.opening = _SWEEPS.opening, None
+        if opening is None:
+            return
+        thread, result, lock = opening
+        thread.join(PARENT_JOIN_S)
+        with lock:
+            if thread.is_alive():
+                log.error("sweep: the parent MLflow run was not opened within %.0f s; the sweep ends without one",
+                          PARENT_JOIN_S)
+                result.clear()
+                result["abandoned"] = True
+            self.state.update({k: v for k, v in result.items() if k != "abandoned"})
+        self.state.pop("parent_pending", None)
 
     def on_multirun_end(self, config, **kwargs: Any) -> None:
         try:
@@ -200,6 +259,7 @@ class SweepCallback(Callback):
     def _finish(self, interrupted: BaseException | None) -> dict[str, Any]:
         if not self.state:
             return {}
+        self._join_parent()
         sweep_dir = Path(self.state["sweep_dir"])
         rows = collect_jobs(sweep_dir, self.state["sweep_id"], since=self.state["started"])
         seen = {r.get("job_num") for r in rows}
