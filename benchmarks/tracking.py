@@ -71,9 +71,9 @@ def main() -> None:
         run_add = med[("run", "mlflow")] - med[("run", "none")]
         job_add = (med[("sweep", "mlflow")] - med[("sweep", "none")]) / args.jobs
         print(f"repro run: tracking=none {med[('run', 'none')]:.2f} s, default MLflow {med[('run', 'mlflow')]:.2f} s "
-              f"-> +{run_add:.2f} s (target <= +0.5 s)")
+              f"-> {run_add:+.2f} s (target <= +0.5 s)")
         print(f"sweep of {args.jobs} jobs: tracking=none {med[('sweep', 'none')]:.2f} s, default MLflow "
-              f"{med[('sweep', 'mlflow')]:.2f} s -> +{job_add:.2f} s per job (target <= +0.2 s)")
+              f"{med[('sweep', 'mlflow')]:.2f} s -> {job_add:+.2f} s per job (target <= +0.2 s)")
         print(f"medians of {args.rounds} round(s); load average {os.getloadavg()[0]:.1f}")
 
 
