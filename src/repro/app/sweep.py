@@ -18,7 +18,6 @@ composes the sweep, and that also serves the jobs' runs (:mod:`repro.app.trackin
 """
 from __future__ import annotations
 
-import contextlib
 import logging
 import os
 import threading
@@ -140,21 +139,11 @@ class SweepCallback(Callback):
         try:
             request = self._parent_request(tracking, config)
             if str(config.hydra.launcher.get("_target_", "")) in _LOCAL_LAUNCHERS:
-                # Opened while Hydra checks the sweep's job configs (~0.2 s per job) and the jobs
-                # start: nothing waits for it but a job's own run-opening thread.
-                self.state["parent_pending"] = True
-                write_json(self.state, sweep_dir / SWEEP_FILE)
-                result: dict = {}
-                lock = threading.Lock()
-                thread = threading.Thread(target=self._open_parent, args=(worker, request, dict(self.state), result),
-                                          kwargs={"lock": lock}, name="repro-sweep-parent", daemon=True)
-                _SWEEPS.opening = (thread, result, lock)
-                thread.start()
+                self._open_parent_in_background(worker, request)
             else:
-                result = {}
-                self._open_parent(worker, request, self.state, result)
-                self.state.update(result)
-                self.state.pop("parent_pending", None)
+                result: dict = {}
+                _open_parent(worker, request, self.state, result, lock=threading.Lock(), background=False)
+                self.state.update({k: v for k, v in result.items() if k != "parent_pending"})
         except Exception as exc:
             log.error("sweep: could not open the parent MLflow run (%s: %s); jobs run without one",
                       type(exc).__name__, exc)
@@ -199,33 +188,17 @@ class SweepCallback(Callback):
                     params={k: str(v) for k, v in sweep_params(self.state["overrides"]).items()},
                     tags={k: str(v) for k, v in tags.items()})
 
-    @staticmethod
-    def _open_parent(worker, request: dict, state: dict, result: dict, *, lock: Any = None) -> None:
-        """Have the sweep's tracking worker reap, then reopen or start the parent run; put the
-        parent's fields in ``result`` and write ``state`` with them to ``sweep.json`` (where the
-        jobs find the parent). In a thread (local launchers) a failure is logged here."""
-        start = time.perf_counter()
-        try:
-            reply = worker.call("sweep_open", **request)
-        except Exception as exc:
-            if threading.current_thread() is threading.main_thread():
-                raise
-            log.error("sweep: could not open the parent MLflow run (%s: %s); jobs run without one",
-                      type(exc).__name__, exc)
-        else:
-            log.debug("sweep: parent run %s opened by the tracking worker in %.2f s", reply["run_id"],
-                      time.perf_counter() - start)
-            if reply["reaped"]:
-                log.info("marked %d run(s) of killed processes KILLED", reply["reaped"])
-            if reply["resumed"]:
-                log.info("resuming sweep %s (MLflow parent run %s)", state["sweep_dir"], reply["run_id"])
-            result.update(parent_run_id=reply["run_id"], parent_run_name=reply["name"], tracking_uri=request["uri"],
-                          experiment_name=request["experiment"], experiment_id=reply["experiment_id"])
-        finally:
-            with lock or contextlib.nullcontext():
-                result["parent_pending"] = False
-                if not result.get("abandoned"):  # else the sweep's end has written sweep.json
-                    write_json({**state, **result}, Path(state["sweep_dir"]) / SWEEP_FILE)
+    def _open_parent_in_background(self, worker, request: dict) -> None:
+        """Open the parent while Hydra checks the sweep's job configs (~0.2 s per job) and the
+        jobs start: only a job's own run-opening thread waits for it (``parent_pending``)."""
+        self.state["parent_pending"] = True
+        write_json(self.state, Path(self.state["sweep_dir"]) / SWEEP_FILE)
+        result: dict = {}
+        lock = threading.Lock()
+        thread = threading.Thread(target=_open_parent, args=(worker, request, dict(self.state), result),
+                                  kwargs={"lock": lock, "background": True}, name="repro-sweep-parent", daemon=True)
+        _SWEEPS.opening = (thread, result, lock)
+        thread.start()
 
     def _join_parent(self) -> None:
         """The parent run opened in the background, if any, into this sweep's state."""
@@ -327,6 +300,36 @@ class SweepCallback(Callback):
             artifacts=[str(sweep_dir / name) for name in (SUMMARY_FILE, AGGREGATE_FILE, AGGREGATE_LONG_FILE)])
         if unreadable is not None:
             raise unreadable
+
+
+def _open_parent(worker, request: dict, state: dict, result: dict, *, lock: threading.Lock, background: bool) -> None:
+    """Have the sweep's tracking worker reap, then reopen or start the parent run; put the
+    parent's fields in ``result`` and write ``state`` with them to ``sweep.json`` (where the jobs
+    find the parent), unless the sweep's end gave up on it (``result["abandoned"]``). In the
+    background a failure is logged here; otherwise it is raised."""
+    start = time.perf_counter()
+    try:
+        reply = worker.call("sweep_open", **request)
+    except Exception as exc:
+        if not background:
+            raise
+        log.error("sweep: could not open the parent MLflow run (%s: %s); jobs run without one",
+                  type(exc).__name__, exc)
+    else:
+        log.debug("sweep: parent run %s opened by the tracking worker in %.2f s", reply["run_id"],
+                  time.perf_counter() - start)
+        if reply["reaped"]:
+            log.info("marked %d run(s) of killed processes KILLED", reply["reaped"])
+        if reply["resumed"]:
+            log.info("resuming sweep %s (MLflow parent run %s)", state["sweep_dir"], reply["run_id"])
+        with lock:
+            result.update(parent_run_id=reply["run_id"], parent_run_name=reply["name"], tracking_uri=request["uri"],
+                          experiment_name=request["experiment"], experiment_id=reply["experiment_id"])
+    finally:
+        with lock:
+            result["parent_pending"] = False
+            if not result.get("abandoned"):
+                write_json({**state, **result}, Path(state["sweep_dir"]) / SWEEP_FILE)
 
 
 def finish_active(interrupted: BaseException | None = None) -> dict[str, Any]:
