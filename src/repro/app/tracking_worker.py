@@ -18,8 +18,9 @@ stream, in order: ``{"ok": true, ...}`` or ``{"ok": false, "kind": <exception cl
 ``sweep_open`` (replies the parent's id), ``sweep_close``.
 
 When stdin closes with a run still open (the run process died, e.g. SIGKILL), the run is ended
-KILLED; so is a sweep's parent run when the sweep's process dies. The worker ignores SIGINT: a Ctrl-C is the run process's to handle, which then ends the
-run KILLED through ``end``. Anything MLflow prints goes to stderr, never into the protocol.
+KILLED; so is a sweep's parent run when the sweep's process dies. The worker ignores SIGINT
+(and runs in a session of its own): a Ctrl-C is the run process's to handle, which then ends
+the run KILLED through ``end``. Anything MLflow prints goes to stderr, never into the protocol.
 """
 from __future__ import annotations
 
