@@ -31,7 +31,7 @@ FINGERS_GIF_SHA256 := 1452516bb43bf19702f93ca796bba635d708fdc57607597b1e207e9d3e
 # Stamp of the real hand data fetch (target real-hands, below).
 REAL_HANDS := .cache/realhands/.fetched
 
-.PHONY: venv reproduce sample-report report-check chromium test test-fast bench data clean-venv mediapipe-env pianist fingers-gif video-check calibrate real-hands sensitivity
+.PHONY: venv reproduce sample-report sample-html report-check chromium test test-fast bench data clean-venv mediapipe-env pianist fingers-gif video-check calibrate real-hands sensitivity
 
 $(STAMP): requirements.lock pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -118,11 +118,19 @@ chromium:
 	@command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1 || \
 	  { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium; }
 
-# Open the committed report in headless Chromium: no console errors, no failed or network
+# The committed sample as one self-contained HTML file (the same report as its report.md, CSS
+# and figures inlined; not committed), rebuilt from the sample's own inputs
+# (reports/$(REPORT_NAME)/run/) into outputs/; no pipeline runs.
+SAMPLE_HTML := outputs/reports/sample-$(REPORT_NAME)
+sample-html: $(STAMP)
+	rm -rf $(SAMPLE_HTML)
+	$(BIN)/repro report reports/$(REPORT_NAME)/run --out $(SAMPLE_HTML)
+
+# Open the committed sample's HTML in headless Chromium: no console errors, no failed or network
 # requests, every figure decodes, the first screen is not blank.
-report-check: $(STAMP) chromium
+report-check: sample-html chromium
 	@mkdir -p outputs
-	$(BIN)/python -m repro.app.report.browser reports/$(REPORT_NAME)/index.html --screenshot outputs/report-first-screen.png
+	$(BIN)/python -m repro.app.report.browser $(SAMPLE_HTML)/index.html --screenshot outputs/report-first-screen.png
 
 # The full suite, slow tests included; it builds the MediaPipe environment (~40 s measured) and
 # fetches the pianist clip first so that the MediaPipe checks run rather than skip.

@@ -337,14 +337,15 @@ def _sample_present() -> None:
 
 
 def test_committed_sample_report_matches_current_code(tmp_path):
-    """Rebuilding the committed report from its committed inputs gives the committed bytes."""
+    """Rebuilding the committed report from its committed inputs gives the committed bytes
+    (report.md and figures/; index.html, the same report inlined, is not committed)."""
     _sample_present()
     copy = tmp_path / SAMPLE.name
-    shutil.copytree(SAMPLE, copy)
+    shutil.copytree(SAMPLE, copy, ignore=shutil.ignore_patterns("index.html"))
     build_report(copy / "run", copy)
-    stale = "the committed report differs from what the current code builds: run `make reproduce` and commit reports/"
-    for name in ("index.html", "report.md"):
-        assert _strip_timestamps((copy / name).read_text()) == _strip_timestamps((SAMPLE / name).read_text()), (name, stale)
+    assert (copy / "index.html").is_file()
+    stale = "the committed report differs from what the current code builds: run `make sample-report` and commit reports/"
+    assert _strip_timestamps((copy / "report.md").read_text()) == _strip_timestamps((SAMPLE / "report.md").read_text()), stale
     built = sorted(p.name for p in (copy / "figures").iterdir())
     assert built == sorted(p.name for p in (SAMPLE / "figures").iterdir()), stale
     for name in built:

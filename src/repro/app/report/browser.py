@@ -1,6 +1,6 @@
 """Open a report in headless Chromium and check it the way a reader's browser would.
 
-``python -m repro.app.report.browser reports/paper_tables/index.html [--screenshot shot.png]``
+``python -m repro.app.report.browser outputs/reports/paper_tables/index.html [--screenshot shot.png]``
 
 Chromium is driven through the DevTools protocol over a pipe (``--remote-debugging-pipe``:
 JSON messages separated by NUL bytes on file descriptors 3 and 4), so no port is opened and no
