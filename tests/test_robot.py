@@ -142,6 +142,19 @@ def test_run_config_has_robot_group_and_rejects_typos():
     assert isinstance(cmd, RobotCommandConfig) and cmd.robot.episodes == 2 and cmd.seed == 7
 
 
+def test_every_gesture_has_one_task_env_and_one_step_budget():
+    """The robot's gesture-keyed tables follow the core's gesture list (data.schema.GESTURE_TASKS)."""
+    from dataclasses import fields
+
+    from repro.app.robot.tasks import TASK_ENVS
+    from repro.config import RobotStepBudgets
+    from repro.data.schema import DEFAULT_GESTURES, GESTURE_TASKS
+
+    assert tuple(GESTURE_TASKS) == DEFAULT_GESTURES == ("wave", "pick", "stack", "push")
+    assert tuple(TASK_ENVS) == DEFAULT_GESTURES
+    assert tuple(f.name for f in fields(RobotStepBudgets)) == DEFAULT_GESTURES
+
+
 @pytest.mark.parametrize(
     "change, match",
     [

@@ -17,7 +17,7 @@ from repro.realism_calibration import SEARCH_SEED
 __all__ = [
     "OutputConfig", "DataCommandConfig", "GenerateConfig", "RunConfig", "RUN_KEY_EXCLUDE",
     "CalibrationSettings", "CalibrationTarget", "RealismCalibrationSettings", "CalibrateConfig",
-    "RenderCommandConfig", "ExtractConfig", "RobotCommandConfig",
+    "ClipCommandConfig", "RenderCommandConfig", "ExtractConfig", "RobotCommandConfig",
 ]
 
 
@@ -148,17 +148,22 @@ class CalibrateConfig(RunConfig):
 
 
 @dataclass
-class RenderCommandConfig(DataCommandConfig):
-    """``repro render``: synthetic RGB-D clips of a generated dataset."""
+class ClipCommandConfig(DataCommandConfig):
+    """What the commands on RGB-D clips share: the dataset and the video settings (camera,
+    codec, landmark backend), so ``render`` draws clips with the camera ``extract`` reads them with."""
 
     video: VideoConfig = field(default_factory=VideoConfig)
 
 
 @dataclass
-class ExtractConfig(DataCommandConfig):
+class RenderCommandConfig(ClipCommandConfig):
+    """``repro render``: synthetic RGB-D clips of a generated dataset."""
+
+
+@dataclass
+class ExtractConfig(ClipCommandConfig):
     """``repro extract``: a clip directory through a landmark backend -> a landmark table."""
 
-    video: VideoConfig = field(default_factory=VideoConfig)
     output: OutputConfig = field(default_factory=OutputConfig)
 
 

@@ -7,7 +7,7 @@ from typing import Dict, List, Optional
 
 from repro.claims import DEFAULT_MIN_REPLICATES
 
-__all__ = ["ClaimRule", "EvidenceClass", "ClaimSpec", "InterpretationSpec", "PaperConfig"]
+__all__ = ["ClaimRule", "EvidenceClass", "PaperEntry", "ClaimSpec", "InterpretationSpec", "PaperConfig"]
 
 
 class ClaimRule(Enum):
@@ -43,13 +43,19 @@ class EvidenceClass(Enum):
 
 
 @dataclass
-class ClaimSpec:
-    """One number or statement of the paper and how a reproduction is judged against it."""
+class PaperEntry:
+    """What every entry of the paper group has: an id and the place in the paper it is about."""
 
     id: str = "?"
-    statement: str = ""
     source: str = ""
     """Where the paper says it (table, section)."""
+
+
+@dataclass
+class ClaimSpec(PaperEntry):
+    """One number or statement of the paper and how a reproduction is judged against it."""
+
+    statement: str = ""
     metric: str = ""
     """Key in results.json ``metrics`` (for ``dominant_axes``: the prefix of
     ``<metric>_<gesture>_<axis>``)."""
@@ -81,14 +87,12 @@ class ClaimSpec:
 
 
 @dataclass
-class InterpretationSpec:
+class InterpretationSpec(PaperEntry):
     """A reading this project makes where the paper is silent or unclear."""
 
-    id: str = "?"
     topic: str = ""
     paper_says: str = ""
     """Quote or paraphrase of the paper."""
-    source: str = ""
     our_reading: str = ""
     alternative: str = ""
     ablation: Optional[str] = None

@@ -6,16 +6,17 @@ z away from the camera (depth). The landmark order is MediaPipe's.
 """
 from __future__ import annotations
 
-DEFAULT_GESTURES: tuple[str, ...] = ("wave", "pick", "stack", "push")
-"""The paper's four gestures, in the order of its Fig. 2."""
-
 GESTURE_TASKS: dict[str, str] = {
     "wave": "initialise the gripper",
     "pick": "pick up an object",
     "stack": "stack the object on a box",
     "push": "push an object",
 }
-"""The Kinova Gen3 task each gesture triggers (paper, Fig. 4)."""
+"""The paper's four gestures, in the order of its Fig. 2, and the Kinova Gen3 task each
+triggers (Fig. 4)."""
+
+DEFAULT_GESTURES: tuple[str, ...] = tuple(GESTURE_TASKS)
+"""The paper's four gestures, in the order of its Fig. 2."""
 
 N_LANDMARKS = 21
 LANDMARK_NAMES: tuple[str, ...] = (

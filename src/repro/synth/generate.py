@@ -241,14 +241,8 @@ def n_chunks(cfg: GeneratorConfig, gestures: Sequence[str] = DEFAULT_GESTURES) -
     return -(-len(plan_videos(cfg, list(gestures))) // cfg.chunk_size)
 
 
-def generate(
-    cfg: GeneratorConfig,
-    *,
-    seed: int,
-    gestures: Sequence[str] = DEFAULT_GESTURES,
-    workers: int = 1,
-    progress: Callable[[int], None] | None = None,
-) -> LandmarkSet:
+def generate(cfg: GeneratorConfig, *, seed: int, gestures: Sequence[str] = DEFAULT_GESTURES, workers: int = 1,
+             progress: Callable[[int], None] | None = None) -> LandmarkSet:
     """Generate the whole dataset in memory.
 
     Parameters
@@ -318,14 +312,9 @@ def generate_features(
     return np.concatenate(feats), pd.concat(metas, ignore_index=True)
 
 
-def generate_variance_features(
-    cfg: GeneratorConfig,
-    *,
-    seed: int,
-    gestures: Sequence[str] = DEFAULT_GESTURES,
-    min_valid_frames: int = 2,
-    progress: Callable[[int], None] | None = None,
-) -> tuple[np.ndarray, pd.DataFrame]:
+def generate_variance_features(cfg: GeneratorConfig, *, seed: int, gestures: Sequence[str] = DEFAULT_GESTURES,
+                               min_valid_frames: int = 2, progress: Callable[[int], None] | None = None,
+                               ) -> tuple[np.ndarray, pd.DataFrame]:
     """The paper's variance features ``(n_videos, 21, 3)`` of the dataset of ``cfg``, streamed.
 
     The features of ``landmark_features(generate(cfg, seed=seed).landmarks)`` (the same random

@@ -37,16 +37,9 @@ PHALANX_LENGTHS = np.array(
 )
 # Rest direction of each finger in the f-l plane (splay), and the thumb's spread.
 _SPLAY = np.array([40.0, 8.0, 1.0, -6.0, -13.0]) * _DEG
-# Joint flexion at full curl (curl = 1): MCP/PIP/DIP, thumb CMC/MCP/IP.
-_FULL_FLEX = np.array(
-    [
-        [30.0, 45.0, 60.0],
-        [90.0, 100.0, 65.0],
-        [90.0, 100.0, 65.0],
-        [90.0, 100.0, 65.0],
-        [90.0, 100.0, 65.0],
-    ]
-) * _DEG
+# Joint flexion at full curl (curl = 1): the thumb's CMC/MCP/IP, then MCP/PIP/DIP of the four
+# fingers, which all curl alike.
+_FULL_FLEX = np.array([[30.0, 45.0, 60.0]] + [[90.0, 100.0, 65.0]] * 4) * _DEG
 
 
 def _finger_planes() -> tuple[np.ndarray, np.ndarray]:

@@ -38,13 +38,9 @@ __all__ = [
 ROBOT = "Kinova3"
 """robosuite's Kinova Gen3 with its default Robotiq 85 gripper; the skills use its geometry."""
 
-TASK_ENVS: dict[str, str] = {
-    "wave": "GripperInit",
-    "pick": "Lift",
-    "stack": "Stack",
-    "push": "Push",
-}
-"""Gesture -> robosuite environment name."""
+TASK_ENVS: dict[str, str] = {"wave": "GripperInit", "pick": "Lift", "stack": "Stack", "push": "Push"}
+"""Gesture -> the robosuite environment of its task (:data:`repro.data.schema.GESTURE_TASKS`;
+a test holds the two keyed alike)."""
 
 PERCEPTION_STREAM = 7
 """``spawn_key`` of the pose-error generator: ``SeedSequence(episode_seed, spawn_key=(7,))``. A
