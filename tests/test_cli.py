@@ -85,3 +85,65 @@ def test_the_tracking_worker_is_prestarted_only_for_a_run_that_tracks():
     for args in (["-m", "seed=1,2"], ["tracking=none"], ["tracking.enabled=false"], ["--cfg", "hydra"],
                  ["--info"], ["--hydra-help"]):
         assert not _may_track(args), args
+
+
+# --------------------------------------------------------------------------- hydra.mode without a second compose
+
+
+def _hydra_modes(config_names_and_overrides):
+    from hydra import compose, initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+
+    from conftest import CONF
+    from repro.config import register
+
+    register()
+    GlobalHydra.instance().clear()
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        return {(name, *ov): compose(name, list(ov), return_hydra_config=True).hydra.mode
+                for name, *ov in config_names_and_overrides}
+
+
+def test_no_project_config_sets_hydra_mode():
+    """repro.app.hydra_mode answers hydra.mode = None without composing; Hydra's own composition
+    agrees for the commands (every experiment: the slow test below)."""
+    from conftest import CONF
+    from repro.app.hydra_mode import conf_may_set_mode
+
+    assert not conf_may_set_mode(str(CONF))
+    assert set(_hydra_modes([("run",), ("generate",), ("calibrate",)]).values()) == {None}
+
+
+def test_the_mode_check_sees_a_config_that_could_set_hydra_mode(tmp_path):
+    from repro.app.hydra_mode import conf_may_set_mode
+
+    (tmp_path / "eval").mkdir()
+    (tmp_path / "eval" / "lopo.yaml").write_text("mode: lopo\n")  # a group's own `mode` key
+    assert not conf_may_set_mode(str(tmp_path))
+    (tmp_path / "as_sweep.yaml").write_text("# @package _global_\nhydra:\n  mode: MULTIRUN\n")
+    conf_may_set_mode.cache_clear()
+    assert conf_may_set_mode(str(tmp_path))
+
+
+@pytest.mark.slow
+def test_a_config_or_override_that_sets_hydra_mode_still_switches_it(tmp_path):
+    """Where a config file sets hydra.mode, Hydra composes to read it, as without the shortcut;
+    so does an override naming it; and no experiment of the project sets it."""
+    import shutil
+
+    from conftest import CONF
+
+    experiments = sorted(p.stem for p in (CONF / "experiment").glob("*.yaml"))
+    assert set(_hydra_modes([("run", f"experiment={e}") for e in experiments]).values()) == {None}
+    conf = tmp_path / "conf"
+    shutil.copytree(CONF, conf)
+    (conf / "experiment" / "as_sweep.yaml").write_text(
+        "# @package _global_\nexperiment: as_sweep\nhydra:\n  mode: MULTIRUN\n")
+    small = [*SMALL, "tracking=none", "hydra/launcher=basic"]
+    by_config = run_cli("run", *small, "experiment=as_sweep", "seed=0,1",
+                        f"hydra.sweep.dir={tmp_path / 'by_config'}", env={"REPRO_CONF_DIR": str(conf)})
+    assert by_config.returncode == 0, by_config.stderr[-2000:]
+    assert sorted(p.name for p in (tmp_path / "by_config").iterdir() if p.is_dir()) == ["0", "1"]
+    by_override = run_cli("run", *small, "hydra.mode=MULTIRUN", "seed=2,3", f"hydra.sweep.dir={tmp_path / 'by_override'}")
+    assert by_override.returncode == 0, by_override.stderr[-2000:]
+    assert sorted(p.name for p in (tmp_path / "by_override").iterdir() if p.is_dir()) == ["0", "1"]

@@ -46,18 +46,27 @@ def test_replicate_shifts_every_seed_of_the_run():
     assert (rep.seed, rep.model.random_state, rep.baseline.seed) == (15, 8, 15)
 
 
-def test_replicates_are_the_runs_of_their_seeds(tmp_path):
-    """Replicate seed s gives bit-identical metrics to a single run with seed s, whatever the
-    number of workers; claims are judged over all replicates; replicates.csv has one row each."""
+def _three_replicates(tmp_path):
     cfg = compose("run", SMALL + ["seed=40", "eval.n_seeds=3", "eval.workers=1", "notes.enabled=false"])
-    results = run_pipeline(cfg, tmp_path / "three")
+    return cfg, run_pipeline(cfg, tmp_path / "three")
+
+
+def test_replicates_in_worker_processes_are_the_serial_ones(tmp_path):
+    """The metrics of a replicate do not depend on the number of worker processes."""
+    cfg, results = _three_replicates(tmp_path)
+    parallel = run_replicates(cfg, [40, 41, 42], workers=2)
+    assert [_deterministic(r["metrics"]) for r in parallel] == [_deterministic(r["metrics"]) for r in results["replicates"][1:]]
+
+
+def test_replicates_are_the_runs_of_their_seeds(tmp_path):
+    """Replicate seed s gives bit-identical metrics to a single run with seed s; claims are
+    judged over all replicates; replicates.csv has one row each."""
+    cfg, results = _three_replicates(tmp_path)
     reps = results["replicates"]
     assert [r["seed"] for r in reps] == [40, 41, 42]
     single = run_pipeline(compose("run", SMALL + ["seed=41", "notes.enabled=false"]), tmp_path / "one")
     assert _deterministic(reps[1]["metrics"]) == _deterministic(single["metrics"])
     assert reps[0]["metrics"]["silhouette_train"] != reps[1]["metrics"]["silhouette_train"]
-    parallel = run_replicates(cfg, [40, 41, 42], workers=2)
-    assert [_deterministic(r["metrics"]) for r in parallel] == [_deterministic(r["metrics"]) for r in reps[1:]]
     within = next(c for c in results["claims"] if c["id"] == "table4_silhouette_proposed")
     assert within["n"] == 3 and within["values"] == [r["metrics"]["silhouette_test"] for r in reps]
     assert within["verdict"] == "inconclusive" and "5 needed" in within["reason"]  # 3 < min_replicates

@@ -13,6 +13,7 @@ import sys
 from pathlib import Path
 from typing import Callable
 
+from repro.app import hydra_mode
 from repro.app.cli_tasks import COMMANDS, conf_dir
 
 log = logging.getLogger("repro")
@@ -109,6 +110,7 @@ def _hydra_command(config_name: str, task: Callable, command: str) -> int:
 
     register()
     _claim_explicit_run_dir(sys.argv[1:])
+    hydra_mode.install(conf_dir())  # Hydra composes once, not twice (once only to read hydra.mode)
     app = hydra.main(version_base="1.3", config_path=str(conf_dir()), config_name=config_name)(
         _guard(task, command)
     )
