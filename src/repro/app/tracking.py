@@ -40,7 +40,7 @@ from repro.errors import ConfigError
 from repro.app.mlflow_store import experiment_id, get_client, reap_stale_runs, resolve_uri
 from repro.app.run_record import MAX_VALUE, dataset_input
 
-__all__ = ["RunTracker", "attach_report", "describe_error", "metric_values", "tracked_command"]
+__all__ = ["RunTracker", "TrackerBase", "attach_report", "describe_error", "metric_values", "tracked_command"]
 
 log = logging.getLogger("repro.app.tracking")
 
@@ -54,7 +54,33 @@ def _batches(items: list, size: int) -> Iterator[list]:
         yield items[i : i + size]
 
 
-class RunTracker:
+class TrackerBase:
+    """What every run tracker holds, in this process or through a tracking worker
+    (:class:`RunTracker`, :class:`repro.app.tracking_client.RemoteTracker`): where and under
+    which name the run is logged, the run once it exists, and the seconds its calls took."""
+
+    def __init__(self, uri: str, experiment: str, label: str, *, parent_run_id: str | None,
+                 sqlite_wal: bool, reap_stale: bool):
+        self.uri, self.experiment, self.label = uri, experiment, label
+        self.parent_run_id, self.sqlite_wal, self.reap_stale = parent_run_id, sqlite_wal, reap_stale
+        self.run_id: str | None = None
+        self.experiment_id: str | None = None
+        self.name: str | None = None
+        self.overhead_s = 0.0
+        """Seconds spent in tracking calls (import, store, logging, artefacts; or waiting for
+        the worker that does them)."""
+        self.ended: str | None = None
+
+    # Every public call adds its wall time to the overhead figure the benchmark reports.
+    def _timed(self, fn, *args, **kwargs):
+        start = time.perf_counter()
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            self.overhead_s += time.perf_counter() - start
+
+
+class RunTracker(TrackerBase):
     """One MLflow run: created RUNNING at :meth:`start`, ended honestly by :meth:`end`.
 
     Parameters
@@ -76,29 +102,11 @@ class RunTracker:
 
     def __init__(self, uri: str, experiment: str, label: str, *, parent_run_id: str | None = None,
                  sqlite_wal: bool = True, reap_stale: bool = False, owner_pid: int | None = None):
-        self.reap_stale = reap_stale
+        super().__init__(uri, experiment, label, parent_run_id=parent_run_id, sqlite_wal=sqlite_wal,
+                         reap_stale=reap_stale)
         # the process whose death ends the run (repro.pid, judged by reap_stale_runs): the
         # run process, also when a tracking worker (repro.app.tracking_worker) logs for it
         self.owner_pid = owner_pid or os.getpid()
-        self.uri = uri
-        self.sqlite_wal = sqlite_wal
-        self.experiment = experiment
-        self.label = label
-        self.parent_run_id = parent_run_id
-        self.run_id: str | None = None
-        self.experiment_id: str | None = None
-        self.name: str | None = None
-        self.overhead_s = 0.0
-        """Seconds spent in tracking calls (import, store, logging, artefacts)."""
-        self.ended: str | None = None
-
-    # Every public call adds its wall time to the overhead figure the benchmark reports.
-    def _timed(self, fn, *args, **kwargs):
-        start = time.perf_counter()
-        try:
-            return fn(*args, **kwargs)
-        finally:
-            self.overhead_s += time.perf_counter() - start
 
     def start(self, params: Mapping[str, str], tags: Mapping[str, str]) -> "RunTracker":
         return self._timed(self._start, params, tags)

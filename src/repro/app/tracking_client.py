@@ -28,7 +28,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from repro.errors import ConfigError
-from repro.app.tracking import describe_error, metric_values
+from repro.app.tracking import TrackerBase, describe_error, metric_values
 from repro.app.tracking_service import SOCKET_ENV
 
 __all__ = ["RemoteTracker", "TrackingWorkerError", "prestart", "prestart_sweep", "stop_sweep_worker", "sweep_worker"]
@@ -208,20 +208,15 @@ def _acquire() -> _Channel:
         return _channel
 
 
-class RemoteTracker:
+class RemoteTracker(TrackerBase):
     """A :class:`~repro.app.tracking.RunTracker` (same parameters, attributes and calls) whose
     MLflow calls run in this process's tracking worker. ``overhead_s`` is the time the run
     process spent on tracking: sending requests and waiting for the worker."""
 
     def __init__(self, uri: str, experiment: str, label: str, *, parent_run_id: str | None = None,
                  sqlite_wal: bool = True, reap_stale: bool = False):
-        self.uri, self.experiment, self.label = uri, experiment, label
-        self.parent_run_id, self.sqlite_wal, self.reap_stale = parent_run_id, sqlite_wal, reap_stale
-        self.run_id: str | None = None
-        self.experiment_id: str | None = None
-        self.name: str | None = None
-        self.overhead_s = 0.0
-        self.ended: str | None = None
+        super().__init__(uri, experiment, label, parent_run_id=parent_run_id, sqlite_wal=sqlite_wal,
+                         reap_stale=reap_stale)
         self._channel = _acquire()
 
     @property
@@ -229,13 +224,6 @@ class RemoteTracker:
         """Which worker logs this run: ``"sweep worker"`` (a sweep's, through its socket) or
         ``"own worker"`` (this process's); recorded in ``job.json`` as ``tracking_via``."""
         return "sweep worker" if self._channel.sock is not None else "own worker"
-
-    def _timed(self, fn, *args, **kwargs):
-        start = time.perf_counter()
-        try:
-            return fn(*args, **kwargs)
-        finally:
-            self.overhead_s += time.perf_counter() - start
 
     def start(self, params: Mapping[str, str], tags: Mapping[str, str]) -> "RemoteTracker":
         reply = self._timed(
