@@ -201,12 +201,11 @@ def test_sweep_through_sbatch_with_a_failing_job(tmp_path, cluster):
             assert "train_videos_per_gesture" in _tags(run)["repro.error"]
 
 
-def test_cancelled_sweep_resumes_submitting_only_unfinished_jobs(tmp_path, cluster):
-    """scancel a 4-job sweep once 2 jobs are done, rerun the command: the finished jobs are not
-    submitted again (reused as `skipped`), only the others go to SLURM and complete."""
-    experiment = f"cluster-resume-{uuid.uuid4().hex[:8]}"
-    sweep_dir = tmp_path / "sweep"
-    args = _sweep_args(cluster, experiment, sweep_dir, "seed=21,22,23,24")
+def _cancel_midway(tmp_path: Path, cluster: dict, experiment: str, sweep_dir: Path, args: list[str]):
+    """Start the 4-job sweep, scancel it once 2 SLURM tasks COMPLETED, wait until every task's
+    process has ended. Returns (attempt folder, jobs registered "ok"), or None when every task
+    ran to its end anyway (a running task outlives scancel: submitit's job process bypasses
+    SIGTERM), which leaves nothing to resume."""
     env = {**os.environ, **_env(tmp_path, cluster)}
     exe = str(Path(sys.executable).with_name("repro"))
     first = subprocess.Popen([exe, *args], cwd=tmp_path, env=env, stdout=subprocess.DEVNULL,
@@ -236,12 +235,33 @@ def test_cancelled_sweep_resumes_submitting_only_unfinished_jobs(tmp_path, clust
     subprocess.run(["scancel", array_id], check=True)
     _, err = first.communicate(timeout=120)
     assert first.returncode != 0, err[-3000:]
+    # sacct says CANCELLED at once, but a running task's process lives on until it ends or is
+    # killed and may still register its result: count the finished jobs once squeue lists
+    # none of the array's tasks (not even completing)
+    deadline = time.monotonic() + 120
+    while subprocess.run(["squeue", "-h", "-j", array_id], capture_output=True, text=True).stdout.strip():
+        assert time.monotonic() < deadline, "the cancelled tasks did not end"
+        time.sleep(0.5)
     states = _final_states([array_id])  # one row per task that ran, one for the tasks never started
-    assert list(states.values()).count("COMPLETED") in (2, 3), states
     assert all(s == "COMPLETED" or s.startswith("CANCELLED") for s in states.values()), states
-    # jobs whose results were registered (job.json "ok"): at least the COMPLETED ones
-    done_before = {n for n, s in job_status().items() if s == "ok"}
-    assert 2 <= len(done_before) < 4, f"not cancelled midway: {job_status()}"
+    done = {n for n, s in job_status().items() if s == "ok"}
+    assert len(done) >= 2, f"not cancelled midway: {job_status()}"
+    return None if len(done) == 4 else (attempt, done)
+
+
+def test_cancelled_sweep_resumes_submitting_only_unfinished_jobs(tmp_path, cluster):
+    """scancel a 4-job sweep once 2 jobs are done, rerun the command: the finished jobs are not
+    submitted again (reused as `skipped`), only the others go to SLURM and complete."""
+    for trial in range(3):  # until a cancellation leaves a job unfinished (see _cancel_midway)
+        experiment = f"cluster-resume-{uuid.uuid4().hex[:8]}"
+        sweep_dir = tmp_path / f"sweep{trial}"
+        args = _sweep_args(cluster, experiment, sweep_dir, "seed=21,22,23,24")
+        midway = _cancel_midway(tmp_path, cluster, experiment, sweep_dir, args)
+        if midway is not None:
+            break
+    else:
+        pytest.fail("three cancelled sweeps each ran all 4 jobs to their end: nothing left to resume")
+    attempt, done_before = midway
 
     again = run_cli(*args, env=_env(tmp_path, cluster), cwd=tmp_path, timeout=300)
     assert again.returncode == 0, again.stderr[-3000:]
