@@ -249,30 +249,7 @@ def _cancel_midway(tmp_path: Path, cluster: dict, experiment: str, sweep_dir: Pa
     return None if len(done) == 4 else (attempt, done)
 
 
-def test_cancelled_sweep_resumes_submitting_only_unfinished_jobs(tmp_path, cluster):
-    """scancel a 4-job sweep once 2 jobs are done, rerun the command: the finished jobs are not
-    submitted again (reused as `skipped`), only the others go to SLURM and complete."""
-    for trial in range(3):  # until a cancellation leaves a job unfinished (see _cancel_midway)
-        experiment = f"cluster-resume-{uuid.uuid4().hex[:8]}"
-        sweep_dir = tmp_path / f"sweep{trial}"
-        args = _sweep_args(cluster, experiment, sweep_dir, "seed=21,22,23,24")
-        midway = _cancel_midway(tmp_path, cluster, experiment, sweep_dir, args)
-        if midway is not None:
-            break
-    else:
-        pytest.fail("three cancelled sweeps each ran all 4 jobs to their end: nothing left to resume")
-    attempt, done_before = midway
-
-    again = run_cli(*args, env=_env(tmp_path, cluster), cwd=tmp_path, timeout=300)
-    assert again.returncode == 0, again.stderr[-3000:]
-    old, new = _attempts(sweep_dir)
-    assert old == attempt
-    resubmitted = _slurm_ids(new)
-    assert len(resubmitted) == 4 - len(done_before)
-    assert set(_final_states(resubmitted).values()) == {"COMPLETED"}
-    rows = {int(r["job"]): r for r in _rows(sweep_dir / "summary.csv")}
-    assert {n for n, r in rows.items() if r["status"] == "skipped"} == done_before
-    assert {n for n, r in rows.items() if r["status"] == "ok"} == set(range(4)) - done_before
+def _one_parent_with_four_finished_children(cluster: dict, experiment: str) -> None:
     # resumed in place: the one parent run is reopened and ends with 4 FINISHED children (each
     # job once: a recomputed job's killed run is superseded, a skipped job keeps its run)
     runs = _runs(cluster["uri"], [_experiment_id(cluster["uri"], experiment)])
@@ -280,6 +257,40 @@ def test_cancelled_sweep_resumes_submitting_only_unfinished_jobs(tmp_path, clust
     assert len(parents) == 1 and parents[0]["info"]["status"] == "FINISHED"
     kids = [r for r in runs if _tags(r).get("mlflow.parentRunId") == parents[0]["info"]["run_id"]]
     assert len(kids) == 4 and {k["info"]["status"] for k in kids} == {"FINISHED"}
+
+
+def test_cancelled_sweep_resumes_submitting_only_unfinished_jobs(tmp_path, cluster):
+    """scancel a 4-job sweep once 2 jobs are done, rerun the command: the finished jobs are not
+    submitted again (reused as `skipped`), only the others go to SLURM and complete.
+
+    A job counts as finished once its results are registered, which can be before its job.json
+    says "ok" (a task interrupted while logging to MLflow): such a job is reused too. When the
+    cancellation left no job unfinished, the scenario is repeated, up to 3 times."""
+    for trial in range(3):
+        experiment = f"cluster-resume-{uuid.uuid4().hex[:8]}"
+        sweep_dir = tmp_path / f"sweep{trial}"
+        args = _sweep_args(cluster, experiment, sweep_dir, "seed=21,22,23,24")
+        midway = _cancel_midway(tmp_path, cluster, experiment, sweep_dir, args)
+        if midway is None:
+            continue
+        attempt, done_before = midway
+        again = run_cli(*args, env=_env(tmp_path, cluster), cwd=tmp_path, timeout=300)
+        assert again.returncode == 0, again.stderr[-3000:]
+        rows = {int(r["job"]): r for r in _rows(sweep_dir / "summary.csv")}
+        skipped = {n for n, r in rows.items() if r["status"] == "skipped"}
+        assert done_before <= skipped and {n for n, r in rows.items() if r["status"] == "ok"} == set(range(4)) - skipped
+        _one_parent_with_four_finished_children(cluster, experiment)
+        attempts = _attempts(sweep_dir)
+        if skipped == set(range(4)):  # every job's results were registered: nothing to resubmit
+            assert attempts == [attempt]
+            continue
+        old, new = attempts
+        assert old == attempt
+        resubmitted = _slurm_ids(new)
+        assert len(resubmitted) == 4 - len(skipped)
+        assert set(_final_states(resubmitted).values()) == {"COMPLETED"}
+        return
+    pytest.fail("three cancelled sweeps each left no job unfinished: nothing was resubmitted")
 
 
 # One writer of the concurrency test: the project's RunTracker (what every job logs with),
