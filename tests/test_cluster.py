@@ -204,8 +204,8 @@ def test_sweep_through_sbatch_with_a_failing_job(tmp_path, cluster):
 def _cancel_midway(tmp_path: Path, cluster: dict, experiment: str, sweep_dir: Path, args: list[str]):
     """Start the 4-job sweep, scancel it once 2 SLURM tasks COMPLETED, wait until every task's
     process has ended. Returns (attempt folder, jobs registered "ok"), or None when every task
-    ran to its end anyway (a running task outlives scancel: submitit's job process bypasses
-    SIGTERM), which leaves nothing to resume."""
+    ran to its end anyway (a running task can outlive scancel and the sweep then completes),
+    which leaves nothing to resume."""
     env = {**os.environ, **_env(tmp_path, cluster)}
     exe = str(Path(sys.executable).with_name("repro"))
     first = subprocess.Popen([exe, *args], cwd=tmp_path, env=env, stdout=subprocess.DEVNULL,
@@ -234,7 +234,9 @@ def _cancel_midway(tmp_path: Path, cluster: dict, experiment: str, sweep_dir: Pa
         time.sleep(0.2)
     subprocess.run(["scancel", array_id], check=True)
     _, err = first.communicate(timeout=120)
-    assert first.returncode != 0, err[-3000:]
+    if first.returncode == 0:  # the tasks still running outlived the cancel and the sweep completed
+        assert [r["status"] for r in _rows(sweep_dir / "summary.csv")] == ["ok"] * 4, err[-3000:]
+        return None
     # sacct says CANCELLED at once, but a running task's process lives on until it ends or is
     # killed and may still register its result: count the finished jobs once squeue lists
     # none of the array's tasks (not even completing)
