@@ -46,22 +46,25 @@ def test_replicate_shifts_every_seed_of_the_run():
     assert (rep.seed, rep.model.random_state, rep.baseline.seed) == (15, 8, 15)
 
 
-def _three_replicates(tmp_path):
+@pytest.fixture(scope="module")
+def three_replicates(tmp_path_factory):
+    """A run of seed 40 with 3 replicates, serially: (config, results, run directory)."""
     cfg = compose("run", SMALL + ["seed=40", "eval.n_seeds=3", "eval.workers=1", "notes.enabled=false"])
-    return cfg, run_pipeline(cfg, tmp_path / "three")
+    out = tmp_path_factory.mktemp("replicates") / "three"
+    return cfg, run_pipeline(cfg, out), out
 
 
-def test_replicates_in_worker_processes_are_the_serial_ones(tmp_path):
+def test_replicates_in_worker_processes_are_the_serial_ones(three_replicates):
     """The metrics of a replicate do not depend on the number of worker processes."""
-    cfg, results = _three_replicates(tmp_path)
+    cfg, results, _ = three_replicates
     parallel = run_replicates(cfg, [40, 41, 42], workers=2)
     assert [_deterministic(r["metrics"]) for r in parallel] == [_deterministic(r["metrics"]) for r in results["replicates"][1:]]
 
 
-def test_replicates_are_the_runs_of_their_seeds(tmp_path):
+def test_replicates_are_the_runs_of_their_seeds(three_replicates, tmp_path):
     """Replicate seed s gives bit-identical metrics to a single run with seed s; claims are
     judged over all replicates; replicates.csv has one row each."""
-    cfg, results = _three_replicates(tmp_path)
+    _, results, three = three_replicates
     reps = results["replicates"]
     assert [r["seed"] for r in reps] == [40, 41, 42]
     single = run_pipeline(compose("run", SMALL + ["seed=41", "notes.enabled=false"]), tmp_path / "one")
@@ -70,7 +73,7 @@ def test_replicates_are_the_runs_of_their_seeds(tmp_path):
     within = next(c for c in results["claims"] if c["id"] == "table4_silhouette_proposed")
     assert within["n"] == 3 and within["values"] == [r["metrics"]["silhouette_test"] for r in reps]
     assert within["verdict"] == "inconclusive" and "5 needed" in within["reason"]  # 3 < min_replicates
-    with open(tmp_path / "three" / "replicates.csv") as f:
+    with open(three / "replicates.csv") as f:
         rows = list(csv.DictReader(f))
     assert [int(r["seed"]) for r in rows] == [40, 41, 42]
     assert not (tmp_path / "one" / "replicates.csv").exists()
