@@ -8,15 +8,27 @@ the job as failed.
 """
 from __future__ import annotations
 
-import logging
 import sys
-from pathlib import Path
-from typing import Callable
 
-from repro.app import hydra_mode
-from repro.app.cli_tasks import COMMANDS, conf_dir
+try:  # a Ctrl-C while the command's own modules load is one line and exit 130 too (see main)
+    import logging
+    import os
+    from pathlib import Path
+    from typing import Callable
+
+    from repro.app import hydra_mode
+    from repro.app.cli_tasks import COMMANDS, conf_dir
+except KeyboardInterrupt:
+    print("repro: interrupted while starting", file=sys.stderr)
+    raise SystemExit(130) from None
 
 log = logging.getLogger("repro")
+
+INTERRUPTED_EXIT = 130
+"""Exit status of a command ended by Ctrl-C (SIGINT): 128 + 2, as a shell reports it."""
+_interrupt: dict = {"what": "starting", "run_dir": None}
+"""What a Ctrl-C would interrupt now (``what``) and the run directory of the task under way
+(``run_dir``): :func:`main` names them in its one line."""
 
 USAGE = """\
 usage: repro <command> [overrides...]
@@ -57,12 +69,17 @@ def _guard(task: Callable, command: str):
     """
 
     def wrapped(cfg):
+        from hydra.core.hydra_config import HydraConfig
+
         from repro.errors import ReproError, StorageError
         from repro.validation import validate_config
 
+        _interrupt.update(what="running", run_dir=Path(HydraConfig.get().runtime.output_dir))
         try:
             validate_config(cfg)
-            return task(cfg)
+            outcome = task(cfg)
+            _interrupt["what"] = "finishing"
+            return outcome
         except ReproError as exc:
             error = exc
         except OSError as exc:
@@ -114,6 +131,7 @@ def _hydra_command(config_name: str, task: Callable, command: str) -> int:
     app = hydra.main(version_base="1.3", config_path=str(conf_dir()), config_name=config_name)(
         _guard(task, command)
     )
+    _interrupt["what"] = "composing the config"
     if command != "run":
         app()
         return 0
@@ -125,10 +143,9 @@ def _hydra_command(config_name: str, task: Callable, command: str) -> int:
         # Interrupted (Ctrl-C) or aborted (a launcher error) multirun: still write
         # summary.csv / aggregate.csv of the jobs that reported and end the parent run.
         outcome = sweep.finish_active(exc if not isinstance(exc, SystemExit) or exc.code else None)
-        if isinstance(exc, KeyboardInterrupt):
-            print(f"repro {command}: interrupted" + (f"; partial summary in {outcome['sweep_dir']}" if outcome else ""),
-                  file=sys.stderr)
-            return 130
+        if isinstance(exc, KeyboardInterrupt) and outcome:
+            print(f"repro {command}: interrupted; partial summary in {outcome['sweep_dir']}", file=sys.stderr)
+            return INTERRUPTED_EXIT
         raise
     outcome = sweep.settle()
     if outcome is None:
@@ -235,8 +252,49 @@ def _prestart_tracking(args: list[str]) -> None:
         tracking_client.prestart()
 
 
+def _interrupted_line(command: str | None) -> str:
+    """The one line of a Ctrl-C: what it interrupted and, inside a task, its run directory's state.
+
+    A ``job.json`` this process left ``running`` (the interrupt fell just before or after the
+    job's own handler, :func:`repro.app.jobs.run_job`) is marked ``killed`` here, so a claimed run
+    directory never looks running, or complete, after an interrupt."""
+    prog = f"repro {command}" if command else "repro"
+    line = f"{prog}: interrupted while {_interrupt['what']}"
+    run_dir = _interrupt["run_dir"]
+    if run_dir is None:
+        return line
+    try:
+        from repro.app.job_record import now, read_json, write_json
+        from repro.manifest import JOB_FILE
+
+        record = read_json(run_dir / JOB_FILE)
+        if not isinstance(record, dict):
+            return f"{line} ({run_dir}: no job record)"
+        if record.get("status") == "running" and record.get("pid") == os.getpid():
+            record.update(status="killed", error="interrupted: Ctrl-C", finished=now())
+            write_json(record, run_dir / JOB_FILE)
+        return f"{line} ({run_dir / JOB_FILE}: {record.get('status')})"
+    except Exception as exc:  # the interrupt is what the user must see
+        return f"{line} ({run_dir}: its job record could not be read or marked: {exc})"
+
+
 def main(argv: list[str] | None = None) -> int:
+    """The ``repro`` command. A Ctrl-C (SIGINT) at any point -- start-up, composing, running --
+    ends it with one line naming what was interrupted, and exit status 130."""
+    _interrupt.update(what="starting", run_dir=None)
     args = list(sys.argv[1:] if argv is None else argv)
+    command = args[0] if args and not args[0].startswith("-") else None
+    try:
+        return _main(args)
+    except KeyboardInterrupt:
+        try:
+            print(_interrupted_line(command), file=sys.stderr)
+        except KeyboardInterrupt:  # a second Ctrl-C while saying so
+            pass
+        return INTERRUPTED_EXIT
+
+
+def _main(args: list[str]) -> int:
     if not args or args[0] in ("-h", "--help", "help"):
         print(USAGE, end="")
         return 0
