@@ -17,6 +17,8 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
+
 import pytest
 
 from test_bad_input import assert_refused, run_repro
@@ -119,3 +121,183 @@ def test_a_job_record_left_running_by_an_interrupt_is_marked_killed(tmp_path, mo
     (run_dir / "job.json").write_text(json.dumps({"status": "running", "pid": os.getpid() + 1}))
     assert cli.main(["run"]) == 130
     assert json.loads((run_dir / "job.json").read_text())["status"] == "running"
+
+
+# --------------------------------------------------------------------------- Parquet written over
+
+from test_bad_input import long_table  # noqa: E402,F401  (the module's small valid table, a fixture)
+
+
+def _zero_mid_column(path: Path, column: str, n: int = 100) -> None:
+    """Write ``n`` zero bytes over the middle of ``column``'s data in the Parquet file (page data,
+    not the footer or a page header: the damage the issue found reads without error)."""
+    import pyarrow.parquet as pq
+
+    meta = pq.ParquetFile(path).metadata
+    i = meta.schema.names.index(column)
+    chunk = meta.row_group(0).column(i)
+    first = chunk.dictionary_page_offset if chunk.has_dictionary_page else chunk.data_page_offset
+    start = first + chunk.total_compressed_size // 2
+    raw = bytearray(path.read_bytes())
+    assert chunk.total_compressed_size > 4 * n and start + n < len(raw), chunk
+    raw[start:start + n] = bytes(n)
+    path.write_bytes(bytes(raw))
+
+
+def _landmark_set(long):
+    from repro.data.table import read_table
+
+    path = Path(os.environ.get("TMPDIR", "/tmp")) / f"hostile-{os.getpid()}.csv"
+    try:
+        long.to_csv(path, index=False)
+        return read_table(path)
+    finally:
+        path.unlink(missing_ok=True)
+
+
+def test_a_parquet_table_written_over_is_refused(long_table, tmp_path):
+    """100 zero bytes in the middle of the ``y`` column: the code before this change read the
+    file and ~17 ``y`` values silently became 0.0 or denormals; now the page checksum refuses it."""
+    from repro.data.table import read_table, write_table
+    from repro.errors import DataError
+
+    data = _landmark_set(long_table)
+    path = write_table(data, tmp_path / "t.parquet")
+    assert np.array_equal(read_table(path).landmarks, data.landmarks, equal_nan=True)  # intact: as written
+    _zero_mid_column(path, "y")
+    with pytest.raises(DataError, match=re.escape(str(path)) + ".*checksum"):
+        read_table(path)
+    out = run_repro("run", "data=landmarks", f"data.path={path}", "tracking=none", f"hydra.run.dir={tmp_path / 'run'}",
+                    env={"REPRO_CACHE_DIR": str(tmp_path / "cache")})
+    assert_refused(out, "run", re.escape(str(path)), "corrupt", "checksum")
+    assert not (tmp_path / "run" / "results.json").exists()
+
+
+def test_a_cache_frame_written_over_is_rebuilt_even_without_sha256_checks(tmp_path):
+    """``cache.verify=false`` skips the sha256 of an entry's files; a Parquet frame written over is
+    still caught (its pages' checksums) and the entry rebuilt instead of served."""
+    import pandas as pd
+
+    from repro.cache import CacheEntry, StageCache
+
+    cache = StageCache(tmp_path, verify=False)
+    frame = pd.DataFrame({"video_id": [f"v{i // 50}" for i in range(5000)], "y": np.random.default_rng(0).normal(size=5000)})
+    key = "a" * 64
+    cache.store("data", key, CacheEntry(frames={"meta": frame}))
+    assert cache.load("data", key).frames["meta"].equals(frame)
+    (parquet,) = cache.path("data", key).glob("*.parquet")
+    _zero_mid_column(parquet, "y")
+    assert cache.load("data", key) is None  # corrupt: removed, to be rebuilt
+    assert not cache.path("data", key).exists()
+
+
+# --------------------------------------------------------------------------- CSV formula injection
+
+def _formula(cell: str) -> bool:
+    """Whether a spreadsheet would evaluate this CSV cell (OWASP's list; a plain number is a number)."""
+    if cell[:1] not in ("=", "+", "-", "@", "\t", "\r"):
+        return False
+    try:
+        float(cell)
+        return False
+    except ValueError:
+        return True
+
+
+HOSTILE_IDS = ["=HYPERLINK(\"http://x\",\"y\")", "+SUM(1,2)", "-2+3", "@cmd", "\tx", "'=quoted", "'plain", "-5", "safe"]
+
+
+def test_escape_cell_round_trips_every_text_and_defuses_formulas():
+    from repro.table_files import FORMULA_START, escape_cell, unescape_cell
+
+    texts = HOSTILE_IDS + ["", "'", "''", "'''=", "=", "-", "+", "@", "\r1", "'\t", "-0.5", "+1e3", "-.5", "-inf", "a=b"]
+    for s in texts:
+        escaped = escape_cell(s)
+        assert unescape_cell(escaped) == s, s
+        # what a spreadsheet sees: no formula start, unless the text is a plain number
+        assert not escaped[:1] in FORMULA_START or s in ("-5", "-0.5", "+1e3", "-.5"), (s, escaped)
+    assert escape_cell("=1+1") == "'=1+1" and escape_cell("-0.5") == "-0.5" and escape_cell("'plain") == "'plain"
+
+
+def test_csv_text_escapes_text_cells_only():
+    import pandas as pd
+
+    from repro.table_files import csv_text
+
+    frame = pd.DataFrame({"video_id": ["=1+1", "-x", "ok"], "value": [-0.5, 1.0, -2.0], "n": [-1, 2, 3]})
+    lines = csv_text(frame).splitlines()
+    assert lines == ["video_id,value,n", "'=1+1,-0.5,-1", "'-x,1.0,2", "ok,-2.0,3"]
+
+
+@pytest.mark.parametrize("suffix", ["csv", "csv.gz", "parquet"])
+def test_hostile_ids_round_trip_through_the_landmark_table(suffix, long_table, tmp_path):
+    """Ids escaped in the CSV are read back as they were written (Parquet is not escaped)."""
+    import csv as csv_module
+    import gzip
+    import io
+
+    from repro.data.table import read_table, write_table
+
+    long = long_table.copy()
+    videos = list(dict.fromkeys(long["video_id"]))
+    rename = {v: HOSTILE_IDS[i % len(HOSTILE_IDS)] + f"#{i}" for i, v in enumerate(videos)}
+    long["video_id"] = long["video_id"].map(rename)
+    long["person_id"] = "=" + long["person_id"]
+    data = _landmark_set(long.assign(video_id=long["video_id"].str.replace("\t", "", regex=False)))
+    path = write_table(data, tmp_path / f"t.{suffix}")
+    back = read_table(path)
+    assert list(back.meta["video_id"]) == list(data.meta["video_id"])
+    assert list(back.meta["person_id"]) == list(data.meta["person_id"])
+    assert np.array_equal(back.landmarks, data.landmarks, equal_nan=True)
+    if suffix != "parquet":
+        text = gzip.decompress(path.read_bytes()).decode() if suffix == "csv.gz" else path.read_text()
+        cells = [c for row in list(csv_module.reader(io.StringIO(text)))[1:] for c in row]
+        assert not [c for c in cells if _formula(c)], "a formula reached the file"
+
+
+def test_a_foreign_table_keeps_ids_that_only_look_escaped(long_table, tmp_path):
+    """A quote is only taken for the writer's escape before a formula character (or a quote):
+    someone else's id ``'abc`` stays ``'abc``."""
+    from repro.data.table import read_table
+
+    long = long_table.assign(person_id="'" + long_table["person_id"])
+    path = tmp_path / "foreign.csv"
+    long.to_csv(path, index=False)
+    assert set(read_table(path).meta["person_id"]) == set(long["person_id"])
+
+
+def test_features_csv_and_summary_csv_defuse_formulas_in_ids(long_table, tmp_path):
+    """features.csv of a run on a table whose ids are formulas, and a sweep's summary.csv with a
+    formula in an error text and an override: every such cell quoted, numbers left numbers, and
+    the report's reader gives the ids back as they were."""
+    import csv as csv_module
+
+    import pandas as pd
+
+    from repro.app.report.load import Reader
+    from repro.app.sweep_summary import write_summary
+
+    long = long_table.copy()
+    long["video_id"] = "=" + long["video_id"]
+    long["person_id"] = "@" + long["person_id"]
+    table = tmp_path / "t.csv"
+    long.to_csv(table, index=False)
+    run_dir = tmp_path / "run"
+    out = run_repro("run", "data=landmarks", f"data.path={table}", "tracking=none", f"hydra.run.dir={run_dir}",
+                    "metrics.timing_repeats=1", "notes.enabled=false", env={"REPRO_CACHE_DIR": str(tmp_path / "cache")})
+    assert out.returncode == 0, out.stderr
+    rows = list(csv_module.DictReader((run_dir / "features.csv").open()))
+    assert rows and all(r["video_id"].startswith("'=") for r in rows)
+    numbers = [float(v) for r in rows for k, v in r.items() if k not in ("video_id", "split", "gesture", "predicted")]
+    assert min(numbers) < 0  # negative features are written as numbers, unquoted
+    read = Reader(tmp_path).csv(run_dir / "features.csv")
+    assert set(read["video_id"]) == set(long["video_id"])
+    assert pd.api.types.is_float_dtype(read[[c for c in read.columns if c.startswith("f_")][0]])
+
+    summary = tmp_path / "summary.csv"
+    write_summary([{"job_num": 0, "overrides": ["data.path=-cmd", "model.tol=-0.5"], "status": "failed",
+                    "error": "=cmd|' /C calc'!A0", "metrics": {"accuracy": -1.0}}], summary)
+    row = next(csv_module.DictReader(summary.open()))
+    assert row["data.path"] == "'-cmd" and row["error"].startswith("'=") and row["model.tol"] == "-0.5"
+    assert row["accuracy"] == "-1.0"
+    assert Reader(tmp_path).csv(summary)["error"].iloc[0] == "=cmd|' /C calc'!A0"

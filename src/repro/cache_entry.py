@@ -76,10 +76,10 @@ def read_entry(path: Path, *, verify: bool) -> CacheEntry:
         stem, suffix = name.rsplit(".", 1)
         if suffix == "npy":
             entry.arrays[stem] = _npy_from_buffer(raw)
-        elif suffix == "parquet":
-            import pandas as pd
+        elif suffix == "parquet":  # page checksums verified too (with verify=False, the only check)
+            from repro.table_files import read_parquet
 
-            entry.frames[stem] = pd.read_parquet(io.BytesIO(raw.tobytes()))
+            entry.frames[stem] = read_parquet(raw.tobytes(), name=path / name)
         elif name == "data.json":
             entry.data = json.loads(raw.tobytes())
     return entry
@@ -95,8 +95,10 @@ def write_entry_files(directory: Path, entry: CacheEntry) -> dict[str, dict[str,
             raise TypeError(f"cache: array '{name}' has dtype object (would need pickle)")
         np.save(directory / f"{name}.npy", arr, allow_pickle=False)
         files[f"{name}.npy"] = {}
+    from repro.table_files import write_parquet
+
     for name, frame in entry.frames.items():
-        frame.to_parquet(directory / f"{name}.parquet", index=False)
+        write_parquet(frame, directory / f"{name}.parquet")
         files[f"{name}.parquet"] = {}
     (directory / "data.json").write_text(json.dumps(entry.data, allow_nan=False))
     files["data.json"] = {}

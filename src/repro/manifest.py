@@ -23,6 +23,7 @@ from repro.cache import file_sha256
 from repro.claims import claims_markdown
 from repro.errors import io_operation
 from repro.file_names import JOB_FILE, NOISE_CURVE_FILE, RESULTS_FILE, SWEEP_FILE
+from repro.table_files import csv_text
 
 __all__ = [
     "RunProducts", "RunFile", "RUN_FILES", "RESULTS_FILE", "FEATURES_FILE", "MODEL_FILE",
@@ -77,7 +78,7 @@ class RunProducts:
 
 
 def _csv(frame: pd.DataFrame, **kwargs: Any) -> str:
-    return frame.to_csv(index=False, lineterminator="\n", **kwargs)
+    return csv_text(frame, **kwargs)
 
 
 def _em_trace(p: RunProducts) -> str:

@@ -12,6 +12,7 @@ from repro.experiment import Experiment
 from repro.features import feature_names
 from repro.manifest import FEATURES_FILE, RunProducts, write_run
 from repro.stages import cached_stage
+from repro.table_files import csv_text
 
 __all__ = ["write_outputs"]
 
@@ -52,8 +53,8 @@ def write_outputs(exp: Experiment, results: dict, cfg: RunConfig, out_dir: Path,
                   realism: dict | None = None) -> None:
     """Write the run directory (every file of :data:`repro.manifest.RUN_FILES`; results.json
     last, so it marks a complete run)."""
-    features_text = _cached_text(cache, exp, FEATURES_FILE, lambda: _features_frame(
-        exp, cfg.features.temporal_segments).to_csv(index=False, lineterminator="\n"))
+    features_text = _cached_text(cache, exp, FEATURES_FILE, lambda: csv_text(_features_frame(
+        exp, cfg.features.temporal_segments)))
     model = {"classifier": exp.classifier.to_dict(), "normaliser": exp.normaliser.to_dict(),
              "features": exp.extractor.get_params()}
     write_run(RunProducts(results, features_text, model, silhouette_samples, realism), out_dir)

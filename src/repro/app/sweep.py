@@ -39,6 +39,7 @@ from repro.app.sweep_summary import (AGGREGATE_FILE, AGGREGATE_LONG_FILE, SUMMAR
                                      group_metrics, sweep_params, write_summary)
 from repro.manifest import SWEEP_FILE
 from repro.stats import DEFAULT_REPLICATE_KEYS
+from repro.table_files import csv_text, unescape_frame
 from repro.app.mlflow_store import resolve_uri
 from repro.app.run_record import run_label, run_tags
 from repro.app import tracking_client
@@ -245,7 +246,7 @@ class SweepCallback(Callback):
         wide, long = aggregate_rows(rows, keys, replicate_keys=self.state.get("replicate_keys") or DEFAULT_REPLICATE_KEYS)
         for frame, name in ((wide, AGGREGATE_FILE), (long, AGGREGATE_LONG_FILE)):
             with atomic_path(sweep_dir / name) as tmp:
-                frame.to_csv(tmp, index=False, lineterminator="\n")
+                tmp.write_text(csv_text(frame))
         counts = {s: sum(r.get("status") == s for r in rows)
                   for s in ("ok", "skipped", "failed", "killed", "incomplete", "not started")}
         counts["not_started"] = counts.pop("not started")
@@ -283,7 +284,7 @@ class SweepCallback(Callback):
         metrics = {k: v for k, v in outcome.items() if k.startswith("n_") or k == "wall_s"}
         unreadable = None
         try:
-            metrics.update(group_metrics(pd.read_csv(sweep_dir / AGGREGATE_FILE)))
+            metrics.update(group_metrics(unescape_frame(pd.read_csv(sweep_dir / AGGREGATE_FILE))))
         except Exception as exc:  # the parent is ended all the same; the error is raised after
             unreadable = exc
         if interrupted is not None:

@@ -19,6 +19,7 @@ from repro.atomic import atomic_path
 from repro.app.job_record import read_json
 from repro.file_names import JOB_FILE, SUMMARY_FILE
 from repro.stats import DEFAULT_REPLICATE_KEYS, is_replicate_key, mean_interval, metric_bounds, parse_override
+from repro.table_files import csv_text
 
 __all__ = [
     "SUMMARY_FILE", "AGGREGATE_FILE", "AGGREGATE_LONG_FILE", "collect_jobs", "write_summary", "aggregate_rows",
@@ -69,7 +70,7 @@ def write_summary(rows: list[dict], path: Path) -> list[str]:
         records.append(rec)
     frame = pd.DataFrame(records)
     with atomic_path(path) as tmp:
-        frame.to_csv(tmp, index=False, lineterminator="\n")
+        tmp.write_text(csv_text(frame))
     return keys
 
 

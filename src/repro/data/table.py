@@ -33,6 +33,7 @@ from repro.data.schema import (
 from repro.data.table_checks import checked_frame_count, coordinate_column, first_bad, integer_column
 from repro.data.validate import check_gestures, person_disjoint_split, validate
 from repro.errors import ConfigError, DataError, OptionalDependencyError
+from repro.table_files import csv_text, read_parquet, unescape_frame, write_parquet
 
 __all__ = ["LandmarkSet", "META_COLUMNS", "TABLE_FORMATS", "read_table", "write_table", "to_long"]
 
@@ -81,6 +82,8 @@ def write_table(data: LandmarkSet, path: str | os.PathLike, *, with_split: bool 
 
     The file is written to a temporary name and renamed, so a crash never leaves a partial
     table under the final name. Gzip output has a zero timestamp, so equal data gives equal bytes.
+    CSV ids that a spreadsheet would take for formulas are escaped (:mod:`repro.table_files`;
+    :func:`read_table` reads them back as written); Parquet pages carry checksums.
     """
     path = Path(path)
     fmt = _format_of(path)
@@ -88,10 +91,10 @@ def write_table(data: LandmarkSet, path: str | os.PathLike, *, with_split: bool 
     with atomic_path(path) as tmp:
         if fmt == "parquet":
             _require_pyarrow(path)
-            long.to_parquet(tmp, index=False)
+            write_parquet(long, tmp)
         else:
             # repr-precision floats: reading back gives bit-identical arrays.
-            text = long.to_csv(index=False, lineterminator="\n", na_rep="")
+            text = csv_text(long, na_rep="")
             if fmt == "csv.gz":
                 with open(tmp, "wb") as raw, gzip.GzipFile(
                     fileobj=raw, mode="wb", compresslevel=6, mtime=0, filename=""
@@ -123,10 +126,7 @@ def _load_frame(path: Path) -> tuple[pd.DataFrame, int]:
     fmt = _format_of(path)
     if fmt == "parquet":
         _require_pyarrow(path)
-        try:
-            return pd.read_parquet(path), 0
-        except Exception as exc:  # pyarrow raises many types for a bad file
-            raise DataError(f"not a readable Parquet file ({exc})", source=str(path)) from exc
+        return read_parquet(path), 0  # page checksums verified: a file written over is refused
     try:
         df = pd.read_csv(
             path,
@@ -223,6 +223,8 @@ def read_table(
         raise DataError("table has a header but no rows", source=source)
 
     has_split = "split" in df.columns
+    if _format_of(path) != "parquet":  # CSV ids escaped against spreadsheet formulas (repro.table_files)
+        unescape_frame(df, _STRING_COLUMNS)
     for column in _STRING_COLUMNS:
         if column == "split" and not has_split:
             continue

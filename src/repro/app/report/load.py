@@ -28,6 +28,7 @@ from repro.manifest import (
     SILHOUETTE_SAMPLES_FILE, SWEEP_FILE, run_dir_problem,
 )
 from repro.stats import DEFAULT_REPLICATE_KEYS, split_replicates
+from repro.table_files import unescape_frame
 
 __all__ = ["ReportInputError", "Reader", "RunData", "SweepData", "RobotSweepData", "load"]
 
@@ -80,9 +81,10 @@ class Reader:
     def csv(self, path: Path) -> pd.DataFrame:
         text = self.text(path)
         try:
-            return pd.read_csv(io.StringIO(text), keep_default_na=True)
+            frame = pd.read_csv(io.StringIO(text), keep_default_na=True)
         except (pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
             raise ReportInputError(f"{path}: not a readable CSV ({exc})") from None
+        return unescape_frame(frame)  # the project's CSV: text escaped against spreadsheet formulas
 
 
 class _Grouped:

@@ -37,6 +37,7 @@ from repro.data.schema import DEFAULT_GESTURES, N_LANDMARKS, SPLITS
 from repro.data.table import META_COLUMNS, LandmarkSet, write_table
 from repro.data.validate import check_gestures
 from repro.errors import DataError
+from repro.table_files import unescape_frame
 from repro.app.video.clip import ClipInfo, Intrinsics, find_clips
 from repro.app.video.clip_stream import ClipReader
 from repro.config.video import VideoBackend, VideoConfig
@@ -144,6 +145,7 @@ def _read_truth(path: Path) -> dict[str, np.ndarray]:
     rules of :func:`~repro.data.table.read_table` (a rendered subset need not satisfy them)."""
     try:
         df = pd.read_csv(path, usecols=["video_id", "frame", "landmark", "x", "y", "z"], dtype={"video_id": "string"})
+        unescape_frame(df, ["video_id"])  # written by write_table: ids escaped against spreadsheet formulas
     except (OSError, ValueError, pd.errors.ParserError, EOFError) as exc:
         raise DataError(f"not a readable ground-truth table ({exc})", source=str(path)) from exc
     out = {}
