@@ -125,7 +125,7 @@ def test_a_job_record_left_running_by_an_interrupt_is_marked_killed(tmp_path, mo
 
 # --------------------------------------------------------------------------- Parquet written over
 
-from test_bad_input import long_table  # noqa: E402,F401  (the module's small valid table, a fixture)
+from test_bad_input import finished_run, long_table  # noqa: E402,F401  (fixtures: a small valid table, a finished run)
 
 
 def _zero_mid_column(path: Path, column: str, n: int = 100) -> None:
@@ -301,3 +301,124 @@ def test_features_csv_and_summary_csv_defuse_formulas_in_ids(long_table, tmp_pat
     assert row["data.path"] == "'-cmd" and row["error"].startswith("'=") and row["model.tol"] == "-0.5"
     assert row["accuracy"] == "-1.0"
     assert Reader(tmp_path).csv(summary)["error"].iloc[0] == "=cmd|' /C calc'!A0"
+
+
+# --------------------------------------------------------------------------- full disks
+
+# Every write under a directory goes to /dev/full, which fails each write with ENOSPC as a full
+# disk does: no privileges, no LD_PRELOAD, any Linux. In a subprocess too (`_FULL_DISK_LAUNCHER`).
+_FULL_DISK = '''
+import builtins, io, os
+_real_open = io.open
+def _full_under(root):
+    root = os.path.realpath(root)
+    def open_(file, mode="r", *args, **kwargs):
+        if isinstance(file, (str, bytes, os.PathLike)) and any(c in mode for c in "wax+"):
+            path = os.path.realpath(os.fsdecode(file))
+            if path == root or path.startswith(root + os.sep):
+                return _real_open("/dev/full", mode.replace("x", "w").replace("a", "w"), *args, **kwargs)
+        return _real_open(file, mode, *args, **kwargs)
+    builtins.open = io.open = open_
+'''
+_FULL_DISK_LAUNCHER = _FULL_DISK + '''
+import sys
+_full_under(sys.argv[1])
+from repro.app.cli import main
+sys.exit(main(sys.argv[2:]))
+'''
+
+
+def _run_on_full_disk(full: Path, *args: str, env: dict[str, str]) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-c", _FULL_DISK_LAUNCHER, str(full), *args], cwd=ROOT,
+                          env={**os.environ, **env}, capture_output=True, text=True, timeout=300)
+
+
+def test_the_simulated_full_disk_is_enospc():
+    namespace: dict = {}
+    exec(_FULL_DISK, namespace)
+    import builtins
+    import io
+
+    saved = builtins.open, io.open
+    try:
+        namespace["_full_under"]("/nonexistent-root")
+        with pytest.raises(OSError) as exc, open("/nonexistent-root/x.npy", "wb") as fh:
+            fh.write(b"x" * 100_000)
+        assert exc.value.errno == 28
+    finally:
+        builtins.open, io.open = saved
+
+
+def test_a_cache_store_on_a_full_disk_names_the_entry_and_leaves_none(tmp_path, monkeypatch):
+    """numpy writes .npy files with C fwrite, whose short write on a full disk was an OSError
+    naming no path ("264600 requested and 32752 written"); now it is one StorageError naming the
+    entry and the disk, and no entry (or temporary directory) is left."""
+    from repro.cache import CacheEntry, StageCache
+    from repro.errors import StorageError
+
+    namespace: dict = {}
+    exec(_FULL_DISK, namespace)
+    import builtins
+    import io
+
+    monkeypatch.setattr(builtins, "open", builtins.open)  # restored after the test
+    monkeypatch.setattr(io, "open", io.open)
+    cache = StageCache(tmp_path / "cache")
+    key = "b" * 64
+    (tmp_path / "cache").mkdir()
+    namespace["_full_under"](tmp_path / "cache")
+    with pytest.raises(StorageError) as exc:
+        cache.store("features", key, CacheEntry(arrays={"features": np.ones((1050, 21, 3))}, data={"n": 1}))
+    message = str(exc.value)
+    assert message.startswith(str(cache.path("features", key))), message
+    assert "cannot store the features stage's cache entry: no space left on the device (disk full)" in message
+    assert cache.load("features", key) is None
+    assert cache.info()["entries"] == 0 and cache.info()["stale_temp"] == 0
+
+
+def test_a_run_whose_cache_disk_is_full_is_one_line(tmp_path):
+    cache = tmp_path / "cache"
+    cache.mkdir()
+    run_dir = tmp_path / "run"
+    done = _run_on_full_disk(cache, "run", "tracking=none", "metrics.timing_repeats=1", "notes.enabled=false",
+                             f"hydra.run.dir={run_dir}", env={"REPRO_CACHE_DIR": str(cache)})
+    assert done.returncode == 2, done.stderr
+    assert "Traceback" not in done.stderr
+    (line,) = _messages(done.stderr)
+    assert line.startswith(f"repro run: error: {cache}/data/"), line
+    assert "cache entry: no space left on the device (disk full)" in line, line
+    assert not (run_dir / "results.json").exists()
+    assert json.loads((run_dir / "job.json").read_text())["status"] == "failed"
+    assert not [p for p in cache.rglob("*") if p.is_file()]
+
+
+@pytest.mark.slow  # ~15 s: the report draws its figures before the first write fails
+def test_a_report_on_a_full_disk_is_one_line_and_leaves_no_index(tmp_path, finished_run):
+    out = tmp_path / "report"
+    out.mkdir()
+    (out / "index.html").write_text("the last build's report")  # must not survive a failed rebuild
+    done = _run_on_full_disk(out, "report", str(finished_run), "--out", str(out), env={})
+    assert done.returncode == 2, done.stderr
+    assert "Traceback" not in done.stderr
+    (line,) = _messages(done.stderr)
+    assert re.match(rf"repro report: error: {re.escape(str(out))}/\S+: cannot write the report: no space left on the "
+                    r"device \(disk full\)$", line), line
+    assert not (out / "index.html").exists() and not (out / "report.md").exists()
+    assert not list(out.rglob(".*.tmp-*"))
+
+
+def test_a_real_full_disk_under_the_cache_is_one_line(tmp_path):
+    """The same on a real 256 KiB tmpfs (needs mount rights; skipped without): short writes and
+    pyarrow's own writer included."""
+    mnt = tmp_path / "small"
+    mnt.mkdir()
+    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=256k", "tmpfs", str(mnt)], capture_output=True).returncode:
+        pytest.skip("cannot mount a tmpfs here")
+    try:
+        out = run_repro("run", "tracking=none", "metrics.timing_repeats=1", "notes.enabled=false",
+                        f"hydra.run.dir={tmp_path / 'run'}", env={"REPRO_CACHE_DIR": str(mnt)})
+        assert_refused(out, "run", re.escape(str(mnt)), "cache entry: no space left on the device")
+        assert not (tmp_path / "run" / "results.json").exists()
+        assert not [p for p in mnt.rglob("*") if p.is_file()]
+    finally:
+        subprocess.run(["umount", str(mnt)], check=True)

@@ -50,6 +50,7 @@ from typing import Any, Iterable, Mapping
 from repro import paths
 from repro.cache_entry import CacheEntry, read_entry, write_entry_files
 from repro.cache_keys import STAGES, canonical_json, code_version, digest, file_sha256
+from repro.errors import io_operation
 
 __all__ = [
     "STAGES",
@@ -139,12 +140,19 @@ class StageCache:
     # ------------------------------------------------------------------ write
 
     def store(self, stage: str, key: str, entry: CacheEntry, *, describe: Any = None) -> None:
-        """Write an entry atomically (temp directory + rename); a concurrent writer may win."""
+        """Write an entry atomically (temp directory + rename); a concurrent writer may win.
+
+        A failed write (disk full, read-only, a file in the way) leaves no entry and raises a
+        :class:`~repro.errors.StorageError` naming the entry's directory and the reason."""
         if not self.enabled:
             return
         final = self.path(stage, key)
         if (final / "manifest.json").is_file():
             return
+        with io_operation(f"store the {stage} stage's cache entry", final):
+            self._store(stage, key, entry, final, describe)
+
+    def _store(self, stage: str, key: str, entry: CacheEntry, final: Path, describe: Any) -> None:
         final.parent.mkdir(parents=True, exist_ok=True)
         tmp = final.parent / f".tmp-{os.getpid()}-{uuid.uuid4().hex[:8]}"
         tmp.mkdir()

@@ -85,6 +85,15 @@ def read_entry(path: Path, *, verify: bool) -> CacheEntry:
     return entry
 
 
+class _Stream:
+    """A file seen by :func:`numpy.save` through its ``write`` only. numpy writes a real file
+    with C ``fwrite``, whose short write on a full disk becomes an OSError without errno
+    ("264600 requested and 32752 written"); through ``write`` it is ENOSPC, as for any write."""
+
+    def __init__(self, fh: Any):
+        self.write = fh.write
+
+
 def write_entry_files(directory: Path, entry: CacheEntry) -> dict[str, dict[str, Any]]:
     """Write ``entry``'s files into ``directory``; their sizes and sha256 by file name (the
     manifest's ``files``). TypeError for an object array (it would need pickle)."""
@@ -93,7 +102,8 @@ def write_entry_files(directory: Path, entry: CacheEntry) -> dict[str, dict[str,
         arr = np.asarray(arr)
         if arr.dtype == object:
             raise TypeError(f"cache: array '{name}' has dtype object (would need pickle)")
-        np.save(directory / f"{name}.npy", arr, allow_pickle=False)
+        with open(directory / f"{name}.npy", "wb") as fh:
+            np.save(_Stream(fh), arr, allow_pickle=False)
         files[f"{name}.npy"] = {}
     from repro.table_files import write_parquet
 

@@ -192,7 +192,8 @@ def report_main(argv: list[str]) -> int:
         print(f"repro report: error: {exc}", file=sys.stderr)
         return 2
     except OSError as exc:  # --out unwritable, read-only, full, or a file in the way
-        print(f"repro report: error: {StorageError.from_os_error(exc, operation='write the report')}", file=sys.stderr)
+        error = StorageError.from_os_error(exc, operation="write the report", path=args.out or "the report directory")
+        print(f"repro report: error: {error}", file=sys.stderr)
         return 2
     size = sum(p.stat().st_size for p in index.parent.rglob("*") if p.is_file())
     print(f"repro report: wrote {index} and {index.with_name('report.md')} "

@@ -24,7 +24,8 @@ from repro import __version__
 from repro.manifest import RESULTS_FILE
 from repro.app.report.cells import SECTION_TITLES
 from repro.app.report.document import FigureBlock, Paragraph, Section
-from repro.errors import ReproError
+from repro.atomic import write_bytes_atomic
+from repro.errors import ReproError, io_operation
 from repro.app.report.load import Reader, ReportInputError, RobotSweepData, RunData, load, snapshot_name
 from repro.app.report.section_claims import interpretations_section
 from repro.app.report.section_notes import notes_section, sweep_notes_table
@@ -194,17 +195,25 @@ def _snapshot(reader: Reader, source: Path, dest: Path) -> None:
     import json
 
     marker = {"note": "files copied by `repro report --snapshot`; replaced on the next build", "name": source.resolve().name}
-    (dest / _SNAPSHOT_MARK).write_text(json.dumps(marker) + "\n")
+    _write(dest / _SNAPSHOT_MARK, (json.dumps(marker) + "\n").encode())
     root = source.resolve()
     for path in reader.read:
         rel = path.resolve().relative_to(root)
         target = dest / rel
-        target.parent.mkdir(parents=True, exist_ok=True)
+        with io_operation("write the report's snapshot", target.parent):
+            target.parent.mkdir(parents=True, exist_ok=True)
         data = path.read_bytes()
         if path.suffix == ".csv" and len(data) > _GZIP_ABOVE:
-            target.with_name(target.name + ".gz").write_bytes(gzip.compress(data, compresslevel=9, mtime=0))
+            _write(target.with_name(target.name + ".gz"), gzip.compress(data, compresslevel=9, mtime=0))
         else:
-            target.write_bytes(data)
+            _write(target, data)
+
+
+def _write(path: Path, data: bytes) -> None:
+    """One file of the report, atomically: a full disk leaves the old file or none, never half
+    of one, and the error names the file."""
+    with io_operation("write the report", path):
+        write_bytes_atomic(data, path)
 
 
 def build_report(path: str | Path, out: str | Path | None = None, *, snapshot: bool = False,
@@ -239,15 +248,21 @@ def build_report(path: str | Path, out: str | Path | None = None, *, snapshot: b
             raise ReportInputError(f"--snapshot: the output {out_dir} must not be inside the run directory {path}")
         _snapshot(reader, path, out_dir / "run")
         data, reader = load(out_dir / "run")
-    out_dir.mkdir(parents=True, exist_ok=True)
+    with io_operation("create the report directory", out_dir):
+        out_dir.mkdir(parents=True, exist_ok=True)
     title, sections, figs = _document(data, out_dir)
+    # index.html goes first and comes last: a build that fails half-way (a full disk) leaves no
+    # index.html of the last build beside this build's figures
+    for name in ("index.html", "report.md"):
+        (out_dir / name).unlink(missing_ok=True)
     fig_dir = out_dir / "figures"
     if fig_dir.exists():
         for old in [*fig_dir.glob("*.png"), *fig_dir.glob("*.jpg")]:
             old.unlink()
-    fig_dir.mkdir(exist_ok=True)
+    with io_operation("create the report directory", fig_dir):
+        fig_dir.mkdir(exist_ok=True)
     for fig in figs:
-        (fig_dir / fig.filename).write_bytes(fig.png)
+        _write(fig_dir / fig.filename, fig.png)
     env = _env()
     context = {
         "title": title,
@@ -256,8 +271,8 @@ def build_report(path: str | Path, out: str | Path | None = None, *, snapshot: b
         "version": __version__,
         "kind": "run" if isinstance(data, RunData) else "sweep",
     }
-    (out_dir / "index.html").write_text(env.get_template("report.html.j2").render(**context), encoding="utf-8")
-    (out_dir / "report.md").write_text(env.get_template("report.md.j2").render(**context), encoding="utf-8")
+    _write(out_dir / "report.md", env.get_template("report.md.j2").render(**context).encode("utf-8"))
+    _write(out_dir / "index.html", env.get_template("report.html.j2").render(**context).encode("utf-8"))
     if mlflow_run is not None:
         from repro.app.tracking import attach_report  # imports mlflow: only for a tracked run
 
