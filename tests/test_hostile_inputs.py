@@ -21,6 +21,7 @@ import numpy as np
 
 import pytest
 
+import warm_repro
 from test_bad_input import assert_refused, run_repro
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -422,3 +423,46 @@ def test_a_real_full_disk_under_the_cache_is_one_line(tmp_path):
         assert not [p for p in mnt.rglob("*") if p.is_file()]
     finally:
         subprocess.run(["umount", str(mnt)], check=True)
+
+
+# --------------------------------------------------------------------------- repro cache --dir
+
+
+@pytest.mark.parametrize("target", ["missing", "file"])
+def test_cache_commands_refuse_a_dir_that_is_not_one(target, tmp_path):
+    """``--dir /nonexistent/x`` or a file said "removed 0 entries", exit 0, as if it had emptied a cache."""
+    path = tmp_path / "nonexistent" / "x"
+    if target == "file":
+        path = tmp_path / "a-file"
+        path.write_text("not a cache")
+    for action in ("clear", "info"):
+        out = run_repro("cache", action, "--dir", str(path), env={})
+        assert_refused(out, "cache", re.escape(str(path)), "no such directory" if target == "missing" else "not a directory")
+    assert not (tmp_path / "nonexistent").exists()
+    if target == "file":
+        assert path.read_text() == "not a cache"
+
+
+def test_cache_clear_removes_nothing_it_did_not_create(tmp_path):
+    """An empty ``data/`` of a project root, and a directory that only looks like a temporary
+    directory of a dead writer, are kept; a real leftover of a dead writer is removed."""
+    from repro.cache import CacheEntry, StageCache
+
+    root = tmp_path / "project"
+    (root / "data").mkdir(parents=True)  # a project's (empty) data directory, a stage's name
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
+    pid = int(dead.stdout)
+    lookalike = root / "model" / "ab" / f".tmp-{pid}-0123abcd"
+    (lookalike / "notes").mkdir(parents=True)
+    (lookalike / "thesis.tex").write_text("mine")
+    cache = StageCache(root)
+    cache.store("features", "c" * 64, CacheEntry(arrays={"f": np.zeros(3)}))
+    leftover = cache.path("features", "d" * 64).parent / f".tmp-{pid}-89abcdef"
+    leftover.mkdir(parents=True)
+    (leftover / "f.npy").write_bytes(b"half")
+    out = warm_repro.run_repro("cache", "clear", "--dir", str(root), cwd=ROOT)
+    assert out.returncode == 0, out.stderr
+    assert "removed 1 entry and 1 stale temporary dir(s)" in out.stdout, out.stdout
+    assert (root / "data").is_dir()
+    assert (lookalike / "thesis.tex").read_text() == "mine" and (lookalike / "notes").is_dir()
+    assert not leftover.exists() and not (root / "features").exists()

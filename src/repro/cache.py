@@ -48,9 +48,9 @@ from pathlib import Path
 from typing import Any, Iterable, Mapping
 
 from repro import paths
-from repro.cache_entry import CacheEntry, read_entry, write_entry_files
+from repro.cache_entry import ENTRY_FILE, CacheEntry, read_entry, write_entry_files
 from repro.cache_keys import STAGES, canonical_json, code_version, digest, file_sha256
-from repro.errors import io_operation
+from repro.errors import ConfigError, io_operation
 
 __all__ = [
     "STAGES",
@@ -116,6 +116,18 @@ class StageCache:
 
     def path(self, stage: str, key: str) -> Path:
         return self.root / stage / key[:2] / key
+
+    def check_root(self, *, must_exist: bool) -> None:
+        """Refuse a root that is a file (or anything but a directory), or -- ``must_exist``, a
+        directory the user named -- one that does not exist: ``clear`` or ``info`` would report
+        0 entries of a cache that is not there (a typo) as if it had been emptied."""
+        if self.root.is_dir():
+            return
+        if self.root.exists() or self.root.is_symlink():
+            raise ConfigError(f"{self.root}: is not a directory; expected the stage cache's directory")
+        if must_exist:
+            raise ConfigError(f"{self.root}: no such directory; expected the stage cache's directory "
+                              "(cache.dir of a run, or $REPRO_CACHE_DIR)")
 
     # ------------------------------------------------------------------ read
 
@@ -221,8 +233,14 @@ class StageCache:
 
     @staticmethod
     def _is_temp(path: Path) -> bool:
-        """A temporary directory of :meth:`store` or :meth:`_remove` (its name says whose pid)."""
-        return path.is_dir() and not path.is_symlink() and _TEMP.fullmatch(path.name) is not None
+        """A temporary directory of :meth:`store` or :meth:`_remove` (its name says whose pid)
+        holding nothing but files an entry has: a directory that only looks like one is kept."""
+        if not path.is_dir() or path.is_symlink() or _TEMP.fullmatch(path.name) is None:
+            return False
+        try:
+            return all(ENTRY_FILE.fullmatch(p.name) and p.is_file() and not p.is_symlink() for p in path.iterdir())
+        except OSError:
+            return False
 
     @staticmethod
     def _is_entry(stage: str, path: Path) -> bool:
@@ -267,11 +285,13 @@ class StageCache:
         """Remove temporary directories left by writers that died (their pid is gone)."""
         removed = 0
         for stage in STAGES:
+            touched = set()
             for tmp in self._children(stage):
                 if self._is_temp(tmp) and not _pid_alive(int(_TEMP.fullmatch(tmp.name).group(1))):
                     shutil.rmtree(tmp, ignore_errors=True)
                     removed += 1
-            self._prune_empty(stage)
+                    touched.add(tmp.parent)
+            self._prune_empty(stage, touched)
         return removed
 
     def clear(self, stage: str | None = None) -> int:
@@ -287,11 +307,13 @@ class StageCache:
                 raise ValueError(f"unknown stage '{s}'; known: {sorted(STAGES)}")
         removed = 0
         for s in stages:
+            touched = set()
             for entry in self._children(s):
                 if self._is_entry(s, entry):
                     self._remove(entry)
                     removed += 1
-            self._prune_empty(s)
+                    touched.add(entry.parent)
+            self._prune_empty(s, touched)
         kept = self.foreign(stage)
         if kept:
             names = ", ".join(str(p.relative_to(self.root)) for p in kept[:_LIST_KEPT])
@@ -300,8 +322,12 @@ class StageCache:
                         len(kept), self.root, names, more)
         return removed
 
-    def _prune_empty(self, stage: str) -> None:
-        # rmdir removes only empty directories: a shard holding anything else survives.
+    def _prune_empty(self, stage: str, touched: set[Path]) -> None:
+        """Remove empty shard directories of ``stage`` and then the stage directory, if that left
+        it empty -- but the stage directory only when this call emptied something in it
+        (``touched``: the shards entries were just deleted from): an empty ``data/`` of a project
+        root that ``--dir`` points at is not the cache's to remove. rmdir removes only empty
+        directories: one holding anything else survives."""
         d = self.root / stage
         if not d.is_dir() or d.is_symlink():
             return
@@ -309,9 +335,11 @@ class StageCache:
             if self._is_shard(shard):
                 try:
                     shard.rmdir()
+                    touched.add(shard)
                 except OSError:
                     pass
-        try:
-            d.rmdir()
-        except OSError:
-            pass
+        if touched:
+            try:
+                d.rmdir()
+            except OSError:
+                pass

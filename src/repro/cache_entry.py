@@ -6,6 +6,7 @@ from __future__ import annotations
 import hashlib
 import io
 import json
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -14,7 +15,11 @@ import numpy as np
 
 from repro.cache_keys import file_sha256
 
-__all__ = ["CacheEntry", "read_entry", "write_entry_files"]
+__all__ = ["CacheEntry", "ENTRY_FILE", "read_entry", "write_entry_files"]
+
+
+ENTRY_FILE = re.compile(r"[\w.-]+\.(?:npy|parquet)|data\.json|manifest\.json")
+"""Names of the files an entry directory holds (:func:`write_entry_files`, and the manifest)."""
 
 
 @dataclass

@@ -214,6 +214,13 @@ def cache_command(args: list[str]) -> int:
     parser.add_argument("--dir", help="cache directory (default: $REPRO_CACHE_DIR or <project>/.cache/repro)")
     ns = parser.parse_args(args)
     cache = StageCache(ns.dir)
+    from repro.errors import ReproError
+
+    try:
+        cache.check_root(must_exist=ns.dir is not None)
+    except ReproError as exc:
+        print(f"repro cache: error: {exc}", file=sys.stderr)
+        return 2
     if ns.action == "clear":
         removed = cache.clear(ns.stage)
         stale = cache.clean_stale()
