@@ -466,3 +466,36 @@ def test_cache_clear_removes_nothing_it_did_not_create(tmp_path):
     assert (root / "data").is_dir()
     assert (lookalike / "thesis.tex").read_text() == "mine" and (lookalike / "notes").is_dir()
     assert not leftover.exists() and not (root / "features").exists()
+
+
+# --------------------------------------------------------------------------- report of a tampered results.json
+
+
+@pytest.mark.parametrize("field, value", [
+    ("metrics.silhouette_train", "high"),  # the probe: a traceback in figures.silhouette_plot
+    ("metrics.accuracy_test", float("nan")),
+    ("claims.0.mean", "0.9"),
+    ("classes", "pick,push"),
+    ("em_trace.1", "x"),
+    ("confusion.train.0.0", None),
+])
+def test_report_refuses_results_it_cannot_draw_before_drawing(field, value, finished_run, tmp_path):
+    import shutil
+
+    run_dir = tmp_path / "run"
+    shutil.copytree(finished_run, run_dir)
+    results = json.loads((run_dir / "results.json").read_text())
+    *parents, last = field.split(".")
+    node = results
+    for part in parents:
+        node = node[int(part)] if isinstance(node, list) else node[part]
+    if isinstance(node, list):
+        node[int(last)] = value
+    else:
+        node[last] = value
+    (run_dir / "results.json").write_text(json.dumps(results))  # NaN written as JSON's NaN, which Python reads
+    out_dir = tmp_path / "report"
+    out = run_repro("report", str(run_dir), "--out", str(out_dir), env={})
+    shown = re.sub(r"\.(\d+)", r"[\1]", field)  # claims.0.mean -> claims[0].mean
+    assert_refused(out, "report", re.escape(str(run_dir / "results.json")), re.escape(f"'{shown}'"), "expected")
+    assert not out_dir.exists()

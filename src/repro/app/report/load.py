@@ -23,6 +23,7 @@ import pandas as pd
 
 from repro.errors import ReproError
 from repro.app.report.kind import is_sweep_dir, not_a_run_or_sweep, refusal
+from repro.app.report.results_check import check_results
 from repro.manifest import (
     FEATURES_FILE, JOB_FILE, MODEL_FILE, NOISE_CURVE_FILE, REALISM_FILE, RESULTS_FILE, ROBOT_FILE, SENSITIVITY_FILE,
     SILHOUETTE_SAMPLES_FILE, SWEEP_FILE, run_dir_problem,
@@ -239,6 +240,9 @@ def load_run(path: Path, reader: Reader | None = None) -> RunData:
     results = reader.json(results_path)
     if not isinstance(results, dict) or "metrics" not in results or "claims" not in results:
         raise ReportInputError(f"{results_path}: expected the results of `repro run` (keys 'metrics' and 'claims')")
+    problem = check_results(results, str(results_path))  # before anything is drawn from it
+    if problem:
+        raise ReportInputError(problem)
     overrides, source = _overrides(reader, path, results)
     features_path = reader.find(path, FEATURES_FILE)
     model_path = path / MODEL_FILE
