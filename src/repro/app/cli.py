@@ -74,7 +74,8 @@ def _guard(task: Callable, command: str):
         from repro.errors import ReproError, StorageError
         from repro.validation import validate_config
 
-        _interrupt.update(what="running", run_dir=Path(HydraConfig.get().runtime.output_dir))
+        hydra_dir = HydraConfig.get().runtime.output_dir if HydraConfig.initialized() else None
+        _interrupt.update(what="running", run_dir=Path(hydra_dir) if hydra_dir else None)
         try:
             validate_config(cfg)
             outcome = task(cfg)
@@ -276,8 +277,8 @@ def _interrupted_line(command: str | None) -> str:
         from repro.manifest import JOB_FILE
 
         record = read_json(run_dir / JOB_FILE)
-        if not isinstance(record, dict):
-            return f"{line} ({run_dir}: no job record)"
+        if not isinstance(record, dict):  # not claimed yet, or a command without a job record
+            return f"{line} (in {run_dir})"
         if record.get("status") == "running" and record.get("pid") == os.getpid():
             record.update(status="killed", error="interrupted: Ctrl-C", finished=now())
             write_json(record, run_dir / JOB_FILE)
@@ -307,6 +308,8 @@ def _main(args: list[str]) -> int:
         print(USAGE, end="")
         return 0
     command, rest = args[0], args[1:]
+    if command in ("report", "cache"):
+        _interrupt["what"] = "building the report" if command == "report" else "working on the stage cache"
     if command == "report":
         return report_main(rest)
     if command == "cache":

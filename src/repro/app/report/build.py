@@ -248,7 +248,7 @@ def build_report(path: str | Path, out: str | Path | None = None, *, snapshot: b
             raise ReportInputError(f"--snapshot: the output {out_dir} must not be inside the run directory {path}")
         _snapshot(reader, path, out_dir / "run")
         data, reader = load(out_dir / "run")
-    with io_operation("create the report directory", out_dir):
+    with io_operation("write the report", out_dir):
         out_dir.mkdir(parents=True, exist_ok=True)
     title, sections, figs = _document(data, out_dir)
     # index.html goes first and comes last: a build that fails half-way (a full disk) leaves no
@@ -259,7 +259,7 @@ def build_report(path: str | Path, out: str | Path | None = None, *, snapshot: b
     if fig_dir.exists():
         for old in [*fig_dir.glob("*.png"), *fig_dir.glob("*.jpg")]:
             old.unlink()
-    with io_operation("create the report directory", fig_dir):
+    with io_operation("write the report", fig_dir):
         fig_dir.mkdir(exist_ok=True)
     for fig in figs:
         _write(fig_dir / fig.filename, fig.png)
