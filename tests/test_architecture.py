@@ -2,13 +2,13 @@
 dependency, and no two modules import each other (directly or around a loop)."""
 from __future__ import annotations
 
-import ast
 import pkgutil
 import subprocess
 import sys
 from pathlib import Path
 
 import repro
+from repro.import_graph import ImportGraph
 
 SRC = Path(repro.__file__).resolve().parent
 SHELLS = ("repro.app",)
@@ -43,37 +43,10 @@ def test_core_modules_load_no_shell_dependency():
             f"{m} -> {h}" for m, h in culprits.items() if h))
 
 
-def _module_file(name: str) -> Path | None:
-    rel = Path(*name.split(".")[1:])
-    for path in (SRC / rel / "__init__.py", SRC / f"{rel}.py") if rel.parts else (SRC / "__init__.py",):
-        if path.is_file():
-            return path
-    return None
-
-
 def import_graph() -> dict[str, set[str]]:
-    """repro module -> the repro modules it imports anywhere in its source (lazy imports too)."""
-    known = set(MODULES) | {"repro"}
-    graph: dict[str, set[str]] = {}
-    for name in sorted(known):
-        path = _module_file(name)
-        if path is None:
-            continue
-        package = name if path.name == "__init__.py" else name.rpartition(".")[0]
-        deps: set[str] = set()
-        for node in ast.walk(ast.parse(path.read_text(), str(path))):
-            if isinstance(node, ast.Import):
-                targets = [a.name for a in node.names]
-            elif isinstance(node, ast.ImportFrom):
-                base = node.module or ""
-                if node.level:
-                    base = ".".join(package.split(".")[: len(package.split(".")) - node.level + 1] + ([base] if base else []))
-                targets = [f"{base}.{a.name}" if f"{base}.{a.name}" in known else base for a in node.names]
-            else:
-                continue
-            deps |= {t for t in targets if t in known and t != name}
-        graph[name] = deps
-    return graph
+    """repro module -> the repro modules it imports anywhere in its source (lazy imports too),
+    from the one parser of the package's imports (the stage cache's code versions use it too)."""
+    return {m: set(deps) for m, deps in ImportGraph(SRC, exact=True).graph().items()}
 
 
 def find_cycles(graph: dict[str, set[str]]) -> list[list[str]]:

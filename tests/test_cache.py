@@ -7,7 +7,6 @@ import logging
 import numpy as np
 import pytest
 
-from repro import cache_keys
 from repro.cache import CacheEntry, StageCache
 from repro.experiment import TIMING_METRICS
 from repro.pipeline import run_pipeline
@@ -53,17 +52,17 @@ def test_voting_ablation_reuses_data_features_and_model(tmp_path):
     _same_results(fresh, res)
 
 
-def test_keys_follow_config_inputs_and_code(tmp_path, monkeypatch):
+def test_keys_follow_config_inputs_and_code(tmp_path):
     c = StageCache(tmp_path)
-    k = c.key("data", {"seed": 0})
-    assert k == c.key("data", {"seed": 0})
-    assert k != c.key("data", {"seed": 1})
-    assert c.key("features", {"kind": "variance"}, {"data": "a"}) != c.key("features", {"kind": "variance"}, {"data": "b"})
-    # editing a stage's code changes its key (the code version is a hash of its sources)
-    monkeypatch.setitem(cache_keys._code_versions, "data", "edited")
-    assert c.key("data", {"seed": 0}) != k
+    k = c.key("data", {"seed": 0}, code="v1")
+    assert k == c.key("data", {"seed": 0}, code="v1")
+    assert k != c.key("data", {"seed": 1}, code="v1")
+    assert c.key("features", {"kind": "variance"}, {"data": "a"}, code="v1") != c.key(
+        "features", {"kind": "variance"}, {"data": "b"}, code="v1")
+    # another code version (tests/test_cache_keys.py: what an edit does to it) is another key
+    assert c.key("data", {"seed": 0}, code="v2") != k
     with pytest.raises(ValueError, match="unknown stage"):
-        c.key("nope", {})
+        c.key("nope", {}, code="v1")
 
 
 def test_seed_change_misses_data(tmp_path):

@@ -7,9 +7,10 @@ resume index (run key -> directory of a finished run, see :mod:`repro.app.jobs`)
 
 An entry's key is the sha256 of
 
-* the stage name and its *code version* -- a hash of the source files of the modules the stage
-  runs plus the versions of numpy/scipy/scikit-learn, so editing the generator invalidates
-  cached datasets without anyone remembering to bump a number;
+* the stage name and its *code version* -- a hash of the source of every module the stage's
+  computation can reach by imports, plus the versions of numpy/scipy/scikit-learn/pandas
+  (:func:`repro.cache_keys.code_version`), so editing the generator invalidates cached datasets
+  without anyone remembering to bump a number;
 * the stage's resolved config (canonical JSON);
 * the keys of the stage's inputs (a feature entry names the dataset entry it was computed from,
   a dataset read from a file names the file's sha256).
@@ -49,7 +50,7 @@ from typing import Any, Iterable, Mapping
 
 from repro import paths
 from repro.cache_entry import CacheEntry, read_entry, write_entry_files
-from repro.cache_keys import STAGES, canonical_json, code_version, digest, file_sha256
+from repro.cache_keys import STAGES, canonical_json, code_version, digest, file_sha256, stage_modules
 
 __all__ = [
     "STAGES",
@@ -58,6 +59,7 @@ __all__ = [
     "canonical_json",
     "digest",
     "code_version",
+    "stage_modules",
     "file_sha256",
 ]
 
@@ -107,11 +109,12 @@ class StageCache:
 
     # ------------------------------------------------------------------ keys
 
-    def key(self, stage: str, config: Any, inputs: Mapping[str, str] | None = None) -> str:
-        """Key of a stage's output: hash of stage, code version, config and input keys."""
+    def key(self, stage: str, config: Any, inputs: Mapping[str, str] | None = None, *, code: str) -> str:
+        """Key of a stage's output: hash of stage, code version (``code``, from
+        :func:`repro.cache_keys.code_version`), config and input keys."""
         if stage not in STAGES:
             raise ValueError(f"unknown stage '{stage}'; known: {sorted(STAGES)}")
-        return digest(stage, code_version(stage), config, dict(inputs or {}))
+        return digest(stage, code, config, dict(inputs or {}))
 
     def path(self, stage: str, key: str) -> Path:
         return self.root / stage / key[:2] / key
@@ -138,8 +141,11 @@ class StageCache:
 
     # ------------------------------------------------------------------ write
 
-    def store(self, stage: str, key: str, entry: CacheEntry, *, describe: Any = None) -> None:
-        """Write an entry atomically (temp directory + rename); a concurrent writer may win."""
+    def store(self, stage: str, key: str, entry: CacheEntry, *, describe: Any = None, code: str | None = None) -> None:
+        """Write an entry atomically (temp directory + rename); a concurrent writer may win.
+
+        ``code``: the code version the key was made with, recorded in the manifest (``None``:
+        the whole package's, as for ``run``)."""
         if not self.enabled:
             return
         final = self.path(stage, key)
@@ -151,7 +157,7 @@ class StageCache:
         try:
             files = write_entry_files(tmp, entry)
             manifest = {
-                "stage": stage, "key": key, "code_version": code_version(stage),
+                "stage": stage, "key": key, "code_version": code if code is not None else code_version(),
                 "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "files": files, "describe": describe,
             }
             # The manifest is written last: a directory without one is never read.

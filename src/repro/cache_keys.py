@@ -1,42 +1,40 @@
 """Content keys of the stage cache: canonical JSON, digests, file hashes, and each stage's code version.
 
 An entry's key (:meth:`repro.cache.StageCache.key`) is the sha256 of the stage name, its *code
-version* -- a hash of the source files of the modules the stage runs (:data:`STAGES`) plus the
-versions of numpy/scipy/scikit-learn/pandas, so editing the generator invalidates cached datasets
-without anyone remembering to bump a number -- its resolved config (canonical JSON) and the keys
-of its inputs.
+version*, its resolved config (canonical JSON) and the keys of its inputs.
+
+A stage's code version is derived, not listed: the sha256 of the source of every module of the
+package that the stage's computation can run -- the module that defines the function computing
+it (:func:`stage_modules`, the ``compute`` given to :func:`repro.stages.cached_stage`) and every
+module reachable from it by imports (:class:`repro.import_graph.ImportGraph`: transitive, lazy
+imports inside functions included, parent packages' ``__init__`` too) -- plus the versions of
+numpy/scipy/scikit-learn/pandas. Editing any code a stage can reach invalidates its entries
+without anyone remembering to bump a number or to keep a list. The ``run`` stage (a finished
+run reused whole, :func:`repro.experiment.run_key`) is versioned by every module of the package.
+
+Versions are computed once per process (about 40 ms for every stage, ``benchmarks/cache.py``).
 """
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import os
 from importlib import metadata
-from pathlib import Path
-from typing import Any, Iterable
+from typing import Any, Callable, Iterable
 
 from repro import paths
+from repro.import_graph import ImportGraph
 
-__all__ = ["STAGES", "canonical_json", "digest", "code_version", "file_sha256"]
+__all__ = ["STAGES", "canonical_json", "digest", "code_version", "stage_modules", "file_sha256"]
 
-_SRC = paths.package_dir()
-
-STAGES: dict[str, tuple[str, ...]] = {
-    # stage -> source files (relative to src/repro) whose code decides the stage's output
-    "data": ("synth", "data", "config"),
-    "features": ("features.py",),
-    "model": ("model",),
-    "evaluation": ("metrics.py", "stats.py", "baselines.py", "crossval.py", "evaluation.py", "experiment.py"),
-    "notes": ("notes.py", "experiment.py", "features.py", "model", "metrics.py", "stats.py"),  # reviewer notes
-    "outputs": ("outputs.py", "features.py", "model"),  # deterministic files (features.csv)
-    "robot": ("app/robot", "app/robot_stage.py", "config"),  # recognised clips executed, command latency
-    "robot_filmstrips": ("app/robot", "app/robot_stage.py", "config"),  # offscreen filmstrips per task
-    "run": (".",),  # the whole package: a finished run is only reused by identical code
-}
-"""Stages and the code each depends on (directories are taken whole)."""
+STAGES = ("data", "features", "model", "evaluation", "notes", "outputs", "robot", "robot_filmstrips", "run")
+"""The cached stages (a stage's entries live in ``<cache>/<stage>/``). What each one's code is
+comes from the function that computes it (:func:`stage_modules`), except ``run``: the whole package."""
 
 _LIBRARIES = ("numpy", "scipy", "scikit-learn", "pandas")
-_code_versions: dict[str, str] = {}
+_graph: ImportGraph | None = None
+_code_versions: dict[frozenset[str] | None, str] = {}
 
 
 def canonical_json(obj: Any) -> str:
@@ -49,31 +47,56 @@ def digest(*parts: Any) -> str:
     return hashlib.sha256(canonical_json(list(parts)).encode()).hexdigest()
 
 
-def _source_files(names: Iterable[str]) -> list[Path]:
-    files: list[Path] = []
-    for name in names:
-        path = _SRC / name
-        if path.is_dir():
-            files += sorted(p for p in path.rglob("*.py") if "__pycache__" not in p.parts)
-        elif path.is_file():
-            files.append(path)
-    return sorted(set(files))
+def _package_graph() -> ImportGraph:
+    global _graph
+    if _graph is None:
+        _graph = ImportGraph(paths.package_dir())
+    return _graph
 
 
-def code_version(stage: str) -> str:
-    """Hash of the stage's source files and of the numerical libraries' versions (memoised)."""
-    if stage not in _code_versions:
-        h = hashlib.sha256()
-        for path in _source_files(STAGES[stage]):
-            h.update(str(path.relative_to(_SRC)).encode())
-            h.update(path.read_bytes())
-        for lib in _LIBRARIES:
-            try:
-                h.update(f"{lib}={metadata.version(lib)}".encode())
-            except metadata.PackageNotFoundError:
-                h.update(f"{lib}=none".encode())
-        _code_versions[stage] = h.hexdigest()[:16]
-    return _code_versions[stage]
+def stage_modules(compute: Callable[..., Any], graph: ImportGraph | None = None) -> tuple[str, ...]:
+    """The module(s) whose import graph decides what ``compute`` computes: the one defining it
+    (through :func:`functools.partial` and bound methods).
+
+    A function defined outside the package is refused: its code could change without the key.
+    """
+    graph = graph or _package_graph()
+    fn = compute
+    while isinstance(fn, functools.partial):
+        fn = fn.func
+    fn = getattr(fn, "__func__", fn)
+    module = getattr(fn, "__module__", None)
+    if module not in graph.files:
+        raise ValueError(f"a cached stage's compute function ({fn!r}) is defined in {module!r}, outside "
+                         f"{graph.root}: its code version cannot be derived")
+    return (module,)
+
+
+def code_version(modules: Iterable[str] | None = None, graph: ImportGraph | None = None) -> str:
+    """Hash of the source of ``modules`` and of every module they reach by imports (``None``:
+    every module of the package), and of the numerical libraries' versions.
+
+    Memoised per set of modules for the installed package; ``graph`` (a copy of the package,
+    in tests) is computed afresh.
+    """
+    names = None if modules is None else frozenset([modules] if isinstance(modules, str) else modules)
+    if graph is None and names in _code_versions:
+        return _code_versions[names]
+    g = graph or _package_graph()
+    files = g.files if names is None else {m: g.files[m] for m in sorted(g.reachable(names))}
+    h = hashlib.sha256()
+    for path in files.values():
+        h.update(path.relative_to(g.root).as_posix().encode() + b"\0")
+        h.update(path.read_bytes())
+    for lib in _LIBRARIES:
+        try:
+            h.update(f"{lib}={metadata.version(lib)}".encode())
+        except metadata.PackageNotFoundError:
+            h.update(f"{lib}=none".encode())
+    version = h.hexdigest()[:16]
+    if graph is None:
+        _code_versions[names] = version
+    return version
 
 
 def file_sha256(path: str | os.PathLike) -> str:

@@ -87,7 +87,7 @@ def run_key(cfg: RunConfig) -> str:
     sweep settings), the input file's content and the code version of the whole package.
     Resume skips a job whose run key already has complete results."""
     plain = {k: v for k, v in as_plain(cfg).items() if k not in RUN_KEY_EXCLUDE}
-    return digest("run", code_version("run"), plain, _input_sha256(cfg))
+    return digest("run", code_version(), plain, _input_sha256(cfg))
 
 
 # --------------------------------------------------------------------------- stages

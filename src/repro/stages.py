@@ -4,6 +4,15 @@ Every cached step of a run (data, features, model, evaluation, reviewer notes, t
 deterministic output files) goes through :func:`cached_stage`, which does the same five things
 in one place: form the key from the stage's config and its inputs' keys, load, on a miss
 compute, store, and record ``{"key", "hit"}`` for results.json's ``cache`` section.
+
+The key's code version is derived from ``compute`` itself: the module that defines it and every
+module reachable from there by imports (:func:`repro.cache_keys.stage_modules`,
+:func:`repro.cache_keys.code_version`), so no stage names its code anywhere else. The function
+computing a stage must therefore live in (or import) every module whose code decides the
+stage's output; values it reads from other stages must come with those stages' keys in
+``inputs``. ``tests/test_cache_keys.py`` runs every stage and checks that the code it executes
+lies inside its version. Code that runs without being imported (a script started as a
+subprocess, such as the MediaPipe worker) is not seen: such sources are not cached.
 """
 from __future__ import annotations
 
@@ -11,7 +20,7 @@ import logging
 import time
 from typing import Any, Callable, Mapping, TypeVar
 
-from repro.cache import CacheEntry, StageCache
+from repro.cache import CacheEntry, StageCache, code_version, stage_modules
 
 __all__ = ["cached_stage", "timed"]
 
@@ -46,22 +55,24 @@ def cached_stage(
         Keys of the stage's inputs (an upstream stage's key, a file's sha256). An input
         without a key (``None``: not cacheable upstream) makes this stage not cacheable too.
     compute, save, load : callables
-        The stage itself; its output to a :class:`~repro.cache.CacheEntry`; and back.
+        The stage itself (its module's import graph is the stage's code version); its output to
+        a :class:`~repro.cache.CacheEntry`; and back.
     record : dict, optional
         Receives ``record[stage] = {"key": key or None, "hit": bool}``.
     describe : JSON-able, optional
         Shown by ``repro cache info``.
     """
-    key = None
+    key = code = None
     if cache is not None and all(v is not None for v in inputs.values()):
-        key = cache.key(stage, config, dict(inputs))
+        code = code_version(stage_modules(compute))
+        key = cache.key(stage, config, dict(inputs), code=code)
     entry = cache.load(stage, key) if key else None
     if entry is not None:
         value = load(entry)
     else:
         value = compute()
         if key:
-            cache.store(stage, key, save(value), describe=describe)
+            cache.store(stage, key, save(value), describe=describe, code=code)
     if record is not None:
         record[stage] = {"key": key, "hit": entry is not None}
     return value

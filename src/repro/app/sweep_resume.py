@@ -146,7 +146,7 @@ def fingerprint(config) -> str:
     from hydra import __version__ as hydra_version
 
     env = {k: os.environ.get(k) for k in _ENV}
-    return digest("sweep-complete", sweep_key(config), sources, code_version("run"), hydra_version,
+    return digest("sweep-complete", sweep_key(config), sources, code_version(), hydra_version,
                   str(paths.project_root()), env)[:32]
 
 
