@@ -10,7 +10,9 @@ Printed (medians of ``--repeats`` repetitions, each cold repetition with a new e
    / cold run;
 3. the whole command, ``repro run tracking=none`` in a subprocess: cached / cold. This ratio
    includes the interpreter and Hydra start-up (about 1.5 s here) that no cache can remove;
-   it is printed so the in-process figure is not mistaken for the command's.
+   it is printed so the in-process figure is not mistaken for the command's;
+4. the code versions a run keys its stages with (every stage's import graph and the whole
+   package's, :mod:`repro.cache_keys`), computed once from scratch / the cached rerun.
 """
 from __future__ import annotations
 
@@ -64,6 +66,10 @@ def main() -> None:
         print(f"  cached rerun                 : {h:.3f} s   ratio {h / c:.3f}   target <= 0.10: "
               f"{'met' if h / c <= 0.10 else 'NOT met'}")
         print(f"  voting ablation (GMM cached) : {a:.3f} s   ratio {a / c:.3f}")
+        versions = _code_version_cost(args.repeats)
+        print(f"  code versions ({versions['n']} module sets), computed once from scratch: "
+              f"{1000 * versions['wall']:.1f} ms wall, {1000 * versions['cpu']:.1f} ms CPU   "
+              f"ratio to the cached rerun {versions['wall'] / h:.3f}")
 
         env = {**os.environ, "REPRO_CACHE_DIR": str(tmp / "cli-cache")}
         walls = {"cold": [], "cached": []}
@@ -77,6 +83,24 @@ def main() -> None:
         print(f"whole command `repro run tracking=none`, median of {len(walls['cold'])}:")
         print(f"  baseline, cold               : {wc:.2f} s")
         print(f"  cached rerun                 : {wh:.2f} s   ratio {wh / wc:.3f} (start-up included)")
+
+
+def _code_version_cost(repeats: int) -> dict:
+    """Median time to compute, in a fresh graph, every code version this process's runs used."""
+    from repro import cache_keys
+
+    used = list(cache_keys._code_versions)
+    wall, cpu = [], []
+    for _ in range(repeats):
+        cache_keys._code_versions.clear()
+        cache_keys._graph = None
+        cache_keys._library_versions.cache_clear()
+        w, c = time.perf_counter(), time.process_time()
+        for modules in used:
+            cache_keys.code_version(modules)
+        wall.append(time.perf_counter() - w)
+        cpu.append(time.process_time() - c)
+    return {"n": len(used), "wall": statistics.median(wall), "cpu": statistics.median(cpu)}
 
 
 if __name__ == "__main__":

@@ -184,7 +184,7 @@ def test_clear_and_info_see_only_the_caches_own_entries(tmp_path, caplog):
     from repro.cache import CacheEntry
 
     cache = StageCache(tmp_path)
-    key = cache.key("features", {"a": 1})
+    key = cache.key("features", {"a": 1}, code="v1")
     cache.store("features", key, CacheEntry(data={"x": 1}))
     lookalikes = [
         tmp_path / "features" / key[:2] / ("0" * 64),  # right shape, no manifest

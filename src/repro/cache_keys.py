@@ -12,7 +12,7 @@ numpy/scipy/scikit-learn/pandas. Editing any code a stage can reach invalidates 
 without anyone remembering to bump a number or to keep a list. The ``run`` stage (a finished
 run reused whole, :func:`repro.experiment.run_key`) is versioned by every module of the package.
 
-Versions are computed once per process (about 40 ms for every stage, ``benchmarks/cache.py``).
+Versions are computed once per process (about 30 ms CPU for every stage, ``benchmarks/cache.py``).
 """
 from __future__ import annotations
 
@@ -72,6 +72,17 @@ def stage_modules(compute: Callable[..., Any], graph: ImportGraph | None = None)
     return (module,)
 
 
+@functools.lru_cache(maxsize=None)
+def _library_versions() -> str:
+    out = []
+    for lib in _LIBRARIES:
+        try:
+            out.append(f"{lib}={metadata.version(lib)}")
+        except metadata.PackageNotFoundError:
+            out.append(f"{lib}=none")
+    return "".join(out)
+
+
 def code_version(modules: Iterable[str] | None = None, graph: ImportGraph | None = None) -> str:
     """Hash of the source of ``modules`` and of every module they reach by imports (``None``:
     every module of the package), and of the numerical libraries' versions.
@@ -83,16 +94,11 @@ def code_version(modules: Iterable[str] | None = None, graph: ImportGraph | None
     if graph is None and names in _code_versions:
         return _code_versions[names]
     g = graph or _package_graph()
-    files = g.files if names is None else {m: g.files[m] for m in sorted(g.reachable(names))}
     h = hashlib.sha256()
-    for path in files.values():
-        h.update(path.relative_to(g.root).as_posix().encode() + b"\0")
-        h.update(path.read_bytes())
-    for lib in _LIBRARIES:
-        try:
-            h.update(f"{lib}={metadata.version(lib)}".encode())
-        except metadata.PackageNotFoundError:
-            h.update(f"{lib}=none".encode())
+    for module in g.files if names is None else sorted(g.reachable(names)):
+        h.update(g.files[module].relative_to(g.root).as_posix().encode() + b"\0")
+        h.update(hashlib.sha256(g.source(module)).digest())
+    h.update(_library_versions().encode())
     version = h.hexdigest()[:16]
     if graph is None:
         _code_versions[names] = version

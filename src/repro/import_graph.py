@@ -38,6 +38,7 @@ class ImportGraph:
         self.package = self.root.name
         self._files: dict[str, Path] | None = None
         self._imports: dict[str, frozenset[str]] = {}
+        self._sources: dict[str, bytes] = {}
 
     # ------------------------------------------------------------------ modules
 
@@ -59,6 +60,12 @@ class ImportGraph:
             self._files = dict(sorted(found.items()))
         return self._files
 
+    def source(self, module: str) -> bytes:
+        """The module's source file as read once (an edit after that is not seen by this graph)."""
+        if module not in self._sources:
+            self._sources[module] = self.files[module].read_bytes()
+        return self._sources[module]
+
     def _is_package(self, module: str) -> bool:
         return self.files[module].name == "__init__.py"
 
@@ -75,7 +82,7 @@ class ImportGraph:
             path = self.files[module]
             here = module if self._is_package(module) else module.rpartition(".")[0]
             targets: set[str] = set()
-            for node in _import_nodes(path.read_bytes(), str(path), exact=self.exact):
+            for node in _import_nodes(self.source(module), str(path), exact=self.exact):
                 if isinstance(node, ast.Import):
                     targets.update(alias.name for alias in node.names)
                 elif isinstance(node, ast.ImportFrom):

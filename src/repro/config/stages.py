@@ -11,6 +11,7 @@ from repro.config.options import (
     VotingRule, ZReference,
 )
 from repro.data.schema import DEFAULT_GESTURES, MAX_FRAME_RATIO, MAX_FRAMES
+from repro.model.defaults import GMM_DEFAULTS
 from repro.stats import DEFAULT_REPLICATE_KEYS
 from repro.synth.generate import GeneratorConfig
 
@@ -83,21 +84,22 @@ class ModelConfig:
     """Gaussian mixture fitted with EM; K defaults to the number of gestures.
 
     Field names are :class:`~repro.model.classifier.GestureGMMClassifier`'s parameter names,
-    so the pipeline passes them through unchanged.
+    so the pipeline passes them through unchanged; their defaults are the estimator's own
+    (:data:`repro.model.defaults.GMM_DEFAULTS`).
     """
 
-    backend: Backend = Backend.paper
-    n_components: Optional[int] = None
-    covariance_type: CovarianceType = CovarianceType.full
-    reg_covar: float = 1e-6
-    tol: float = 1e-3
-    max_iter: int = 100
-    n_init: int = 10
+    backend: Backend = Backend(GMM_DEFAULTS.backend)
+    n_components: Optional[int] = GMM_DEFAULTS.n_components
+    covariance_type: CovarianceType = CovarianceType(GMM_DEFAULTS.covariance_type)
+    reg_covar: float = GMM_DEFAULTS.reg_covar
+    tol: float = GMM_DEFAULTS.tol
+    max_iter: int = GMM_DEFAULTS.max_iter
+    n_init: int = GMM_DEFAULTS.n_init
     """EM starts; the best likelihood is kept (interpretation ``em_restarts``: the paper runs EM once)."""
-    init_params: InitParams = InitParams.kmeans
-    granularity: Granularity = Granularity.points
-    mapping: Mapping = Mapping.hungarian
-    random_state: Optional[int] = None
+    init_params: InitParams = InitParams(GMM_DEFAULTS.init_params)
+    granularity: Granularity = Granularity(GMM_DEFAULTS.granularity)
+    mapping: Mapping = Mapping(GMM_DEFAULTS.mapping)
+    random_state: Optional[int] = GMM_DEFAULTS.random_state
     """Seed of EM's initialisation; ``None``: the run's ``seed``."""
 
 
@@ -105,7 +107,7 @@ class ModelConfig:
 class VotingConfig:
     """How a video's 21 landmark decisions become one gesture (paper: majority, Table II)."""
 
-    rule: VotingRule = VotingRule.majority
+    rule: VotingRule = VotingRule(GMM_DEFAULTS.voting)
 
 
 @dataclass

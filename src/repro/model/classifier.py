@@ -20,6 +20,7 @@ from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, column_or_1d
 
 from repro.errors import DataError, ModelError
+from repro.model.defaults import GMM_DEFAULTS
 from repro.model.em import COVARIANCE_TYPES, INIT_PARAMS, e_step, logsumexp
 from repro.model.inputs import check_features
 from repro.model.starts import BACKENDS, WORSE_OPTIMUM_TOLERANCE, best_of_starts, count_worse_starts
@@ -38,6 +39,9 @@ GRANULARITIES = ("points", "videos")
 class GestureGMMClassifier(ClassifierMixin, BaseEstimator):
     """Gaussian-mixture gesture recogniser with landmark voting.
 
+    Every default is :data:`repro.model.defaults.GMM_DEFAULTS`, which the config schema's
+    ``model.*`` (and ``voting.rule``) defaults read too: the API and ``repro run`` agree.
+
     Parameters
     ----------
     n_components : int or None, default=None
@@ -52,9 +56,10 @@ class GestureGMMClassifier(ClassifierMixin, BaseEstimator):
     tol : float, default=1e-3
         Convergence threshold on the change of the mean log-likelihood.
     max_iter : int, default=100
-    n_init : int, default=1
+    n_init : int, default=10
         Number of EM starts (each from its own draw of ``init_params``); the one with the
-        highest final mean log-likelihood is kept. The paper describes a single run of EM.
+        highest final mean log-likelihood is kept. The paper describes a single run of EM
+        (``n_init=1``; interpretation ``em_restarts``).
     init_params : {'kmeans', 'k-means++', 'random', 'random_from_data'}, default='kmeans'
     random_state : int, RandomState or None, default=None
     granularity : {'points', 'videos'}, default='points'
@@ -115,19 +120,20 @@ class GestureGMMClassifier(ClassifierMixin, BaseEstimator):
         "voting": [StrOptions(set(VOTING_RULES))],
     }
 
-    n_components: int | None = None
+    # defaults: repro.model.defaults (the config schema reads the same ones)
+    n_components: int | None = GMM_DEFAULTS.n_components
     _: KW_ONLY
-    backend: str = "paper"
-    covariance_type: str = "full"
-    reg_covar: float = 1e-6
-    tol: float = 1e-3
-    max_iter: int = 100
-    n_init: int = 1
-    init_params: str = "kmeans"
-    random_state: int | np.random.RandomState | None = None
-    granularity: str = "points"
-    mapping: str = "hungarian"
-    voting: str = "majority"
+    backend: str = GMM_DEFAULTS.backend
+    covariance_type: str = GMM_DEFAULTS.covariance_type
+    reg_covar: float = GMM_DEFAULTS.reg_covar
+    tol: float = GMM_DEFAULTS.tol
+    max_iter: int = GMM_DEFAULTS.max_iter
+    n_init: int = GMM_DEFAULTS.n_init
+    init_params: str = GMM_DEFAULTS.init_params
+    random_state: int | np.random.RandomState | None = GMM_DEFAULTS.random_state
+    granularity: str = GMM_DEFAULTS.granularity
+    mapping: str = GMM_DEFAULTS.mapping
+    voting: str = GMM_DEFAULTS.voting
 
     # ------------------------------------------------------------------ geometry
 
