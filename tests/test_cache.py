@@ -7,7 +7,7 @@ import logging
 import numpy as np
 import pytest
 
-from repro.cache import CacheEntry, StageCache
+from repro.cache import CacheEntry, StageCache, code_version
 from repro.experiment import TIMING_METRICS
 from repro.pipeline import run_pipeline
 
@@ -59,8 +59,10 @@ def test_keys_follow_config_inputs_and_code(tmp_path):
     assert k != c.key("data", {"seed": 1}, code="v1")
     assert c.key("features", {"kind": "variance"}, {"data": "a"}, code="v1") != c.key(
         "features", {"kind": "variance"}, {"data": "b"}, code="v1")
-    # another code version (tests/test_cache_keys.py: what an edit does to it) is another key
+    # another code version (tests/test_cache_keys.py: what an edit does to it) is another key;
+    # none given: the whole package's
     assert c.key("data", {"seed": 0}, code="v2") != k
+    assert c.key("data", {"seed": 0}) == c.key("data", {"seed": 0}, code=code_version()) != k
     with pytest.raises(ValueError, match="unknown stage"):
         c.key("nope", {}, code="v1")
 

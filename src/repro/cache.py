@@ -109,12 +109,15 @@ class StageCache:
 
     # ------------------------------------------------------------------ keys
 
-    def key(self, stage: str, config: Any, inputs: Mapping[str, str] | None = None, *, code: str) -> str:
-        """Key of a stage's output: hash of stage, code version (``code``, from
-        :func:`repro.cache_keys.code_version`), config and input keys."""
+    def key(self, stage: str, config: Any, inputs: Mapping[str, str] | None = None, *, code: str | None = None) -> str:
+        """Key of a stage's output: hash of stage, code version, config and input keys.
+
+        ``code``: the code version (:func:`repro.cache_keys.code_version` of the stage's
+        modules, as :func:`repro.stages.cached_stage` passes it); ``None``: the whole package's,
+        which any edit changes."""
         if stage not in STAGES:
             raise ValueError(f"unknown stage '{stage}'; known: {sorted(STAGES)}")
-        return digest(stage, code, config, dict(inputs or {}))
+        return digest(stage, code if code is not None else code_version(), config, dict(inputs or {}))
 
     def path(self, stage: str, key: str) -> Path:
         return self.root / stage / key[:2] / key

@@ -9,9 +9,11 @@ The key's code version is derived from ``compute`` itself: the module that defin
 module reachable from there by imports (:func:`repro.cache_keys.stage_modules`,
 :func:`repro.cache_keys.code_version`), so no stage names its code anywhere else. The function
 computing a stage must therefore live in (or import) every module whose code decides the
-stage's output; values it reads from other stages must come with those stages' keys in
-``inputs``. ``tests/test_cache_keys.py`` runs every stage and checks that the code it executes
-lies inside its version. Code that runs without being imported (a script started as a
+stage's output, and whatever it takes from another stage must be decided by its own key: that
+stage's key among ``inputs``, or that stage's config and code (the reviewer notes quote the
+evaluation's metrics: their key holds the whole run config, and :mod:`repro.pipeline`, which
+defines their computation, imports the evaluation). ``tests/test_cache_keys.py`` traces every
+stage of a small run and checks that the code it executes lies inside its version. Code that runs without being imported (a script started as a
 subprocess, such as the MediaPipe worker) is not seen: such sources are not cached.
 """
 from __future__ import annotations
