@@ -86,16 +86,39 @@ def test_every_cached_stage_is_seen_and_versioned_by_the_module_defining_its_com
     assert entries["robot"] == entries["robot_filmstrips"] == ("repro.app.robot_stage",)
 
 
+def _outside_version(graph: ImportGraph, compute, files: set[str]) -> set[str]:
+    module_of = {path.resolve(): name for name, path in graph.files.items()}
+    executed = {module_of[Path(f).resolve()] for f in files if Path(f).resolve() in module_of}
+    assert set(stage_modules(compute)) < executed, executed  # the trace saw the stage run
+    return executed - graph.reachable(stage_modules(compute))
+
+
 def test_the_code_each_stage_runs_lies_inside_its_code_version(small_run_stages):
     """What a stage's computation executes (traced) must be code its key covers; a module it
     runs without importing (a source registered from outside, say) is named here."""
     ran, _ = small_run_stages
     graph = ImportGraph(SRC)
-    module_of = {path.resolve(): name for name, path in graph.files.items()}
     for stage, (compute, files) in ran.items():
-        executed = {module_of[Path(f).resolve()] for f in files if Path(f).resolve() in module_of}
-        assert set(stage_modules(compute)) < executed, (stage, executed)  # the trace saw the stage run
-        outside = executed - graph.reachable(stage_modules(compute))
+        outside = _outside_version(graph, compute, files)
+        assert not outside, f"stage {stage} runs {sorted(outside)}, which its code version does not cover"
+
+
+@pytest.mark.slow
+def test_the_robot_stages_run_code_inside_their_version(tmp_path):
+    """The robot stages simulated and rendered for real (4 episodes, one filmstrip), traced."""
+    import repro.app.robot_stage
+    from repro.experiment import fit_experiment
+    from test_robot_stage import TINY_ROBOT_RUN
+
+    cfg = compose("run", TINY_ROBOT_RUN)
+    exp = fit_experiment(cfg)
+    with pytest.MonkeyPatch.context() as mp:
+        computes, executed = _record_stages(mp, run_compute=True)
+        repro.app.robot_stage.robot_stage(exp, cfg)
+    assert set(computes) == {"robot", "robot_filmstrips"}
+    graph = ImportGraph(SRC)
+    for stage, compute in computes.items():
+        outside = _outside_version(graph, compute, executed[stage])
         assert not outside, f"stage {stage} runs {sorted(outside)}, which its code version does not cover"
 
 
