@@ -144,12 +144,12 @@ def _import_nodes(source: bytes, filename: str, *, exact: bool) -> Iterator[ast.
 
     ``exact``: walk the whole file's syntax tree. Otherwise only the text that can hold an
     import is parsed (the statement from each place one can begin, through its parentheses
-    and line continuations): the same statements at a fraction of the cost (parsing every
-    module of the package costs about 0.3 s; this, about 10 ms), held equal to the exact walk
-    over the whole package by ``tests/test_import_graph.py``. Text that looks like the start of
-    an import but is not one (a docstring's line "from the cache ...") does not parse and is
-    skipped; one that parses (a docstring's "import repro.x") adds an edge, which can only make
-    a code version cover more.
+    and line continuations): the same statements at a sixth of the cost (the whole package's
+    graph: about 0.3 s parsed whole, under 50 ms this way), and ``tests/test_import_graph.py``
+    checks over the whole package that it misses none of the exact walk's. Text that looks like
+    the start of an import but is not one (a docstring's line "from the cache ...") does not
+    parse and is skipped; one that parses (a docstring's "import repro.x") adds an edge, which
+    can only make a code version cover more.
     """
     if exact:
         yield from (n for n in ast.walk(ast.parse(source, filename))
