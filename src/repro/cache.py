@@ -7,9 +7,10 @@ resume index (run key -> directory of a finished run, see :mod:`repro.app.jobs`)
 
 An entry's key is the sha256 of
 
-* the stage name and its *code version* -- a hash of the source files of the modules the stage
-  runs plus the versions of numpy/scipy/scikit-learn, so editing the generator invalidates
-  cached datasets without anyone remembering to bump a number;
+* the stage name and its *code version* -- a hash of the source of every module the stage's
+  computation can reach by imports, plus the versions of numpy/scipy/scikit-learn/pandas
+  (:func:`repro.cache_keys.code_version`), so editing the generator invalidates cached datasets
+  without anyone remembering to bump a number;
 * the stage's resolved config (canonical JSON);
 * the keys of the stage's inputs (a feature entry names the dataset entry it was computed from,
   a dataset read from a file names the file's sha256).
@@ -49,7 +50,7 @@ from typing import Any, Iterable, Mapping
 
 from repro import paths
 from repro.cache_entry import ENTRY_FILE, CacheEntry, read_entry, write_entry_files
-from repro.cache_keys import STAGES, canonical_json, code_version, digest, file_sha256
+from repro.cache_keys import STAGES, canonical_json, code_version, digest, file_sha256, stage_modules
 from repro.errors import ConfigError, io_operation
 
 __all__ = [
@@ -59,6 +60,7 @@ __all__ = [
     "canonical_json",
     "digest",
     "code_version",
+    "stage_modules",
     "file_sha256",
 ]
 
@@ -108,11 +110,15 @@ class StageCache:
 
     # ------------------------------------------------------------------ keys
 
-    def key(self, stage: str, config: Any, inputs: Mapping[str, str] | None = None) -> str:
-        """Key of a stage's output: hash of stage, code version, config and input keys."""
+    def key(self, stage: str, config: Any, inputs: Mapping[str, str] | None = None, *, code: str | None = None) -> str:
+        """Key of a stage's output: hash of stage, code version, config and input keys.
+
+        ``code``: the code version (:func:`repro.cache_keys.code_version` of the stage's
+        modules, as :func:`repro.stages.cached_stage` passes it); ``None``: the whole package's,
+        which any edit changes."""
         if stage not in STAGES:
             raise ValueError(f"unknown stage '{stage}'; known: {sorted(STAGES)}")
-        return digest(stage, code_version(stage), config, dict(inputs or {}))
+        return digest(stage, code if code is not None else code_version(), config, dict(inputs or {}))
 
     def path(self, stage: str, key: str) -> Path:
         return self.root / stage / key[:2] / key
@@ -151,27 +157,29 @@ class StageCache:
 
     # ------------------------------------------------------------------ write
 
-    def store(self, stage: str, key: str, entry: CacheEntry, *, describe: Any = None) -> None:
+    def store(self, stage: str, key: str, entry: CacheEntry, *, describe: Any = None, code: str | None = None) -> None:
         """Write an entry atomically (temp directory + rename); a concurrent writer may win.
 
-        A failed write (disk full, read-only, a file in the way) leaves no entry and raises a
-        :class:`~repro.errors.StorageError` naming the entry's directory and the reason."""
+        ``code``: the code version the key was made with, recorded in the manifest (``None``:
+        the whole package's, as for ``run``). A failed write (disk full, read-only, a file in
+        the way) leaves no entry and raises a :class:`~repro.errors.StorageError` naming the
+        entry's directory and the reason."""
         if not self.enabled:
             return
         final = self.path(stage, key)
         if (final / "manifest.json").is_file():
             return
         with io_operation(f"store the {stage} stage's cache entry", final):
-            self._store(stage, key, entry, final, describe)
+            self._store(stage, key, entry, final, describe, code)
 
-    def _store(self, stage: str, key: str, entry: CacheEntry, final: Path, describe: Any) -> None:
+    def _store(self, stage: str, key: str, entry: CacheEntry, final: Path, describe: Any, code: str | None) -> None:
         final.parent.mkdir(parents=True, exist_ok=True)
         tmp = final.parent / f".tmp-{os.getpid()}-{uuid.uuid4().hex[:8]}"
         tmp.mkdir()
         try:
             files = write_entry_files(tmp, entry)
             manifest = {
-                "stage": stage, "key": key, "code_version": code_version(stage),
+                "stage": stage, "key": key, "code_version": code if code is not None else code_version(),
                 "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "files": files, "describe": describe,
             }
             # The manifest is written last: a directory without one is never read.
