@@ -22,9 +22,13 @@ from sklearn.utils.validation import check_is_fitted, column_or_1d
 from repro.errors import DataError, ModelError
 from repro.model.em import COVARIANCE_TYPES, INIT_PARAMS, e_step, logsumexp
 from repro.model.inputs import check_features
-from repro.model.starts import BACKENDS, WORSE_OPTIMUM_TOLERANCE, best_of_starts, count_worse_starts
+from repro.model.starts import (
+    BACKENDS, WORSE_OPTIMUM_TOLERANCE, best_of_starts, count_worse_starts, permute_components,
+)
 from repro.model.state import classifier_state, restore_classifier
-from repro.model.voting import MAPPINGS, VOTING_RULES, count_votes, majority_decision, map_components
+from repro.model.voting import (
+    MAPPINGS, VOTING_RULES, canonical_order, count_votes, first_max, majority_decision, map_components,
+)
 
 __all__ = ["GestureGMMClassifier", "GRANULARITIES", "WORSE_OPTIMUM_TOLERANCE"]
 
@@ -86,14 +90,19 @@ class GestureGMMClassifier(ClassifierMixin, BaseEstimator):
         Mean log-likelihood entering each EM iteration of the best initialisation.
     start_log_likelihoods_ : ndarray of shape (n_init,)
         Mean log-likelihood of the training points under every EM start's final parameters,
-        in the order the starts were drawn; the kept start is the highest (``lower_bound_``).
+        in the order the starts were drawn.
     best_start_ : int
-        Index of the kept start in ``start_log_likelihoods_``.
+        Index of the kept start in ``start_log_likelihoods_``: a later start replaces the kept
+        one only when it is better by more than ``tol``
+        (:func:`~repro.model.starts.start_tie_tolerance`), so of the starts that reach one
+        optimum the first is kept, whatever the last bits of each say.
     n_worse_starts_ : int
         Starts whose final mean log-likelihood lies more than
         :data:`WORSE_OPTIMUM_TOLERANCE` below the best one (a worse local optimum).
     mapping_ : ndarray of shape (K,)
-        Class index of each component (-1: a component that maps to no class).
+        Class index of each component (-1: a component that maps to no class). Components are
+        in a canonical order (:func:`~repro.model.voting.canonical_order`): by the class they
+        map to, then by mean; so fits that differ only in EM's labelling are equal.
     contingency_ : ndarray of shape (K, n_classes)
         Training points per (argmax component, true class).
     n_landmarks_ : int
@@ -193,13 +202,39 @@ class GestureGMMClassifier(ClassifierMixin, BaseEstimator):
                 "cannot separate identical points"
             )
 
-        best, start_lls = best_of_starts(
+        best, start_lls, best_index = best_of_starts(
             points, K, backend=self.backend, n_init=self.n_init, init_params=self.init_params,
             random_state=self.random_state, covariance_type=self.covariance_type,
             reg_covar=self.reg_covar, tol=self.tol, max_iter=self.max_iter,
         )
+        if not best.converged:
+            warnings.warn(
+                f"EM did not converge in {self.max_iter} iterations (tol={self.tol}); increase "
+                "max_iter or tol",
+                RuntimeWarning,
+                stacklevel=2,
+            )
+        # EM labels its components in whatever order the start drew them: two starts reaching
+        # one optimum label it differently. Sort by mean before mapping (so the mapping's
+        # tie-breaks see one order), then by mapped class: equal fits give equal models.
+        best = permute_components(best, canonical_order(best.means), self.covariance_type)
+        lower_bound, log_resp = e_step(points, best.weights, best.means, best.precisions_cholesky,
+                                       self.covariance_type)
+        components = first_max(log_resp, axis=1)
+        if classes is None:
+            classes = np.arange(K)
+            mapping = np.arange(K)
+            contingency = np.diag(np.bincount(components, minlength=K))
+        else:
+            contingency = np.zeros((K, len(classes)), dtype=np.int64)
+            np.add.at(contingency, (components, np.repeat(labels, voters)), 1)
+            mapping = map_components(contingency, self.mapping)
+            order = canonical_order(best.means, mapping)
+            best = permute_components(best, order, self.covariance_type)
+            contingency, mapping = contingency[order], mapping[order]
+
         self.start_log_likelihoods_ = start_lls
-        self.best_start_ = int(np.argmax(start_lls))
+        self.best_start_ = best_index
         self.n_worse_starts_ = count_worse_starts(start_lls)
         self.n_components_ = K
         self.n_landmarks_ = X.shape[1]
@@ -211,29 +246,10 @@ class GestureGMMClassifier(ClassifierMixin, BaseEstimator):
         self.converged_ = best.converged
         self.n_iter_ = best.n_iter
         self.log_likelihood_trace_ = best.log_likelihood_trace
-        self.lower_bound_, log_resp = e_step(
-            points, best.weights, best.means, best.precisions_cholesky, self.covariance_type
-        )
-        if not best.converged:
-            warnings.warn(
-                f"EM did not converge in {self.max_iter} iterations (tol={self.tol}); increase "
-                "max_iter or tol",
-                RuntimeWarning,
-                stacklevel=2,
-            )
-
-        components = log_resp.argmax(axis=1)
-        if classes is None:
-            self.classes_ = np.arange(K)
-            self.mapping_ = np.arange(K)
-            self.contingency_ = np.diag(np.bincount(components, minlength=K))
-        else:
-            point_labels = np.repeat(labels, voters)
-            contingency = np.zeros((K, len(classes)), dtype=np.int64)
-            np.add.at(contingency, (components, point_labels), 1)
-            self.classes_ = classes
-            self.contingency_ = contingency
-            self.mapping_ = map_components(contingency, self.mapping)
+        self.lower_bound_ = lower_bound
+        self.classes_ = classes
+        self.contingency_ = contingency
+        self.mapping_ = mapping
         return self
 
     # ------------------------------------------------------------------ predict
@@ -257,8 +273,9 @@ class GestureGMMClassifier(ClassifierMixin, BaseEstimator):
         return log_resp.reshape(X.shape[0], voters, -1)
 
     def predict_components(self, X) -> np.ndarray:
-        """Most responsible component of every voter, shape (n_videos, n_voters)."""
-        return self.predict_log_resp(X).argmax(axis=2)
+        """Most responsible component of every voter, shape (n_videos, n_voters) (near-ties,
+        within :data:`~repro.model.voting.TIE_RTOL`, go to the earlier component)."""
+        return first_max(self.predict_log_resp(X), axis=2)
 
     def class_log_resp(self, X) -> np.ndarray:
         """Log of each class's share of responsibility per voter, shape (n_videos, n_voters, n_classes).
@@ -293,11 +310,11 @@ class GestureGMMClassifier(ClassifierMixin, BaseEstimator):
             n_voters) argmax component, ``log_resp`` (n_videos, n_voters, K).
         """
         log_resp = self.predict_log_resp(X)
-        components = log_resp.argmax(axis=2)
+        components = first_max(log_resp, axis=2)
         counts = count_votes(self.mapping_[components], len(self.classes_))
         summed = self._class_log_resp(log_resp).sum(axis=1)  # (n, C), -inf: class without component
         if self.voting == "sum_log_prob":
-            decision = summed.argmax(axis=1)
+            decision = first_max(summed, axis=1)
         else:
             decision = majority_decision(counts, summed)
         return {

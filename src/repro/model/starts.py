@@ -1,13 +1,19 @@
 """EM from several starts: draw each start, run a backend's EM, keep the best, count worse optima."""
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 from sklearn.utils.validation import check_random_state
 
 from repro.model.em import EMResult, e_step, fit_em, initial_responsibilities, m_step
 from repro.model.sklearn_em import fit_em_sklearn
+from repro.model.voting import TIE_RTOL
 
-__all__ = ["BACKENDS", "WORSE_OPTIMUM_TOLERANCE", "best_of_starts", "count_worse_starts"]
+__all__ = [
+    "BACKENDS", "START_TIE_TOLERANCE_IN_TOL", "WORSE_OPTIMUM_TOLERANCE", "best_of_starts", "best_start",
+    "count_worse_starts", "permute_components", "start_tie_tolerance",
+]
 
 BACKENDS = {"paper": fit_em, "sklearn": fit_em_sklearn}
 """EM implementation by ``backend`` name; both take the same initial parameters."""
@@ -18,6 +24,56 @@ lies more than this below the best start's. EM stops when one iteration changes 
 log-likelihood by less than ``tol`` (1e-3 by default), so starts that reach the same optimum
 agree to about that; the bad optima met on landmark features lie about 1 nat per point lower
 (issue 10), far beyond this threshold."""
+
+START_TIE_TOLERANCE_IN_TOL = 1.0
+"""A later EM start replaces the kept one only if its final mean log-likelihood is higher by
+more than this many times EM's ``tol`` (:func:`start_tie_tolerance`); so among starts within
+it of each other the first one drawn wins. Why ``tol``: EM stops when one iteration changes the
+mean log-likelihood by less than ``tol``, so a start's final value is known only to about
+``tol`` of its optimum; a smaller difference says nothing about which start is better, but
+choosing on it makes the kept start (and so the labels of the components) depend on the last
+bits of the arithmetic: several starts often reach one optimum, and their values differ by
+about 1e-15 from one CPU to another (docs/determinism.md). It stays below
+:data:`WORSE_OPTIMUM_TOLERANCE` (10 ``tol`` at the default ``tol``), the gap that counts as
+another optimum."""
+
+
+def start_tie_tolerance(tol: float, best: float) -> float:
+    """How much better (mean log-likelihood, nats per point) a start must be to replace the kept
+    one: :data:`START_TIE_TOLERANCE_IN_TOL` times ``tol``, and never less than
+    :data:`~repro.model.voting.TIE_RTOL` of ``|best|`` (at least 1), which keeps ``tol=0``
+    (EM runs to ``max_iter``) clear of last-bit differences too."""
+    return max(START_TIE_TOLERANCE_IN_TOL * tol, TIE_RTOL * max(1.0, abs(best)))
+
+
+def _replaces(final: float, kept: float | None, tol: float) -> bool:
+    return kept is None or final > kept + start_tie_tolerance(tol, kept)
+
+
+def best_start(start_lls: np.ndarray, tol: float) -> int:
+    """Index of the start :func:`best_of_starts` keeps, from every start's final mean
+    log-likelihood in drawing order: the first start, replaced by each later one that is
+    better by more than :func:`start_tie_tolerance`."""
+    kept: int | None = None
+    for i, final in enumerate(np.asarray(start_lls, dtype=float)):
+        if _replaces(float(final), None if kept is None else float(start_lls[kept]), tol):
+            kept = i
+    if kept is None:
+        raise ValueError("no EM start")
+    return kept
+
+
+def permute_components(result: EMResult, order: np.ndarray, covariance_type: str) -> EMResult:
+    """``result`` with its components in ``order`` (``order[i]``: old index of new component
+    ``i``); a ``tied`` covariance is shared, so it stays as it is."""
+    shared = covariance_type == "tied"
+    return replace(
+        result,
+        weights=result.weights[order],
+        means=result.means[order],
+        covariances=result.covariances if shared else result.covariances[order],
+        precisions_cholesky=result.precisions_cholesky if shared else result.precisions_cholesky[order],
+    )
 
 
 def best_of_starts(
@@ -32,7 +88,7 @@ def best_of_starts(
     reg_covar: float,
     tol: float,
     max_iter: int,
-) -> tuple[EMResult, np.ndarray]:
+) -> tuple[EMResult, np.ndarray, int]:
     """Best of ``n_init`` EM starts and every start's final mean log-likelihood.
 
     Parameters
@@ -49,13 +105,17 @@ def best_of_starts(
     Returns
     -------
     best : EMResult
-        The start with the highest final mean log-likelihood (the first on a tie).
+        The kept start (:func:`best_start`: the first of those within
+        :func:`start_tie_tolerance` of the highest final mean log-likelihood, in effect).
     finals : ndarray of shape (n_init,)
         Final mean log-likelihood of every start, in the order they were drawn.
+    index : int
+        Position of ``best`` in ``finals``.
     """
     run_em = BACKENDS[backend]
     rng = check_random_state(random_state)
     best: EMResult | None = None
+    index = -1
     finals: list[float] = []
     for _ in range(n_init):
         resp = initial_responsibilities(points, n_components, init=init_params, random_state=rng)
@@ -67,11 +127,11 @@ def best_of_starts(
         # the mean log-likelihood *after* the last M-step (the trace's last entry is the one
         # entering it): the number lower_bound_ reports, so starts and the kept fit agree
         final, _ = e_step(points, result.weights, result.means, result.precisions_cholesky, covariance_type)
-        if best is None or final > max(finals):
-            best = result
+        if _replaces(final, finals[index] if best is not None else None, tol):
+            best, index = result, len(finals)
         finals.append(final)
     assert best is not None
-    return best, np.asarray(finals, dtype=float)
+    return best, np.asarray(finals, dtype=float), index
 
 
 def count_worse_starts(start_lls: np.ndarray, *, tolerance: float = WORSE_OPTIMUM_TOLERANCE) -> int:

@@ -6,6 +6,7 @@ from sklearn.utils.validation import check_is_fitted
 
 from repro.errors import ModelError
 from repro.model.em import precision_cholesky
+from repro.model.starts import best_start
 
 __all__ = ["classifier_state", "restore_classifier"]
 
@@ -61,6 +62,6 @@ def restore_classifier(cls, state: dict):
     clf.lower_bound_ = float(state["lower_bound"])
     clf.log_likelihood_trace_ = np.asarray(state["log_likelihood_trace"])
     clf.start_log_likelihoods_ = np.asarray(state["start_log_likelihoods"], dtype=float)
-    clf.best_start_ = int(np.argmax(clf.start_log_likelihoods_))
+    clf.best_start_ = best_start(clf.start_log_likelihoods_, clf.tol)
     clf.n_worse_starts_ = int(state["n_worse_starts"])
     return clf
