@@ -240,3 +240,78 @@ def test_em_start_records_survive_the_json_round_trip():
     del state["start_log_likelihoods"]
     with pytest.raises(ModelError, match="start_log_likelihoods"):
         GestureGMMClassifier.from_dict(state)
+
+
+# --------------------------------------------------------------------------- ties by rule, not last bits
+
+
+def test_a_start_better_only_in_the_last_bits_does_not_replace_the_first():
+    from repro.model.starts import START_TIE_TOLERANCE_IN_TOL, best_start, start_tie_tolerance
+
+    tol = 1e-3
+    lls = np.array([0.3835863819694493, 0.3835863819694495, 0.3835863819689111])  # one optimum, three paths
+    assert best_start(lls, tol) == 0  # np.argmax says 1
+    gap = start_tie_tolerance(tol, lls[0])
+    assert gap == pytest.approx(START_TIE_TOLERANCE_IN_TOL * tol) and gap < 1e-3 * tol
+    assert best_start(np.array([0.5, 0.5 + 0.5 * gap, 0.5 + 2 * gap, 0.5 + 2.5 * gap]), tol) == 2
+    assert best_start(np.array([-3.0, -1.0, -2.0]), tol) == 1  # a real difference still wins
+    # tol=0 (EM to max_iter) and a large log-likelihood: the relative floor still holds
+    big = 250.0
+    assert best_start(np.array([big, big * (1 + 1e-15)]), 0.0) == 0
+    assert best_start(np.array([big, big * (1 + 1e-6)]), 0.0) == 1
+
+
+def _permuting(monkeypatch, order):
+    """Make the classifier's EM return its best start with the components in ``order``."""
+    from repro.model import classifier, starts
+
+    real = starts.best_of_starts
+
+    def permuted(*args, covariance_type, **kw):
+        best, lls, index = real(*args, covariance_type=covariance_type, **kw)
+        return starts.permute_components(best, np.asarray(order), covariance_type), lls, index
+
+    monkeypatch.setattr(classifier, "best_of_starts", permuted)
+
+
+@pytest.mark.parametrize("backend", ["paper", "sklearn"])
+@pytest.mark.parametrize("covariance_type", COVARIANCE_TYPES)
+def test_equal_fits_give_equal_models_whatever_order_em_labels_them(backend, covariance_type, monkeypatch):
+    """Two starts that reach one optimum with permuted labels give the same model.json; the
+    components come in the canonical order (by mapped class)."""
+    X, y = _three_clusters()
+    params = dict(backend=backend, covariance_type=covariance_type, n_init=3, random_state=0)
+    reference = GestureGMMClassifier(**params).fit(X, y)
+    assert reference.mapping_.tolist() == [0, 1, 2]  # by mapped class
+    state = json.dumps(reference.to_dict())
+    for order in ([1, 2, 0], [2, 1, 0], [0, 2, 1]):
+        with monkeypatch.context() as m:
+            _permuting(m, order)
+            permuted = GestureGMMClassifier(**params).fit(X, y)
+        assert json.dumps(permuted.to_dict()) == state, order
+        np.testing.assert_array_equal(permuted.predict_components(X), reference.predict_components(X))
+
+
+def test_extra_and_unmapped_components_sort_after_by_mean():
+    from repro.model.voting import canonical_order
+
+    means = np.array([[5.0, 0.0], [1.0, 2.0], [1.0, 1.0], [0.0, 9.0], [-1.0, 0.0]])
+    mapping = np.array([1, 0, 1, -1, -1])
+    # class 0, then class 1 (two components: by mean, first coordinate first), then unmapped by mean
+    assert canonical_order(means, mapping).tolist() == [1, 2, 0, 4, 3]
+    # a last-bit difference in a coordinate does not decide: the next coordinate does
+    noisy = np.array([[1.0 + 1e-15, 1.0], [1.0, 2.0]])
+    assert canonical_order(noisy).tolist() == [0, 1]
+    assert canonical_order(noisy[::-1]).tolist() == [1, 0]
+
+
+def test_near_ties_in_an_argmax_go_to_the_earlier_candidate():
+    from repro.model.voting import first_max
+
+    values = np.array([[-0.7, -0.7 * (1 + 1e-15), -5.0], [-0.7 * (1 + 1e-15), -0.7, -5.0],
+                       [-3.0, -1.0, -2.0], [-np.inf, -np.inf, -np.inf]])
+    assert first_max(values, axis=1).tolist() == [0, 0, 1, 0]  # np.argmax says [0, 1, 1, 0]
+    counts = np.array([[2, 2, 1]])
+    tie_break = np.array([[-10.0 * (1 + 1e-15), -10.0, -1.0]])
+    assert majority_decision(counts, tie_break).tolist() == [0]  # the earlier of the tied classes
+    assert majority_decision(counts, np.array([[-10.0, -9.0, -1.0]])).tolist() == [1]

@@ -92,10 +92,10 @@ class GestureGMMClassifier(ClassifierMixin, BaseEstimator):
         Mean log-likelihood of the training points under every EM start's final parameters,
         in the order the starts were drawn.
     best_start_ : int
-        Index of the kept start in ``start_log_likelihoods_``: a later start replaces the kept
-        one only when it is better by more than ``tol``
-        (:func:`~repro.model.starts.start_tie_tolerance`), so of the starts that reach one
-        optimum the first is kept, whatever the last bits of each say.
+        Index of the kept start in ``start_log_likelihoods_``: the highest, except that a later
+        start replaces the kept one only when it is better by more than
+        :func:`~repro.model.starts.start_tie_tolerance` (1e-9 at the default ``tol``), so of
+        the starts that reach one optimum the first is kept, whatever the last bits say.
     n_worse_starts_ : int
         Starts whose final mean log-likelihood lies more than
         :data:`WORSE_OPTIMUM_TOLERANCE` below the best one (a worse local optimum).

@@ -25,24 +25,25 @@ log-likelihood by less than ``tol`` (1e-3 by default), so starts that reach the 
 agree to about that; the bad optima met on landmark features lie about 1 nat per point lower
 (issue 10), far beyond this threshold."""
 
-START_TIE_TOLERANCE_IN_TOL = 1.0
+START_TIE_TOLERANCE_IN_TOL = 1e-6
 """A later EM start replaces the kept one only if its final mean log-likelihood is higher by
-more than this many times EM's ``tol`` (:func:`start_tie_tolerance`); so among starts within
-it of each other the first one drawn wins. Why ``tol``: EM stops when one iteration changes the
-mean log-likelihood by less than ``tol``, so a start's final value is known only to about
-``tol`` of its optimum; a smaller difference says nothing about which start is better, but
-choosing on it makes the kept start (and so the labels of the components) depend on the last
-bits of the arithmetic: several starts often reach one optimum, and their values differ by
-about 1e-15 from one CPU to another (docs/determinism.md). It stays below
-:data:`WORSE_OPTIMUM_TOLERANCE` (10 ``tol`` at the default ``tol``), the gap that counts as
-another optimum."""
+more than this many times EM's ``tol`` (:func:`start_tie_tolerance`; 1e-9 nats per point at
+the default ``tol`` of 1e-3); so among starts within it of each other the first one drawn wins.
+Why: several starts often reach one optimum, and their final values then differ only by the
+rounding of their paths (5e-13 between two starts of the golden run), which other CPUs' BLAS
+kernels and SIMD paths move by about 1e-15 (docs/determinism.md); choosing on such a
+difference made the kept start, and so everything computed from its exact parameters, depend
+on the machine. Why so far below ``tol``: EM stops once an iteration gains less than ``tol``,
+so starts that stopped at slightly different points differ by up to about ``tol``; that
+difference is the same on every machine, and keeping the higher one keeps the rule "the most
+likely start" wherever the likelihoods really differ."""
 
 
 def start_tie_tolerance(tol: float, best: float) -> float:
     """How much better (mean log-likelihood, nats per point) a start must be to replace the kept
     one: :data:`START_TIE_TOLERANCE_IN_TOL` times ``tol``, and never less than
-    :data:`~repro.model.voting.TIE_RTOL` of ``|best|`` (at least 1), which keeps ``tol=0``
-    (EM runs to ``max_iter``) clear of last-bit differences too."""
+    :data:`~repro.model.voting.TIE_RTOL` of ``|best|`` (at least 1), which keeps a tiny ``tol``
+    (``tol=0``: EM runs to ``max_iter``) or a large log-likelihood clear of last-bit differences too."""
     return max(START_TIE_TOLERANCE_IN_TOL * tol, TIE_RTOL * max(1.0, abs(best)))
 
 
