@@ -15,6 +15,7 @@ import pytest
 import yaml
 
 from conftest import ROOT, SMALL, run_cli
+from numerics import RENDERED_FIELDS, SIMULATOR_FIELDS, assert_same_values
 
 from repro.app.report.build import SECTION_TITLES, TIMESTAMP_PATTERNS, build_report
 
@@ -378,19 +379,15 @@ def _comparable(results: dict) -> dict:
     return out
 
 
-def _close(a, b, path="results"):
-    if isinstance(a, dict):
-        assert isinstance(b, dict) and sorted(a) == sorted(b), path
-        for k in a:
-            _close(a[k], b[k], f"{path}.{k}")
-    elif isinstance(a, list):
-        assert isinstance(b, list) and len(a) == len(b), path
-        for i, (x, y) in enumerate(zip(a, b)):
-            _close(x, y, f"{path}[{i}]")
-    elif isinstance(a, float) and isinstance(b, float):
-        assert a == pytest.approx(b, rel=1e-9, abs=1e-12), path
-    else:
-        assert a == b, path
+def _without_rendering(robot: dict) -> dict:
+    """The robot section without the filmstrips' rendered images (renderer- and CPU-dependent
+    pixels, tests/numerics.py RENDERED_FIELDS); whether each strip was rendered stays."""
+    strips = robot.get("filmstrips", {}).get("strips", {})
+    if not strips:
+        return robot
+    kept = {name: {k: (bool(v) if k in RENDERED_FIELDS else v) for k, v in strip.items()}
+            for name, strip in strips.items()}
+    return {**robot, "filmstrips": {**robot["filmstrips"], "strips": kept}}
 
 
 def test_committed_sample_run_is_what_the_default_reproduction_gives(tmp_path):
@@ -402,7 +399,12 @@ def test_committed_sample_run_is_what_the_default_reproduction_gives(tmp_path):
     overrides = yaml.safe_load((SAMPLE / "run" / ".hydra" / "overrides.yaml").read_text()) or []
     results = run_pipeline(compose("run", overrides), tmp_path / "run")
     committed = json.loads((SAMPLE / "run" / "results.json").read_text())
-    _close(_comparable(results), _comparable(committed))
+    # decisions exact, floats to FLOAT_RTOL, what MuJoCo simulates to SIMULATOR_RTOL
+    # (docs/determinism.md); a JSON round trip first, as the committed side went through one
+    got, want = (json.loads(json.dumps(_comparable(r))) for r in (results, committed))
+    if "robot" in want:
+        got["robot"], want["robot"] = _without_rendering(got["robot"]), _without_rendering(want["robot"])
+    assert_same_values(got, want, "results", approx_keys=SIMULATOR_FIELDS)
 
 
 # --------------------------------------------------------------------------- browser
