@@ -14,10 +14,10 @@ import pandas as pd
 
 FLOAT_RTOL = 1e-9
 """Relative tolerance for a float computed from the data (metrics, EM trace, model parameters,
-responsibilities, silhouettes). Other CPUs (BLAS kernels, SIMD paths) change them by about
-1e-15 relative (measured under emulated CPUs: docs/determinism.md), EM's fixed point
-contracts such differences instead of growing them, and a real change of the computation moves
-them by far more than 1e-9."""
+responsibilities, silhouettes). Other CPUs' BLAS kernels and SIMD paths change them by at most
+8e-13 relative (the golden runs under three emulated CPUs, worst an EM-trace entry near 0;
+docs/determinism.md), over 1000 times below this; a real change of the computation moves them
+by far more."""
 FLOAT_ATOL = 1e-12
 """Absolute tolerance beside :data:`FLOAT_RTOL`, for values near 0 where a relative one means
 nothing: a difference of two O(1) numbers (paired silhouette differences, a residual) carries
