@@ -106,8 +106,8 @@ def best_of_starts(
     Returns
     -------
     best : EMResult
-        The kept start (:func:`best_start`: the first of those within
-        :func:`start_tie_tolerance` of the highest final mean log-likelihood, in effect).
+        The kept start (:func:`best_start`): the first drawn, replaced by each later start
+        that is better by more than :func:`start_tie_tolerance`.
     finals : ndarray of shape (n_init,)
         Final mean log-likelihood of every start, in the order they were drawn.
     index : int

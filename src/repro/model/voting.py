@@ -21,7 +21,7 @@ TIE_RTOL = 1e-9
 """Two floats that a decision compares (log-responsibilities, summed log-responsibilities,
 component means) are a tie when they differ by at most this fraction of their scale (at least
 1). Ties go to the earlier candidate, so a decision never hangs on the last bits: BLAS kernels
-and SIMD paths of other CPUs move these values by about 1e-15 relative (measured:
+and SIMD paths of other CPUs move these values by 1e-16 to 1e-12 relative (measured:
 docs/determinism.md), values that are mathematically equal (a symmetric point, two starts that
 reach one optimum) differ by that much, while candidates that really differ are apart by far
 more than 1e-9."""
