@@ -10,6 +10,7 @@ from repro.data.schema import BONES
 from repro.errors import ConfigError
 from repro.synth import GeneratorConfig, SensorConfig, SplitPlan, generate, plan_videos
 from repro.synth.hand import bone_lengths, forward_kinematics, rotation_matrices, to_frames
+from repro.synth.persons import PersonDistribution
 
 NOISELESS = dict(difficulty=0.0)
 
@@ -123,6 +124,57 @@ def test_persons_differ_and_repetitions_vary():
     assert not np.allclose(reps[0], reps[1])  # two repetitions of one person are not identical
 
 
+def _bone_table(data):
+    b = np.array(BONES)
+    return np.linalg.norm(data.landmarks[:, :, b[:, 1]] - data.landmarks[:, :, b[:, 0]], axis=-1)  # (n, t, 20)
+
+
+def test_anatomy_draws_bone_proportions_per_person_and_keeps_bones_rigid():
+    spread = dict(finger_bone_spread=0.15, palm_bone_spread=0.06)
+    cfg = _cfg(**NOISELESS, persons=PersonDistribution(**spread))
+    data = generate(cfg, seed=3)
+    lengths = _bone_table(data)
+    assert (lengths.max(axis=1) - lengths.min(axis=1)).max() < 1e-4  # rigid in every frame
+    ratio = lengths[:, 0] / lengths[:, 0, [8]]  # per video, bone / wrist-to-middle-MCP (the palm)
+    person = data.meta["person_id"].to_numpy()
+    first = {p: np.flatnonzero(person == p) for p in np.unique(person)}
+    for rows in first.values():  # one person's repetitions share the anatomy
+        np.testing.assert_allclose(ratio[rows], ratio[rows[:1]].repeat(len(rows), 0), rtol=1e-3)
+    per_person = np.log(np.stack([ratio[rows[0]] for rows in first.values()]))  # (10, 20)
+    finger = [k for k in range(20) if k % 4]  # the three phalanges of each finger
+    palm = [0, 4, 12, 16]  # wrist -> thumb CMC, index, ring, pinky MCP (the middle one is the unit)
+    # a log-ratio of two bones with independent log-s.d. s has s.d. s * sqrt(2); 10 persons: loose
+    assert 0.6 * spread["finger_bone_spread"] < per_person[:, finger].std(axis=0).mean() / np.sqrt(2) < 1.5 * 0.15
+    assert 0.5 * spread["palm_bone_spread"] < per_person[:, palm].std(axis=0).mean() / np.sqrt(2) < 1.6 * 0.06
+    ref = np.log(ratio)[:1]
+    plain = _bone_table(generate(_cfg(**NOISELESS), seed=3))[:, 0]
+    assert np.log(plain / plain[:, [8]]).std(axis=0).max() < 1e-3  # without anatomy: one set of proportions
+    assert np.abs(np.log(ratio) - ref).max() > 0.1
+
+
+def test_anatomy_and_correlated_noise_off_leave_the_streams_alone():
+    """Spreads of 0 and no correlated noise draw nothing: the bytes of the defaults."""
+    cfg = _cfg(splits=SplitPlan(train_persons=2, train_videos_per_gesture=2, people_persons=1))
+    explicit = dataclasses.replace(cfg, persons=PersonDistribution(finger_bone_spread=0.0, palm_bone_spread=0.0),
+                                   sensor=SensorConfig(ar_noise_px=0.0, ar_coef=0.9))
+    assert generate(cfg, seed=1).sha256() == generate(explicit, seed=1).sha256()
+    on = dataclasses.replace(cfg, sensor=SensorConfig(ar_noise_px=1.0))
+    assert generate(cfg, seed=1).sha256() != generate(on, seed=1).sha256()
+
+
+def test_correlated_noise_has_its_coefficient_and_scale():
+    base = dict(xy_noise_px=0.0, detector_jitter_m=0.0, depth_noise_coeff=0.0, frame_dropout=0.0,
+                landmark_dropout=0.0, quantum_m=0.0)
+    clean = generate(_cfg(sensor=SensorConfig(**base), difficulty=0.0), seed=8).landmarks
+    noisy = generate(_cfg(sensor=SensorConfig(**base, ar_noise_px=2.0, ar_coef=0.8)), seed=8).landmarks
+    err = noisy - clean
+    assert np.all(err[..., 2] == 0.0)  # image plane only
+    px = err[..., :2] / clean[..., 2:3] * 615.0  # back to pixels
+    assert px.std() == pytest.approx(2.0, rel=0.05)
+    lag1 = np.mean(px[:, 1:] * px[:, :-1]) / np.mean(px**2)
+    assert lag1 == pytest.approx(0.8, abs=0.03)
+
+
 def test_left_handed_persons_mirror_the_thumb():
     cfg = _cfg(**NOISELESS)
     right = dataclasses.replace(cfg, persons=dataclasses.replace(cfg.persons, left_handed_prob=0.0))
@@ -191,6 +243,9 @@ def test_outliers_jump_in_depth():
         (dict(difficulty=-1.0), "difficulty"),
         (dict(splits=SplitPlan(train_persons=0)), "train_persons"),
         (dict(sensor=SensorConfig(frame_dropout=1.5)), "frame_dropout"),
+        (dict(sensor=SensorConfig(ar_coef=1.0)), "ar_coef"),
+        (dict(sensor=SensorConfig(ar_noise_px=-1.0)), "ar_noise_px"),
+        (dict(persons=PersonDistribution(finger_bone_spread=-0.1)), "finger_bone_spread"),
     ],
 )
 def test_invalid_config_names_the_field(kw, field):
@@ -241,6 +296,10 @@ def _plain(cfg):
         dict(sensor=SensorConfig(frame_dropout=0.2, landmark_dropout=0.1)),
         dict(difficulty=0.0, sensor=SensorConfig(quantum_m=0.0)),  # unquantised, noise-free
         dict(n_frames=40, fps=8.0, chunk_size=7),
+        # anatomy per person and correlated tracker noise
+        dict(persons=PersonDistribution(finger_bone_spread=0.15, palm_bone_spread=0.07),
+             sensor=SensorConfig(ar_noise_px=3.0, ar_coef=0.7)),
+        dict(difficulty=0.5, persons=PersonDistribution(palm_bone_spread=0.1), sensor=SensorConfig(ar_noise_px=2.0)),
     ],
 )
 def test_compiled_variance_features_equal_the_numpy_path(kw):

@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from repro.synth.hand import PHALANX_LENGTHS, REST_BASES, _FULL_FLEX, _U, _W
-from repro.synth.sensor import SensorConfig, draw_dropouts
+from repro.synth.sensor import SensorConfig, correlated_noise, draw_dropouts
 
 __all__ = ["variance_features_kernel", "chunk_variance_features"]
 
@@ -32,7 +32,7 @@ def _kernel():
     from numba import njit
 
     @njit(cache=True, nogil=True)
-    def kernel(wrist, rotvec, curl, vectors, flex, same_flex, lengths, noise, frame_drop, lm_drop,
+    def kernel(wrist, rotvec, curl, vectors, flex, same_flex, lengths, noise, ar, c_ar, has_ar, frame_drop, lm_drop,
                c_xy, c_z, jitter2, steps, divisor, quantize, counts, out):
         n, _, t = curl.shape
         cos0 = cos1 = cos2 = sin0 = sin1 = sin2 = 0.0
@@ -88,12 +88,12 @@ def _kernel():
                         cos0, cos1, cos2 = np.cos(phi0), np.cos(phi1), np.cos(phi2)
                         sin0, sin1, sin2 = np.sin(phi0), np.sin(phi1), np.sin(phi2)
                     c_prev = c
-                    a0 = cos0 * lengths[k, 0]
-                    a1 = a0 + cos1 * lengths[k, 1]
-                    a2 = a1 + cos2 * lengths[k, 2]
-                    b0 = sin0 * lengths[k, 0]
-                    b1 = b0 + sin1 * lengths[k, 1]
-                    b2 = b1 + sin2 * lengths[k, 2]
+                    a0 = cos0 * lengths[v, k, 0]
+                    a1 = a0 + cos1 * lengths[v, k, 1]
+                    a2 = a1 + cos2 * lengths[v, k, 2]
+                    b0 = sin0 * lengths[v, k, 0]
+                    b1 = b0 + sin1 * lengths[v, k, 1]
+                    b2 = b1 + sin2 * lengths[v, k, 2]
                     j = 1 + 4 * k
                     for i in range(3):
                         anchor = rv[k, i] + wrist[v, i, f]
@@ -121,6 +121,8 @@ def _kernel():
                 for i in range(3):
                     for l in range(21):
                         x = pts[i, l] + np.float64(np.float32(np.float64(noise[v, l, i, f]) * sig[i, l]))
+                        if has_ar and i < 2:
+                            x = x + ar[v, l, i, f] * (max(pts[2, l], 0.05) * c_ar)
                         if quantize:
                             # Accumulate in quantum units: the reported value is k / divisor with
                             # k = rint(x * steps) an integer, so the sums are exact.
@@ -159,8 +161,13 @@ def chunk_variance_features(kin, sensor: SensorConfig, difficulty: float, rng: n
     ``rng`` must be in the state the numpy sensor model would find it in.
     """
     n, _, t = kin.curl.shape
-    # The numpy sensor's draws, in its order: noise, then dropouts (outliers are not supported here).
+    # The numpy sensor's draws, in its order: noise, correlated noise, then dropouts (outliers are
+    # not supported here).
     noise = rng.standard_normal((n, 21, 3, t), dtype=np.float32)
+    ar = correlated_noise(rng, sensor, difficulty, n=n, t=t)
+    has_ar = ar is not None
+    if not has_ar:
+        ar = np.zeros((1, 1, 2, 1))
     frames, landmarks = draw_dropouts(rng, sensor, difficulty, n=n, t=t)
     frame_drop = np.zeros((n, t), dtype=np.bool_)
     lm_drop = np.zeros((n, 21, t), dtype=np.bool_)
@@ -172,7 +179,13 @@ def chunk_variance_features(kin, sensor: SensorConfig, difficulty: float, rng: n
     s[:, 0, 1] *= kin.handedness
     # The resting pose is folded into the hand's vectors once per video, so the kernel applies
     # only the per-frame motion rotation (the numpy path composes the two rotations first).
-    vectors = np.einsum("nkj,nmj->nmk", kin.rest, _VECTORS[None] * s)
+    hand = _VECTORS[None] * s
+    if kin.palm_bones is not None:
+        hand[:, :5] *= kin.palm_bones[:, :, None]
+    vectors = np.einsum("nkj,nmj->nmk", kin.rest, hand)
+    # Phalanx lengths per video (the persons' anatomy), contiguous so the kernel has one signature.
+    lengths = np.ascontiguousarray(np.broadcast_to(
+        PHALANX_LENGTHS if kin.finger_bones is None else PHALANX_LENGTHS * kin.finger_bones, (n, 5, 3)))
     quantum = sensor.quantum_m
     steps = 1.0 / quantum if quantum > 0 else 1.0
     divisor = float(round(steps)) if abs(steps - round(steps)) < 1e-9 else steps
@@ -180,7 +193,8 @@ def chunk_variance_features(kin, sensor: SensorConfig, difficulty: float, rng: n
     out = np.empty((n, 21, 3))
     variance_features_kernel()(
         kin.wrist, kin.rotvec, kin.curl,
-        vectors, _FULL_FLEX, _SAME_FLEX, PHALANX_LENGTHS, noise, frame_drop, lm_drop,
+        vectors, _FULL_FLEX, _SAME_FLEX, lengths, noise, ar, difficulty * sensor.ar_noise_px / sensor.focal_px, has_ar,
+        frame_drop, lm_drop,
         (difficulty * sensor.xy_noise_px / sensor.focal_px) ** 2, (difficulty * sensor.depth_noise_coeff) ** 2,
         (difficulty * sensor.detector_jitter_m) ** 2, steps, divisor, quantum > 0, counts, out,
     )

@@ -131,7 +131,8 @@ def plan_videos(cfg: GeneratorConfig, gestures: Sequence[str] = DEFAULT_GESTURES
 class _Kinematics:
     """The true hand of a chunk, time-last: ``wrist (n, 3, t)``; the wrist rotation as the
     motion's rotation vectors ``rotvec (n, 3, t)`` applied to the resting pose ``rest (n, 3, 3)``;
-    ``curl (n, 5, t)``, ``scale (n,)``, ``handedness (n,)``."""
+    ``curl (n, 5, t)``, ``scale (n,)``, ``handedness (n,)``; the persons' anatomy
+    ``finger_bones (n, 5, 3)`` and ``palm_bones (n, 5)`` (None: reference proportions)."""
 
     wrist: np.ndarray
     rotvec: np.ndarray
@@ -139,6 +140,8 @@ class _Kinematics:
     curl: np.ndarray
     scale: np.ndarray
     handedness: np.ndarray
+    finger_bones: np.ndarray | None = None
+    palm_bones: np.ndarray | None = None
 
     @property
     def rotation(self) -> np.ndarray:
@@ -153,7 +156,8 @@ def _chunk_landmarks(
 ) -> np.ndarray:
     """Noisy landmarks ``(len(plan), n_frames, 21, 3)`` for one chunk of the plan."""
     k = _chunk_kinematics(plan, persons, cfg, rng)
-    points = forward_kinematics(k.wrist, k.rotation, k.curl, scale=k.scale, handedness=k.handedness)
+    points = forward_kinematics(k.wrist, k.rotation, k.curl, scale=k.scale, handedness=k.handedness,
+                                finger_bones=k.finger_bones, palm_bones=k.palm_bones)
     return to_frames(apply_sensor(points, cfg.sensor, cfg.difficulty, rng))
 
 
@@ -202,7 +206,7 @@ def _chunk_kinematics(
 
     return _Kinematics(
         wrist, rotvec.transpose(0, 2, 1), rest, np.clip(curl.transpose(0, 2, 1), 0.0, 1.0), p["hand_scale"],
-        p["handedness"],
+        p["handedness"], p.get("finger_bones"), p.get("palm_bones"),
     )
 
 

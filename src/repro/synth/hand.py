@@ -104,6 +104,8 @@ def forward_kinematics(
     *,
     scale: np.ndarray,
     handedness: np.ndarray,
+    finger_bones: np.ndarray | None = None,
+    palm_bones: np.ndarray | None = None,
 ) -> np.ndarray:
     """Landmark positions of ``n`` hands over ``t`` frames, computed with time as the last axis.
 
@@ -119,6 +121,11 @@ def forward_kinematics(
         Hand size relative to the reference geometry.
     handedness : ndarray of shape (n,)
         +1 for a right hand, -1 for a left hand (mirrored lateral axis).
+    finger_bones : ndarray of shape (n, 5, 3), optional
+        The person's anatomy: each phalanx's length relative to :data:`PHALANX_LENGTHS`
+        (None: the reference proportions).
+    palm_bones : ndarray of shape (n, 5), optional
+        Each wrist-to-knuckle vector's length relative to :data:`REST_BASES` (None: reference).
 
     Returns
     -------
@@ -132,6 +139,8 @@ def forward_kinematics(
     s = np.ones((n, 1, 3)) * scale[:, None, None]
     s[:, 0, 1] *= handedness
     vectors = np.concatenate([REST_BASES, _U, _W])[None] * s  # (n, 15, 3): bases, u, w
+    if palm_bones is not None:
+        vectors[:, :5] *= palm_bones[:, :, None]
     rotated = np.einsum("nijt,nmj->nmit", rotation, vectors, optimize=True)  # (n, 15, 3, t)
     base, u, w = rotated[:, :5], rotated[:, 5:10], rotated[:, 10:]
 
@@ -139,6 +148,8 @@ def forward_kinematics(
     phi[:, :, 1] += phi[:, :, 0]
     phi[:, :, 2] += phi[:, :, 1]
     lengths = PHALANX_LENGTHS[None, :, :, None]
+    if finger_bones is not None:
+        lengths = lengths * finger_bones[..., None]
     a = np.cos(phi)
     a *= lengths
     b = np.sin(phi, out=phi)

@@ -1,7 +1,7 @@
 """Person-to-person and repetition-to-repetition variability.
 
-A person is sampled once (hand size, typical amplitude and tempo, start position, handedness,
-tremor, wave frequency, grasp style) and then performs several gestures; each repetition
+A person is sampled once (hand size, bone proportions, typical amplitude and tempo, start
+position, handedness, tremor, wave frequency, grasp style) and then performs several gestures; each repetition
 jitters the person's values a little. All distributions are configurable dataclasses.
 """
 from __future__ import annotations
@@ -52,6 +52,12 @@ class PersonDistribution:
     """Spread of a person's personal tilt of the motion direction (normal s.d.)."""
     tilt_deg: float = 8.0
     """Spread of the hand's resting orientation around the gesture's base pose."""
+    finger_bone_spread: float = 0.0
+    """Person-to-person anatomy of the fingers: s.d. of the log of each phalanx's length relative
+    to the reference hand (drawn once per person and bone; 0 = every person has the reference
+    proportions, scaled by ``hand_scale``)."""
+    palm_bone_spread: float = 0.0
+    """The same for the five wrist-to-knuckle (palm) bones."""
     repeat_jitter: float = 0.08
     """Relative s.d. of amplitude and tempo between repetitions of one person."""
     repeat_onset_s: float = 0.15
@@ -71,7 +77,8 @@ class PersonDistribution:
                 raise ConfigError(f"{prefix}.{name}.low must be > 0, got {getattr(self, name).low}")
         if not 0.0 <= self.left_handed_prob <= 1.0:
             raise ConfigError(f"{prefix}.left_handed_prob must be in [0, 1], got {self.left_handed_prob}")
-        for name in ("style_deg", "tilt_deg", "repeat_jitter", "repeat_onset_s", "repeat_position_m"):
+        for name in ("finger_bone_spread", "palm_bone_spread", "style_deg", "tilt_deg", "repeat_jitter",
+                     "repeat_onset_s", "repeat_position_m"):
             if getattr(self, name) < 0:
                 raise ConfigError(f"{prefix}.{name} must be >= 0, got {getattr(self, name)}")
 
@@ -87,6 +94,12 @@ def sample_persons(dist: PersonDistribution, n: int, rng: np.random.Generator) -
     traits = {name: getattr(dist, name).sample(rng, n) for name in _PERSON_TRAITS}
     traits["handedness"] = np.where(rng.random(n) < dist.left_handed_prob, -1.0, 1.0)
     traits["style"] = rng.normal(0.0, dist.style_deg * np.pi / 180.0, size=(n, 3))
+    # Anatomy is drawn after every other trait, and only when asked for, so that datasets
+    # without it keep their random streams (and bytes).
+    if dist.finger_bone_spread > 0:
+        traits["finger_bones"] = np.exp(rng.normal(0.0, dist.finger_bone_spread, size=(n, 5, 3)))
+    if dist.palm_bone_spread > 0:
+        traits["palm_bones"] = np.exp(rng.normal(0.0, dist.palm_bone_spread, size=(n, 5)))
     return traits
 
 
@@ -122,4 +135,7 @@ def sample_repetitions(
         "style": pick["style"] + rng.normal(0.0, 0.25 * dist.style_deg * np.pi / 180.0, (n, 3)),
         "tilt": rng.normal(0.0, dist.tilt_deg * np.pi / 180.0, (n, 3)),
     }
+    for name in ("finger_bones", "palm_bones"):  # anatomy: the person's, unchanged between repetitions
+        if name in pick:
+            out[name] = pick[name]
     return out

@@ -2,6 +2,10 @@
 
 * x-y: the detector's pixel jitter, ``xy_noise_px`` pixels at focal length ``focal_px``,
   i.e. ``xy_noise_px * z / focal_px`` metres (larger further away);
+* x-y, with memory: the tracker's temporally correlated error, an AR(1) process per landmark
+  and image axis with lag-1 coefficient ``ar_coef`` and stationary s.d. ``ar_noise_px`` pixels
+  (off by default; it makes bone lengths err persistently from frame to frame, as a tracking
+  detector's do, where the white jitter does not);
 * z: stereo depth noise growing with the square of the distance, ``depth_noise_coeff * z**2``
   metres (about 2.9 mm at 0.6 m for the default), plus the detector's own 3-D jitter;
 * dropouts: a whole frame (hand not found) or a single landmark missing, written as NaN;
@@ -18,7 +22,7 @@ import numpy as np
 
 from repro.errors import ConfigError
 
-__all__ = ["SensorConfig", "apply_sensor", "draw_dropouts"]
+__all__ = ["SensorConfig", "apply_sensor", "draw_dropouts", "correlated_noise"]
 
 
 @dataclass
@@ -26,6 +30,10 @@ class SensorConfig:
     """Noise model of the depth camera and landmark detector (see module docstring)."""
 
     xy_noise_px: float = 1.5
+    ar_noise_px: float = 0.0
+    """Stationary s.d. (pixels) of the correlated image-plane error (0 = none)."""
+    ar_coef: float = 0.0
+    """Lag-1 coefficient per frame of that error, in [0, 1)."""
     focal_px: float = 615.0
     depth_noise_coeff: float = 0.008
     detector_jitter_m: float = 0.0015
@@ -36,9 +44,11 @@ class SensorConfig:
     quantum_m: float = 1e-5
 
     def validate(self, prefix: str = "sensor") -> None:
-        for name in ("xy_noise_px", "depth_noise_coeff", "detector_jitter_m", "outlier_scale_m", "quantum_m"):
+        for name in ("xy_noise_px", "ar_noise_px", "depth_noise_coeff", "detector_jitter_m", "outlier_scale_m", "quantum_m"):
             if getattr(self, name) < 0:
                 raise ConfigError(f"{prefix}.{name} must be >= 0, got {getattr(self, name)}")
+        if not 0.0 <= self.ar_coef < 1.0:
+            raise ConfigError(f"{prefix}.ar_coef must be in [0, 1), got {self.ar_coef}")
         if self.focal_px <= 0:
             raise ConfigError(f"{prefix}.focal_px must be > 0, got {self.focal_px}")
         for name in ("frame_dropout", "landmark_dropout", "outlier_prob"):
@@ -69,6 +79,7 @@ def apply_sensor(
         raise ConfigError(f"difficulty must be >= 0, got {difficulty}")
     n, l, _, t = points.shape
     z2 = np.maximum(points[:, :, 2], 0.05)  # a point at the lens would divide by ~0
+    depth = z2.copy() if difficulty * cfg.ar_noise_px > 0 else None
     z2 *= z2
     jitter2 = (difficulty * cfg.detector_jitter_m) ** 2
     # float32 draws are faster and exact enough for millimetre noise; scaling in place
@@ -85,6 +96,10 @@ def apply_sensor(
     np.sqrt(sigma, out=sigma)
     noise[:, :, 2] *= sigma
     points += noise
+    ar = correlated_noise(rng, cfg, difficulty, n=n, t=t)
+    if ar is not None:
+        ar *= depth[:, :, None] * (difficulty * cfg.ar_noise_px / cfg.focal_px)
+        points[:, :, :2] += ar
 
     p_out = min(1.0, difficulty * cfg.outlier_prob)
     if p_out > 0:
@@ -110,10 +125,28 @@ def apply_sensor(
     return points
 
 
+def correlated_noise(rng: np.random.Generator, cfg: SensorConfig, difficulty: float, *, n: int, t: int):
+    """The correlated image-plane error in units of its s.d., ``(n, 21, 2, t)``, or None when off.
+
+    A stationary AR(1) process per landmark and axis, ``e[0] = w[0]``,
+    ``e[k] = a e[k-1] + sqrt(1 - a^2) w[k]`` with ``w`` standard normal (scipy.signal.lfilter);
+    drawn right after the white noise by every generation path (so they agree).
+    """
+    if not difficulty * cfg.ar_noise_px > 0:
+        return None
+    from scipy.signal import lfilter
+
+    a = float(cfg.ar_coef)
+    b = np.sqrt(1.0 - a * a)
+    shocks = rng.standard_normal((n, 21, 2, t))
+    # initial state chosen so that the first output is w[0] itself (a stationary start)
+    return lfilter([b], [1.0, -a], shocks, axis=-1, zi=(1.0 - b) * shocks[..., :1])[0]
+
+
 def draw_dropouts(rng: np.random.Generator, cfg: SensorConfig, difficulty: float, *, n: int, t: int):
     """Positions of missing frames ``(video, frame)`` and landmarks ``(video, landmark, frame)``.
 
-    Drawn after the noise, in this order, by every generation path (so they agree); each is
+    Drawn after the noise (white, then correlated), in this order, by every generation path (so they agree); each is
     None where the probability is 0.
     """
     p_frame = min(1.0, difficulty * cfg.frame_dropout)
