@@ -16,7 +16,7 @@ from repro.realism_calibration import SEARCH_SEED
 pytest.importorskip("pose_format")
 from test_data_pose_source import make_lexicon  # noqa: E402
 
-TINY = dict(videos_per_gesture=2, rounds=1)
+TINY = dict(videos_per_gesture=2, candidates=2, rounds=1)
 
 
 @pytest.fixture
@@ -50,7 +50,9 @@ def test_writes_preset_and_evidence_into_the_run_dir_only(lexicon, tmp_path, for
     assert preset["realism_evidence"] is True and "calibrated_claims" not in preset
     assert preset["synth"]["sensor"]["xy_noise_px"] == report["knobs"]["xy_noise_px"]
     assert report["seed"] >= SEARCH_SEED and report["check_seed"] == report["seed"] + 1
-    assert report["objective_search"] == pytest.approx(min([report["objective_search"]] + [t["objective"] for t in report["trace"]]))
+    assert report["objective_search"] in [t["objective"] for t in report["trace"]]
+    assert set(report["knobs"]) == set(report["knob_ranges"]) == set(report["consistent_ranges"])
+    assert set(report["distances"]) == set(STATISTICS)
     evidence = json.loads((out / "realism.json").read_text())
     assert set(evidence["values"]) == {"uncalibrated", "calibrated", "real"}
     assert evidence["seed"] >= SEARCH_SEED and evidence["seed"] not in (report["seed"], report["check_seed"])
@@ -58,10 +60,42 @@ def test_writes_preset_and_evidence_into_the_run_dir_only(lexicon, tmp_path, for
     assert set(evidence["distances"]["calibrated"]) == set(STATISTICS)
 
 
-def test_install_flag_installs_into_conf(lexicon, tmp_path):
+@pytest.fixture
+def verdict(monkeypatch):
+    """Set which statistics the calibration reports as not closer than the uncalibrated generator."""
+    import repro.app.calibrate_realism as app
+
+    real = app.calibrate_realism
+
+    def set_to(not_closer):
+        def fake(*a, **k):
+            result = real(*a, **k)
+            result.not_closer = dict(not_closer)
+            return result
+
+        monkeypatch.setattr(app, "calibrate_realism", fake)
+
+    return set_to
+
+
+def test_install_flag_installs_a_preset_closer_on_every_matched_statistic(lexicon, tmp_path, verdict):
+    verdict({"wrist_travel": "motion"})  # a reported statistic does not block the install
     conf = tmp_path / "conf"
-    calibrate_to_realism(RealismCalibrationSettings(lexicon=str(lexicon), install=True, **TINY), tmp_path / "r", conf=conf)
+    report = calibrate_to_realism(RealismCalibrationSettings(lexicon=str(lexicon), install=True, **TINY),
+                                  tmp_path / "r", conf=conf)
+    assert report["closer_on_every_matched"] is True
     assert (conf / "data" / "realistic.yaml").read_text() == (tmp_path / "r" / "realistic.yaml").read_text()
+
+
+def test_install_flag_refuses_a_preset_not_closer_on_a_matched_statistic(lexicon, tmp_path, verdict):
+    verdict({"jitter": "traded"})
+    conf = tmp_path / "conf"
+    report = calibrate_to_realism(RealismCalibrationSettings(lexicon=str(lexicon), install=True, **TINY),
+                                  tmp_path / "r", conf=conf)
+    assert not (conf / "data" / "realistic.yaml").exists()
+    assert "jitter" in report["not_installed"] and (tmp_path / "r" / "realistic.yaml").exists()
+    saved = json.loads((tmp_path / "r" / "realism_calibration.json").read_text())
+    assert saved["not_closer"] == {"jitter": "traded"} and saved["distances"]["jitter"]["closer"] is False
 
 
 def test_reported_seeds_are_refused(lexicon, tmp_path):
@@ -85,6 +119,6 @@ def test_target_is_a_config_choice():
 def test_repro_calibrate_target_realism_cli(lexicon, tmp_path):
     out = tmp_path / "run"
     proc = run_cli("calibrate", "target=realism", f"realism.lexicon={lexicon}", "realism.videos_per_gesture=2",
-                   "realism.rounds=1", f"hydra.run.dir={out}")
+                   "realism.rounds=1", "realism.candidates=2", f"hydra.run.dir={out}")
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert {"realistic.yaml", "realism.json", "realism_calibration.json"} <= {p.name for p in out.iterdir()}

@@ -10,13 +10,16 @@ import yaml
 
 from repro.errors import ConfigError, DataError
 from repro.realism import (
-    HAND_SIZE_BONE, NOISE_STATISTICS, STATISTICS, bone_cv_per_bone, compare, sequence_statistics, summary,
+    FINGER_BONES, HAND_SIZE_BONE, NOISE_STATISTICS, PALM_BONES, SEQUENCE_STATISTICS, STATISTICS, anatomy_spread,
+    bone_cv_per_bone, compare, image_coordinates, retime, sequence_statistics, summary,
 )
 from repro.realism_calibration import (
-    MATCHED, SEARCH_SEED, RealismKnobs, apply_knobs, apply_overrides, calibrate_realism, objective,
-    preset_text, real_statistics, synthetic_statistics,
+    KNOB_RANGES, MATCHED, SEARCH_SEED, UNMATCHABLE, RealismKnobs, apply_knobs, apply_overrides, calibrate_realism,
+    objective, preset_text, real_statistics, synthetic_statistics,
 )
 from repro.synth.generate import GeneratorConfig
+from repro.synth.persons import PersonDistribution
+from repro.synth.sensor import SensorConfig
 
 PRESET = Path(__file__).resolve().parents[1] / "conf" / "data" / "realistic.yaml"
 
@@ -149,17 +152,30 @@ def test_compare_distances():
     assert NOISE_STATISTICS <= set(STATISTICS) and set(MATCHED) <= set(STATISTICS)
 
 
-def test_calibration_recovers_known_sensor_settings_from_synthetic_targets():
-    """A 'real' target made by the generator at known settings (another seed): the search finds
-    them on its grid."""
-    truth = RealismKnobs(xy_noise_px=3.0, frame_dropout=0.005, landmark_dropout=0.0, rest_curl=0.15)
+def _knobs(**kw) -> RealismKnobs:
+    return dataclasses.replace(RealismKnobs.of(GeneratorConfig()), **kw)
+
+
+def test_calibration_recovers_known_settings_from_synthetic_targets():
+    """A 'real' target made by the generator at known settings (another seed), searched from a
+    start without correlated noise or anatomy: the joint design finds both."""
+    truth = _knobs(xy_noise_px=1.0, ar_noise_px=4.0, ar_coef=0.7, frame_dropout=0.0, landmark_dropout=0.0,
+                   finger_bone_spread=0.15)
     target = synthetic_statistics(apply_knobs(GeneratorConfig(), truth), seed=SEARCH_SEED + 50, videos_per_gesture=30)
-    grids = {"xy_noise_px": (0.5, 1.5, 3.0, 6.0), "frame_dropout": (0.0, 0.005, 0.05), "landmark_dropout": (0.0, 0.005)}
-    result = calibrate_realism(target, grids=grids, videos_per_gesture=10)
-    assert result.knobs.xy_noise_px == 3.0 and result.knobs.frame_dropout == 0.005
-    assert result.knobs.landmark_dropout == 0.0
+    start = dataclasses.replace(truth, ar_noise_px=0.0, ar_coef=0.0, finger_bone_spread=0.0)
+    ranges = {"ar_noise_px": (0.0, 8.0), "ar_coef": (0.0, 0.95), "finger_bone_spread": (0.0, 0.3)}
+    result = calibrate_realism(target, base=apply_knobs(GeneratorConfig(), start), ranges=ranges,
+                               videos_per_gesture=10, candidates=20, rounds=2)
+    # 20 clips per candidate cannot separate the AR scale from its coefficient finely (both raise
+    # bone CV; the coefficient's share sets the autocorrelation): found, not pinned
+    assert result.knobs.ar_noise_px >= 1.0 and result.knobs.ar_coef >= 0.3
+    assert result.knobs.finger_bone_spread == pytest.approx(0.15, abs=0.08)
     assert result.check_objective < result.baseline_objective
-    assert result.evaluations <= 1 + sum(len(v) for v in grids.values()) * 2
+    assert result.evaluations <= 1 + 2 * 20
+    for name in UNMATCHABLE:
+        assert name in result.not_closer  # reported with why, never silently "matched"
+    lo, hi = result.consistent_ranges["ar_coef"]
+    assert lo <= result.knobs.ar_coef <= hi
 
 
 def test_calibration_refuses_reported_seeds_and_unknown_knobs():
@@ -167,22 +183,23 @@ def test_calibration_refuses_reported_seeds_and_unknown_knobs():
     with pytest.raises(ConfigError, match="100000"):
         calibrate_realism(target, seed=3)
     with pytest.raises(ConfigError, match="unknown realism knob"):
-        calibrate_realism(target, grids={"depth_noise_coeff": (0.0,)})
+        calibrate_realism(target, ranges={"depth_noise_coeff": (0.0, 1.0)})
 
 
 def test_objective_is_zero_on_itself_and_grows_with_noise():
     cfg = GeneratorConfig()
     a = synthetic_statistics(cfg, seed=SEARCH_SEED, videos_per_gesture=6)
     assert objective(a, a) == 0.0
-    noisy = dataclasses.replace(RealismKnobs.of(cfg), xy_noise_px=8.0)
-    b = synthetic_statistics(apply_knobs(cfg, noisy), seed=SEARCH_SEED, videos_per_gesture=6)
+    b = synthetic_statistics(apply_knobs(cfg, _knobs(xy_noise_px=8.0)), seed=SEARCH_SEED, videos_per_gesture=6)
     assert objective(a, b) > 0.5
 
 
 def test_preset_round_trips_through_apply_overrides():
-    truth = RealismKnobs(xy_noise_px=2.0, frame_dropout=0.001, landmark_dropout=0.0, rest_curl=0.3)
+    truth = _knobs(xy_noise_px=2.0, frame_dropout=0.001, landmark_dropout=0.0, rest_curl=0.3, ar_noise_px=1.0,
+                   ar_coef=0.5, palm_bone_spread=0.05)
     target = synthetic_statistics(apply_knobs(GeneratorConfig(), truth), seed=SEARCH_SEED + 7, videos_per_gesture=6)
-    result = calibrate_realism(target, grids={"xy_noise_px": (2.0, 4.0)}, videos_per_gesture=6, rounds=1)
+    result = calibrate_realism(target, ranges={"xy_noise_px": (2.0, 4.0), "ar_coef": (0.0, 0.9)},
+                               videos_per_gesture=6, candidates=3, rounds=1)
     text = preset_text(result, provenance="test", real_note="synthetic stand-in")
     body = yaml.safe_load(text)
     assert body["defaults"] == ["synthetic", "_self_"]
@@ -190,6 +207,87 @@ def test_preset_round_trips_through_apply_overrides():
     assert RealismKnobs.of(cfg) == result.knobs
     with pytest.raises(ConfigError, match="synth.sensor.xy_noise"):
         apply_overrides(GeneratorConfig(), {"sensor": {"xy_noise": 1.0}})
+
+
+def test_image_coordinates_are_the_perspective_projection():
+    pts = np.array([[0.1, -0.05, 0.5], [0.1, -0.05, 1.0]])
+    np.testing.assert_allclose(image_coordinates(pts, 600.0), [[120.0, -60.0], [60.0, -30.0]])
+    # a hand pushed towards the camera grows in the image: its projected palm changes, the metric one not
+    hand = rigid_hand()
+    steps = np.zeros((40, 3))
+    steps[:, 2] = np.linspace(0.0, -0.2, 40)
+    clip = translated(hand, steps)
+    assert sequence_statistics(clip)["bone_cv"][0] == pytest.approx(0.0, abs=1e-12)
+    assert sequence_statistics(image_coordinates(clip, 615.0))["bone_cv"][0] > 0.05
+
+
+def test_retime_is_what_pose_format_interpolate_does():
+    pf = pytest.importorskip("pose_format.numpy.pose_body")
+    rng = np.random.default_rng(3)
+    t, fps, factor = 61, 25.0, 2.4
+    seq = np.cumsum(rng.normal(0.0, 1.0, (t, 21, 2)), axis=0)
+    seq[:4, 3] = np.nan  # missing at the start, in the middle and at the end
+    seq[20:23, 7] = np.nan
+    seq[-5:, 11] = np.nan
+    conf = np.isfinite(seq).all(axis=-1).astype(np.float32)
+    body = pf.NumPyPoseBody(fps, np.nan_to_num(seq)[:, None].astype(np.float32), conf[:, None])
+    want = body.interpolate(round(fps / factor))
+    got = retime(seq.astype(np.float32).astype(np.float64), fps=fps, factor=factor)
+    data = np.asarray(want.data.filled(np.nan))[:, 0]
+    missing = np.asarray(want.confidence)[:, 0] == 0
+    assert got.shape == data.shape
+    np.testing.assert_array_equal(np.isnan(got).all(axis=-1), missing)
+    np.testing.assert_allclose(got[~missing], data[~missing], rtol=1e-4, atol=1e-3)
+    assert np.isfinite(got[:, 7]).all()  # the interior gap is filled, as the lexicon's clips are
+    assert retime(seq, fps=fps, factor=1.0) is not None and retime(seq, fps=fps, factor=1.0).shape == seq.shape
+
+
+def test_anatomy_spread_is_the_cross_person_cv_of_bone_to_palm_ratios():
+    hand = rigid_hand()
+    base = translated(hand, np.zeros((10, 3)))[0]
+    from repro.data.schema import BONES
+
+    factors = np.array([0.9, 1.0, 1.1, 1.2])
+    clips, groups, persons = [], [], []
+    for p, f in enumerate(factors):
+        clip = base.copy()
+        # lengthen every finger bone (scale the finger chain about its MCP) and one palm bone by f
+        for chain in ((5, 6, 7, 8), (9, 10, 11, 12), (13, 14, 15, 16), (17, 18, 19, 20), (1, 2, 3, 4)):
+            root = clip[:, chain[0]].copy()
+            clip[:, chain[1:]] = root[:, None] + f * (clip[:, chain[1:]] - root[:, None])
+        clips.append(clip)
+        groups.append("A")
+        persons.append(f"p{p}")
+    s = anatomy_spread(np.stack(clips), groups=groups, persons=persons)
+    assert s["finger_ratio_spread"][0] == pytest.approx(factors.std() / factors.mean(), rel=1e-6)
+    assert s["palm_ratio_spread"][0] == pytest.approx(0.0, abs=1e-9)  # the palm bones did not change
+    assert len(FINGER_BONES) == 15 and len(PALM_BONES) == 4 and all(BONES[k][0] == 0 for k in PALM_BONES)
+    two = anatomy_spread(np.stack(clips[:2]), groups=groups[:2], persons=persons[:2])
+    assert np.isnan(two["finger_ratio_spread"][0])  # fewer than 3 persons
+
+
+def test_generator_knobs_move_the_statistics_that_see_them():
+    base = GeneratorConfig()
+    kw = dict(seed=SEARCH_SEED + 20, videos_per_gesture=10, time_factors=[2.0])
+    plain = synthetic_statistics(base, **kw)
+    ar = synthetic_statistics(apply_knobs(base, _knobs(ar_noise_px=4.0, ar_coef=0.8)), **kw)
+    anatomy = synthetic_statistics(apply_knobs(base, _knobs(finger_bone_spread=0.2, palm_bone_spread=0.1)), **kw)
+    assert np.nanmedian(ar["bone_autocorr"]) > np.nanmedian(plain["bone_autocorr"]) + 0.15
+    assert np.nanmedian(anatomy["finger_ratio_spread"]) > 3 * np.nanmedian(plain["finger_ratio_spread"])
+    assert np.nanmedian(anatomy["palm_ratio_spread"]) > 3 * np.nanmedian(plain["palm_ratio_spread"])
+    # re-timing interpolates through the sensor's dropouts: only the clip ends stay missing
+    native = synthetic_statistics(base, seed=SEARCH_SEED + 20, videos_per_gesture=10)
+    assert np.nanmean(plain["dropout_rate"]) < 0.25 * np.nanmean(native["dropout_rate"])
+    assert set(plain) == set(STATISTICS) and set(SEQUENCE_STATISTICS) < set(STATISTICS)
+
+
+def test_knob_ranges_cover_the_knobs_and_the_defaults():
+    names = {f.name for f in dataclasses.fields(RealismKnobs)}
+    assert set(KNOB_RANGES) == names
+    default = RealismKnobs.of(GeneratorConfig())
+    for name, (lo, hi) in KNOB_RANGES.items():
+        assert lo <= getattr(default, name) <= hi or name in ("frame_dropout", "landmark_dropout", "xy_noise_px")
+    assert PersonDistribution().finger_bone_spread == 0.0 and SensorConfig().ar_noise_px == 0.0
 
 
 # --------------------------------------------------------------------------- real data (slow)

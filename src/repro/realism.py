@@ -32,6 +32,18 @@ sequence's **hand size** ``h`` = the median over frames of the wrist-to-middle-M
     The wrist's range of motion: norm of the per-axis 5-95 % percentile range of its
     position over complete frames, over ``h``.
 
+Two statistics see anatomy, and are one number per **group** (a gesture or letter) rather than
+per sequence (:func:`anatomy_spread`; :data:`GROUP_STATISTICS`): per sequence and bone, the
+median over complete frames of the bone's length over the palm (wrist to middle MCP); per
+person, the mean of that over the person's sequences of the group; per bone, the coefficient
+of variation of it across the group's persons; then the median over the 15 finger bones
+(``finger_ratio_spread``) or over the 4 other palm bones, wrist to thumb CMC, index, ring and
+pinky MCP (``palm_ratio_spread``). A group needs 3 persons (else NaN).
+
+The comparison is made in one space and at one rate (:func:`image_coordinates`,
+:func:`retime`): synthetic camera-frame points are projected to the image, as MediaPipe's
+landmarks are, and re-timed the way the real lexicon's preprocessing re-timed its clips.
+
 :data:`NOISE_STATISTICS` are the ones that resampling in time changes (interpolation smooths
 noise); they should be compared on non-interpolated clips only.
 """
@@ -48,17 +60,24 @@ from repro.errors import DataError
 from repro.stats import TwoSampleDistance, two_sample_distance
 
 __all__ = [
-    "STATISTICS", "NOISE_STATISTICS", "HAND_SIZE_BONE",
-    "sequence_statistics", "statistics_of", "bone_cv_per_bone", "hand_size", "compare", "summary",
+    "STATISTICS", "SEQUENCE_STATISTICS", "GROUP_STATISTICS", "NOISE_STATISTICS", "HAND_SIZE_BONE",
+    "FINGER_BONES", "PALM_BONES", "sequence_statistics", "anatomy_spread", "statistics_of", "bone_cv_per_bone",
+    "hand_size", "image_coordinates", "retime", "retime_all", "compare", "summary",
 ]
 
-STATISTICS: tuple[str, ...] = (
+SEQUENCE_STATISTICS: tuple[str, ...] = (
     "bone_cv", "bone_autocorr", "jitter", "dropout_rate", "dropout_run", "finger_spread", "wrist_travel",
 )
+GROUP_STATISTICS: tuple[str, ...] = ("finger_ratio_spread", "palm_ratio_spread")
+STATISTICS: tuple[str, ...] = SEQUENCE_STATISTICS + GROUP_STATISTICS
+"""Every realism statistic: per sequence, then per group (gesture or letter)."""
 NOISE_STATISTICS: frozenset[str] = frozenset({"bone_cv", "bone_autocorr", "jitter"})
 HAND_SIZE_BONE: tuple[int, int] = (0, FINGERS["middle"][0])
 """(wrist, middle MCP): the palm, whose length defines the hand size ``h``."""
 _TIPS = tuple(chain[-1] for chain in FINGERS.values())
+PALM_BONES: tuple[int, ...] = tuple(k for k, (p, _) in enumerate(BONES) if p == 0 and BONES[k] != HAND_SIZE_BONE)
+"""Indices into :data:`BONES` of the wrist-rooted bones but the palm that is the unit."""
+FINGER_BONES: tuple[int, ...] = tuple(k for k, (p, _) in enumerate(BONES) if p != 0)
 
 
 def _check(landmarks: np.ndarray, lengths, dims: int) -> tuple[np.ndarray, np.ndarray]:
@@ -142,12 +161,12 @@ def sequence_statistics(
     Returns
     -------
     dict of str -> ndarray of shape (n,)
-        NaN where a statistic is undefined (e.g. ``dropout_run`` without dropouts, anything
+        :data:`SEQUENCE_STATISTICS`; NaN where a statistic is undefined (e.g. ``dropout_run`` without dropouts, anything
         needing complete frames of a sequence that has none).
     """
     arr, lens = _check(landmarks, lengths, dims)
     n = arr.shape[0]
-    out = {name: np.full(n, np.nan) for name in STATISTICS}
+    out = {name: np.full(n, np.nan) for name in SEQUENCE_STATISTICS}
     cv = bone_cv_per_bone(arr, lengths=lens, dims=dims)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN rows give NaN, as documented
@@ -178,11 +197,133 @@ def sequence_statistics(
     return out
 
 
-def statistics_of(data: LandmarkSet, *, dims: int = 2) -> dict[str, np.ndarray]:
-    """:func:`sequence_statistics` of a :class:`LandmarkSet`; clip lengths from its
-    ``n_frames`` metadata column when present (imported ``.pose`` clips), else all frames."""
-    lengths = data.meta["n_frames"].to_numpy() if "n_frames" in data.meta.columns else None
-    return sequence_statistics(data.landmarks, lengths=lengths, dims=dims)
+def _bone_ratios(arr: np.ndarray, lens: np.ndarray) -> np.ndarray:
+    """Per sequence and bone, the median over complete frames of bone length / palm length, ``(n, 20)``."""
+    parent = [p for p, _ in BONES]
+    child = [c for _, c in BONES]
+    a, b = HAND_SIZE_BONE
+    out = np.full((arr.shape[0], len(BONES)), np.nan)
+    for i, t in enumerate(lens):
+        seq = arr[i, :t]
+        seq = seq[np.isfinite(seq).all(axis=(1, 2))]
+        if not len(seq):
+            continue
+        palm = np.linalg.norm(seq[:, b] - seq[:, a], axis=-1)
+        ok = palm > 0
+        if ok.any():
+            length = np.linalg.norm(seq[ok][:, child] - seq[ok][:, parent], axis=-1)
+            out[i] = np.median(length / palm[ok, None], axis=0)
+    return out
+
+
+def anatomy_spread(landmarks: np.ndarray, *, groups: Sequence, persons: Sequence,
+                   lengths: Sequence[int] | None = None, dims: int = 2) -> dict[str, np.ndarray]:
+    """:data:`GROUP_STATISTICS` (see the module docstring), one value per group in sorted order.
+
+    Parameters
+    ----------
+    landmarks : ndarray of shape (n, t, 21, >= dims)
+    groups, persons : sequences of length n
+        Each sequence's gesture (or letter) and person (for the lexicon: the language).
+    """
+    arr, lens = _check(landmarks, lengths, dims)
+    groups, persons = np.asarray(groups), np.asarray(persons)
+    if groups.shape != (arr.shape[0],) or persons.shape != (arr.shape[0],):
+        raise DataError(f"groups and persons must have {arr.shape[0]} entries each")
+    ratios = _bone_ratios(arr, lens)
+    names = sorted(set(groups.tolist()))
+    out = {name: np.full(len(names), np.nan) for name in GROUP_STATISTICS}
+    for g, group in enumerate(names):
+        rows = groups == group
+        per_person = []
+        for person in sorted(set(persons[rows].tolist())):
+            mine = ratios[rows & (persons == person)]
+            mine = mine[np.isfinite(mine).all(axis=1)]
+            if len(mine):
+                per_person.append(mine.mean(axis=0))
+        per_person = np.array(per_person)
+        if len(per_person) < 3:
+            continue
+        cv = per_person.std(axis=0) / per_person.mean(axis=0)
+        out["finger_ratio_spread"][g] = float(np.median(cv[list(FINGER_BONES)]))
+        out["palm_ratio_spread"][g] = float(np.median(cv[list(PALM_BONES)]))
+    return out
+
+
+def statistics_of(data: LandmarkSet, *, dims: int = 2, landmarks: np.ndarray | None = None,
+                  lengths: Sequence[int] | None = None) -> dict[str, np.ndarray]:
+    """Every statistic of :data:`STATISTICS` of a :class:`LandmarkSet` (groups: its gestures,
+    persons: its ``person_id``).
+
+    ``landmarks`` and ``lengths`` replace the set's own (e.g. projected or re-timed points of
+    the same sequences); by default clip lengths come from the ``n_frames`` metadata column
+    when present (imported ``.pose`` clips), else all frames count.
+    """
+    if landmarks is None:
+        landmarks = data.landmarks
+        if lengths is None and "n_frames" in data.meta.columns:
+            lengths = data.meta["n_frames"].to_numpy()
+    out = sequence_statistics(landmarks, lengths=lengths, dims=dims)
+    out.update(anatomy_spread(landmarks, groups=data.meta["gesture"].to_numpy(),
+                              persons=data.meta["person_id"].to_numpy(), lengths=lengths, dims=dims))
+    return out
+
+
+def image_coordinates(landmarks: np.ndarray, focal_px: float) -> np.ndarray:
+    """Camera-frame points ``(..., 3)`` in metres -> perspective image coordinates ``(..., 2)``
+    in pixels, ``focal_px * (x / z, y / z)`` (the principal point is a shift, which no realism
+    statistic sees). MediaPipe's normalised image coordinates are these over the image size; the
+    lexicon's ``.pose`` points are pixels rescaled to the shoulders. Every statistic divides by
+    the hand size, so only the perspective matters, not the scale."""
+    arr = np.asarray(landmarks, dtype=np.float64)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return focal_px * arr[..., :2] / arr[..., 2:3]
+
+
+def retime(seq: np.ndarray, *, fps: float, factor: float) -> np.ndarray:
+    """One sequence ``(t, 21, d)`` re-timed as the lexicon's preprocessing re-timed its clips.
+
+    The wheel's ``preprocess_files.py`` calls pose-format's ``interpolate(round(fps / factor))``:
+    ``round(t * new_fps / fps)`` frames on the same [0, 1] span, each landmark interpolated
+    (cubic; quadratic / linear with 3 / 2 valid frames) through its valid frames only, so
+    interior gaps are filled and frames before the first / after the last valid one stay
+    missing (NaN). ``factor`` <= 1 returns the sequence unchanged.
+    """
+    from scipy.interpolate import interp1d
+
+    seq = np.asarray(seq, dtype=np.float64)
+    if factor <= 1.0:
+        return seq
+    t = seq.shape[0]
+    new_fps = round(fps / factor)
+    new_t = max(round(t * new_fps / fps), 1)
+    steps, new_steps = np.linspace(0.0, 1.0, t), np.linspace(0.0, 1.0, new_t)
+    out = np.full((new_t,) + seq.shape[1:], np.nan)
+    valid = np.isfinite(seq).all(axis=-1)  # (t, 21)
+    if valid.all() and t > 3:
+        return interp1d(steps, seq, axis=0, kind="cubic")(new_steps)
+    for l in range(seq.shape[1]):
+        have = steps[valid[:, l]]
+        if not have.size:
+            continue
+        if have.size == 1:
+            out[new_steps == have[0], l] = seq[valid[:, l], l][0]
+            continue
+        kind = "cubic" if have.size > 3 else "quadratic" if have.size > 2 else "linear"
+        inside = (new_steps >= have[0]) & (new_steps <= have[-1])
+        out[inside, l] = interp1d(have, seq[valid[:, l], l], axis=0, kind=kind)(new_steps[inside])
+    return out
+
+
+def retime_all(landmarks: np.ndarray, *, fps: float, factors: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`retime` of every sequence of ``(n, t, 21, d)``, sequence ``i`` by
+    ``factors[i % len(factors)]``; returns the padded ``(n, t', 21, d)`` and each one's length."""
+    parts = [retime(seq, fps=fps, factor=float(factors[i % len(factors)])) for i, seq in enumerate(landmarks)]
+    lengths = np.array([len(p) for p in parts], dtype=np.int64)
+    out = np.full((len(parts), int(lengths.max()) if len(parts) else 0) + landmarks.shape[2:], np.nan)
+    for i, p in enumerate(parts):
+        out[i, : len(p)] = p
+    return out, lengths
 
 
 def compare(a: Mapping[str, np.ndarray], b: Mapping[str, np.ndarray], *,

@@ -1,26 +1,37 @@
 """Tune the generator so that its hands *look* real: realism statistics, never the claim.
 
-A pure function of the real statistics (:func:`repro.realism.sequence_statistics` of real
-clips) and a base :class:`~repro.synth.generate.GeneratorConfig`: a small coordinate search
-over the knobs that the scale-free 2-D statistics can see, minimising the sum over
-:data:`MATCHED` of the Wasserstein distance between synthetic and real per-sequence values,
-each divided by the real 10-90 % spread (so that no statistic's unit dominates). It never
-computes a silhouette, a feature or an accuracy.
+A pure function of the real statistics (:func:`repro.realism.statistics_of` of real clips) and
+a base :class:`~repro.synth.generate.GeneratorConfig`: a seeded space-filling design
+(``scipy.stats.qmc.LatinHypercube``) over the knobs that the scale-free 2-D statistics can see,
+refined in rounds around the best point, minimising the sum over :data:`MATCHED` of the
+Wasserstein distance between synthetic and real values, each divided by the real 10-90 %
+spread (so that no statistic's unit dominates). It never computes a silhouette, a feature or
+an accuracy.
 
-Knobs (:class:`RealismKnobs`):
+**Same space, same rate.** Synthetic clips are compared in the real clips' space and at their
+rate (:func:`synthetic_statistics`): their camera-frame points are projected to the image
+(:func:`repro.realism.image_coordinates`), as MediaPipe's landmarks are, and each clip is
+re-timed the way the lexicon's preprocessing re-timed the real clips
+(:func:`repro.realism.retime`, by the real languages' time factors, cycled over the synthetic
+clips). Re-timing interpolates through missing frames, so the synthetic dropout rate is
+measured after it too: frames missing at a clip's ends, as on the real side.
 
-* ``xy_noise_px`` -- the detector's image-plane noise (``sensor.xy_noise_px``; drives jitter
-  and bone-length CV). The depth noise (``sensor.depth_noise_coeff``) and the 3-D detector
-  jitter stay at the RealSense-class defaults: the real z is flat, so nothing here measures it.
-* ``frame_dropout``, ``landmark_dropout`` -- the sensor's missing-frame / missing-point rates.
-* ``rest_curl`` -- centre of the per-person resting finger curl (``persons.rest_curl``, width
-  kept), which sets the finger spread.
+Knobs (:class:`RealismKnobs`, searched within :data:`KNOB_RANGES`):
 
-Not tunable from these statistics: the per-person hand size (``persons.hand_scale``, the
-generator's only anatomy variability; every statistic is divided by the hand size, so it is
-invisible), the wrist's travel (the gestures' motion programs, 5 s clips against the
-lexicon's ~1 s letters) and the dropout run lengths (the sensor drops frames independently).
-They are reported, not matched.
+* ``xy_noise_px``, ``detector_jitter_m`` -- the detector's white noise, in the image plane and
+  in 3-D (``sensor.``; the 3-D jitter's x-y part is image-plane noise too, so the white noise
+  can only fall below the default's with it);
+* ``ar_noise_px``, ``ar_coef`` -- the tracker's correlated image-plane error (``sensor.``),
+  which lets bone CV, jitter and bone-length autocorrelation be matched together;
+* ``frame_dropout``, ``landmark_dropout`` -- the sensor's missing-frame / missing-point rates;
+* ``rest_curl`` -- centre of the per-person resting finger curl (width kept: finger spread);
+* ``finger_bone_spread``, ``palm_bone_spread`` -- per-person anatomy (``persons.``), seen by
+  the ratio spreads across persons.
+
+The depth noise stays at the RealSense-class default (the real z is flat, nothing here
+measures it); the hand size is invisible to scale-free statistics; the
+wrist's travel (the motion programs: 5 s gestures against ~1 s letters) and the dropout run
+lengths are reported, not matched.
 
 Seeds: candidates are generated from ``seed`` (default :data:`SEARCH_SEED` = 100000) and checked
 on ``seed + 1``; the reported runs use seeds 0-99, so the search never sees their data.
@@ -37,17 +48,26 @@ import numpy as np
 from repro.data.lexicon import INTERPOLATED_LANGUAGES
 from repro.data.table import LandmarkSet
 from repro.errors import ConfigError
-from repro.realism import NOISE_STATISTICS, STATISTICS, compare, statistics_of, summary
+from repro.realism import NOISE_STATISTICS, STATISTICS, compare, image_coordinates, retime_all, statistics_of, summary
 from repro.synth.generate import GeneratorConfig, SplitPlan, generate
 
 __all__ = [
-    "MATCHED", "VIEW_MATCHED_GESTURES", "SEARCH_SEED", "DEFAULT_GRIDS", "RealismKnobs",
+    "MATCHED", "UNMATCHABLE", "VIEW_MATCHED_GESTURES", "SEARCH_SEED", "KNOB_RANGES", "RealismKnobs",
     "RealismCalibration", "real_statistics", "apply_knobs", "apply_overrides", "synthetic_statistics", "objective",
     "calibrate_realism", "preset_text",
 ]
 
-MATCHED: tuple[str, ...] = ("bone_cv", "jitter", "dropout_rate", "finger_spread")
-"""Statistics the search matches (the others in :data:`repro.realism.STATISTICS` are reported)."""
+MATCHED: tuple[str, ...] = (
+    "bone_cv", "bone_autocorr", "jitter", "dropout_rate", "finger_spread", "finger_ratio_spread", "palm_ratio_spread",
+)
+"""Statistics the search matches; the others of :data:`repro.realism.STATISTICS` are reported."""
+UNMATCHABLE: dict[str, str] = {
+    "wrist_travel": "motion, not sensor or anatomy: the four gestures' 5 s programs against ~1 s letters; no knob "
+                    "of the search moves it",
+    "dropout_run": "the sensor drops frames independently, and re-timing fills interior gaps: runs at the clip "
+                   "ends only; defined on few clips",
+}
+"""Why each reported statistic is not matched."""
 VIEW_MATCHED_GESTURES: tuple[str, ...] = ("wave", "push")
 """Synthetic gestures compared with the real clips: their palm faces the camera, as a
 fingerspelling hand does. ``pick`` and ``stack`` hold the palm down, seen edge-on by the
@@ -55,12 +75,18 @@ synthetic camera (2-D palm length 0.013 m against 0.085 m in 3-D), so any statis
 the 2-D hand size is inflated for them by the view, not by the sensor."""
 SEARCH_SEED = 100_000
 """First seed of the search; disjoint from the reported seeds (0-99)."""
-DEFAULT_GRIDS: dict[str, tuple[float, ...]] = {
-    "xy_noise_px": (0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 8.0),
-    "frame_dropout": (0.0, 0.0005, 0.001, 0.002, 0.005, 0.01),
-    "landmark_dropout": (0.0, 0.0001, 0.0002, 0.0005, 0.001, 0.005),
-    "rest_curl": (0.0, 0.05, 0.1, 0.15, 0.2, 0.3, 0.4),
+KNOB_RANGES: dict[str, tuple[float, float]] = {
+    "xy_noise_px": (0.0, 6.0),
+    "detector_jitter_m": (0.0, 0.003),
+    "ar_noise_px": (0.0, 12.0),
+    "ar_coef": (0.0, 0.95),
+    "frame_dropout": (0.0, 0.02),
+    "landmark_dropout": (0.0, 0.005),
+    "rest_curl": (0.1, 0.5),  # the centre; >= 0.1 keeps the default width (0.2) inside [0, 1]
+    "finger_bone_spread": (0.0, 0.3),
+    "palm_bone_spread": (0.0, 0.15),
 }
+"""The box the design searches, per knob (the one place these bounds live)."""
 
 
 @dataclass(frozen=True)
@@ -68,24 +94,37 @@ class RealismKnobs:
     """The generator settings the search moves (see module docstring)."""
 
     xy_noise_px: float
+    detector_jitter_m: float
+    ar_noise_px: float
+    ar_coef: float
     frame_dropout: float
     landmark_dropout: float
     rest_curl: float
+    finger_bone_spread: float
+    palm_bone_spread: float
 
     @classmethod
     def of(cls, cfg: GeneratorConfig) -> "RealismKnobs":
-        rc = cfg.persons.rest_curl
-        return cls(cfg.sensor.xy_noise_px, cfg.sensor.frame_dropout, cfg.sensor.landmark_dropout,
-                   0.5 * (rc.low + rc.high))
+        rc, s, p = cfg.persons.rest_curl, cfg.sensor, cfg.persons
+        return cls(s.xy_noise_px, s.detector_jitter_m, s.ar_noise_px, s.ar_coef, s.frame_dropout, s.landmark_dropout,
+                   0.5 * (rc.low + rc.high), p.finger_bone_spread, p.palm_bone_spread)
+
+    def as_dict(self) -> dict[str, float]:
+        return {f.name: float(getattr(self, f.name)) for f in dataclasses.fields(self)}
+
+
+_SENSOR_KNOBS = ("xy_noise_px", "detector_jitter_m", "ar_noise_px", "ar_coef", "frame_dropout", "landmark_dropout")
+_PERSON_KNOBS = ("finger_bone_spread", "palm_bone_spread")
 
 
 def apply_knobs(base: GeneratorConfig, knobs: RealismKnobs) -> GeneratorConfig:
     """A copy of ``base`` with ``knobs`` set (``rest_curl``: the range moved to the new centre,
     width kept, clipped to [0, 1])."""
     cfg = copy.deepcopy(base)
-    cfg.sensor.xy_noise_px = float(knobs.xy_noise_px)
-    cfg.sensor.frame_dropout = float(knobs.frame_dropout)
-    cfg.sensor.landmark_dropout = float(knobs.landmark_dropout)
+    for name in _SENSOR_KNOBS:
+        setattr(cfg.sensor, name, float(getattr(knobs, name)))
+    for name in _PERSON_KNOBS:
+        setattr(cfg.persons, name, float(getattr(knobs, name)))
     rc = cfg.persons.rest_curl
     half = 0.5 * (rc.high - rc.low)
     rc.low = float(np.clip(knobs.rest_curl - half, 0.0, 1.0))
@@ -118,7 +157,8 @@ def real_statistics(
     the ``interpolated`` languages, metadata column ``language``) and whether the noise
     statistics are certified free of interpolation: ``False`` when ``interpolated`` is None,
     i.e. unknown (the lexicon's case, :data:`repro.data.lexicon.INTERPOLATION_RULE`); they
-    are then computed on every clip, and the caller must say so.
+    are then computed on every clip, and the caller must say so (the synthetic side is then
+    re-timed like them, :func:`synthetic_statistics`).
     """
     stats = statistics_of(data)
     if interpolated is None:
@@ -140,12 +180,17 @@ def _search_plan(base: GeneratorConfig, videos_per_gesture: int) -> GeneratorCon
 
 def synthetic_statistics(
     cfg: GeneratorConfig, *, seed: int, gestures: Sequence[str] = VIEW_MATCHED_GESTURES,
-    videos_per_gesture: int = 20,
+    videos_per_gesture: int = 20, time_factors: Sequence[float] | None = None,
 ) -> dict[str, np.ndarray]:
     """Realism statistics of ``videos_per_gesture`` synthetic clips per gesture of ``cfg``
-    (training-split plan, two clips per person)."""
+    (training-split plan, two clips per person), in image coordinates and, with
+    ``time_factors``, re-timed like the real clips (clip ``i`` by ``time_factors[i % len]``)."""
     data = generate(_search_plan(cfg, videos_per_gesture), seed=seed, gestures=list(gestures))
-    return statistics_of(data)
+    points = image_coordinates(data.landmarks, cfg.sensor.focal_px)
+    lengths = None
+    if time_factors:
+        points, lengths = retime_all(points, fps=cfg.fps, factors=list(time_factors))
+    return statistics_of(data, landmarks=points, lengths=lengths)
 
 
 def _spreads(real: Mapping[str, np.ndarray], names: Sequence[str]) -> dict[str, float]:
@@ -160,10 +205,11 @@ def _spreads(real: Mapping[str, np.ndarray], names: Sequence[str]) -> dict[str, 
 
 def objective(real: Mapping[str, np.ndarray], synth: Mapping[str, np.ndarray], *,
               names: Sequence[str] = MATCHED, spreads: Mapping[str, float] | None = None) -> float:
-    """Sum over ``names`` of Wasserstein(synthetic, real) / real 10-90 % spread."""
+    """Sum over ``names`` of Wasserstein(synthetic, real) / real 10-90 % spread (a statistic
+    undefined on the synthetic side counts as its full spread, 1 per statistic)."""
     spreads = spreads or _spreads(real, names)
     d = compare(synth, real, names=names)
-    return float(sum(d[n].wasserstein / spreads[n] for n in names))
+    return float(sum(d[n].wasserstein / spreads[n] if np.isfinite(d[n].wasserstein) else 1.0 for n in names))
 
 
 @dataclass
@@ -183,10 +229,34 @@ class RealismCalibration:
     baseline_distances: dict[str, dict[str, float]]
     real_summary: dict[str, dict[str, float]]
     synth_summary: dict[str, dict[str, float]]
+    baseline_summary: dict[str, dict[str, float]]
     evaluations: int
     seed: int
-    trace: list[tuple[str, float, float]] = field(default_factory=list)
-    """(knob, value, objective) of every evaluated candidate, in order."""
+    time_factors: tuple[float, ...] | None
+    not_closer: dict[str, str]
+    """Statistics whose distance to real is not below the uncalibrated one's on the check
+    seed, with why (the :data:`UNMATCHABLE` ones always; matched ones if the optimum traded them)."""
+    consistent_ranges: dict[str, tuple[float, float]]
+    """Per knob, the range over the candidates within 25 % of the best objective: the settings
+    these statistics cannot tell apart from the best."""
+    trace: list[tuple[dict[str, float], float, dict[str, float]]] = field(default_factory=list)
+    """(knobs, objective, Wasserstein per matched statistic) of every evaluated candidate, in order."""
+
+    @property
+    def closer_on_every_matched(self) -> bool:
+        return not (set(self.not_closer) & set(MATCHED))
+
+
+def _design(rng_seed: int, n: int, box: Mapping[str, tuple[float, float]]) -> list[dict[str, float]]:
+    from scipy.stats import qmc
+
+    names = list(box)
+    unit = qmc.LatinHypercube(d=len(names), seed=rng_seed).random(n)
+    lo = np.array([box[k][0] for k in names])
+    hi = np.array([box[k][1] for k in names])
+    points = qmc.scale(unit, lo, hi) if (hi > lo).all() else lo + unit * (hi - lo)
+    # 4 significant digits: the preset states the knobs exactly as they were evaluated
+    return [{k: float(f"{v:.4g}") for k, v in zip(names, row)} for row in points]
 
 
 def calibrate_realism(
@@ -196,26 +266,34 @@ def calibrate_realism(
     seed: int = SEARCH_SEED,
     videos_per_gesture: int = 20,
     gestures: Sequence[str] = VIEW_MATCHED_GESTURES,
-    grids: Mapping[str, Sequence[float]] = DEFAULT_GRIDS,
+    ranges: Mapping[str, tuple[float, float]] = KNOB_RANGES,
+    candidates: int = 48,
     rounds: int = 2,
+    time_factors: Sequence[float] | None = None,
 ) -> RealismCalibration:
-    """Coordinate search of :class:`RealismKnobs` matching ``real``'s :data:`MATCHED` statistics.
+    """Fit :class:`RealismKnobs` jointly to ``real``'s :data:`MATCHED` statistics.
 
     Parameters
     ----------
-    real : mapping of str -> ndarray of shape (n_real,)
-        Per-sequence realism statistics of the real clips.
+    real : mapping of str -> ndarray
+        Realism statistics of the real clips (:func:`real_statistics`).
     base : GeneratorConfig, optional
-        Starting configuration (default: the generator's defaults); everything but the knobs
-        is kept.
+        Starting configuration (default: the generator's defaults); everything but the knobs is
+        kept, and so is every knob not in ``ranges``.
     seed : int
         Search seed (>= :data:`SEARCH_SEED` keeps it disjoint from reported seeds); all
-        candidates share it (common random numbers), the result is checked on ``seed + 1``.
-    videos_per_gesture, gestures : the synthetic sample per candidate.
-    grids : mapping knob -> candidate values
+        candidates share it (common random numbers), the design's own draws use it too, and the
+        result is checked on ``seed + 1``.
+    ranges : mapping knob -> (low, high)
+        The searched box (default :data:`KNOB_RANGES`).
+    candidates : int
+        Points of the Latin hypercube per round.
     rounds : int
-        Passes over the knobs; each pass sets every knob, in turn, to its grid value with the
-        lowest objective given the others.
+        Round 1 spans the box; each further round a box of half the width around the best so far.
+        "Best": nearer the real hands than ``base`` on every matched statistic (Wasserstein, search
+        seed) if any candidate is, then the lowest objective.
+    time_factors : sequence of float, optional
+        The real clips' re-timing factors (:func:`synthetic_statistics`).
 
     Returns
     -------
@@ -223,46 +301,76 @@ def calibrate_realism(
     """
     if seed < SEARCH_SEED:
         raise ConfigError(f"realism search seed must be >= {SEARCH_SEED} (disjoint from reported seeds), got {seed}")
-    unknown = set(grids) - {f.name for f in dataclasses.fields(RealismKnobs)}
+    unknown = set(ranges) - {f.name for f in dataclasses.fields(RealismKnobs)}
     if unknown:
         raise ConfigError(f"unknown realism knob(s) {sorted(unknown)}")
+    if candidates < 1 or rounds < 1:
+        raise ConfigError(f"realism candidates and rounds must be >= 1, got {candidates}, {rounds}")
     base = base or GeneratorConfig()
+    factors = tuple(float(f) for f in time_factors) if time_factors else None
     spreads = _spreads(real, MATCHED)
-    knobs = RealismKnobs.of(base)
-    cache: dict[RealismKnobs, float] = {}
-    trace: list[tuple[str, float, float]] = []
+    cache: dict[RealismKnobs, tuple[float, bool]] = {}
+    trace: list[tuple[dict[str, float], float, dict[str, float]]] = []
+    start = RealismKnobs.of(base)
+    floor: dict[str, float] = {}
 
-    def score(k: RealismKnobs) -> float:
+    def score(k: RealismKnobs) -> tuple[float, bool]:
+        """(objective, closer than the start on every matched statistic) on the search seed."""
         if k not in cache:
             stats = synthetic_statistics(apply_knobs(base, k), seed=seed, gestures=gestures,
-                                         videos_per_gesture=videos_per_gesture)
-            cache[k] = objective(real, stats, spreads=spreads)
+                                         videos_per_gesture=videos_per_gesture, time_factors=factors)
+            d = compare(stats, real, names=MATCHED)
+            w = {n: d[n].wasserstein if np.isfinite(d[n].wasserstein) else np.inf for n in MATCHED}
+            if not floor:
+                floor.update(w)
+            cache[k] = (objective(real, stats, spreads=spreads), all(w[n] < floor[n] for n in MATCHED))
+            trace.append((k.as_dict(), cache[k][0], {n: float(v) for n, v in w.items()}))
         return cache[k]
 
+    def better(a: tuple[float, bool], b: tuple[float, bool]) -> bool:
+        # a candidate nearer the real hands than the start on every matched statistic beats
+        # one that is not; between equals, the lower objective wins
+        if a[1] != b[1]:
+            return a[1]
+        return a[0] < b[0] - 1e-12
+
+    knobs = start
     best = score(knobs)
-    for _ in range(rounds):
-        moved = False
-        for name, values in grids.items():
-            for value in values:
-                candidate = dataclasses.replace(knobs, **{name: float(value)})
-                s = score(candidate)
-                trace.append((name, float(value), s))
-                if s < best - 1e-12:
-                    best, knobs, moved = s, candidate, True
-        if not moved:
-            break
+    box = {k: (float(lo), float(hi)) for k, (lo, hi) in ranges.items()}
+    for r in range(rounds):
+        for point in _design(seed + r, candidates, box):
+            candidate = dataclasses.replace(knobs, **point)
+            s = score(candidate)
+            if better(s, best):
+                best, knobs = s, candidate
+        # the next round: half the width, centred on the best, inside the original box
+        box = {k: (max(ranges[k][0], getattr(knobs, k) - 0.25 * (hi - lo)),
+                   min(ranges[k][1], getattr(knobs, k) + 0.25 * (hi - lo))) for k, (lo, hi) in box.items()}
 
     cfg = apply_knobs(base, knobs)
-    check = synthetic_statistics(cfg, seed=seed + 1, gestures=gestures, videos_per_gesture=videos_per_gesture)
-    before = synthetic_statistics(base, seed=seed + 1, gestures=gestures, videos_per_gesture=videos_per_gesture)
+    kw = dict(seed=seed + 1, gestures=gestures, videos_per_gesture=videos_per_gesture, time_factors=factors)
+    check = synthetic_statistics(cfg, **kw)
+    before = synthetic_statistics(base, **kw)
+    distances = {k: v.to_dict() for k, v in compare(check, real).items()}
+    baseline = {k: v.to_dict() for k, v in compare(before, real).items()}
+    not_closer = {}
+    for name in STATISTICS:
+        d, b = distances[name]["wasserstein"], baseline[name]["wasserstein"]
+        if name in UNMATCHABLE:
+            not_closer[name] = UNMATCHABLE[name]
+        elif not (np.isfinite(d) and (not np.isfinite(b) or d < b)):
+            not_closer[name] = (f"W1 {d:.4g} on the check seed against the uncalibrated {b:.4g}: the joint optimum "
+                                "trades it against the other matched statistics")
+    near = [k for k, s, _ in trace if s <= 1.25 * best[0]]
+    consistent = {name: (min(k[name] for k in near), max(k[name] for k in near)) for name in ranges}
     return RealismCalibration(
-        knobs=knobs, config=cfg, objective=best,
+        knobs=knobs, config=cfg, objective=best[0],
         check_objective=objective(real, check, spreads=spreads),
         baseline_objective=objective(real, before, spreads=spreads),
-        distances={k: v.to_dict() for k, v in compare(check, real).items()},
-        baseline_distances={k: v.to_dict() for k, v in compare(before, real).items()},
-        real_summary=summary(real), synth_summary=summary(check),
-        evaluations=len(cache), seed=seed, trace=trace,
+        distances=distances, baseline_distances=baseline,
+        real_summary=summary(real), synth_summary=summary(check), baseline_summary=summary(before),
+        evaluations=len(cache), seed=seed, time_factors=factors, not_closer=not_closer,
+        consistent_ranges=consistent, trace=trace,
     )
 
 
@@ -278,13 +386,16 @@ def preset_text(result: RealismCalibration, *, provenance: str, real_note: str) 
 
     k = result.knobs
     cfg = result.config
+    rate = ("re-timed like the real clips (factors " + ", ".join(_g(f) for f in sorted(set(result.time_factors)))
+            + ")") if result.time_factors else "at the generator's native rate"
     lines = [
         "# Synthetic data whose hands match real MediaPipe hand statistics -- WRITTEN BY `repro calibrate",
         "# target=realism realism.install=true` (repro.realism_calibration.calibrate_realism); rerun, do not edit.",
         f"# {provenance}",
         f"# Real targets: {real_note}",
-        f"# Search: seed {result.seed} (disjoint from reported seeds 0-99), {result.evaluations} candidates,",
-        f"# gestures {list(VIEW_MATCHED_GESTURES)} (palm towards the camera); checked on seed {result.seed + 1}.",
+        f"# Search: seed {result.seed} (disjoint from reported seeds 0-99), {result.evaluations} candidates",
+        f"# (Latin hypercube rounds), gestures {list(VIEW_MATCHED_GESTURES)} (palm towards the camera); checked on",
+        f"# seed {result.seed + 1}. Synthetic points in image coordinates, {rate}.",
         f"# Objective (sum of Wasserstein / real 10-90% spread over {list(MATCHED)}):",
         f"#   uncalibrated {_g(result.baseline_objective)} -> calibrated {_g(result.check_objective)}.",
         "# statistic: real median [q10, q90] | calibrated median | W1 calibrated (uncalibrated) | KS",
@@ -297,9 +408,14 @@ def preset_text(result: RealismCalibration, *, provenance: str, real_note: str) 
             f"#   {name} ({tag}): {_g(r['median'])} [{_g(r['q10'])}, {_g(r['q90'])}] | {_g(s['median'])} | "
             f"{_g(d['wasserstein'])} ({_g(b['wasserstein'])}) | {_g(d['ks'])}"
         )
+    if result.not_closer:
+        lines.append("# Not closer than the uncalibrated generator:")
+        lines += [f"#   {name}: {why}" for name, why in result.not_closer.items()]
+    lines.append("# Knob ranges within 25 % of the best objective (realism-consistent):")
+    lines += [f"#   {name}: [{_g(lo)}, {_g(hi)}]" for name, (lo, hi) in result.consistent_ranges.items()]
     lines += [
-        "# Depth noise (sensor.depth_noise_coeff, detector_jitter_m) stays at the RealSense-class",
-        "# defaults: the real z is flat, nothing here measures it. Person hand size is not tuned",
+        "# Depth noise (sensor.depth_noise_coeff) stays at the RealSense-class default: the real",
+        "# z is flat, nothing here measures it. Person hand size is not tuned",
         "# (scale-free statistics cannot see it). No silhouette or accuracy was computed.",
     ]
     body = {
@@ -310,12 +426,11 @@ def preset_text(result: RealismCalibration, *, provenance: str, real_note: str) 
         # the search and check seeds: a run on one of them is refused (repro.replicates)
         "calibration_seeds": [int(result.seed), int(result.seed) + 1],
         "synth": {
-            "sensor": {
-                "xy_noise_px": float(k.xy_noise_px),
-                "frame_dropout": float(k.frame_dropout),
-                "landmark_dropout": float(k.landmark_dropout),
+            "sensor": {name: float(getattr(k, name)) for name in _SENSOR_KNOBS},
+            "persons": {
+                "rest_curl": {"low": cfg.persons.rest_curl.low, "high": cfg.persons.rest_curl.high},
+                **{name: float(getattr(k, name)) for name in _PERSON_KNOBS},
             },
-            "persons": {"rest_curl": {"low": cfg.persons.rest_curl.low, "high": cfg.persons.rest_curl.high}},
         },
     }
     return "\n".join(lines) + "\n" + yaml.safe_dump(body, sort_keys=False)

@@ -11,7 +11,9 @@ A run on realism-calibrated data (``data.realism_evidence=true``, set by
 
 Synthetic sets are the view-matched gestures (:data:`~repro.realism_calibration.VIEW_MATCHED_GESTURES`)
 on :data:`EVIDENCE_SEED`, a seed of the search range (disjoint from the reported seeds 0-99 and
-from the search's own seeds), so the distances are out-of-sample for the calibration too.
+from the search's own seeds), so the distances are out-of-sample for the calibration too. They
+are compared in image coordinates and re-timed like the real clips
+(:func:`lexicon_time_factors`; :func:`repro.realism_calibration.synthetic_statistics`).
 """
 from __future__ import annotations
 
@@ -29,7 +31,7 @@ from repro.realism_calibration import (
 )
 from repro.synth.generate import GeneratorConfig
 
-__all__ = ["EVIDENCE_SEED", "SETS", "real_lexicon_statistics", "realism_evidence"]
+__all__ = ["EVIDENCE_SEED", "SETS", "TRIM_KEPT", "json_ready", "lexicon_time_factors", "real_lexicon_statistics", "realism_evidence"]
 
 EVIDENCE_SEED = SEARCH_SEED + 10
 """Seed of the synthetic sets of the evidence (the search uses 100000 and checks on 100001)."""
@@ -37,12 +39,37 @@ SETS: tuple[str, ...] = ("uncalibrated", "calibrated", "real")
 """The compared sets, in the order the report shows them."""
 
 
+TRIM_KEPT = 0.65
+"""Share of a recording's frames that ``trim_pose`` keeps, on average: the wheel's
+``preprocess_files.py`` states "trim pose (35% saving)" of the files, whose size is proportional
+to their frames. The language's speed-up factor is its mean *trimmed* duration, which the wheel
+does not hold; :func:`lexicon_time_factors` estimates it from the recorded durations with this."""
+
+
+def lexicon_time_factors(data, root: str | os.PathLike) -> dict[str, float]:
+    """Per language, the estimated factor by which the preprocessing sped its clips up.
+
+    The script re-times each clip to ``fps / D`` frames per second, ``D`` the language's mean
+    duration (s) after trimming. Estimated as ``TRIM_KEPT * mean recorded duration
+    (data.csv: end - start) / mean processed duration (n_frames / fps)``, at least 1.
+    Languages whose clips are not in ``data.csv`` are left out.
+    """
+    import pandas as pd
+
+    table = pd.read_csv(Path(root) / "data.csv", usecols=["path", "start", "end"])
+    m = data.meta[["path", "language", "n_frames", "fps"]].merge(table, on="path", how="inner")
+    m = m.assign(recorded=(m["end"] - m["start"]) / 1000.0, processed=m["n_frames"] / m["fps"])
+    g = m.groupby("language")[["recorded", "processed"]].mean()
+    factor = (TRIM_KEPT * g["recorded"] / g["processed"]).clip(lower=1.0)
+    return {str(k): float(round(v, 4)) for k, v in factor.sort_index().items()}
+
+
 def real_lexicon_statistics(path: str | os.PathLike | None = None, *, hand: str = "right") -> tuple[
         dict[str, np.ndarray] | None, dict[str, Any]]:
     """Realism statistics of the fetched lexicon, or ``None`` and why not.
 
     Returns the statistics and a description (``path``, ``clips``, ``languages``,
-    ``noise_certified``, and ``missing`` when not fetched).
+    ``noise_certified``, ``time_factors`` per language, and ``missing`` when not fetched).
     """
     root = Path(path) if path is not None else lexicon_dir()
     if not (root / "index.csv").exists():
@@ -51,18 +78,19 @@ def real_lexicon_statistics(path: str | os.PathLike | None = None, *, hand: str 
     stats, certified = real_statistics(data)
     info = {"path": str(root), "hand": hand, "clips": data.n_videos,
             "frames": int(data.meta["n_frames"].sum()), "languages": int(data.meta["language"].nunique()),
-            "noise_certified": certified}
+            "noise_certified": certified,
+            "time_factors": lexicon_time_factors(data, root) if (root / "data.csv").exists() else {}}
     if not certified:
         info["note"] = f"noise statistics use every clip ({INTERPOLATION_RULE})"
     return stats, info
 
 
-def _json_ready(obj: Any) -> Any:
+def json_ready(obj: Any) -> Any:
     """NaN -> None throughout (a run's JSON files hold finite numbers or null)."""
     if isinstance(obj, Mapping):
-        return {k: _json_ready(v) for k, v in obj.items()}
+        return {k: json_ready(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
-        return [_json_ready(v) for v in obj]
+        return [json_ready(v) for v in obj]
     if isinstance(obj, (float, np.floating)):
         return float(obj) if np.isfinite(obj) else None
     if isinstance(obj, np.integer):
@@ -77,7 +105,7 @@ def _values(stats: Mapping[str, np.ndarray]) -> dict[str, list[float | None]]:
 
 def realism_evidence(calibrated: GeneratorConfig, *, real: Mapping[str, np.ndarray] | None,
                      real_info: Mapping[str, Any], seed: int = EVIDENCE_SEED,
-                     videos_per_gesture: int = 20) -> dict[str, Any]:
+                     videos_per_gesture: int = 20, time_factors=None) -> dict[str, Any]:
     """Per-sequence statistics of the three :data:`SETS`, their summaries and distances to real.
 
     Parameters
@@ -91,6 +119,9 @@ def realism_evidence(calibrated: GeneratorConfig, *, real: Mapping[str, np.ndarr
     seed : int
         Seed of both synthetic sets (>= :data:`~repro.realism_calibration.SEARCH_SEED`).
     videos_per_gesture : int
+    time_factors : sequence of float, optional
+        The real clips' re-timing factors (default: ``real_info["time_factors"]``' values);
+        both synthetic sets are re-timed by them.
 
     Returns
     -------
@@ -99,23 +130,33 @@ def realism_evidence(calibrated: GeneratorConfig, *, real: Mapping[str, np.ndarr
         ``values`` (set -> statistic -> list, None for undefined), ``summary`` (set ->
         statistic -> median/q10/q90/n), ``distances`` (synthetic set -> statistic ->
         wasserstein/ks/n; empty without real data), ``objective`` (synthetic set -> the
-        calibration's objective; empty without real data). JSON-ready.
+        calibration's objective; empty without real data), ``closer`` (statistic -> whether the
+        calibrated set is nearer the real one than the uncalibrated), ``space``,
+        ``time_factors``. JSON-ready.
     """
+    if time_factors is None:
+        time_factors = list((real_info.get("time_factors") or {}).values()) or None
+    kw = dict(seed=seed, videos_per_gesture=videos_per_gesture, time_factors=time_factors)
     sets = {
-        "uncalibrated": synthetic_statistics(GeneratorConfig(), seed=seed, videos_per_gesture=videos_per_gesture),
-        "calibrated": synthetic_statistics(calibrated, seed=seed, videos_per_gesture=videos_per_gesture),
+        "uncalibrated": synthetic_statistics(GeneratorConfig(), **kw),
+        "calibrated": synthetic_statistics(calibrated, **kw),
     }
     if real is not None:
         sets["real"] = dict(real)
-    distances, objectives = {}, {}
+    distances, objectives, closer = {}, {}, {}
     if real is not None:
         for name in ("uncalibrated", "calibrated"):
             distances[name] = {k: v.to_dict() for k, v in compare(sets[name], real).items()}
             objectives[name] = objective(real, sets[name])
-    return _json_ready({
+        for stat in STATISTICS:
+            d, b = distances["calibrated"][stat]["wasserstein"], distances["uncalibrated"][stat]["wasserstein"]
+            closer[stat] = bool(np.isfinite(d) and (not np.isfinite(b) or d < b))
+    return json_ready({
         "statistics": list(STATISTICS), "matched": list(MATCHED), "gestures": list(VIEW_MATCHED_GESTURES),
         "seed": seed, "videos_per_gesture": videos_per_gesture, "real": dict(real_info),
         "values": {name: _values(s) for name, s in sets.items()},
         "summary": {name: summary(s) for name, s in sets.items()},
-        "distances": distances, "objective": objectives,
+        "distances": distances, "objective": objectives, "closer": closer,
+        "space": "image coordinates (synthetic: focal_px * (x/z, y/z))",
+        "time_factors": list(time_factors) if time_factors else None,
     })

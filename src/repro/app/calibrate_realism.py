@@ -17,8 +17,8 @@ from repro.atomic import write_json_atomic, write_text_atomic
 from repro.errors import ConfigError
 from repro.paths import project_root
 from repro.provenance import git_state
-from repro.realism_calibration import SEARCH_SEED, calibrate_realism, preset_text
-from repro.realism_evidence import real_lexicon_statistics, realism_evidence
+from repro.realism_calibration import KNOB_RANGES, MATCHED, SEARCH_SEED, calibrate_realism, preset_text
+from repro.realism_evidence import json_ready, real_lexicon_statistics, realism_evidence
 
 __all__ = ["REALISTIC_PRESET", "REALISM_CALIBRATION_FILE", "calibrate_to_realism", "realistic_preset_path"]
 
@@ -42,7 +42,9 @@ def calibrate_to_realism(settings, out_dir: str | Path, *, conf: str | Path) -> 
     silhouette or accuracy is computed), and writes into ``out_dir`` the preset
     (``realistic.yaml``), ``realism_calibration.json`` (knobs, objectives, trace) and
     ``realism.json`` (the evidence the report's realism section reads). With
-    ``settings.install`` the preset is also installed as ``conf/data/realistic.yaml``.
+    ``settings.install`` the preset is also installed as ``conf/data/realistic.yaml`` -- only
+    if it is closer to the real hands than the uncalibrated generator on every matched
+    statistic; otherwise the report says which were not, and nothing is installed.
 
     Parameters
     ----------
@@ -58,15 +60,16 @@ def calibrate_to_realism(settings, out_dir: str | Path, *, conf: str | Path) -> 
     real, info = real_lexicon_statistics(settings.lexicon, hand=settings.hand)
     if real is None:
         raise ConfigError(f"realism.lexicon: {info['missing']}")
+    factors = list(info.get("time_factors", {}).values()) or None
     result = calibrate_realism(real, seed=settings.seed, videos_per_gesture=settings.videos_per_gesture,
-                               rounds=settings.rounds)
+                               candidates=settings.candidates, rounds=settings.rounds, time_factors=factors)
     git = git_state()
     where = Path(info["path"])
     try:  # a preset names project files relative to the project, not to this machine
         where = where.absolute().relative_to(project_root().absolute())
     except ValueError:
         pass
-    note = (f"{info['clips']} clips, {info['languages']} languages, {settings.hand} hand, 2-D ({where}); "
+    note = (f"{info['clips']} clips, {info['languages']} languages, {settings.hand} hand, 2-D image coordinates ({where}); "
             + ("noise statistics on non-interpolated languages" if info["noise_certified"]
                else "noise statistics on all clips (interpolated languages not determinable)"))
     text = preset_text(result, provenance=f"repro calibrate target=realism, {time.strftime('%Y-%m-%d')}, "
@@ -74,27 +77,39 @@ def calibrate_to_realism(settings, out_dir: str | Path, *, conf: str | Path) -> 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     evidence = realism_evidence(result.config, real=real, real_info=info,
-                                videos_per_gesture=settings.videos_per_gesture)
-    k = result.knobs
+                                videos_per_gesture=settings.videos_per_gesture, time_factors=factors)
     report = {
         "target": "realism", "seed": result.seed, "check_seed": result.seed + 1, "real": info,
-        "knobs": {"xy_noise_px": k.xy_noise_px, "frame_dropout": k.frame_dropout,
-                  "landmark_dropout": k.landmark_dropout, "rest_curl": k.rest_curl},
+        "knobs": result.knobs.as_dict(), "knob_ranges": {k: list(v) for k, v in KNOB_RANGES.items()},
+        "consistent_ranges": {k: list(v) for k, v in result.consistent_ranges.items()},
+        "time_factors": list(result.time_factors) if result.time_factors else None,
         "objective_search": result.objective, "objective_check": result.check_objective,
         "objective_uncalibrated": result.baseline_objective, "evaluations": result.evaluations,
-        "trace": [{"knob": n, "value": v, "objective": o} for n, v, o in result.trace],
+        "distances": {name: {"calibrated": result.distances[name]["wasserstein"],
+                             "uncalibrated": result.baseline_distances[name]["wasserstein"],
+                             "closer": name not in result.not_closer} for name in result.distances},
+        "not_closer": result.not_closer, "closer_on_every_matched": result.closer_on_every_matched,
+        "trace": [{"knobs": k, "objective": o, "wasserstein": w} for k, o, w in result.trace],
         "seconds": round(time.time() - started, 1),
     }
+    for name, d in report["distances"].items():
+        log.info("  %-20s W1 to real: calibrated %.4g, uncalibrated %.4g%s", name, d["calibrated"], d["uncalibrated"],
+                 "" if d["closer"] else f"  NOT CLOSER ({result.not_closer[name]})")
     write_json_atomic(evidence, out_dir / "realism.json")
     write_text_atomic(text, out_dir / REALISTIC_PRESET)
-    if settings.install:
+    if settings.install and result.closer_on_every_matched:
         target = realistic_preset_path(conf)
         target.parent.mkdir(parents=True, exist_ok=True)
         write_text_atomic(text, target)
         report["installed"] = str(target)
-    write_json_atomic(report, out_dir / REALISM_CALIBRATION_FILE)
+    elif settings.install:
+        missed = sorted(set(result.not_closer) & set(MATCHED))
+        report["not_installed"] = f"not closer than the uncalibrated generator on {missed}"
+        log.warning("calibrate target=realism: preset NOT installed: %s (it is in %s)", report["not_installed"],
+                    out_dir / REALISTIC_PRESET)
+    write_json_atomic(json_ready(report), out_dir / REALISM_CALIBRATION_FILE)
     log.info("calibrate target=realism: %d candidates, objective %.3f (uncalibrated) -> %.3f (check seed %d); "
              "wrote %s%s", result.evaluations, result.baseline_objective, result.check_objective, result.seed + 1,
-             out_dir / REALISTIC_PRESET, f" and installed {report['installed']}" if settings.install else
-             " (realism.install=true installs it as conf/data/realistic.yaml)")
+             out_dir / REALISTIC_PRESET, f" and installed {report['installed']}" if "installed" in report else
+             "" if settings.install else " (realism.install=true installs it as conf/data/realistic.yaml)")
     return report

@@ -132,8 +132,10 @@ class RealismCalibrationSettings:
     """Search seed (>= 100000: disjoint from the reported seeds 0-99); checked on seed + 1."""
     videos_per_gesture: int = 20
     """Synthetic clips per view-matched gesture for each candidate."""
+    candidates: int = 48
+    """Points of the search's Latin hypercube per round."""
     rounds: int = 2
-    """Passes of the coordinate search over the knobs."""
+    """Rounds of the design: the knobs' whole box, then boxes of half the width around the best."""
     install: bool = False
     """Also install the preset as ``conf/data/realistic.yaml`` (else only the run directory)."""
 
