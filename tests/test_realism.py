@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import dataclasses
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,8 +19,6 @@ from repro.realism_calibration import (
 from repro.synth.generate import GeneratorConfig
 from repro.synth.persons import PersonDistribution
 from repro.synth.sensor import SensorConfig
-
-PRESET = Path(__file__).resolve().parents[1] / "conf" / "data" / "realistic.yaml"
 
 
 def rigid_hand() -> np.ndarray:
@@ -292,10 +289,12 @@ def test_knob_ranges_cover_the_knobs_and_the_defaults():
 
 # --------------------------------------------------------------------------- real data (slow)
 
-PRESET_MAX_OBJECTIVE = 2.0
-"""The committed preset's statistics must stay within this objective (sum over the matched
-statistics of Wasserstein / real 10-90 % spread) of the real ones on fresh seeds; the
-uncalibrated generator scores about 10.9 (mostly its 10 % incomplete frames against the real 0)."""
+REAL_DISTANCE = {"bone_cv": 0.05, "bone_autocorr": 0.12, "jitter": 0.2, "dropout_rate": 0.012}
+"""How far (Wasserstein-1 over the per-sequence values, image coordinates, the lexicon's rate) the
+calibrated generator may be from the real hands on fresh seeds, per statistic: about a third of
+the real 10-90 % spread for bone CV and autocorrelation; for jitter and the missing rate, which
+the calibration cannot bring nearer than the default (UNMATCHABLE / its not_closer reasons), a
+bound the default also meets."""
 
 
 def _real_statistics(data):
@@ -305,28 +304,36 @@ def _real_statistics(data):
     return stats
 
 
-@pytest.mark.slow
-def test_real_statistics_and_small_calibration(real_hands):
+@pytest.fixture(scope="module")
+def real_and_factors(real_hands):
+    from repro.realism_evidence import lexicon_time_factors, real_lexicon_statistics
+
     real = _real_statistics(real_hands)
-    for name in STATISTICS:
+    for name in SEQUENCE_STATISTICS:
         assert np.isfinite(real[name]).sum() >= (40 if name == "dropout_run" else 500)
-    result = calibrate_realism(
-        real, grids={"xy_noise_px": (1.0, 2.0, 4.0), "frame_dropout": (0.0, 0.01), "landmark_dropout": (0.0, 0.005)},
-        videos_per_gesture=8, rounds=1,
-    )
-    assert result.check_objective < result.baseline_objective
-    assert result.knobs.landmark_dropout == 0.0  # the real hand is complete or absent
+    factors = lexicon_time_factors(real_hands, real_lexicon_statistics()[1]["path"])
+    assert len(factors) == real_hands.meta["language"].nunique() and min(factors.values()) >= 1.0
+    return real, list(factors.values())
 
 
 @pytest.mark.slow
-def test_committed_preset_matches_the_real_statistics(real_hands):
-    real = _real_statistics(real_hands)
-    body = yaml.safe_load(PRESET.read_text())
-    cfg = apply_overrides(GeneratorConfig(), body["synth"])
+def test_calibrated_generator_is_near_the_real_hands_on_fresh_seeds(real_and_factors):
+    """>= 500 real clips; the joint calibration (its default design); two seeds it never saw. Every
+    statistic the calibration calls nearer than the default is nearer on both, and bone CV,
+    autocorrelation, jitter and missing rate are within REAL_DISTANCE of the real hands."""
+    real, factors = real_and_factors
+    result = calibrate_realism(real, time_factors=factors)
+    assert result.check_objective < result.baseline_objective
+    nearer = [n for n in MATCHED if n not in result.not_closer]
+    assert {"bone_cv", "bone_autocorr", "finger_ratio_spread", "palm_ratio_spread"} <= set(nearer)
     for seed in (SEARCH_SEED + 10, SEARCH_SEED + 11):
-        synth = synthetic_statistics(cfg, seed=seed)
-        assert objective(real, synth) < PRESET_MAX_OBJECTIVE
-        assert objective(real, synthetic_statistics(GeneratorConfig(), seed=seed)) > 2 * PRESET_MAX_OBJECTIVE
+        kw = dict(seed=seed, time_factors=factors)
+        preset = compare(synthetic_statistics(result.config, **kw), real)
+        default = compare(synthetic_statistics(GeneratorConfig(), **kw), real)
+        for name, bound in REAL_DISTANCE.items():
+            assert preset[name].wasserstein < bound, (seed, name, preset[name].wasserstein)
+        for name in nearer:
+            assert preset[name].wasserstein < default[name].wasserstein, (seed, name)
 
 
 def test_same_seed_gives_identical_statistics():

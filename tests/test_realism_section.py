@@ -86,6 +86,11 @@ def test_section_reads_the_saved_evidence(tmp_path, with_real):
     if with_real:
         w1 = ev["distances"]["calibrated"]["bone_cv"]["wasserstein"]
         assert f"{w1:.3f}" in text and "not fetched" not in text
+        table = next(b for b in section.blocks if hasattr(b, "rows"))
+        nearer = table.columns.index("calibrated nearer?")
+        shown = {row[0].text: row[nearer].text for row in table.rows}
+        assert shown == {k: "yes" if v else "no" for k, v in ev["closer"].items()}
+        assert set(shown) == set(STATISTICS)
     else:
         assert "not fetched" in text and ev["distances"] == {}
         table = next(b for b in section.blocks if hasattr(b, "rows"))

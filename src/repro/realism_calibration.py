@@ -68,6 +68,14 @@ UNMATCHABLE: dict[str, str] = {
                    "ends only; defined on few clips",
 }
 """Why each reported statistic is not matched."""
+_LIMITS: dict[str, str] = {
+    "jitter": "at the lexicon's rate the gestures' own motion adds to the second difference (noise-free, the "
+              "generator's jitter is already a third of the real median), and matching bone CV with little "
+              "autocorrelation takes white noise, which raises it further",
+    "dropout_rate": "re-timing fills interior gaps on both sides, so only missing clip ends count; independent "
+                    "dropouts rarely produce them, and every setting stays about the real mean rate away",
+}
+"""What limits a matched statistic when the calibration could not bring it nearer than the default."""
 VIEW_MATCHED_GESTURES: tuple[str, ...] = ("wave", "push")
 """Synthetic gestures compared with the real clips: their palm faces the camera, as a
 fingerspelling hand does. ``pick`` and ``stack`` hold the palm down, seen edge-on by the
@@ -359,8 +367,8 @@ def calibrate_realism(
         if name in UNMATCHABLE:
             not_closer[name] = UNMATCHABLE[name]
         elif not (np.isfinite(d) and (not np.isfinite(b) or d < b)):
-            not_closer[name] = (f"W1 {d:.4g} on the check seed against the uncalibrated {b:.4g}: the joint optimum "
-                                "trades it against the other matched statistics")
+            not_closer[name] = (f"W1 {d:.4g} on the check seed against the uncalibrated {b:.4g}: "
+                                + _LIMITS.get(name, "the joint optimum trades it against the other matched statistics"))
     near = [k for k, s, _ in trace if s <= 1.25 * best[0]]
     consistent = {name: (min(k[name] for k in near), max(k[name] for k in near)) for name in ranges}
     return RealismCalibration(

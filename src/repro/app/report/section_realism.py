@@ -38,13 +38,19 @@ def _table(ev: dict[str, Any]) -> Table:
             row.append(_quantiles(ev["summary"][name][stat]))
             d = ev["distances"].get(name, {}).get(stat)
             row.append("-" if not d else f"{fmt(d['wasserstein'], 3)} / {fmt(d['ks'], 3)}")
+        closer = ev.get("closer", {}).get(stat)
+        row.append("-" if closer is None else "yes" if closer else "no")
         rows.append(row)
+    space = ev.get("space", "metric camera x-y")
+    rate = (f"re-timed like the real clips (factors {fmt(min(ev['time_factors']), 3)}-{fmt(max(ev['time_factors']), 3)})"
+            if ev.get("time_factors") else "at the generator's native rate")
     return Table(
         ["statistic", "calibration", "real: median [q10, q90]", "uncalibrated", "W1 / KS to real",
-         "realism-calibrated", "W1 / KS to real"], rows,
-        caption="Per-sequence realism statistics (x and y only, in hand sizes; repro.realism): median and "
-                "10-90 % range of each set, and each synthetic set's Wasserstein-1 / Kolmogorov-Smirnov "
-                "distance to the real clips (repro.stats.two_sample_distance).")
+         "realism-calibrated", "W1 / KS to real", "calibrated nearer?"], rows,
+        caption="Realism statistics (x and y only, in hand sizes; repro.realism; per sequence, the ratio "
+                "spreads per gesture or letter): median and 10-90 % range of each set, each synthetic set's "
+                "Wasserstein-1 / Kolmogorov-Smirnov distance to the real clips (repro.stats.two_sample_distance), "
+                f"and whether the calibrated set is nearer than the uncalibrated. Synthetic sets in {space}, {rate}.")
 
 
 def _figure(ev: dict[str, Any]):
