@@ -156,7 +156,7 @@ def test_anatomy_and_correlated_noise_off_leave_the_streams_alone():
     """Spreads of 0 and no correlated noise draw nothing: the bytes of the defaults."""
     cfg = _cfg(splits=SplitPlan(train_persons=2, train_videos_per_gesture=2, people_persons=1))
     explicit = dataclasses.replace(cfg, persons=PersonDistribution(finger_bone_spread=0.0, palm_bone_spread=0.0),
-                                   sensor=SensorConfig(ar_noise_px=0.0, ar_coef=0.9))
+                                   sensor=SensorConfig(ar_noise_px=0.0, ar_coef=0.9, edge_dropout=0.0))
     assert generate(cfg, seed=1).sha256() == generate(explicit, seed=1).sha256()
     on = dataclasses.replace(cfg, sensor=SensorConfig(ar_noise_px=1.0))
     assert generate(cfg, seed=1).sha256() != generate(on, seed=1).sha256()
@@ -173,6 +173,19 @@ def test_correlated_noise_has_its_coefficient_and_scale():
     assert px.std() == pytest.approx(2.0, rel=0.05)
     lag1 = np.mean(px[:, 1:] * px[:, :-1]) / np.mean(px**2)
     assert lag1 == pytest.approx(0.8, abs=0.03)
+
+
+def test_edge_dropouts_are_runs_at_the_clip_ends():
+    sensor = SensorConfig(frame_dropout=0.0, landmark_dropout=0.0, edge_dropout=0.5, edge_dropout_frames=3)
+    data = generate(_cfg(sensor=sensor), seed=9).landmarks
+    missing = np.isnan(data).all(axis=(2, 3))  # (videos, frames): whole frames only
+    assert np.isnan(data).any(axis=(2, 3)).sum() == missing.sum()
+    assert not missing[:, 3:-3].any()  # never inside the clip
+    lead = missing[:, :3]
+    assert np.all(lead[:, 1:] <= lead[:, :-1])  # a run from the first frame on
+    starts = lead[:, 0].mean()
+    assert 0.35 < starts < 0.65 and 0.35 < missing[:, -1].mean() < 0.65
+    assert 1.5 < lead.sum(axis=1)[lead[:, 0]].mean() < 2.5  # lengths uniform on 1..3
 
 
 def test_left_handed_persons_mirror_the_thumb():
@@ -245,6 +258,7 @@ def test_outliers_jump_in_depth():
         (dict(sensor=SensorConfig(frame_dropout=1.5)), "frame_dropout"),
         (dict(sensor=SensorConfig(ar_coef=1.0)), "ar_coef"),
         (dict(sensor=SensorConfig(ar_noise_px=-1.0)), "ar_noise_px"),
+        (dict(sensor=SensorConfig(edge_dropout=2.0)), "edge_dropout"),
         (dict(persons=PersonDistribution(finger_bone_spread=-0.1)), "finger_bone_spread"),
     ],
 )
@@ -299,7 +313,8 @@ def _plain(cfg):
         # anatomy per person and correlated tracker noise
         dict(persons=PersonDistribution(finger_bone_spread=0.15, palm_bone_spread=0.07),
              sensor=SensorConfig(ar_noise_px=3.0, ar_coef=0.7)),
-        dict(difficulty=0.5, persons=PersonDistribution(palm_bone_spread=0.1), sensor=SensorConfig(ar_noise_px=2.0)),
+        dict(difficulty=0.5, persons=PersonDistribution(palm_bone_spread=0.1),
+             sensor=SensorConfig(ar_noise_px=2.0, edge_dropout=0.5, edge_dropout_frames=4)),
     ],
 )
 def test_compiled_variance_features_equal_the_numpy_path(kw):

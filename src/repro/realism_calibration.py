@@ -23,7 +23,9 @@ Knobs (:class:`RealismKnobs`, searched within :data:`KNOB_RANGES`):
   can only fall below the default's with it);
 * ``ar_noise_px``, ``ar_coef`` -- the tracker's correlated image-plane error (``sensor.``),
   which lets bone CV, jitter and bone-length autocorrelation be matched together;
-* ``frame_dropout``, ``landmark_dropout`` -- the sensor's missing-frame / missing-point rates;
+* ``frame_dropout``, ``landmark_dropout``, ``edge_dropout`` -- the sensor's missing-frame /
+  missing-point rates, and the hand missing at a clip's ends (where every real missing frame
+  is: interpolation filled the interior gaps);
 * ``rest_curl`` -- centre of the per-person resting finger curl (width kept: finger spread);
 * ``finger_bone_spread``, ``palm_bone_spread`` -- per-person anatomy (``persons.``), seen by
   the ratio spreads across persons.
@@ -64,16 +66,15 @@ MATCHED: tuple[str, ...] = (
 UNMATCHABLE: dict[str, str] = {
     "wrist_travel": "motion, not sensor or anatomy: the four gestures' 5 s programs against ~1 s letters; no knob "
                     "of the search moves it",
-    "dropout_run": "the sensor drops frames independently, and re-timing fills interior gaps: runs at the clip "
-                   "ends only; defined on few clips",
+    "dropout_run": "re-timing fills interior gaps and shortens the edge runs; defined on few clips (45 real ones)",
 }
 """Why each reported statistic is not matched."""
 _LIMITS: dict[str, str] = {
     "jitter": "at the lexicon's rate the gestures' own motion adds to the second difference (noise-free, the "
               "generator's jitter is already a third of the real median), and matching bone CV with little "
               "autocorrelation takes white noise, which raises it further",
-    "dropout_rate": "re-timing fills interior gaps on both sides, so only missing clip ends count; independent "
-                    "dropouts rarely produce them, and every setting stays about the real mean rate away",
+    "dropout_rate": "re-timing fills interior gaps on both sides, so only missing clip ends count; the real "
+                    "rate is 0 in 514 of 559 clips, so every setting is within about its mean (0.0066) of it",
 }
 """What limits a matched statistic when the calibration could not bring it nearer than the default."""
 VIEW_MATCHED_GESTURES: tuple[str, ...] = ("wave", "push")
@@ -90,6 +91,7 @@ KNOB_RANGES: dict[str, tuple[float, float]] = {
     "ar_coef": (0.0, 0.95),
     "frame_dropout": (0.0, 0.02),
     "landmark_dropout": (0.0, 0.005),
+    "edge_dropout": (0.0, 0.3),
     "rest_curl": (0.1, 0.5),  # the centre; >= 0.1 keeps the default width (0.2) inside [0, 1]
     "finger_bone_spread": (0.0, 0.3),
     "palm_bone_spread": (0.0, 0.15),
@@ -107,6 +109,7 @@ class RealismKnobs:
     ar_coef: float
     frame_dropout: float
     landmark_dropout: float
+    edge_dropout: float
     rest_curl: float
     finger_bone_spread: float
     palm_bone_spread: float
@@ -115,13 +118,14 @@ class RealismKnobs:
     def of(cls, cfg: GeneratorConfig) -> "RealismKnobs":
         rc, s, p = cfg.persons.rest_curl, cfg.sensor, cfg.persons
         return cls(s.xy_noise_px, s.detector_jitter_m, s.ar_noise_px, s.ar_coef, s.frame_dropout, s.landmark_dropout,
-                   0.5 * (rc.low + rc.high), p.finger_bone_spread, p.palm_bone_spread)
+                   s.edge_dropout, 0.5 * (rc.low + rc.high), p.finger_bone_spread, p.palm_bone_spread)
 
     def as_dict(self) -> dict[str, float]:
         return {f.name: float(getattr(self, f.name)) for f in dataclasses.fields(self)}
 
 
-_SENSOR_KNOBS = ("xy_noise_px", "detector_jitter_m", "ar_noise_px", "ar_coef", "frame_dropout", "landmark_dropout")
+_SENSOR_KNOBS = ("xy_noise_px", "detector_jitter_m", "ar_noise_px", "ar_coef", "frame_dropout", "landmark_dropout",
+                 "edge_dropout")
 _PERSON_KNOBS = ("finger_bone_spread", "palm_bone_spread")
 
 

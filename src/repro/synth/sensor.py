@@ -8,7 +8,9 @@
   detector's do, where the white jitter does not);
 * z: stereo depth noise growing with the square of the distance, ``depth_noise_coeff * z**2``
   metres (about 2.9 mm at 0.6 m for the default), plus the detector's own 3-D jitter;
-* dropouts: a whole frame (hand not found) or a single landmark missing, written as NaN;
+* dropouts: a whole frame (hand not found) or a single landmark missing, written as NaN; and,
+  off by default, a hand not yet / no longer found at a clip's start or end (a run of 1 to
+  ``edge_dropout_frames`` frames with probability ``edge_dropout`` per end);
 * optional outlier frames: one landmark's depth jumps (a depth hole or edge pixel);
 * quantisation of the reported coordinates to ``quantum_m``.
 
@@ -39,6 +41,10 @@ class SensorConfig:
     detector_jitter_m: float = 0.0015
     frame_dropout: float = 0.01
     landmark_dropout: float = 0.005
+    edge_dropout: float = 0.0
+    """Probability, per clip end, of a run of frames without the hand there (0 = none)."""
+    edge_dropout_frames: int = 3
+    """Longest such run; its length is uniform on 1..edge_dropout_frames."""
     outlier_prob: float = 0.0
     outlier_scale_m: float = 0.05
     quantum_m: float = 1e-5
@@ -51,7 +57,9 @@ class SensorConfig:
             raise ConfigError(f"{prefix}.ar_coef must be in [0, 1), got {self.ar_coef}")
         if self.focal_px <= 0:
             raise ConfigError(f"{prefix}.focal_px must be > 0, got {self.focal_px}")
-        for name in ("frame_dropout", "landmark_dropout", "outlier_prob"):
+        if self.edge_dropout_frames < 1:
+            raise ConfigError(f"{prefix}.edge_dropout_frames must be >= 1, got {self.edge_dropout_frames}")
+        for name in ("frame_dropout", "landmark_dropout", "edge_dropout", "outlier_prob"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise ConfigError(f"{prefix}.{name} must be a probability in [0, 1], got {getattr(self, name)}")
 
@@ -151,8 +159,19 @@ def draw_dropouts(rng: np.random.Generator, cfg: SensorConfig, difficulty: float
     """
     p_frame = min(1.0, difficulty * cfg.frame_dropout)
     p_landmark = min(1.0, difficulty * cfg.landmark_dropout)
+    p_edge = min(1.0, difficulty * cfg.edge_dropout)
     frames = _bernoulli_positions(rng, (n, t), p_frame) if p_frame > 0 else None
     landmarks = _bernoulli_positions(rng, (n, 21, t), p_landmark) if p_landmark > 0 else None
+    if p_edge > 0:  # drawn last, and only when on: datasets without it keep their streams
+        hit = rng.random((n, 2)) < p_edge
+        run = rng.integers(1, cfg.edge_dropout_frames + 1, size=(n, 2))
+        mask = np.zeros((n, t), dtype=bool)
+        if frames is not None:
+            mask[frames] = True
+        k = np.arange(t)
+        mask |= hit[:, :1] & (k[None, :] < run[:, :1])
+        mask |= hit[:, 1:] & (k[None, :] >= t - run[:, 1:])
+        frames = np.nonzero(mask)
     return frames, landmarks
 
 
