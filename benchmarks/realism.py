@@ -39,6 +39,9 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--write", action="store_true", help="rerun the calibration and write the preset")
     parser.add_argument("--seed", type=int, default=SEARCH_SEED + 10, help="seed of the printed synthetic sets")
+    parser.add_argument("--candidate", type=Path, default=None,
+                        help="also a preset from a calibration's run directory (its realistic.yaml), e.g. one "
+                             "that was not installed")
     args = parser.parse_args()
 
     t0 = time.perf_counter()
@@ -65,15 +68,16 @@ def main() -> int:
 
     base = GeneratorConfig()
     sets = {"default": synthetic_statistics(base, seed=args.seed, time_factors=factors)}
-    if PRESET.exists():
-        cfg = apply_overrides(base, yaml.safe_load(PRESET.read_text())["synth"])
-        sets["preset"] = synthetic_statistics(cfg, seed=args.seed, time_factors=factors)
+    for name, path in (("preset", PRESET), ("candidate", args.candidate)):
+        if path is not None and path.exists():
+            cfg = apply_overrides(base, yaml.safe_load(path.read_text())["synth"])
+            sets[name] = synthetic_statistics(cfg, seed=args.seed, time_factors=factors)
     real_sum = summary(real)
     print(f"\nseed {args.seed}; per statistic: median [q10, q90] (n); W1 / KS = distance to the real clips")
     header = f"{'statistic':<21} {'real':>32}"
     for name in sets:
         header += f" | {name:>38}"
-    print(header + " | preset nearer")
+    print(header + " | nearer than default")
     for stat in STATISTICS:
         r = real_sum[stat]
         line = f"{stat + ('*' if stat in MATCHED else ''):<21} {r['median']:>8.4f} [{r['q10']:.4f}, {r['q90']:.4f}] ({r['n']:>3})"
@@ -83,8 +87,7 @@ def main() -> int:
             d = compare(values, real, names=[stat])[stat]
             w[name] = d.wasserstein
             line += f" | {s['median']:>8.4f} W1 {d.wasserstein:>8.4f} KS {d.ks:>5.3f} (n {s['n']:>3})"
-        if "preset" in w:
-            line += " | " + ("yes" if w["preset"] < w["default"] else "no")
+        line += " | " + " ".join(f"{n}: {'yes' if w[n] < w['default'] else 'no'}" for n in w if n != "default")
         print(line)
     print("* matched by the calibration; the others are reported only")
     for name, values in sets.items():

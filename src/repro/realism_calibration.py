@@ -247,7 +247,7 @@ class RealismCalibration:
     time_factors: tuple[float, ...] | None
     not_closer: dict[str, str]
     """Statistics whose distance to real is not below the uncalibrated one's on the check
-    seed, with why (the :data:`UNMATCHABLE` ones always; matched ones if the optimum traded them)."""
+    seed, with why (:data:`UNMATCHABLE` for the reported ones)."""
     consistent_ranges: dict[str, tuple[float, float]]
     """Per knob, the range over the candidates within 25 % of the best objective: the settings
     these statistics cannot tell apart from the best."""
@@ -368,11 +368,10 @@ def calibrate_realism(
     not_closer = {}
     for name in STATISTICS:
         d, b = distances[name]["wasserstein"], baseline[name]["wasserstein"]
-        if name in UNMATCHABLE:
-            not_closer[name] = UNMATCHABLE[name]
-        elif not (np.isfinite(d) and (not np.isfinite(b) or d < b)):
-            not_closer[name] = (f"W1 {d:.4g} on the check seed against the uncalibrated {b:.4g}: "
-                                + _LIMITS.get(name, "the joint optimum trades it against the other matched statistics"))
+        if not (np.isfinite(d) and (not np.isfinite(b) or d < b)):
+            why = UNMATCHABLE.get(name) or _LIMITS.get(name, "the joint optimum trades it against the other "
+                                                              "matched statistics")
+            not_closer[name] = f"W1 {d:.4g} on the check seed against the uncalibrated {b:.4g}: {why}"
     near = [k for k, s, _ in trace if s <= 1.25 * best[0]]
     consistent = {name: (min(k[name] for k in near), max(k[name] for k in near)) for name in ranges}
     return RealismCalibration(
