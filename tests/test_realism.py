@@ -293,9 +293,9 @@ def test_knob_ranges_cover_the_knobs_and_the_defaults():
 REAL_DISTANCE = {"bone_cv": 0.05, "bone_autocorr": 0.16, "jitter": 0.2, "dropout_rate": 0.012}
 """How far (Wasserstein-1 over the per-sequence values, image coordinates, the lexicon's rate) the
 calibrated generator may be from the real hands on fresh seeds, per statistic: about a third of
-the real 10-90 % spread for bone CV, under half of it for the autocorrelation (the default: 0.21-0.23); for jitter and the missing rate, which
-the calibration cannot bring nearer than the default (UNMATCHABLE / its not_closer reasons), a
-bound the default also meets."""
+the real 10-90 % spread for bone CV, under half of it for the autocorrelation (the default:
+0.21-0.23); for jitter and the missing rate, which the calibration cannot reliably bring nearer
+than the default (docs/real_hands.md), a bound the default also meets."""
 
 
 def _real_statistics(data):

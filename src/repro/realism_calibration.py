@@ -56,7 +56,7 @@ from repro.synth.generate import GeneratorConfig, SplitPlan, generate
 __all__ = [
     "MATCHED", "UNMATCHABLE", "VIEW_MATCHED_GESTURES", "SEARCH_SEED", "KNOB_RANGES", "RealismKnobs",
     "RealismCalibration", "real_statistics", "apply_knobs", "apply_overrides", "synthetic_statistics", "objective",
-    "calibrate_realism", "preset_text",
+    "calibrate_realism", "preset_text", "nearer",
 ]
 
 MATCHED: tuple[str, ...] = (
@@ -203,6 +203,12 @@ def synthetic_statistics(
     if time_factors:
         points, lengths = retime_all(points, fps=cfg.fps, factors=list(time_factors))
     return statistics_of(data, landmarks=points, lengths=lengths)
+
+
+def nearer(w_candidate: float, w_reference: float) -> bool:
+    """Whether a Wasserstein distance to the real hands is below the reference's (an undefined
+    candidate distance never is; an undefined reference one always is beaten by a defined one)."""
+    return bool(np.isfinite(w_candidate) and (not np.isfinite(w_reference) or w_candidate < w_reference))
 
 
 def _spreads(real: Mapping[str, np.ndarray], names: Sequence[str]) -> dict[str, float]:
@@ -368,7 +374,7 @@ def calibrate_realism(
     not_closer = {}
     for name in STATISTICS:
         d, b = distances[name]["wasserstein"], baseline[name]["wasserstein"]
-        if not (np.isfinite(d) and (not np.isfinite(b) or d < b)):
+        if not nearer(d, b):
             why = UNMATCHABLE.get(name) or _LIMITS.get(name, "the joint optimum trades it against the other "
                                                               "matched statistics")
             not_closer[name] = f"W1 {d:.4g} on the check seed against the uncalibrated {b:.4g}: {why}"

@@ -27,11 +27,14 @@ from repro.data.lexicon import INTERPOLATION_RULE, lexicon_dir
 from repro.data.pose import read_pose
 from repro.realism import STATISTICS, compare, summary
 from repro.realism_calibration import (
-    MATCHED, SEARCH_SEED, VIEW_MATCHED_GESTURES, objective, real_statistics, synthetic_statistics,
+    MATCHED, SEARCH_SEED, VIEW_MATCHED_GESTURES, nearer, objective, real_statistics, synthetic_statistics,
 )
 from repro.synth.generate import GeneratorConfig
 
-__all__ = ["EVIDENCE_SEED", "SETS", "TRIM_KEPT", "json_ready", "lexicon_time_factors", "real_lexicon_statistics", "realism_evidence"]
+__all__ = [
+    "EVIDENCE_SEED", "SETS", "TRIM_KEPT", "json_ready", "lexicon_time_factors", "real_lexicon_statistics",
+    "realism_evidence",
+]
 
 EVIDENCE_SEED = SEARCH_SEED + 10
 """Seed of the synthetic sets of the evidence (the search uses 100000 and checks on 100001)."""
@@ -149,8 +152,8 @@ def realism_evidence(calibrated: GeneratorConfig, *, real: Mapping[str, np.ndarr
             distances[name] = {k: v.to_dict() for k, v in compare(sets[name], real).items()}
             objectives[name] = objective(real, sets[name])
         for stat in STATISTICS:
-            d, b = distances["calibrated"][stat]["wasserstein"], distances["uncalibrated"][stat]["wasserstein"]
-            closer[stat] = bool(np.isfinite(d) and (not np.isfinite(b) or d < b))
+            closer[stat] = nearer(distances["calibrated"][stat]["wasserstein"],
+                                  distances["uncalibrated"][stat]["wasserstein"])
     return json_ready({
         "statistics": list(STATISTICS), "matched": list(MATCHED), "gestures": list(VIEW_MATCHED_GESTURES),
         "seed": seed, "videos_per_gesture": videos_per_gesture, "real": dict(real_info),

@@ -69,7 +69,8 @@ def calibrate_to_realism(settings, out_dir: str | Path, *, conf: str | Path) -> 
         where = where.absolute().relative_to(project_root().absolute())
     except ValueError:
         pass
-    note = (f"{info['clips']} clips, {info['languages']} languages, {settings.hand} hand, 2-D image coordinates ({where}); "
+    note = (f"{info['clips']} clips, {info['languages']} languages, {settings.hand} hand, "
+            f"2-D image coordinates ({where}); "
             + ("noise statistics on non-interpolated languages" if info["noise_certified"]
                else "noise statistics on all clips (interpolated languages not determinable)"))
     text = preset_text(result, provenance=f"repro calibrate target=realism, {time.strftime('%Y-%m-%d')}, "

@@ -50,7 +50,8 @@ class SensorConfig:
     quantum_m: float = 1e-5
 
     def validate(self, prefix: str = "sensor") -> None:
-        for name in ("xy_noise_px", "ar_noise_px", "depth_noise_coeff", "detector_jitter_m", "outlier_scale_m", "quantum_m"):
+        for name in ("xy_noise_px", "ar_noise_px", "depth_noise_coeff", "detector_jitter_m", "outlier_scale_m",
+                     "quantum_m"):
             if getattr(self, name) < 0:
                 raise ConfigError(f"{prefix}.{name} must be >= 0, got {getattr(self, name)}")
         if not 0.0 <= self.ar_coef < 1.0:
