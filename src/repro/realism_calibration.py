@@ -70,9 +70,10 @@ UNMATCHABLE: dict[str, str] = {
 }
 """Why each reported statistic is not matched."""
 _LIMITS: dict[str, str] = {
-    "jitter": "at the lexicon's rate the gestures' own motion adds to the second difference (noise-free, the "
-              "generator's jitter is already a third of the real median), and matching bone CV with little "
-              "autocorrelation takes white noise, which raises it further",
+    "jitter": "at the lexicon's rate the gestures' own motion sets the upper quarter of the synthetic clips' "
+              "jitter (0.34-0.83 hand sizes against the real q75-q95 0.19-0.41), which no noise knob moves; "
+              "the noise moves only the lower half, and a real median with little white noise costs an "
+              "autocorrelation about twice the real one",
     "dropout_rate": "re-timing fills interior gaps on both sides, so only missing clip ends count; the real "
                     "rate is 0 in 514 of 559 clips, so every setting is within about its mean (0.0066) of it",
 }
