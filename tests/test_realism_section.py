@@ -111,6 +111,8 @@ def test_a_snapshot_report_keeps_the_realism_section(tmp_path):
     from repro.app.report.load import load
 
     run = _evidence(tmp_path / "run", False) if (tmp_path / "run").mkdir() is None else None
-    (tmp_path / "run" / "results.json").write_text(json.dumps({"metrics": {}, "claims": [], "config": {}}))
+    # the smallest results.json the report accepts (metrics, claims and classes are required)
+    (tmp_path / "run" / "results.json").write_text(json.dumps({"metrics": {}, "claims": [], "classes": [],
+                                                               "config": {}}))
     data, reader = load(tmp_path / "run")
     assert data.realism == run.realism and (tmp_path / "run" / REALISM_FILE) in reader.read
