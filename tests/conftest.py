@@ -115,6 +115,15 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if item.nodeid in listed:
             item.add_marker(pytest.mark.slow)
+    # A renamed or deleted test would silently stop being slow: an id of a collected file that
+    # names no collected test is an error (unless node ids were selected, which collects part of a file).
+    if any("::" in str(arg) for arg in config.args):
+        return
+    collected_files = {item.nodeid.split("::")[0] for item in items}
+    collected = {item.nodeid for item in items}
+    stale = sorted(i for i in listed if i.split("::")[0] in collected_files and i not in collected)
+    if stale:
+        raise pytest.UsageError(f"{SLOW_TESTS_FILE.name} lists tests that do not exist: {', '.join(stale)}")
 
 
 def require_real_hands():
