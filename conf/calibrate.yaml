@@ -35,7 +35,6 @@ calibrate:
   max_evals: 20
   output: null            # where install=true writes; null: <conf>/data/paper_calibrated.yaml
   install: false          # true: also overwrite the committed preset in conf/
-  calibrated_claims: [table3_silhouette_proposed, table3_silhouette_baseline]
 
 hydra:
   job:

@@ -85,7 +85,7 @@ def test_calibrate_writes_a_preset_that_reproduces_its_target(tmp_path, caplog):
     assert "WRITTEN BY `repro calibrate`" in text and "per seed" in text
     body = yaml.safe_load(text)
     assert body["defaults"][0] == "synthetic"
-    assert body["calibrated_claims"] == ["table3_silhouette_proposed", "table3_silhouette_baseline"]
+    assert body["calibrated_claims"] == ["table3_silhouette_proposed"]  # the one claim the search targets
     saved = json.loads((tmp_path / "run" / "calibration.json").read_text())
     assert saved["difficulty_response"] and len(saved["verification"]) == 2
 
@@ -94,8 +94,8 @@ def test_calibrated_preset_labels_table3_calibrated_and_the_rest_out_of_sample(t
     res = run_pipeline(compose("run", ["data=paper_calibrated", "seed=8", *SMALL]), tmp_path)  # 0-7 calibrated it
     status = {c["id"]: c["status"] for c in res["claims"]}
     assert status["table3_silhouette_proposed"] == "calibrated"
-    assert status["table3_silhouette_baseline"] == "calibrated"
-    for cid in ("table4_silhouette_proposed", "table4_silhouette_baseline", "realtime_accuracy",
+    for cid in ("table3_silhouette_baseline",  # never a target of the search: out of sample
+                "table4_silhouette_proposed", "table4_silhouette_baseline", "realtime_accuracy",
                 "table3_proposed_beats_baseline", "table4_proposed_beats_baseline"):
         assert status[cid] == "out-of-sample", cid
     assert "| calibrated |" in (tmp_path / "claims.md").read_text()

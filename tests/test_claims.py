@@ -87,65 +87,219 @@ def test_the_seed_mean_decides_not_one_seed():
     assert single["verdict"] == "inconclusive" and "1 replicate(s), 5 needed" in single["reason"]
 
 
-# --------------------------------------------------------------------------- greater
+# --------------------------------------------------------------------------- point values: one experiment
 
 
-def test_greater_difference_centred_on_zero_is_no_detectable_difference():
+PREDICTIVE = {"id": "p", "metric": "s", "rule": "predictive", "paper_value": 0.6337}
+
+
+def test_paper_value_in_the_tail_of_a_wide_distribution_is_consistent_where_the_mean_rule_rejects():
+    """Issue 22: a paper value in the upper tail of a wide predictive distribution is one plausible
+    experiment; the old mean-vs-tolerance rule calls it not reproduced."""
+    rng = np.random.default_rng(3)
+    values = list(rng.normal(0.50, 0.10, 20))
+    v = _one(PREDICTIVE, _reps(s=values))
+    above = sum(x >= 0.6337 for x in values)
+    assert 0 < above < 5  # in the tail, not beyond it
+    assert v["verdict"] == "consistent" and v["check"] == "consistent"
+    assert v["p_value"] == pytest.approx(2 * (1 + above) / 21)
+    assert f"p = 2 (1 + {above}) / (1 + 20)" in v["reason"] and v["reason"].endswith("consistent")
+    old = _one({**PREDICTIVE, "rule": "within", "tolerance": 0.05}, _reps(s=values))
+    assert old["verdict"] == "not reproduced"
+
+
+def test_the_predictive_check_does_not_get_stricter_with_more_replicates():
+    """The same world, 20 to 2000 replicates: the paper's value at the 15th percentile stays
+    consistent (the mean rule turns 'not reproduced' as its interval narrows); and when the paper's
+    value is a draw of the world, 'inconsistent' stays at most at 5 % of experiments."""
+    dist = stats_normal = __import__("scipy").stats.norm(0.6, 0.08)
+    paper = float(stats_normal.ppf(0.15))
+    rng = np.random.default_rng(0)
+    for n in (20, 200, 2000):
+        values = list(dist.rvs(n, random_state=rng))
+        assert _one({**PREDICTIVE, "paper_value": paper}, _reps(s=values))["verdict"] == "consistent", n
+    mean_rule = _one({**PREDICTIVE, "rule": "within", "tolerance": 0.05, "paper_value": paper},
+                     _reps(s=list(dist.rvs(2000, random_state=rng))))
+    assert mean_rule["verdict"] == "not reproduced"
+    for n in (40, 400):
+        rejected = [stats.predictive_check(dist.rvs(n, random_state=rng), float(dist.rvs(random_state=rng))).p_value
+                    <= 0.05 for _ in range(400)]
+        assert np.mean(rejected) <= 0.075, n  # nominal 0.05; binomial noise of 400 draws ~0.011
+
+
+def test_a_value_far_outside_is_inconsistent_only_when_enough_replicates_can_say_so():
+    rng = np.random.default_rng(1)
+    few = _one(PREDICTIVE, _reps(s=list(rng.normal(0.3, 0.02, 20))))
+    assert few["verdict"] == "inconclusive" and few["p_value"] == pytest.approx(2 / 21)
+    assert "cannot give p <= 0.05" in few["reason"] and "above every replicate" in few["reason"]
+    many = _one(PREDICTIVE, _reps(s=list(rng.normal(0.3, 0.02, 60))))
+    assert many["verdict"] == "inconsistent" and many["p_value"] == pytest.approx(2 / 61)
+    chk = many["details"]["predictive"]
+    assert chk["high"] < 0.6337 and chk["low"] is not None
+
+
+def test_predictive_interval_and_verdict_read_the_same_statistic():
+    x = np.linspace(0.0, 1.0, 79)  # 79 replicates: p = 2 (1 + j) / 80 > 0.05 from j = 1 on
+    chk = stats.predictive_check(x, 0.5)
+    assert (chk.low, chk.high) == (x[1], x[-2])
+    for value in (x[1], x[-2], 0.5):
+        assert stats.predictive_check(x, value).p_value > 0.05
+    for value in (x[0] + 1e-9, x[-1] - 1e-9):  # beyond the interval: one replicate on the near side
+        assert stats.predictive_check(x, value).p_value == pytest.approx(2 * 2 / 80)
+    assert stats.predictive_check(x, -1).p_value == pytest.approx(2 / 80)  # = 0.025 <= 0.05
+
+
+# --------------------------------------------------------------------------- comparisons
+
+
+def test_greater_difference_centred_on_zero_is_not_robust():
     a = [0.60, 0.62, 0.58, 0.61, 0.59, 0.60]
     d = [0.01, -0.01, 0.02, -0.02, 0.005, -0.005]
     v = _one(GREATER, _reps(a=a, b=[x - y for x, y in zip(a, d)]))
     assert v["mean"] == pytest.approx(0.0, abs=1e-12)
-    assert v["verdict"] == "no detectable difference"
-    pd = v["details"]["paired_difference"]
-    assert pd["p_value"] is not None and pd["p_value"] > 0.5 and "Wilcoxon p" in v["reason"]
-    assert "d_z" in v["reason"] and v["values"] == pytest.approx(d)
+    assert v["verdict"] == "not robust"  # no margin given: no equivalence test
+    cmp = v["details"]["comparison"]
+    assert cmp["p_value"] is not None and cmp["p_value"] > 0.5 and "Wilcoxon signed-rank" in v["reason"]
+    assert cmp["p_equivalence"] is None and v["values"] == pytest.approx(d)
 
 
 def test_greater_above_and_below_zero():
-    a = [0.60, 0.61, 0.62, 0.63, 0.64]
+    a = [0.60, 0.61, 0.62, 0.63, 0.64, 0.65]
     up = _one(GREATER, _reps(a=a, b=[x - 0.05 + 0.001 * i for i, x in enumerate(a)]))
-    assert up["ci"][0] > 0 and up["verdict"] == "reproduced"
+    assert up["verdict"] == "supported" and up["p_value"] <= 0.05
     down = _one(GREATER, _reps(a=a, b=[x + 0.05 + 0.001 * i for i, x in enumerate(a)]))
-    assert down["ci"][1] < 0 and down["verdict"] == "contradicted"
+    assert down["verdict"] == "contradicted" and down["p_value"] == up["p_value"]
 
 
 def test_greater_uses_the_statistics_module():
     a, b = [0.6, 0.7, 0.65, 0.62, 0.66], [0.61, 0.64, 0.66, 0.6, 0.6]
     v = _one(GREATER, _reps(a=a, b=b))
     assert v["details"]["paired_difference"] == stats.paired_difference(a, b).to_dict()
+    assert v["details"]["comparison"] == stats.paired_comparison(a, b).to_dict()
 
 
-# --------------------------------------------------------------------------- proportion
+def test_tied_pairs_stay_in_the_signed_rank_test():
+    """11 of 20 pairs tied (issue 22): Pratt's method ranks them, the 'wilcox' method drops them."""
+    d = np.array([0.0] * 11 + [-0.05, -0.08, -0.02, -0.11, 0.01, -0.07, -0.04, -0.09, -0.03])
+    b = np.full(20, 0.6)
+    v = _one(GREATER, _reps(a=list(b + d), b=list(b)))
+    cmp = v["details"]["comparison"]
+    assert cmp["n_ties"] == 11 and "11 ties" in v["reason"]
+    pratt = __import__("scipy").stats.wilcoxon(d, zero_method="pratt").pvalue
+    wilcox = __import__("scipy").stats.wilcoxon(d, zero_method="wilcox").pvalue
+    assert cmp["p_value"] == pytest.approx(pratt, rel=1e-9)
+    assert abs(pratt - wilcox) > 1e-3  # the two methods differ here, so the test can tell
+    assert v["details"]["paired_difference"]["p_value"] == pytest.approx(pratt, rel=1e-9)
 
 
-def test_48_of_50_against_200_of_200_many_seeds_is_significantly_better():
-    # 5 seeds of 200/200: pooled 1000/1000; Fisher separates it from 48/50, 48 lies outside
+def test_equivalent_only_where_the_effects_are_narrow_and_never_with_the_wide_label():
+    rng = np.random.default_rng(4)
+    b = rng.normal(0.6, 0.05, 20)
+    spec = {**GREATER, "tolerance": 0.02}
+    narrow = _one(spec, _reps(a=list(b + rng.normal(0, 0.004, 20)), b=list(b)))
+    wide = _one(spec, _reps(a=list(b + rng.normal(0, 0.15, 20)), b=list(b)))
+    assert narrow["verdict"] == "equivalent" and narrow["p_value"] <= 0.05
+    assert "equivalent within +/-0.02 (TOST" in narrow["reason"]
+    assert wide["verdict"] == "not robust" and wide["details"]["comparison"]["p_equivalence"] > 0.05
+    # both wide and narrow are centred near 0: only the spread separates the labels
+    assert narrow["details"]["comparison"]["p_value"] > 0.05 and wide["details"]["comparison"]["p_value"] > 0.05
+
+
+def test_the_papers_margin_comes_from_its_own_values_and_gives_a_predictive_share():
+    specs = [{"id": "pa", "metric": "x", "rule": "predictive", "paper_value": 0.6337},
+             {"id": "pb", "metric": "y", "rule": "predictive", "paper_value": 0.6101},
+             {**GREATER, "metric": "x", "compare_to": "y", "margin_from": ["pa", "pb"]}]
+    d = [0.03, 0.05, -0.01, 0.0, 0.024, 0.02, -0.2, 0.1]
+    verdicts = judge_claims(specs, _reps(x=[0.6 + e for e in d], y=[0.6] * 8))
+    g = verdicts[2]
+    assert g["paper_margin"] == pytest.approx(0.0236)
+    cmp = g["details"]["comparison"]
+    assert cmp["share_at_margin"] == pytest.approx(4 / 8) and cmp["delta"] == pytest.approx(0.0236)
+    assert cmp["share_interval"] == pytest.approx(list(stats.proportion_interval(4, 8)))
+    assert "+0.0236 or more in 4/8" in g["reason"]
+    with pytest.raises(ConfigError, match="margin_from needs two claim ids"):
+        judge_claims([{**GREATER, "margin_from": ["pa", "nope"]}], [{}])
+
+
+# --------------------------------------------------------------------------- counts
+
+
+def test_48_of_50_against_200_of_200_many_seeds_is_inconsistent_the_reproduction_better():
     v = _one(ACCURACY, _reps(k=[200] * 5, n=[200] * 5))
     d = v["details"]
     assert (d["pooled_successes"], d["pooled_trials"]) == (1000, 1000)
-    assert d["fisher_p"] == pytest.approx(stats.fisher_two_proportions(48, 50, 1000, 1000))
-    assert d["fisher_p"] < 0.05 and not d["predictive_interval"][0] <= 48 <= d["predictive_interval"][1]
-    assert v["verdict"] == "not reproduced" and "significantly better" in v["reason"]
-    assert d["reproduction_better"] is True
+    assert d["count_check"]["fit"]["method"].startswith("pooled binomial")
+    lo, hi = d["predictive_interval"]
+    assert hi == 50 and lo > 48 and v["verdict"] == "inconsistent" and "lies below" in v["reason"]
+    assert d["reproduction_better"] is True and v["p_value"] <= 0.05
 
 
-def test_48_of_50_against_a_single_200_of_200_run():
-    # issue 10: Fisher's exact test separates 200/200 from 48/50 (p = 0.039)
-    assert stats.fisher_two_proportions(48, 50, 200, 200) == pytest.approx(0.039, abs=5e-4)
-    v = _one({**ACCURACY, "min_replicates": 1}, _reps(k=[200], n=[200]))
-    lo, hi = v["details"]["predictive_interval"]
-    assert v["details"]["fisher_p"] < 0.05
-    expected = "not reproduced" if not lo <= 48 <= hi else "inconclusive"
-    assert v["verdict"] == expected
-
-
-def test_a_reproduction_near_the_papers_rate_is_reproduced():
+def test_a_reproduction_near_the_papers_rate_is_consistent_and_a_worse_one_is_not():
     v = _one(ACCURACY, _reps(k=[190, 193, 191, 192, 194], n=[200] * 5))
     lo, hi = v["details"]["predictive_interval"]
-    assert lo <= 48 <= hi and v["details"]["fisher_p"] >= 0.05
-    assert v["verdict"] == "reproduced" and "consistent" in v["reason"]
-    worse = _one(ACCURACY, _reps(k=[150] * 5, n=[200] * 5))
-    assert worse["verdict"] == "not reproduced" and "significantly worse" in worse["reason"]
+    assert lo <= 48 <= hi and v["verdict"] == "consistent" and "lies inside" in v["reason"]
+    worse = _one(ACCURACY, _reps(k=[150, 148, 152, 151, 149], n=[200] * 5))
+    assert worse["verdict"] == "inconsistent" and "lies above" in worse["reason"]
+
+
+def test_an_overdispersed_count_gets_the_wider_beta_binomial_interval():
+    """Replicates whose rates vary far more than binomial noise (sd 0.05 vs 0.014): 40 of 50 is a
+    plausible experiment of that world, not of a pooled binomial."""
+    k = [200, 170, 196, 182, 199, 160, 190, 178, 197, 186, 175, 194, 165, 199, 188, 180, 192, 172, 198, 184]
+    v = _one({**ACCURACY, "paper_successes": 40}, _reps(k=k, n=[200] * 20))
+    d = v["details"]
+    fit = d["count_check"]["fit"]
+    assert fit["method"] == "maximum likelihood" and fit["homogeneity_p"] < 1e-6
+    lo, hi = d["predictive_interval"]
+    blo, bhi = d["binomial_predictive_interval"]
+    assert hi - lo > bhi - blo and lo <= 40 < blo
+    assert v["verdict"] == "consistent"
+    # the ML fit is scipy's beta-binomial likelihood at its maximum
+    from scipy import stats as st
+
+    nll = lambda a, b: -st.betabinom.logpmf(k, 200, a, b).sum()  # noqa: E731
+    best = nll(fit["a"], fit["b"])
+    for fa, fb in ((1.05, 1.0), (0.95, 1.0), (1.0, 1.05), (1.0, 0.95)):
+        assert nll(fit["a"] * fa, fit["b"] * fb) > best - 1e-6
+
+
+def test_the_beta_binomial_fit_recovers_a_known_overdispersion():
+    from scipy import stats as st
+
+    k = st.betabinom.rvs(200, 30.0, 1.5, size=400, random_state=np.random.default_rng(5))
+    fit = stats.fit_betabinom(list(k), [200] * 400)
+    assert fit.mean == pytest.approx(30 / 31.5, abs=0.005)
+    assert fit.rho == pytest.approx(1 / 32.5, rel=0.25)
+    assert stats.fit_betabinom([192] * 20, [200] * 20).method.startswith("pooled binomial")  # no spread at all
+    homogeneous = list(st.binom.rvs(200, 0.96, size=20, random_state=np.random.default_rng(6)))
+    near = stats.count_predictive_check(homogeneous, [200] * 20, 48, 50)
+    width = lambda iv: iv[1] - iv[0]  # noqa: E731
+    assert width(near.binomial_interval) <= width(near.interval) <= width(near.binomial_interval) + 1
+
+
+# --------------------------------------------------------------------------- multiplicity
+
+
+def test_holm_over_the_measured_claims_removes_a_marginal_verdict():
+    rng = np.random.default_rng(7)
+    b = list(rng.normal(0.6, 0.05, 12))
+    strong = [x + 0.05 + rng.normal(0, 0.01) for x in b]
+    d_marg = [0.012, -0.004, 0.020, -0.011, -0.006, 0.015, 0.010, 0.018, -0.002, 0.009, 0.014, 0.011]
+    marginal = [x + e for x, e in zip(b, d_marg)]
+    specs = [{**GREATER, "id": "strong", "metric": "s1", "compare_to": "b"},
+             {**GREATER, "id": "marginal", "metric": "s2", "compare_to": "b"},
+             {**PREDICTIVE, "id": "point", "metric": "s2"},
+             {**GREATER, "id": "apart", "metric": "s2", "compare_to": "b", "evidence": "not_comparable"}]
+    by_id = {v["id"]: v for v in judge_claims(specs, _reps(s1=strong, s2=marginal, b=b))}
+    s, m, pt, apart = by_id["strong"], by_id["marginal"], by_id["point"], by_id["apart"]
+    assert s["verdict"] == s["verdict_holm"] == "supported"
+    assert m["verdict"] == "supported" and 0.025 < m["p_value"] <= 0.05
+    assert m["verdict_holm"] == "not robust" and m["p_holm"] > 0.05
+    assert "Holm over the 3 tests" in m["reason"] and m["holm_family"] == 3  # 2 differences + 1 predictive
+    raw = sorted([s["p_value"], m["p_value"], pt["p_value"]])
+    assert m["p_holm"] == pytest.approx(max(3 * raw[0], 2 * raw[1]))  # Holm's step-down by hand
+    assert apart["p_holm"] is None and apart["verdict_holm"] == apart["verdict"] == "not applicable"
+    assert stats.holm([0.01, None, 0.04, 0.03]) == pytest.approx([0.03, None, 0.06, 0.06])
 
 
 # --------------------------------------------------------------------------- replicates
@@ -220,15 +374,17 @@ def test_no_committed_claim_of_a_non_evidence_class_counts_as_reproduced():
     for i in range(8):  # a small spread so intervals exist
         reps.append({k: (v + 0.001 * (i % 3) if isinstance(v, float) and k != "task_success_rate" else v)
                      for k, v in good.items()})
-    calibrated = ["table3_silhouette_proposed", "table3_silhouette_baseline"]
+    calibrated = ["table3_silhouette_proposed"]
     for source in ("synthetic", "landmarks", None):
         verdicts = judge_claims(specs, reps, calibrated=calibrated, data_source=source)
         for v in verdicts:
             if v["class"] != "measured":
                 assert v["verdict"] == "not applicable", (source, v["id"])
-        counted = {v["id"] for v in verdicts if v["class"] == "measured" and v["verdict"] == "reproduced"}
+        counted = {v["id"] for v in verdicts if v["class"] == "measured"
+                   and v["verdict"] in ("reproduced", "consistent", "supported")}
         assert not counted & set(calibrated)
-        assert not counted & {"train_videos", "train_points", "test_videos", "frames_per_video", "realtime_persons"}
+        assert not counted & {"train_videos", "train_points", "test_videos", "frames_per_video", "realtime_persons",
+                              "em_converges", "robot_executes_tasks"}
         axis = {v["id"] for v in verdicts if v["id"].startswith(("fig4", "fig6"))}
         if source == "landmarks":
             assert axis <= counted  # evidence on imported data
@@ -258,22 +414,28 @@ def test_realtime_arithmetic_is_a_paper_inconsistency_with_the_numbers():
     assert fits["check"] == "consistent"
 
 
-def test_em_convergence_over_replicates():
+def test_em_convergence_is_by_construction_and_its_check_still_shows():
     spec = next(c for c in CLAIMS["claims"] if c["id"] == "em_converges")
-    assert _one(spec, _reps(em_converged=[1] * 6))["verdict"] == "reproduced"
+    assert spec["evidence"] == "by_construction"
+    ok = _one(spec, _reps(em_converged=[1] * 6))
+    assert ok["class"] == "by construction" and ok["verdict"] == "not applicable" and ok["check"] == "holds"
     v = _one(spec, _reps(em_converged=[1, 1, 0, 1, 1, 1]))
-    assert v["verdict"] == "not reproduced" and "5/6" in v["reason"]
+    assert v["check"] == "fails" and "5/6" in v["reason"]
+    assert _one({**spec, "evidence": "measured"}, _reps(em_converged=[1, 1, 0, 1, 1, 1]))["verdict"] == "not reproduced"
 
 
-def test_robot_tasks_pool_the_episodes():
-    """The committed robot claim: episodes are its trials, pooled; one run's 8 episodes cannot
-    decide >= 95 %, 80 successful ones can, a run where half fail is not reproduced."""
+def test_robot_tasks_are_not_comparable_and_pool_the_episodes():
+    """The committed robot claim: a simulated arm with scripted skills, never evidence; its check
+    pools the episodes (8/8 cannot show >= 95 %, 80 can, half failing fails)."""
     spec = next(c for c in CLAIMS["claims"] if c["id"] == "robot_executes_tasks")
     one = lambda k, n: _one(spec, [{"task_success_rate": k / n, "task_success_count": k, "task_success_videos": n}])
-    assert one(8, 8)["verdict"] == "inconclusive"
-    assert one(80, 80)["verdict"] == "reproduced"
-    assert one(4, 8)["verdict"] == "not reproduced"
-    assert "arm simulated" in spec["note"]
+    assert {one(k, n)["class"] for k, n in ((8, 8), (80, 80), (4, 8))} == {"not comparable"}
+    assert [one(k, n)["check"] for k, n in ((80, 80), (4, 8))] == ["holds", "fails"]
+    assert one(80, 80)["verdict"] == "not applicable" and "scripted skills" in spec["note"]
+    measured = {**spec, "evidence": "measured"}
+    mone = lambda k, n: _one(measured, [{"task_success_rate": k / n, "task_success_count": k, "task_success_videos": n}])
+    assert [mone(8, 8)["verdict"], mone(80, 80)["verdict"], mone(4, 8)["verdict"]] == [
+        "inconclusive", "reproduced", "not reproduced"]
 
 
 def _axis_reps(shares, n=6, prefix="p", gesture="push"):
@@ -362,7 +524,7 @@ def test_claims_markdown_shows_every_claim_class_rule_and_interpretation():
     for c in CLAIMS["claims"]:
         assert f"`{c['id']}`" in text
     assert "| calibrated |" in text and "measured claims:" in text
-    assert RULE_DOCS["within"] in text and "## Interpretations" in text
+    assert RULE_DOCS["predictive"] in text and "## Interpretations" in text
     assert "`em_restarts`" in text and "experiment=ablation_restarts" in text
 
 
@@ -381,3 +543,47 @@ def test_rate_at_least_pools_trials_and_needs_enough_of_them():
     assert verdict(8, 8) == "inconclusive"
     assert verdict(200, 200) == "reproduced"
     assert verdict(5, 10) == "not reproduced"
+
+
+# --------------------------------------------------------------------------- the ledger
+
+
+def test_the_ledger_has_the_missing_claims_and_the_corrected_classes():
+    by_id = {c["id"]: c for c in CLAIMS["claims"]}
+    assert by_id["em_converges"]["evidence"] == "by_construction"
+    assert by_id["robot_executes_tasks"]["evidence"] == "not_comparable"
+    assert "person-variability knob" in by_id["realtime_accuracy"]["note"]
+    for cid in ("table3_silhouette_proposed", "table3_silhouette_baseline", "table4_silhouette_proposed",
+                "table4_silhouette_baseline"):
+        assert by_id[cid]["rule"] == "predictive", cid
+    for cid, margin in (("table3_proposed_beats_baseline", 0.0163), ("table4_proposed_beats_baseline", 0.0236),
+                        ("test_silhouette_above_train", 0.0093)):
+        a, b = by_id[cid]["margin_from"]
+        assert by_id[a]["paper_value"] - by_id[b]["paper_value"] == pytest.approx(margin), cid
+    assert by_id["training_accuracy"]["metric"] == "accuracy_train" and by_id["training_accuracy"]["interpretations"]
+    assert by_id["fig5_training_clusters"]["source"].startswith("Fig. 5")
+    assert by_id["modest_computational_cost"]["evidence"] == "not_comparable"
+    rng = by_id["realtime_range_vs_count"]
+    assert rng["evidence"] == "paper_inconsistency" and rng["interpretations"] == ["realtime_range_reading"]
+    v = _one(rng, [{}])
+    assert v["check"] == "inconsistent" and "94 % = 47/50" in v["reason"] and "48/50 = 96 %" in v["reason"]
+    same = _one({**rng, "paper_numbers": {"range_low": 0.96, "range_high": 0.96, "successes": 48, "trials": 50}}, [{}])
+    assert same["check"] == "consistent"
+
+
+def test_the_calibrated_preset_labels_only_the_claim_its_search_targets():
+    """repro calibrate bisects the GMM's training silhouette (the first calibrated claim): the
+    baseline's Table III score was never a target, so it stays a measured, out-of-sample claim."""
+    from conftest import compose
+
+    cfg = compose("run", ["data=paper_calibrated"])
+    assert list(cfg.data.calibrated_claims) == ["table3_silhouette_proposed"]
+    assert list(compose("calibrate", []).calibrate.calibrated_claims) == ["table3_silhouette_proposed"]
+
+
+def test_a_non_evidence_claims_check_reads_the_verdicts_statistic():
+    values = list(np.random.default_rng(2).normal(0.5, 0.1, 20))
+    measured = _one(PREDICTIVE, _reps(s=values))
+    calibrated = _one(PREDICTIVE, _reps(s=values), calibrated=["p"])
+    assert calibrated["verdict"] == "not applicable" and calibrated["check"] == measured["verdict"]
+    assert calibrated["p_holm"] is None and measured["p_holm"] == pytest.approx(measured["p_value"])

@@ -63,12 +63,14 @@ def test_single_run_checks_non_evidence_claims_and_leaves_measured_ones_inconclu
     }
     assert "needs video" in good["x"]["reason"] and good["x"]["check"] == "not measured"
     bad = _verdicts({"s": 0.5, "t": 0.5, "n": 79, "b": 0.55, "acc": 0.5, "k": 100, "nv": 200})
-    assert [bad[k]["check"] for k in "wmelg"] == ["fails", "fails", "fails", "holds", "fails"]
+    assert [bad[k]["check"] for k in "wmel"] == ["fails", "fails", "fails", "holds"]
+    assert bad["g"]["check"] == "inconclusive"  # one paired difference: no test, so no direction
 
 
 def test_single_run_with_min_replicates_one_decides():
     good = _verdicts({"s": 0.6, "b": 0.5, "k": 192, "nv": 200}, min_replicates=1)
-    assert [good[k]["verdict"] for k in "wi"] == ["inconclusive", "reproduced"]  # no CI from one value
+    assert [good[k]["verdict"] for k in "wi"] == ["inconclusive", "consistent"]  # no CI from one value
+    assert good["i"]["details"]["count_check"]["fit"]["method"].startswith("pooled binomial")  # one replicate
     assert good["g"]["verdict"] == "inconclusive"  # one difference has no interval either
 
 

@@ -94,3 +94,41 @@ def test_two_sample_distance_is_scipys_on_finite_values():
     assert (d.median_a, d.median_b, d.n_a, d.n_b) == (1.5, 2.5, 4, 4)
     empty = stats.two_sample_distance([], b)
     assert math.isnan(empty.wasserstein) and empty.n_a == 0 and empty.median_b == 2.5
+
+
+def test_predictive_check_counts_with_the_small_sample_correction():
+    x = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9]
+    chk = stats.predictive_check(x, 0.25)
+    assert (chk.n_at_or_below, chk.n_at_or_above, chk.n) == (2, 7, 9)
+    assert chk.p_value == pytest.approx(2 * (1 + 2) / 10) and chk.p_floor == pytest.approx(0.2)
+    assert (chk.low, chk.high) == (None, None)  # 9 replicates cannot reach p <= 0.05
+    tie = stats.predictive_check(x, 0.1)
+    assert (tie.n_at_or_below, tie.n_at_or_above) == (1, 9) and not tie.beyond_range
+
+
+def test_count_check_is_scipys_betabinom_tails():
+    c = stats.count_predictive_check([190, 170, 199, 181, 160, 195], [200] * 6, 44, 50)
+    dist = st.betabinom(50, c.fit.a, c.fit.b)
+    assert c.p_value == pytest.approx(min(1, 2 * min(dist.cdf(44), dist.sf(43))))
+    lo, hi = c.interval
+    p = lambda j: min(1, 2 * min(dist.cdf(j), dist.sf(j - 1)))  # noqa: E731
+    assert p(lo) > 0.05 and p(hi) > 0.05 and (lo == 0 or p(lo - 1) <= 0.05) and (hi == 50 or p(hi + 1) <= 0.05)
+    with pytest.raises(ValueError, match="0 <= successes <= trials"):
+        stats.fit_betabinom([5], [4])
+
+
+def test_paired_comparison_tost_is_two_one_sided_signed_rank_tests():
+    rng = np.random.default_rng(3)
+    d = rng.normal(0.002, 0.01, 15)
+    c = stats.paired_comparison(list(d), [0.0] * 15, margin=0.02, delta=0.02)
+    lo = st.wilcoxon(d + 0.02, zero_method="pratt", alternative="greater").pvalue
+    hi = st.wilcoxon(d - 0.02, zero_method="pratt", alternative="less").pvalue
+    assert c.p_equivalence == pytest.approx(max(lo, hi))
+    assert c.p_value == pytest.approx(st.wilcoxon(d, zero_method="pratt").pvalue)
+    assert c.share_at_margin == pytest.approx(float(np.mean(d >= 0.02)))
+
+
+def test_holm_step_down():
+    assert stats.holm([0.01, 0.04, 0.03, 0.2]) == pytest.approx([0.04, 0.09, 0.09, 0.2])
+    assert stats.holm([None, None]) == [None, None] and stats.holm([]) == []
+    assert stats.holm([0.5, 0.6]) == pytest.approx([1.0, 1.0])

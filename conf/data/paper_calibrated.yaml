@@ -25,7 +25,6 @@ calibration_seeds:
 - 7
 calibrated_claims:
 - table3_silhouette_proposed
-- table3_silhouette_baseline
 synth:
   difficulty: 1.0
   persons:

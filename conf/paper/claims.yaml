@@ -6,9 +6,12 @@
 #   not_comparable      other detector / hardware than the paper's
 #   paper_inconsistency decided from the paper's own numbers
 # `metric` is a key of results.json "metrics". Verdicts come from the distribution over
-# replicates (seeds or imported tables); below paper.min_replicates a measured claim is
-# inconclusive. Tolerances are ours, not the paper's: the paper reports no spread, so 0.05
-# silhouette is a judgement call. `interpretations` name readings in interpretations.yaml.
+# replicates (seeds or imported tables), each replicate one experiment of the paper's size: a
+# paper value is checked against that predictive distribution (`predictive`, `proportion`), a
+# comparison by its paired effect per replicate (`greater`, with the paper's own margin from
+# `margin_from`); Holm's adjustment over the measured claims' tests is shown beside each verdict.
+# Below paper.min_replicates a measured claim is inconclusive. `interpretations` name readings in
+# interpretations.yaml.
 defaults:
   - interpretations
   - _self_
@@ -20,19 +23,17 @@ claims:
     statement: "Training Silhouette score of the GMM model is 0.6244"
     source: "Table III"
     metric: silhouette_train
-    rule: within
+    rule: predictive
     evidence: measured
     paper_value: 0.6244
-    tolerance: 0.05
     interpretations: [front_end_landmarks, normalisation_zscore, z_convention]
   - id: table3_silhouette_baseline
     statement: "Training Silhouette score of the baseline [Maharani 2018] is 0.6081"
     source: "Table III"
     metric: baseline_silhouette_train
-    rule: within
+    rule: predictive
     evidence: measured
     paper_value: 0.6081
-    tolerance: 0.05
     interpretations: [baseline_kmeans_on_same_points, front_end_landmarks, normalisation_zscore]
   - id: table3_proposed_beats_baseline
     statement: "The proposed model's training Silhouette score is better than the baseline's"
@@ -41,24 +42,23 @@ claims:
     rule: greater
     evidence: measured
     compare_to: baseline_silhouette_train
+    margin_from: [table3_silhouette_proposed, table3_silhouette_baseline]
     interpretations: [baseline_kmeans_on_same_points, normalisation_zscore]
   - id: table4_silhouette_proposed
     statement: "Testing Silhouette score of the GMM model is 0.6337"
     source: "Table IV"
     metric: silhouette_test
-    rule: within
+    rule: predictive
     evidence: measured
     paper_value: 0.6337
-    tolerance: 0.05
     interpretations: [front_end_landmarks, normalisation_zscore, z_convention]
   - id: table4_silhouette_baseline
     statement: "Testing Silhouette score of the baseline [Maharani 2018] is 0.6101"
     source: "Table IV"
     metric: baseline_silhouette_test
-    rule: within
+    rule: predictive
     evidence: measured
     paper_value: 0.6101
-    tolerance: 0.05
     interpretations: [baseline_kmeans_on_same_points, front_end_landmarks, normalisation_zscore]
   - id: table4_proposed_beats_baseline
     statement: "The proposed model's testing Silhouette score is better than the baseline's"
@@ -67,6 +67,7 @@ claims:
     rule: greater
     evidence: measured
     compare_to: baseline_silhouette_test
+    margin_from: [table4_silhouette_proposed, table4_silhouette_baseline]
     interpretations: [baseline_kmeans_on_same_points, normalisation_zscore]
   - id: test_silhouette_above_train
     statement: "The testing Silhouette score (0.6337) is above the training score (0.6244)"
@@ -75,6 +76,7 @@ claims:
     rule: greater
     evidence: measured
     compare_to: silhouette_train
+    margin_from: [table4_silhouette_proposed, table3_silhouette_proposed]
     note: "paired within each replicate; on a calibrated preset the training side was tuned, the difference was not"
     interpretations: [normalisation_zscore]
   - id: realtime_accuracy
@@ -89,6 +91,7 @@ claims:
     paper_trials: 50
     successes_metric: accuracy_people_correct
     trials_metric: n_people_videos
+    note: "its level depends on the generator's person-variability knob, which data=paper_calibrated tunes to Table III's training silhouette: on that preset this is a prediction at a tuned knob; the replicates test each person several times (data.synth.splits), the paper 50 people once"
     interpretations: [component_mapping, vote_tie_rule, front_end_landmarks]
   - id: detection_time_per_frame
     statement: "Detection time of 0.33 s per frame (GeForce GT-710)"
@@ -105,13 +108,47 @@ claims:
     evidence: paper_inconsistency
     paper_numbers: {seconds_per_frame: 0.33, frames: 150, clip_seconds: 5.0}
     note: "the paper's own numbers: detection alone would take about ten times the clip's duration"
+  - id: realtime_range_vs_count
+    statement: "Real-time accuracy of 94-96 %, i.e. 48 of 50 tests correct"
+    source: "Sec. V-B, last paragraph"
+    rule: paper_rate_range
+    evidence: paper_inconsistency
+    paper_numbers: {range_low: 0.94, range_high: 0.96, successes: 48, trials: 50}
+    interpretations: [realtime_range_reading]
+  - id: training_accuracy
+    statement: "The accuracy during training proves the efficacy of the methodology"
+    source: "Abstract"
+    metric: accuracy_train
+    rule: at_least
+    evidence: measured
+    paper_value: 0.9
+    note: "the paper gives no training accuracy; 'prove the efficacy' read as at least 90 % of the 80 training videos recognised (mapping and vote as for testing), judged on the replicate mean"
+    interpretations: [training_efficacy_threshold, component_mapping, vote_tie_rule]
+  - id: fig5_training_clusters
+    statement: "After training, the features aligned each gesture in appropriate clusters"
+    source: "Fig. 5 (b)"
+    metric: ari_train
+    rule: at_least
+    evidence: measured
+    paper_value: 0.5
+    note: "the paper shows a scatter plot, no number; 'appropriate clusters' read as an adjusted Rand index of at least 0.5 between the GMM's components and the gestures of the training landmark points, judged on the replicate mean"
+    interpretations: [clusters_appropriate]
+  - id: modest_computational_cost
+    statement: "The approach requires only a modest computational cost"
+    source: "Sec. VI (Conclusion)"
+    metric: recognition_time_s_per_clip
+    rule: at_most
+    evidence: not_comparable
+    paper_value: 5.0
+    note: "no number in the paper; read as recognising one 5 s clip (features, GMM, vote; landmark detection excluded) in at most the clip's 5 s, measured on this machine's CPU, not the paper's hardware"
+    interpretations: [modest_cost]
   - id: em_converges
     statement: "The EM updates of mean, covariance and mixing weights converge"
     source: "Sec. IV (Theorem), Algorithm 1"
     metric: em_converged
     rule: all_true
-    evidence: measured
-    note: "convergence of the likelihood within model.max_iter; the theorem's 'accurate gesture distributions' is not guaranteed by EM (local optima: see the EM starts' log-likelihoods)"
+    evidence: by_construction
+    note: "EM's likelihood cannot decrease, so convergence within model.max_iter holds by construction; the theorem's 'accurate gesture distributions' is not guaranteed by EM (local optima: see the EM starts' log-likelihoods)"
     interpretations: [em_restarts]
   # Fig. 4 (training gestures): wave x-y, pick y, stack x-y-z, push z. Metrics
   # axis_share_train_<gesture>_<axis> (repro.variance_axes.axis_share_metrics on the raw
@@ -208,13 +245,13 @@ claims:
     source: "Sec. V-B; Fig. 4 (b, d, f, h)"
     metric: task_success_rate
     rule: rate_at_least
-    evidence: measured
+    evidence: not_comparable
     paper_value: 1.0
     tolerance: 0.05
     successes_metric: task_success_count
     trials_metric: task_success_videos
     min_replicates: 1   # the trials are the robot episodes, pooled (not seeds)
-    note: "arm simulated (robosuite Kinova Gen3, scripted skills), object pose from a noisy estimate (robot.perception); the paper gives no rate: 'accurately ... each task' read as >= 95 % (our tolerance)"
+    note: "arm simulated (robosuite Kinova Gen3, scripted skills: not the paper's robot, so not evidence), object pose from a noisy estimate (robot.perception); the paper gives no rate: 'accurately ... each task' read as >= 95 % (our tolerance)"
   - id: train_videos
     statement: "80 training videos (20 per gesture x 4 gestures)"
     source: "Sec. V-B"

@@ -61,3 +61,35 @@ interpretations:
     alternative: "a single start, as the paper describes; on some data about 1 start in 5 ends in a worse optimum that loses a gesture"
     ablation: ablation_restarts
     alternative_overrides: [model.n_init=1]
+  - id: realtime_range_reading
+    topic: real-time accuracy range
+    paper_says: "It achieved accuracy of 94-96% (i.e., out of 50 tests, the model accurately identified gestures 48 times)"
+    source: "Sec. V-B, last paragraph"
+    our_reading: "one experiment of 50 tests with 48 correct (96 %); the range's lower end (94 % = 47 of 50) is not explained by the count given, which we list as a paper inconsistency"
+    alternative: "the range spans several sessions not reported (e.g. 47 and 48 of 50), and 48 of 50 is one of them"
+    ablation: null
+    alternative_overrides: []
+  - id: training_efficacy_threshold
+    topic: training accuracy
+    paper_says: "The accuracy during training and real-time testing prove the efficacy of this methodology"
+    source: "Abstract"
+    our_reading: "the recognition accuracy of the 80 training videos (the same mapping and vote as for testing) of at least 90 %"
+    alternative: "another threshold, or the training Silhouette score of Table III as the 'accuracy during training'"
+    ablation: null
+    alternative_overrides: []
+  - id: clusters_appropriate
+    topic: training clusters (Fig. 5)
+    paper_says: "After training: the features now aligned each gesture data in appropriate clusters"
+    source: "Fig. 5 (b)"
+    our_reading: "the adjusted Rand index between the GMM's components and the gestures of the training landmark points is at least 0.5"
+    alternative: "a video-level reading (each gesture's videos voted into their own component), or the silhouette of Table III"
+    ablation: null
+    alternative_overrides: []
+  - id: modest_cost
+    topic: computational cost
+    paper_says: "This approach is based on classical machine learning algorithms that require only a modest computational cost"
+    source: "Sec. VI (Conclusion)"
+    our_reading: "recognition of one 5 s clip from its landmarks (features, GMM responsibilities, vote) within the clip's duration on a CPU"
+    alternative: "training cost, or the whole chain with landmark detection (which the paper's own 0.33 s/frame puts at about 10 times the clip)"
+    ablation: null
+    alternative_overrides: []

@@ -19,15 +19,19 @@ construction on synthetic data and are evidence only on imported or real data).
 
 Rules (:data:`RULE_DOCS`)
 -------------------------
-Each rule's text in :data:`RULE_DOCS` is what the report shows; the functions ``_rule_*``
-implement it (:mod:`repro.claims.rules`; words in :mod:`repro.claims.vocabulary`, summaries and
-Markdown in :mod:`repro.claims.text`). Below ``min_replicates`` replicates (spec value, else the caller's default
+Each rule's text in :data:`RULE_DOCS` is what the report shows; the functions implement it
+(:mod:`repro.claims.rules`; the paper's point values, comparisons and counts against one
+experiment of the paper's size in :mod:`repro.claims.estimands`; Holm's adjustment over the
+measured claims in :mod:`repro.claims.multiplicity`; words in :mod:`repro.claims.vocabulary`,
+summaries and Markdown in :mod:`repro.claims.text`). A comparison's ``margin_from`` names the two
+claims whose paper values' difference is the paper's own margin. Below ``min_replicates`` replicates (spec value, else the caller's default
 :data:`DEFAULT_MIN_REPLICATES`) a measured claim is ``inconclusive``: one seed never decides.
 """
 from __future__ import annotations
 
 from typing import Any, Iterable, Mapping, Sequence
 
+from repro.claims.estimands import ALPHA
 from repro.claims.rules import (
     RULE_DOCS,
     RULE_FUNCS as _RULE_FUNCS,
@@ -46,6 +50,7 @@ from repro.claims.text import (
     summary_counts,
     summary_line,
 )
+from repro.claims.multiplicity import adjust_family
 from repro.claims.vocabulary import CLASS_DOCS, DEFAULT_MIN_REPLICATES, EVIDENCE, EVIDENCE_CLASSES, VERDICTS
 from repro.errors import ConfigError
 
@@ -121,10 +126,11 @@ def _enum_value(v: Any) -> Any:
     return getattr(v, "value", v)
 
 
-_NEEDS_NO_METRIC = {"realtime_budget"}
+_NEEDS_NO_METRIC = {"realtime_budget", "paper_rate_range"}
 
 _REQUIRED_FIELDS = {
     "within": ("metric", "paper_value"),
+    "predictive": ("metric", "paper_value"),
     "greater": ("metric", "compare_to"),
     "proportion": ("paper_successes", "paper_trials", "successes_metric", "trials_metric"),
     "at_least": ("metric", "paper_value"),
@@ -134,6 +140,7 @@ _REQUIRED_FIELDS = {
     "dominant_axes": ("metric", "gesture", "axes"),
     "rate_at_least": ("paper_value", "successes_metric", "trials_metric"),
     "realtime_budget": ("paper_numbers",),
+    "paper_rate_range": ("paper_numbers",),
 }
 
 
@@ -218,17 +225,43 @@ def judge_claims(
         difference for ``greater``, the margin for ``dominant_axes``), ``mean, ci, n, verdict,
         check, reason, note, interpretations, interpretation, details``, and the keys of the
         single-run format: ``reproduced`` (mean of the metric), ``reproduced_interval``,
-        ``status`` (``calibrated`` when the data were tuned to it, else ``out-of-sample``).
+        ``status`` (``calibrated`` when the data were tuned to it, else ``out-of-sample``); and
+        the tests: ``alpha``, ``tests`` ({name: {p, p_holm}}), ``p_value`` (the test the verdict
+        reads), ``p_holm`` and ``verdict_holm`` (Holm over the measured claims' tests; outside the
+        family ``verdict_holm`` is ``verdict`` and ``p_holm`` ``None``), ``paper_margin`` of a
+        comparison with ``margin_from``.
     """
     if not isinstance(replicates, Sequence) or isinstance(replicates, Mapping):
         raise ConfigError("replicates must be a list of metrics dicts (one per replicate)")
     undefined = _merge_undefined(undefined)
     calibrated = set(calibrated)
-    out = []
+    specs = [{k: _enum_value(v) for k, v in dict(spec).items()} for spec in specs]
+    paper_values = {s.get("id"): s.get("paper_value") for s in specs}
+    out, outcomes, members = [], [], []
     for spec in specs:
-        spec = {k: _enum_value(v) for k, v in dict(spec).items()}
-        out.append(_judge_one(spec, replicates, undefined, calibrated, data_source, min_replicates))
+        spec = _with_margin(spec, paper_values)
+        record, outcome, member = _judge_one(spec, replicates, undefined, calibrated, data_source, min_replicates)
+        out.append(record)
+        outcomes.append(outcome)
+        members.append(member)
+    adjust_family(out, outcomes, members)
+    for record in out:
+        if record["p_holm"] is not None:
+            record["reason"] += (f"; Holm over the {record['holm_family']} tests of the measured claims: "
+                                 f"p = {record['p_holm']:.3g}, {record['verdict_holm']}")
     return out
+
+
+def _with_margin(spec: dict[str, Any], paper_values: Mapping[str, Any]) -> dict[str, Any]:
+    """``paper_margin`` of a comparison from ``margin_from: [a, b]``: paper value of claim a
+    minus that of claim b (the paper's own effect, from the numbers it states once)."""
+    ids = spec.get("margin_from") or []
+    if not ids:
+        return spec
+    cid = spec.get("id", "?")
+    if len(ids) != 2 or any(paper_values.get(i) is None for i in ids):
+        raise ConfigError(f"claim '{cid}': margin_from needs two claim ids with a paper_value, got {list(ids)}")
+    return {**spec, "paper_margin": float(paper_values[ids[0]]) - float(paper_values[ids[1]])}
 
 
 def _judge_one(spec, replicates, undefined, calibrated, data_source, min_replicates) -> dict[str, Any]:
@@ -239,6 +272,7 @@ def _judge_one(spec, replicates, undefined, calibrated, data_source, min_replica
     metric = spec.get("metric") or ""
     measured_keys = _required_metrics(spec)
     absent = [k for k in measured_keys if not any(_num(r.get(k)) is not None for r in replicates)]
+    member = False
     if absent:
         key = absent[0]
         reason = undefined.get(key) or f"'{key}' was not measured in this run"
@@ -253,11 +287,13 @@ def _judge_one(spec, replicates, undefined, calibrated, data_source, min_replica
             outcome["reason"] = (f"only {outcome['n']} replicate(s), {needed} needed to decide a measured claim; "
                                  f"{outcome['reason']}")
             outcome["verdict"] = "inconclusive"
+        else:
+            member = bool(outcome.get("tests"))
     note = spec.get("note") or ""
     reason = outcome["reason"] + (f" ({note})" if note else "")
     raw = _mean_ci(_values(replicates, metric), metric) if metric and not absent else None
     interps = [str(i) for i in (spec.get("interpretations") or [])]
-    return {
+    record = {
         "id": cid,
         "statement": spec.get("statement", ""),
         "source": spec.get("source", ""),
@@ -283,7 +319,11 @@ def _judge_one(spec, replicates, undefined, calibrated, data_source, min_replica
         "reproduced": None if raw is None else raw.mean,
         "reproduced_interval": None if raw is None or raw.low is None else [raw.low, raw.high],
         "status": "calibrated" if cls == "calibrated" else "out-of-sample",
+        "alpha": ALPHA,
     }
+    if spec.get("paper_margin") is not None:
+        record["paper_margin"] = spec["paper_margin"]
+    return record, outcome, member
 
 
 def evaluate_claims(

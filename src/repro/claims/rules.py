@@ -13,23 +13,18 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from repro import stats
+from repro.claims.estimands import ESTIMAND_DOCS, RULES as _ESTIMAND_RULES
+from repro.claims.outcome import Outcome, _ci_text, _mean_ci, _num, _present, _values, fmt
 from repro.errors import ConfigError
 from repro.variance_axes import AXES as _AXES, axis_share_key
 
 __all__ = ["RULE_DOCS", "RULES", "RULE_FUNCS", "Outcome", "fmt"]
 
 RULE_DOCS: dict[str, str] = {
-    "within": "Equivalence on the replicate mean: reproduced when the 95 % t-interval of the mean lies "
-    "inside paper +/- tolerance (edges included), not reproduced when it lies entirely outside, "
-    "inconclusive otherwise.",
-    "greater": "Paired differences metric - compare_to over replicates: reproduced when the 95 % t-interval "
-    "of the mean difference lies above 0, contradicted when below 0, otherwise no detectable difference "
-    "(with the standardised effect d_z = mean / sd and the two-sided Wilcoxon signed-rank p).",
-    "proportion": "A count of the paper (e.g. 48 of 50) against the reproduction's pooled successes / trials "
-    "over replicates: reproduced when the paper's count lies inside the reproduction's 95 % predictive "
-    "interval for the paper's number of trials (beta-binomial, Jeffreys prior) and Fisher's exact test "
-    "does not separate the two (p >= 0.05); not reproduced when both separate them (the reason says "
-    "whether the reproduction is better or worse than the paper); inconclusive when they disagree.",
+    "within": "Equivalence of the replicate mean (the world's mean, not one experiment: use `predictive` "
+    "for a paper's value): reproduced when the 95 % t-interval of the mean lies inside paper +/- tolerance "
+    "(edges included; TOST at 0.025 a side), not reproduced when it lies entirely outside, inconclusive "
+    "otherwise; the check of a claim that is not evidence reads the mean.",
     "at_least": "Measured: reproduced when the 95 % interval of the mean lies at or above paper - tolerance, "
     "not reproduced when entirely below, inconclusive otherwise. Other classes: the mean is checked.",
     "at_most": "Measured: reproduced when the 95 % interval of the mean lies at or below paper + tolerance, "
@@ -46,60 +41,15 @@ RULE_DOCS: dict[str, str] = {
     "pooled over every replicate; reproduced when the Wilson 95 % interval of the pooled rate lies at or above "
     "paper - tolerance, not reproduced when it lies entirely below, inconclusive otherwise (too few trials to "
     "tell).",
+    "paper_rate_range": "The paper's own numbers: a stated rate range (range_low-range_high) against the one "
+    "count it gives (successes of trials): one count makes one rate, so the range is consistent with it only "
+    "when both ends equal successes / trials. No measurement involved.",
     "realtime_budget": "The paper's own numbers: seconds_per_frame x frames is the processing time of one "
     "clip; it fits 'real time' only if it does not exceed clip_seconds. No measurement involved.",
 }
 
-RULES = tuple(RULE_DOCS)
-
-_FISHER_ALPHA = 0.05
-
-# --------------------------------------------------------------------------- formatting
-
-
-def fmt(v: Any) -> str:
-    if v is None:
-        return "-"
-    if isinstance(v, (bool, np.bool_)):
-        return str(bool(v))
-    if isinstance(v, (float, np.floating)):
-        return f"{float(v):.4g}"
-    return str(v)
-
-
-def _ci_text(low: float | None, high: float | None) -> str:
-    return "no interval" if low is None or high is None else f"[{low:.4g}, {high:.4g}]"
-
-
-def _num(v: Any) -> float | None:
-    """A replicate value as float, ``None`` when absent or not finite."""
-    if v is None:
-        return None
-    try:
-        x = float(v)
-    except (TypeError, ValueError):
-        return None
-    return x if math.isfinite(x) else None
-
 
 # --------------------------------------------------------------------------- rules
-
-
-class Outcome(dict):
-    """What a rule found: ``verdict`` (measured reading), ``check`` (holds / fails / ...),
-    ``values`` (judged quantity per replicate), ``mean``, ``ci``, ``n``, ``reason``, ``details``."""
-
-
-def _values(replicates: Sequence[Mapping[str, Any]], key: str) -> list[float | None]:
-    return [_num(r.get(key)) for r in replicates]
-
-
-def _present(values: Sequence[float | None]) -> list[float]:
-    return [v for v in values if v is not None]
-
-
-def _mean_ci(values: Sequence[float | None], metric: str) -> stats.MeanInterval:
-    return stats.mean_interval(values, bounds=stats.metric_bounds(metric))
 
 
 def _interval_verdict(low, high, *, inside, outside) -> str:
@@ -124,70 +74,12 @@ def _rule_within(spec, replicates) -> Outcome:
     )
     where = ("no interval to compare" if m.low is None
              else {"reproduced": "inside", "not reproduced": "outside"}.get(verdict, "straddles an edge of"))
-    reason = (f"mean {fmt(m.mean)}, 95 % CI {_ci_text(m.low, m.high)} over n={m.n}: {where} "
-              f"paper {fmt(paper)} +/- {fmt(tol)} = [{lo_edge:.4g}, {hi_edge:.4g}]")
     check = "holds" if m.mean is not None and lo_edge <= m.mean <= hi_edge else "fails"
+    reason = (f"mean {fmt(m.mean)} ({'inside' if check == 'holds' else 'outside'} the band), 95 % CI "
+              f"{_ci_text(m.low, m.high)} over n={m.n}: {where} paper {fmt(paper)} +/- {fmt(tol)} = "
+              f"[{lo_edge:.4g}, {hi_edge:.4g}]")
     return Outcome(verdict=verdict, check=check, values=values, mean=m.mean, ci=[m.low, m.high], n=m.n,
                     reason=reason, details={"sd": m.sd})
-
-
-def _rule_greater(spec, replicates) -> Outcome:
-    metric, other = spec["metric"], spec["compare_to"]
-    a, b = _values(replicates, metric), _values(replicates, other)
-    d = stats.paired_difference(a, b)
-    diffs = [None if x is None or y is None else x - y for x, y in zip(a, b)]
-    if d.low is None:
-        verdict = "inconclusive"
-    elif d.low > 0:
-        verdict = "reproduced"
-    elif d.high < 0:
-        verdict = "contradicted"
-    else:
-        verdict = "no detectable difference"
-    reason = (f"{metric} - {other}: mean {fmt(d.mean)}, 95 % CI {_ci_text(d.low, d.high)} over n={d.n} "
-              f"(higher in {d.n_positive}/{d.n}, lower in {d.n_negative}, {d.n_ties} ties; "
-              f"d_z = {fmt(d.effect_size)}, Wilcoxon p = {fmt(d.p_value)})")
-    check = "holds" if d.mean is not None and d.mean > 0 else "fails"
-    return Outcome(verdict=verdict, check=check, values=diffs, mean=d.mean, ci=[d.low, d.high], n=d.n,
-                    reason=reason, details={"paired_difference": d.to_dict(), "compare_values": b})
-
-
-def _rule_proportion(spec, replicates) -> Outcome:
-    k_paper, n_paper = int(spec["paper_successes"]), int(spec["paper_trials"])
-    k_key, n_key = spec["successes_metric"], spec["trials_metric"]
-    ks, ns = _values(replicates, k_key), _values(replicates, n_key)
-    pairs = [(int(k), int(n)) for k, n in zip(ks, ns) if k is not None and n is not None and n > 0]
-    rates = [k / n if (k is not None and n) else None for k, n in zip(ks, ns)]
-    m = stats.mean_interval(rates, bounds=(0.0, 1.0))
-    if not pairs:
-        return Outcome(verdict="inconclusive", check="not measured", values=rates, mean=None, ci=[None, None],
-                        n=0, reason=f"no '{k_key}' / '{n_key}' in any replicate", details={})
-    k, n = sum(p[0] for p in pairs), sum(p[1] for p in pairs)
-    pred_lo, pred_hi = stats.binomial_predictive_interval(k, n, n_paper)
-    p = stats.fisher_two_proportions(k_paper, n_paper, k, n)
-    inside = pred_lo <= k_paper <= pred_hi
-    same = p >= _FISHER_ALPHA
-    rate, paper_rate = k / n, k_paper / n_paper
-    direction = "better" if rate > paper_rate else "worse"
-    if inside and same:
-        verdict = "reproduced"
-        tail = "consistent"
-    elif not inside and not same:
-        verdict = "not reproduced"
-        tail = f"the reproduction is significantly {direction} than the paper"
-    else:
-        verdict = "inconclusive"
-        tail = "the predictive interval and Fisher's test disagree"
-    ci = stats.proportion_interval(k, n)
-    reason = (f"pooled {k}/{n} = {rate:.4f} (Wilson {_ci_text(*ci)}) over {len(pairs)} replicate(s); "
-              f"95 % predictive interval for {n_paper} tests [{pred_lo}, {pred_hi}] "
-              f"{'contains' if inside else 'excludes'} the paper's {k_paper}; Fisher's exact p = {p:.3g} "
-              f"vs {k_paper}/{n_paper}: {tail}")
-    return Outcome(verdict=verdict, check="holds" if inside else "fails", values=rates, mean=m.mean,
-                    ci=[m.low, m.high], n=len(pairs), reason=reason,
-                    details={"pooled_successes": k, "pooled_trials": n, "pooled_ci": list(ci),
-                             "predictive_interval": [pred_lo, pred_hi], "fisher_p": p,
-                             "reproduction_better": bool(not same and rate > paper_rate)})
 
 
 def _rule_bound(spec, replicates, *, upper: bool) -> Outcome:
@@ -277,6 +169,24 @@ def _rule_rate_at_least(spec, replicates) -> Outcome:
                    mean=k / n, ci=[low, high], n=n, reason=reason, details={"successes": k, "trials": n})
 
 
+def _rule_paper_rate_range(spec, replicates) -> Outcome:
+    numbers = spec["paper_numbers"]
+    missing = [k for k in ("range_low", "range_high", "successes", "trials") if k not in numbers]
+    if missing:
+        raise ConfigError(f"claim '{spec.get('id')}': rule 'paper_rate_range' needs paper_numbers {missing}")
+    low, high = float(numbers["range_low"]), float(numbers["range_high"])
+    k, n = int(numbers["successes"]), int(numbers["trials"])
+    rate = k / n
+    ok = math.isclose(low, rate) and math.isclose(high, rate)
+    ends = [f"{100 * e:.4g} % = {e * n:.4g}/{n}" for e in (low, high)]
+    reason = (f"the range {100 * low:.4g}-{100 * high:.4g} % ({ends[0]} to {ends[1]}) against the one count "
+              f"{k}/{n} = {100 * rate:.4g} %: " + ("the same rate" if ok else
+              "one count gives one rate, so the range's other end has no stated count"))
+    return Outcome(verdict="not applicable", check="consistent" if ok else "inconsistent", values=[],
+                   mean=rate, ci=[None, None], n=0, reason=reason,
+                   details={"range": [low, high], "count": [k, n]})
+
+
 def _rule_realtime_budget(spec, replicates) -> Outcome:
     numbers = spec["paper_numbers"]
     missing = [k for k in ("seconds_per_frame", "frames", "clip_seconds") if k not in numbers]
@@ -293,16 +203,19 @@ def _rule_realtime_budget(spec, replicates) -> Outcome:
                     details={"processing_s": processing, "clip_s": clip})
 
 
+RULE_DOCS = {**RULE_DOCS, **ESTIMAND_DOCS}
+RULES = tuple(RULE_DOCS)
+
 RULE_FUNCS = {
     "within": _rule_within,
-    "greater": _rule_greater,
-    "proportion": _rule_proportion,
+    **_ESTIMAND_RULES,
     "at_least": lambda s, r: _rule_bound(s, r, upper=False),
     "at_most": lambda s, r: _rule_bound(s, r, upper=True),
     "equals": _rule_equals,
     "all_true": _rule_all_true,
     "dominant_axes": _rule_dominant_axes,
     "rate_at_least": _rule_rate_at_least,
+    "paper_rate_range": _rule_paper_rate_range,
     "realtime_budget": _rule_realtime_budget,
 }
 assert set(RULE_FUNCS) == set(RULE_DOCS), "every rule is documented"

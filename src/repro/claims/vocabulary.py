@@ -10,8 +10,15 @@ VERDICTS = (
     "no detectable difference",
     "contradicted",
     "not applicable",
+    "consistent",
+    "inconsistent",
+    "supported",
+    "equivalent",
+    "not robust",
 )
-"""Every verdict a claim can get."""
+"""Every verdict a claim can get. ``consistent`` / ``inconsistent``: the paper's value against one
+paper-sized experiment; ``supported`` / ``contradicted`` / ``equivalent`` (within the stated
+margin, by TOST) / ``not robust``: a comparison (:mod:`repro.claims.estimands`)."""
 
 EVIDENCE = "measured"
 """The one evidence class: out-of-sample measurement."""
@@ -21,9 +28,11 @@ EVIDENCE_CLASSES = (EVIDENCE, "by construction", "calibrated", "not comparable",
 CLASS_DOCS: dict[str, str] = {
     "measured": "out-of-sample evidence: measured on data that were not tuned to it; the only class counted",
     "by construction": "set by the configuration (dataset sizes, or what the synthetic generator is "
-    "programmed to do): agreement says nothing about the paper",
+    "programmed to do) or guaranteed by the method (EM's likelihood cannot decrease): agreement says "
+    "nothing about the paper",
     "calibrated": "the data were tuned to hit this value (the data preset's calibrated_claims): never evidence",
-    "not comparable": "measured with another detector or on other hardware than the paper's",
+    "not comparable": "measured with another detector, on other hardware, or on a simulated stand-in (the "
+    "robot arm with scripted skills) instead of the paper's setup",
     "paper inconsistency": "the paper contradicts itself or its own arithmetic; decided from the paper's numbers",
 }
 

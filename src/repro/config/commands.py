@@ -105,10 +105,9 @@ class CalibrationSettings:
     install: bool = False
     """Also install the preset into ``conf/`` (a committed file); by default it is written to the
     run directory only (``paper_calibrated.yaml`` beside ``calibration.json``)."""
-    calibrated_claims: List[str] = field(
-        default_factory=lambda: ["table3_silhouette_proposed", "table3_silhouette_baseline"]
-    )
-    """Claims the preset marks ``calibrated`` (Table III: measured on the data that was tuned)."""
+    calibrated_claims: List[str] = field(default_factory=lambda: ["table3_silhouette_proposed"])
+    """Claims the preset marks ``calibrated``: the first is the search's target; list another only
+    if the search targets it too (the baseline's Table III score is not, so it stays out of sample)."""
 
 
 class CalibrationTarget(Enum):

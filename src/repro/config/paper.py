@@ -14,11 +14,13 @@ class ClaimRule(Enum):
     """How a claim is judged over replicates (the texts: ``repro.claims.RULE_DOCS``)."""
 
     within = "within"
-    """95 % CI of the replicate mean inside paper +/- tolerance (equivalence)."""
+    """95 % CI of the replicate mean inside paper +/- tolerance (equivalence of the mean)."""
+    predictive = "predictive"
+    """The paper's value against the predictive distribution of one paper-sized experiment."""
     greater = "greater"
-    """Paired differences metric - compare_to: CI above 0, below 0, or no detectable difference."""
+    """Paired effects metric - compare_to: supported, contradicted, equivalent (TOST) or not robust."""
     proportion = "proportion"
-    """The paper's count (48 of 50) against the pooled reproduction: predictive interval + Fisher."""
+    """The paper's count (48 of 50) against a beta-binomial predictive of one paper-sized experiment."""
     at_most = "at_most"
     at_least = "at_least"
     equals = "equals"
@@ -28,6 +30,8 @@ class ClaimRule(Enum):
     """A pooled success rate whose trials are the replicates (robot episodes), by its Wilson interval."""
     dominant_axes = "dominant_axes"
     """A gesture's variance lies mostly along the named axes (Figs. 4 and 6)."""
+    paper_rate_range = "paper_rate_range"
+    """The paper's own numbers: a stated rate range against the one count it gives."""
     realtime_budget = "realtime_budget"
     """The paper's own arithmetic: s/frame x frames against the clip's duration."""
 
@@ -67,6 +71,8 @@ class ClaimSpec(PaperEntry):
     paper_value: Optional[float] = None
     tolerance: float = 0.0
     compare_to: Optional[str] = None
+    margin_from: List[str] = field(default_factory=list)
+    """``greater``: two claim ids whose paper values' difference is the paper's own margin."""
     paper_interval: Optional[List[float]] = None
     paper_successes: Optional[int] = None
     paper_trials: Optional[int] = None
@@ -78,7 +84,8 @@ class ClaimSpec(PaperEntry):
     among: List[str] = field(default_factory=lambda: ["x", "y", "z"])
     """``dominant_axes``: the gesture, its dominant axes and the axes compared."""
     paper_numbers: Dict[str, float] = field(default_factory=dict)
-    """``realtime_budget``: seconds_per_frame, frames, clip_seconds as the paper states them."""
+    """``realtime_budget``: seconds_per_frame, frames, clip_seconds; ``paper_rate_range``:
+    range_low, range_high, successes, trials -- as the paper states them."""
     min_replicates: Optional[int] = None
     """Replicates needed to decide this (measured) claim; ``None``: ``paper.min_replicates``."""
     interpretations: List[str] = field(default_factory=list)
