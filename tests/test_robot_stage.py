@@ -264,8 +264,8 @@ def test_robot_stage_in_the_pipeline_is_cached_and_feeds_the_claim_and_the_repor
     m = first["metrics"]
     assert m["task_success_rate"] == sum(v["success"] for v in robot["videos"]) / 4
     [claim] = [c for c in first["claims"] if c["id"] == "robot_executes_tasks"]
-    # judged on the stage's metric (a single run is one replicate: the engine may call it inconclusive)
-    assert claim["verdict"] != "not applicable" and claim["class"] == "measured", claim
+    # checked on the stage's metric; a simulated arm with scripted skills is not the paper's robot
+    assert claim["check"] in ("holds", "fails") and claim["class"] == "not comparable", claim
     assert claim["reproduced"] == m["task_success_rate"] and "arm simulated" in claim["reason"]
     on_disk = json.loads((tmp_path / "run1" / "results.json").read_text())
     assert on_disk["robot"]["confusion"] == robot["confusion"]

@@ -54,8 +54,8 @@ def claims_markdown(
 ) -> str:
     """A Markdown page of claim verdicts (claims.md): summary line, table, rules, interpretations."""
     lines = [
-        "| claim | class | paper | reproduced: mean [95 % CI] (n) | verdict | reason |",
-        "| --- | --- | --- | --- | --- | --- |",
+        "| claim | class | paper | reproduced: mean [95 % CI] (n) | verdict | after Holm | reason |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
     ]
     for v in verdicts:
         paper = _fmt(v.get("paper_value"))
@@ -68,7 +68,8 @@ def claims_markdown(
         statement = f"`{v['id']}` {v['statement']} ({v['source']})"
         if v.get("interpretations"):
             statement += " [interpretation: " + ", ".join(v["interpretations"]) + "]"
-        cells = [statement, v["class"], paper, rep, f"**{v['verdict']}**", v["reason"]]
+        holm = "-" if v.get("p_holm") is None else f"{v['verdict_holm']} (p = {v['p_holm']:.3g})"
+        cells = [statement, v["class"], paper, rep, f"**{v['verdict']}**", holm, v["reason"]]
         lines.append("| " + " | ".join(str(c).replace("|", "\\|") for c in cells) + " |")
     rules = sorted({v["rule"] for v in verdicts})
     text = "# Paper claims vs this reproduction\n\n" + summary_line(verdicts) + "\n\n" + "\n".join(lines) + "\n"

@@ -17,7 +17,8 @@ SECTION_TITLES = {
 
 
 VERDICT_CLASS = {"reproduced": "ok", "not reproduced": "bad", "contradicted": "bad", "inconclusive": "mixed",
-                 "no detectable difference": "mixed", "not applicable": "na"}
+                 "no detectable difference": "mixed", "not applicable": "na", "consistent": "ok",
+                 "inconsistent": "bad", "supported": "ok", "equivalent": "mixed", "not robust": "mixed"}
 
 
 def verdict_cell(verdict: str) -> Cell:

@@ -38,14 +38,22 @@ def _seeds_text(run: RunData) -> str:
     return f"{len(seeds)} replicate seeds ({seeds[0]}-{seeds[-1]})"
 
 
+def _holm_text(claim: dict[str, Any]) -> str:
+    """The verdict at a family-wise 5 % level beside the raw one (results from before it: '-')."""
+    if claim.get("p_holm") is None:
+        return "-" if "verdict_holm" not in claim else f"{claim['verdict_holm']} (no test)"
+    return f"{claim['verdict_holm']} (p = {claim['p_holm']:.3g})"
+
+
 def _measured_table(claims: list[dict]) -> Table:
     rows = []
     for c in claims:
         rows.append([
             Cell(c["id"], code=True), f"{c['statement']} ({c['source']})", paper_text(c),
-            distribution_text(c), verdict_cell(c["verdict"]), c.get("reason", ""),
+            distribution_text(c), verdict_cell(c["verdict"]), _holm_text(c), c.get("reason", ""),
         ])
-    return Table(["claim", "statement (where)", "paper", "replicates: mean [95 % CI] (n)", "verdict", "why"], rows,
+    return Table(["claim", "statement (where)", "paper", "replicates: mean [95 % CI] (n)", "verdict",
+                  "after Holm (p)", "why"], rows,
                  caption="Measured claims, the evidence: the metric over the replicate seeds (for a "
                          "comparison, the paired difference; for the axis claims, the margin).")
 
