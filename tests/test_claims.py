@@ -299,6 +299,7 @@ def test_holm_over_the_measured_claims_removes_a_marginal_verdict():
     raw = sorted([s["p_value"], m["p_value"], pt["p_value"]])
     assert m["p_holm"] == pytest.approx(max(3 * raw[0], 2 * raw[1]))  # Holm's step-down by hand
     assert apart["p_holm"] is None and apart["verdict_holm"] == apart["verdict"] == "not applicable"
+    assert apart["holm_family"] is None and apart["tests"]["difference"]["p_holm"] is None
     assert stats.holm([0.01, None, 0.04, 0.03]) == pytest.approx([0.03, None, 0.06, 0.06])
 
 

@@ -21,7 +21,8 @@ __all__ = ["adjust_family"]
 def adjust_family(records: Sequence[dict[str, Any]], outcomes: Sequence[Mapping[str, Any]],
                   members: Sequence[bool]) -> None:
     """Add ``tests`` ({name: {p, p_holm}}), ``p_value``, ``p_holm``, ``verdict_holm`` and
-    ``holm_family`` (the number of tests adjusted together) to every record, in place.
+    ``holm_family`` (the number of tests adjusted together; ``None`` outside the family) to every
+    record, in place.
 
     ``members[i]`` says whether claim ``i`` belongs to the family; a claim outside it keeps its
     verdict as ``verdict_holm`` and has ``p_holm`` ``None``.
@@ -39,7 +40,7 @@ def adjust_family(records: Sequence[dict[str, Any]], outcomes: Sequence[Mapping[
         which = deciding_test(rec["rule"], rec["verdict"]) if raw else None
         rec["p_value"] = raw.get(which) if which else None
         if adj is None:
-            rec["p_holm"], rec["verdict_holm"] = None, rec["verdict"]
+            rec["p_holm"], rec["verdict_holm"], rec["holm_family"] = None, rec["verdict"], None
             continue
         rec["verdict_holm"] = o["decide"]({name: adj.get(name) for name in raw})
         which_holm = deciding_test(rec["rule"], rec["verdict_holm"])
