@@ -10,9 +10,18 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-__all__ = ["package_dir", "source_checkout", "conf_dir", "project_root", "cache_dir", "tracking_uri", "in_project"]
+__all__ = ["package_dir", "source_checkout", "conf_dir", "project_root", "cache_dir", "tracking_uri", "in_project",
+           "OUTPUTS_DIR", "MULTIRUN_DIR", "REPORTS_SUBDIR", "run_roots"]
 
 _PACKAGE = Path(__file__).resolve().parent
+
+OUTPUTS_DIR = "outputs"
+"""Where Hydra puts single runs, relative to the working directory (``hydra.run.dir`` of
+``conf/hydra/default.yaml``, which a test holds to this name); git-ignored."""
+MULTIRUN_DIR = "multirun"
+"""Where Hydra puts sweeps, relative to the working directory (``hydra.sweep.dir``)."""
+REPORTS_SUBDIR = "reports"
+"""``repro report``'s default output, ``<outputs>/reports/<name>``."""
 
 
 def package_dir() -> Path:
@@ -51,3 +60,10 @@ def in_project(path: str | os.PathLike) -> Path:
     """``path`` with ``~`` expanded; a relative path is taken against the project root."""
     p = Path(path).expanduser()
     return p if p.is_absolute() else project_root() / p
+
+
+def run_roots(cwd: str | os.PathLike | None = None) -> list[Path]:
+    """The directories runs and sweeps land in by default: ``outputs/`` and ``multirun/`` of
+    the working directory (Hydra's run and sweep directories are relative to it)."""
+    base = Path(cwd) if cwd is not None else Path.cwd()
+    return [base / OUTPUTS_DIR, base / MULTIRUN_DIR]

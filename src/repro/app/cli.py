@@ -44,7 +44,9 @@ Hydra commands (accept Hydra overrides, --cfg job, --help, -m; -v: debug logs):
 
 Other commands:
   report      repro report RUN_OR_SWEEP_DIR [--out DIR] [--snapshot]: HTML + Markdown report
-  cache       `repro cache info` / `repro cache clear [STAGE]`: the stage cache
+  diff        repro diff A B [--json]: config keys, metrics and verdicts that differ (runs or sweeps)
+  ls          repro ls [--root DIR] [--json] (alias: show): the runs and sweeps, with status and verdicts
+  cache       `repro cache info` / `clear [STAGE]` / `prune --max-size 2G`: the stage cache
   describe    repro describe GROUP [--command CMD]: a group's keys, types, defaults, allowed values
   completion  repro completion bash|zsh: shell completion (eval "$(repro completion bash)")
   help        show this message
@@ -314,6 +316,14 @@ def _main(args: list[str]) -> int:
         return report_main(rest)
     if command == "cache":
         return cache_command(rest)
+    if command == "diff":
+        from repro.app.cli_diff import diff_main
+
+        return diff_main(rest)
+    if command in ("ls", "show"):
+        from repro.app.cli_ls import ls_main
+
+        return ls_main(rest, prog=f"repro {command}")
     if command == "describe":
         from repro.app.cli_help import describe_main
 

@@ -67,6 +67,11 @@ class RunConfig(DataCommandConfig):
     tracking: TrackingConfig = field(default_factory=TrackingConfig)
     cache: CacheConfig = field(default_factory=CacheConfig)
     sweep: SweepConfig = field(default_factory=SweepConfig)
+    name: Optional[str] = None
+    """A name you choose for the run (``name=baseline-v2``), shown by ``repro ls`` and compared by
+    ``repro diff``; a label only: it is not part of the run key."""
+    tags: List[str] = field(default_factory=list)
+    """Labels you choose (``tags=[ablation,friday]``), shown by ``repro ls``; not part of the run key."""
 
     def __post_init__(self) -> None:
         # The one place stage seeds are linked to the run seed: None means "the run's seed",
@@ -77,8 +82,8 @@ class RunConfig(DataCommandConfig):
             self.baseline = replace(self.baseline, seed=self.seed)
 
 
-RUN_KEY_EXCLUDE = ("tracking", "cache", "sweep")
-"""Sections of :class:`RunConfig` that change how a run is recorded, not what it computes;
+RUN_KEY_EXCLUDE = ("tracking", "cache", "sweep", "name", "tags")
+"""Sections and labels of :class:`RunConfig` that change how a run is recorded, not what it computes;
 they are left out of the run key (the config hash that resume and the cache match on)."""
 
 
