@@ -34,6 +34,9 @@ key; a temporary directory is ``<stage>/<key[:2]>/.tmp-<pid>-<hex8>`` (or ``.tra
 deletes only those, so ``--dir`` pointed at a project root (which holds ``data/``, ``outputs/``)
 removes nothing else, and lists what it kept.
 
+Last use: an entry directory's modification time is the time it was stored or last hit
+(:meth:`StageCache.load` touches it); ``prune`` removes least recently used entries first.
+
 This module imports neither Hydra nor MLflow.
 """
 from __future__ import annotations
@@ -62,6 +65,8 @@ __all__ = [
     "code_version",
     "stage_modules",
     "file_sha256",
+    "WARN_BYTES",
+    "parse_size",
 ]
 
 log = logging.getLogger("repro.cache")
@@ -70,6 +75,20 @@ _KEY = re.compile(r"[0-9a-f]{64}")
 _SHARD = re.compile(r"[0-9a-f]{2}")
 _TEMP = re.compile(r"\.(?:tmp|trash)-(\d+)-[0-9a-f]{8}")
 _LIST_KEPT = 10  # how many kept paths `clear` names
+
+WARN_BYTES = 5 * 10**9
+"""Above this size (5 GB) a run warns once that ``repro cache prune`` can shrink the cache."""
+_SIZE = re.compile(r"\s*(\d+(?:\.\d+)?)\s*([kmgt]?)(i?)b?\s*", re.IGNORECASE)
+
+
+def parse_size(text: str) -> int:
+    """``"2G"`` -> 2_000_000_000 bytes: K, M, G, T are powers of 1000, Ki, Mi, Gi, Ti of 1024
+    (a trailing B is allowed); ValueError for anything else."""
+    m = _SIZE.fullmatch(text or "")
+    if m is None:
+        raise ValueError(f"'{text}' is not a size; expected a number with an optional K, M, G or T (e.g. 2G, 500M)")
+    power = "kmgt".find(m.group(2).lower()) + 1 if m.group(2) else 0
+    return int(float(m.group(1)) * (1024 if m.group(3) else 1000) ** power)
 
 
 def _pid_alive(pid: int) -> bool:
@@ -151,6 +170,8 @@ class StageCache:
                 log.warning("cache: %s entry %s is corrupt (%s); removing it and rebuilding", stage, key[:12], exc)
                 self._remove(path)
                 entry = None
+            else:
+                self._touch(path)
         self.events.append({"stage": stage, "key": key, "hit": entry is not None,
                             "seconds": time.perf_counter() - start})
         return entry
@@ -195,6 +216,15 @@ class StageCache:
         finally:
             if tmp.exists():
                 shutil.rmtree(tmp, ignore_errors=True)
+
+    @staticmethod
+    def _touch(path: Path) -> None:
+        """Record a hit as the entry directory's mtime (what ``prune`` orders by); a read-only
+        cache is still read."""
+        try:
+            os.utime(path)
+        except OSError:
+            pass
 
     def discard(self, stage: str, key: str) -> None:
         """Remove one entry (e.g. a resume pointer whose run directory is gone)."""
@@ -329,6 +359,49 @@ class StageCache:
             log.warning("cache clear: kept %d item(s) in %s that the cache did not create: %s%s",
                         len(kept), self.root, names, more)
         return removed
+
+    def entries(self) -> list[dict[str, Any]]:
+        """Every entry the cache wrote (:meth:`_is_entry`): stage, path, bytes, last use (mtime)."""
+        out = []
+        for stage in STAGES:
+            for entry in self._children(stage):
+                if self._is_entry(stage, entry):
+                    try:
+                        size = sum(f.stat().st_size for f in entry.iterdir() if f.is_file())
+                        used = entry.stat().st_mtime
+                    except OSError:  # removed by another process meanwhile
+                        continue
+                    out.append({"stage": stage, "path": entry, "bytes": size, "used": used})
+        return out
+
+    def prune(self, max_bytes: int) -> dict[str, int]:
+        """Remove least recently used entries (last hit or store time; ties: older path order)
+        until the entries total at most ``max_bytes``. Only entries that pass :meth:`_is_entry`
+        are counted and removed, as by :meth:`clear`. Returns entries/bytes removed and kept."""
+        found = sorted(self.entries(), key=lambda e: (e["used"], e["stage"], e["path"].name))
+        total = sum(e["bytes"] for e in found)
+        removed = freed = 0
+        touched: dict[str, set[Path]] = {}
+        for e in found:
+            if total - freed <= max_bytes:
+                break
+            self._remove(e["path"])
+            removed += 1
+            freed += e["bytes"]
+            touched.setdefault(e["stage"], set()).add(e["path"].parent)
+        for stage, shards in touched.items():
+            self._prune_empty(stage, shards)
+        return {"removed": removed, "freed_bytes": freed, "kept": len(found) - removed, "kept_bytes": total - freed}
+
+    def size_warning(self, limit: int = WARN_BYTES) -> str | None:
+        """One line when the entries exceed ``limit`` bytes (:data:`WARN_BYTES`), else None."""
+        if not self.enabled or not self.root.is_dir():
+            return None
+        size = sum(e["bytes"] for e in self.entries())
+        if size <= limit:
+            return None
+        return (f"the stage cache {self.root} holds {size / 1e9:.1f} GB (more than {limit / 1e9:g} GB); "
+                f"`repro cache prune --max-size 2G` removes the least recently used entries")
 
     def _prune_empty(self, stage: str, touched: set[Path]) -> None:
         """Remove empty shard directories of ``stage`` and then the stage directory, if that left

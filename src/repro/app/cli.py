@@ -206,24 +206,42 @@ def report_main(argv: list[str]) -> int:
 
 
 def cache_command(args: list[str]) -> int:
-    """``repro cache info|clear [STAGE] [--dir DIR]``."""
+    """``repro cache info|clear [STAGE]|prune --max-size SIZE [--dir DIR]``."""
     import argparse
 
-    from repro.cache import STAGES, StageCache
+    from repro.cache import STAGES, StageCache, parse_size
 
-    parser = argparse.ArgumentParser(prog="repro cache", description="Inspect or clear the stage cache.")
-    parser.add_argument("action", choices=["info", "clear"])
+    parser = argparse.ArgumentParser(prog="repro cache", description="Inspect, clear or prune the stage cache.")
+    parser.add_argument("action", choices=["info", "clear", "prune"])
     parser.add_argument("stage", nargs="?", choices=list(STAGES), help="only this stage (clear)")
     parser.add_argument("--dir", help="cache directory (default: $REPRO_CACHE_DIR or <project>/.cache/repro)")
+    parser.add_argument("--max-size", metavar="SIZE", help="prune: remove least recently used entries "
+                        "(last hit or store) until the cache holds at most SIZE (2G, 500M; K/M/G/T = 1000^n)")
     ns = parser.parse_args(args)
     cache = StageCache(ns.dir)
     from repro.errors import ReproError
 
+    max_bytes = None
+    if ns.action == "prune":
+        try:
+            max_bytes = parse_size(ns.max_size) if ns.max_size is not None else None
+        except ValueError as exc:
+            print(f"repro cache: error: --max-size: {exc}", file=sys.stderr)
+            return 2
+        if max_bytes is None:
+            print("repro cache: error: prune needs --max-size SIZE (e.g. --max-size 2G)", file=sys.stderr)
+            return 2
     try:
         cache.check_root(must_exist=ns.dir is not None)
     except ReproError as exc:
         print(f"repro cache: error: {exc}", file=sys.stderr)
         return 2
+    if ns.action == "prune":
+        done = cache.prune(max_bytes)
+        print(f"removed {done['removed']} entr{'y' if done['removed'] == 1 else 'ies'} "
+              f"({done['freed_bytes'] / 1e6:.1f} MB, least recently used first) from {cache.root}; "
+              f"kept {done['kept']} ({done['kept_bytes'] / 1e6:.1f} MB)")
+        return 0
     if ns.action == "clear":
         removed = cache.clear(ns.stage)
         stale = cache.clean_stale()
@@ -236,6 +254,9 @@ def cache_command(args: list[str]) -> int:
         print(f"  {stage:<11} {s['entries']:>6} entries {s['bytes'] / 1e6:>9.1f} MB")
     if info["stale_temp"]:
         print(f"  {info['stale_temp']} temporary dir(s) of interrupted writers (`repro cache clear` removes them)")
+    warning = cache.size_warning()
+    if warning:
+        print(warning)
     return 0
 
 

@@ -60,7 +60,23 @@ def run_task(cfg):
     # repro.pipeline.run_pipeline (see repro.app.jobs.run_job).
     from repro.app.jobs import execute_run
 
-    return execute_run(cfg)
+    outcome = execute_run(cfg)
+    _warn_cache_size(cfg)
+    return outcome
+
+
+def _warn_cache_size(cfg) -> None:
+    """One line when the stage cache is larger than :data:`repro.cache.WARN_BYTES` (a single run,
+    or the first job of a sweep: not once per job)."""
+    from hydra.core.hydra_config import HydraConfig
+
+    from repro.cache import StageCache
+
+    if HydraConfig.initialized() and (HydraConfig.get().job.num or 0) > 0:
+        return
+    line = StageCache.from_config(cfg.cache).size_warning()
+    if line:
+        logging.getLogger("repro").warning("%s", line)
 
 
 def calibrate_task(cfg):
