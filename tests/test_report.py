@@ -235,11 +235,12 @@ def test_sweep_report_opens_with_one_comparison_table_of_group_verdicts(sweep_di
 
 
 def test_cli_snapshot_to_default_dir_rebuilds_identically(run_dir, tmp_path):
-    """`repro report RUN --snapshot` from another directory: reports/<name>/, inputs copied beside."""
+    """`repro report RUN --snapshot` from another directory: outputs/reports/<name>/, inputs copied beside."""
     proc = run_cli("report", str(run_dir), "--snapshot", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
-    out = tmp_path / "reports" / run_dir.name
-    assert proc.stdout.strip() == str(Path("reports") / run_dir.name / "index.html")
+    out = tmp_path / "outputs" / "reports" / run_dir.name
+    assert proc.stdout.strip() == str(Path("outputs") / "reports" / run_dir.name / "index.html")
+    assert not (tmp_path / "reports").exists()
     assert "KiB" in proc.stderr
     snap = out / "run"
     assert (snap / "results.json").is_file() and (snap / ".hydra" / "overrides.yaml").is_file()

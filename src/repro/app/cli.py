@@ -175,7 +175,8 @@ def report_main(argv: list[str]) -> int:
         "of a run directory or a multirun sweep directory of `repro run`.",
     )
     parser.add_argument("path", metavar="RUN_OR_SWEEP_DIR", help="run directory (holds results.json) or sweep directory")
-    parser.add_argument("--out", metavar="DIR", help="output directory (default: reports/<experiment or directory name>)")
+    parser.add_argument("--out", metavar="DIR", help="output directory (default: outputs/reports/<experiment or directory name>, in the outputs/ "
+                        "beside the run's outputs/ or multirun/, else the working directory's)")
     parser.add_argument("--snapshot", action="store_true",
                         help="copy the files the report reads into DIR/run/ and build from the copy")
     args = parser.parse_args(argv)

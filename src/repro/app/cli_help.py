@@ -19,7 +19,9 @@ import dataclasses
 import functools
 import hashlib
 import inspect
+import re
 import sys
+import textwrap
 import typing
 from enum import Enum
 from pathlib import Path
@@ -136,15 +138,38 @@ def default_choices(conf: Path, config_name: str) -> dict[str, str | None]:
 
 
 def option_summary(path: Path) -> str:
-    """First line of an option file's leading comment (``@package`` lines skipped)."""
+    """The first sentence of an option file's leading comment, on one line (``@package`` lines
+    skipped; a sentence often goes on over several comment lines)."""
+    words: list[str] = []
     for line in path.read_text().splitlines():
         line = line.strip()
         if not line.startswith("#"):
             break
         text = line.lstrip("#").strip()
-        if text and not text.startswith("@package"):
-            return text
-    return ""
+        if text.startswith("@package"):
+            continue
+        if not text:
+            if words:
+                break
+            continue
+        words.append(text)
+    paragraph = " ".join(words)
+    end = re.search(r"[.!?](?=\s+[A-Z(`])", paragraph)
+    return paragraph[: end.end()] if end else paragraph
+
+
+HELP_WIDTH = 100
+"""Width ``--help`` and ``repro describe`` wrap their descriptions to (at word boundaries)."""
+
+
+def wrap(prefix: str, text: str, *, indent: int | None = None, width: int = HELP_WIDTH) -> list[str]:
+    """``prefix`` + ``text`` wrapped at word boundaries to ``width``; continuation lines indented
+    by ``indent`` (default: the prefix's length). Never cuts a word."""
+    if not text:
+        return [prefix.rstrip()]
+    pad = " " * (len(prefix) if indent is None else indent)
+    return textwrap.wrap(text, width=width, initial_indent=prefix, subsequent_indent=pad,
+                         break_long_words=False, break_on_hyphens=False) or [prefix.rstrip()]
 
 
 # --------------------------------------------------------------------------- schemas
@@ -168,10 +193,9 @@ def _attribute_docs(cls: type) -> dict[str, str]:
     return docs
 
 
-def _first_sentence(text: str | None, *, width: int = 110) -> str:
-    """The summary of a docstring: its first paragraph on one line, at most ``width`` characters."""
-    text = " ".join((text or "").strip().split("\n\n")[0].split())
-    return text if len(text) <= width else text[: width - 3].rstrip() + "..."
+def _first_sentence(text: str | None) -> str:
+    """The summary of a docstring: its first paragraph on one line (wrapped where it is shown)."""
+    return " ".join((text or "").strip().split("\n\n")[0].split())
 
 
 def _class_doc(cls: type | None) -> str:
@@ -252,14 +276,15 @@ def command_help(command: str, conf: Path, *, summary: str) -> str:
                               or f"(see `repro describe {group}`)")
         if group == "experiment":
             doc = "Presets that override several groups at once (conf/experiment/)."
-        lines.append(f"  {group:<11} {doc}")
+        lines += wrap(f"  {group:<11} ", doc)
         for option in options[group]:
             mark = "*" if option == defaults[group] else " "
-            lines.append(f"    {mark}{option:<28} {option_summary(conf / group / f'{option}.yaml')[:90]}".rstrip())
+            lines += wrap(f"    {mark}{option:<28} ", option_summary(conf / group / f"{option}.yaml"))
     scalars = [i for i in field_infos(root) if "." not in i.name and i.name not in options]
     if scalars:
         lines += ["", "Top-level keys:"]
-        lines += [f"  {f'{i.name}={i.default}':<14} ({i.type}) {i.doc}".rstrip() for i in scalars]
+        for i in scalars:
+            lines += wrap(f"  {f'{i.name}={i.default}':<14} ({i.type}) ", i.doc, indent=17)
     lines += [
         "",
         "Also: -m / --multirun (sweep over comma-separated values), hydra.run.dir=DIR (output directory),",
@@ -285,7 +310,7 @@ def describe(group: str, *, command: str = "run") -> str:
         allowed = f"  one of: {', '.join(info.allowed)}" if info.allowed else ""
         lines.append(f"  {info.name} : {info.type} = {info.default!r}{allowed}")
         if info.doc:
-            lines.append(f"      {info.doc}")
+            lines += wrap("      ", info.doc)
     return "\n".join(lines) + "\n"
 
 
@@ -310,10 +335,24 @@ def unused_sections(cfg: Any) -> tuple[str, ...]:
 # --------------------------------------------------------------------------- entry points of repro.app.cli
 
 
+def _usage_summary(usage: str, command: str) -> str:
+    """The command's description in ``repro --help``, with its continuation lines (indented deeper)."""
+    lines = usage.splitlines()
+    for n, line in enumerate(lines):
+        if line.split()[:1] == [command] and line.startswith("  "):
+            words = line.split()[1:]
+            depth = len(line) - len(line.lstrip()) + 1
+            for more in lines[n + 1:]:
+                if not more.strip() or len(more) - len(more.lstrip()) <= depth:
+                    break
+                words += more.split()
+            return " ".join(words)
+    return ""
+
+
 def print_help(command: str, conf: Path, *, usage: str) -> None:
     """``repro COMMAND --help``; ``usage`` is ``repro --help``'s text (its line on the command)."""
-    summary = next((" ".join(line.split()[1:]) for line in usage.splitlines()
-                    if line.split()[:1] == [command]), "")
+    summary = _usage_summary(usage, command)
     print(cached(conf, f"help|{command}", lambda: command_help(command, conf, summary=summary)), end="")
 
 

@@ -171,7 +171,12 @@ def _env():
 
 
 def default_out_dir(path: str | Path) -> Path:
-    """``reports/<name>``: the run's experiment name, else the directory's name."""
+    """``outputs/reports/<name>`` next to the run: the ``outputs/`` beside the run roots
+    (:func:`repro.paths.run_roots`) the run lies in, else the working directory's; ``<name>`` is
+    the run's experiment name, else the directory's name. Never ``reports/`` (the committed
+    samples) and never inside the run directory (the record)."""
+    from repro import paths
+
     path = Path(path)
     name = None
     results = path / RESULTS_FILE
@@ -182,7 +187,13 @@ def default_out_dir(path: str | Path) -> Path:
             name = (json.loads(results.read_text()).get("config") or {}).get("experiment")
         except (OSError, ValueError):
             name = None
-    return Path("reports") / (name or path.resolve().name)
+    resolved = path.resolve()
+    base = Path()  # the working directory, named relatively as the user typed it
+    for parent in resolved.parents:
+        if parent.name in (paths.OUTPUTS_DIR, paths.MULTIRUN_DIR):
+            base = parent.parent if parent.parent != Path.cwd().resolve() else Path()
+            break
+    return base / paths.OUTPUTS_DIR / paths.REPORTS_SUBDIR / (name or resolved.name)
 
 
 def _snapshot(reader: Reader, source: Path, dest: Path) -> None:
@@ -225,7 +236,7 @@ def build_report(path: str | Path, out: str | Path | None = None, *, snapshot: b
     path : path
         A run directory (holds results.json) or a multirun sweep directory.
     out : path, optional
-        Output directory; default ``reports/<name>`` (see :func:`default_out_dir`).
+        Output directory; default ``outputs/reports/<name>`` (see :func:`default_out_dir`).
     snapshot : bool
         Copy the files the report reads into ``<out>/run/`` and build from that copy, so the
         report directory is self-sufficient and can be rebuilt byte-for-byte.
