@@ -69,12 +69,18 @@ def _warn_cache_size(cfg) -> None:
     """One line when the stage cache is larger than :data:`repro.cache.WARN_BYTES` (a single run,
     or the first job of a sweep: not once per job)."""
     from hydra.core.hydra_config import HydraConfig
+    from omegaconf import OmegaConf
 
     from repro.cache import StageCache
 
-    if HydraConfig.initialized() and (HydraConfig.get().job.num or 0) > 0:
+    try:  # a finished run never fails because its cache could not be measured
+        if HydraConfig.initialized() and (OmegaConf.select(HydraConfig.get(), "job.num",
+                                                           throw_on_missing=False) or 0) > 0:
+            return
+        line = StageCache.from_config(cfg.cache).size_warning()
+    except Exception as exc:
+        logging.getLogger("repro").debug("cache size not measured: %s", exc)
         return
-    line = StageCache.from_config(cfg.cache).size_warning()
     if line:
         logging.getLogger("repro").warning("%s", line)
 
