@@ -211,3 +211,59 @@ def test_clear_and_info_see_only_the_caches_own_entries(tmp_path, caplog):
     assert kept == {"notes.txt", "data/raw", "features/zz", f"features/{key[:2]}/{'0' * 64}",
                     f"model/{key[:2]}/{key}"}
     assert "kept 5 item(s)" in caplog.text and "notes.txt" in caplog.text
+
+
+def _entry_of(cache: StageCache, stage: str, n: int, size: int) -> str:
+    key = cache.key(stage, {"n": n}, code="v1")
+    cache.store(stage, key, CacheEntry(arrays={"a": np.zeros(size, dtype=np.uint8)}))
+    return key
+
+
+def test_prune_removes_least_recently_used_first_and_only_entries(tmp_path):
+    """Used = stored or last hit (the entry directory's mtime, touched by load)."""
+    import os
+
+    from repro.cache import parse_size
+
+    cache = StageCache(tmp_path)
+    keys = [_entry_of(cache, "features", n, 100_000) for n in range(4)]
+    for age, key in zip((400, 300, 200, 100), keys):  # stored in order: keys[0] the oldest
+        os.utime(cache.path("features", key), (1e9 - age, 1e9 - age))
+    assert cache.load("features", keys[0]) is not None  # a hit makes the oldest the newest
+    lookalike = tmp_path / "features" / keys[1][:2] / ("0" * 64)
+    lookalike.mkdir(parents=True)
+    (lookalike / "big.npy").write_bytes(b"x" * 500_000)  # not the cache's: never counted or removed
+    (tmp_path / "notes.txt").write_text("mine")
+    one = sum(e["bytes"] for e in cache.entries()) // 4
+    done = cache.prune(2 * one)
+    assert done["removed"] == 2 and done["kept"] == 2 and done["kept_bytes"] == 2 * one
+    left = {e["path"].name for e in cache.entries()}
+    assert left == {keys[0], keys[3]}  # keys[1], keys[2]: least recently used
+    assert lookalike.is_dir() and (tmp_path / "notes.txt").is_file()
+    assert cache.prune(10 * one)["removed"] == 0
+    assert parse_size("2G") == 2 * 10**9 and parse_size("500M") == 5 * 10**8 and parse_size("1GiB") == 2**30
+    assert parse_size("2048") == 2048
+    with pytest.raises(ValueError, match="not a size"):
+        parse_size("2X")
+
+
+def test_cache_cli_prune_and_size_warning(tmp_path, capsys, monkeypatch):
+    from repro import cache as cache_module
+    from repro.app.cli import main
+
+    cache = StageCache(tmp_path)
+    for n in range(3):
+        _entry_of(cache, "model", n, 1_000_000)
+    assert cache.size_warning() is None  # 3 MB: below the 5 GB default
+    monkeypatch.setattr(cache_module, "WARN_BYTES", 2_000_000)
+    assert "repro cache prune" in cache.size_warning()
+    assert main(["cache", "info", "--dir", str(tmp_path)]) == 0
+    assert "repro cache prune" in capsys.readouterr().out
+    assert main(["cache", "prune", "--max-size", "1.5M", "--dir", str(tmp_path)]) == 0
+    assert "removed 2 entries" in capsys.readouterr().out
+    assert len(cache.entries()) == 1
+    assert main(["cache", "prune", "--max-size", "lots", "--dir", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "--max-size" in err
+    assert main(["cache", "prune", "--dir", str(tmp_path)]) == 2
+    assert len(cache.entries()) == 1

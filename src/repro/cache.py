@@ -393,8 +393,9 @@ class StageCache:
             self._prune_empty(stage, shards)
         return {"removed": removed, "freed_bytes": freed, "kept": len(found) - removed, "kept_bytes": total - freed}
 
-    def size_warning(self, limit: int = WARN_BYTES) -> str | None:
-        """One line when the entries exceed ``limit`` bytes (:data:`WARN_BYTES`), else None."""
+    def size_warning(self, limit: int | None = None) -> str | None:
+        """One line when the entries exceed ``limit`` bytes (default :data:`WARN_BYTES`), else None."""
+        limit = WARN_BYTES if limit is None else limit
         if not self.enabled or not self.root.is_dir():
             return None
         size = sum(e["bytes"] for e in self.entries())
