@@ -131,3 +131,31 @@ def test_completion_hook_answers_bash(conf_copy, capsys):
                           env={**os.environ, "COMP_LINE": "repro run vot", "REPRO_CONF_DIR": str(conf_copy)})
     assert sorted(proc.stdout.split()) == ["voting.rule=", "voting="]
     assert _cli(capsys, "completion", "fish")[0] == 2
+
+
+def test_help_descriptions_wrap_and_are_never_cut(conf_copy):
+    """Every option's summary and every key's description appears whole (words in order, only
+    the line breaks differ); no line is wider than HELP_WIDTH unless it is one unbreakable word."""
+    import re
+
+    for command in ("run", "calibrate", "generate"):
+        summary = cli_help._usage_summary(USAGE, command)
+        text = cli_help.command_help(command, conf_copy, summary=summary)
+        flat = " ".join(text.split())
+        for group, options in cli_help.group_options(conf_copy).items():
+            for option in options:
+                doc = cli_help.option_summary(conf_copy / group / f"{option}.yaml")
+                if doc and group in cli_help.default_choices(conf_copy, cli_help.COMMAND_SCHEMAS[command][0]):
+                    assert " ".join(doc.split()) in flat, (command, group, option)
+        for line in text.splitlines():
+            words = line.split()
+            assert len(line) <= cli_help.HELP_WIDTH or (len(words) == 1 or len(line) - len(words[-1]) <= 40), line
+        assert not re.search(r"\w\.\.\.$", text, re.M)  # no "...th"-style cut marks
+    calibrate = cli_help._usage_summary(USAGE, "calibrate")
+    assert calibrate.endswith("(calibrate.install=true: into conf/data/)")
+    described = " ".join(cli_help.describe("model").split())
+    for info in cli_help.field_infos(cli_help._group_schema(cli_help.schema_of("run"), "model"), prefix="model."):
+        assert info.doc in described
+    assert cli_help.wrap("  x ", "a " * 80, width=40)[1].startswith("    a")
+    assert cli_help.wrap("> ", "averyveryverylongwordthatcannotbreak tail", width=10) == [
+        "> averyveryverylongwordthatcannotbreak", "  tail"]

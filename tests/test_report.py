@@ -258,6 +258,28 @@ def test_cli_snapshot_to_default_dir_rebuilds_identically(run_dir, tmp_path):
         build_report(run_dir, tmp_path / "other", snapshot=True)
 
 
+def test_default_report_dir_is_under_outputs_next_to_the_run(tmp_path, monkeypatch):
+    """Without --out: outputs/reports/<name> beside the run's outputs/ (or multirun/), else the
+    working directory's outputs/ -- never reports/ (the committed samples' folder)."""
+    from repro.app.report.build import default_out_dir
+
+    proj, elsewhere = tmp_path / "proj", tmp_path / "elsewhere"
+    run = proj / "outputs" / "run" / "2026-12-18" / "10-00-00"
+    sweep_job = proj / "multirun" / "abl" / "0"
+    loose = tmp_path / "loose-run"
+    for d in (run, sweep_job, loose, elsewhere):
+        d.mkdir(parents=True)
+    (run / "results.json").write_text(json.dumps({"config": {"experiment": "paper_tables"}}))
+    monkeypatch.chdir(elsewhere)
+    assert default_out_dir(run) == proj / "outputs" / "reports" / "paper_tables"
+    assert default_out_dir(sweep_job.parent) == proj / "outputs" / "reports" / "abl"
+    assert default_out_dir(loose) == Path("outputs") / "reports" / "loose-run"
+    monkeypatch.chdir(proj)  # from the project itself: relative, as typed
+    assert default_out_dir(Path("outputs/run/2026-12-18/10-00-00")) == Path("outputs/reports/paper_tables")
+    monkeypatch.chdir(ROOT)  # from the checkout root: not the committed reports/
+    assert default_out_dir(loose) == Path("outputs") / "reports" / "loose-run"
+
+
 # --------------------------------------------------------------------------- sweeps
 
 

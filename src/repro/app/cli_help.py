@@ -266,7 +266,7 @@ def command_help(command: str, conf: Path, *, summary: str) -> str:
     defaults = default_choices(conf, config_name)
     options = group_options(conf)
     lines = [f"usage: repro {command} [GROUP=OPTION | KEY=VALUE ...] [-m] [--cfg job [--all-groups]]", "",
-             f"{summary}", "", "Config groups (GROUP=OPTION; * = default; `repro describe GROUP` lists its keys):"]
+             *wrap("", summary), "", "Config groups (GROUP=OPTION; * = default; `repro describe GROUP` lists its keys):"]
     for group in defaults:
         if group not in options:
             continue
