@@ -33,9 +33,14 @@ REAL_HANDS := .cache/realhands/.fetched
 
 .PHONY: venv reproduce sample-report sample-html report-check chromium test test-fast bench data clean-venv mediapipe-env pianist fingers-gif video-check calibrate real-hands sensitivity
 
+# Set-up prints one line per step; the long step (pip, a few minutes on a fresh machine) shows
+# pip's own line per package it collects and installs.
 $(STAMP): requirements.lock pyproject.toml
+	@echo "==> set-up 1/4: virtual environment $(VENV)"
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --disable-pip-version-check -r requirements.lock
+	@echo "==> set-up 2/4: pinned dependencies from requirements.lock (pip; a few minutes when nothing is cached)"
+	$(BIN)/python -m pip install --disable-pip-version-check --progress-bar off -r requirements.lock
+	@echo "==> set-up 3/4: repro itself (editable install of src/)"
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
 	@touch $@
 
@@ -50,14 +55,16 @@ $(MACROS): $(STAMP)
 # cold vs 2.2 s cached for one warmed-up environment, load average 5; docs/robot.md).
 NUMBA_WARM := $(VENV)/.robosuite-numba
 $(NUMBA_WARM): $(MACROS)
+	@echo "==> set-up 4/4: robosuite's numba kernels (compiled once into $(VENV); about 20 s)"
 	$(BIN)/python -m repro.app.robot.warmup
 	@touch $@
 
 venv: $(NUMBA_WARM)
 
 $(MP_STAMP): requirements-mediapipe.lock
+	@echo "==> MediaPipe environment $(MP_VENV) from requirements-mediapipe.lock (pip)"
 	@test -x $(MP_VENV)/bin/python || $(PYTHON) -m venv $(MP_VENV)
-	$(MP_VENV)/bin/python -m pip install --quiet --disable-pip-version-check -r requirements-mediapipe.lock
+	$(MP_VENV)/bin/python -m pip install --disable-pip-version-check --progress-bar off -r requirements-mediapipe.lock
 	$(MP_VENV)/bin/python -c "import mediapipe as mp; mp.solutions.hands.Hands(max_num_hands=1).close()"
 	@touch $@
 
