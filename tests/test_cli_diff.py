@@ -148,3 +148,26 @@ def test_name_and_tags_do_not_change_the_run_key(runs):
     assert run_key(plain) != run_key(compose("run", SMALL + ["seed=9"]))
     hydra_cfg = yaml.safe_load((runs["b"] / ".hydra" / "config.yaml").read_text())
     assert hydra_cfg["name"] == "second"
+
+
+def test_run_roots_are_hydras_directories():
+    """paths.OUTPUTS_DIR / MULTIRUN_DIR (what ls searches, where reports go) are where
+    conf/hydra/default.yaml puts runs and sweeps."""
+    from conftest import CONF
+    from repro import paths
+
+    hydra = yaml.safe_load((CONF / "hydra" / "default.yaml").read_text())
+    assert hydra["run"]["dir"].split("/")[0] == paths.OUTPUTS_DIR
+    assert hydra["sweep"]["dir"].split("/")[0] == paths.MULTIRUN_DIR
+
+
+def test_name_and_tags_reach_the_mlflow_run(tracking_env, tmp_path):
+    from mlflow import MlflowClient
+
+    proc = run_cli("run", *SMALL, "name=my-baseline", "tags=[friday,abl]", f"hydra.run.dir={tmp_path / 'r'}",
+                   env=tracking_env)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    run_id = json.loads((tmp_path / "r" / "job.json").read_text())["mlflow_run_id"]
+    run = MlflowClient(tracking_env["MLFLOW_TRACKING_URI"]).get_run(run_id)
+    assert run.info.run_name.startswith("my-baseline")
+    assert run.data.tags["repro.name"] == "my-baseline" and run.data.tags["repro.tags"] == "friday,abl"

@@ -108,13 +108,15 @@ def open_run(settings, key: str, out_dir: Path, overrides: list[str], job_num, s
     SIGKILLed processes (a sweep does this once at its start)."""
     t = settings.tracking
     uri = resolve_uri(t.uri)
-    label = t.run_name or run_label(overrides, settings.experiment)
+    name, user_tags = getattr(settings, "name", None), list(getattr(settings, "tags", None) or [])
+    label = t.run_name or name or run_label(overrides, settings.experiment)
     if job_num is not None:
         label = f"{label} #{job_num}"
     tracker = RemoteTracker(uri, t.experiment_name, label, parent_run_id=parent_run_id(sweep),
                             sqlite_wal=t.sqlite_wal, reap_stale=reap_stale)
     tags = run_tags(overrides=overrides, run_dir=out_dir, seed=settings.seed, run_key=key,
-                    experiment=settings.experiment or "", job_num=job_num, sweep_id=sweep.get("sweep_id") or None)
+                    experiment=settings.experiment or "", job_num=job_num, sweep_id=sweep.get("sweep_id") or None,
+                    name=name, tags=",".join(map(str, user_tags)) or None)
     try:
         # a run created whose params then failed to log is ended FAILED by the worker itself
         # (repro.app.tracking_worker._start); here start either names the run or raises
