@@ -161,6 +161,7 @@ def test_run_roots_are_hydras_directories():
     assert hydra["sweep"]["dir"].split("/")[0] == paths.MULTIRUN_DIR
 
 
+@pytest.mark.slow  # a tracked run: imports mlflow, ~18 s
 def test_name_and_tags_reach_the_mlflow_run(tracking_env, tmp_path):
     from mlflow import MlflowClient
 
