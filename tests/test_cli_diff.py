@@ -172,3 +172,12 @@ def test_name_and_tags_reach_the_mlflow_run(tracking_env, tmp_path):
     run = MlflowClient(tracking_env["MLFLOW_TRACKING_URI"]).get_run(run_id)
     assert run.info.run_name.startswith("my-baseline")
     assert run.data.tags["repro.name"] == "my-baseline" and run.data.tags["repro.tags"] == "friday,abl"
+
+
+def test_verdict_codes_cover_the_vocabulary():
+    """ls keeps its one-letter codes without importing repro.claims (1.5 s); they must name every verdict."""
+    from repro.app.run_index import VERDICT_CODES
+    from repro.claims.vocabulary import VERDICTS
+
+    assert list(VERDICT_CODES) == list(VERDICTS)
+    assert len(set(VERDICT_CODES.values())) == len(VERDICTS)
