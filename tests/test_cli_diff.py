@@ -124,11 +124,14 @@ def test_ls_lists_runs_and_sweeps_with_names_tags_status(runs):
     measured = [c["verdict"] for c in claims if c["class"] == "measured"]
     assert sum(b["verdicts"].values()) == len(measured)
     assert b["verdicts"] == {v: measured.count(v) for v in set(measured)}
+    assert list(b["verdicts"].values()) == sorted(b["verdicts"].values(), reverse=True)
     assert s["kind"] == "sweep" and s["name"] == "swp" and s["status"].startswith("2/2 jobs")
     jobs = [json.loads((runs["sweep"] / n / "results.json").read_text())["metrics"]["silhouette_train"] for n in "01"]
     assert s["metrics"]["silhouette_train"] == pytest.approx(sum(jobs) / 2)
     text = run_cli("ls", "--root", str(proj / "outputs"), cwd=proj).stdout
     assert "second" in text and "friday,abl" in text and "swp" not in text
+    verdict, n = next(iter(b["verdicts"].items()))
+    assert f"{n} {verdict}" in text
     tagged = json.loads(run_cli("ls", "--json", "--tag", "friday", cwd=proj).stdout)
     assert [r["name"] for r in tagged] == ["second"]
     assert run_cli("show", "--json", cwd=proj).stdout == proc.stdout  # the alias
@@ -173,11 +176,3 @@ def test_name_and_tags_reach_the_mlflow_run(tracking_env, tmp_path):
     assert run.info.run_name.startswith("my-baseline")
     assert run.data.tags["repro.name"] == "my-baseline" and run.data.tags["repro.tags"] == "friday,abl"
 
-
-def test_verdict_codes_cover_the_vocabulary():
-    """ls keeps its one-letter codes without importing repro.claims (1.5 s); they must name every verdict."""
-    from repro.app.run_index import VERDICT_CODES
-    from repro.claims.vocabulary import VERDICTS
-
-    assert list(VERDICT_CODES) == list(VERDICTS)
-    assert len(set(VERDICT_CODES.values())) == len(VERDICTS)

@@ -9,7 +9,7 @@ from statistics import mean
 from typing import Any
 
 from repro import paths
-from repro.app.run_index import HEADLINE_METRICS, VERDICT_CODES, discover
+from repro.app.run_index import HEADLINE_METRICS, discover
 
 __all__ = ["ls_main", "rows"]
 
@@ -23,7 +23,8 @@ def _verdict_counts(runs: list[dict]) -> dict[str, int]:
         for claim in run["measured"]:
             verdict = run["verdicts"].get(claim)
             counts[verdict] = counts.get(verdict, 0) + 1
-    return {v: counts[v] for v in VERDICT_CODES if v in counts}
+    # the verdict words as the runs recorded them: most frequent first, then by name (a stable order)
+    return dict(sorted(counts.items(), key=lambda kv: (-kv[1], str(kv[0]))))
 
 
 def _row(item: dict[str, Any]) -> dict[str, Any]:
@@ -62,12 +63,11 @@ def table(found: list[dict[str, Any]]) -> str:
             "verdicts", "tags", "path"]
     body = [[r["kind"], r["name"], r["date"], r["experiment"] or "-", r["status"],
              *(_fmt(r["metrics"][m]) for m in HEADLINE_METRICS),
-             " ".join(f"{n}{VERDICT_CODES[v]}" for v, n in r["verdicts"].items()) or "-",
+             ", ".join(f"{n} {v}" for v, n in r["verdicts"].items()) or "-",
              ",".join(r["tags"]) or "-", r["path"]] for r in found]
     widths = [max(len(str(c)) for c in col) for col in zip(head, *body)]
     lines = ["  ".join(str(c).ljust(w) for c, w in zip(line, widths)).rstrip() for line in [head, *body]]
-    legend = ", ".join(f"{code} {verdict}" for verdict, code in VERDICT_CODES.items())
-    return "\n".join(lines) + f"\nverdicts: counts of measured claims ({legend}); a sweep's over its jobs, " \
+    return "\n".join(lines) + "\nverdicts: counts of the measured claims' verdicts; a sweep's over its jobs, " \
                               "its metrics the mean over its finished jobs\n"
 
 

@@ -16,16 +16,11 @@ from typing import Any, Iterator
 from repro.file_names import JOB_FILE, MULTIRUN_FILE, RESULTS_FILE, SWEEP_FILE
 from repro.app.report.kind import is_sweep_dir
 
-__all__ = ["HEADLINE_METRICS", "VERDICT_CODES", "flatten", "is_run_dir", "read_run", "read_sweep",
+__all__ = ["HEADLINE_METRICS", "flatten", "is_run_dir", "read_run", "read_sweep",
            "sweep_jobs", "discover", "varying_overrides"]
 
 HEADLINE_METRICS = ("accuracy_test", "accuracy_people", "silhouette_train", "silhouette_test")
 """The metrics ``repro ls`` shows per run (a sweep: their mean over its finished jobs)."""
-VERDICT_CODES = {
-    "reproduced": "R", "not reproduced": "N", "inconclusive": "I", "no detectable difference": "D",
-    "contradicted": "C", "not applicable": "A",
-}
-"""One letter per verdict (repro.claims.vocabulary.VERDICTS), for the verdict-count column."""
 _MAX_DEPTH = 6  # outputs/<command>/<date>/<time>: runs sit 3 levels down; a little slack
 
 
