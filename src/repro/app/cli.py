@@ -44,7 +44,9 @@ Hydra commands (accept Hydra overrides, --cfg job, --help, -m; -v: debug logs):
 
 Other commands:
   report      repro report RUN_OR_SWEEP_DIR [--out DIR] [--snapshot]: HTML + Markdown report
-  cache       `repro cache info` / `repro cache clear [STAGE]`: the stage cache
+  diff        repro diff A B [--json]: config keys, metrics and verdicts that differ (runs or sweeps)
+  ls          repro ls [--root DIR] [--json] (alias: show): the runs and sweeps, with status and verdicts
+  cache       `repro cache info` / `clear [STAGE]` / `prune --max-size 2G`: the stage cache
   describe    repro describe GROUP [--command CMD]: a group's keys, types, defaults, allowed values
   completion  repro completion bash|zsh: shell completion (eval "$(repro completion bash)")
   help        show this message
@@ -173,7 +175,8 @@ def report_main(argv: list[str]) -> int:
         "of a run directory or a multirun sweep directory of `repro run`.",
     )
     parser.add_argument("path", metavar="RUN_OR_SWEEP_DIR", help="run directory (holds results.json) or sweep directory")
-    parser.add_argument("--out", metavar="DIR", help="output directory (default: reports/<experiment or directory name>)")
+    parser.add_argument("--out", metavar="DIR", help="output directory (default: outputs/reports/<experiment or directory name>, in the outputs/ "
+                        "beside the run's outputs/ or multirun/, else the working directory's)")
     parser.add_argument("--snapshot", action="store_true",
                         help="copy the files the report reads into DIR/run/ and build from the copy")
     args = parser.parse_args(argv)
@@ -204,24 +207,42 @@ def report_main(argv: list[str]) -> int:
 
 
 def cache_command(args: list[str]) -> int:
-    """``repro cache info|clear [STAGE] [--dir DIR]``."""
+    """``repro cache info|clear [STAGE]|prune --max-size SIZE [--dir DIR]``."""
     import argparse
 
-    from repro.cache import STAGES, StageCache
+    from repro.cache import STAGES, StageCache, parse_size
 
-    parser = argparse.ArgumentParser(prog="repro cache", description="Inspect or clear the stage cache.")
-    parser.add_argument("action", choices=["info", "clear"])
+    parser = argparse.ArgumentParser(prog="repro cache", description="Inspect, clear or prune the stage cache.")
+    parser.add_argument("action", choices=["info", "clear", "prune"])
     parser.add_argument("stage", nargs="?", choices=list(STAGES), help="only this stage (clear)")
     parser.add_argument("--dir", help="cache directory (default: $REPRO_CACHE_DIR or <project>/.cache/repro)")
+    parser.add_argument("--max-size", metavar="SIZE", help="prune: remove least recently used entries "
+                        "(last hit or store) until the cache holds at most SIZE (2G, 500M; K/M/G/T = 1000^n)")
     ns = parser.parse_args(args)
     cache = StageCache(ns.dir)
     from repro.errors import ReproError
 
+    max_bytes = None
+    if ns.action == "prune":
+        try:
+            max_bytes = parse_size(ns.max_size) if ns.max_size is not None else None
+        except ValueError as exc:
+            print(f"repro cache: error: --max-size: {exc}", file=sys.stderr)
+            return 2
+        if max_bytes is None:
+            print("repro cache: error: prune needs --max-size SIZE (e.g. --max-size 2G)", file=sys.stderr)
+            return 2
     try:
         cache.check_root(must_exist=ns.dir is not None)
     except ReproError as exc:
         print(f"repro cache: error: {exc}", file=sys.stderr)
         return 2
+    if ns.action == "prune":
+        done = cache.prune(max_bytes)
+        print(f"removed {done['removed']} entr{'y' if done['removed'] == 1 else 'ies'} "
+              f"({done['freed_bytes'] / 1e6:.1f} MB, least recently used first) from {cache.root}; "
+              f"kept {done['kept']} ({done['kept_bytes'] / 1e6:.1f} MB)")
+        return 0
     if ns.action == "clear":
         removed = cache.clear(ns.stage)
         stale = cache.clean_stale()
@@ -234,6 +255,9 @@ def cache_command(args: list[str]) -> int:
         print(f"  {stage:<11} {s['entries']:>6} entries {s['bytes'] / 1e6:>9.1f} MB")
     if info["stale_temp"]:
         print(f"  {info['stale_temp']} temporary dir(s) of interrupted writers (`repro cache clear` removes them)")
+    warning = cache.size_warning()
+    if warning:
+        print(warning)
     return 0
 
 
@@ -314,6 +338,14 @@ def _main(args: list[str]) -> int:
         return report_main(rest)
     if command == "cache":
         return cache_command(rest)
+    if command == "diff":
+        from repro.app.cli_diff import diff_main
+
+        return diff_main(rest)
+    if command in ("ls", "show"):
+        from repro.app.cli_ls import ls_main
+
+        return ls_main(rest, prog=f"repro {command}")
     if command == "describe":
         from repro.app.cli_help import describe_main
 
