@@ -38,8 +38,17 @@ def test_cached_rerun_is_bit_identical_and_hits_every_stage(tmp_path):
         "data": True, "features": True, "model": True, "evaluation": True, "notes": True}
     _same_results(cold, first)
     _same_results(cold, second)
-    for name in ("features.csv", "model.json", "em_trace.csv", "claims.md", "config.yaml", "silhouette_samples.csv"):
+    for name in ("features.csv", "model.json", "em_trace.csv", "config.yaml", "silhouette_samples.csv"):
         assert (tmp_path / "cold" / name).read_bytes() == (tmp_path / "second" / name).read_bytes(), name
+    # claims.md too, but for the rows of claims on a wall-clock metric (measured anew by each cold run)
+    timed = [f"`{c['id']}`" for c in cold["claims"] if c.get("metric") in TIMING_METRICS]
+    assert timed, "no claim on a timing metric: the exclusion below is dead"
+
+    def untimed(name: str) -> list[str]:
+        lines = (tmp_path / name / "claims.md").read_text().splitlines()
+        return [line for line in lines if not any(t in line for t in timed)]
+
+    assert untimed("cold") == untimed("second")
 
 
 def test_voting_ablation_reuses_data_features_and_model(tmp_path):
