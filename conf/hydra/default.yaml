@@ -8,3 +8,8 @@ run:
 sweep:
   dir: multirun/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}-${repro_pid:}
   subdir: ${hydra.job.num}
+callbacks:
+  preflight:
+    # Checks the composed config before the run directory and .hydra/ are written
+    # (src/repro/app/config_check.py): a refused value leaves nothing behind.
+    _target_: repro.app.config_check.PreflightCallback

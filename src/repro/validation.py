@@ -1,195 +1,226 @@
-"""Every config value checked before any work, against one table of rules.
+"""Every config value checked before any work, by one walk over the schema.
 
 The schema (:mod:`repro.config`) fixes keys, types and the choices of its ``Enum`` fields when
-Hydra composes a config; ranges and the options of plain-string fields (a metric name, an SVM
-kernel) are what a type cannot say. :data:`RULES` says them, keyed by dotted config path, and
-:func:`validate_config` applies every rule whose key the composed config has -- right after
-composition, before a file is read or a directory written (``repro.app.cli`` calls it). The first
-broken rule is a :class:`~repro.errors.ConfigError` of one line: key, value, what is allowed.
+Hydra composes a config; what a type cannot say is declared beside the field
+(:func:`repro.config.bounds.bounded`: bounds of a number, options of a plain string). The model
+group's rules are the estimator's own ``_parameter_constraints``. :func:`validate_config` walks
+a composed config and refuses, in one :class:`~repro.errors.ConfigError` line naming the key:
 
-Option lists come from the code that consumes the value (scikit-learn's own parameter
-constraints, the table writer's formats), never retyped here.
+* a key the schema does not have (``+model.foo=1``; Hydra's ``+`` adds keys past the schema);
+* a non-finite number in any numeric field, bounds declared or not (``nan``, ``inf``);
+* a number outside its field's bounds, a string outside its field's options;
+* what spans several fields (the synthetic generator's and the video group's own ``validate``);
+* a run whose estimated memory or work exceeds its budget (:mod:`repro.budget`).
+
+The shell calls it right after composition, before a directory or file is written
+(:mod:`repro.app.config_check`).
 """
 from __future__ import annotations
 
+import dataclasses
+import difflib
 import math
-from dataclasses import dataclass
-from typing import Any, Callable, Iterable, Mapping
+from functools import lru_cache
+from typing import Any, Iterable, Iterator, Mapping, Union, get_args, get_origin, get_type_hints
 
+from repro.budget import check_budget
+from repro.config.bounds import SEED_MAX, Bounds, field_bounds, field_options
 from repro.errors import ConfigError
 
-__all__ = ["Rule", "at_least", "greater_than", "between", "one_of", "seed_value", "RULES", "validate_config",
-           "SEED_MAX"]
-
-SEED_MAX = 2**32 - 1
-"""Largest seed numpy's ``RandomState`` and scikit-learn accept."""
+__all__ = ["SEED_MAX", "numeric_fields", "unknown_keys", "check_values", "check_cross_field", "validate_config"]
 
 
-@dataclass(frozen=True)
-class Rule:
-    """One check of a config value.
-
-    ``ok(value)`` says whether the value passes; ``allowed`` is the text of what would, as the
-    error line shows it. ``nullable``: ``None`` (the config's "use the default") passes.
-    """
-
-    ok: Callable[[Any], bool]
-    allowed: str
-    nullable: bool = False
-
-    def __call__(self, key: str, value: Any) -> None:
-        if value is None and self.nullable:
-            return
-        try:
-            passed = self.ok(value)
-        except (TypeError, ValueError):
-            passed = False
-        if not passed:
-            raise ConfigError(f"{key}={value!r} is not allowed: expected {self.allowed}")
-
-    def or_none(self) -> "Rule":
-        return Rule(self.ok, f"{self.allowed}, or null", nullable=True)
+# --------------------------------------------------------------------------- the schema's fields
 
 
-def _number(value: Any) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+@lru_cache(maxsize=None)
+def _hints(cls: type) -> dict[str, Any]:
+    return get_type_hints(cls)
 
 
-def _integer(value: Any) -> bool:
-    return isinstance(value, int) and not isinstance(value, bool)
+def _number_kind(hint: Any) -> tuple[str | None, bool]:
+    """(``"int"``, ``"float"`` or ``None``, whether ``None`` is allowed) of a field's type."""
+    nullable = False
+    if get_origin(hint) is Union:
+        args = [a for a in get_args(hint) if a is not type(None)]
+        nullable = len(args) < len(get_args(hint))
+        hint = args[0] if len(args) == 1 else hint
+    if hint is bool:
+        return None, nullable
+    if hint is int:
+        return "int", nullable
+    if hint is float:
+        return "float", nullable
+    return None, nullable
 
 
-def at_least(low: float, *, integer: bool | None = None) -> Rule:
-    """``value >= low`` (an integer when ``low`` is one, unless ``integer`` says otherwise)."""
-    integer = isinstance(low, int) if integer is None else integer
-    kind = "an integer" if integer else "a number"
-    return Rule(lambda v: (_integer(v) if integer else _number(v)) and v >= low, f"{kind} >= {low}")
+def numeric_fields(schema: type, prefix: str = "") -> Iterator[tuple[str, str, bool, Bounds | None]]:
+    """Every numeric leaf of a schema class: (dotted key, ``int``/``float``, nullable, bounds).
+
+    Nested dataclasses are followed; lists of dataclasses (``paper.claims``) are not, as their
+    length is not part of the schema."""
+    for f in dataclasses.fields(schema):
+        hint = _hints(schema)[f.name]
+        kind, nullable = _number_kind(hint)
+        key = f"{prefix}{f.name}"
+        if kind is not None:
+            yield key, kind, nullable, _bounds_of(schema, f)
+        elif dataclasses.is_dataclass(hint):
+            yield from numeric_fields(hint, f"{key}.")
 
 
-def greater_than(low: float) -> Rule:
-    """A finite number ``> low``."""
-    return Rule(lambda v: _number(v) and v > low, f"a number > {low}")
+# --------------------------------------------------------------------------- the model's rules
 
 
-def between(low: float, high: float, *, integer: bool = False, open_ends: bool = False) -> Rule:
-    """``low <= value <= high`` (``low < value < high`` with ``open_ends``)."""
-    kind = "an integer" if integer else "a number"
-    if open_ends:
-        return Rule(lambda v: (_integer(v) if integer else _number(v)) and low < v < high,
-                    f"{kind} strictly between {low} and {high}")
-    return Rule(lambda v: (_integer(v) if integer else _number(v)) and low <= v <= high,
-                f"{kind} from {low} to {high}")
+def _model_schema() -> type:
+    from repro.config import ModelConfig
+
+    return ModelConfig
 
 
-def one_of(options: Iterable[str]) -> Rule:
-    """One of ``options`` (shown in the error line)."""
-    choices = sorted(options)
-    return Rule(lambda v: v in choices, "one of " + ", ".join(choices))
+def _interval_bounds(constraints: list) -> Bounds | None:
+    """A scikit-learn parameter constraint list as :class:`Bounds` (the model group's fields are
+    the estimator's parameters: its constraints are their rules, written once)."""
+    for c in constraints:
+        if c == "random_state":
+            return Bounds(ge=0, le=SEED_MAX, text=f"an integer from 0 to 2**32-1 ({SEED_MAX})")
+        left, right, closed = getattr(c, "left", None), getattr(c, "right", None), getattr(c, "closed", None)
+        if closed is not None:
+            return Bounds(ge=left if closed in ("left", "both") else None,
+                          gt=left if closed in ("right", "neither") and left is not None else None,
+                          le=right if closed in ("right", "both") else None,
+                          lt=right if closed in ("left", "neither") and right is not None else None)
+    return None
 
 
-def seed_value() -> Rule:
-    """A seed numpy and scikit-learn accept: an integer from 0 to 2**32 - 1."""
-    return Rule(lambda v: _integer(v) and 0 <= v <= SEED_MAX, f"an integer from 0 to 2**32-1 ({SEED_MAX})")
+def _bounds_of(owner: type, f: dataclasses.Field) -> Bounds | None:
+    if owner is _model_schema():
+        from repro.model.classifier import GestureGMMClassifier
+
+        return _interval_bounds(GestureGMMClassifier._parameter_constraints.get(f.name, []))
+    return field_bounds(f)
 
 
-def _silhouette_metrics() -> list[str]:
-    # What sklearn.metrics.silhouette_score -> pairwise_distances accepts without extra arguments
-    # (mahalanobis, seuclidean, wminkowski need a matrix or weights the config cannot give;
-    # haversine only takes 2-d points).
-    from sklearn.metrics.pairwise import _VALID_METRICS
-
-    return sorted(set(_VALID_METRICS) - {"precomputed", "mahalanobis", "seuclidean", "wminkowski", "haversine"})
+# --------------------------------------------------------------------------- values
 
 
-def _svm_kernels() -> list[str]:
-    # SVC's own constraint; "precomputed" needs a Gram matrix, not the feature vectors we pass.
-    from sklearn.svm import SVC
-    from sklearn.utils._param_validation import StrOptions
-
-    (options,) = [c.options for c in SVC._parameter_constraints["kernel"] if isinstance(c, StrOptions)]
-    return sorted(set(options) - {"precomputed"})
+def _refuse(key: str, value: Any, expected: str) -> ConfigError:
+    return ConfigError(f"{key}={value!r} is not allowed: expected {expected}")
 
 
-def _table_formats() -> list[str]:
-    from repro.data.table import TABLE_FORMATS
-
-    return list(TABLE_FORMATS)
-
-
-def _reference_models() -> list[str]:
-    from repro.baselines import REFERENCE_MODELS
-
-    return list(REFERENCE_MODELS)
-
-
-def _rules() -> dict[str, Rule]:
-    return {
-        "seed": seed_value(),
-        "model.random_state": seed_value().or_none(),
-        "baseline.seed": seed_value().or_none(),
-        "model.n_components": at_least(1).or_none(),
-        "model.max_iter": at_least(1),
-        "model.n_init": at_least(1),
-        "model.reg_covar": at_least(0.0),
-        "model.tol": at_least(0.0),
-        "data.min_valid_frames": at_least(1),
-        "data.max_frames": at_least(1),
-        "data.max_frame_ratio": at_least(1.0),
-        "data.fps": greater_than(0),
-        "data.test_person_fraction": between(0, 1, open_ends=True),
-        "data.workers": at_least(1),
-        "features.min_valid_frames": at_least(1),
-        "features.temporal_segments": at_least(1),
-        "metrics.silhouette_metric": one_of(_silhouette_metrics()),
-        "metrics.timing_repeats": at_least(1),
-        "metrics.table2_videos": at_least(0),
-        "baseline.svm_kernel": one_of(_svm_kernels()),
-        "baseline.svm_c": greater_than(0),
-        "baseline.reference": one_of(_reference_models()),
-        "output.table_format": one_of(_table_formats()),
-        "paper.min_replicates": at_least(1),
-        "robot.episodes": at_least(1),
-        "robot.control_freq": at_least(1),
-    }
+def _check_number(key: str, value: Any, kind: str, nullable: bool, bounds: Bounds | None) -> None:
+    if value is None:
+        return
+    what = "an integer" if kind == "int" else "a finite number"
+    expected = (bounds.text or f"{what} {bounds.describe()}") if bounds is not None else what
+    if nullable:
+        expected += ", or null"
+    if isinstance(value, float) and not math.isfinite(value):
+        raise _refuse(key, value, expected)
+    if bounds is not None and not bounds.allows(value):
+        raise _refuse(key, value, expected)
 
 
-RULES: Mapping[str, Rule] = _rules()
-"""Dotted config path -> its rule; a config lacking the key (another command's) skips it."""
-
-_ABSENT = object()
-
-
-def _select(cfg: Any, key: str) -> Any:
-    """The value at dotted ``key`` of a DictConfig, a dict, or a dataclass; ``_ABSENT`` if none."""
-    node = cfg
-    for part in key.split("."):
-        if isinstance(node, Mapping) or hasattr(node, "keys"):
-            if part not in node:
-                return _ABSENT
-            node = node[part]
-        elif hasattr(node, part):
-            node = getattr(node, part)
-        else:
-            return _ABSENT
-    return node
+def _check_items(key: str, items: Iterable[tuple[str, Any]]) -> None:
+    for sub, item in items:
+        if dataclasses.is_dataclass(item):
+            check_values(item, f"{key}{sub}.")
+        elif isinstance(item, float) and not math.isfinite(item):
+            raise _refuse(f"{key}{sub}", item, "a finite number")
 
 
-def validate_config(cfg: Any, rules: Mapping[str, Rule] = RULES) -> None:
-    """Check every rule whose key ``cfg`` holds; raise the first broken one.
+def check_values(obj: Any, prefix: str = "") -> None:
+    """Walk a config dataclass: every number finite and within its field's bounds, every
+    plain string among its field's options (the first broken one raises)."""
+    cls = type(obj)
+    hints = _hints(cls)
+    for f in dataclasses.fields(obj):
+        key, value = f"{prefix}{f.name}", getattr(obj, f.name)
+        kind, nullable = _number_kind(hints[f.name])
+        if kind is not None:
+            _check_number(key, value, kind, nullable, _bounds_of(cls, f))
+        elif isinstance(value, str) and field_options(f) is not None:
+            choices = sorted(field_options(f)())
+            if value not in choices:
+                raise _refuse(key, value, "one of " + ", ".join(choices))
+        elif dataclasses.is_dataclass(value):
+            check_values(value, f"{key}.")
+        elif isinstance(value, (list, tuple)):
+            _check_items(key, ((f"[{i}]", v) for i, v in enumerate(value)))
+        elif isinstance(value, Mapping):
+            _check_items(key, ((f".{k}", v) for k, v in value.items()))
+
+
+# --------------------------------------------------------------------------- keys
+
+
+def unknown_keys(composed: Any, obj: Any, prefix: str = "", extra: Iterable[str] = ()) -> Iterator[tuple[str, list[str]]]:
+    """Keys of a composed config (a mapping: DictConfig or dict) that the schema instance
+    ``obj`` has no field for: (dotted key, the node's valid keys). ``extra``: top-level keys
+    that are flags of the invocation, not of the schema."""
+    names = [f.name for f in dataclasses.fields(obj)]
+    for key in composed.keys():
+        if key not in names and not (not prefix and key in extra):
+            yield f"{prefix}{key}", names
+    for name in names:
+        value, node = getattr(obj, name), composed.get(name) if name in composed else None
+        if node is None:
+            continue
+        if dataclasses.is_dataclass(value) and hasattr(node, "keys"):
+            yield from unknown_keys(node, value, f"{prefix}{name}.")
+        elif isinstance(value, (list, tuple)) and not isinstance(node, (str, bytes)) and hasattr(node, "__len__"):
+            for i, (item, sub) in enumerate(zip(value, node)):
+                if dataclasses.is_dataclass(item) and hasattr(sub, "keys"):
+                    yield from unknown_keys(sub, item, f"{prefix}{name}[{i}].")
+
+
+def _check_keys(composed: Any, obj: Any, extra: Iterable[str]) -> None:
+    for key, valid in unknown_keys(composed, obj, extra=tuple(extra)):
+        parent, _, leaf = key.rpartition(".")
+        near = difflib.get_close_matches(leaf, valid, n=1)
+        hint = f"; did you mean {parent + '.' if parent else ''}{near[0]}?" if near else ""
+        raise ConfigError(f"{key} is not a config key ({parent or 'the top level'} has {', '.join(valid)}){hint}")
+
+
+# --------------------------------------------------------------------------- several fields
+
+
+def check_cross_field(obj: Any) -> None:
+    """The rules that span fields, written by the dataclasses that own them."""
+    data = getattr(obj, "data", None)
+    if data is not None and getattr(data.source, "value", data.source) == "synthetic":
+        data.synth.validate(data.gestures, "data.synth")
+    video = getattr(obj, "video", None)
+    if video is not None:
+        video.validate("video")
+    ev = getattr(obj, "eval", None)
+    if ev is not None and not obj.seed + ev.n_seeds - 1 <= SEED_MAX:
+        raise ConfigError(f"seed={obj.seed}, eval.n_seeds={ev.n_seeds}: the replicate seeds "
+                          f"{obj.seed}..{obj.seed + ev.n_seeds - 1} must lie in [0, {SEED_MAX}]")
+
+
+def validate_config(settings: Any, *, composed: Any = None, extra_keys: Iterable[str] = ()) -> None:
+    """Check a command's config before any work; raise the first broken rule.
 
     Parameters
     ----------
-    cfg : DictConfig, dict or config dataclass
-        A composed config (interpolations are resolved as they are read).
-    rules : mapping of str to Rule, default RULES
+    settings : config dataclass
+        The command's schema instance (``OmegaConf.to_object`` of the composed config).
+    composed : mapping, optional
+        The composed config itself (DictConfig or dict), for keys the schema lacks: turning
+        it into ``settings`` drops them silently.
+    extra_keys : iterable of str
+        Top-level keys of ``composed`` that are invocation flags (``+overwrite``).
 
     Raises
     ------
     ConfigError
-        ``<key>=<value> is not allowed: expected <what is>``.
+        One line: the key, its value, what is allowed.
     """
-    for key, rule in rules.items():
-        value = _select(cfg, key)
-        if value is _ABSENT:
-            continue
-        rule(key, getattr(value, "value", value))  # an Enum member checks as the value typed
+    if not dataclasses.is_dataclass(settings) or isinstance(settings, type):
+        raise TypeError(f"validate_config needs a config dataclass instance, got {type(settings).__name__}")
+    if composed is not None:
+        _check_keys(composed, settings, extra_keys)
+    check_values(settings)
+    check_cross_field(settings)
+    check_budget(settings)

@@ -51,17 +51,18 @@ def _is_multirun() -> bool:
 def _guard(task: Callable, command: str):
     """Wrap a task so that user errors end a single run cleanly (see module docstring).
 
-    Every config value is checked first (:func:`repro.validation.validate_config`), before the
-    task reads or writes anything. An :class:`OSError` the task did not name is reported as a
+    Every config value is checked first (:func:`repro.app.config_check.check_composed`; a single
+    run's config was already checked before Hydra wrote anything), before the task reads or
+    writes anything. An :class:`OSError` the task did not name is reported as a
     :class:`~repro.errors.StorageError` (its path and errno) rather than as a traceback.
     """
 
     def wrapped(cfg):
+        from repro.app.config_check import check_composed
         from repro.errors import ReproError, StorageError
-        from repro.validation import validate_config
 
         try:
-            validate_config(cfg)
+            check_composed(cfg)
             return task(cfg)
         except ReproError as exc:
             error = exc
@@ -90,26 +91,12 @@ def _log_to_files(exc: BaseException) -> None:
                 handler.handle(record)
 
 
-def _claim_explicit_run_dir(argv: list[str]) -> None:
-    """Create an explicit ``hydra.run.dir=DIR`` first, so that a file in the way, a read-only or
-    full disk is one line naming DIR (Hydra itself would fail creating it with a traceback)."""
-    from repro.errors import io_operation
-
-    if {"-m", "--multirun", "--help", "-h", "--hydra-help", "--cfg", "-c", "--info", "-i"} & set(argv):
-        return  # a sweep's directories are Hydra's; the informational flags write nothing
-    dirs = [a.split("=", 1)[1] for a in argv if a.startswith("hydra.run.dir=")]
-    if dirs and "${" not in dirs[-1]:
-        with io_operation("create the run directory", dirs[-1]):
-            Path(dirs[-1]).mkdir(parents=True, exist_ok=True)
-
-
 def _hydra_command(config_name: str, task: Callable, command: str) -> int:
     import hydra
 
     from repro.config import register
 
     register()
-    _claim_explicit_run_dir(sys.argv[1:])
     hydra_mode.install(conf_dir())  # Hydra composes once, not twice (once only to read hydra.mode)
     app = hydra.main(version_base="1.3", config_path=str(conf_dir()), config_name=config_name)(
         _guard(task, command)

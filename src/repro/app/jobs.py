@@ -33,6 +33,7 @@ from repro.errors import ConfigError, io_operation
 from repro.experiment import run_key
 from repro.manifest import ERROR_FILE, JOB_FILE, RESULTS_FILE, SWEEP_FILE, earlier_run, move_aside
 from repro.pipeline import run_pipeline
+from repro.app.config_check import OVERWRITE_KEY
 from repro.app.job_record import fail, new_record, now, read_json, write_json
 from repro.app.job_resume import finished_run, input_stats, register, reuse
 from repro.app.job_tracking import OpeningRun, safe_end
@@ -41,10 +42,6 @@ from repro.app.mlflow_store import resolve_uri
 __all__ = ["execute_run", "record_refused_job", "run_job"]
 
 log = logging.getLogger("repro.app.sweep")
-
-
-OVERWRITE_KEY = "overwrite"
-"""``repro run +overwrite=true``: move an earlier run's files aside instead of refusing the directory."""
 
 
 class _Terminated(KeyboardInterrupt):
@@ -101,9 +98,7 @@ def execute_run(cfg) -> dict[str, Any]:
     from omegaconf import open_dict
 
     with open_dict(cfg):  # a flag of this invocation, not of the experiment: not in the schema
-        overwrite = cfg.pop(OVERWRITE_KEY, False)
-    if not isinstance(overwrite, bool):
-        raise ConfigError(f"+{OVERWRITE_KEY}={overwrite!r} is not allowed: expected true or false")
+        overwrite = cfg.pop(OVERWRITE_KEY, False)  # a bool: repro.app.config_check checked it
     settings = OmegaConf.to_object(cfg)
     assert isinstance(settings, RunConfig), type(settings)
     job = _hydra_job()

@@ -3,7 +3,8 @@
 The dataclasses here are the schema: ``conf/<group>/*.yaml`` files are merged into them, so a
 misspelt key, a wrong type or an unknown choice (the ``Enum`` fields) fails when the config is
 composed, with Hydra's own message, before any work starts. Ranges and string options that a
-type cannot express are checked right after composition by :mod:`repro.validation` (one table).
+type cannot express are declared beside each field (:mod:`repro.config.bounds`) and checked right
+after composition by :mod:`repro.validation`, which walks the schema.
 
 The package imports no Hydra at import time: the pipeline can build these dataclasses directly
 (``OmegaConf.to_object`` turns a composed config back into them). :func:`register` does the
@@ -35,7 +36,7 @@ from repro.config.paper import ClaimRule, ClaimSpec, EvidenceClass, Interpretati
 from repro.config.registration import as_plain, register, register_resolvers
 from repro.config.robot import PerceptionConfig, RobotConfig, RobotStepBudgets, SkillConfig
 from repro.config.stages import (
-    BaselineConfig, CacheConfig, DataConfig, EvalConfig, EvalMode, FeatureConfig, MetricsConfig,
+    BaselineConfig, BudgetConfig, CacheConfig, DataConfig, EvalConfig, EvalMode, FeatureConfig, MetricsConfig,
     ModelConfig, NotesConfig, SweepConfig, TrackingConfig, VotingConfig,
 )
 from repro.config.video import VideoConfig
@@ -46,7 +47,7 @@ __all__ = [
     "InitParams", "Granularity", "Mapping", "VotingRule",
     # stages
     "DataConfig", "FeatureConfig", "ModelConfig", "VotingConfig", "MetricsConfig", "BaselineConfig",
-    "NotesConfig", "EvalMode", "EvalConfig", "TrackingConfig", "CacheConfig", "SweepConfig",
+    "NotesConfig", "EvalMode", "EvalConfig", "TrackingConfig", "CacheConfig", "SweepConfig", "BudgetConfig",
     # paper
     "ClaimRule", "EvidenceClass", "ClaimSpec", "InterpretationSpec", "PaperConfig",
     # robot, video

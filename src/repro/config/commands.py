@@ -5,10 +5,11 @@ from dataclasses import dataclass, field, replace
 from enum import Enum
 from typing import List, Optional
 
+from repro.config.bounds import SEED_MAX, bounded, seed_field
 from repro.config.paper import PaperConfig
 from repro.config.robot import RobotConfig
 from repro.config.stages import (
-    BaselineConfig, CacheConfig, DataConfig, EvalConfig, FeatureConfig, MetricsConfig, ModelConfig,
+    BaselineConfig, BudgetConfig, CacheConfig, DataConfig, EvalConfig, FeatureConfig, MetricsConfig, ModelConfig,
     NotesConfig, SweepConfig, TrackingConfig, VotingConfig,
 )
 from repro.config.video import VideoConfig
@@ -21,9 +22,16 @@ __all__ = [
 ]
 
 
+def table_formats() -> list[str]:
+    """The formats the landmark table writer knows."""
+    from repro.data.table import TABLE_FORMATS
+
+    return list(TABLE_FORMATS)
+
+
 @dataclass
 class OutputConfig:
-    table_format: str = "csv.gz"
+    table_format: str = bounded("csv.gz", options=table_formats)
     """Landmark table format written by ``repro generate``: csv, csv.gz or parquet."""
 
 
@@ -35,8 +43,10 @@ class DataCommandConfig:
     the data schema of ``generate``, ``run``, ``render``, ``extract`` and ``calibrate`` are one.
     """
 
-    seed: int = 0
+    seed: int = seed_field(0)
     data: DataConfig = field(default_factory=DataConfig)
+    budget: BudgetConfig = field(default_factory=BudgetConfig)
+    """The estimated memory and work a command may take (:mod:`repro.budget`)."""
 
 
 @dataclass
@@ -77,9 +87,9 @@ class RunConfig(DataCommandConfig):
             self.baseline = replace(self.baseline, seed=self.seed)
 
 
-RUN_KEY_EXCLUDE = ("tracking", "cache", "sweep")
+RUN_KEY_EXCLUDE = ("tracking", "cache", "sweep", "budget")
 """Sections of :class:`RunConfig` that change how a run is recorded, not what it computes;
-they are left out of the run key (the config hash that resume and the cache match on)."""
+(``budget`` only decides whether it may start); they are left out of the run key (the config hash that resume and the cache match on)."""
 
 
 @dataclass
@@ -89,7 +99,7 @@ class CalibrationSettings:
     target: Optional[float] = None
     """Mean training silhouette to reach; ``None``: the paper's value of the first of
     ``calibrated_claims`` (Table III's GMM score, from conf/paper/claims.yaml)."""
-    tolerance: float = 0.01
+    tolerance: float = bounded(0.01, gt=0)
     seeds: List[int] = field(default_factory=lambda: list(range(8)))
     """Seeds the mean silhouette is taken over (common to every candidate, so candidates
     differ by the knob only)."""
@@ -98,7 +108,7 @@ class CalibrationSettings:
     variability_bounds: List[float] = field(default_factory=lambda: [0.0, 1.0])
     """Search interval of the person-variability scale (1 = the generator's defaults), used
     when difficulty alone cannot reach the target."""
-    max_evals: int = 20
+    max_evals: int = bounded(20, ge=1)
     """Bisection steps at most (each is one pipeline fit per seed)."""
     output: Optional[str] = None
     """Where ``install=true`` puts the preset; ``None``: ``<conf>/data/paper_calibrated.yaml``."""
@@ -128,11 +138,11 @@ class RealismCalibrationSettings:
     """Directory of real ``.pose`` clips with ``index.csv``; ``None``: the fetched lexicon
     (``make real-hands``)."""
     hand: str = "right"
-    seed: int = SEARCH_SEED
+    seed: int = bounded(SEARCH_SEED, ge=SEARCH_SEED, le=SEED_MAX)
     """Search seed (>= 100000: disjoint from the reported seeds 0-99); checked on seed + 1."""
-    videos_per_gesture: int = 20
+    videos_per_gesture: int = bounded(20, ge=1)
     """Synthetic clips per view-matched gesture for each candidate."""
-    rounds: int = 2
+    rounds: int = bounded(2, ge=1)
     """Passes of the coordinate search over the knobs."""
     install: bool = False
     """Also install the preset as ``conf/data/realistic.yaml`` (else only the run directory)."""
@@ -171,7 +181,7 @@ class ExtractConfig(ClipCommandConfig):
 class RobotCommandConfig:
     """``repro robot``: ``robot.episodes`` seeded episodes of every task -> robot.json."""
 
-    seed: int = 0
+    seed: int = seed_field(0)
     """Seed of each task's first episode."""
     experiment: Optional[str] = None
     """Name of the ``experiment=`` preset (e.g. ``ablation_robot_noise``), recorded with the run."""

@@ -6,6 +6,7 @@ from enum import Enum
 from typing import Dict, List, Optional
 
 from repro.claims import DEFAULT_MIN_REPLICATES
+from repro.config.bounds import bounded
 
 __all__ = ["ClaimRule", "EvidenceClass", "PaperEntry", "ClaimSpec", "InterpretationSpec", "PaperConfig"]
 
@@ -65,11 +66,11 @@ class ClaimSpec(PaperEntry):
     """Class per ``data.source`` when it depends on the data (axis claims: by construction on
     synthetic data, measured on imported or real data)."""
     paper_value: Optional[float] = None
-    tolerance: float = 0.0
+    tolerance: float = bounded(0.0, ge=0)
     compare_to: Optional[str] = None
     paper_interval: Optional[List[float]] = None
-    paper_successes: Optional[int] = None
-    paper_trials: Optional[int] = None
+    paper_successes: Optional[int] = bounded(None, ge=0)
+    paper_trials: Optional[int] = bounded(None, ge=1)
     successes_metric: Optional[str] = None
     trials_metric: Optional[str] = None
     """``proportion``: the paper's k of n and the metrics giving each replicate's k and n."""
@@ -79,7 +80,7 @@ class ClaimSpec(PaperEntry):
     """``dominant_axes``: the gesture, its dominant axes and the axes compared."""
     paper_numbers: Dict[str, float] = field(default_factory=dict)
     """``realtime_budget``: seconds_per_frame, frames, clip_seconds as the paper states them."""
-    min_replicates: Optional[int] = None
+    min_replicates: Optional[int] = bounded(None, ge=1)
     """Replicates needed to decide this (measured) claim; ``None``: ``paper.min_replicates``."""
     interpretations: List[str] = field(default_factory=list)
     """Ids in ``paper.interpretations`` this claim's verdict depends on."""
@@ -107,5 +108,5 @@ class InterpretationSpec(PaperEntry):
 class PaperConfig:
     claims: List[ClaimSpec] = field(default_factory=list)
     interpretations: List[InterpretationSpec] = field(default_factory=list)
-    min_replicates: int = DEFAULT_MIN_REPLICATES
+    min_replicates: int = bounded(DEFAULT_MIN_REPLICATES, ge=1)
     """Fewest replicates that decide a measured claim (below: ``inconclusive``)."""

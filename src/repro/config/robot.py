@@ -4,6 +4,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import List
 
+from repro.config.bounds import bounded
 from repro.data.schema import DEFAULT_GESTURES
 
 __all__ = ["RobotStepBudgets", "SkillConfig", "PerceptionConfig", "RobotConfig"]
@@ -18,10 +19,10 @@ class RobotStepBudgets:
     in 120 measured seeds per task (docs/robot.md), so a budget ends a stuck episode, not a slow one.
     """
 
-    wave: int = 250
-    pick: int = 350
-    stack: int = 600
-    push: int = 600
+    wave: int = bounded(250, ge=1)
+    pick: int = bounded(350, ge=1)
+    stack: int = bounded(600, ge=1)
+    push: int = bounded(600, ge=1)
 
 
 @dataclass
@@ -32,21 +33,21 @@ class SkillConfig:
     goal ±0.05 m and the orientation goal ±0.5 rad from the current pose.
     """
 
-    gain_pos: float = 10.0
+    gain_pos: float = bounded(10.0, gt=0)
     """Position action per metre of error (saturates at ±1, i.e. 0.05 m per step)."""
-    gain_ori: float = 2.0
+    gain_ori: float = bounded(2.0, gt=0)
     """Orientation action per radian of error."""
-    reach_tol: float = 0.01
+    reach_tol: float = bounded(0.01, gt=0)
     """Distance (m) at which a free-space waypoint counts as reached."""
-    fine_tol: float = 0.005
+    fine_tol: float = bounded(0.005, gt=0)
     """Distance (m) at which a contact waypoint (grasp, place, push start) counts as reached."""
-    grip_steps: int = 15
+    grip_steps: int = bounded(15, ge=1)
     """Steps a gripper command is held before moving on (the Robotiq 85 closes in about 10)."""
-    hover: float = 0.10
+    hover: float = bounded(0.10, gt=0)
     """Height (m) above an object at which the gripper approaches and leaves it."""
-    push_speed: float = 0.03
+    push_speed: float = bounded(0.03, gt=0)
     """How far (m) ahead of the pusher each push target lies; the OSC force grows with it."""
-    push_stop: float = 0.008
+    push_stop: float = bounded(0.008, gt=0)
     """Cube-to-goal distance (m) at which pushing stops."""
 
 
@@ -62,9 +63,9 @@ class PerceptionConfig:
     the estimate differs (docs/robot.md).
     """
 
-    position_sd: float = 0.0
+    position_sd: float = bounded(0.0, ge=0)
     """Standard deviation (m) of the Gaussian position error, per axis (x, y, z)."""
-    yaw_sd_deg: float = 0.0
+    yaw_sd_deg: float = bounded(0.0, ge=0, le=90)
     """Standard deviation (degrees) of the Gaussian error of the object's yaw (about world z)."""
 
 
@@ -79,9 +80,9 @@ class RobotConfig:
     enabled: bool = False
     tasks: List[str] = field(default_factory=lambda: list(DEFAULT_GESTURES))
     """Tasks ``repro robot`` runs (gesture names)."""
-    episodes: int = 20
+    episodes: int = bounded(20, ge=1)
     """Seeded episodes per task in ``repro robot`` (seeds ``seed .. seed + episodes - 1``)."""
-    control_freq: int = 20
+    control_freq: int = bounded(20, ge=1)
     """Control steps per simulated second (robosuite's default)."""
     hard_reset: bool = True
     """Rebuild the model at every reset (robosuite's default). With False, object sizes drawn
@@ -91,27 +92,27 @@ class RobotConfig:
     skill: SkillConfig = field(default_factory=SkillConfig)
     perception: PerceptionConfig = field(default_factory=PerceptionConfig)
     """Error of the object-pose estimate the skills use (default 0: the simulator's pose)."""
-    wave_perturbation: float = 0.3
+    wave_perturbation: float = bounded(0.3, ge=0, le=1)
     """Half-width (rad) of the uniform offset added to every arm joint at the start of wave."""
-    home_tolerance: float = 0.05
+    home_tolerance: float = bounded(0.05, gt=0)
     """Wave success: largest |q - q_home| (rad) of any arm joint at the end."""
-    gripper_open_width: float = 0.10
+    gripper_open_width: float = bounded(0.10, gt=0)
     """Finger-pad distance (m) at or above which the gripper is measured open (fully open 0.110)."""
-    gripper_closed_width: float = 0.03
+    gripper_closed_width: float = bounded(0.03, gt=0)
     """Finger-pad distance (m) at or below which it is measured closed (closed on nothing 0.015)."""
-    push_goal_tolerance: float = 0.03
+    push_goal_tolerance: float = bounded(0.03, gt=0)
     """Push success: cube centre within this distance (m) of the goal in the table plane."""
     push_goal_distance: List[float] = field(default_factory=lambda: [0.10, 0.15])
     """(low, high) cube-to-goal distance (m) drawn at reset."""
-    target_success_rate: float = 0.95
+    target_success_rate: float = bounded(0.95, ge=0, le=1)
     """Success rate each task must reach in ``repro robot`` (the table marks it)."""
     frames: bool = False
     """``repro robot``: also render start/end PNG frames of each task's first episode into
     ``frames/`` of the run directory (headless OpenGL; works with EGL here, see docs/robot.md)."""
     frame_camera: str = "frontview"
-    frame_width: int = 480
-    frame_height: int = 360
-    per_task: int = 2
+    frame_width: int = bounded(480, ge=16)
+    frame_height: int = bounded(360, ge=16)
+    per_task: int = bounded(2, ge=1)
     """End-to-end stage of the default reproduction (:func:`repro.app.robot.recognised.execute_recognised`):
     recognised test clips executed per true gesture (2 x 4 tasks: 21.7 s measured on 2 busy cores with
     robosuite's numba kernels already compiled, docs/robot.md)."""

@@ -6,6 +6,8 @@ from dataclasses import dataclass, field
 from enum import Enum
 from typing import List, Optional
 
+from repro.budget import DEFAULT_MEMORY_GIB, DEFAULT_OPERATIONS
+from repro.config.bounds import bounded, seed_field
 from repro.config.options import (
     Backend, CovarianceType, DataSource, FeatureKind, Granularity, InitParams, Mapping, Normalisation,
     VotingRule, ZReference,
@@ -16,8 +18,34 @@ from repro.synth.generate import GeneratorConfig
 
 __all__ = [
     "DataConfig", "FeatureConfig", "ModelConfig", "VotingConfig", "MetricsConfig", "BaselineConfig",
-    "NotesConfig", "EvalMode", "EvalConfig", "TrackingConfig", "CacheConfig", "SweepConfig",
+    "NotesConfig", "EvalMode", "EvalConfig", "TrackingConfig", "CacheConfig", "SweepConfig", "BudgetConfig",
 ]
+
+
+# Option lists of plain-string fields, from the code that consumes the value (called only when a
+# value is checked, so importing the schema loads no scikit-learn).
+def silhouette_metrics() -> list[str]:
+    """What ``sklearn.metrics.silhouette_score`` accepts without extra arguments (mahalanobis,
+    seuclidean, wminkowski need a matrix or weights the config cannot give; haversine only takes
+    2-d points)."""
+    from sklearn.metrics.pairwise import _VALID_METRICS
+
+    return sorted(set(_VALID_METRICS) - {"precomputed", "mahalanobis", "seuclidean", "wminkowski", "haversine"})
+
+
+def svm_kernels() -> list[str]:
+    """SVC's own constraint; "precomputed" needs a Gram matrix, not the feature vectors we pass."""
+    from sklearn.svm import SVC
+    from sklearn.utils._param_validation import StrOptions
+
+    (options,) = [c.options for c in SVC._parameter_constraints["kernel"] if isinstance(c, StrOptions)]
+    return sorted(set(options) - {"precomputed"})
+
+
+def reference_models() -> list[str]:
+    from repro.baselines import REFERENCE_MODELS
+
+    return list(REFERENCE_MODELS)
 
 
 @dataclass
@@ -37,14 +65,14 @@ class DataConfig:
     """``source=pose``: drop clips in which the chosen hand is complete in fewer than
     ``min_valid_frames`` frames (e.g. Irish signers use the left hand) instead of failing."""
     gestures: List[str] = field(default_factory=lambda: list(DEFAULT_GESTURES))
-    min_valid_frames: int = 30
+    min_valid_frames: int = bounded(30, ge=1)
     """A video with fewer frames in which the hand was detected is rejected."""
-    fps: float = 30.0
+    fps: float = bounded(30.0, gt=0)
     """Frame rate of imported tables (synthetic data uses ``synth.fps``)."""
-    test_person_fraction: float = 0.25
+    test_person_fraction: float = bounded(0.25, gt=0, lt=1)
     """Tables without a ``split`` column: the share of persons held out as ``test``."""
     synth: GeneratorConfig = field(default_factory=GeneratorConfig)
-    workers: int = 1
+    workers: int = bounded(1, ge=1)
     """Processes generating synthetic chunks; the data do not depend on it."""
     realism_evidence: bool = False
     """Write ``realism.json`` (:mod:`repro.realism_evidence`): realism statistics of this
@@ -59,9 +87,9 @@ class DataConfig:
     """Seeds the calibration of this preset measured (``repro calibrate`` records them). A run
     on this preset refuses them: a seed the data were tuned on is no evidence
     (:func:`repro.replicates.replicate_seeds`)."""
-    max_frames: int = MAX_FRAMES
+    max_frames: int = bounded(MAX_FRAMES, ge=1)
     """Imported tables: a frame index at or above it is an error (the cap on a clip's length)."""
-    max_frame_ratio: float = MAX_FRAME_RATIO
+    max_frame_ratio: float = bounded(MAX_FRAME_RATIO, ge=1.0)
     """Imported tables: how sparse frame indices may be (:data:`repro.data.schema.MAX_FRAME_RATIO`)."""
 
 
@@ -72,9 +100,9 @@ class FeatureConfig:
     kind: FeatureKind = FeatureKind.variance
     normalise: Normalisation = Normalisation.zscore
     z_reference: ZReference = ZReference.camera
-    min_valid_frames: int = 2
+    min_valid_frames: int = bounded(2, ge=1)
     """A landmark seen in fewer frames of a video is an error naming the video."""
-    temporal_segments: int = 3
+    temporal_segments: int = bounded(3, ge=1)
     """Segments of the ``temporal`` feature (mean displacement from the first frame per segment)."""
 
 
@@ -110,10 +138,10 @@ class VotingConfig:
 
 @dataclass
 class MetricsConfig:
-    silhouette_metric: str = "euclidean"
-    timing_repeats: int = 5
+    silhouette_metric: str = bounded("euclidean", options=silhouette_metrics)
+    timing_repeats: int = bounded(5, ge=1)
     """Repetitions of the recognition-time measurement (the fastest is reported)."""
-    table2_videos: int = 4
+    table2_videos: int = bounded(4, ge=0)
     """Test videos whose per-landmark responsibilities are kept (the paper's Table II)."""
     people_silhouette: bool = False
     """Also compute silhouettes on the people split (O(n^2): 4200 points cost ~1 s)."""
@@ -125,10 +153,10 @@ class BaselineConfig:
     reference on the same features."""
 
     enabled: bool = True
-    svm_kernel: str = "rbf"
-    svm_c: float = 1.0
-    reference: str = "logistic_regression"
-    seed: Optional[int] = None
+    svm_kernel: str = bounded("rbf", options=svm_kernels)
+    svm_c: float = bounded(1.0, gt=0)
+    reference: str = bounded("logistic_regression", options=reference_models)
+    seed: Optional[int] = seed_field(None)
     """Seed of K-means and the reference model; ``None``: the run's ``seed``."""
 
 
@@ -155,11 +183,11 @@ class EvalConfig:
     mode: EvalMode = EvalMode.holdout
     splits: List[str] = field(default_factory=lambda: ["train", "test"])
     """Splits whose persons form the leave-one-person-out pool (``mode=lopo``)."""
-    n_seeds: int = 1
+    n_seeds: int = bounded(1, ge=1)
     """Replicates of the whole protocol in one run: seeds ``seed .. seed + n_seeds - 1``, each
     with its own data, model and baselines; claims are judged over their distribution
     (:mod:`repro.replicates`). The first seed is the headline run whose files are written."""
-    workers: int = 2
+    workers: int = bounded(2, ge=1)
     """Processes computing the replicate seeds (results do not depend on it)."""
 
 
@@ -207,3 +235,13 @@ class SweepConfig:
     """Sweep directory ``multirun/<name>``; null: ``multirun/<experiment>-<digest of the sweep's
     overrides>``, so rerunning the same command resumes in the same directory
     (``hydra.sweep.dir=DIR`` overrides both)."""
+
+
+@dataclass
+class BudgetConfig:
+    """What a run may cost, checked against its estimate before any work (:mod:`repro.budget`)."""
+
+    memory_gib: float = bounded(DEFAULT_MEMORY_GIB, gt=0)
+    """Estimated peak memory of the landmark data (GiB); raise it on a larger machine."""
+    operations: float = bounded(DEFAULT_OPERATIONS, gt=0)
+    """Estimated landmark operations (frames x landmarks generated, featurised or fitted)."""

@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 from enum import Enum
 from typing import List, Optional
 
+from repro.config.bounds import bounded
 from repro.errors import ConfigError
 
 __all__ = [
@@ -49,13 +50,13 @@ class CameraConfig:
     project outside the image (measured on the default dataset, seed 0; 1.0 % at fx = 385).
     """
 
-    width: int = 640
-    height: int = 480
-    fx: float = 385.0
-    fy: float = 385.0
+    width: int = bounded(640, ge=16)
+    height: int = bounded(480, ge=16)
+    fx: float = bounded(385.0, gt=0)
+    fy: float = bounded(385.0, gt=0)
     cx: float = 320.0
     cy: float = 240.0
-    fps: float = 30.0
+    fps: float = bounded(30.0, gt=0)
     """Used only when a clip's landmarks come without a frame rate."""
 
 
@@ -67,26 +68,26 @@ class RenderConfig:
     codec: ColorCodec = ColorCodec.ffv1
     markers: bool = True
     """Draw one coloured disc per landmark (needed by the marker backend)."""
-    marker_radius_px: float = 2.5
-    depth_noise: float = 1.0
+    marker_radius_px: float = bounded(2.5, ge=1)
+    depth_noise: float = bounded(1.0, ge=0)
     """Scale of the depth-image noise ``data.synth.sensor.depth_noise_coeff * z**2`` (0 = none)."""
-    depth_hole_fraction: float = 0.01
-    depth_clip_m: float = 1.3
+    depth_hole_fraction: float = bounded(0.01, ge=0, lt=1)
+    depth_clip_m: float = bounded(1.3, ge=0)
     """Depth beyond this reads 0, as RealSense's threshold filter does (0 = keep all). Without it
     the noisy far wall (noise 8-19 mm at 1.4-2.2 m) makes the depth archive ~6x larger."""
     """Share of depth pixels without a measurement (0, as RealSense reports holes)."""
-    color_noise_std: float = 0.0
+    color_noise_std: float = bounded(0.0, ge=0)
     """Gaussian pixel noise of the colour image, in 8-bit levels (0 = none)."""
-    clutter_shapes: int = 30
+    clutter_shapes: int = bounded(30, ge=0)
     """Background objects (rectangles, ellipses, bars); one more is a skin-coloured distractor
     behind the hand's depth band."""
-    finger_width_m: float = 0.016
-    palm_width_m: float = 0.02
+    finger_width_m: float = bounded(0.016, ge=0)
+    palm_width_m: float = bounded(0.02, ge=0)
     forearm: bool = True
     """Draw a sleeved forearm behind the wrist."""
-    depth_zip_level: int = 1
+    depth_zip_level: int = bounded(1, ge=0, le=9)
     """Deflate level (0-9) of the depth ``.npz``; 1 is several times faster than 6 for ~10 % more bytes."""
-    max_videos: Optional[int] = None
+    max_videos: Optional[int] = bounded(None, ge=1)
     """Render only the first N videos of the dataset (null = all)."""
 
 
@@ -100,20 +101,20 @@ class SegmentConfig:
     """Chai & Ngan (1999) skin box in (Y, Cr, Cb)."""
     hsv_low: List[int] = field(default_factory=lambda: [0, 40, 60])
     hsv_high: List[int] = field(default_factory=lambda: [25, 200, 255])
-    depth_min_m: float = 0.15
-    depth_max_m: float = 1.0
+    depth_min_m: float = bounded(0.15, ge=0)
+    depth_max_m: float = bounded(1.0, gt=0)
     """The working volume in front of the camera. Pixels without depth (0) are outside it, but
     the band mask is closed with ``close_px`` first, so isolated depth holes inside the hand
     do not cut it apart."""
     use_depth: bool = True
-    open_px: int = 3
-    close_px: int = 7
-    min_area_px: int = 150
+    open_px: int = bounded(3, ge=0)
+    close_px: int = bounded(7, ge=0)
+    min_area_px: int = bounded(150, ge=0)
     """A component smaller than this is no hand (the frame counts as 'no hand')."""
     downscale: int = 2
     """Segment at 1/downscale resolution (1, 2 or 4). 2 costs ~1.6 ms instead of ~4.4 ms a
     640x480 frame (one core) and moves the bounding box by at most a pixel."""
-    roi_margin_px: int = 8
+    roi_margin_px: int = bounded(8, ge=0)
     """Margin around the hand's bounding box searched for markers / landmarks."""
 
 
@@ -121,11 +122,11 @@ class SegmentConfig:
 class MarkerConfig:
     """The marker backend."""
 
-    min_area_fraction: float = 0.3
+    min_area_fraction: float = bounded(0.3, gt=0, le=1)
     """A marker with fewer visible pixels than this share of a full disc is 'not found'."""
-    depth_window_px: int = 0
+    depth_window_px: int = bounded(0, ge=0)
     """0: median depth over the marker's own pixels; k > 0: over a (2k+1)^2 window."""
-    color_tolerance: int = 0
+    color_tolerance: int = bounded(0, ge=0, le=64)
     """Max per-channel colour distance accepted as a marker (0 = exact, for lossless video)."""
 
 
@@ -137,17 +138,17 @@ class MediaPipeConfig:
     """Interpreter of the MediaPipe environment (``make mediapipe-env``); relative paths are
     resolved against the project root."""
     model_complexity: int = 1
-    min_detection_confidence: float = 0.5
-    min_tracking_confidence: float = 0.5
+    min_detection_confidence: float = bounded(0.5, ge=0, le=1)
+    min_tracking_confidence: float = bounded(0.5, ge=0, le=1)
     static_image_mode: bool = False
-    depth_window_px: int = 2
+    depth_window_px: int = bounded(2, ge=0)
     """Depth at a landmark: median of valid pixels in a (2k+1)^2 window."""
-    depth_band_m: float = 0.12
+    depth_band_m: float = bounded(0.12, gt=0)
     """Depth samples further than this from the hand's median depth are rejected (background
     behind a fingertip); such landmarks take their z from MediaPipe's relative depth."""
-    max_frames: int = 0
+    max_frames: int = bounded(0, ge=0)
     """Frames per clip to process (0 = all)."""
-    timeout_s: float = 3600.0
+    timeout_s: float = bounded(3600.0, gt=0)
 
 
 @dataclass
@@ -162,64 +163,30 @@ class VideoConfig:
     mediapipe: MediaPipeConfig = field(default_factory=MediaPipeConfig)
     progress: bool = True
     """Show a progress bar (frames) on stderr while extracting."""
-    max_clips: Optional[int] = None
+    max_clips: Optional[int] = bounded(None, ge=1)
     """Extract only the first N clips of a directory (sorted by name; null = all)."""
     detection_probe: Optional[str] = None
     """A colour video on which MediaPipe's time per frame is measured in every `repro run`
     (the paper's detection-time claim; src/repro/app/video/probe.py). null = not measured.
     Relative paths are resolved against the project root."""
-    detection_probe_frames: int = 300
+    detection_probe_frames: int = bounded(300, ge=1)
 
     def validate(self, prefix: str = "video") -> None:
-        r, s, c = self.render, self.segment, self.render.camera
-        if c.width < 16 or c.height < 16:
-            raise ConfigError(f"{prefix}.render.camera size must be at least 16x16, got {c.width}x{c.height}")
-        for name in ("fx", "fy", "fps"):
-            if getattr(c, name) <= 0:
-                raise ConfigError(f"{prefix}.render.camera.{name} must be > 0, got {getattr(c, name)}")
-        if r.marker_radius_px < 1.0:
-            raise ConfigError(f"{prefix}.render.marker_radius_px must be >= 1, got {r.marker_radius_px}")
-        for name in ("depth_noise", "color_noise_std", "finger_width_m", "palm_width_m"):
-            if getattr(r, name) < 0:
-                raise ConfigError(f"{prefix}.render.{name} must be >= 0, got {getattr(r, name)}")
-        if not 0.0 <= r.depth_hole_fraction < 1.0:
-            raise ConfigError(f"{prefix}.render.depth_hole_fraction must be in [0, 1), got {r.depth_hole_fraction}")
-        if r.depth_clip_m < 0:
-            raise ConfigError(f"{prefix}.render.depth_clip_m must be >= 0, got {r.depth_clip_m}")
-        if not 0 <= r.depth_zip_level <= 9:
-            raise ConfigError(f"{prefix}.render.depth_zip_level must be 0-9, got {r.depth_zip_level}")
-        if r.clutter_shapes < 0:
-            raise ConfigError(f"{prefix}.render.clutter_shapes must be >= 0, got {r.clutter_shapes}")
-        if r.max_videos is not None and r.max_videos < 1:
-            raise ConfigError(f"{prefix}.render.max_videos must be >= 1 or null, got {r.max_videos}")
+        """What a field's bounds cannot say (those are checked by :mod:`repro.validation` from the
+        schema): colour boxes, the depth band's order, the downscale steps, MediaPipe's models."""
+        from repro.validation import check_values  # the bounds beside each field, for direct callers
+
+        check_values(self, f"{prefix}.")
+        s, m = self.segment, self.mediapipe
         for name in ("ycrcb_low", "ycrcb_high", "hsv_low", "hsv_high"):
             v = getattr(s, name)
             if len(v) != 3 or not all(0 <= int(x) <= 255 for x in v):
                 raise ConfigError(f"{prefix}.segment.{name} must be three values 0-255, got {list(v)}")
-        if not 0 <= s.depth_min_m < s.depth_max_m:
+        if not s.depth_min_m < s.depth_max_m:
             raise ConfigError(
                 f"{prefix}.segment needs 0 <= depth_min_m < depth_max_m, got {s.depth_min_m}, {s.depth_max_m}"
             )
         if s.downscale not in (1, 2, 4):
             raise ConfigError(f"{prefix}.segment.downscale must be 1, 2 or 4, got {s.downscale}")
-        for name in ("open_px", "close_px", "min_area_px", "roi_margin_px"):
-            if getattr(s, name) < 0:
-                raise ConfigError(f"{prefix}.segment.{name} must be >= 0, got {getattr(s, name)}")
-        if not 0.0 < self.marker.min_area_fraction <= 1.0:
-            raise ConfigError(
-                f"{prefix}.marker.min_area_fraction must be in (0, 1], got {self.marker.min_area_fraction}"
-            )
-        if not 0 <= self.marker.color_tolerance <= 64:
-            raise ConfigError(f"{prefix}.marker.color_tolerance must be 0-64, got {self.marker.color_tolerance}")
-        if self.marker.depth_window_px < 0 or self.mediapipe.depth_window_px < 0:
-            raise ConfigError(f"{prefix}.*.depth_window_px must be >= 0")
-        m = self.mediapipe
         if m.model_complexity not in (0, 1):
             raise ConfigError(f"{prefix}.mediapipe.model_complexity must be 0 or 1, got {m.model_complexity}")
-        for name in ("min_detection_confidence", "min_tracking_confidence"):
-            if not 0.0 <= getattr(m, name) <= 1.0:
-                raise ConfigError(f"{prefix}.mediapipe.{name} must be in [0, 1], got {getattr(m, name)}")
-        if m.depth_band_m <= 0:
-            raise ConfigError(f"{prefix}.mediapipe.depth_band_m must be > 0, got {m.depth_band_m}")
-        if self.max_clips is not None and self.max_clips < 1:
-            raise ConfigError(f"{prefix}.max_clips must be >= 1 or null, got {self.max_clips}")

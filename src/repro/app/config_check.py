@@ -1,0 +1,72 @@
+"""A composed config checked before Hydra writes anything.
+
+Hydra creates a single run's directory and writes ``.hydra/config.yaml`` before it calls the
+task, so a value refused inside the task would leave a new directory behind -- or, in a used run
+directory, replace the record of the run whose ``results.json`` is there. :class:`PreflightCallback`
+(``hydra.callbacks.preflight`` in ``conf/hydra/default.yaml``) checks the composed config in
+``on_run_start``, before both: a refusal is one ``repro <command>: error:`` line, exit status 2,
+and nothing written. The task's guard checks again (:func:`check_composed`), which is what a
+multirun job meets: its refusal is a failed job of the sweep (:func:`repro.app.jobs.record_refused_job`).
+"""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Any
+
+from hydra.experimental.callback import Callback
+
+from repro.errors import ConfigError, ReproError, io_operation
+
+__all__ = ["OVERWRITE_KEY", "INVOCATION_FLAGS", "check_composed", "claim_explicit_run_dir", "PreflightCallback"]
+
+OVERWRITE_KEY = "overwrite"
+"""``repro run +overwrite=true``: move an earlier run's files aside instead of refusing the directory."""
+INVOCATION_FLAGS = (OVERWRITE_KEY,)
+"""Top-level keys a command line may add (``+key=value``) that are flags of this invocation, not
+part of the schema (they are not recorded as the experiment's config)."""
+
+
+def check_composed(cfg: Any) -> Any:
+    """Turn a composed config (Hydra's node removed, if present) into its schema instance and
+    check it (:func:`repro.validation.validate_config`); returns the instance."""
+    from omegaconf import OmegaConf, open_dict
+
+    from repro.validation import validate_config
+
+    task = cfg
+    if "hydra" in cfg:
+        task = cfg.copy()
+        with open_dict(task):
+            del task["hydra"]
+    flag = task.get(OVERWRITE_KEY, False) if OVERWRITE_KEY in task else False
+    if not isinstance(flag, bool):
+        raise ConfigError(f"+{OVERWRITE_KEY}={flag!r} is not allowed: expected true or false")
+    settings = OmegaConf.to_object(task)
+    validate_config(settings, composed=task, extra_keys=INVOCATION_FLAGS)
+    return settings
+
+
+def claim_explicit_run_dir(argv: list[str]) -> None:
+    """Create an explicit ``hydra.run.dir=DIR`` (after the check), so that a file in the way, a
+    read-only or full disk is one line naming DIR (Hydra itself would fail creating it with a
+    traceback)."""
+    if {"-m", "--multirun", "--help", "-h", "--hydra-help", "--cfg", "-c", "--info", "-i"} & set(argv):
+        return  # a sweep's directories are Hydra's; the informational flags write nothing
+    dirs = [a.split("=", 1)[1] for a in argv if a.startswith("hydra.run.dir=")]
+    if dirs and "${" not in dirs[-1]:
+        with io_operation("create the run directory", dirs[-1]):
+            Path(dirs[-1]).mkdir(parents=True, exist_ok=True)
+
+
+class PreflightCallback(Callback):
+    """Check a single run's config before Hydra creates its directory (see the module docstring)."""
+
+    def on_run_start(self, config: Any, **kwargs: Any) -> None:
+        command = str(config.hydra.job.name)
+        try:
+            check_composed(config)
+            claim_explicit_run_dir(sys.argv[1:])
+        except ReproError as exc:
+            print(f"repro {command}: error: {exc}", file=sys.stderr)
+            raise SystemExit(2) from None
