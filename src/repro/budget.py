@@ -15,6 +15,7 @@ frames (``data.max_frames``); this module estimates synthetic data only.
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
@@ -93,16 +94,22 @@ def estimate(settings: Any) -> Estimate | None:
     return Estimate(bytes=nbytes, operations=operations * seeds, fields=tuple(fields))
 
 
-def _grown(settings: Any, fields: tuple[str, ...]) -> str:
-    """The fields set above their defaults (the ones a user would lower), as ``key=value``."""
-    from repro.config import RunConfig
+def _default(owner: Any, name: str) -> Any:
+    f = next((f for f in dataclasses.fields(owner) if f.name == name), None)
+    if f is None:
+        return None
+    return f.default_factory() if f.default is dataclasses.MISSING else f.default
 
-    default = RunConfig()
+
+def _grown(settings: Any, fields: tuple[str, ...]) -> str:
+    """The fields set above their schema defaults (the ones a user would lower), as ``key=value``."""
     shown = []
     for key in fields:
-        value, base = settings, default
-        for part in key.split("."):
-            value, base = getattr(value, part, None), getattr(base, part, None)
+        node, parts = settings, key.split(".")
+        for part in parts[:-1]:
+            node = getattr(node, part, None)
+        value = getattr(node, parts[-1], None)
+        base = _default(node, parts[-1]) if dataclasses.is_dataclass(node) else None
         if value is not None and base is not None and value > base:
             shown.append(f"{key}={value}")
     return ", ".join(shown) or ", ".join(fields)

@@ -13,6 +13,7 @@ from repro.config.options import (
     VotingRule, ZReference,
 )
 from repro.data.schema import DEFAULT_GESTURES, MAX_FRAME_RATIO, MAX_FRAMES
+from repro.model.classifier import GestureGMMClassifier
 from repro.stats import DEFAULT_REPLICATE_KEYS
 from repro.synth.generate import GeneratorConfig
 
@@ -111,8 +112,10 @@ class ModelConfig:
     """Gaussian mixture fitted with EM; K defaults to the number of gestures.
 
     Field names are :class:`~repro.model.classifier.GestureGMMClassifier`'s parameter names,
-    so the pipeline passes them through unchanged.
+    so the pipeline passes them through unchanged, and its parameter constraints are their rules.
     """
+
+    _parameter_constraints = GestureGMMClassifier._parameter_constraints  # not a field: no annotation
 
     backend: Backend = Backend.paper
     n_components: Optional[int] = None

@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 from enum import Enum
 from typing import List, Optional
 
-from repro.config.bounds import bounded
+from repro.config.bounds import bounded, check_values
 from repro.errors import ConfigError
 
 __all__ = [
@@ -174,9 +174,7 @@ class VideoConfig:
     def validate(self, prefix: str = "video") -> None:
         """What a field's bounds cannot say (those are checked by :mod:`repro.validation` from the
         schema): colour boxes, the depth band's order, the downscale steps, MediaPipe's models."""
-        from repro.validation import check_values  # the bounds beside each field, for direct callers
-
-        check_values(self, f"{prefix}.")
+        check_values(self, f"{prefix}.")  # the bounds beside each field, for direct callers
         s, m = self.segment, self.mediapipe
         for name in ("ycrcb_low", "ycrcb_high", "hsv_low", "hsv_high"):
             v = getattr(s, name)
