@@ -313,6 +313,37 @@ CONFIG_PROBES: dict[str, tuple[str, tuple[str, ...], tuple[str, ...]]] = {
     "max_frame_ratio_half": ("run", ("data.max_frame_ratio=0.5",), ("data.max_frame_ratio=0.5", ">= 1.0")),
     "test_person_fraction_1": ("run", ("data.test_person_fraction=1.0",), ("data.test_person_fraction=1.0",)),
     "table_format_xls": ("generate", ("output.table_format=xls",), ("output.table_format='xls'", "parquet")),
+    # a float knob without a rule of its own: every numeric field is finite (issue 21, part 5)
+    "difficulty_nan": ("run", ("data.synth.difficulty=nan",), ("data.synth.difficulty=nan", "finite")),
+    "outlier_prob_nan": ("run", ("data.synth.sensor.outlier_prob=nan",), ("data.synth.sensor.outlier_prob=nan",)),
+    "tremor_low_nan": ("run", ("data.synth.persons.tremor_m.low=nan",), ("data.synth.persons.tremor_m.low=nan",)),
+    "camera_fx_inf": ("render", ("video.render.camera.fx=inf",), ("video.render.camera.fx=inf", "> 0")),
+    "generate_outlier_prob_nan": ("generate", ("data.synth.sensor.outlier_prob=nan",), ("outlier_prob=nan",)),
+    # sizes beyond the budget (repro.budget): refused before any work, naming the fields
+    "n_frames_billion": ("run", ("data.synth.n_frames=1000000000",),
+                         ("data.synth.n_frames=1000000000", "GiB", "budget.memory_gib")),
+    "n_frames_200000": ("run", ("data.synth.n_frames=200000",), ("data.synth.n_frames=200000", "budget.memory_gib")),
+    "train_videos_billion": ("run", ("data.synth.splits.train_videos_per_gesture=1000000000",),
+                             ("train_videos_per_gesture=1000000000", "budget.memory_gib")),
+    "generate_n_frames_billion": ("generate", ("data.synth.n_frames=1000000000",), ("n_frames=1000000000", "budget")),
+    "timing_repeats_billion": ("run", ("metrics.timing_repeats=1000000000",),
+                               ("metrics.timing_repeats=1000000000", "budget.operations")),
+    "max_iter_billion": ("run", ("model.max_iter=1000000000",), ("model.max_iter=1000000000", "budget.operations")),
+    # keys the schema does not have (Hydra's + adds them past the schema)
+    "unknown_model_key": ("run", ("+model.foo=1",), ("model.foo", "not a config key")),
+    "misspelt_model_key": ("run", ("+model.n_inti=3",), ("model.n_inti", "did you mean model.n_init")),
+    "unknown_top_key": ("generate", ("+foo=1",), ("foo", "not a config key")),
+    "overwrite_not_a_bool": ("run", ("+overwrite=maybe",), ("overwrite='maybe'", "true or false")),
+    # values the stages refused only after the run directory was claimed
+    "n_frames_0": ("run", ("data.synth.n_frames=0",), ("data.synth.n_frames", ">= 2")),
+    "synth_fps_0": ("run", ("data.synth.fps=0",), ("data.synth.fps", "> 0")),
+    "frame_dropout_1_5": ("run", ("data.synth.sensor.frame_dropout=1.5",), ("frame_dropout", "\\[0, 1\\]")),
+    "n_seeds_0": ("run", ("eval.n_seeds=0",), ("eval.n_seeds=0", ">= 1")),
+    "n_components_0": ("run", ("model.n_components=0",), ("model.n_components=0", ">= 1")),
+    "eval_workers_0": ("run", ("eval.workers=0",), ("eval.workers=0", ">= 1")),
+    "replicate_seeds_beyond_2_32": ("run", ("seed=4294967295", "eval.n_seeds=2"), ("eval.n_seeds=2", "4294967295")),
+    "segment_downscale_3": ("run", ("video.segment.downscale=3",), ("video.segment.downscale", "1, 2 or 4")),
+    "robot_episodes_0": ("robot", ("robot.episodes=0",), ("robot.episodes=0", ">= 1")),
 }
 
 
@@ -325,8 +356,8 @@ def test_config_probe(probe, tmp_path):
     assert_refused(out, command, *needles)
     # Exactly one line on stderr, Hydra's log lines included: the value is refused before any work.
     assert len(out.stderr.strip().splitlines()) == 1, out.stderr
-    assert_no_artefacts(run_dir, cache)
-    assert not (run_dir / "job.json").exists(), "refused before the job record is written"
+    assert not run_dir.exists(), f"refused before anything is written, yet {sorted(p.name for p in run_dir.iterdir())}"
+    assert not cache.exists() or not any(cache.iterdir())
 
 
 def test_max_frames_reaches_the_table_reader(long_table, tmp_path):
@@ -339,14 +370,38 @@ def test_max_frames_reaches_the_table_reader(long_table, tmp_path):
     assert_no_artefacts(run_dir, cache)
 
 
-def test_validation_rules_accept_the_defaults_of_every_command():
-    """The table must not refuse what the project ships: every command's default config passes."""
-    from repro.config import GenerateConfig, RunConfig
-    from repro.validation import RULES, validate_config
+COMMAND_CONFIGS = ("run", "generate", "render", "extract", "robot_cmd", "calibrate")
+PRESETS = sorted(p.stem for p in (ROOT / "conf" / "experiment").glob("*.yaml"))
 
-    validate_config(RunConfig())
-    validate_config(GenerateConfig())
-    assert "model.max_iter" in RULES and "seed" in RULES
+
+@pytest.mark.parametrize("config_name", COMMAND_CONFIGS)
+def test_validation_accepts_the_defaults_of_every_command(config_name):
+    """The schema's rules must not refuse what the project ships: every command's default config passes."""
+    from conftest import compose
+
+    from repro.app.config_check import check_composed
+
+    check_composed(compose(config_name, as_object=False))
+
+
+@pytest.mark.parametrize("preset", PRESETS)
+def test_validation_accepts_every_experiment_preset(preset):
+    """Every shipped preset fits the default budget (a sweep's axes: each of its values)."""
+    import yaml
+
+    from conftest import compose
+
+    from repro.app.config_check import check_composed
+
+    sweep = (yaml.safe_load((ROOT / "conf" / "experiment" / f"{preset}.yaml").read_text()) or {})
+    params = ((sweep.get("hydra") or {}).get("sweeper") or {}).get("params") or {}
+    overrides = [f"experiment={preset}"]
+    for key, values in params.items():  # the largest value of every numeric axis
+        options = [v.strip() for v in str(values).split(",")]
+        numbers = [float(v) for v in options if v.replace(".", "", 1).isdigit()]
+        if numbers and len(numbers) == len(options):
+            overrides.append(f"{key}={options[numbers.index(max(numbers))]}")
+    check_composed(compose("run", overrides, as_object=False))
 
 
 # --------------------------------------------------------------------------- I/O errors
@@ -453,6 +508,18 @@ def test_a_reused_run_dir_is_refused_then_moved_aside_with_overwrite(finished_ru
     # only the files a run writes were moved; Hydra's own stay where Hydra writes them
     assert {p.name for p in aside.iterdir()} <= {"results.json", "features.csv", "model.json", "em_trace.csv",
                                                  "claims.md", "config.yaml", "job.json", "error.txt"}
+
+
+@pytest.mark.parametrize("bad", ["model.n_init=0", "+model.foo=1", "data.fps=nan"])
+def test_a_refused_rerun_leaves_the_finished_run_dir_as_it_was(bad, finished_run, tmp_path):
+    """Its results.json and the config record beside it (.hydra/config.yaml) stay one run's."""
+    run_dir = tmp_path / "run"
+    shutil.copytree(finished_run, run_dir)
+    before = {p.relative_to(run_dir): p.read_bytes() for p in run_dir.rglob("*") if p.is_file()}
+    out = _rerun(run_dir, finished_run.parent / "t.csv", bad)
+    assert_refused(out, "run", re.escape(bad.lstrip("+").split("=")[0]))
+    after = {p.relative_to(run_dir): p.read_bytes() for p in run_dir.rglob("*") if p.is_file()}
+    assert after == before
 
 
 def test_a_failed_overwrite_leaves_no_results_json_that_is_not_its_own(finished_run, tmp_path):

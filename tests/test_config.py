@@ -76,3 +76,108 @@ def test_model_fields_are_the_estimators_parameter_names():
 
     params = set(GestureGMMClassifier().get_params())
     assert set(as_plain(ModelConfig())) <= params
+
+
+# --------------------------------------------------------------------------- every field, probed
+
+
+def _schemas():
+    from repro.config import (
+        CalibrateConfig, ExtractConfig, GenerateConfig, RenderCommandConfig, RobotCommandConfig,
+    )
+
+    return (RunConfig, GenerateConfig, RenderCommandConfig, ExtractConfig, CalibrateConfig, RobotCommandConfig)
+
+
+def _numeric():
+    from repro.validation import numeric_fields
+
+    seen = {}
+    for schema in _schemas():
+        for key, kind, nullable, bounds in numeric_fields(schema):
+            seen.setdefault(key, (schema, kind, nullable, bounds))
+    return seen
+
+
+NUMERIC = _numeric()
+FLOATS = sorted(k for k, (_, kind, _, _) in NUMERIC.items() if kind == "float")
+BOUNDED = sorted(k for k, (_, _, _, b) in NUMERIC.items() if b is not None)
+
+
+def _with(obj, key: str, value):
+    """``obj`` (a schema instance) with the dotted ``key`` set to ``value``, nothing else changed."""
+    from dataclasses import replace
+
+    head, _, rest = key.partition(".")
+    if not rest:
+        return replace(obj, **{head: value})
+    return replace(obj, **{head: _with(getattr(obj, head), rest, value)})
+
+
+def _refusal(schema, key: str, value) -> str | None:
+    from repro.errors import ConfigError
+    from repro.validation import validate_config
+
+    try:
+        validate_config(_with(schema(), key, value))
+    except ConfigError as exc:
+        assert "\n" not in str(exc), str(exc)
+        return str(exc)
+    return None
+
+
+def test_the_probe_covers_every_group_of_the_schema():
+    groups = {k.split(".")[0] for k in NUMERIC}
+    assert {"seed", "data", "model", "metrics", "baseline", "eval", "video", "robot", "paper", "budget",
+            "calibrate", "realism"} <= groups
+    assert "data.synth.persons.tremor_m.low" in FLOATS and "model.n_init" in BOUNDED
+
+
+@pytest.mark.parametrize("key", FLOATS)
+@pytest.mark.parametrize("value", [float("nan"), float("inf"), float("-inf")], ids=["nan", "inf", "-inf"])
+def test_every_float_field_refuses_a_non_finite_value(key, value):
+    schema = NUMERIC[key][0]
+    message = _refusal(schema, key, value)
+    assert message is not None, f"{key}={value} was accepted"
+    assert message.startswith(key), message
+
+
+def _outside(bounds, kind: str):
+    step = 1 if kind == "int" else 1e-3
+    if bounds.ge is not None:
+        return bounds.ge - step
+    if bounds.gt is not None:
+        return bounds.gt
+    if bounds.le is not None:
+        return bounds.le + step
+    return bounds.lt
+
+
+@pytest.mark.parametrize("key", BOUNDED)
+def test_a_value_just_outside_declared_bounds_is_refused_naming_the_field(key):
+    schema, kind, _, bounds = NUMERIC[key]
+    value = _outside(bounds, kind)
+    message = _refusal(schema, key, value)
+    assert message is not None and message.startswith(f"{key}="), (key, value, message)
+
+
+@pytest.mark.parametrize("key", sorted(NUMERIC))
+@pytest.mark.parametrize("value", [0, -1, 10**12], ids=["zero", "negative", "huge"])
+def test_zero_negative_and_huge_values_are_refused_in_one_line_or_accepted(key, value):
+    """Whatever the value, the check ends in one line or accepts: never another exception."""
+    schema, kind, _, _ = NUMERIC[key]
+    _refusal(schema, key, value if kind == "int" else float(value))
+
+
+def test_the_defaults_of_every_schema_pass():
+    from repro.validation import validate_config
+
+    for schema in _schemas():
+        validate_config(schema())
+
+
+def test_a_default_outside_its_own_bounds_fails_at_definition():
+    from repro.config.bounds import bounded
+
+    with pytest.raises(ValueError, match="outside its own bounds"):
+        bounded(0, ge=1)

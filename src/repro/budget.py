@@ -90,7 +90,11 @@ def estimate(settings: Any) -> Estimate | None:
     if model is not None:  # every start may run max_iter iterations over every training point
         operations += model.n_init * model.max_iter * videos["train"] * _LANDMARKS
         fields += ["model.n_init", "model.max_iter"]
-    nbytes = LANDMARK_COPIES * landmark_frames * _COORDS * 8 * parallel
+    s = data.synth.splits
+    persons = s.train_persons + s.test_persons + s.people_persons  # one float64 per trait each
+    traits = len(dataclasses.fields(data.synth.persons))
+    fields += ["data.synth.splits.train_persons", "data.synth.splits.test_persons"]
+    nbytes = (LANDMARK_COPIES * landmark_frames * _COORDS * 8 + persons * traits * 8) * parallel
     return Estimate(bytes=nbytes, operations=operations * seeds, fields=tuple(fields))
 
 

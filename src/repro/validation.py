@@ -67,6 +67,7 @@ def check_cross_field(obj: Any) -> None:
     data = getattr(obj, "data", None)
     if data is not None and getattr(data.source, "value", data.source) == "synthetic":
         data.synth.validate(data.gestures, "data.synth")
+        _check_synthetic_sizes(obj)
     video = getattr(obj, "video", None)
     if video is not None:
         video.validate("video")
@@ -74,6 +75,36 @@ def check_cross_field(obj: Any) -> None:
     if ev is not None and not obj.seed + ev.n_seeds - 1 <= SEED_MAX:
         raise ConfigError(f"seed={obj.seed}, eval.n_seeds={ev.n_seeds}: the replicate seeds "
                           f"{obj.seed}..{obj.seed + ev.n_seeds - 1} must lie in [0, {SEED_MAX}]")
+
+
+def _check_synthetic_sizes(obj: Any) -> None:
+    """What a synthetic dataset of this config can hold, against what the stages will ask of it
+    (else every clip, or the fit, is refused after the data were generated): frames with a hand
+    per clip (``data.min_valid_frames``), frames a landmark is seen in
+    (``features.min_valid_frames``), training points for the mixture (``model.n_components``)."""
+    from repro.budget import synthetic_videos
+
+    data, synth = obj.data, obj.data.synth
+    p_frame = min(1.0, synth.difficulty * synth.sensor.frame_dropout)
+    p_landmark = min(1.0, synth.difficulty * synth.sensor.landmark_dropout)
+    kept = synth.n_frames * (1.0 - p_frame)
+    why = (f"data.synth.n_frames={synth.n_frames} less the dropped frames: data.synth.difficulty {synth.difficulty:g} "
+           f"x sensor.frame_dropout {synth.sensor.frame_dropout:g}")
+    if kept < data.min_valid_frames:
+        raise ConfigError(f"data.min_valid_frames={data.min_valid_frames}: a clip keeps about {kept:.4g} frames "
+                          f"with a hand ({why}); lower it or the dropout")
+    features = getattr(obj, "features", None)
+    seen = kept * (1.0 - p_landmark)
+    if features is not None and seen < features.min_valid_frames:
+        raise ConfigError(f"features.min_valid_frames={features.min_valid_frames}: a landmark is seen in about "
+                          f"{seen:.4g} frames of a clip ({why}, x sensor.landmark_dropout); lower it or the dropout")
+    model = getattr(obj, "model", None)
+    if model is not None and model.n_components is not None:
+        train = synthetic_videos(synth, len(data.gestures))["train"]
+        points = train * (1 if getattr(model.granularity, "value", model.granularity) == "videos" else 21)
+        if model.n_components > points:
+            raise ConfigError(f"model.n_components={model.n_components} exceeds the {points} training points "
+                              f"({train} training videos); lower it or add training videos")
 
 
 def validate_config(settings: Any, *, composed: Any = None, extra_keys: Iterable[str] = ()) -> None:

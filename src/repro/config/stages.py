@@ -22,6 +22,10 @@ __all__ = [
     "NotesConfig", "EvalMode", "EvalConfig", "TrackingConfig", "CacheConfig", "SweepConfig", "BudgetConfig",
 ]
 
+MAX_WORKERS = 256
+"""Most worker processes a stage may start (a process pool's size must fit a C int; no machine this
+runs on has more cores)."""
+
 
 # Option lists of plain-string fields, from the code that consumes the value (called only when a
 # value is checked, so importing the schema loads no scikit-learn).
@@ -73,7 +77,7 @@ class DataConfig:
     test_person_fraction: float = bounded(0.25, gt=0, lt=1)
     """Tables without a ``split`` column: the share of persons held out as ``test``."""
     synth: GeneratorConfig = field(default_factory=GeneratorConfig)
-    workers: int = bounded(1, ge=1)
+    workers: int = bounded(1, ge=1, le=MAX_WORKERS)
     """Processes generating synthetic chunks; the data do not depend on it."""
     realism_evidence: bool = False
     """Write ``realism.json`` (:mod:`repro.realism_evidence`): realism statistics of this
@@ -144,7 +148,7 @@ class MetricsConfig:
     silhouette_metric: str = bounded("euclidean", options=silhouette_metrics)
     timing_repeats: int = bounded(5, ge=1)
     """Repetitions of the recognition-time measurement (the fastest is reported)."""
-    table2_videos: int = bounded(4, ge=0)
+    table2_videos: int = bounded(4, ge=1)
     """Test videos whose per-landmark responsibilities are kept (the paper's Table II)."""
     people_silhouette: bool = False
     """Also compute silhouettes on the people split (O(n^2): 4200 points cost ~1 s)."""
@@ -190,7 +194,7 @@ class EvalConfig:
     """Replicates of the whole protocol in one run: seeds ``seed .. seed + n_seeds - 1``, each
     with its own data, model and baselines; claims are judged over their distribution
     (:mod:`repro.replicates`). The first seed is the headline run whose files are written."""
-    workers: int = bounded(2, ge=1)
+    workers: int = bounded(2, ge=1, le=MAX_WORKERS)
     """Processes computing the replicate seeds (results do not depend on it)."""
 
 
