@@ -177,7 +177,31 @@ def test_the_defaults_of_every_schema_pass():
 
 
 def test_a_default_outside_its_own_bounds_fails_at_definition():
-    from repro.config.bounds import bounded
+    from repro.bounds import bounded
 
     with pytest.raises(ValueError, match="outside its own bounds"):
         bounded(0, ge=1)
+
+
+_RUN_GROUPS = ("seed", "data", "features", "model", "metrics", "baseline", "eval", "paper")
+_SYNTHETIC_RUN = [k for k in sorted(NUMERIC) if NUMERIC[k][0] is RunConfig and k.split(".")[0] in _RUN_GROUPS]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("key", _SYNTHETIC_RUN)
+def test_a_value_the_check_accepts_is_one_the_synthetic_run_completes_with(key, tmp_path):
+    """Probe every numeric field a synthetic run reads with 0, -1 and 1e12: a value the check
+    accepts must not be refused (or crash) later, after the run directory was claimed."""
+    from repro.errors import ConfigError
+    from repro.pipeline import run_pipeline
+    from repro.validation import validate_config
+
+    kind = NUMERIC[key][1]
+    small = SMALL + ["notes.enabled=false", "eval.workers=1"]
+    for value in (0, -1, 10**12):
+        cfg = compose("run", small + [f"{key}={value if kind == 'int' else float(value)}"])
+        try:
+            validate_config(cfg)
+        except ConfigError:
+            continue
+        run_pipeline(cfg, tmp_path / f"{value}")

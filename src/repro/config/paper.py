@@ -6,7 +6,7 @@ from enum import Enum
 from typing import Dict, List, Optional
 
 from repro.claims import DEFAULT_MIN_REPLICATES
-from repro.config.bounds import bounded
+from repro.bounds import bounded
 
 __all__ = ["ClaimRule", "EvidenceClass", "PaperEntry", "ClaimSpec", "InterpretationSpec", "PaperConfig"]
 

@@ -10,6 +10,7 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
+from repro.bounds import bounded
 from repro.errors import ConfigError
 
 __all__ = ["Uniform", "PersonDistribution", "sample_persons", "sample_repetitions"]
@@ -52,8 +53,9 @@ class PersonDistribution:
     """Spread of a person's personal tilt of the motion direction (normal s.d.)."""
     tilt_deg: float = 8.0
     """Spread of the hand's resting orientation around the gesture's base pose."""
-    repeat_jitter: float = 0.08
-    """Relative s.d. of amplitude and tempo between repetitions of one person."""
+    repeat_jitter: float = bounded(0.08, ge=0, le=1)
+    """Relative s.d. of amplitude and tempo between repetitions of one person (the s.d. of a
+    log-normal factor: at 1 a repetition already differs by a factor of e)."""
     repeat_onset_s: float = 0.15
     repeat_position_m: float = 0.01
 

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from repro.bounds import bounded
 from repro.errors import ConfigError
 
 __all__ = ["SensorConfig", "apply_sensor", "draw_dropouts"]
@@ -33,7 +34,8 @@ class SensorConfig:
     landmark_dropout: float = 0.005
     outlier_prob: float = 0.0
     outlier_scale_m: float = 0.05
-    quantum_m: float = 1e-5
+    quantum_m: float = bounded(1e-5, ge=0, le=0.01)
+    """Resolution of the reported coordinates (m); a centimetre or more would erase the hand's shape."""
 
     def validate(self, prefix: str = "sensor") -> None:
         for name in ("xy_noise_px", "depth_noise_coeff", "detector_jitter_m", "outlier_scale_m", "quantum_m"):
