@@ -342,6 +342,7 @@ CONFIG_PROBES: dict[str, tuple[str, tuple[str, ...], tuple[str, ...]]] = {
     "n_components_0": ("run", ("model.n_components=0",), ("model.n_components=0", ">= 1")),
     "eval_workers_0": ("run", ("eval.workers=0",), ("eval.workers=0", ">= 1")),
     "replicate_seeds_beyond_2_32": ("run", ("seed=4294967295", "eval.n_seeds=2"), ("eval.n_seeds=2", "4294967295")),
+    "calibration_seed": ("run", ("data=paper_calibrated", "seed=0"), ("calibrate this data preset", "seed >= ")),
     "segment_downscale_3": ("run", ("video.segment.downscale=3",), ("video.segment.downscale", "1, 2 or 4")),
     "robot_episodes_0": ("robot", ("robot.episodes=0",), ("robot.episodes=0", ">= 1")),
 }

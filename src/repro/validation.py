@@ -9,7 +9,9 @@ a composed config and refuses, in one :class:`~repro.errors.ConfigError` line na
 * a key the schema does not have (``+model.foo=1``; Hydra's ``+`` adds keys past the schema);
 * a non-finite number in any numeric field, bounds declared or not (``nan``, ``inf``);
 * a number outside its field's bounds, a string outside its field's options;
-* what spans several fields (the synthetic generator's and the video group's own ``validate``);
+* what spans several fields (the synthetic generator's and the video group's own ``validate``,
+  the replicate seeds of :func:`repro.replicates.replicate_seeds`, what a synthetic dataset
+  can hold against what the stages ask of it);
 * a run whose estimated memory or work exceeds its budget (:mod:`repro.budget`).
 
 The shell calls it right after composition, before a directory or file is written
@@ -71,10 +73,10 @@ def check_cross_field(obj: Any) -> None:
     video = getattr(obj, "video", None)
     if video is not None:
         video.validate("video")
-    ev = getattr(obj, "eval", None)
-    if ev is not None and not obj.seed + ev.n_seeds - 1 <= SEED_MAX:
-        raise ConfigError(f"seed={obj.seed}, eval.n_seeds={ev.n_seeds}: the replicate seeds "
-                          f"{obj.seed}..{obj.seed + ev.n_seeds - 1} must lie in [0, {SEED_MAX}]")
+    if getattr(obj, "eval", None) is not None:
+        from repro.replicates import replicate_seeds  # the seed rule: range, calibration seeds
+
+        replicate_seeds(obj)
 
 
 def _check_synthetic_sizes(obj: Any) -> None:
