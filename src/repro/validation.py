@@ -132,5 +132,5 @@ def validate_config(settings: Any, *, composed: Any = None, extra_keys: Iterable
     if composed is not None:
         _check_keys(composed, settings, extra_keys)
     check_values(settings)
+    check_budget(settings)  # before the rules across fields: they may enumerate what it bounds (seeds)
     check_cross_field(settings)
-    check_budget(settings)
