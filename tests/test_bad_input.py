@@ -340,7 +340,7 @@ CONFIG_PROBES: dict[str, tuple[str, tuple[str, ...], tuple[str, ...]]] = {
     "frame_dropout_1_5": ("run", ("data.synth.sensor.frame_dropout=1.5",), ("frame_dropout", "\\[0, 1\\]")),
     "n_seeds_0": ("run", ("eval.n_seeds=0",), ("eval.n_seeds=0", ">= 1")),
     "n_components_0": ("run", ("model.n_components=0",), ("model.n_components=0", ">= 1")),
-    "eval_workers_0": ("run", ("eval.workers=0",), ("eval.workers=0", ">= 1")),
+    "eval_workers_0": ("run", ("eval.workers=0",), ("eval.workers=0", "from 1 to")),
     "replicate_seeds_beyond_2_32": ("run", ("seed=4294967295", "eval.n_seeds=2"), ("eval.n_seeds=2", "4294967295")),
     "calibration_seed": ("run", ("data=paper_calibrated", "seed=0"), ("calibrate this data preset", "seed >= ")),
     "segment_downscale_3": ("run", ("video.segment.downscale=3",), ("video.segment.downscale", "1, 2 or 4")),
@@ -443,9 +443,12 @@ def test_an_os_error_inside_a_command_is_one_line(errno_, reason, monkeypatch, c
     def task(cfg):
         raise OSError(errno_, os.strerror(errno_), "/some/run/dir/features.csv")
 
+    from conftest import compose
+
     monkeypatch.setattr(cli, "_is_multirun", lambda: False)
+    cfg = compose("run", ["tracking=none"], as_object=False)  # the guard checks it before the task
     with pytest.raises(SystemExit) as exc:
-        cli._guard(task, "run")({})
+        cli._guard(task, "run")(cfg)
     assert exc.value.code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("repro run: error: /some/run/dir/features.csv: cannot "), err
