@@ -33,28 +33,28 @@ __all__ = ["SEED_MAX", "numeric_fields", "unknown_keys", "check_values", "check_
 # --------------------------------------------------------------------------- keys
 
 
-def unknown_keys(composed: Any, obj: Any, prefix: str = "", extra: Iterable[str] = ()) -> Iterator[tuple[str, list[str]]]:
-    """Keys of a composed config (a mapping: DictConfig or dict) that the schema instance
-    ``obj`` has no field for: (dotted key, the node's valid keys). ``extra``: top-level keys
-    that are flags of the invocation, not of the schema."""
-    names = [f.name for f in dataclasses.fields(obj)]
-    for key in composed.keys():
-        if key not in names and not (not prefix and key in extra):
-            yield f"{prefix}{key}", names
-    for name in names:
-        value, node = getattr(obj, name), composed.get(name) if name in composed else None
-        if node is None:
+def unknown_keys(obj: Any, keys: Iterable[str], extra: Iterable[str] = ()) -> Iterator[tuple[str, list[str]]]:
+    """Dotted ``keys`` (those a command line added with ``+key=value``) that the schema instance
+    ``obj`` has no field for: (key, the valid keys where it left the schema). ``extra``:
+    top-level keys that are flags of the invocation, not of the schema. Below a field that is
+    not a dataclass (a dict, a list, a value) the schema says nothing more."""
+    extra = set(extra)
+    for key in keys:
+        if key in extra:
             continue
-        if dataclasses.is_dataclass(value) and hasattr(node, "keys"):
-            yield from unknown_keys(node, value, f"{prefix}{name}.")
-        elif isinstance(value, (list, tuple)) and not isinstance(node, (str, bytes)) and hasattr(node, "__len__"):
-            for i, (item, sub) in enumerate(zip(value, node)):
-                if dataclasses.is_dataclass(item) and hasattr(sub, "keys"):
-                    yield from unknown_keys(sub, item, f"{prefix}{name}[{i}].")
+        node = obj
+        for part in key.split("."):
+            if not dataclasses.is_dataclass(node):
+                break
+            names = [f.name for f in dataclasses.fields(node)]
+            if part not in names:
+                yield key, names
+                break
+            node = getattr(node, part)
 
 
-def _check_keys(composed: Any, obj: Any, extra: Iterable[str]) -> None:
-    for key, valid in unknown_keys(composed, obj, extra=tuple(extra)):
+def _check_keys(obj: Any, keys: Iterable[str], extra: Iterable[str]) -> None:
+    for key, valid in unknown_keys(obj, keys, extra):
         parent, _, leaf = key.rpartition(".")
         near = difflib.get_close_matches(leaf, valid, n=1)
         hint = f"; did you mean {parent + '.' if parent else ''}{near[0]}?" if near else ""
@@ -109,18 +109,19 @@ def _check_synthetic_sizes(obj: Any) -> None:
                               f"({train} training videos); lower it or add training videos")
 
 
-def validate_config(settings: Any, *, composed: Any = None, extra_keys: Iterable[str] = ()) -> None:
+def validate_config(settings: Any, *, added_keys: Iterable[str] = (), extra_keys: Iterable[str] = ()) -> None:
     """Check a command's config before any work; raise the first broken rule.
 
     Parameters
     ----------
     settings : config dataclass
         The command's schema instance (``OmegaConf.to_object`` of the composed config).
-    composed : mapping, optional
-        The composed config itself (DictConfig or dict), for keys the schema lacks: turning
-        it into ``settings`` drops them silently.
+    added_keys : iterable of str
+        Keys the command line added past the schema (Hydra's ``+key=value``; a config file
+        cannot add one, composition refuses it), checked against the schema: turning the
+        composed config into ``settings`` drops unknown ones silently.
     extra_keys : iterable of str
-        Top-level keys of ``composed`` that are invocation flags (``+overwrite``).
+        Top-level keys that are invocation flags (``+overwrite``).
 
     Raises
     ------
@@ -129,8 +130,7 @@ def validate_config(settings: Any, *, composed: Any = None, extra_keys: Iterable
     """
     if not dataclasses.is_dataclass(settings) or isinstance(settings, type):
         raise TypeError(f"validate_config needs a config dataclass instance, got {type(settings).__name__}")
-    if composed is not None:
-        _check_keys(composed, settings, extra_keys)
+    _check_keys(settings, added_keys, extra_keys)
     check_values(settings)
     check_budget(settings)  # before the rules across fields: they may enumerate what it bounds (seeds)
     check_cross_field(settings)

@@ -12,13 +12,13 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
-from typing import Any
+from typing import Any, Iterable
 
 from hydra.experimental.callback import Callback
 
 from repro.errors import ConfigError, ReproError, io_operation
 
-__all__ = ["OVERWRITE_KEY", "INVOCATION_FLAGS", "check_composed", "claim_explicit_run_dir", "PreflightCallback"]
+__all__ = ["OVERWRITE_KEY", "INVOCATION_FLAGS", "added_keys", "check_composed", "claim_explicit_run_dir", "PreflightCallback"]
 
 OVERWRITE_KEY = "overwrite"
 """``repro run +overwrite=true``: move an earlier run's files aside instead of refusing the directory."""
@@ -27,23 +27,35 @@ INVOCATION_FLAGS = (OVERWRITE_KEY,)
 part of the schema (they are not recorded as the experiment's config)."""
 
 
-def check_composed(cfg: Any) -> Any:
+def added_keys(overrides: Iterable[str]) -> list[str]:
+    """The keys that Hydra overrides add past the schema (``+key=v``, ``++key=v``)."""
+    return [o.lstrip("+").split("=", 1)[0] for o in overrides
+            if o.startswith("+") and not o.lstrip("+").startswith("hydra.")]
+
+
+def check_composed(cfg: Any, overrides: Iterable[str] | None = None) -> Any:
     """Turn a composed config (Hydra's node removed, if present) into its schema instance and
-    check it (:func:`repro.validation.validate_config`); returns the instance."""
+    check it (:func:`repro.validation.validate_config`); returns the instance. ``overrides``:
+    the command line's (default: the running Hydra job's, or those in ``cfg.hydra``)."""
     from omegaconf import OmegaConf, open_dict
 
     from repro.validation import validate_config
 
     task = cfg
     if "hydra" in cfg:
+        overrides = list(cfg.hydra.overrides.task) if overrides is None else overrides
         task = cfg.copy()
         with open_dict(task):
             del task["hydra"]
+    if overrides is None:
+        from hydra.core.hydra_config import HydraConfig
+
+        overrides = list(HydraConfig.get().overrides.task) if HydraConfig.initialized() else []
     flag = task.get(OVERWRITE_KEY, False) if OVERWRITE_KEY in task else False
     if not isinstance(flag, bool):
         raise ConfigError(f"+{OVERWRITE_KEY}={flag!r} is not allowed: expected true or false")
     settings = OmegaConf.to_object(task)
-    validate_config(settings, composed=task, extra_keys=INVOCATION_FLAGS)
+    validate_config(settings, added_keys=added_keys(overrides), extra_keys=INVOCATION_FLAGS)
     return settings
 
 
