@@ -143,7 +143,8 @@ def test_sigint_ends_a_real_run_killed(tmp_path, tracking_env):
     """Ctrl-C of a real `repro run` process: the MLflow run ends KILLED, exit status 130."""
     exe = Path(sys.executable).with_name("repro")
     out = tmp_path / "run"
-    # A million timing repeats (beyond the default work budget, hence budget.operations) (a Python loop, so Ctrl-C lands between two of them) keep the run
+    # A million timing repeats (a Python loop, so Ctrl-C lands between two of them; more work than
+    # the default budget allows, hence budget.operations) keep the run
     # inside its pipeline for minutes, however late the background thread names the MLflow run
     # on a loaded machine: a long silhouette (one C call) ended first under load 10 and the run
     # finished with exit 0. The test's stage cache (REPRO_CACHE_DIR of tracking_env) is its own.
