@@ -28,7 +28,7 @@ DEFAULT_MEMORY_GIB = 8.0
 """Estimated peak memory a run may need (a third of a 24 GiB machine that others share)."""
 DEFAULT_OPERATIONS = 1e10
 """Landmark operations a run may take (see :class:`Estimate`); the default protocol takes about
-3e6 of them, ``experiment=paper_tables`` (20 seeds) about 6e7."""
+2.7e6 of them, ``experiment=paper_tables`` (20 seeds) about 5.4e7."""
 LANDMARK_COPIES = 3.5
 """Peak resident bytes per byte of the landmark array: the array, the noisy and normalised
 copies and the features made from it (the slope of peak RSS over the array's size between 150 and
