@@ -86,6 +86,11 @@ def test_section_reads_the_saved_evidence(tmp_path, with_real):
     if with_real:
         w1 = ev["distances"]["calibrated"]["bone_cv"]["wasserstein"]
         assert f"{w1:.3f}" in text and "not fetched" not in text
+        table = next(b for b in section.blocks if hasattr(b, "rows"))
+        nearer = table.columns.index("calibrated nearer?")
+        shown = {row[0].text: row[nearer].text for row in table.rows}
+        assert shown == {k: "yes" if v else "no" for k, v in ev["closer"].items()}
+        assert set(shown) == set(STATISTICS)
     else:
         assert "not fetched" in text and ev["distances"] == {}
         table = next(b for b in section.blocks if hasattr(b, "rows"))
@@ -106,6 +111,8 @@ def test_a_snapshot_report_keeps_the_realism_section(tmp_path):
     from repro.app.report.load import load
 
     run = _evidence(tmp_path / "run", False) if (tmp_path / "run").mkdir() is None else None
-    (tmp_path / "run" / "results.json").write_text(json.dumps({"metrics": {}, "claims": [], "config": {}}))
+    # the smallest results.json the report accepts (metrics, claims and classes are required)
+    (tmp_path / "run" / "results.json").write_text(json.dumps({"metrics": {}, "claims": [], "classes": [],
+                                                               "config": {}}))
     data, reader = load(tmp_path / "run")
     assert data.realism == run.realism and (tmp_path / "run" / REALISM_FILE) in reader.read

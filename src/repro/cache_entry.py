@@ -6,6 +6,7 @@ from __future__ import annotations
 import hashlib
 import io
 import json
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -14,7 +15,11 @@ import numpy as np
 
 from repro.cache_keys import file_sha256
 
-__all__ = ["CacheEntry", "read_entry", "write_entry_files"]
+__all__ = ["CacheEntry", "ENTRY_FILE", "read_entry", "write_entry_files"]
+
+
+ENTRY_FILE = re.compile(r"[\w.-]+\.(?:npy|parquet)|data\.json|manifest\.json")
+"""Names of the files an entry directory holds (:func:`write_entry_files`, and the manifest)."""
 
 
 @dataclass
@@ -76,13 +81,22 @@ def read_entry(path: Path, *, verify: bool) -> CacheEntry:
         stem, suffix = name.rsplit(".", 1)
         if suffix == "npy":
             entry.arrays[stem] = _npy_from_buffer(raw)
-        elif suffix == "parquet":
-            import pandas as pd
+        elif suffix == "parquet":  # page checksums verified too (with verify=False, the only check)
+            from repro.table_files import read_parquet
 
-            entry.frames[stem] = pd.read_parquet(io.BytesIO(raw.tobytes()))
+            entry.frames[stem] = read_parquet(raw.tobytes(), name=path / name)
         elif name == "data.json":
             entry.data = json.loads(raw.tobytes())
     return entry
+
+
+class _Stream:
+    """A file seen by :func:`numpy.save` through its ``write`` only. numpy writes a real file
+    with C ``fwrite``, whose short write on a full disk becomes an OSError without errno
+    ("264600 requested and 32752 written"); through ``write`` it is ENOSPC, as for any write."""
+
+    def __init__(self, fh: Any):
+        self.write = fh.write
 
 
 def write_entry_files(directory: Path, entry: CacheEntry) -> dict[str, dict[str, Any]]:
@@ -93,10 +107,13 @@ def write_entry_files(directory: Path, entry: CacheEntry) -> dict[str, dict[str,
         arr = np.asarray(arr)
         if arr.dtype == object:
             raise TypeError(f"cache: array '{name}' has dtype object (would need pickle)")
-        np.save(directory / f"{name}.npy", arr, allow_pickle=False)
+        with open(directory / f"{name}.npy", "wb") as fh:
+            np.save(_Stream(fh), arr, allow_pickle=False)
         files[f"{name}.npy"] = {}
+    from repro.table_files import write_parquet
+
     for name, frame in entry.frames.items():
-        frame.to_parquet(directory / f"{name}.parquet", index=False)
+        write_parquet(frame, directory / f"{name}.parquet")
         files[f"{name}.parquet"] = {}
     (directory / "data.json").write_text(json.dumps(entry.data, allow_nan=False))
     files["data.json"] = {}

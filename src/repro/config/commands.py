@@ -115,10 +115,9 @@ class CalibrationSettings:
     install: bool = False
     """Also install the preset into ``conf/`` (a committed file); by default it is written to the
     run directory only (``paper_calibrated.yaml`` beside ``calibration.json``)."""
-    calibrated_claims: List[str] = field(
-        default_factory=lambda: ["table3_silhouette_proposed", "table3_silhouette_baseline"]
-    )
-    """Claims the preset marks ``calibrated`` (Table III: measured on the data that was tuned)."""
+    calibrated_claims: List[str] = field(default_factory=lambda: ["table3_silhouette_proposed"])
+    """Claims the preset marks ``calibrated``: the first is the search's target; list another only
+    if the search targets it too (the baseline's Table III score is not, so it stays out of sample)."""
 
 
 class CalibrationTarget(Enum):
@@ -142,8 +141,10 @@ class RealismCalibrationSettings:
     """Search seed (>= 100000: disjoint from the reported seeds 0-99); checked on seed + 1."""
     videos_per_gesture: int = bounded(20, ge=1)
     """Synthetic clips per view-matched gesture for each candidate."""
+    candidates: int = bounded(48, ge=1)
+    """Points of the search's Latin hypercube per round."""
     rounds: int = bounded(2, ge=1)
-    """Passes of the coordinate search over the knobs."""
+    """Rounds of the design: the knobs' whole box, then boxes of half the width around the best."""
     install: bool = False
     """Also install the preset as ``conf/data/realistic.yaml`` (else only the run directory)."""
 
