@@ -10,6 +10,7 @@ multirun job meets: its refusal is a failed job of the sweep (:func:`repro.app.j
 """
 from __future__ import annotations
 
+import dataclasses
 import sys
 from pathlib import Path
 from typing import Any, Iterable
@@ -34,29 +35,35 @@ def added_keys(overrides: Iterable[str]) -> list[str]:
 
 
 def check_composed(cfg: Any, overrides: Iterable[str] | None = None) -> Any:
-    """Turn a composed config (Hydra's node removed, if present) into its schema instance and
+    """Turn a composed config (with or without Hydra's node) into its schema instance and
     check it (:func:`repro.validation.validate_config`); returns the instance. ``overrides``:
     the command line's (default: the running Hydra job's, or those in ``cfg.hydra``)."""
-    from omegaconf import OmegaConf, open_dict
+    from omegaconf import OmegaConf
 
     from repro.validation import validate_config
 
-    task = cfg
-    if "hydra" in cfg:
-        overrides = list(cfg.hydra.overrides.task) if overrides is None else overrides
-        task = cfg.copy()
-        with open_dict(task):
-            del task["hydra"]
+    if "hydra" in cfg and overrides is None:
+        overrides = list(cfg.hydra.overrides.task)
     if overrides is None:
         from hydra.core.hydra_config import HydraConfig
 
         overrides = list(HydraConfig.get().overrides.task) if HydraConfig.initialized() else []
-    flag = task.get(OVERWRITE_KEY, False) if OVERWRITE_KEY in task else False
+    flag = cfg.get(OVERWRITE_KEY, False) if OVERWRITE_KEY in cfg else False
     if not isinstance(flag, bool):
         raise ConfigError(f"+{OVERWRITE_KEY}={flag!r} is not allowed: expected true or false")
-    settings = OmegaConf.to_object(task)
+    # Field by field, as OmegaConf.to_object would convert the whole: Hydra's own node (present
+    # before the run starts) holds values that resolve only later, and a copy without it would
+    # take a deep copy of the whole tree.
+    schema = OmegaConf.get_type(cfg)
+    settings = schema(**{f.name: _plain(cfg[f.name]) for f in dataclasses.fields(schema) if f.name in cfg})
     validate_config(settings, added_keys=added_keys(overrides), extra_keys=INVOCATION_FLAGS)
     return settings
+
+
+def _plain(value: Any) -> Any:
+    from omegaconf import OmegaConf
+
+    return OmegaConf.to_object(value) if OmegaConf.is_config(value) else value
 
 
 def claim_explicit_run_dir(argv: list[str]) -> None:
