@@ -53,11 +53,12 @@ class PersonDistribution:
     """Spread of a person's personal tilt of the motion direction (normal s.d.)."""
     tilt_deg: float = 8.0
     """Spread of the hand's resting orientation around the gesture's base pose."""
-    finger_bone_spread: float = 0.0
+    finger_bone_spread: float = bounded(0.0, ge=0, le=1)
     """Person-to-person anatomy of the fingers: s.d. of the log of each phalanx's length relative
     to the reference hand (drawn once per person and bone; 0 = every person has the reference
-    proportions, scaled by ``hand_scale``)."""
-    palm_bone_spread: float = 0.0
+    proportions, scaled by ``hand_scale``; a log-normal factor, so at 1 a bone already varies by a
+    factor of e)."""
+    palm_bone_spread: float = bounded(0.0, ge=0, le=1)
     """The same for the five wrist-to-knuckle (palm) bones."""
     repeat_jitter: float = bounded(0.08, ge=0, le=1)
     """Relative s.d. of amplitude and tempo between repetitions of one person (the s.d. of a
