@@ -1,195 +1,136 @@
-"""Every config value checked before any work, against one table of rules.
+"""Every config value checked before any work, by one walk over the schema.
 
 The schema (:mod:`repro.config`) fixes keys, types and the choices of its ``Enum`` fields when
-Hydra composes a config; ranges and the options of plain-string fields (a metric name, an SVM
-kernel) are what a type cannot say. :data:`RULES` says them, keyed by dotted config path, and
-:func:`validate_config` applies every rule whose key the composed config has -- right after
-composition, before a file is read or a directory written (``repro.app.cli`` calls it). The first
-broken rule is a :class:`~repro.errors.ConfigError` of one line: key, value, what is allowed.
+Hydra composes a config; what a type cannot say is declared beside the field
+(:func:`repro.bounds.bounded`: bounds of a number, options of a plain string). The model
+group's rules are the estimator's own ``_parameter_constraints``. :func:`validate_config` walks
+a composed config and refuses, in one :class:`~repro.errors.ConfigError` line naming the key:
 
-Option lists come from the code that consumes the value (scikit-learn's own parameter
-constraints, the table writer's formats), never retyped here.
+* a key the schema does not have (``+model.foo=1``; Hydra's ``+`` adds keys past the schema);
+* a non-finite number in any numeric field, bounds declared or not (``nan``, ``inf``);
+* a number outside its field's bounds, a string outside its field's options;
+* what spans several fields (the synthetic generator's and the video group's own ``validate``,
+  the replicate seeds of :func:`repro.replicates.replicate_seeds`, what a synthetic dataset
+  can hold against what the stages ask of it);
+* a run whose estimated memory or work exceeds its budget (:mod:`repro.budget`).
+
+The shell calls it right after composition, before a directory or file is written
+(:mod:`repro.app.config_check`).
 """
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
-from typing import Any, Callable, Iterable, Mapping
+import dataclasses
+import difflib
+from typing import Any, Iterable, Iterator
 
+from repro.budget import check_budget
+from repro.bounds import SEED_MAX, check_values, numeric_fields
 from repro.errors import ConfigError
 
-__all__ = ["Rule", "at_least", "greater_than", "between", "one_of", "seed_value", "RULES", "validate_config",
-           "SEED_MAX"]
-
-SEED_MAX = 2**32 - 1
-"""Largest seed numpy's ``RandomState`` and scikit-learn accept."""
+__all__ = ["SEED_MAX", "numeric_fields", "unknown_keys", "check_values", "check_cross_field", "validate_config"]
 
 
-@dataclass(frozen=True)
-class Rule:
-    """One check of a config value.
-
-    ``ok(value)`` says whether the value passes; ``allowed`` is the text of what would, as the
-    error line shows it. ``nullable``: ``None`` (the config's "use the default") passes.
-    """
-
-    ok: Callable[[Any], bool]
-    allowed: str
-    nullable: bool = False
-
-    def __call__(self, key: str, value: Any) -> None:
-        if value is None and self.nullable:
-            return
-        try:
-            passed = self.ok(value)
-        except (TypeError, ValueError):
-            passed = False
-        if not passed:
-            raise ConfigError(f"{key}={value!r} is not allowed: expected {self.allowed}")
-
-    def or_none(self) -> "Rule":
-        return Rule(self.ok, f"{self.allowed}, or null", nullable=True)
+# --------------------------------------------------------------------------- keys
 
 
-def _number(value: Any) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
-
-
-def _integer(value: Any) -> bool:
-    return isinstance(value, int) and not isinstance(value, bool)
-
-
-def at_least(low: float, *, integer: bool | None = None) -> Rule:
-    """``value >= low`` (an integer when ``low`` is one, unless ``integer`` says otherwise)."""
-    integer = isinstance(low, int) if integer is None else integer
-    kind = "an integer" if integer else "a number"
-    return Rule(lambda v: (_integer(v) if integer else _number(v)) and v >= low, f"{kind} >= {low}")
-
-
-def greater_than(low: float) -> Rule:
-    """A finite number ``> low``."""
-    return Rule(lambda v: _number(v) and v > low, f"a number > {low}")
-
-
-def between(low: float, high: float, *, integer: bool = False, open_ends: bool = False) -> Rule:
-    """``low <= value <= high`` (``low < value < high`` with ``open_ends``)."""
-    kind = "an integer" if integer else "a number"
-    if open_ends:
-        return Rule(lambda v: (_integer(v) if integer else _number(v)) and low < v < high,
-                    f"{kind} strictly between {low} and {high}")
-    return Rule(lambda v: (_integer(v) if integer else _number(v)) and low <= v <= high,
-                f"{kind} from {low} to {high}")
-
-
-def one_of(options: Iterable[str]) -> Rule:
-    """One of ``options`` (shown in the error line)."""
-    choices = sorted(options)
-    return Rule(lambda v: v in choices, "one of " + ", ".join(choices))
-
-
-def seed_value() -> Rule:
-    """A seed numpy and scikit-learn accept: an integer from 0 to 2**32 - 1."""
-    return Rule(lambda v: _integer(v) and 0 <= v <= SEED_MAX, f"an integer from 0 to 2**32-1 ({SEED_MAX})")
-
-
-def _silhouette_metrics() -> list[str]:
-    # What sklearn.metrics.silhouette_score -> pairwise_distances accepts without extra arguments
-    # (mahalanobis, seuclidean, wminkowski need a matrix or weights the config cannot give;
-    # haversine only takes 2-d points).
-    from sklearn.metrics.pairwise import _VALID_METRICS
-
-    return sorted(set(_VALID_METRICS) - {"precomputed", "mahalanobis", "seuclidean", "wminkowski", "haversine"})
-
-
-def _svm_kernels() -> list[str]:
-    # SVC's own constraint; "precomputed" needs a Gram matrix, not the feature vectors we pass.
-    from sklearn.svm import SVC
-    from sklearn.utils._param_validation import StrOptions
-
-    (options,) = [c.options for c in SVC._parameter_constraints["kernel"] if isinstance(c, StrOptions)]
-    return sorted(set(options) - {"precomputed"})
-
-
-def _table_formats() -> list[str]:
-    from repro.data.table import TABLE_FORMATS
-
-    return list(TABLE_FORMATS)
-
-
-def _reference_models() -> list[str]:
-    from repro.baselines import REFERENCE_MODELS
-
-    return list(REFERENCE_MODELS)
-
-
-def _rules() -> dict[str, Rule]:
-    return {
-        "seed": seed_value(),
-        "model.random_state": seed_value().or_none(),
-        "baseline.seed": seed_value().or_none(),
-        "model.n_components": at_least(1).or_none(),
-        "model.max_iter": at_least(1),
-        "model.n_init": at_least(1),
-        "model.reg_covar": at_least(0.0),
-        "model.tol": at_least(0.0),
-        "data.min_valid_frames": at_least(1),
-        "data.max_frames": at_least(1),
-        "data.max_frame_ratio": at_least(1.0),
-        "data.fps": greater_than(0),
-        "data.test_person_fraction": between(0, 1, open_ends=True),
-        "data.workers": at_least(1),
-        "features.min_valid_frames": at_least(1),
-        "features.temporal_segments": at_least(1),
-        "metrics.silhouette_metric": one_of(_silhouette_metrics()),
-        "metrics.timing_repeats": at_least(1),
-        "metrics.table2_videos": at_least(0),
-        "baseline.svm_kernel": one_of(_svm_kernels()),
-        "baseline.svm_c": greater_than(0),
-        "baseline.reference": one_of(_reference_models()),
-        "output.table_format": one_of(_table_formats()),
-        "paper.min_replicates": at_least(1),
-        "robot.episodes": at_least(1),
-        "robot.control_freq": at_least(1),
-    }
-
-
-RULES: Mapping[str, Rule] = _rules()
-"""Dotted config path -> its rule; a config lacking the key (another command's) skips it."""
-
-_ABSENT = object()
-
-
-def _select(cfg: Any, key: str) -> Any:
-    """The value at dotted ``key`` of a DictConfig, a dict, or a dataclass; ``_ABSENT`` if none."""
-    node = cfg
-    for part in key.split("."):
-        if isinstance(node, Mapping) or hasattr(node, "keys"):
-            if part not in node:
-                return _ABSENT
-            node = node[part]
-        elif hasattr(node, part):
+def unknown_keys(obj: Any, keys: Iterable[str], extra: Iterable[str] = ()) -> Iterator[tuple[str, list[str]]]:
+    """Dotted ``keys`` (those a command line added with ``+key=value``) that the schema instance
+    ``obj`` has no field for: (key, the valid keys where it left the schema). ``extra``:
+    top-level keys that are flags of the invocation, not of the schema. Below a field that is
+    not a dataclass (a dict, a list, a value) the schema says nothing more."""
+    extra = set(extra)
+    for key in keys:
+        if key in extra:
+            continue
+        node = obj
+        for part in key.split("."):
+            if not dataclasses.is_dataclass(node):
+                break
+            names = [f.name for f in dataclasses.fields(node)]
+            if part not in names:
+                yield key, names
+                break
             node = getattr(node, part)
-        else:
-            return _ABSENT
-    return node
 
 
-def validate_config(cfg: Any, rules: Mapping[str, Rule] = RULES) -> None:
-    """Check every rule whose key ``cfg`` holds; raise the first broken one.
+def _check_keys(obj: Any, keys: Iterable[str], extra: Iterable[str]) -> None:
+    for key, valid in unknown_keys(obj, keys, extra):
+        parent, _, leaf = key.rpartition(".")
+        near = difflib.get_close_matches(leaf, valid, n=1)
+        hint = f"; did you mean {parent + '.' if parent else ''}{near[0]}?" if near else ""
+        raise ConfigError(f"{key} is not a config key ({parent or 'the top level'} has {', '.join(valid)}){hint}")
+
+
+# --------------------------------------------------------------------------- several fields
+
+
+def check_cross_field(obj: Any) -> None:
+    """The rules that span fields, written by the dataclasses that own them."""
+    data = getattr(obj, "data", None)
+    if data is not None and getattr(data.source, "value", data.source) == "synthetic":
+        data.synth.validate(data.gestures, "data.synth")
+        _check_synthetic_sizes(obj)
+    video = getattr(obj, "video", None)
+    if video is not None:
+        video.validate("video")
+    if getattr(obj, "eval", None) is not None:
+        from repro.replicates import replicate_seeds  # the seed rule: range, calibration seeds
+
+        replicate_seeds(obj)
+
+
+def _check_synthetic_sizes(obj: Any) -> None:
+    """What a synthetic dataset of this config can hold, against what the stages will ask of it
+    (else every clip, or the fit, is refused after the data were generated): frames with a hand
+    per clip (``data.min_valid_frames``), frames a landmark is seen in
+    (``features.min_valid_frames``), training points for the mixture (``model.n_components``)."""
+    from repro.budget import synthetic_videos
+
+    data, synth = obj.data, obj.data.synth
+    p_frame = min(1.0, synth.difficulty * synth.sensor.frame_dropout)
+    p_landmark = min(1.0, synth.difficulty * synth.sensor.landmark_dropout)
+    kept = synth.n_frames * (1.0 - p_frame)
+    why = (f"data.synth.n_frames={synth.n_frames} less the dropped frames: data.synth.difficulty {synth.difficulty:g} "
+           f"x sensor.frame_dropout {synth.sensor.frame_dropout:g}")
+    if kept < data.min_valid_frames:
+        raise ConfigError(f"data.min_valid_frames={data.min_valid_frames}: a clip keeps about {kept:.4g} frames "
+                          f"with a hand ({why}); lower it or the dropout")
+    features = getattr(obj, "features", None)
+    seen = kept * (1.0 - p_landmark)
+    if features is not None and seen < features.min_valid_frames:
+        raise ConfigError(f"features.min_valid_frames={features.min_valid_frames}: a landmark is seen in about "
+                          f"{seen:.4g} frames of a clip ({why}, x sensor.landmark_dropout); lower it or the dropout")
+    model = getattr(obj, "model", None)
+    if model is not None and model.n_components is not None:
+        train = synthetic_videos(synth, len(data.gestures))["train"]
+        points = train * (1 if getattr(model.granularity, "value", model.granularity) == "videos" else 21)
+        if model.n_components > points:
+            raise ConfigError(f"model.n_components={model.n_components} exceeds the {points} training points "
+                              f"({train} training videos); lower it or add training videos")
+
+
+def validate_config(settings: Any, *, added_keys: Iterable[str] = (), extra_keys: Iterable[str] = ()) -> None:
+    """Check a command's config before any work; raise the first broken rule.
 
     Parameters
     ----------
-    cfg : DictConfig, dict or config dataclass
-        A composed config (interpolations are resolved as they are read).
-    rules : mapping of str to Rule, default RULES
+    settings : config dataclass
+        The command's schema instance (``OmegaConf.to_object`` of the composed config).
+    added_keys : iterable of str
+        Keys the command line added past the schema (Hydra's ``+key=value``; a config file
+        cannot add one, composition refuses it), checked against the schema: turning the
+        composed config into ``settings`` drops unknown ones silently.
+    extra_keys : iterable of str
+        Top-level keys that are invocation flags (``+overwrite``).
 
     Raises
     ------
     ConfigError
-        ``<key>=<value> is not allowed: expected <what is>``.
+        One line: the key, its value, what is allowed.
     """
-    for key, rule in rules.items():
-        value = _select(cfg, key)
-        if value is _ABSENT:
-            continue
-        rule(key, getattr(value, "value", value))  # an Enum member checks as the value typed
+    if not dataclasses.is_dataclass(settings) or isinstance(settings, type):
+        raise TypeError(f"validate_config needs a config dataclass instance, got {type(settings).__name__}")
+    _check_keys(settings, added_keys, extra_keys)
+    check_values(settings)
+    check_budget(settings)  # before the rules across fields: they may enumerate what it bounds (seeds)
+    check_cross_field(settings)
