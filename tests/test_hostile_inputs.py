@@ -499,3 +499,27 @@ def test_report_refuses_results_it_cannot_draw_before_drawing(field, value, fini
     shown = re.sub(r"\.(\d+)", r"[\1]", field)  # claims.0.mean -> claims[0].mean
     assert_refused(out, "report", re.escape(str(run_dir / "results.json")), re.escape(f"'{shown}'"), "expected")
     assert not out_dir.exists()
+
+
+def test_an_interrupt_wrapped_by_python_is_still_one_line_and_exit_130(monkeypatch, capsys):
+    """Python re-raises a KeyboardInterrupt met inside a class's ``__set_name__`` (as while Hydra's
+    modules are imported) as a RuntimeError caused by it; that is still the user's Ctrl-C."""
+    from repro.app import cli
+
+    def wrapped(_args):
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as exc:
+            raise RuntimeError("Error calling __set_name__ on 'Field' instance") from exc
+
+    monkeypatch.setattr(cli, "_main", wrapped)
+    assert cli.main(["run"]) == 130
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "interrupted" in err and "Traceback" not in err
+
+    def broken(_args):
+        raise RuntimeError("a real bug")
+
+    monkeypatch.setattr(cli, "_main", broken)
+    with pytest.raises(RuntimeError, match="a real bug"):
+        cli.main(["run"])

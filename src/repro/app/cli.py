@@ -307,11 +307,32 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return _main(args)
     except KeyboardInterrupt:
-        try:
-            print(_interrupted_line(command), file=sys.stderr)
-        except KeyboardInterrupt:  # a second Ctrl-C while saying so
-            pass
-        return INTERRUPTED_EXIT
+        return _report_interrupt(command)
+    except Exception as exc:
+        # Python wraps an interrupt raised inside some hooks (a class's __set_name__ while a module
+        # is imported) in a RuntimeError whose cause is the KeyboardInterrupt
+        if not _caused_by_interrupt(exc):
+            raise
+        return _report_interrupt(command)
+
+
+def _caused_by_interrupt(exc: BaseException) -> bool:
+    seen: set[int] = set()
+    link: BaseException | None = exc
+    while link is not None and id(link) not in seen:
+        if isinstance(link, KeyboardInterrupt):
+            return True
+        seen.add(id(link))
+        link = link.__cause__ or link.__context__
+    return False
+
+
+def _report_interrupt(command: str | None) -> int:
+    try:
+        print(_interrupted_line(command), file=sys.stderr)
+    except KeyboardInterrupt:  # a second Ctrl-C while saying so
+        pass
+    return INTERRUPTED_EXIT
 
 
 def _main(args: list[str]) -> int:
