@@ -78,21 +78,6 @@ def test_missing_data_path_is_a_clear_error(tmp_path):
     assert proc.returncode != 0 and "data.path" in proc.stderr and "Traceback" not in proc.stderr
 
 
-def test_the_tracking_worker_is_prestarted_only_for_a_run_that_tracks(monkeypatch):
-    from repro.app import cli, tracking_client
-
-    started = []
-    monkeypatch.setattr(tracking_client, "prestart", lambda: started.append("run"))
-    monkeypatch.setattr(tracking_client, "prestart_sweep", lambda: started.append("sweep"))
-    for args, kind in ((["seed=3"], ["run"]), (["-m", "seed=1,2"], ["sweep"]), (["--multirun", "seed=1,2"], ["sweep"]),
-                       (["-m", "seed=1,2", "tracking=none"], []), (["tracking=none"], []),
-                       (["tracking.enabled=false"], []), (["--cfg", "hydra"], []), (["--info"], []),
-                       (["--hydra-help"], [])):
-        started.clear()
-        cli._prestart_tracking(args)
-        assert started == kind, args
-
-
 # --------------------------------------------------------------------------- hydra.mode without a second compose
 
 

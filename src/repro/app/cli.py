@@ -33,6 +33,7 @@ Hydra commands (accept Hydra overrides, --cfg job, --help, -m; -v: debug logs):
 Other commands:
   report      repro report RUN_OR_SWEEP_DIR [--out DIR] [--snapshot]: HTML + Markdown report
   cache       `repro cache info` / `repro cache clear [STAGE]`: the stage cache
+  log         repro log RUN_OR_SWEEP_DIR [--uri URI]: log (or complete) a finished run or sweep in MLflow
   describe    repro describe GROUP [--command CMD]: a group's keys, types, defaults, allowed values
   completion  repro completion bash|zsh: shell completion (eval "$(repro completion bash)")
   help        show this message
@@ -211,28 +212,52 @@ def cache_command(args: list[str]) -> int:
     return 0
 
 
-def _may_track(args: list[str]) -> bool:
-    """Whether a ``repro run`` with ``args`` may log to MLflow (a single run, or a multirun's
-    parent run and jobs): not one of Hydra's flags that print instead of running (``--cfg``,
-    ``--info``, ...) and not ``tracking=none`` / ``tracking.enabled=false``."""
-    off = {"tracking=none", "tracking.enabled=false", "tracking.enabled=False"}
-    no_run = {"--cfg", "-c", "--info", "-i", "--shell-completion", "-sc", "--hydra-help"}
-    return not ((no_run | off) & set(args))
+def _budget(text: str) -> float:
+    import argparse
+    import math
+
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not math.isfinite(value) or value < 0:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected a number of seconds >= 0")
+    return value
 
 
-def _prestart_tracking(args: list[str]) -> None:
-    """Start the tracking worker of a ``repro run`` that may track, first thing: it imports
-    mlflow on the other core while Hydra starts. A multirun's is the sweep's worker
-    (:func:`repro.app.tracking_client.prestart_sweep`: parent run, and the jobs' runs through
-    its socket), stopped by the sweep's callback if the composed sweep does not track."""
-    if not _may_track(args):
-        return
-    from repro.app import tracking_client
+def log_main(argv: list[str]) -> int:
+    """``repro log RUN_OR_SWEEP_DIR``: copy a finished directory to MLflow, or complete it."""
+    import argparse
 
-    if {"-m", "--multirun"} & set(args):
-        tracking_client.prestart_sweep()
-    else:
-        tracking_client.prestart()
+    parser = argparse.ArgumentParser(
+        prog="repro log",
+        description="Log a finished run directory (or a sweep directory: its parent run and every job's run) "
+        "to MLflow, or complete what an earlier attempt left unfinished. Idempotent: a run already in the store "
+        "(found by its record id) is completed, never duplicated.")
+    parser.add_argument("path", metavar="RUN_OR_SWEEP_DIR", help="run directory (holds job.json) or sweep directory "
+                        "(holds sweep.json)")
+    parser.add_argument("--uri", help="tracking URI (default: the one the run was configured with)")
+    parser.add_argument("--budget", type=_budget, metavar="SECONDS",
+                        help="retry budget in seconds (default: the run's tracking.retry_budget_s)")
+    args = parser.parse_args(argv)
+    from repro.errors import ReproError
+    from repro.app.tracking import log_directory
+
+    if not Path(args.path).is_dir():
+        print(f"repro log: error: {args.path}: not a directory", file=sys.stderr)
+        return 2
+    try:
+        done = log_directory(args.path, uri=args.uri, budget_s=args.budget)
+    except ReproError as exc:
+        print(f"repro log: error: {exc}", file=sys.stderr)
+        return 2
+    if done["status"] != "logged":  # the warning line said what failed
+        print(f"repro log: {args.path} is not (completely) logged to {done['uri']}: {done['error']}", file=sys.stderr)
+        return 1
+    what = f"parent run {done['run_id']} with {done['children']} job run(s)" if "children" in done else \
+        f"run {done['run_id']} ({done['run_name']})"
+    print(f"repro log: {args.path} -> {done['uri']}: {what}", file=sys.stderr)
+    return 0
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -245,6 +270,8 @@ def main(argv: list[str] | None = None) -> int:
         return report_main(rest)
     if command == "cache":
         return cache_command(rest)
+    if command == "log":
+        return log_main(rest)
     if command == "describe":
         from repro.app.cli_help import describe_main
 
@@ -270,8 +297,6 @@ def main(argv: list[str] | None = None) -> int:
         rest = [a for a in rest if a != "--all-groups"]
     elif cli_help.wants_used_config(rest):
         return cli_help.print_used_config(command, rest, conf_dir())
-    if command == "run":
-        _prestart_tracking(rest)
     sys.argv = [f"repro-{command}", *rest]  # Hydra parses sys.argv
     try:
         return _hydra_command(config_name, task, command)

@@ -9,6 +9,7 @@ import os
 import socket
 import time
 import traceback
+import uuid
 from pathlib import Path
 from typing import Any
 
@@ -33,27 +34,25 @@ def read_json(path: Path) -> Any | None:
         return None
 
 
-
-
 def new_record(key: str | None, overrides: list[str], job_num: int | None, sweep: dict, out_dir: Path,
-                started: float) -> dict[str, Any]:
-    """``job.json`` of a job that has just started (status ``running``)."""
+                started: float, *, record_id: str | None = None, tracking: dict | None = None) -> dict[str, Any]:
+    """``job.json`` of a job that has just started (status ``running``). ``record_id`` is the
+    run's identity in MLflow (tag ``repro.record_id``: :func:`repro.app.tracking.log_directory`);
+    ``tracking`` where it is to be logged (:func:`repro.app.tracking.settings_record`)."""
     return {
         "status": "running", "run_key": key, "overrides": overrides, "job_num": job_num,
         "sweep_id": sweep.get("sweep_id"), "pid": os.getpid(), "host": socket.gethostname(),
         "started": time.strftime("%Y-%m-%dT%H:%M:%S", time.localtime(started)), "output_dir": str(out_dir),
+        "record_id": record_id or uuid.uuid4().hex, "tracking": tracking or {"status": "off"},
     }
-
-
 
 
 def now() -> str:
     return time.strftime("%Y-%m-%dT%H:%M:%S")
 
 
-def fail(record: dict, out_dir: Path, exc: BaseException, multirun: bool, started: float) -> dict:
-    """Record ``exc`` as the job's failure (``error.txt``, ``job.json``); raise it again in a single
-    run, return the failed job in a multirun (whose other jobs go on)."""
+def fail(record: dict, out_dir: Path, exc: BaseException, started: float) -> dict:
+    """Record ``exc`` as the job's failure (``error.txt``, ``job.json``); return the failed job."""
     text = "".join(traceback.format_exception(type(exc), exc, exc.__traceback__))
     record.update(status="failed", error=f"{type(exc).__name__}: {exc}", finished=now(),
                   duration_s=round(time.time() - started, 3))
@@ -62,9 +61,5 @@ def fail(record: dict, out_dir: Path, exc: BaseException, multirun: bool, starte
         write_json(record, out_dir / JOB_FILE)
     except OSError as record_exc:  # e.g. the disk that failed the run is full: report the cause
         log.warning("could not write the error record in %s: %s", out_dir, record_exc)
-    if not multirun:
-        raise exc
-    log.error("job %s failed: %s (the sweep goes on; see %s)", record.get("job_num"), record["error"],
-              out_dir / "error.txt")
     return {"status": "failed", "error": record["error"], "run_key": record["run_key"],
             "mlflow_run_id": record.get("mlflow_run_id")}

@@ -1,8 +1,7 @@
 """Resume by run key: a finished job's results reused in place of recomputing them.
 
 The resume index lives in the stage cache (``<cache dir>/run/<run key>``): :func:`register`
-points a run key at a complete run directory (and, once its MLflow run ended FINISHED, at that
-run); :func:`reuse` copies such a result into a new job directory after checking its files'
+points a run key at a complete run directory (and, once it is logged to MLflow, at that run); :func:`reuse` copies such a result into a new job directory after checking its files'
 hashes; :func:`untouched` is the cheap check (sizes and modification times, as ``make`` and
 git do) a sweep with nothing left to do relies on; :func:`finished_run` says whether a reused
 job's MLflow run is in the store this job logs to, without opening the store.
@@ -79,21 +78,20 @@ def untouched(entry, run_dir: Path) -> bool:
         return False
 
 
-def register(store, key: str, out_dir: Path, tracker=None, *, tracked: bool = False,
+def register(store, key: str, out_dir: Path, mlflow: dict | None = None, *,
              files: dict[str, str] | None = None) -> dict[str, str]:
-    """Point run key ``key`` at ``out_dir``'s complete results and, once its MLflow run has
-    ended FINISHED (``tracked``), at that run too.
+    """Point run key ``key`` at ``out_dir``'s complete results and, once they are logged to
+    MLflow, at that run too (``mlflow``: ``run_id``, ``run_name``, ``tracking_uri``,
+    ``experiment_id``).
 
     ``files``: the hashes an earlier call of this job returned (its files have not changed
     since), so that they are not hashed twice. Returns the hashes.
     """
     files = files if files is not None else file_hashes(out_dir)
     store.discard("run", key)  # the newest complete copy is the one to point at
-    mlflow = ({"run_id": tracker.run_id, "run_name": tracker.name, "tracking_uri": tracker.uri,
-               "experiment_id": tracker.experiment_id} if tracker is not None and tracked else None)
     store.store("run", key, CacheEntry(data={
         "run_dir": str(out_dir.resolve()), "files": files, "stats": file_stats(out_dir, files),
-        "mlflow_run_id": tracker.run_id if tracker else None, "mlflow": mlflow,
+        "mlflow_run_id": (mlflow or {}).get("run_id"), "mlflow": mlflow,
         "finished": time.strftime("%Y-%m-%dT%H:%M:%S"),
     }))
     return files

@@ -3,19 +3,23 @@
 Job side (:func:`execute_run`, called by ``repro run`` for a single run and for every job of a
 multirun, in whatever process the launcher runs it):
 
-1. write ``job.json`` (status ``running``, pid, host) in the job's output directory;
-2. open the MLflow run (nested under the sweep's parent run when there is one);
-3. in a multirun with ``sweep.resume=true``: if a complete result with the same *run key*
+1. write ``job.json`` (status ``running``, pid, host, its identity ``record_id`` and where it is
+   to be tracked) in the job's output directory;
+2. in a multirun with ``sweep.resume=true``: if a complete result with the same *run key*
    (config hash + code version, :func:`repro.experiment.run_key`) exists, copy it instead of
    recomputing (status ``skipped``);
-4. otherwise run the pipeline with the stage cache, and register the result for resume;
-5. log metrics and artefacts, end the MLflow run FINISHED / FAILED / KILLED, and rewrite
-   ``job.json`` with the final status, the error text and the metrics.
+3. otherwise run the pipeline with the stage cache, and register the result for resume;
+4. rewrite ``job.json`` with the final status, the error text and the metrics -- the record is
+   complete here;
+5. then copy the finished directory to MLflow (:func:`repro.app.tracking.log_directory`: retried
+   within ``tracking.retry_budget_s``; a failure leaves ``"tracking": {"status": "pending"}`` and a
+   warning, never a failed job).
 
 In a multirun a failing job does **not** raise: Hydra's basic sweeper stops at the first
-exception and never calls ``on_multirun_end``, so a failure is recorded (MLflow FAILED,
-``job.json``, ``error.txt``) and the job returns normally; the other jobs go on, and the
-command's exit status is 1 when any job failed. Ctrl-C / SIGTERM still stop the sweep.
+exception and never calls ``on_multirun_end``, so a failure is recorded (``job.json``,
+``error.txt``, MLflow FAILED) and the job returns normally; the other jobs go on, and the
+command's exit status is 1 when any job failed. Ctrl-C / SIGTERM still stop the sweep (an
+interrupted job is not logged: ``repro log`` records it KILLED later).
 """
 from __future__ import annotations
 
@@ -35,8 +39,7 @@ from repro.manifest import ERROR_FILE, JOB_FILE, RESULTS_FILE, SWEEP_FILE, earli
 from repro.pipeline import run_pipeline
 from repro.app.job_record import fail, new_record, now, read_json, write_json
 from repro.app.job_resume import finished_run, input_stats, register, reuse
-from repro.app.job_tracking import OpeningRun, safe_end
-from repro.app.mlflow_store import resolve_uri
+from repro.app.tracking import log_directory, settings_record
 
 __all__ = ["execute_run", "record_refused_job", "run_job"]
 
@@ -149,100 +152,71 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
         previous = {}
     sweep = read_json(sweep_dir / SWEEP_FILE) if sweep_dir is not None else None
     sweep = sweep or {}
-    record = new_record(key, overrides, job_num, sweep, out_dir, started)
+    tracking = settings_record(settings.tracking)
+    # A job resumed in place stays the same MLflow run; one whose run key changed replaces its run.
+    same = previous.get("run_key") == key
+    record = new_record(key, overrides, job_num, sweep, out_dir, started,
+                        record_id=previous.get("record_id") if same else None, tracking=tracking)
+    if not same and previous.get("mlflow_run_id") and previous.get("mlflow_tracking_uri") == tracking["uri"]:
+        record["supersedes"] = previous["mlflow_run_id"]
     record["inputs"] = input_stats(settings)  # what a rerun of a finished sweep checks is unchanged
     with io_operation("write the job record", out_dir / JOB_FILE):
         write_json(record, out_dir / JOB_FILE)
 
-    tracker = None
-    opening: OpeningRun | None = None
     store = None
     if settings.sweep.resume or settings.cache.enabled:
         store = StageCache(settings.cache.dir, enabled=True, verify=True)
-    reused = None
     hashes = None  # of the results registered for resume, reused when the MLflow run is added
-    # One handler for the whole job: an interrupt at any point (even while mlflow is being
-    # imported) leaves job.json saying "killed", and the MLflow run, if open, KILLED.
     try:
         with _sigterm_as_interrupt():
             reused = reuse(store, key, out_dir) if (multirun and settings.sweep.resume and store) else None
-            uri = resolve_uri(settings.tracking.uri) if settings.tracking.enabled else None
-            earlier = finished_run(reused, uri) if reused is not None else None
-            if earlier is not None:
-                # the job and its MLflow run are both done: a resumed sweep counts it once
-                record.update(mlflow_run_id=earlier["run_id"], mlflow_run_name=earlier["run_name"],
-                              mlflow_tracking_uri=uri, mlflow_experiment_id=earlier["experiment_id"])
-            elif settings.tracking.enabled:
-                # Off the critical path: importing mlflow (~1.4 s), opening the store and
-                # creating the run happen in a thread while the pipeline computes.
-                opening = OpeningRun(settings, key, out_dir, overrides, job_num, sweep,
-                                     previous=previous if multirun else {}, record=record, uri=uri,
-                                     reap_stale=not multirun)
             if reused is not None:
-                if opening is not None:
-                    tracker = opening.wait(record, out_dir, uri)
                 results = reused["results"]
-                record["status"] = "skipped"
-                record["reused_from"] = reused["source"]
+                record.update(status="skipped", reused_from=reused["source"])
                 log.info("resume: job %s already done in %s; reusing its results", job_num, reused["source"])
             else:
                 # A resumed job's earlier files are only reusable as a whole: from here a failure
                 # must not leave its results.json (or an older error.txt) beside this run's record.
                 for name in (RESULTS_FILE, ERROR_FILE):
                     (out_dir / name).unlink(missing_ok=True)
-                cache = StageCache.from_config(settings.cache)
-                results = run_pipeline(settings, out_dir, cache=cache)
-                if opening is not None:
-                    tracker = opening.wait(record, out_dir, uri, results_written=True)
+                results = run_pipeline(settings, out_dir, cache=StageCache.from_config(settings.cache))
                 record["status"] = "ok"
                 if store is not None:
                     # Registered as soon as results.json exists: from here on a resumed sweep
                     # reuses this job even if the process dies while logging to MLflow.
-                    hashes = register(store, key, out_dir, tracker)
-            metrics = _scalar_metrics(results["metrics"])
-            if tracker is not None:
-                timings = {f"time_{k}_s": v for k, v in results.get("timings", {}).items()}
-                verdicts = {f"claim.{c['id']}": f"{c['verdict']} ({c['status']})" for c in results["claims"]}
-                extra = {"repro.dataset_sha256": results.get("dataset_sha256", ""), "repro.status": record["status"]}
-                if reused is not None:
-                    extra["repro.reused_run_dir"] = reused["source"]
-                    extra["repro.reused_mlflow_run_id"] = reused["mlflow_run_id"] or ""
-                tracker.log_metrics({**metrics, **timings}, {**verdicts, **extra})
-                if results.get("dataset_sha256"):
-                    tracker.log_dataset(results["dataset_sha256"], name=f"{getattr(settings.data.source, 'value', settings.data.source)}-data",
-                                        source=str(settings.data.path or f"synthetic seed={settings.seed}"))
-                if settings.tracking.log_artifacts and reused is None:
-                    tracker.log_artifacts(out_dir)
-                tracker.end("FINISHED")
-                if store is not None:  # a rerun finds this run and logs no duplicate
-                    register(store, key, out_dir, tracker, tracked=True, files=hashes)
+                    hashes = register(store, key, out_dir)
     except KeyboardInterrupt as exc:
-        why = f"interrupted ({type(exc).__name__}: {exc or 'Ctrl-C'})"
-        # A sweep job does not wait long for a store still being opened: the launcher of a
-        # Ctrl-C'd sweep kills its workers soon, and a worker stuck here would hold up the
-        # sweep's own shutdown. The opening thread ends the run KILLED if it gets that far.
-        wait_s = 1.0 if multirun else 60.0
-        tracker = tracker or (opening.settle("KILLED", why, timeout=wait_s) if opening is not None else None)
-        # job.json first (one atomic write, ~1 ms): in a Ctrl-C'd sweep the launcher SIGKILLs its
-        # workers soon after they get the SIGINT, and ending the MLflow run takes ~100 ms. A worker
-        # killed even before this write shows as `incomplete`; the sweep reaps its MLflow run.
+        # Not logged now: a Ctrl-C'd sweep's launcher SIGKILLs its workers soon after the SIGINT.
         record.update(status="killed", error=f"interrupted: {exc or 'Ctrl-C'}", finished=now(),
                       duration_s=round(time.time() - started, 3))
         write_json(record, out_dir / JOB_FILE)
-        if tracker is not None:
-            safe_end(tracker, "KILLED", why)
         raise
     except Exception as exc:
-        tracker = tracker or (opening.settle("FAILED", exc, timeout=60.0) if opening is not None else None)
-        if tracker is not None:
-            safe_end(tracker, "FAILED", exc)
-            record["tracking_overhead_s"] = round(tracker.overhead_s, 4)
-        return fail(record, out_dir, exc, multirun, started)
+        failed = fail(record, out_dir, exc, started)
+        if settings.tracking.enabled:
+            failed["mlflow_run_id"] = log_directory(out_dir).get("run_id")
+        if not multirun:
+            raise
+        log.error("job %s failed: %s (the sweep goes on; see %s)", job_num, record["error"], out_dir / ERROR_FILE)
+        return failed
+    metrics = _scalar_metrics(results["metrics"])
     record.update(finished=now(), duration_s=round(time.time() - started, 3), metrics=metrics,
                   cache={k: v.get("hit") for k, v in results.get("cache", {}).items()} if reused is None else {})
-    if tracker is not None:
-        record["tracking_overhead_s"] = round(tracker.overhead_s, 4)
-    write_json(record, out_dir / JOB_FILE)
+    earlier = finished_run(reused, tracking["uri"]) if reused is not None else None
+    if earlier is not None:  # the reused job's MLflow run is in this store: a resumed sweep counts it once
+        record.update(mlflow_run_id=earlier["run_id"], mlflow_run_name=earlier["run_name"],
+                      mlflow_tracking_uri=tracking["uri"], mlflow_experiment_id=earlier["experiment_id"])
+        record["tracking"] = {**tracking, "status": "logged", "run_id": earlier["run_id"],
+                              "parent_run_id": sweep.get("parent_run_id"), "error": None}
+    write_json(record, out_dir / JOB_FILE)  # the record is complete: MLflow only copies it
+    if settings.tracking.enabled and earlier is None:
+        logged = log_directory(out_dir)
+        if logged["status"] == "logged" and store is not None and reused is None:
+            # a rerun finds this run and logs no duplicate
+            register(store, key, out_dir, {"run_id": logged["run_id"], "run_name": logged["run_name"],
+                                           "tracking_uri": logged["uri"], "experiment_id": logged["experiment_id"]},
+                     files=hashes)
+        record = read_json(out_dir / JOB_FILE) or record
     return {"status": record["status"], "metrics": metrics, "run_key": key,
             "mlflow_run_id": record.get("mlflow_run_id")}
 
@@ -257,6 +231,6 @@ def record_refused_job(exc: Exception) -> dict[str, Any]:
     sweep = (read_json(job["sweep_dir"] / SWEEP_FILE) if job["sweep_dir"] is not None else None) or {}
     started = time.time()
     record = new_record(None, job["overrides"], job["job_num"], sweep, out_dir, started)
-    return fail(record, out_dir, exc, True, started)
+    return fail(record, out_dir, exc, started)
 
 

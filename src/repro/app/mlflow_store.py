@@ -5,16 +5,12 @@ migrations (1.5-5 s) run on a temporary file that is renamed into place when com
 Ctrl-C at any moment leaves either no store or a complete one. A half-migrated store found on
 start (left by an older version, or another tool) is replaced when it holds no data, and
 otherwise named in a one-line error with the fix.
-
-Runs of SIGKILLed processes, which cannot end their runs, are marked KILLED by
-:func:`reap_stale_runs` at the next sweep start or single ``repro run`` on this host.
 """
 from __future__ import annotations
 
 import fcntl
 import logging
 import os
-import socket
 import sqlite3
 import uuid
 from contextlib import contextmanager
@@ -24,7 +20,7 @@ from typing import Any, Iterator
 from repro import paths
 from repro.errors import ConfigError
 
-__all__ = ["resolve_uri", "sqlite_path", "ensure_sqlite_store", "get_client", "experiment_id", "reap_stale_runs"]
+__all__ = ["resolve_uri", "sqlite_path", "ensure_sqlite_store", "get_client", "experiment_id"]
 
 log = logging.getLogger("repro.app.tracking")
 
@@ -212,15 +208,9 @@ def _enable_wal(path: Path) -> None:
 def get_client(uri: str, *, sqlite_wal: bool = True):
     """A cached :class:`mlflow.MlflowClient` for ``uri`` (one per process: opening a SQLite
     store imports and configures MLflow's ORM, ~1 s; a worker that runs many jobs pays it once).
-
-    For an ``http(s)`` URI the request retries are capped (unless ``MLFLOW_HTTP_REQUEST_MAX_RETRIES``
-    is set), so a server that is down fails a run in seconds rather than minutes.
     """
     if uri not in _clients:
         path = sqlite_path(uri)
-        if uri.startswith(("http://", "https://")):
-            os.environ.setdefault("MLFLOW_HTTP_REQUEST_MAX_RETRIES", "2")
-            os.environ.setdefault("MLFLOW_HTTP_REQUEST_BACKOFF_FACTOR", "1")
         if path is not None and sqlite_wal:
             _tune_sqlite()
         with _store_lock(uri):
@@ -259,34 +249,3 @@ def experiment_id(client, uri: str, name: str) -> str:
         exp_id = exp.experiment_id
     _experiments[cache_key] = exp_id
     return exp_id
-
-
-def reap_stale_runs(client, exp_id: str) -> list[str]:
-    """Mark KILLED the RUNNING runs whose process (on this host) no longer exists.
-
-    A SIGKILLed sweep cannot end its runs; the next sweep start calls this so that MLflow
-    shows them KILLED rather than forever RUNNING. Runs of other hosts, and of processes
-    that are alive, are left alone.
-    """
-    host = socket.gethostname()
-    reaped = []
-    runs = client.search_runs([exp_id], filter_string="attributes.status = 'RUNNING'", max_results=1000)
-    for run in runs:
-        tags = run.data.tags
-        if tags.get("repro.host") != host:
-            continue
-        try:
-            pid = int(tags.get("repro.pid", ""))
-        except ValueError:
-            continue
-        try:
-            os.kill(pid, 0)
-            continue  # alive
-        except ProcessLookupError:
-            pass
-        except PermissionError:
-            continue
-        client.set_tag(run.info.run_id, "repro.error", f"process {pid} ended without closing the run (killed)")
-        client.set_terminated(run.info.run_id, status="KILLED")
-        reaped.append(run.info.run_id)
-    return reaped

@@ -81,15 +81,17 @@ def git_state(root: str | os.PathLike | None = None) -> dict[str, str]:
     return dict(_git["state"])
 
 
-def run_tags(*, overrides: list[str], run_dir: Path | None = None, **extra: Any) -> dict[str, Any]:
+def run_tags(*, overrides: list[str], run_dir: Path | None = None, git: Mapping[str, str] | None = None,
+             versions: Mapping[str, str] | None = None, **extra: Any) -> dict[str, Any]:
     """The tags every MLflow run of repro carries -- git commit and dirty flag, the override
     string, package versions, the run directory -- plus ``extra`` (``repro.<key>``; ``None``
-    values are left out). Built here only, for job, sweep and ``repro robot`` runs alike."""
-    git = git_state()
+    values are left out). Built here only, for job, sweep and ``repro robot`` runs alike.
+    ``git`` / ``versions``: those the run recorded (results.json), else this process's."""
+    git = git or git_state()
     tags: dict[str, Any] = {
         "mlflow.source.git.commit": git["commit"], "repro.git_dirty": git["dirty"],
         "repro.overrides": " ".join(overrides) or "(none)",
-        **{f"version.{k}": v for k, v in provenance.package_versions().items()},
+        **{f"version.{k}": v for k, v in (versions or provenance.package_versions()).items()},
     }
     if run_dir is not None:
         tags["repro.run_dir"] = str(Path(run_dir).resolve())

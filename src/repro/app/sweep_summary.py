@@ -22,7 +22,7 @@ from repro.stats import DEFAULT_REPLICATE_KEYS, is_replicate_key, mean_interval,
 
 __all__ = [
     "SUMMARY_FILE", "AGGREGATE_FILE", "AGGREGATE_LONG_FILE", "collect_jobs", "write_summary", "aggregate_rows",
-    "group_metrics", "sweep_params",
+    "group_metrics", "sweep_params", "outcome_of",
 ]
 
 
@@ -50,6 +50,23 @@ def collect_jobs(sweep_dir: Path, sweep_id: str | None = None, since: float | No
                          "job_num": int(d.name) if d.name.isdigit() else None,
                          "error": "the job did not report (its process was killed?)"})
     return rows
+
+
+def outcome_of(rows: list[dict], interrupted: BaseException | None = None) -> dict[str, Any]:
+    """The counts of a sweep's job rows (``n_jobs``, ``n_ok``, ..., ``n_bad`` = did not succeed)
+    and the status its parent run ends with: KILLED if interrupted, FAILED if a job did not
+    succeed, else FINISHED (with the reason as ``error``)."""
+    counts = {s: sum(r.get("status") == s for r in rows)
+              for s in ("ok", "skipped", "failed", "killed", "incomplete", "not started")}
+    counts["not_started"] = counts.pop("not started")
+    n_bad = counts["failed"] + counts["killed"] + counts["incomplete"] + counts["not_started"]
+    outcome = {"n_jobs": len(rows), **{f"n_{k}": v for k, v in counts.items()}, "n_bad": n_bad,
+               "status": "FINISHED", "error": None}
+    if interrupted is not None:
+        outcome.update(status="KILLED", error=f"sweep interrupted: {type(interrupted).__name__} {interrupted}")
+    elif n_bad:
+        outcome.update(status="FAILED", error=f"{n_bad} of {len(rows)} jobs did not succeed (see summary.csv)")
+    return outcome
 
 
 def write_summary(rows: list[dict], path: Path) -> list[str]:

@@ -1,257 +1,479 @@
-"""MLflow tracking: one MLflow run per ``repro run``, nested under a sweep's parent run.
+"""MLflow as a copy of the run directory.
 
-With :mod:`repro.app.mlflow_store`, :mod:`repro.app.run_record` and the tracking worker the only
-modules that import mlflow, and only inside functions: ``import mlflow`` costs about a second, which ``repro --help``
-and ``tracking=none`` runs should not pay.
+The run directory is the record: ``results.json`` and ``job.json``'s final status are written
+before MLflow is touched. :func:`log_directory` then copies a *finished* directory into MLflow --
+a run directory as one run, a sweep directory as its parent run with one nested run per job --
+in batches (MLflow's per-request limits), with retries and bounded exponential back-off inside
+``tracking.retry_budget_s``. It is the one function behind both the end of ``repro run`` (and of
+each sweep job, in its own process) and ``repro log DIR``, so the two cannot drift.
 
-What a run records (see docs/tracking.md):
+Idempotent: a run is found by the identity tag ``repro.record_id`` (``job.json``'s
+``record_id``, kept by a job resumed in place), a sweep's parent by ``repro.sweep_key`` and
+``repro.sweep_dir``; found runs are completed (missing params, metrics, artefacts; tags and
+status), never duplicated.
 
-* **params** -- the resolved config flattened to dotted keys (``model.covariance_type``); the
-  paper's claim list is one digest param (its text is in the ``config.yaml`` artefact);
-* **metrics** -- every scalar of results.json ``metrics`` plus stage timings, in one
-  ``log_batch`` per stage (never one call per value: each call is a database transaction);
-* **tags** -- git commit and dirty flag, dataset sha256, seed, the Hydra override string, run
-  key, package versions, claim verdicts, host and pid (used to reap runs of killed processes);
-* **artefacts** -- the run directory (config.yaml, results.json, features.csv, claims.md,
-  model.json, em_trace.csv, figures, Hydra's .hydra/).
-
-Status is honest: FINISHED only after the results were written and logged; FAILED with the
-error text (tag ``repro.error`` and artefact ``error.txt``) when the pipeline raises; KILLED on
-Ctrl-C / SIGTERM. A job's run is logged by its tracking worker (:mod:`repro.app.tracking_worker`),
-which ends it KILLED when the run process dies without ending it (SIGKILL). A run left RUNNING
-anyway (both processes killed, a host crash) is marked KILLED by the next sweep start or single
-``repro run`` on this host (:func:`reap_stale_runs`).
-
-The store itself (SQLite creation, WAL, clients) is :mod:`repro.app.mlflow_store`'s; what a
-run records (params, tags, dataset input) is :mod:`repro.app.run_record`'s.
+If logging fails within the budget the run still stands: ``job.json`` (``sweep.json``) gets
+``"tracking": {"status": "pending", "error": ...}``, one warning line names the URI and what
+failed, and nothing computed is touched. mlflow is imported only inside these functions
+(``import mlflow`` costs about a second that ``tracking=none`` runs never pay).
 """
 from __future__ import annotations
 
+import errno
 import logging
 import os
 import socket
+import threading
 import time
-import traceback
+import uuid
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, Iterable, Iterator, Mapping
+from typing import Any, Callable, Iterable, Mapping
 
+from repro.config.stages import TrackingConfig
 from repro.errors import ConfigError
-from repro.app.mlflow_store import experiment_id, get_client, reap_stale_runs, resolve_uri
-from repro.app.run_record import MAX_VALUE, dataset_input
+from repro.file_names import JOB_FILE, RESULTS_FILE, SWEEP_FILE
+from repro.app.job_record import read_json, write_json
+from repro.app.mlflow_store import experiment_id, get_client, resolve_uri, sqlite_path
+from repro.app.run_record import MAX_VALUE, dataset_input, job_params, run_label, run_tags
 
-__all__ = ["RunTracker", "TrackerBase", "attach_report", "describe_error", "metric_values", "tracked_command"]
+__all__ = ["attach_report", "describe_error", "log_directory", "metric_values", "new_record_id", "open_parent",
+           "settings_record", "tracked_command"]
 
 log = logging.getLogger("repro.app.tracking")
 
-_MAX_PARAMS = 100  # MLflow's per-request limits
-_MAX_TAGS = 100
-_MAX_METRICS = 1000
+_MAX_PARAMS, _MAX_TAGS, _MAX_METRICS = 100, 100, 1000  # MLflow's per-request limits
+_BACKOFF_FIRST_S, _BACKOFF_MAX_S = 0.5, 8.0
+_STATUS = {"ok": "FINISHED", "skipped": "FINISHED", "failed": "FAILED", "killed": "KILLED"}
+_SKIPPED_FILES = (JOB_FILE,)  # rewritten with the tracking result after the copy
+_PERMANENT_CODES = ("INVALID_PARAMETER_VALUE", "RESOURCE_ALREADY_EXISTS", "RESOURCE_DOES_NOT_EXIST", "BAD_REQUEST")
 
 
-def _batches(items: list, size: int) -> Iterator[list]:
-    for i in range(0, len(items), size):
-        yield items[i : i + size]
+# ----------------------------------------------------------------------------- settings
+
+def settings_record(cfg: TrackingConfig) -> dict[str, Any]:
+    """``job.json`` / ``sweep.json``'s ``tracking`` block at the start of a run: where and how it
+    is to be logged (``repro log`` reads it back), status ``pending`` (or ``off``)."""
+    return {"status": "pending" if cfg.enabled else "off", "uri": resolve_uri(cfg.uri) if cfg.enabled else None,
+            "experiment": cfg.experiment_name, "run_name": cfg.run_name, "log_artifacts": cfg.log_artifacts,
+            "sqlite_wal": cfg.sqlite_wal, "retry_budget_s": cfg.retry_budget_s,
+            "request_timeout_s": cfg.request_timeout_s}
 
 
-class TrackerBase:
-    """What every run tracker holds, in this process or through a tracking worker
-    (:class:`RunTracker`, :class:`repro.app.tracking_client.RemoteTracker`): where and under
-    which name the run is logged, the run once it exists, and the seconds its calls took."""
-
-    def __init__(self, uri: str, experiment: str, label: str, *, parent_run_id: str | None,
-                 sqlite_wal: bool, reap_stale: bool):
-        self.uri, self.experiment, self.label = uri, experiment, label
-        self.parent_run_id, self.sqlite_wal, self.reap_stale = parent_run_id, sqlite_wal, reap_stale
-        self.run_id: str | None = None
-        self.experiment_id: str | None = None
-        self.name: str | None = None
-        self.overhead_s = 0.0
-        """Seconds spent in tracking calls (import, store, logging, artefacts; or waiting for
-        the worker that does them)."""
-        self.ended: str | None = None
-
-    # Every public call adds its wall time to the overhead figure the benchmark reports.
-    def _timed(self, fn, *args, **kwargs):
-        start = time.perf_counter()
-        try:
-            return fn(*args, **kwargs)
-        finally:
-            self.overhead_s += time.perf_counter() - start
+def new_record_id() -> str:
+    return uuid.uuid4().hex
 
 
-class RunTracker(TrackerBase):
-    """One MLflow run: created RUNNING at :meth:`start`, ended honestly by :meth:`end`.
+def _settings(record: Mapping[str, Any], uri: str | None) -> dict[str, Any]:
+    defaults = TrackingConfig()
+    got = {**settings_record(defaults), **(record.get("tracking") or {})}
+    got["uri"] = uri or got.get("uri") or resolve_uri(None)
+    if got.get("status") == "off":  # `repro log` of a run that was not tracked: defaults but the uri
+        got.update(log_artifacts=defaults.log_artifacts)
+    return got
 
-    Parameters
-    ----------
-    uri : str
-        Tracking URI.
-    experiment : str
-        Experiment name.
-    label : str
-        Readable part of the run name; ``-<first 12 hex digits of the run id>`` is appended,
-        which makes the name unique (run ids are uuid4s).
-    parent_run_id : str, optional
-        Makes this a nested run (tag ``mlflow.parentRunId``).
-    reap_stale : bool, default False
-        Before creating the run, mark KILLED the experiment's RUNNING runs of processes that
-        no longer exist on this host (:func:`reap_stale_runs`): a single ``repro run`` cleans
-        up after a SIGKILLed one, as a sweep start does.
-    """
 
-    def __init__(self, uri: str, experiment: str, label: str, *, parent_run_id: str | None = None,
-                 sqlite_wal: bool = True, reap_stale: bool = False, owner_pid: int | None = None):
-        super().__init__(uri, experiment, label, parent_run_id=parent_run_id, sqlite_wal=sqlite_wal,
-                         reap_stale=reap_stale)
-        # the process whose death ends the run (repro.pid, judged by reap_stale_runs): the
-        # run process, also when a tracking worker (repro.app.tracking_worker) logs for it
-        self.owner_pid = owner_pid or os.getpid()
+# ----------------------------------------------------------------------------- errors and retries
 
-    def start(self, params: Mapping[str, str], tags: Mapping[str, str]) -> "RunTracker":
-        return self._timed(self._start, params, tags)
+def describe_tracking_error(exc: BaseException, uri: str) -> str:
+    """One line for a failure to log to ``uri`` (SQLAlchemy's messages carry the SQL statement
+    and a link on further lines): a full disk under a SQLite store names the store's file."""
+    text = str(exc).strip()
+    path = sqlite_path(uri)
+    full = "database or disk is full" in text.lower() or "no space left" in text.lower() or \
+        getattr(exc, "errno", None) == errno.ENOSPC
+    if path is not None and full:
+        return (f"{path}: the SQLite tracking store cannot grow (database or disk is full): expected free space "
+                "on its file system; free some, or point tracking.uri at a store elsewhere")
+    for cause, said in (("Connection refused", "connection refused"), ("timed out", "no answer (timed out)"),
+                        ("Name or service not known", "unknown host")):
+        if cause in text:
+            return f"{uri}: {said}"
+    first = text.splitlines()[0] if text else ""
+    return f"{type(exc).__name__}: {first[:300]}" if first else type(exc).__name__
 
-    def _start(self, params, tags):
-        from mlflow.entities import Param, RunTag
 
-        client = get_client(self.uri, sqlite_wal=self.sqlite_wal)
-        exp_id = experiment_id(client, self.uri, self.experiment)
-        if self.reap_stale:
-            reaped = reap_stale_runs(client, exp_id)
-            if reaped:
-                log.info("marked %d run(s) of killed processes KILLED", len(reaped))
-        base_tags = {"repro.host": socket.gethostname(), "repro.pid": str(self.owner_pid)}
-        if self.parent_run_id:
-            base_tags["mlflow.parentRunId"] = self.parent_run_id
-        self.experiment_id = exp_id
-        run = client.create_run(exp_id, run_name=self.label, tags=base_tags)
-        self.run_id = run.info.run_id
-        self.name = f"{self.label}-{self.run_id[:12]}"
-        all_tags = [RunTag("mlflow.runName", self.name)] + [
-            RunTag(k, str(v)[:MAX_VALUE]) for k, v in tags.items()
-        ]
-        all_params = [Param(k[:250], v) for k, v in params.items()]
-        # One transaction for the first 100 params and tags, further ones only if needed.
-        p_batches = list(_batches(all_params, _MAX_PARAMS)) or [[]]
-        t_batches = list(_batches(all_tags, _MAX_TAGS)) or [[]]
-        for i in range(max(len(p_batches), len(t_batches))):
-            client.log_batch(
-                self.run_id,
-                params=p_batches[i] if i < len(p_batches) else [],
-                tags=t_batches[i] if i < len(t_batches) else [],
-            )
-        return self
+def _permanent(exc: BaseException) -> bool:
+    """Errors that another attempt cannot fix (the store is not an MLflow store, a request MLflow
+    refuses); anything else -- connection, timeout, 5xx, a locked or full database -- is retried."""
+    return isinstance(exc, ConfigError) or getattr(exc, "error_code", None) in _PERMANENT_CODES
 
-    def reopen(self, run_id: str, tags: Mapping[str, str]) -> "RunTracker":
-        """Continue an existing run (a resumed sweep's parent): RUNNING again, owned by
-        ``owner_pid`` (``repro.pid``: :func:`reap_stale_runs` judges it by that process, the
-        sweep's, also when its tracking worker reopens it), ``tags`` updated."""
-        return self._timed(self._reopen, run_id, tags)
 
-    def _reopen(self, run_id, tags):
-        from mlflow.entities import RunTag
+def _retrying(fn: Callable[[], Any], deadline: float) -> Any:
+    """``fn()`` with bounded exponential back-off until ``deadline`` (time.monotonic()).
 
-        client = get_client(self.uri, sqlite_wal=self.sqlite_wal)
-        run = client.get_run(run_id)
-        self.run_id, self.experiment_id = run_id, run.info.experiment_id
-        self.name = run.data.tags.get("mlflow.runName") or run.info.run_name
-        client.update_run(run_id, status="RUNNING")
-        own = {"repro.host": socket.gethostname(), "repro.pid": str(self.owner_pid)}
-        items = [RunTag(k, str(v)[:MAX_VALUE]) for k, v in {**tags, **own}.items()]
-        for batch in _batches(items, _MAX_TAGS):
-            client.log_batch(run_id, tags=batch)
-        if "repro.error" in run.data.tags:  # the error of the attempt this one resumes
-            client.delete_tag(run_id, "repro.error")
-        return self
+    Each attempt runs in a daemon thread joined against the deadline, so a server that accepts
+    connections but never answers cannot hold the run past its budget; an attempt left behind
+    then creates at most a RUNNING run tagged with its identity, which ``repro log`` completes."""
+    delay = _BACKOFF_FIRST_S
+    while True:
+        box: dict[str, Any] = {}
 
-    def supersede(self, run_id: str) -> None:
-        """Soft-delete ``run_id`` (restorable with ``mlflow runs restore``), tagged
-        ``repro.superseded_by`` this run: a job rerun in place replaces its earlier run, so a
-        sweep directory has one run per job."""
-        def go():
-            client = get_client(self.uri)
+        def attempt() -> None:
             try:
-                client.set_tag(run_id, "repro.superseded_by", self.run_id)
-                client.delete_run(run_id)
-            except Exception as exc:  # already deleted, or never in this store
-                log.info("could not retire the earlier run %s: %s", run_id, exc)
-        self._timed(go)
+                box["value"] = fn()
+            except BaseException as exc:  # handed to the caller's thread
+                box["error"] = exc
 
-    def log_dataset(self, sha256: str, *, name: str, source: str) -> None:
-        """Record the run's dataset (:func:`dataset_input`) with ``log_inputs``."""
-        self._timed(lambda: get_client(self.uri).log_inputs(self.run_id, [dataset_input(sha256, name=name, source=source)]))
+        thread = threading.Thread(target=attempt, name="repro-tracking", daemon=True)
+        thread.start()
+        thread.join(max(0.0, deadline - time.monotonic()))
+        if thread.is_alive():
+            raise TimeoutError("no answer within the retry budget (tracking.retry_budget_s)")
+        if "error" not in box:
+            return box.get("value")
+        exc = box["error"]
+        if _permanent(exc) or time.monotonic() + delay >= deadline:
+            raise exc
+        log.debug("tracking: %s; retrying in %.1f s", type(exc).__name__, delay)
+        time.sleep(delay)
+        delay = min(2 * delay, _BACKOFF_MAX_S)
 
-    def log_metrics(self, metrics: Mapping[str, Any], tags: Mapping[str, str] | None = None) -> None:
-        """Log scalar metrics (None skipped, bools as 0/1) and tags, in as few batches as allowed."""
-        self._timed(self._log_metrics, metrics, tags or {})
 
-    def _log_metrics(self, metrics, tags):
-        from mlflow.entities import Metric, RunTag
+def _deadline(settings: Mapping[str, Any], budget_s: float | None) -> float:
+    """When the retry budget ends. The budget is for the store; importing mlflow (1-4 s on a busy
+    machine, never a network wait) is done before the clock starts."""
+    import mlflow  # noqa: F401
+    import mlflow.store.tracking.sqlalchemy_store  # noqa: F401 -- the SQLite store's ORM
 
-        now = int(time.time() * 1000)
-        items = [Metric(k[:250], v, now, 0) for k, v in metric_values(metrics).items()]
-        tag_items = [RunTag(k, str(v)[:MAX_VALUE]) for k, v in tags.items()]
-        client = get_client(self.uri)
-        m_batches = list(_batches(items, _MAX_METRICS)) or [[]]
-        t_batches = list(_batches(tag_items, _MAX_TAGS)) or [[]]
-        for i in range(max(len(m_batches), len(t_batches))):
-            client.log_batch(self.run_id, metrics=m_batches[i] if i < len(m_batches) else [],
-                             tags=t_batches[i] if i < len(t_batches) else [])
+    budget = settings.get("retry_budget_s") if budget_s is None else budget_s
+    return time.monotonic() + max(0.0, float(budget or 0.0))
 
-    def log_artifacts(self, directory: str | os.PathLike) -> None:
-        self._timed(self._log_artifacts, directory)
 
-    def _log_artifacts(self, directory, exclude=("job.json",)):
-        # job.json is rewritten after the run ends (final status, overhead), so a copy taken
-        # now would say "running"; temporary files of atomic writes are skipped too.
-        directory = Path(directory)
-        if not directory.is_dir():
-            return
-        client = get_client(self.uri)
-        for path in sorted(directory.iterdir()):
-            if path.name in exclude or ".tmp-" in path.name:
-                continue
-            if path.is_dir():
-                client.log_artifacts(self.run_id, str(path), artifact_path=path.name)
-            else:
-                client.log_artifact(self.run_id, str(path))
+def _client(settings: Mapping[str, Any]):
+    uri = settings["uri"]
+    if uri.startswith(("http://", "https://")):
+        # this module retries (within the budget); MLflow's own retries would multiply it
+        os.environ.setdefault("MLFLOW_HTTP_REQUEST_MAX_RETRIES", "0")
+        os.environ.setdefault("MLFLOW_HTTP_REQUEST_TIMEOUT", str(max(1, int(settings.get("request_timeout_s") or 10))))
+    client = get_client(uri, sqlite_wal=settings.get("sqlite_wal", True))
+    return client, experiment_id(client, uri, settings["experiment"])
 
-    def log_text(self, text: str, name: str) -> None:
-        self._timed(lambda: get_client(self.uri).log_text(self.run_id, text, name))
 
-    def end(self, status: str = "FINISHED", error: BaseException | str | None = None) -> None:
-        """Terminate the run; ``error`` (FAILED / KILLED) is stored as tag and ``error.txt``."""
-        if self.run_id is None or self.ended:
-            return
-        self._timed(self._end, status, describe_error(error) if error is not None else None)
+# ----------------------------------------------------------------------------- MLflow writes
 
-    def end_described(self, status: str, error: tuple[str, str] | None) -> None:
-        """:meth:`end` with the error already described (:func:`describe_error`), as a
-        tracking worker receives it."""
-        if self.run_id is None or self.ended:
-            return
-        self._timed(self._end, status, error)
+def _batches(items: list, size: int) -> list[list]:
+    return [items[i: i + size] for i in range(0, len(items), size)] or [[]]
 
-    def _end(self, status, error):
-        client = get_client(self.uri)
-        if error is not None:
-            summary, text = error
-            try:
-                client.set_tag(self.run_id, "repro.error", summary[:MAX_VALUE] or "error")
-                client.log_text(self.run_id, text, "error.txt")
-            except Exception as exc:  # the status below matters more than the text
-                log.warning("could not record the error of run %s: %s", self.run_id, exc)
-        client.set_terminated(self.run_id, status=status)
-        self.ended = status
 
+def _log_batched(client, run_id: str, *, metrics: Mapping[str, float] = {}, params: Mapping[str, str] = {},
+                 tags: Mapping[str, Any] = {}) -> None:
+    from mlflow.entities import Metric, Param, RunTag
+
+    now = int(time.time() * 1000)
+    m = _batches([Metric(k[:250], v, now, 0) for k, v in metrics.items()], _MAX_METRICS)
+    p = _batches([Param(k[:250], str(v)[:MAX_VALUE]) for k, v in params.items()], _MAX_PARAMS)
+    t = _batches([RunTag(k, str(v)[:MAX_VALUE]) for k, v in tags.items()], _MAX_TAGS)
+    for i in range(max(len(m), len(p), len(t))):
+        client.log_batch(run_id, metrics=m[i] if i < len(m) else [], params=p[i] if i < len(p) else [],
+                         tags=t[i] if i < len(t) else [])
+
+
+def _find(client, exp_id: str, tags: Mapping[str, str]):
+    where = " and ".join(f"tags.`{k}` = '{v}'" for k, v in tags.items())
+    found = client.search_runs([exp_id], filter_string=where, order_by=["attributes.start_time DESC"], max_results=1)
+    return found[0] if len(found) else None
+
+
+def _upload(client, run_id: str, directory: Path, *, exclude: Iterable[str], already: set[str]) -> None:
+    for path in sorted(directory.iterdir()):
+        if path.name in exclude or ".tmp-" in path.name or path.name in already:
+            continue
+        if path.is_dir():
+            client.log_artifacts(run_id, str(path), artifact_path=path.name)
+        else:
+            client.log_artifact(run_id, str(path))
+
+
+def _write_run(client, exp_id: str, content: dict[str, Any], *, identity: Mapping[str, str],
+               parent_run_id: str | None, log_artifacts: bool) -> dict[str, str]:
+    """Find (by ``identity``) or create the run of ``content`` and complete it: params and
+    metrics it lacks, every tag, artefacts it lacks, the status."""
+    run = _find(client, exp_id, identity)
+    base = {**identity, **({"mlflow.parentRunId": parent_run_id} if parent_run_id else {})}
+    if run is None:
+        run = client.create_run(exp_id, run_name=content["label"], tags=base)
+        have_params, have_metrics, have_artifacts, status = {}, {}, set(), "RUNNING"
+    else:
+        have_params, have_metrics, status = run.data.params, run.data.metrics, run.info.status
+        have_artifacts = {a.path for a in client.list_artifacts(run.info.run_id)}
+    run_id = run.info.run_id
+    name = f"{content['label']}-{run_id[:12]}"
+    _log_batched(client, run_id,
+                 params={k: v for k, v in content["params"].items() if k[:250] not in have_params},
+                 metrics={k: v for k, v in content["metrics"].items() if have_metrics.get(k[:250]) != v},
+                 tags={**content["tags"], **base, "mlflow.runName": name})
+    has_inputs = bool(getattr(getattr(run, "inputs", None), "dataset_inputs", None))
+    if content.get("dataset") and not has_inputs:
+        client.log_inputs(run_id, [dataset_input(**content["dataset"])])
+    if log_artifacts and content.get("artifacts_dir"):
+        _upload(client, run_id, Path(content["artifacts_dir"]), exclude=_SKIPPED_FILES, already=have_artifacts)
+    for artefact in content.get("extra_artifacts", ()):
+        if Path(artefact).name not in have_artifacts:
+            client.log_artifact(run_id, str(artefact))
+    superseded = content.get("supersedes")
+    if superseded and superseded != run_id:
+        try:  # soft-deleted, restorable: a job directory keeps one run per job
+            client.set_tag(superseded, "repro.superseded_by", run_id)
+            client.delete_run(superseded)
+        except Exception as exc:  # already deleted, or never in this store
+            log.info("could not retire the earlier run %s: %s", superseded, exc)
+    if status != content["status"]:
+        client.set_terminated(run_id, status=content["status"])
+    return {"run_id": run_id, "run_name": name, "experiment_id": exp_id}
+
+
+# ----------------------------------------------------------------------------- what a directory holds
 
 def metric_values(metrics: Mapping[str, Any]) -> dict[str, float]:
     """The loggable metrics of ``metrics``: numbers as floats (bools as 0/1), the rest left out."""
     return {k: float(v) for k, v in metrics.items() if v is not None and isinstance(v, (int, float))}
 
 
+def _git_tags(results: Mapping[str, Any]) -> dict[str, str] | None:
+    git = (results.get("provenance") or {}).get("git")
+    if not git:
+        return None
+    dirty = git.get("dirty")
+    return {"commit": git.get("commit") or "unknown", "dirty": "unknown" if dirty is None else str(bool(dirty)).lower()}
+
+
+def _job_content(run_dir: Path, job: Mapping[str, Any], settings: Mapping[str, Any]) -> dict[str, Any]:
+    """What the MLflow run of a finished job directory holds, from its files only."""
+    results = read_json(run_dir / RESULTS_FILE) if job.get("status") in ("ok", "skipped") else None
+    results = results or {}
+    config = results.get("config") or {}
+    overrides = list(job.get("overrides") or [])
+    label = settings.get("run_name") or run_label(overrides, config.get("experiment") or job.get("experiment"))
+    if job.get("job_num") is not None:
+        label = f"{label} #{job['job_num']}"
+    tags = run_tags(overrides=overrides, run_dir=run_dir, seed=config.get("seed"), run_key=job.get("run_key"),
+                    experiment=config.get("experiment") or "", job_num=job.get("job_num"), sweep_id=job.get("sweep_id"),
+                    git=_git_tags(results), versions=results.get("versions"))
+    tags.update({"repro.status": job.get("status"), "repro.host": job.get("host") or socket.gethostname()})
+    tags.update({f"claim.{c['id']}": f"{c['verdict']} ({c['status']})" for c in results.get("claims") or []})
+    if results.get("dataset_sha256"):
+        tags["repro.dataset_sha256"] = results["dataset_sha256"]
+    if job.get("reused_from"):
+        tags["repro.reused_run_dir"] = job["reused_from"]
+    if job.get("error"):
+        tags["repro.error"] = job["error"]
+    metrics = metric_values({**(results.get("metrics") or {}),
+                             **{f"time_{k}_s": v for k, v in (results.get("timings") or {}).items()}})
+    dataset = None
+    if results.get("dataset_sha256"):
+        data = config.get("data") or {}
+        dataset = {"sha256": results["dataset_sha256"], "name": f"{data.get('source', 'synthetic')}-data",
+                   "source": str(data.get("path") or f"synthetic seed={config.get('seed')}")}
+    return {"label": label, "params": job_params(config) if config else {}, "tags": tags, "metrics": metrics,
+            "dataset": dataset, "status": _STATUS[job["status"]], "supersedes": job.get("supersedes"),
+            # a reused job's files are its source's, logged with that run
+            "artifacts_dir": None if job.get("status") == "skipped" else str(run_dir)}
+
+
+# ----------------------------------------------------------------------------- the one function
+
+def log_directory(path: str | os.PathLike, *, uri: str | None = None, budget_s: float | None = None,
+                  parent_run_id: str | None = None) -> dict[str, Any]:
+    """Log the finished run directory or sweep directory ``path`` to MLflow, or complete it.
+
+    ``uri`` / ``budget_s`` override the directory's recorded settings (``job.json`` /
+    ``sweep.json``'s ``tracking`` block). Returns ``{"status": "logged" | "pending", "uri", "error",
+    "run_id", ...}`` and records the same in the directory's record; a directory that is not a
+    finished run or sweep is a :class:`ConfigError` before any MLflow call.
+    """
+    path = Path(path)
+    if (path / SWEEP_FILE).is_file():
+        return _log_sweep(path, uri, budget_s)
+    job = read_json(path / JOB_FILE)
+    if job is None:
+        raise ConfigError(f"{path}: no readable {JOB_FILE} or {SWEEP_FILE}: not a run or sweep directory of `repro run`")
+    if job.get("status") not in _STATUS:
+        raise ConfigError(f"{path / JOB_FILE} says the run {job.get('status') or 'has no status'} "
+                          f"(pid {job.get('pid')} on {job.get('host')}): only a finished run is logged")
+    settings = _settings(job, uri)
+    return _log_job(path, job, settings, _deadline(settings, budget_s), parent_run_id)
+
+
+def _sweep_parent_id(run_dir: Path, job: Mapping[str, Any]) -> str | None:
+    if job.get("job_num") is None:
+        return None
+    return (read_json(run_dir.parent / SWEEP_FILE) or {}).get("parent_run_id")
+
+
+def _log_job(run_dir: Path, job: dict, settings: dict, deadline: float, parent_run_id: str | None) -> dict[str, Any]:
+    start = time.perf_counter()
+    parent_run_id = parent_run_id or _sweep_parent_id(run_dir, job)
+
+    def attempt():
+        content = _job_content(run_dir, job, settings)
+        client, exp_id = _client(settings)
+        return _write_run(client, exp_id, content, identity={"repro.record_id": job.get("record_id") or ""},
+                          parent_run_id=parent_run_id, log_artifacts=settings.get("log_artifacts", True))
+
+    if not job.get("record_id"):  # a record of an older version: give it an identity now
+        job["record_id"] = new_record_id()
+    try:
+        info = _retrying(attempt, deadline)
+    except KeyboardInterrupt:
+        _mark(run_dir / JOB_FILE, job, settings, error="interrupted while logging", elapsed=time.perf_counter() - start)
+        raise
+    except Exception as exc:
+        error = describe_tracking_error(exc, settings["uri"])
+        _mark(run_dir / JOB_FILE, job, settings, error=error, elapsed=time.perf_counter() - start)
+        log.warning("tracking: %s is complete on disk but not in MLflow at %s (%s); `repro log %s` logs it later",
+                    run_dir, settings["uri"], error, run_dir)
+        return {"status": "pending", "uri": settings["uri"], "error": error}
+    job.update(mlflow_run_id=info["run_id"], mlflow_run_name=info["run_name"], mlflow_tracking_uri=settings["uri"],
+               mlflow_experiment_id=info["experiment_id"])
+    _mark(run_dir / JOB_FILE, job, settings, logged=info, parent_run_id=parent_run_id,
+          elapsed=time.perf_counter() - start)
+    return {"status": "logged", "uri": settings["uri"], "error": None, **info}
+
+
+def _mark(record_file: Path, record: dict, settings: dict, *, error: str | None = None,
+          logged: Mapping[str, str] | None = None, parent_run_id: str | None = None, elapsed: float = 0.0) -> None:
+    block = {**settings, "status": "logged" if logged else "pending", "error": error}
+    if logged:
+        block.update(run_id=logged["run_id"], parent_run_id=parent_run_id)
+    record["tracking"] = block
+    if record_file.name == JOB_FILE:
+        record["tracking_overhead_s"] = round(elapsed, 4)
+    write_json(record, record_file)
+
+
+# ----------------------------------------------------------------------------- sweeps
+
+def _parent_content(state: Mapping[str, Any]) -> dict[str, Any]:
+    parent = state.get("parent") or {}
+    return {"label": parent.get("label") or "sweep", "params": parent.get("params") or {},
+            "tags": parent.get("tags") or {}, "metrics": {}, "status": "RUNNING"}
+
+
+def _parent_identity(state: Mapping[str, Any]) -> dict[str, str]:
+    return {"repro.sweep_key": state.get("sweep_key") or "", "repro.sweep_dir": str(state.get("sweep_dir") or "")}
+
+
+def open_parent(sweep_dir: str | os.PathLike) -> str | None:
+    """Find (a sweep resumed in place) or create the sweep's parent run, RUNNING, and name it in
+    ``sweep.json`` (where the jobs read it); None (logged) if the store cannot be reached within
+    the budget -- the sweep's end, or ``repro log``, creates it then."""
+    sweep_file = Path(sweep_dir) / SWEEP_FILE
+    state = read_json(sweep_file) or {}
+    settings = _settings(state, None)
+
+    def attempt():
+        client, exp_id = _client(settings)
+        found = _find(client, exp_id, _parent_identity(state))
+        if found is not None and found.info.status != "RUNNING":
+            client.update_run(found.info.run_id, status="RUNNING")  # resumed: running again
+        return _write_run(client, exp_id, _parent_content(state), identity=_parent_identity(state),
+                          parent_run_id=None, log_artifacts=False)
+
+    try:
+        info = _retrying(attempt, _deadline(settings, None))
+    except Exception as exc:
+        log.error("sweep: could not open the parent MLflow run at %s (%s); the jobs run all the same and "
+                  "the sweep's end (or `repro log %s`) creates it", settings["uri"], describe_tracking_error(exc, settings["uri"]),
+                  sweep_dir)
+        return None
+    state = read_json(sweep_file) or state  # re-read: only the parent's fields are this function's
+    state.update(_parent_fields(info, settings))
+    write_json(state, sweep_file)
+    return info["run_id"]
+
+
+def _parent_fields(info: Mapping[str, str], settings: Mapping[str, Any]) -> dict[str, Any]:
+    return {"parent_run_id": info["run_id"], "parent_run_name": info["run_name"], "tracking_uri": settings["uri"],
+            "experiment_name": settings["experiment"], "experiment_id": info["experiment_id"]}
+
+
+def _log_sweep(sweep_dir: Path, uri: str | None, budget_s: float | None) -> dict[str, Any]:
+    """The parent (found or created), each job's run (logged if pending, nested under the parent),
+    then the parent's counts, per-group metrics, tables and status (from ``sweep.json``'s
+    ``outcome``, written by the sweep's end; a sweep that never ended is KILLED)."""
+    from repro.app.sweep_summary import (AGGREGATE_FILE, AGGREGATE_LONG_FILE, SUMMARY_FILE, collect_jobs,
+                                         group_metrics, outcome_of)
+
+    sweep_file = sweep_dir / SWEEP_FILE
+    state = read_json(sweep_file)
+    if state is None:
+        raise ConfigError(f"{sweep_file}: not readable JSON")
+    settings = _settings(state, uri)
+    deadline = _deadline(settings, budget_s)
+    outcome = state.get("outcome") or {**outcome_of(collect_jobs(sweep_dir)), "status": "KILLED",
+                                       "error": "the sweep ended without writing its summary (killed?)"}
+    metrics = {k: v for k, v in outcome.items() if k.startswith("n_") or k == "wall_s"}
+    try:
+        import pandas as pd
+
+        metrics.update(group_metrics(pd.read_csv(sweep_dir / AGGREGATE_FILE)))
+    except (OSError, ValueError):  # no aggregate (a killed sweep): the counts still go
+        pass
+    content = {**_parent_content(state), "metrics": metric_values(metrics), "status": "RUNNING",
+               "extra_artifacts": [p for p in (sweep_dir / n for n in (SUMMARY_FILE, AGGREGATE_FILE, AGGREGATE_LONG_FILE))
+                                   if p.is_file()]}
+    if outcome.get("error"):
+        content["tags"] = {**content["tags"], "repro.error": outcome["error"]}
+    start = time.perf_counter()
+
+    def parent_attempt():
+        client, exp_id = _client(settings)
+        return _write_run(client, exp_id, content, identity=_parent_identity(state), parent_run_id=None,
+                          log_artifacts=False)
+
+    try:
+        info = _retrying(parent_attempt, deadline)
+    except Exception as exc:
+        error = describe_tracking_error(exc, settings["uri"])
+        _mark(sweep_file, state, settings, error=error)
+        log.warning("tracking: sweep %s is complete on disk but not in MLflow at %s (%s); `repro log %s` logs it later",
+                    sweep_dir, settings["uri"], error, sweep_dir)
+        return {"status": "pending", "uri": settings["uri"], "error": error}
+    state.update(_parent_fields(info, settings))
+    write_json(state, sweep_file)
+    children, pending, errors = 0, 0, []
+    for job_dir in sorted((d for d in sweep_dir.iterdir() if (d / JOB_FILE).is_file()),
+                          key=lambda d: (len(d.name), d.name)):
+        job = read_json(job_dir / JOB_FILE) or {}
+        if job.get("status") not in _STATUS:
+            continue  # running (its process died): counted incomplete in the outcome
+        block = job.get("tracking") or {}
+        if block.get("status") == "logged" and block.get("uri") == settings["uri"] and block.get("parent_run_id") == info["run_id"]:
+            children += 1
+            continue
+        result = _log_job(job_dir, job, _settings(job, uri or settings["uri"]), deadline, info["run_id"])
+        if result["status"] == "logged":
+            children += 1
+        else:
+            pending += 1
+            errors.append(result["error"])
+    content["status"] = outcome.get("status") or "FINISHED"
+
+    def close_attempt():
+        client, exp_id = _client(settings)
+        return _write_run(client, exp_id, content, identity=_parent_identity(state), parent_run_id=None,
+                          log_artifacts=False)
+
+    try:  # ended with its status even when some jobs' runs are pending: never left RUNNING
+        info = _retrying(close_attempt, max(deadline, time.monotonic() + 1.0))
+    except Exception as exc:
+        errors.append(describe_tracking_error(exc, settings["uri"]))
+    if pending or errors:
+        _mark(sweep_file, state, settings, error=f"{pending} job run(s) not logged; {errors[0]}" if errors else None)
+        return {"status": "pending", "uri": settings["uri"], "error": errors[0] if errors else None,
+                "children": children, **info}
+    _mark(sweep_file, state, settings, logged=info)
+    log.debug("tracking: sweep %s logged in %.2f s", sweep_dir, time.perf_counter() - start)
+    return {"status": "logged", "uri": settings["uri"], "error": None, "children": children, **info}
+
+
+# ----------------------------------------------------------------------------- other commands
+
 def describe_error(error: BaseException | str) -> tuple[str, str]:
     """(one-line summary, full text with traceback) of a run's error."""
+    import traceback
+
     if isinstance(error, str):
         return error, error
     text = "".join(traceback.format_exception(type(error), error, error.__traceback__))
@@ -273,32 +495,43 @@ def attach_report(run: Mapping[str, str], files: Iterable[str | os.PathLike], *,
         raise
     except Exception as exc:
         raise ConfigError(f"tracking: cannot attach the report to MLflow run {run['run_id']} at {uri}: "
-                          f"{type(exc).__name__}: {exc}") from exc
+                          f"{describe_tracking_error(exc, uri)}") from exc
+
+
+class _CommandRun:
+    """The MLflow run of a non-pipeline command (``repro robot``), open while it runs."""
+
+    def __init__(self, client, run_id: str, name: str, uri: str):
+        self.client, self.run_id, self.name, self.uri = client, run_id, name, uri
+
+    def log_metrics(self, metrics: Mapping[str, Any]) -> None:
+        _log_batched(self.client, self.run_id, metrics=metric_values(metrics))
 
 
 @contextmanager
 def tracked_command(cfg, *, label: str, params: Mapping[str, str], tags: Mapping[str, str],
                     out_dir: str | os.PathLike):
-    """One MLflow run around a non-pipeline command (e.g. ``repro robot``), ended honestly.
-
-    ``cfg`` is a :class:`repro.config.TrackingConfig`; with ``cfg.enabled`` false nothing is
-    logged and ``None`` is yielded. The run is FINISHED (after the files of ``out_dir`` are
-    logged as artefacts) only if the body returns; an exception ends it FAILED with the error,
-    Ctrl-C ends it KILLED.
-    """
+    """One MLflow run around a non-pipeline command (``repro robot``), ended honestly: FINISHED
+    after ``out_dir``'s files are logged, FAILED with the error, KILLED on Ctrl-C. ``cfg`` is a
+    :class:`TrackingConfig`; disabled, nothing is logged and ``None`` is yielded."""
     if not cfg.enabled:
         yield None
         return
-    tracker = RunTracker(resolve_uri(cfg.uri), cfg.experiment_name, cfg.run_name or label, sqlite_wal=cfg.sqlite_wal)
-    tracker.start(params, tags)
+    settings = settings_record(cfg)
+    client, exp_id = _client(settings)
+    run = client.create_run(exp_id, run_name=cfg.run_name or label)
+    tracker = _CommandRun(client, run.info.run_id, f"{cfg.run_name or label}-{run.info.run_id[:12]}", settings["uri"])
+    _log_batched(client, tracker.run_id, params=params, tags={**tags, "mlflow.runName": tracker.name})
     try:
         yield tracker
-    except KeyboardInterrupt:
-        tracker.end("KILLED", "interrupted (SIGINT)")
-        raise
     except BaseException as exc:
-        tracker.end("FAILED", exc)
+        status = "KILLED" if isinstance(exc, KeyboardInterrupt) else "FAILED"
+        try:
+            client.set_tag(tracker.run_id, "repro.error", describe_error(exc)[0][:MAX_VALUE] or "error")
+            client.set_terminated(tracker.run_id, status=status)
+        except Exception as end_exc:  # the command's own error is the one to see
+            log.warning("could not end MLflow run %s as %s: %s", tracker.run_id, status, end_exc)
         raise
     if cfg.log_artifacts:
-        tracker.log_artifacts(out_dir)
-    tracker.end("FINISHED")
+        _upload(client, tracker.run_id, Path(out_dir), exclude=_SKIPPED_FILES, already=set())
+    client.set_terminated(tracker.run_id, status="FINISHED")

@@ -179,6 +179,13 @@ class TrackingConfig:
     sqlite_wal: bool = True
     """SQLite stores: WAL journal + ``synchronous=NORMAL`` (10x cheaper commits, readers do
     not block writers). Set false when the database is on a network file system."""
+    retry_budget_s: float = 30.0
+    """Total seconds a finished run may spend logging itself to MLflow, retries with bounded
+    exponential back-off included (0: one attempt). When it runs out the run still ends ``ok``:
+    ``job.json`` says ``"tracking": {"status": "pending"}`` and ``repro log DIR`` logs it later."""
+    request_timeout_s: float = 10.0
+    """Seconds one HTTP request to a tracking server may take (``$MLFLOW_HTTP_REQUEST_TIMEOUT``
+    wins when set): a server that accepts but never answers costs one such wait per attempt."""
 
 
 @dataclass
