@@ -4,11 +4,9 @@ from __future__ import annotations
 import json
 import os
 import signal
-import socket
 import subprocess
 import sys
 import time
-import urllib.request
 from pathlib import Path
 
 import pytest
@@ -17,6 +15,7 @@ from repro.app.jobs import run_job
 from repro.app.run_record import flatten, run_label
 
 from conftest import SMALL, compose, run_cli
+from mlflow_server import MlflowServer, free_port
 
 
 def _client(env):
@@ -76,6 +75,7 @@ def test_run_is_logged_completely(tmp_path, tracking_env):
     # the local job record
     job = json.loads((out / "job.json").read_text())
     assert job["status"] == "ok" and job["mlflow_run_id"] == run.info.run_id and job["tracking_overhead_s"] > 0
+    assert job["tracking"]["status"] == "logged" and t["repro.record_id"] == job["record_id"]
 
 
 def test_run_names_are_unique_and_readable(tmp_path, tracking_env):
@@ -102,133 +102,104 @@ def test_failed_run_is_failed_with_its_error(tmp_path, tracking_env):
     assert job["status"] == "failed" and "train_videos_per_gesture" in job["error"]
 
 
-def test_interrupted_run_is_killed(tmp_path, tracking_env, monkeypatch):
+def test_an_interrupted_run_is_recorded_killed_on_disk_and_repro_log_logs_it_killed(tmp_path, tracking_env, monkeypatch):
+    """Ctrl-C: job.json says killed before anything else (a sweep's launcher SIGKILLs its workers
+    soon after the SIGINT), and no MLflow call is made; `repro log` records the run KILLED later."""
     import repro.app.jobs
+    from repro.app.tracking import log_directory
 
     def interrupted(*a, **k):
         raise KeyboardInterrupt
 
     monkeypatch.setattr(repro.app.jobs, "run_pipeline", interrupted)  # the name the job calls
+    monkeypatch.setattr(repro.app.jobs, "log_directory", lambda *a, **k: pytest.fail("logged while interrupted"))
     with pytest.raises(KeyboardInterrupt):
         run_job(compose("run", SMALL), tmp_path / "x", overrides=[])
+    job = json.loads((tmp_path / "x" / "job.json").read_text())
+    assert job["status"] == "killed" and job["tracking"]["status"] == "pending"
+    assert _runs(tracking_env) == []
+    assert log_directory(tmp_path / "x")["status"] == "logged"
     [run] = _runs(tracking_env)
-    assert run.info.status == "KILLED"
-    assert json.loads((tmp_path / "x" / "job.json").read_text())["status"] == "killed"
+    assert run.info.status == "KILLED" and "interrupted" in run.data.tags["repro.error"]
 
 
-def test_an_interrupted_job_says_killed_before_it_talks_to_mlflow(tmp_path, tracking_env, monkeypatch):
-    """Issue 11, defect 7: a Ctrl-C'd sweep's launcher SIGKILLs its workers shortly after the
-    SIGINT, so job.json must say `killed` before the (slow) MLflow call that ends the run."""
-    import repro.app.jobs
-
-    seen = []
-
-    def interrupted(*a, **k):
-        raise KeyboardInterrupt
-
-    real_end = repro.app.jobs.safe_end
-
-    def end(tracker, status, error):
-        seen.append(json.loads((tmp_path / "x" / "job.json").read_text())["status"])
-        real_end(tracker, status, error)
-
-    monkeypatch.setattr(repro.app.jobs, "run_pipeline", interrupted)
-    monkeypatch.setattr(repro.app.jobs, "safe_end", end)
-    with pytest.raises(KeyboardInterrupt):
-        run_job(compose("run", SMALL), tmp_path / "x", overrides=[])
-    assert seen == ["killed"]
-
-
-def test_sigint_ends_a_real_run_killed(tmp_path, tracking_env):
-    """Ctrl-C of a real `repro run` process: the MLflow run ends KILLED, exit status 130."""
+def test_sigint_of_a_real_run_exits_130_and_leaves_it_killed(tmp_path, tracking_env):
+    """Ctrl-C of a real `repro run` process inside its pipeline: exit status 130, job.json
+    killed, no results.json, nothing in MLflow until `repro log`."""
     exe = Path(sys.executable).with_name("repro")
     out = tmp_path / "run"
     # A million timing repeats (a Python loop, so Ctrl-C lands between two of them) keep the run
-    # inside its pipeline for minutes, however late the background thread names the MLflow run
-    # on a loaded machine: a long silhouette (one C call) ended first under load 10 and the run
-    # finished with exit 0. The test's stage cache (REPRO_CACHE_DIR of tracking_env) is its own.
+    # inside its pipeline for minutes on any machine.
     small = [o for o in SMALL if not o.startswith("metrics.timing_repeats=")]
     args = [str(exe), "run", *small, "metrics.timing_repeats=1000000", f"hydra.run.dir={out}"]
     proc = subprocess.Popen(args, env={**os.environ, **tracking_env}, stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True)
     # Interrupt once the data stage is stored in the (private, so always cold) cache: the run is
-    # then inside the pipeline, whatever the machine's speed. A fixed delay after the MLflow run
-    # appeared raced: it could land inside MLflow's own set-up or after the pipeline had finished.
+    # then inside the pipeline, whatever the machine's speed.
     data_entries = Path(tracking_env["REPRO_CACHE_DIR"]) / "data"
     deadline = time.time() + 120
-    # (and once the MLflow run, opened in a background thread, is named in job.json)
-    def live_run():
-        try:
-            return json.loads((out / "job.json").read_text()).get("mlflow_run_id")
-        except (OSError, ValueError):
-            return None
-
     try:
-        while time.time() < deadline and proc.poll() is None:
-            if list(data_entries.glob("*/*/manifest.json")) and live_run():
-                break
+        while time.time() < deadline and proc.poll() is None and not list(data_entries.glob("*/*/manifest.json")):
             time.sleep(0.02)
         assert proc.poll() is None, proc.communicate()[0]
-        job = json.loads((out / "job.json").read_text())
-        assert job.get("mlflow_run_id"), job
         proc.send_signal(signal.SIGINT)
-        # Python raises KeyboardInterrupt between bytecodes; a stage before the timing loop may
-        # be inside one C call when the signal comes
         output, _ = proc.communicate(timeout=180)
     finally:
         if proc.poll() is None:  # a failed wait: the million repeats must not outlive the test
             proc.kill()
             proc.communicate()
     assert proc.returncode == 130, output
-    run = _client(tracking_env).get_run(job["mlflow_run_id"])
-    assert run.info.status == "KILLED", output
     assert json.loads((out / "job.json").read_text())["status"] == "killed"
     assert not (out / "results.json").exists()
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+    assert _runs(tracking_env) == []
+    logged = run_cli("log", str(out), env=tracking_env)
+    assert logged.returncode == 0, logged.stderr
+    assert [r.info.status for r in _runs(tracking_env)] == ["KILLED"]
 
 
 def test_real_mlflow_server(tmp_path, mlflow_template_db):
-    """`repro run tracking.uri=http://127.0.0.1:PORT` against a real `mlflow server`."""
+    """A `repro run` whose tracking.uri points at nothing ends ok (exit 0, results.json, one
+    warning line naming the URI, job.json `pending`); once an `mlflow server` listens there,
+    `repro log` logs it, and a second `repro log` adds nothing (one run). Then a run against the
+    live server is logged completely and its report attached."""
     import shutil
 
     db = tmp_path / "server.db"
     shutil.copyfile(mlflow_template_db, db)
-    port = _free_port()
-    server = subprocess.Popen(
-        [str(Path(sys.executable).with_name("mlflow")), "server", "--host", "127.0.0.1", "--port", str(port),
-         "--backend-store-uri", f"sqlite:///{db}", "--artifacts-destination", str(tmp_path / "artifacts"),
-         "--workers", "1"],
-        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True,
-        # the server's job runner (for GenAI jobs) triples its start-up time and is not needed
-        env={**os.environ, "MLFLOW_SERVER_ENABLE_JOB_EXECUTION": "false"},
-    )
-    uri = f"http://127.0.0.1:{port}"
+    server = MlflowServer(db, tmp_path / "artifacts")
+    uri = server.uri
+    env = {"REPRO_CACHE_DIR": str(tmp_path / "cache")}
+    away = tmp_path / "away"
+    start = time.time()
+    proc = run_cli("run", *SMALL, f"tracking.uri={uri}", "tracking.experiment_name=server-test",
+                   "tracking.retry_budget_s=2", f"hydra.run.dir={away}", env=env)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert time.time() - start < 120
+    said = proc.stdout + proc.stderr  # Hydra's console log is stdout
+    warnings = [line for line in said.splitlines() if "not in MLflow" in line]
+    assert len(warnings) == 1 and uri in warnings[0] and "repro log" in warnings[0], said[-3000:]
+    assert "Traceback" not in said
+    results = json.loads((away / "results.json").read_text())
+    job = json.loads((away / "job.json").read_text())
+    assert job["status"] == "ok" and job["tracking"]["status"] == "pending" and uri in job["tracking"]["error"]
     try:
-        deadline = time.time() + 90
-        while True:
-            try:
-                with urllib.request.urlopen(f"{uri}/health", timeout=2) as r:
-                    if r.status == 200:
-                        break
-            except OSError:
-                pass
-            assert server.poll() is None, server.stdout.read()
-            assert time.time() < deadline, "mlflow server did not come up"
-            time.sleep(0.3)
+        server.start()
+        client = server.client()
+        for _ in range(2):
+            logged = run_cli("log", str(away), env=env)
+            assert logged.returncode == 0, logged.stderr[-3000:]
+            exp = client.get_experiment_by_name("server-test")
+            [run] = client.search_runs([exp.experiment_id])
+            assert run.info.status == "FINISHED"
+            assert run.data.metrics["silhouette_train"] == pytest.approx(results["metrics"]["silhouette_train"])
+            assert json.loads((away / "job.json").read_text())["tracking"]["status"] == "logged"
+        assert len(client.get_metric_history(run.info.run_id, "silhouette_train")) == 1  # completed, not re-logged
+
         out = tmp_path / "run"
         proc = run_cli("run", *SMALL, f"tracking.uri={uri}", "tracking.experiment_name=server-test",
-                       f"hydra.run.dir={out}", env={"REPRO_CACHE_DIR": str(tmp_path / "cache")})
+                       f"hydra.run.dir={out}", env=env)
         assert proc.returncode == 0, proc.stderr[-3000:]
-        from mlflow import MlflowClient
-
-        client = MlflowClient(tracking_uri=uri)
-        exp = client.get_experiment_by_name("server-test")
-        [run] = client.search_runs([exp.experiment_id])
+        run = client.get_run(json.loads((out / "job.json").read_text())["mlflow_run_id"])
         results = json.loads((out / "results.json").read_text())
         assert run.info.status == "FINISHED"
         assert run.data.metrics["silhouette_train"] == pytest.approx(results["metrics"]["silhouette_train"])
@@ -250,24 +221,173 @@ def test_real_mlflow_server(tmp_path, mlflow_template_db):
         assert run.info.run_id in md and uri in md
         assert {f.path for f in client.list_artifacts(run.info.run_id, "report")} == {"report/index.html", "report/report.md"}
     finally:
-        os.killpg(server.pid, signal.SIGTERM)
-        try:
-            server.wait(timeout=20)
-        except subprocess.TimeoutExpired:
-            os.killpg(server.pid, signal.SIGKILL)
-            server.wait()
-    assert server.returncode is not None
+        server.stop()
 
 
-def test_unreachable_server_fails_fast_and_clearly(tmp_path):
-    port = _free_port()  # nothing listens there
+# A server that accepts connections and never answers: a request to it hangs until its timeout.
+_HANGING_SERVER = """
+import socket, sys, time
+s = socket.socket()
+s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+s.bind(("127.0.0.1", 0))
+s.listen(64)
+print(s.getsockname()[1], flush=True)
+held = []
+while True:
+    conn, _ = s.accept()
+    held.append(conn)
+"""
+
+
+def test_sigkill_while_logging_leaves_the_record_complete_and_repro_log_completes_it(tmp_path, tracking_env):
+    """Issue 21 part 5: SIGKILL just after results.json left job.json `running`. Now the final
+    status is on disk before any copy: a run killed while it logs (to a server that never
+    answers) has job.json `ok`, its results intact, and `repro log` logs it; `repro report`
+    reads it as a complete run."""
+    from repro.manifest import run_dir_problem
+
+    hang = subprocess.Popen([sys.executable, "-c", _HANGING_SERVER], stdout=subprocess.PIPE, text=True)
+    try:
+        port = int(hang.stdout.readline())
+        out = tmp_path / "run"
+        proc = subprocess.Popen([str(Path(sys.executable).with_name("repro")), "run", *SMALL,
+                                 f"tracking.uri=http://127.0.0.1:{port}", "tracking.request_timeout_s=600",
+                                 "tracking.retry_budget_s=600", f"hydra.run.dir={out}"],
+                                env={**os.environ, **tracking_env}, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                                text=True)
+        deadline = time.time() + 240
+        while not (out / "job.json").is_file() or json.loads((out / "job.json").read_text())["status"] != "ok":
+            assert proc.poll() is None, proc.stderr.read()[-3000:]
+            assert time.time() < deadline, "the run did not finish its record"
+            time.sleep(0.05)
+        time.sleep(1.0)  # inside the logging: the hanging server holds its first request
+        assert proc.poll() is None, "the run ended although its tracking server never answers"
+        proc.kill()
+        proc.wait()
+    finally:
+        hang.kill()
+        hang.wait()
+    job = json.loads((out / "job.json").read_text())
+    assert job["status"] == "ok" and job["tracking"]["status"] == "pending"
+    results = json.loads((out / "results.json").read_text())
+    assert results["run_key"] == job["run_key"] and run_dir_problem(out) is None
+    logged = run_cli("log", str(out), "--uri", tracking_env["MLFLOW_TRACKING_URI"], env=tracking_env)
+    assert logged.returncode == 0, logged.stderr[-3000:]
+    [run] = _runs(tracking_env)
+    assert run.info.status == "FINISHED" and run.data.tags["repro.record_id"] == job["record_id"]
+    assert run.data.metrics["silhouette_train"] == pytest.approx(results["metrics"]["silhouette_train"])
+
+
+def test_unreachable_server_costs_no_result(tmp_path):
+    """Nothing listens at the URI: the run ends ok within its retry budget, with its results,
+    one warning line and the pending marker."""
+    port = free_port()  # nothing listens there
     start = time.time()
-    proc = run_cli("run", *SMALL, f"tracking.uri=http://127.0.0.1:{port}", f"hydra.run.dir={tmp_path}",
-                   env={"MLFLOW_HTTP_REQUEST_MAX_RETRIES": "0"})
-    assert proc.returncode == 2, proc.stderr[-2000:]
-    assert "cannot log to MLflow" in proc.stderr and "Traceback" not in proc.stderr
+    proc = run_cli("run", *SMALL, f"tracking.uri=http://127.0.0.1:{port}", "tracking.retry_budget_s=1",
+                   f"hydra.run.dir={tmp_path}")
+    assert proc.returncode == 0, proc.stderr[-2000:]
     assert time.time() - start < 60
-    assert not (tmp_path / "results.json").exists()
+    said = proc.stdout + proc.stderr  # Hydra's console log is stdout
+    warning = [line for line in said.splitlines() if "WARNING" in line]
+    assert len(warning) == 1 and f"http://127.0.0.1:{port}: connection refused" in warning[0], said[-2000:]
+    assert "Traceback" not in said
+    assert json.loads((tmp_path / "results.json").read_text())["run_key"]
+    job = json.loads((tmp_path / "job.json").read_text())
+    assert job["status"] == "ok" and job["tracking"] == {**job["tracking"], "status": "pending",
+                                                           "uri": f"http://127.0.0.1:{port}"}
+
+
+def test_retries_back_off_and_stop_within_the_budget(monkeypatch):
+    from repro.app import tracking
+
+    calls = []
+
+    def flaky():
+        calls.append(time.monotonic())
+        if len(calls) < 3:
+            raise ConnectionError("refused")
+        return "done"
+
+    assert tracking._retrying(flaky, time.monotonic() + 30) == "done"
+    gaps = [b - a for a, b in zip(calls, calls[1:])]
+    assert len(calls) == 3 and 0.4 < gaps[0] < gaps[1] < 3  # 0.5 s, then 1 s
+    calls.clear()
+    start = time.monotonic()
+    def down():
+        calls.append(time.monotonic())
+        raise ConnectionError("down")
+
+    with pytest.raises(ConnectionError):
+        tracking._retrying(down, time.monotonic() + 2)
+    assert time.monotonic() - start < 3 and len(calls) == 3  # at 0, 0.5 and 1.5 s; the next would pass 2 s
+    from repro.errors import ConfigError
+
+    tries = []
+
+    def permanent():
+        tries.append(1)
+        raise ConfigError("not an MLflow store")
+
+    with pytest.raises(ConfigError):
+        tracking._retrying(permanent, time.monotonic() + 30)
+    assert len(tries) == 1  # another attempt cannot fix it
+    start = time.monotonic()
+    with pytest.raises(TimeoutError):
+        tracking._retrying(lambda: time.sleep(30), time.monotonic() + 0.5)  # a request that never returns
+    assert time.monotonic() - start < 2
+
+
+def test_a_full_sqlite_store_is_one_line_naming_it(tmp_path, mlflow_template_db, caplog):
+    """Issue 21 part 5: an SQLite tracking store on a full disk gave 3 lines of SQL. SQLite's own
+    "database or disk is full" (max_page_count pinned to the store's size, what a full file
+    system gives) is now one warning line naming the store's file; the run stays complete."""
+    import shutil
+    import sqlite3
+
+    from sqlalchemy import event
+    from sqlalchemy.engine import Engine
+
+    from repro.app.tracking import log_directory
+
+    out = tmp_path / "run"
+    assert run_job(compose("run", SMALL + ["tracking=none"]), out, overrides=[])["status"] == "ok"
+    db = tmp_path / "full" / "mlruns.db"
+    db.parent.mkdir()
+    shutil.copyfile(mlflow_template_db, db)
+    con = sqlite3.connect(db)
+    pages = con.execute("PRAGMA page_count").fetchone()[0]
+    con.close()
+
+    def pin(dbapi_connection, record):
+        if isinstance(dbapi_connection, sqlite3.Connection) and str(db) in str(
+                dbapi_connection.execute("PRAGMA database_list").fetchone()[2]):
+            dbapi_connection.execute(f"PRAGMA max_page_count = {pages}")
+
+    event.listen(Engine, "connect", pin)
+    try:
+        with caplog.at_level("WARNING", logger="repro.app.tracking"):
+            done = log_directory(out, uri=f"sqlite:///{db}", budget_s=0)
+    finally:
+        event.remove(Engine, "connect", pin)
+    assert done["status"] == "pending", done
+    assert done["error"].startswith(f"{db}: the SQLite tracking store cannot grow (database or disk is full)")
+    [warning] = [r.getMessage() for r in caplog.records if r.levelname == "WARNING"]
+    assert "\n" not in warning and str(db) in warning and "[SQL" not in warning
+    job = json.loads((out / "job.json").read_text())
+    assert job["status"] == "ok" and job["tracking"]["status"] == "pending" and str(db) in job["tracking"]["error"]
+    assert (out / "results.json").is_file()
+
+
+def test_repro_log_refuses_what_is_not_a_finished_run(tmp_path):
+    (tmp_path / "running").mkdir()
+    (tmp_path / "running" / "job.json").write_text(json.dumps({"status": "running", "pid": 1, "host": "h"}))
+    for target, said in ((tmp_path / "nothing", "not a directory"), (tmp_path, "not a run or sweep directory"),
+                         (tmp_path / "running", "says the run running")):
+        proc = run_cli("log", str(target))
+        assert proc.returncode == 2 and said in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
+        assert len(proc.stderr.strip().splitlines()) == 1
+    proc = run_cli("log", str(tmp_path), "--budget", "-1")
+    assert proc.returncode == 2 and "expected a number of seconds >= 0" in proc.stderr
 
 
 def test_tracking_none_does_not_import_mlflow(tmp_path):
@@ -448,23 +568,3 @@ def test_half_migrated_store_without_runs_is_replaced_and_with_runs_named(tmp_pa
     garbage.write_bytes(b"not a database at all" * 100)
     with pytest.raises(ConfigError, match="not a readable SQLite database"):
         ensure_sqlite_store(garbage)
-
-
-def test_a_single_run_reaps_a_sigkilled_run(tmp_path, tracking_env):
-    """Defect 7 (issue 11): a run whose process died without ending it (SIGKILL) is marked
-    KILLED by the next single `repro run` on this host, not only by the next sweep."""
-    from repro.app.mlflow_store import experiment_id
-
-    dead = subprocess.Popen([sys.executable, "-c", "pass"])
-    dead.wait()  # a pid that no longer exists (pids are not reused this quickly)
-    client = _client(tracking_env)
-    exp_id = experiment_id(client, tracking_env["MLFLOW_TRACKING_URI"], "repro")
-    stale = client.create_run(exp_id, tags={"repro.host": socket.gethostname(), "repro.pid": str(dead.pid)})
-    alive = client.create_run(exp_id, tags={"repro.host": socket.gethostname(), "repro.pid": str(os.getpid())})
-    assert client.get_run(stale.info.run_id).info.status == "RUNNING"
-
-    res = run_cli("run", *SMALL, "notes.enabled=false", f"hydra.run.dir={tmp_path / 'r'}", env=tracking_env)
-    assert res.returncode == 0, res.stderr
-    assert client.get_run(stale.info.run_id).info.status == "KILLED"
-    assert "killed" in client.get_run(stale.info.run_id).data.tags["repro.error"]
-    assert client.get_run(alive.info.run_id).info.status == "RUNNING", "a live process's run is left alone"

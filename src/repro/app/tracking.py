@@ -99,13 +99,14 @@ def _permanent(exc: BaseException) -> bool:
     return isinstance(exc, ConfigError) or getattr(exc, "error_code", None) in _PERMANENT_CODES
 
 
-def _retrying(fn: Callable[[], Any], deadline: float) -> Any:
-    """``fn()`` with bounded exponential back-off until ``deadline`` (time.monotonic()).
+def _retrying(fn: Callable[[], Any], deadline: float, *, first_wait_s: float = 0.0) -> Any:
+    """``fn()`` with bounded exponential back-off until ``deadline`` (time.monotonic()); the first
+    attempt is waited for at least ``first_wait_s`` (a budget of 0 means one attempt).
 
     Each attempt runs in a daemon thread joined against the deadline, so a server that accepts
     connections but never answers cannot hold the run past its budget; an attempt left behind
     then creates at most a RUNNING run tagged with its identity, which ``repro log`` completes."""
-    delay = _BACKOFF_FIRST_S
+    delay, first = _BACKOFF_FIRST_S, True
     while True:
         box: dict[str, Any] = {}
 
@@ -117,7 +118,8 @@ def _retrying(fn: Callable[[], Any], deadline: float) -> Any:
 
         thread = threading.Thread(target=attempt, name="repro-tracking", daemon=True)
         thread.start()
-        thread.join(max(0.0, deadline - time.monotonic()))
+        thread.join(max(first_wait_s if first else 0.0, deadline - time.monotonic()))
+        first = False
         if thread.is_alive():
             raise TimeoutError("no answer within the retry budget (tracking.retry_budget_s)")
         if "error" not in box:
@@ -138,6 +140,10 @@ def _deadline(settings: Mapping[str, Any], budget_s: float | None) -> float:
 
     budget = settings.get("retry_budget_s") if budget_s is None else budget_s
     return time.monotonic() + max(0.0, float(budget or 0.0))
+
+
+def _first_wait(settings: Mapping[str, Any]) -> float:
+    return float(settings.get("request_timeout_s") or 10.0)
 
 
 def _client(settings: Mapping[str, Any]):
@@ -314,7 +320,7 @@ def _log_job(run_dir: Path, job: dict, settings: dict, deadline: float, parent_r
     if not job.get("record_id"):  # a record of an older version: give it an identity now
         job["record_id"] = new_record_id()
     try:
-        info = _retrying(attempt, deadline)
+        info = _retrying(attempt, deadline, first_wait_s=_first_wait(settings))
     except KeyboardInterrupt:
         _mark(run_dir / JOB_FILE, job, settings, error="interrupted while logging", elapsed=time.perf_counter() - start)
         raise
@@ -371,7 +377,7 @@ def open_parent(sweep_dir: str | os.PathLike) -> str | None:
                           parent_run_id=None, log_artifacts=False)
 
     try:
-        info = _retrying(attempt, _deadline(settings, None))
+        info = _retrying(attempt, _deadline(settings, None), first_wait_s=_first_wait(settings))
     except Exception as exc:
         log.error("sweep: could not open the parent MLflow run at %s (%s); the jobs run all the same and "
                   "the sweep's end (or `repro log %s`) creates it", settings["uri"], describe_tracking_error(exc, settings["uri"]),
@@ -423,7 +429,7 @@ def _log_sweep(sweep_dir: Path, uri: str | None, budget_s: float | None) -> dict
                           log_artifacts=False)
 
     try:
-        info = _retrying(parent_attempt, deadline)
+        info = _retrying(parent_attempt, deadline, first_wait_s=_first_wait(settings))
     except Exception as exc:
         error = describe_tracking_error(exc, settings["uri"])
         _mark(sweep_file, state, settings, error=error)
@@ -456,7 +462,7 @@ def _log_sweep(sweep_dir: Path, uri: str | None, budget_s: float | None) -> dict
                           log_artifacts=False)
 
     try:  # ended with its status even when some jobs' runs are pending: never left RUNNING
-        info = _retrying(close_attempt, max(deadline, time.monotonic() + 1.0))
+        info = _retrying(close_attempt, deadline, first_wait_s=_first_wait(settings))
     except Exception as exc:
         errors.append(describe_tracking_error(exc, settings["uri"]))
     if pending or errors:

@@ -181,7 +181,7 @@ class TrackingConfig:
     not block writers). Set false when the database is on a network file system."""
     retry_budget_s: float = 30.0
     """Total seconds a finished run may spend logging itself to MLflow, retries with bounded
-    exponential back-off included (0: one attempt). When it runs out the run still ends ``ok``:
+    exponential back-off included (0: one attempt, waited for at most ``request_timeout_s``). When it runs out the run still ends ``ok``:
     ``job.json`` says ``"tracking": {"status": "pending"}`` and ``repro log DIR`` logs it later."""
     request_timeout_s: float = 10.0
     """Seconds one HTTP request to a tracking server may take (``$MLFLOW_HTTP_REQUEST_TIMEOUT``
