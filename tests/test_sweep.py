@@ -17,6 +17,7 @@ import pytest
 from repro.app.sweep_summary import aggregate_rows
 
 from conftest import CONF, SMALL, compose, run_cli
+from mlflow_server import MlflowServer
 
 # SMALL minus the timing repeats, which do not matter here, plus quiet tracking
 SWEEP_SMALL = [o for o in SMALL if not o.startswith("metrics.")] + ["metrics.timing_repeats=1"]
@@ -408,36 +409,20 @@ def test_rerunning_a_sweep_resumes_in_place_and_counts_each_job_once(tmp_path, t
     assert len(live) == 5 and len([r for r in live if r.data.tags.get("mlflow.parentRunId") == parent.info.run_id]) == 4
 
 
-# A sweep in this child process, then what it imported: the sweep's tracking is its worker's.
-_SWEEP_AND_REPORT_MODULES = """
-import sys
-from repro.app.cli import main
-rc = main(sys.argv[1:])
-print("RC", rc, "MLFLOW" if "mlflow" in sys.modules else "NO-MLFLOW")
-"""
-
-
-def _sweep_in_child(*args: str, env: dict, cwd: Path) -> tuple[int, bool, str]:
-    proc = subprocess.run([sys.executable, "-c", _SWEEP_AND_REPORT_MODULES, "run", "-m", *args], cwd=cwd,
-                          env={**os.environ, **env}, capture_output=True, text=True, timeout=600)
-    last = proc.stdout.strip().splitlines()[-1].split() if proc.stdout.strip() else ["RC", "?", "?"]
-    assert last[0] == "RC", proc.stderr[-3000:]
-    return int(last[1]), last[2] == "MLFLOW", proc.stdout + proc.stderr  # Hydra logs to stdout
-
-
-def test_a_tracked_sweep_process_imports_no_mlflow_and_its_parent_is_complete(tmp_path, tracking_env):
-    """A tracked joblib sweep: the sweep's process never imports mlflow (the parent run is its
-    tracking worker's) and the jobs log through that worker; the parent still has the sweep's
-    params, the count and per-group metrics, the tables as artefacts, FINISHED, owned by the
-    sweep's process."""
+def test_a_tracked_sweep_logs_each_job_in_its_worker_under_one_complete_parent(tmp_path, tracking_env):
+    """A tracked joblib sweep: each job logs its own directory in its worker process, nested
+    under the parent the sweep opened at its start; the parent has the sweep's params, the
+    counts and per-group metrics, the tables as artefacts, and ends FINISHED."""
     sweep_dir = tmp_path / "sweep"
-    rc, imported, err = _sweep_in_child(*SWEEP_SMALL, "seed=0,1", "model.covariance_type=full,diag",
-                                        f"hydra.sweep.dir={sweep_dir}", env=tracking_env, cwd=tmp_path)
-    assert rc == 0, err[-3000:]
-    assert not imported, "the sweep's process imported mlflow"
+    proc = run_cli("run", "-m", *SWEEP_SMALL, "seed=0,1", "model.covariance_type=full,diag",
+                   f"hydra.sweep.dir={sweep_dir}", env=tracking_env, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr[-3000:]
     jobs = [json.loads(p.read_text()) for p in sorted(sweep_dir.glob("*/job.json"))]
-    assert len(jobs) == 4 and {j["tracking_via"] for j in jobs} == {"sweep worker"}
     sweep = json.loads((sweep_dir / "sweep.json").read_text())
+    assert sweep["tracking"]["status"] == "logged" and sweep["outcome"]["n_ok"] == 4
+    assert len(jobs) == 4 and {j["tracking"]["status"] for j in jobs} == {"logged"}
+    assert {j["tracking"]["parent_run_id"] for j in jobs} == {sweep["parent_run_id"]}
+    assert len({j["pid"] for j in jobs}) >= 1 and all(j["tracking_overhead_s"] > 0 for j in jobs)
     client = _client(tracking_env)
     parent = client.get_run(sweep["parent_run_id"])
     assert parent.info.status == "FINISHED" and parent.data.tags["repro.role"] == "sweep"
@@ -446,82 +431,117 @@ def test_a_tracked_sweep_process_imports_no_mlflow_and_its_parent_is_complete(tm
     assert [k for k in parent.data.metrics if k.endswith("/accuracy_test_mean")], sorted(parent.data.metrics)[:20]
     assert {f.path for f in client.list_artifacts(parent.info.run_id)} == {"summary.csv", "aggregate.csv",
                                                                             "aggregate_long.csv"}
-    assert parent.data.tags["repro.pid"] != "" and parent.data.tags["repro.sweep_dir"] == str(sweep_dir)
+    assert parent.data.tags["repro.sweep_dir"] == str(sweep_dir)
     kids = client.search_runs([sweep["experiment_id"]], filter_string=f"tags.`mlflow.parentRunId` = '{parent.info.run_id}'")
     assert sorted(k.info.run_id for k in kids) == sorted(j["mlflow_run_id"] for j in jobs)
-    assert all(k.info.status == "FINISHED" for k in kids)
+    assert all(k.info.status == "FINISHED" and k.data.metrics for k in kids)
 
 
-def test_a_sweep_whose_parent_cannot_be_opened_still_runs_its_jobs(tmp_path):
+def test_a_sweep_without_its_server_ends_ok_and_repro_log_creates_parent_and_children(tmp_path, mlflow_template_db):
     """No MLflow server at the URI: the parent cannot be opened (one logged error, no
-    traceback), the jobs still run -- in this process (basic launcher), through the sweep's
-    worker -- and each is recorded failed for its own tracking error; the summary names them."""
-    port = _free_port()
+    traceback), every job still ends ok (their runs pending), exit 0. Once a server listens
+    there, `repro log SWEEP_DIR` creates the parent and nests the 2 jobs' runs under it; run
+    again it adds nothing."""
+    import shutil
+
+    db = tmp_path / "server.db"
+    shutil.copyfile(mlflow_template_db, db)
+    server = MlflowServer(db, tmp_path / "artifacts")
     sweep_dir = tmp_path / "sweep"
-    rc, imported, err = _sweep_in_child(*SWEEP_SMALL, "seed=0,1", "hydra/launcher=basic", f"hydra.sweep.dir={sweep_dir}",
-                                        f"tracking.uri=http://127.0.0.1:{port}",
-                                        env={"MLFLOW_HTTP_REQUEST_MAX_RETRIES": "0"}, cwd=tmp_path)
-    assert rc == 1, err[-3000:]
-    assert "could not open the parent MLflow run" in err and "Traceback" not in err
-    assert not imported
-    assert json.loads((sweep_dir / "sweep.json").read_text())["parent_run_id"] is None
-    rows = _rows(sweep_dir / "summary.csv")
-    assert [r["status"] for r in rows] == ["failed", "failed"]
-    assert all("cannot log to MLflow" in r["error"] for r in rows)
+    env = {"REPRO_CACHE_DIR": str(tmp_path / "cache")}
+    proc = run_cli("run", "-m", *SWEEP_SMALL, "seed=0,1", "hydra/launcher=basic", f"hydra.sweep.dir={sweep_dir}",
+                   f"tracking.uri={server.uri}", "tracking.retry_budget_s=1", env=env, cwd=tmp_path)
+    said = proc.stdout + proc.stderr
+    assert proc.returncode == 0, said[-3000:]
+    assert "could not open the parent MLflow run" in said and "Traceback" not in said
+    sweep = json.loads((sweep_dir / "sweep.json").read_text())
+    assert sweep.get("parent_run_id") is None and sweep["tracking"]["status"] == "pending"
+    assert [r["status"] for r in _rows(sweep_dir / "summary.csv")] == ["ok", "ok"]
     jobs = [json.loads(p.read_text()) for p in sorted(sweep_dir.glob("*/job.json"))]
-    assert [j["status"] for j in jobs] == ["failed", "failed"]
+    assert [(j["status"], j["tracking"]["status"]) for j in jobs] == [("ok", "pending")] * 2
+    try:
+        server.start()
+        for _ in range(2):
+            logged = run_cli("log", str(sweep_dir), env=env, cwd=tmp_path)
+            assert logged.returncode == 0, logged.stderr[-3000:]
+            _one_parent_with_children(server.client(), 2, status="FINISHED")
+    finally:
+        server.stop()
 
 
-def _free_port() -> int:
-    import socket
+def _one_parent_with_children(client, n: int, *, status: str) -> None:
+    exp = client.get_experiment_by_name("repro")
+    runs = client.search_runs([exp.experiment_id], max_results=1000)
+    [parent] = [r for r in runs if r.data.tags.get("repro.role") == "sweep"]
+    kids = [r for r in runs if r.data.tags.get("mlflow.parentRunId") == parent.info.run_id]
+    assert parent.info.status == status and parent.data.metrics["n_ok"] == n
+    assert len(runs) == n + 1 and len(kids) == n, [(r.info.status, r.data.tags.get("repro.job_num")) for r in runs]
+    assert all(k.info.status == "FINISHED" and "silhouette_train" in k.data.metrics for k in kids)
+    assert sorted(k.data.tags["repro.job_num"] for k in kids) == sorted(map(str, range(n)))
 
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+
+@pytest.mark.slow
+def test_a_sweep_whose_server_dies_midway_ends_ok_and_repro_log_completes_it(tmp_path, mlflow_template_db):
+    """The server is killed while a joblib sweep runs: every job still ends ok (exit 0), those
+    that could not log are pending, the parent is not left without its end once the server is
+    back: `repro log SWEEP_DIR` leaves one parent, FINISHED, with its N children and metrics."""
+    import shutil
+
+    db = tmp_path / "server.db"
+    shutil.copyfile(mlflow_template_db, db)
+    server = MlflowServer(db, tmp_path / "artifacts").start()
+    sweep_dir = tmp_path / "sweep"
+    n = 6
+    proc = subprocess.Popen([str(Path(sys.executable).with_name("repro")), "run", "-m", *SWEEP_SMALL,
+                             f"seed=range({n})", f"hydra.sweep.dir={sweep_dir}", f"tracking.uri={server.uri}",
+                             "tracking.retry_budget_s=2"],
+                            cwd=tmp_path, env={**os.environ, "REPRO_CACHE_DIR": str(tmp_path / "cache")},
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        deadline = time.time() + 300
+        while not [j for j in sweep_dir.glob("*/job.json") if '"status": "logged"' in j.read_text()]:
+            assert proc.poll() is None, proc.stdout.read()[-3000:]
+            assert time.time() < deadline, "no job logged"
+            time.sleep(0.05)
+        server.kill()  # an outage in the middle of the sweep
+        said, _ = proc.communicate(timeout=600)
+        assert proc.returncode == 0, said[-3000:]
+        assert "Traceback" not in said
+        jobs = [json.loads(p.read_text()) for p in sorted(sweep_dir.glob("*/job.json"))]
+        assert [j["status"] for j in jobs] == ["ok"] * n
+        assert "pending" in {j["tracking"]["status"] for j in jobs}
+        assert json.loads((sweep_dir / "sweep.json").read_text())["tracking"]["status"] == "pending"
+        server.start()
+        logged = run_cli("log", str(sweep_dir), cwd=tmp_path)
+        assert logged.returncode == 0, logged.stderr[-3000:]
+        _one_parent_with_children(server.client(), n, status="FINISHED")
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+        server.stop()
 
 
-def test_two_sweeps_in_one_process_each_log_through_their_own_worker(tmp_path, tracking_env):
-    """A process that runs two sweeps (basic launcher: the jobs in this process) must not
-    reuse the first sweep's connection, whose worker is gone: every job of both is FINISHED."""
+def test_two_sweeps_in_one_process_each_get_their_own_parent(tmp_path, tracking_env):
+    """A process that runs two sweeps (basic launcher: the jobs in this process) must not mix
+    them: every job of both is FINISHED under its own sweep's parent."""
     code = f"""
 import json, sys
 from repro.app.cli import main
 for name in ("a", "b"):
     assert main(["run", "-m", *{SWEEP_SMALL!r}, "seed=0,1", "hydra/launcher=basic", "sweep.resume=false",
                  "hydra.sweep.dir={tmp_path}/" + name]) == 0
-print("MLFLOW" if "mlflow" in sys.modules else "NO-MLFLOW")
 """
     proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env={**os.environ, **tracking_env},
                           capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr[-3000:]
-    assert proc.stdout.strip().endswith("NO-MLFLOW")
     client = _client(tracking_env)
+    parents = set()
     for name in ("a", "b"):
         jobs = [json.loads(p.read_text()) for p in sorted((tmp_path / name).glob("*/job.json"))]
-        assert [j["status"] for j in jobs] == ["ok", "ok"] and {j["tracking_via"] for j in jobs} == {"sweep worker"}
+        assert [j["status"] for j in jobs] == ["ok", "ok"]
         parent = json.loads((tmp_path / name / "sweep.json").read_text())["parent_run_id"]
+        parents.add(parent)
         assert client.get_run(parent).info.status == "FINISHED"
         assert all(client.get_run(j["mlflow_run_id"]).data.tags["mlflow.parentRunId"] == parent for j in jobs)
-
-
-def test_a_job_waits_for_a_parent_run_still_being_opened(tmp_path):
-    """A local sweep's jobs start while its parent run is being opened (sweep.json says
-    parent_pending): a job's run gets the parent once sweep.json names it, and none (not a
-    hang) if it never comes."""
-    import threading
-
-    from repro.app.job_record import write_json
-    from repro.app.job_tracking import parent_run_id
-
-    state = {"sweep_id": "s1", "sweep_dir": str(tmp_path), "parent_run_id": None, "parent_pending": True}
-    write_json(state, tmp_path / "sweep.json")
-    later = threading.Timer(0.3, write_json, args=({**state, "parent_run_id": "p" * 32, "parent_pending": False},
-                                                   tmp_path / "sweep.json"))
-    later.start()
-    assert parent_run_id(state) == "p" * 32
-    write_json({**state, "parent_pending": False}, tmp_path / "sweep.json")  # the opening failed
-    assert parent_run_id(state) is None
-    write_json(state, tmp_path / "sweep.json")  # never opened
-    start = time.monotonic()
-    assert parent_run_id(state, timeout=0.3) is None and time.monotonic() - start < 5
-    assert parent_run_id({"parent_run_id": "q" * 32}) == "q" * 32 and parent_run_id({}) is None
+    assert len(parents) == 2
