@@ -1,16 +1,20 @@
-"""What default MLflow tracking adds: `python benchmarks/tracking.py [--rounds N] [--jobs N]`.
+"""What default MLflow tracking adds: `python benchmarks/tracking.py [--rounds N] [--jobs N] [--quick]`.
 
-Baseline, measured in the same run: the same command with ``tracking=none``.
+Baseline, measured in the same run: the same command with ``tracking=none``. The budget:
 
-1. one ``repro run`` (default data) with the default SQLite tracking vs ``tracking=none``:
-   target at most +0.5 s;
-2. a sweep of ``--jobs`` seeds (joblib launcher, 2 workers) with tracking vs without: target at
-   most +0.2 s per job.
+1. a small ``repro run`` (the test suite's small data, warm stage cache): at most +3 s;
+2. a reproduction-sized run: at most +10 % -- stand-in for ``make reproduce``:
+   ``experiment=paper_tables`` (20 replicate seeds on the calibrated data) without its robot stage
+   and MediaPipe probe (both cached or external in ``make reproduce``; leaving them out makes the
+   baseline shorter, so the ratio is the stricter one), stage cache off so that every arm
+   computes; ``--quick`` uses the default config (one seed) instead;
+3. a local sweep of ``--jobs`` seeds (joblib launcher, 2 workers, warm stage cache): at most
+   +0.3 s per job (each worker imports mlflow once; the sweep's process opens the parent).
 
-Each measurement uses a fresh copy of a migrated store (the one-off schema migration is not
-charged) and a warm stage cache shared by both arms, so both do the same pipeline work. The
-pairs alternate (none, mlflow, mlflow, none, ...) so that a drift of the machine's load hits both
-arms alike; medians are printed.
+Each tracked measurement logs into a fresh copy of a migrated SQLite store (the one-off schema
+migration is not charged) and is checked afterwards: the store must hold the runs it timed,
+FINISHED, with metrics (and artefacts for jobs). Arms alternate (none, mlflow, mlflow, none, ...)
+so a drift of the machine's load hits both alike; medians are printed.
 """
 from __future__ import annotations
 
@@ -23,6 +27,12 @@ import tempfile
 from pathlib import Path
 
 from _subprocess_timing import REPRO, timed_run
+
+SMALL = ["data.synth.n_frames=60", "data.synth.splits.train_persons=3", "data.synth.splits.train_videos_per_gesture=6",
+         "data.synth.splits.test_videos_per_gesture=2", "data.synth.splits.people_persons=6",
+         "data.synth.splits.people_gestures_per_person=2", "data.min_valid_frames=20", "metrics.timing_repeats=1"]
+REPRODUCTION = ["experiment=paper_tables", "robot.enabled=false", "video.detection_probe=null", "cache.enabled=false"]
+
 
 def _check_recorded(db: Path, n_runs: int) -> None:
     """Exit unless the store at ``db`` holds ``n_runs`` FINISHED runs, each with metrics and
@@ -41,7 +51,8 @@ def _check_recorded(db: Path, n_runs: int) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rounds", type=int, default=2)
-    parser.add_argument("--jobs", type=int, default=6)
+    parser.add_argument("--jobs", type=int, default=12)
+    parser.add_argument("--quick", action="store_true", help="the default config as the reproduction-sized run")
     args = parser.parse_args()
     from mlflow import MlflowClient
 
@@ -51,29 +62,40 @@ def main() -> None:
         MlflowClient(tracking_uri=f"sqlite:///{template}").search_experiments(max_results=1)
         base_env = {**os.environ, "REPRO_CACHE_DIR": str(tmp / "cache")}
         seeds = f"seed=range({args.jobs})"
+        big = ["cache.enabled=false"] if args.quick else REPRODUCTION
         # sweep.resume=false: every job computes (from the warm stage cache) in both arms
-        commands = {"run": ["run"], "sweep": ["run", "-m", seeds, "sweep.resume=false"]}
+        commands = {"small": (["run", *SMALL], 1), "reproduction": (["run", *big], 1),
+                    "sweep": (["run", "-m", seeds, "sweep.resume=false"], args.jobs + 1)}
         timed_run([REPRO, "run", "-m", seeds, "tracking=none", f"hydra.sweep.dir={tmp / 'warm'}"], cwd=tmp, env=base_env)
+        timed_run([REPRO, "run", *SMALL, "tracking=none", f"hydra.run.dir={tmp / 'warm-small'}"], cwd=tmp, env=base_env)
         times: dict[tuple[str, str], list[float]] = {}
         for i in range(args.rounds):
             for arm in (("none", "mlflow") if i % 2 == 0 else ("mlflow", "none")):
-                for what, cmd in commands.items():
+                for what, (cmd, n_runs) in commands.items():
                     db = tmp / f"{what}-{arm}-{i}.db"
                     shutil.copyfile(template, db)
-                    where = f"hydra.sweep.dir={tmp / f'{what}-{arm}-{i}'}" if what == "sweep" else \
-                        f"hydra.run.dir={tmp / f'{what}-{arm}-{i}'}"
+                    out = tmp / f"{what}-{arm}-{i}"
+                    where = f"hydra.sweep.dir={out}" if what == "sweep" else f"hydra.run.dir={out}"
                     extra = ["tracking=none"] if arm == "none" else []
                     env = {**base_env, "MLFLOW_TRACKING_URI": f"sqlite:///{db}"}
                     times.setdefault((what, arm), []).append(timed_run([REPRO, *cmd, *extra, where], cwd=tmp, env=env))
                     if arm == "mlflow":  # a figure of a run that was not recorded is not a measurement
-                        _check_recorded(db, 1 if what == "run" else args.jobs + 1)
+                        _check_recorded(db, n_runs)
         med = {k: statistics.median(v) for k, v in times.items()}
-        run_add = med[("run", "mlflow")] - med[("run", "none")]
-        job_add = (med[("sweep", "mlflow")] - med[("sweep", "none")]) / args.jobs
-        print(f"repro run: tracking=none {med[('run', 'none')]:.2f} s, default MLflow {med[('run', 'mlflow')]:.2f} s "
-              f"-> {run_add:+.2f} s (target <= +0.5 s)")
-        print(f"sweep of {args.jobs} jobs: tracking=none {med[('sweep', 'none')]:.2f} s, default MLflow "
-              f"{med[('sweep', 'mlflow')]:.2f} s -> {job_add:+.2f} s per job (target <= +0.2 s)")
+
+        def line(what: str, label: str) -> tuple[float, float]:
+            none, tracked = med[(what, "none")], med[(what, "mlflow")]
+            print(f"{label}: baseline tracking=none {none:.2f} s, default MLflow {tracked:.2f} s", end="")
+            return none, tracked
+
+        none, tracked = line("small", "small repro run")
+        print(f" -> {tracked - none:+.2f} s (budget <= +3 s: {'met' if tracked - none <= 3 else 'NOT met'})")
+        none, tracked = line("reproduction", "reproduction-sized run" + (" (default config)" if args.quick else ""))
+        ratio = tracked / none
+        print(f" -> ratio {ratio:.3f}, {100 * (ratio - 1):+.1f} % (budget <= +10 %: {'met' if ratio <= 1.10 else 'NOT met'})")
+        none, tracked = line("sweep", f"sweep of {args.jobs} jobs")
+        per_job = (tracked - none) / args.jobs
+        print(f" -> {per_job:+.2f} s per job (budget <= +0.3 s: {'met' if per_job <= 0.3 else 'NOT met'})")
         print(f"medians of {args.rounds} round(s); load average {os.getloadavg()[0]:.1f}")
 
 

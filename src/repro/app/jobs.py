@@ -39,6 +39,7 @@ from repro.manifest import ERROR_FILE, JOB_FILE, RESULTS_FILE, SWEEP_FILE, earli
 from repro.pipeline import run_pipeline
 from repro.app.job_record import fail, new_record, now, read_json, write_json
 from repro.app.job_resume import finished_run, input_stats, register, reuse
+from repro.app.mlflow_store import check_store
 from repro.app.tracking import log_directory, settings_record
 
 __all__ = ["execute_run", "record_refused_job", "run_job"]
@@ -146,13 +147,15 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
     out_dir = Path(out_dir)
     started = time.time()
     key = run_key(settings)
+    tracking = settings_record(settings.tracking)
+    if settings.tracking.enabled:
+        check_store(tracking["uri"])  # a store it could never log to is refused before any work
     previous = read_json(out_dir / JOB_FILE) or {}  # an earlier attempt of this job, in place
     _claim_run_dir(out_dir, key, multirun=multirun, overwrite=overwrite)
     if not (out_dir / JOB_FILE).is_file():  # moved aside: it was another run's
         previous = {}
     sweep = read_json(sweep_dir / SWEEP_FILE) if sweep_dir is not None else None
     sweep = sweep or {}
-    tracking = settings_record(settings.tracking)
     # A job resumed in place stays the same MLflow run; one whose run key changed replaces its run.
     same = previous.get("run_key") == key
     record = new_record(key, overrides, job_num, sweep, out_dir, started,

@@ -20,7 +20,7 @@ from typing import Any, Iterator
 from repro import paths
 from repro.errors import ConfigError
 
-__all__ = ["resolve_uri", "sqlite_path", "ensure_sqlite_store", "get_client", "experiment_id"]
+__all__ = ["resolve_uri", "sqlite_path", "check_store", "ensure_sqlite_store", "get_client", "experiment_id"]
 
 log = logging.getLogger("repro.app.tracking")
 
@@ -135,24 +135,17 @@ def _remove_stale_temporaries(path: Path) -> None:
             pass
 
 
-def ensure_sqlite_store(path: str | os.PathLike) -> None:
-    """Make ``path`` a complete MLflow store, interrupt-safely; call with the store lock held.
-
-    * absent, empty, or half-migrated without data: (re)created on a temporary file, migrated,
-      then renamed into place, so an interrupt at any moment leaves no half-migrated store;
-    * complete (schema at MLflow's head revision): left alone;
-    * half-migrated or at another schema revision, holding runs or models: :class:`ConfigError`
-      naming the file, both revisions and the fix, before anything is written.
-    """
+def _existing_store(path: Path) -> bool:
+    """Whether ``path`` is a complete MLflow store (False: absent, empty, or half-migrated
+    without data, so it may be created anew); :class:`ConfigError` naming the file and the fix
+    for one that must not be touched."""
     from mlflow.store.db.utils import _get_latest_schema_revision
 
-    path = Path(path)
-    _remove_stale_temporaries(path)
     if path.is_file() and path.stat().st_size > 0:
         revision, rows = _store_revision(path)
         head = _get_latest_schema_revision()
         if revision == head:
-            return
+            return True
         if rows:
             raise ConfigError(
                 f"{path}: MLflow store schema is at revision {revision or 'none'} but this MLflow expects {head}, "
@@ -163,7 +156,32 @@ def ensure_sqlite_store(path: str | os.PathLike) -> None:
         log.warning("%s: half-migrated MLflow store (schema revision %s, no runs): creating it anew", path, revision)
     elif path.exists() and not path.is_file():
         raise ConfigError(f"{path}: the MLflow store path is occupied by a directory; point tracking.uri at a file")
-    _create_sqlite_store(path)
+    return False
+
+
+def check_store(uri: str) -> None:
+    """Refuse, before a run does any work, a SQLite store it could never log to (another
+    schema revision holding runs, not an MLflow store, a directory): a :class:`ConfigError`
+    naming the file. A store that is absent (created when the run logs) or a server (which may
+    be away now and back later) passes."""
+    path = sqlite_path(uri)
+    if path is not None:
+        _existing_store(path)
+
+
+def ensure_sqlite_store(path: str | os.PathLike) -> None:
+    """Make ``path`` a complete MLflow store, interrupt-safely; call with the store lock held.
+
+    * absent, empty, or half-migrated without data: (re)created on a temporary file, migrated,
+      then renamed into place, so an interrupt at any moment leaves no half-migrated store;
+    * complete (schema at MLflow's head revision): left alone;
+    * half-migrated or at another schema revision, holding runs or models: :class:`ConfigError`
+      naming the file, both revisions and the fix, before anything is written.
+    """
+    path = Path(path)
+    _remove_stale_temporaries(path)
+    if not _existing_store(path):
+        _create_sqlite_store(path)
 
 
 _sqlite_tuned = False
