@@ -295,22 +295,25 @@ def test_cancelled_sweep_resumes_submitting_only_unfinished_jobs(tmp_path, clust
     pytest.fail("three cancelled sweeps each left no job unfinished: nothing was resubmitted")
 
 
-# One writer of the concurrency test: the project's RunTracker (what every job logs with),
-# started when the go file appears so that all 8 create their experiment at the same moment.
+# One writer of the concurrency test: the project's store functions (what every job logs with:
+# the race-safe experiment creation, batched logging), started when the go file appears so that
+# all 8 create their experiment at the same moment.
 _WRITER = """
 import os, sys, time
-from repro.app.tracking import RunTracker
 uri, experiment, index, go = sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4]
-from repro.app.mlflow_store import get_client
-get_client(uri)  # import mlflow and connect before the start line
+from repro.app.mlflow_store import experiment_id, get_client
+from repro.app.tracking import _log_batched
+client = get_client(uri)  # import mlflow and connect before the start line
 open(f"{go}.ready{index}", "w").close()
 while not os.path.exists(go):
     time.sleep(0.005)
-run = RunTracker(uri, experiment, f"writer {index}").start({"writer": str(index)}, {"repro.writer": str(index)})
+run_id = client.create_run(experiment_id(client, uri, experiment), run_name=f"writer {index}").info.run_id
+_log_batched(client, run_id, params={"writer": str(index)}, tags={"repro.writer": str(index)})
 for step in range(5):
-    run.log_metrics({f"m{k}": index * 1000 + step * 100 + k for k in range(40)}, {f"step{step}": "done"})
-run.end("FINISHED")
-print(run.run_id)
+    _log_batched(client, run_id, metrics={f"m{k}": index * 1000 + step * 100 + k for k in range(40)},
+                 tags={f"step{step}": "done"})
+client.set_terminated(run_id, "FINISHED")
+print(run_id)
 """
 
 
