@@ -251,6 +251,34 @@ def _cancel_midway(tmp_path: Path, cluster: dict, experiment: str, sweep_dir: Pa
     return None if len(done) == 4 else (attempt, done)
 
 
+def test_sbatch_jobs_during_a_server_outage_end_ok_and_repro_log_completes_them(tmp_path, cluster):
+    """The sweep's tracking server is away (nothing listens at its URI) while 2 SLURM jobs run:
+    every job still ends ok (exit 0, sacct COMPLETED), its run pending; `repro log SWEEP_DIR
+    --uri <the real server>` then leaves one FINISHED parent with the 2 FINISHED children."""
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        away = f"http://127.0.0.1:{s.getsockname()[1]}"
+    experiment = f"cluster-outage-{uuid.uuid4().hex[:8]}"
+    sweep_dir = tmp_path / "sweep"
+    args = [a if not a.startswith("tracking.uri=") else f"tracking.uri={away}"
+            for a in _sweep_args(cluster, experiment, sweep_dir, "seed=5,6")] + ["tracking.retry_budget_s=1"]
+    proc = run_cli(*args, env=_env(tmp_path, cluster), cwd=tmp_path, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    [attempt] = _attempts(sweep_dir)
+    assert set(_final_states(_slurm_ids(attempt)).values()) == {"COMPLETED"}
+    jobs = [json.loads(p.read_text()) for p in sorted(sweep_dir.glob("*/job.json"))]
+    assert [(j["status"], j["tracking"]["status"]) for j in jobs] == [("ok", "pending")] * 2
+    logged = run_cli("log", str(sweep_dir), "--uri", cluster["uri"], env=_env(tmp_path, cluster), cwd=tmp_path)
+    assert logged.returncode == 0, logged.stderr[-3000:]
+    runs = _runs(cluster["uri"], [_experiment_id(cluster["uri"], experiment)])
+    [parent] = [r for r in runs if _tags(r).get("repro.role") == "sweep"]
+    kids = [r for r in runs if _tags(r).get("mlflow.parentRunId") == parent["info"]["run_id"]]
+    assert parent["info"]["status"] == "FINISHED" and _metrics(parent)["n_ok"] == 2
+    assert len(runs) == 3 and {k["info"]["status"] for k in kids} == {"FINISHED"} and len(kids) == 2
+
+
 def _one_parent_with_four_finished_children(cluster: dict, experiment: str) -> None:
     # resumed in place: the one parent run is reopened and ends with 4 FINISHED children (each
     # job once: a recomputed job's killed run is superseded, a skipped job keeps its run)

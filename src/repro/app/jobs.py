@@ -209,8 +209,8 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
     if earlier is not None:  # the reused job's MLflow run is in this store: a resumed sweep counts it once
         record.update(mlflow_run_id=earlier["run_id"], mlflow_run_name=earlier["run_name"],
                       mlflow_tracking_uri=tracking["uri"], mlflow_experiment_id=earlier["experiment_id"])
-        record["tracking"] = {**tracking, "status": "logged", "run_id": earlier["run_id"],
-                              "parent_run_id": sweep.get("parent_run_id"), "error": None}
+        record["tracking"] = {**tracking, "status": "logged", "run_id": earlier["run_id"], "reused": True,
+                              "error": None}
     write_json(record, out_dir / JOB_FILE)  # the record is complete: MLflow only copies it
     if settings.tracking.enabled and earlier is None:
         logged = log_directory(out_dir)

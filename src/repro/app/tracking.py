@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import errno
 import logging
+import math
 import os
 import socket
 import threading
@@ -175,6 +176,10 @@ def _log_batched(client, run_id: str, *, metrics: Mapping[str, float] = {}, para
                          tags=t[i] if i < len(t) else [])
 
 
+def _same(logged: float | None, value: float) -> bool:
+    return logged is not None and (logged == value or (math.isnan(logged) and math.isnan(value)))
+
+
 def _find(client, exp_id: str, tags: Mapping[str, str]):
     where = " and ".join(f"tags.`{k}` = '{v}'" for k, v in tags.items())
     found = client.search_runs([exp_id], filter_string=where, order_by=["attributes.start_time DESC"], max_results=1)
@@ -207,7 +212,7 @@ def _write_run(client, exp_id: str, content: dict[str, Any], *, identity: Mappin
     name = f"{content['label']}-{run_id[:12]}"
     _log_batched(client, run_id,
                  params={k: v for k, v in content["params"].items() if k[:250] not in have_params},
-                 metrics={k: v for k, v in content["metrics"].items() if have_metrics.get(k[:250]) != v},
+                 metrics={k: v for k, v in content["metrics"].items() if not _same(have_metrics.get(k[:250]), v)},
                  tags={**content["tags"], **base, "mlflow.runName": name})
     has_inputs = bool(getattr(getattr(run, "inputs", None), "dataset_inputs", None))
     if content.get("dataset") and not has_inputs:
@@ -445,7 +450,12 @@ def _log_sweep(sweep_dir: Path, uri: str | None, budget_s: float | None) -> dict
         if job.get("status") not in _STATUS:
             continue  # running (its process died): counted incomplete in the outcome
         block = job.get("tracking") or {}
-        if block.get("status") == "logged" and block.get("uri") == settings["uri"] and block.get("parent_run_id") == info["run_id"]:
+        if block.get("status") == "logged" and block.get("uri") == settings["uri"]:
+            if not block.get("parent_run_id") and not block.get("reused"):
+                # logged before the parent existed: nested now (a reused run keeps its own parent)
+                result = _log_job(job_dir, job, _settings(job, uri or settings["uri"]), deadline, info["run_id"])
+                pending += result["status"] != "logged"
+                errors += [result["error"]] if result["error"] else []
             children += 1
             continue
         result = _log_job(job_dir, job, _settings(job, uri or settings["uri"]), deadline, info["run_id"])
