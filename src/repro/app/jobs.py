@@ -40,7 +40,7 @@ from repro.pipeline import run_pipeline
 from repro.app.job_record import fail, new_record, now, read_json, write_json
 from repro.app.job_resume import finished_run, input_stats, register, reuse
 from repro.app.mlflow_store import check_store
-from repro.app.tracking import log_directory, settings_record
+from repro.app.tracking import log_directory, preload, settings_record
 
 __all__ = ["execute_run", "record_refused_job", "run_job"]
 
@@ -150,6 +150,7 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
     tracking = settings_record(settings.tracking)
     if settings.tracking.enabled:
         check_store(tracking["uri"])  # a store it could never log to is refused before any work
+        preload(tracking["uri"])
     previous = read_json(out_dir / JOB_FILE) or {}  # an earlier attempt of this job, in place
     _claim_run_dir(out_dir, key, multirun=multirun, overwrite=overwrite)
     if not (out_dir / JOB_FILE).is_file():  # moved aside: it was another run's

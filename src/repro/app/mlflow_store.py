@@ -135,15 +135,36 @@ def _remove_stale_temporaries(path: Path) -> None:
             pass
 
 
+def _head_revision() -> str:
+    """MLflow's newest schema revision, read from its migration scripts without importing mlflow
+    (which costs 1-2 s that a run would pay before its work): the one revision no other script
+    names as its ``down_revision``; MLflow's own answer if the scripts say anything else."""
+    import importlib.util
+    import re
+
+    spec = importlib.util.find_spec("mlflow")
+    versions = Path(next(iter(spec.submodule_search_locations))) / "store" / "db_migrations" / "versions"
+    revisions, parents = set(), set()
+    for script in versions.glob("*.py"):
+        text = script.read_text()
+        revisions.update(re.findall(r'^revision\s*=\s*["\']([0-9a-f]+)["\']', text, re.M))
+        for line in re.findall(r"^down_revision\s*=\s*(.+)$", text, re.M):
+            parents.update(re.findall(r'["\']([0-9a-f]+)["\']', line))
+    heads = revisions - parents
+    if len(heads) == 1:
+        return heads.pop()
+    from mlflow.store.db.utils import _get_latest_schema_revision
+
+    return _get_latest_schema_revision()
+
+
 def _existing_store(path: Path) -> bool:
     """Whether ``path`` is a complete MLflow store (False: absent, empty, or half-migrated
     without data, so it may be created anew); :class:`ConfigError` naming the file and the fix
     for one that must not be touched."""
-    from mlflow.store.db.utils import _get_latest_schema_revision
-
     if path.is_file() and path.stat().st_size > 0:
         revision, rows = _store_revision(path)
-        head = _get_latest_schema_revision()
+        head = _head_revision()
         if revision == head:
             return True
         if rows:

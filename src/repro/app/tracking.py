@@ -133,12 +133,32 @@ def _retrying(fn: Callable[[], Any], deadline: float, *, first_wait_s: float = 0
         delay = min(2 * delay, _BACKOFF_MAX_S)
 
 
+_preloading: list[threading.Thread] = []
+
+
+def _import_mlflow(sqlite: bool = True) -> None:
+    import mlflow  # noqa: F401
+
+    if sqlite:
+        import mlflow.store.tracking.sqlalchemy_store  # noqa: F401 -- a SQLite store's ORM
+
+
+def preload(uri: str) -> None:
+    """Start importing mlflow in a background thread (once per process), so that the import
+    overlaps the run's numerical work, which releases the GIL, instead of following it."""
+    if not _preloading and "mlflow" not in os.sys.modules:
+        thread = threading.Thread(target=_import_mlflow, args=(sqlite_path(uri) is not None,),
+                                  name="repro-mlflow-import", daemon=True)
+        _preloading.append(thread)
+        thread.start()
+
+
 def _deadline(settings: Mapping[str, Any], budget_s: float | None) -> float:
     """When the retry budget ends. The budget is for the store; importing mlflow (1-4 s on a busy
     machine, never a network wait) is done before the clock starts."""
-    import mlflow  # noqa: F401
-    import mlflow.store.tracking.sqlalchemy_store  # noqa: F401 -- the SQLite store's ORM
-
+    for thread in _preloading:
+        thread.join()
+    _import_mlflow(sqlite_path(settings["uri"]) is not None)
     budget = settings.get("retry_budget_s") if budget_s is None else budget_s
     return time.monotonic() + max(0.0, float(budget or 0.0))
 
