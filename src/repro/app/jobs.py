@@ -198,7 +198,7 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
     except Exception as exc:
         failed = fail(record, out_dir, exc, started)
         if settings.tracking.enabled:
-            failed["mlflow_run_id"] = log_directory(out_dir).get("run_id")
+            failed["mlflow_run_id"] = _log(out_dir).get("run_id")
         if not multirun:
             raise
         log.error("job %s failed: %s (the sweep goes on; see %s)", job_num, record["error"], out_dir / ERROR_FILE)
@@ -214,7 +214,7 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
                               "error": None}
     write_json(record, out_dir / JOB_FILE)  # the record is complete: MLflow only copies it
     if settings.tracking.enabled and earlier is None:
-        logged = log_directory(out_dir)
+        logged = _log(out_dir)
         if logged["status"] == "logged" and store is not None and reused is None:
             # a rerun finds this run and logs no duplicate
             register(store, key, out_dir, {"run_id": logged["run_id"], "run_name": logged["run_name"],
@@ -223,6 +223,16 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
         record = read_json(out_dir / JOB_FILE) or record
     return {"status": record["status"], "metrics": metrics, "run_key": key,
             "mlflow_run_id": record.get("mlflow_run_id")}
+
+
+def _log(out_dir: Path) -> dict[str, Any]:
+    """:func:`log_directory` of a finished job; a record it cannot read (the disk that failed the
+    run) is a warning, never an error masking the run's own outcome."""
+    try:
+        return log_directory(out_dir)
+    except ConfigError as exc:
+        log.warning("tracking: %s", exc)
+        return {"status": "pending", "error": str(exc)}
 
 
 def record_refused_job(exc: Exception) -> dict[str, Any]:
