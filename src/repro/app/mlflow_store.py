@@ -5,16 +5,12 @@ migrations (1.5-5 s) run on a temporary file that is renamed into place when com
 Ctrl-C at any moment leaves either no store or a complete one. A half-migrated store found on
 start (left by an older version, or another tool) is replaced when it holds no data, and
 otherwise named in a one-line error with the fix.
-
-Runs of SIGKILLed processes, which cannot end their runs, are marked KILLED by
-:func:`reap_stale_runs` at the next sweep start or single ``repro run`` on this host.
 """
 from __future__ import annotations
 
 import fcntl
 import logging
 import os
-import socket
 import sqlite3
 import uuid
 from contextlib import contextmanager
@@ -24,7 +20,7 @@ from typing import Any, Iterator
 from repro import paths
 from repro.errors import ConfigError
 
-__all__ = ["resolve_uri", "sqlite_path", "ensure_sqlite_store", "get_client", "experiment_id", "reap_stale_runs"]
+__all__ = ["resolve_uri", "sqlite_path", "check_store", "ensure_sqlite_store", "get_client", "experiment_id"]
 
 log = logging.getLogger("repro.app.tracking")
 
@@ -139,24 +135,38 @@ def _remove_stale_temporaries(path: Path) -> None:
             pass
 
 
-def ensure_sqlite_store(path: str | os.PathLike) -> None:
-    """Make ``path`` a complete MLflow store, interrupt-safely; call with the store lock held.
+def _head_revision() -> str:
+    """MLflow's newest schema revision, read from its migration scripts without importing mlflow
+    (which costs 1-2 s that a run would pay before its work): the one revision no other script
+    names as its ``down_revision``; MLflow's own answer if the scripts say anything else."""
+    import importlib.util
+    import re
 
-    * absent, empty, or half-migrated without data: (re)created on a temporary file, migrated,
-      then renamed into place, so an interrupt at any moment leaves no half-migrated store;
-    * complete (schema at MLflow's head revision): left alone;
-    * half-migrated or at another schema revision, holding runs or models: :class:`ConfigError`
-      naming the file, both revisions and the fix, before anything is written.
-    """
+    spec = importlib.util.find_spec("mlflow")
+    versions = Path(next(iter(spec.submodule_search_locations))) / "store" / "db_migrations" / "versions"
+    revisions, parents = set(), set()
+    for script in versions.glob("*.py"):
+        text = script.read_text()
+        revisions.update(re.findall(r'^revision\s*=\s*["\']([0-9a-f]+)["\']', text, re.M))
+        for line in re.findall(r"^down_revision\s*=\s*(.+)$", text, re.M):
+            parents.update(re.findall(r'["\']([0-9a-f]+)["\']', line))
+    heads = revisions - parents
+    if len(heads) == 1:
+        return heads.pop()
     from mlflow.store.db.utils import _get_latest_schema_revision
 
-    path = Path(path)
-    _remove_stale_temporaries(path)
+    return _get_latest_schema_revision()
+
+
+def _existing_store(path: Path) -> bool:
+    """Whether ``path`` is a complete MLflow store (False: absent, empty, or half-migrated
+    without data, so it may be created anew); :class:`ConfigError` naming the file and the fix
+    for one that must not be touched."""
     if path.is_file() and path.stat().st_size > 0:
         revision, rows = _store_revision(path)
-        head = _get_latest_schema_revision()
+        head = _head_revision()
         if revision == head:
-            return
+            return True
         if rows:
             raise ConfigError(
                 f"{path}: MLflow store schema is at revision {revision or 'none'} but this MLflow expects {head}, "
@@ -167,7 +177,32 @@ def ensure_sqlite_store(path: str | os.PathLike) -> None:
         log.warning("%s: half-migrated MLflow store (schema revision %s, no runs): creating it anew", path, revision)
     elif path.exists() and not path.is_file():
         raise ConfigError(f"{path}: the MLflow store path is occupied by a directory; point tracking.uri at a file")
-    _create_sqlite_store(path)
+    return False
+
+
+def check_store(uri: str) -> None:
+    """Refuse, before a run does any work, a SQLite store it could never log to (another
+    schema revision holding runs, not an MLflow store, a directory): a :class:`ConfigError`
+    naming the file. A store that is absent (created when the run logs) or a server (which may
+    be away now and back later) passes."""
+    path = sqlite_path(uri)
+    if path is not None:
+        _existing_store(path)
+
+
+def ensure_sqlite_store(path: str | os.PathLike) -> None:
+    """Make ``path`` a complete MLflow store, interrupt-safely; call with the store lock held.
+
+    * absent, empty, or half-migrated without data: (re)created on a temporary file, migrated,
+      then renamed into place, so an interrupt at any moment leaves no half-migrated store;
+    * complete (schema at MLflow's head revision): left alone;
+    * half-migrated or at another schema revision, holding runs or models: :class:`ConfigError`
+      naming the file, both revisions and the fix, before anything is written.
+    """
+    path = Path(path)
+    _remove_stale_temporaries(path)
+    if not _existing_store(path):
+        _create_sqlite_store(path)
 
 
 _sqlite_tuned = False
@@ -212,15 +247,9 @@ def _enable_wal(path: Path) -> None:
 def get_client(uri: str, *, sqlite_wal: bool = True):
     """A cached :class:`mlflow.MlflowClient` for ``uri`` (one per process: opening a SQLite
     store imports and configures MLflow's ORM, ~1 s; a worker that runs many jobs pays it once).
-
-    For an ``http(s)`` URI the request retries are capped (unless ``MLFLOW_HTTP_REQUEST_MAX_RETRIES``
-    is set), so a server that is down fails a run in seconds rather than minutes.
     """
     if uri not in _clients:
         path = sqlite_path(uri)
-        if uri.startswith(("http://", "https://")):
-            os.environ.setdefault("MLFLOW_HTTP_REQUEST_MAX_RETRIES", "2")
-            os.environ.setdefault("MLFLOW_HTTP_REQUEST_BACKOFF_FACTOR", "1")
         if path is not None and sqlite_wal:
             _tune_sqlite()
         with _store_lock(uri):
@@ -259,34 +288,3 @@ def experiment_id(client, uri: str, name: str) -> str:
         exp_id = exp.experiment_id
     _experiments[cache_key] = exp_id
     return exp_id
-
-
-def reap_stale_runs(client, exp_id: str) -> list[str]:
-    """Mark KILLED the RUNNING runs whose process (on this host) no longer exists.
-
-    A SIGKILLed sweep cannot end its runs; the next sweep start calls this so that MLflow
-    shows them KILLED rather than forever RUNNING. Runs of other hosts, and of processes
-    that are alive, are left alone.
-    """
-    host = socket.gethostname()
-    reaped = []
-    runs = client.search_runs([exp_id], filter_string="attributes.status = 'RUNNING'", max_results=1000)
-    for run in runs:
-        tags = run.data.tags
-        if tags.get("repro.host") != host:
-            continue
-        try:
-            pid = int(tags.get("repro.pid", ""))
-        except ValueError:
-            continue
-        try:
-            os.kill(pid, 0)
-            continue  # alive
-        except ProcessLookupError:
-            pass
-        except PermissionError:
-            continue
-        client.set_tag(run.info.run_id, "repro.error", f"process {pid} ended without closing the run (killed)")
-        client.set_terminated(run.info.run_id, status="KILLED")
-        reaped.append(run.info.run_id)
-    return reaped
