@@ -239,7 +239,14 @@ def record_refused_job(exc: Exception) -> dict[str, Any]:
     out_dir.mkdir(parents=True, exist_ok=True)
     sweep = (read_json(job["sweep_dir"] / SWEEP_FILE) if job["sweep_dir"] is not None else None) or {}
     started = time.time()
-    record = new_record(None, job["overrides"], job["job_num"], sweep, out_dir, started)
-    return fail(record, out_dir, exc, started)
+    # its own tracking settings were refused with the rest: it is logged where the sweep is, as
+    # a FAILED child, like any failed job
+    swept = sweep.get("tracking") or {}
+    tracking = {**swept, "status": "pending"} if swept.get("uri") else None
+    record = new_record(None, job["overrides"], job["job_num"], sweep, out_dir, started, tracking=tracking)
+    failed = fail(record, out_dir, exc, started)
+    if tracking is not None:
+        failed["mlflow_run_id"] = _log(out_dir).get("run_id")
+    return failed
 
 
