@@ -82,9 +82,27 @@ class ResumingSlurmLauncher(SlurmLauncher):
         base = set(OmegaConf.structured(BaseQueueConf).keys())
         executor.update_parameters(**{k if k in base else f"{self._EXECUTOR}_{k}": v
                                       for k, v in self.params.items() if k not in init_keys})
+        # Submitted held: submitit makes each task's log folder only after sbatch returns, and an
+        # idle node can start a task before that; SLURM cannot open the task's stdout there and
+        # the task FAILS without having run. Released once the folders exist.
+        extra = dict(self.params.get("additional_parameters") or {})
+        executor.update_parameters(slurm_additional_parameters={**extra, "hold": True})
         state = Singleton.get_state()
         for idx, overrides in numbered:
             log.info("\t#%d : %s", idx, " ".join(filter_overrides(overrides)))
-        return executor.map_array(self, [o for _, o in numbered], ["hydra.sweep.dir"] * len(numbered),
+        jobs = executor.map_array(self, [o for _, o in numbered], ["hydra.sweep.dir"] * len(numbered),
                                   [idx for idx, _ in numbered], [f"job_id_for_{idx}" for idx, _ in numbered],
                                   [state] * len(numbered))
+        _release(sorted({job.job_id.split("_")[0] for job in jobs}))
+        return jobs
+
+
+def _release(array_ids: list[str]) -> None:
+    """Let held SLURM arrays start; if they cannot be released, cancel them (never leave held jobs)."""
+    import subprocess
+
+    proc = subprocess.run(["scontrol", "release", ",".join(array_ids)], capture_output=True, text=True)
+    if proc.returncode != 0:
+        subprocess.run(["scancel", *array_ids], capture_output=True)
+        raise RuntimeError(f"scontrol release {','.join(array_ids)} failed ({proc.stderr.strip()}); "
+                           "the held jobs were cancelled")
