@@ -77,3 +77,56 @@ def test_replicates_are_the_runs_of_their_seeds(three_replicates, tmp_path):
         rows = list(csv.DictReader(f))
     assert [int(r["seed"]) for r in rows] == [40, 41, 42]
     assert not (tmp_path / "one" / "replicates.csv").exists()
+
+
+# --------------------------------------------------------------------------- the real-time protocol
+
+
+def test_the_default_real_time_split_is_the_papers_fifty_people_tested_once():
+    """Each replicate is the paper's real-time test: 50 persons, one test each (gestures cycling),
+    not 50 persons x 4 gestures; the old protocol stays one override away."""
+    from repro.synth.generate import plan_videos
+
+    cfg = compose("run", [])
+    plan = plan_videos(cfg.data.synth, cfg.data.gestures)
+    people = plan[plan["split"] == "people"]
+    assert len(people) == 50 and people["person_id"].nunique() == 50
+    assert sorted(people.groupby("gesture").size()) == [12, 12, 13, 13]
+    old = compose("run", ["data.synth.splits.people_gestures_per_person=4"])
+    people = plan_videos(old.data.synth, old.data.gestures).query("split == 'people'")
+    assert len(people) == 200 and people["person_id"].nunique() == 50
+
+
+def _count(k, n, persons, paper=48):
+    from repro.claims import judge_claims
+
+    spec = {"id": "rt", "metric": "accuracy_people", "rule": "proportion", "paper_successes": paper,
+            "paper_trials": 50, "successes_metric": "k", "trials_metric": "n", "units_metric": "persons"}
+    (v,) = judge_claims([spec], [{"k": a, "n": b, "persons": c} for a, b, c in zip(k, n, persons)])
+    return v
+
+
+def test_a_count_claim_states_whether_each_replicate_is_the_papers_protocol():
+    paper = _count([48, 47, 50, 46, 49, 48, 45, 50, 47, 49], [50] * 10, [50] * 10)
+    assert paper["details"]["protocol"]["paper_protocol"] is True
+    assert "50 persons x 1 tests: the paper's protocol" in paper["reason"]
+    old = _count([192, 188, 199, 185, 196, 190, 180, 198, 187, 194], [200] * 10, [50] * 10)
+    assert old["details"]["protocol"] == {"persons": [50], "tests_per_person": [4.0], "paper_protocol": False,
+                                          "text": old["details"]["protocol"]["text"]}
+    assert "not the paper's protocol" in old["reason"] and "clustered" in old["reason"]
+
+
+def test_fifty_test_replicates_give_the_beta_binomial_interval_of_their_own_spread():
+    """Constructed 50-test replicates whose counts vary far beyond binomial noise (sd of the rate
+    0.066 against 0.029): the beta-binomial's 50-test predictive interval is wider than the pooled
+    binomial's and keeps 42 of 50 inside, which the binomial would call inconsistent."""
+    k = [50, 44, 49, 41, 48, 50, 43, 47, 50, 39, 46, 49, 50, 42, 48, 45, 50, 47, 44, 49]
+    v = _count(k, [50] * 20, [50] * 20, paper=42)
+    d = v["details"]
+    assert d["count_check"]["fit"]["method"] == "maximum likelihood"
+    lo, hi = d["predictive_interval"]
+    blo, bhi = d["binomial_predictive_interval"]
+    assert lo < blo and lo <= 42 < blo
+    assert v["verdict"] == "consistent"
+    homogeneous = _count([48, 47, 48, 49, 47, 48, 48, 47, 49, 48] * 2, [50] * 20, [50] * 20, paper=42)
+    assert homogeneous["verdict"] == "inconsistent"

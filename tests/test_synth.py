@@ -202,7 +202,8 @@ def test_left_handed_persons_mirror_the_thumb():
 def test_splits_follow_the_paper_and_are_person_disjoint():
     plan = plan_videos(GeneratorConfig())
     counts = plan.groupby(["split", "gesture"]).size()
-    assert (counts["train"] == 20).all() and (counts["test"] == 2).all() and (counts["people"] == 50).all()
+    assert (counts["train"] == 20).all() and (counts["test"] == 2).all()
+    assert counts["people"].sum() == 50 and set(counts["people"]) <= {12, 13}  # 50 people, one test each
     persons = plan.groupby("split")["person_id"].unique()
     assert len(persons["people"]) == 50
     assert set(persons["train"]).isdisjoint(persons["test"])

@@ -91,7 +91,8 @@ claims:
     paper_trials: 50
     successes_metric: accuracy_people_correct
     trials_metric: n_people_videos
-    note: "its level depends on the generator's person-variability knob, which data=paper_calibrated tunes to Table III's training silhouette: on that preset this is a prediction at a tuned knob; the replicates test each person several times (data.synth.splits), the paper 50 people once"
+    units_metric: n_people_persons
+    note: "its level depends on the generator's person-variability knob, which data=paper_calibrated tunes to Table III's training silhouette: on that preset this is a prediction at a tuned knob; each replicate is the paper's protocol, 50 people tested once (data.synth.splits.people_gestures_per_person=4 tests each person on every gesture instead)"
     interpretations: [component_mapping, vote_tie_rule, front_end_landmarks]
   - id: detection_time_per_frame
     statement: "Detection time of 0.33 s per frame (GeForce GT-710)"

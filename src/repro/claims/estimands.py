@@ -164,14 +164,39 @@ def rule_count(spec, replicates) -> Outcome:
               f"rho = {fit.rho:.3g}): the counts of one {n_paper}-test experiment with predictive p > {ALPHA:g} are "
               f"[{lo}, {hi}] (pooled binomial: [{chk.binomial_interval[0]}, {chk.binomial_interval[1]}]); "
               f"the paper's {k_paper} lies {where}, predictive p = {fmt(chk.p_value)}: {verdict}")
+    protocol = _protocol(spec, replicates, n_paper)
+    if protocol:
+        reason = f"{reason} ({protocol['text']})"
     ci = stats.proportion_interval(k, n)
     return Outcome(verdict=verdict, check=verdict, values=rates, mean=m.mean, ci=[m.low, m.high], n=len(pairs),
                    reason=reason, tests=tests, decide=decide,
-                   details={"pooled_successes": k, "pooled_trials": n, "pooled_ci": list(ci),
+                   details={"pooled_successes": k, "pooled_trials": n, "pooled_ci": list(ci), "protocol": protocol,
                             "predictive_interval": [lo, hi], "binomial_predictive_interval": list(chk.binomial_interval),
                             "count_check": chk.to_dict(),
                             "fisher_p": stats.fisher_two_proportions(k_paper, n_paper, k, n),
                             "reproduction_better": bool(verdict == "inconsistent" and k_paper < lo)})
+
+
+def _protocol(spec, replicates, n_paper: int) -> dict[str, Any] | None:
+    """Persons x tests per person of each replicate (``units_metric``) against the paper's one
+    test per person: tests of one person share that person's hand, so a replicate of 50 persons
+    x 4 tests is not four times the evidence of the paper's 50 x 1."""
+    key = spec.get("units_metric")
+    if not key:
+        return None
+    pairs = [(int(u), int(n)) for u, n in zip(_values(replicates, key), _values(replicates, spec["trials_metric"]))
+             if u is not None and n is not None and u > 0]
+    if not pairs:
+        return None
+    persons = sorted({u for u, _ in pairs})
+    per_person = sorted({n / u for u, n in pairs})
+    paper = all(n == u == n_paper for u, n in pairs)
+    shape = "; ".join(f"{u} persons x {n / u:.3g} tests" for u, n in sorted(set(pairs)))
+    text = (f"each replicate {shape}: the paper's protocol, {n_paper} people tested once" if paper else
+            f"each replicate {shape}, the paper {n_paper} people tested once: not the paper's protocol"
+            + ("; tests of one person are clustered, so the fitted spread is of tests, not of persons"
+               if max(per_person) > 1 else ""))
+    return {"persons": persons, "tests_per_person": per_person, "paper_protocol": paper, "text": text}
 
 
 def deciding_test(rule: str, verdict: str) -> str | None:

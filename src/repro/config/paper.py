@@ -80,6 +80,10 @@ class ClaimSpec(PaperEntry):
     successes_metric: Optional[str] = None
     trials_metric: Optional[str] = None
     """``proportion``: the paper's k of n and the metrics giving each replicate's k and n."""
+    units_metric: Optional[str] = None
+    """``proportion``: the metric giving each replicate's number of persons its trials come from;
+    trials = persons is the paper's protocol (one test per person), more trials than persons
+    are tests clustered by person, which the reason states."""
     gesture: Optional[str] = None
     axes: List[str] = field(default_factory=list)
     among: List[str] = field(default_factory=lambda: ["x", "y", "z"])

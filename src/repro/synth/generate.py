@@ -35,8 +35,10 @@ class SplitPlan:
     ``train_persons`` persons (paper: 20 per gesture, 80 in all). ``test``: ``test_videos_per_gesture``
     per gesture from ``test_persons`` other persons (paper: 2 per gesture). ``people``:
     ``people_persons`` further persons, each performing ``people_gestures_per_person`` gestures
-    once (the paper's 50-person real-time test; 4 = every gesture, 1 = one gesture each,
-    cycling through the vocabulary as in the paper's 50 tests).
+    once. The default, 1, is the paper's real-time protocol: 50 people tested once each, the
+    gestures cycling through the vocabulary (48 of 50 correct is a count over 50 independent
+    persons). ``people_gestures_per_person = 4`` tests every person on every gesture (200
+    tests, 4 per person: clustered, not the paper's protocol).
     """
 
     train_persons: int = 5
@@ -44,7 +46,7 @@ class SplitPlan:
     test_persons: int = 2
     test_videos_per_gesture: int = 2
     people_persons: int = 50
-    people_gestures_per_person: int = 4
+    people_gestures_per_person: int = 1
 
     def validate(self, n_gestures: int, prefix: str = "splits") -> None:
         for name in ("train_persons", "train_videos_per_gesture"):
