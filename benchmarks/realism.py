@@ -5,10 +5,18 @@ Prints every realism statistic (:mod:`repro.realism`) of the real fingerspelling
 committed realism-calibrated preset's (``conf/data/realistic.yaml``), both in the same space and
 at the same rate as the real clips (projected to the image, re-timed by the lexicon's
 per-language factors: :func:`repro.realism_calibration.synthetic_statistics`), with each
-synthetic set's Wasserstein-1 / Kolmogorov-Smirnov distance (scipy.stats) to the real one and
-whether the preset is the nearer. Synthetic sets: 20 clips per gesture of the view-matched
-gestures (wave, push) on a seed of the search range (>= 100000, disjoint from reported seeds and
-from the search's own two).
+synthetic set's distance to the real one (:func:`repro.realism_calibration.distance_to_real`: the
+Wasserstein-1 distance of the per-clip values, for the missing rate the difference of the rates
+within clips that show the hand), its Kolmogorov-Smirnov statistic, and whether the preset is the
+nearer. Synthetic sets: 20 clips per gesture of the view-matched gestures (wave, push) on each of
+4 seeds of the search range, pooled (>= 100000, disjoint from reported seeds and from the
+search's own).
+
+A second, native-rate reference (``make dancer``: ``examples/dancer.avi`` of musicalgestures
+1.32.0, GPL-3.0-or-later, 25 fps, no labels) goes through MediaPipe (``.venv-mediapipe``) when
+both are there; its runs of tracked frames (:func:`repro.realism.tracked_segments`) give the noise
+statistics (bone CV, bone-length autocorrelation, jitter), set beside the synthetic sets re-timed
+from 30 to 25 fps only. Skipped, with the reason, otherwise.
 
 ``--write`` first reruns the calibration, exactly as ``repro calibrate target=realism
 realism.install=true`` does (:func:`repro.app.calibrate_realism.calibrate_to_realism`, the one
@@ -24,21 +32,50 @@ from pathlib import Path
 
 import yaml
 
+import numpy as np
+
 from repro.app.calibrate_realism import calibrate_to_realism, realistic_preset_path
 from repro.config import RealismCalibrationSettings
-from repro.realism import STATISTICS, compare, summary
-from repro.realism_calibration import MATCHED, SEARCH_SEED, apply_overrides, objective, synthetic_statistics
+from repro.realism import NOISE_STATISTICS, STATISTICS, compare, sequence_statistics, summary, tracked_segments
+from repro.realism_calibration import (
+    MATCHED, SEARCH_SEED, SEEDS_PER_CANDIDATE, apply_overrides, distance_to_real, objective, pooled_statistics,
+)
 from repro.realism_evidence import real_lexicon_statistics
 from repro.synth.generate import GeneratorConfig
 
 ROOT = Path(__file__).resolve().parents[1]
 PRESET = realistic_preset_path(ROOT / "conf")
+DANCER = ROOT / ".cache" / "dancer" / "dancer.avi"
+NOISE = [name for name in STATISTICS if name in NOISE_STATISTICS]
+
+
+def dancer_statistics(path: Path = DANCER) -> tuple[dict | None, str, float | None]:
+    """Noise statistics of dancer.avi's tracked runs (MediaPipe image landmarks in pixels), a
+    description and its frame rate; or None, why not, None."""
+    from repro.app.video.mediapipe_backend import INSTALL_HINT, mediapipe_available, run_mediapipe
+    from repro.config.video import MediaPipeConfig
+
+    if not path.is_file():
+        return None, f"{path} absent (run `make dancer`)", None
+    cfg = MediaPipeConfig(python=str(ROOT / ".venv-mediapipe" / "bin" / "python"))
+    if not mediapipe_available(cfg):
+        return None, f"no MediaPipe environment ({INSTALL_HINT})", None
+    t0 = time.perf_counter()
+    r = run_mediapipe(path, cfg)
+    px = r.image[..., :2] * np.array([r.info["width"], r.info["height"]], dtype=float)
+    seqs, lengths = tracked_segments(px)
+    stats = sequence_statistics(seqs, lengths=lengths)
+    return stats, (f"dancer.avi: {len(r.image)} frames at {r.info['fps']:g} fps, a hand in {r.found.mean():.1%}; "
+                   f"{len(lengths)} tracked runs of >= 8 frames ({int(lengths.sum())} frames); MediaPipe "
+                   f"{time.perf_counter() - t0:.1f} s"), float(r.info["fps"])
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--write", action="store_true", help="rerun the calibration and write the preset")
-    parser.add_argument("--seed", type=int, default=SEARCH_SEED + 10, help="seed of the printed synthetic sets")
+    parser.add_argument("--seed", type=int, default=SEARCH_SEED + 20,
+                        help=f"first of the {SEEDS_PER_CANDIDATE} seeds of the printed synthetic sets")
+    parser.add_argument("--no-dancer", action="store_true", help="skip the dancer.avi reference")
     parser.add_argument("--candidate", type=Path, default=None,
                         help="also a preset from a calibration's run directory (its realistic.yaml), e.g. one "
                              "that was not installed")
@@ -67,32 +104,50 @@ def main() -> int:
         print(report.get("installed") and f"installed {report['installed']}" or f"NOT installed: {report['not_installed']}")
 
     base = GeneratorConfig()
-    sets = {"default": synthetic_statistics(base, seed=args.seed, time_factors=factors)}
+    seeds = list(range(args.seed, args.seed + SEEDS_PER_CANDIDATE))
+    configs = {"default": base}
     for name, path in (("preset", PRESET), ("candidate", args.candidate)):
         if path is not None and path.exists():
-            cfg = apply_overrides(base, yaml.safe_load(path.read_text())["synth"])
-            sets[name] = synthetic_statistics(cfg, seed=args.seed, time_factors=factors)
-    real_sum = summary(real)
-    print(f"\nseed {args.seed}; per statistic: median [q10, q90] (n); W1 / KS = distance to the real clips")
-    header = f"{'statistic':<21} {'real':>32}"
+            configs[name] = apply_overrides(base, yaml.safe_load(path.read_text())["synth"])
+    sets = {name: pooled_statistics(cfg, seeds=seeds, time_factors=factors) for name, cfg in configs.items()}
+    print(f"\nseeds {seeds[0]}-{seeds[-1]} pooled; per statistic: median [q10, q90] (n); d = distance to the real clips "
+          "(W1; missing rate: difference of the rates), KS")
+    _table(real, sets, STATISTICS)
+    print("* matched by the calibration; the others are reported only")
+    for name, values in sets.items():
+        print(f"objective ({name}): {objective(real, values):.3f}")
+
+    if args.no_dancer:
+        return 0
+    dancer, note, fps = dancer_statistics()
+    print(f"\nnative-rate reference: {note}")
+    if dancer is None:
+        return 0
+    # the synthetic clips (30 fps) re-timed to the dancer's rate only: no lexicon compression
+    native = {name: pooled_statistics(cfg, seeds=seeds, time_factors=[GeneratorConfig().fps / fps])
+              for name, cfg in configs.items()}
+    print(f"noise statistics, dancer.avi against the synthetic sets at {fps:g} fps (same seeds):")
+    _table(dancer, native, NOISE, real_name="dancer")
+    return 0
+
+
+def _table(real, sets, names, real_name="real") -> None:
+    real_sum = summary(real, names=names)
+    header = f"{'statistic':<21} {real_name:>32}"
     for name in sets:
-        header += f" | {name:>38}"
+        header += f" | {name:>40}"
     print(header + " | nearer than default")
-    for stat in STATISTICS:
+    for stat in names:
         r = real_sum[stat]
         line = f"{stat + ('*' if stat in MATCHED else ''):<21} {r['median']:>8.4f} [{r['q10']:.4f}, {r['q90']:.4f}] ({r['n']:>3})"
         w = {}
         for name, values in sets.items():
             s = summary(values, names=[stat])[stat]
-            d = compare(values, real, names=[stat])[stat]
-            w[name] = d.wasserstein
-            line += f" | {s['median']:>8.4f} W1 {d.wasserstein:>8.4f} KS {d.ks:>5.3f} (n {s['n']:>3})"
+            w[name] = distance_to_real(values, real, names=[stat])[stat]
+            ks = compare(values, real, names=[stat])[stat].ks
+            line += f" | {s['median']:>8.4f} d {w[name]:>8.4f} KS {ks:>5.3f} (n {s['n']:>3})"
         line += " | " + " ".join(f"{n}: {'yes' if w[n] < w['default'] else 'no'}" for n in w if n != "default")
         print(line)
-    print("* matched by the calibration; the others are reported only")
-    for name, values in sets.items():
-        print(f"objective ({name}): {objective(real, values):.3f}")
-    return 0
 
 
 if __name__ == "__main__":

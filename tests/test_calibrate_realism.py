@@ -16,7 +16,7 @@ from repro.realism_calibration import SEARCH_SEED
 pytest.importorskip("pose_format")
 from test_data_pose_source import make_lexicon  # noqa: E402
 
-TINY = dict(videos_per_gesture=2, candidates=2, rounds=1)
+TINY = dict(videos_per_gesture=2, candidates=2, rounds=1, seeds_per_candidate=2)
 
 
 @pytest.fixture
@@ -49,13 +49,15 @@ def test_writes_preset_and_evidence_into_the_run_dir_only(lexicon, tmp_path, for
     preset = yaml.safe_load((out / "realistic.yaml").read_text())
     assert preset["realism_evidence"] is True and "calibrated_claims" not in preset
     assert preset["synth"]["sensor"]["xy_noise_px"] == report["knobs"]["xy_noise_px"]
-    assert report["seed"] >= SEARCH_SEED and report["check_seed"] == report["seed"] + 1
+    assert report["seed"] >= SEARCH_SEED and report["seeds"] == [report["seed"], report["seed"] + 1]
+    assert report["check_seeds"] == [report["seed"] + 2, report["seed"] + 3]  # fresh seeds, pooled
+    assert preset["calibration_seeds"] == report["seeds"] + report["check_seeds"]
     assert report["objective_search"] in [t["objective"] for t in report["trace"]]
     assert set(report["knobs"]) == set(report["knob_ranges"]) == set(report["consistent_ranges"])
     assert set(report["distances"]) == set(STATISTICS)
     evidence = json.loads((out / "realism.json").read_text())
     assert set(evidence["values"]) == {"uncalibrated", "calibrated", "real"}
-    assert evidence["seed"] >= SEARCH_SEED and evidence["seed"] not in (report["seed"], report["check_seed"])
+    assert evidence["seed"] >= SEARCH_SEED and not set(evidence["seeds"]) & set(report["seeds"] + report["check_seeds"])
     assert len(evidence["values"]["real"]["bone_cv"]) == 24  # 4 languages x 2 letters x 3, left-only skipped
     assert set(evidence["distances"]["calibrated"]) == set(STATISTICS)
 

@@ -10,11 +10,13 @@ import yaml
 from repro.errors import ConfigError, DataError
 from repro.realism import (
     FINGER_BONES, HAND_SIZE_BONE, NOISE_STATISTICS, PALM_BONES, SEQUENCE_STATISTICS, STATISTICS, anatomy_spread,
-    bone_cv_per_bone, compare, image_coordinates, retime, sequence_statistics, summary,
+    bone_cv_per_bone, compare, image_coordinates, missing_rate, retime, sequence_statistics, summary,
+    tracked_segments,
 )
 from repro.realism_calibration import (
-    KNOB_RANGES, MATCHED, SEARCH_SEED, UNMATCHABLE, RealismKnobs, apply_knobs, apply_overrides, calibrate_realism,
-    objective, preset_text, real_statistics, synthetic_statistics,
+    KNOB_RANGES, MATCHED, SEARCH_SEED, SEEDS_PER_CANDIDATE, UNMATCHABLE, RealismKnobs, apply_knobs, apply_overrides,
+    calibrate_realism, distance_to_real, objective, pooled_statistics, preset_text, real_statistics,
+    synthetic_statistics,
 )
 from repro.synth.generate import GeneratorConfig
 from repro.synth.persons import PersonDistribution
@@ -97,6 +99,41 @@ def test_dropouts_runs_and_padding():
     assert sequence_statistics(clip)["dropout_rate"][0] == pytest.approx(25 / 120)
 
 
+def test_missing_rate_counts_only_clips_that_show_the_hand():
+    """A clip that never shows the hand (rate 1, or undefined) is no dropout rate: the rate is the
+    mean over the others, and a distance compares these rates, not the clips' distributions."""
+    a = {"dropout_rate": np.array([0.0, 0.0, 0.1, 1.0, np.nan])}
+    assert missing_rate(a) == pytest.approx(0.1 / 3)
+    assert np.isnan(missing_rate({"dropout_rate": np.array([1.0, np.nan])}))
+    zeros = {name: np.zeros(4) for name in STATISTICS}
+    some = {**zeros, "dropout_rate": np.array([0.0, 0.0, 0.0, 0.04])}
+    d = distance_to_real(zeros, {**some, "dropout_rate": np.array([0.0, 0.02, 1.0, 0.0])}, names=["dropout_rate"])
+    assert d["dropout_rate"] == pytest.approx(0.02 / 3)
+    # the same two sets by the Wasserstein distance of their per-clip values: the never-shown clip would count
+    assert compare(zeros, {**some, "dropout_rate": np.array([0.0, 0.02, 1.0, 0.0])})["dropout_rate"].wasserstein > 0.25
+    assert distance_to_real(some, zeros)["bone_cv"] == compare(some, zeros)["bone_cv"].wasserstein
+
+
+def test_pooled_statistics_are_each_seeds_clips_concatenated():
+    cfg = GeneratorConfig()
+    pooled = pooled_statistics(cfg, seeds=[SEARCH_SEED + 3, SEARCH_SEED + 4], videos_per_gesture=3)
+    one = [synthetic_statistics(cfg, seed=s, videos_per_gesture=3) for s in (SEARCH_SEED + 3, SEARCH_SEED + 4)]
+    for name in STATISTICS:
+        np.testing.assert_array_equal(pooled[name], np.concatenate([o[name] for o in one]))
+
+
+def test_tracked_segments_cut_a_track_at_its_gaps():
+    track = np.ones((30, 21, 2))
+    track[5] = np.nan         # a gap: runs 0-4 (too short) and 6-19
+    track[20:23, 4] = np.nan  # an incomplete hand is a gap too: runs 6-19 and 23-29 (too short at 8)
+    seq, lengths = tracked_segments(track, min_frames=8)
+    assert lengths.tolist() == [14] and seq.shape == (1, 14, 21, 2) and np.isfinite(seq).all()
+    seq, lengths = tracked_segments(track, min_frames=5)
+    assert lengths.tolist() == [5, 14, 7]
+    with pytest.raises(DataError, match="track must have shape"):
+        tracked_segments(np.ones((3, 20, 2)))
+
+
 def test_bone_cv_per_bone_is_the_length_cv():
     hand = rigid_hand()
     clip = translated(hand, np.zeros((3, 3)))
@@ -162,7 +199,7 @@ def test_calibration_recovers_known_settings_from_synthetic_targets():
     start = dataclasses.replace(truth, ar_noise_px=0.0, ar_coef=0.0, finger_bone_spread=0.0)
     ranges = {"ar_noise_px": (0.0, 8.0), "ar_coef": (0.0, 0.95), "finger_bone_spread": (0.0, 0.3)}
     result = calibrate_realism(target, base=apply_knobs(GeneratorConfig(), start), ranges=ranges,
-                               videos_per_gesture=10, candidates=20, rounds=2)
+                               videos_per_gesture=5, candidates=20, rounds=2, seeds_per_candidate=2)
     # 20 clips per candidate cannot separate the AR scale from its coefficient finely (both raise
     # bone CV; the coefficient's share sets the autocorrelation): found, not pinned
     assert result.knobs.ar_noise_px >= 1.0 and result.knobs.ar_coef >= 0.3
@@ -170,7 +207,7 @@ def test_calibration_recovers_known_settings_from_synthetic_targets():
     assert result.check_objective < result.baseline_objective
     assert result.evaluations <= 1 + 2 * 20
     for name, why in result.not_closer.items():  # each with its distances and why
-        assert why.startswith("W1 ") and name in STATISTICS
+        assert why.startswith("distance ") and name in STATISTICS
         assert name not in UNMATCHABLE or UNMATCHABLE[name] in why
     lo, hi = result.consistent_ranges["ar_coef"]
     assert lo <= result.knobs.ar_coef <= hi
@@ -197,7 +234,7 @@ def test_preset_round_trips_through_apply_overrides():
                    ar_coef=0.5, palm_bone_spread=0.05)
     target = synthetic_statistics(apply_knobs(GeneratorConfig(), truth), seed=SEARCH_SEED + 7, videos_per_gesture=6)
     result = calibrate_realism(target, ranges={"xy_noise_px": (2.0, 4.0), "ar_coef": (0.0, 0.9)},
-                               videos_per_gesture=6, candidates=3, rounds=1)
+                               videos_per_gesture=6, candidates=3, rounds=1, seeds_per_candidate=1)
     text = preset_text(result, provenance="test", real_note="synthetic stand-in")
     body = yaml.safe_load(text)
     assert body["defaults"] == ["synthetic", "_self_"]

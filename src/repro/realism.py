@@ -46,6 +46,13 @@ landmarks are, and re-timed the way the real lexicon's preprocessing re-timed it
 
 :data:`NOISE_STATISTICS` are the ones that resampling in time changes (interpolation smooths
 noise); they should be compared on non-interpolated clips only.
+
+The **missing rate** (:func:`missing_rate`) is the one number of ``dropout_rate`` that two sets
+are compared by: the mean over the clips that show the hand (at least one complete frame) of
+their share of incomplete frames. A clip without the hand is no dropout rate (41 of the 600 real
+lexicon clips never show the right hand; within the 559 that do, 0.66 % of frames miss it), and
+per-clip rates that are 0 in 92 % of the clips make a two-sample distance of their
+distributions a count of a few clips, which flips with the seed.
 """
 from __future__ import annotations
 
@@ -62,7 +69,8 @@ from repro.stats import TwoSampleDistance, two_sample_distance
 __all__ = [
     "STATISTICS", "SEQUENCE_STATISTICS", "GROUP_STATISTICS", "NOISE_STATISTICS", "HAND_SIZE_BONE",
     "FINGER_BONES", "PALM_BONES", "sequence_statistics", "anatomy_spread", "statistics_of", "bone_cv_per_bone",
-    "hand_size", "image_coordinates", "retime", "retime_all", "compare", "summary",
+    "hand_size", "image_coordinates", "retime", "retime_all", "compare", "summary", "missing_rate",
+    "tracked_segments",
 ]
 
 SEQUENCE_STATISTICS: tuple[str, ...] = (
@@ -342,3 +350,31 @@ def summary(values: Mapping[str, np.ndarray], *, names: Sequence[str] = STATISTI
         q = np.quantile(v, [0.1, 0.5, 0.9]) if v.size else [float("nan")] * 3
         out[name] = {"q10": float(q[0]), "median": float(q[1]), "q90": float(q[2]), "n": int(v.size)}
     return out
+
+
+def missing_rate(values: Mapping[str, np.ndarray]) -> float:
+    """Mean ``dropout_rate`` over the clips that show the hand (rate < 1: at least one complete
+    frame), NaN without any; see the module docstring."""
+    v = np.asarray(values["dropout_rate"], dtype=float)
+    v = v[np.isfinite(v) & (v < 1.0)]
+    return float(v.mean()) if v.size else float("nan")
+
+
+def tracked_segments(track: np.ndarray, *, min_frames: int = 8) -> tuple[np.ndarray, np.ndarray]:
+    """A detector's per-frame track ``(t, 21, d)`` (NaN where no hand was found) cut into its runs
+    of consecutive frames with a complete hand, each run of at least ``min_frames`` frames one
+    sequence: the padded ``(n, t', 21, d)`` and each one's length. A long recording without
+    labels (``dancer.avi``) becomes sequences the per-sequence statistics apply to; gaps are
+    cut, not bridged, so the noise statistics see tracked frames only."""
+    arr = np.asarray(track, dtype=np.float64)
+    if arr.ndim != 3 or arr.shape[1] != N_LANDMARKS:
+        raise DataError(f"track must have shape (t, {N_LANDMARKS}, d), got {arr.shape}")
+    complete = np.isfinite(arr).all(axis=(1, 2))
+    padded = np.concatenate([[False], complete, [False]])
+    edges = np.flatnonzero(np.diff(padded.astype(np.int8)))
+    runs = [(a, b) for a, b in zip(edges[::2], edges[1::2]) if b - a >= min_frames]
+    lengths = np.array([b - a for a, b in runs], dtype=np.int64)
+    out = np.full((len(runs), int(lengths.max()) if runs else 0) + arr.shape[1:], np.nan)
+    for i, (a, b) in enumerate(runs):
+        out[i, : b - a] = arr[a:b]
+    return out, lengths

@@ -3,10 +3,18 @@
 A pure function of the real statistics (:func:`repro.realism.statistics_of` of real clips) and
 a base :class:`~repro.synth.generate.GeneratorConfig`: a seeded space-filling design
 (``scipy.stats.qmc.LatinHypercube``) over the knobs that the scale-free 2-D statistics can see,
-refined in rounds around the best point, minimising the sum over :data:`MATCHED` of the
-Wasserstein distance between synthetic and real values, each divided by the real 10-90 %
-spread (so that no statistic's unit dominates). It never computes a silhouette, a feature or
-an accuracy.
+refined in rounds around the best point, minimising the sum over :data:`MATCHED` of each
+statistic's distance to the real hands (:func:`distance_to_real`: the Wasserstein distance
+between synthetic and real per-clip values; for the missing rate the difference of the rates
+within clips that show the hand, :func:`repro.realism.missing_rate`), each divided by the real
+10-90 % spread (so that no statistic's unit dominates). It never computes a silhouette, a
+feature or an accuracy.
+
+**Enough clips per candidate.** A candidate is judged on :data:`SEEDS_PER_CANDIDATE` seeds
+pooled (160 clips of the two view-matched gestures, 8 anatomy groups), the same seeds for every
+candidate (common random numbers), and checked on as many fresh seeds: on one seed (40 clips)
+the jitter's distance moved by 0.05-0.15 from seed to seed and the missing rate's order against
+the default flipped.
 
 **Same space, same rate.** Synthetic clips are compared in the real clips' space and at their
 rate (:func:`synthetic_statistics`): their camera-frame points are projected to the image
@@ -35,8 +43,9 @@ measures it); the hand size is invisible to scale-free statistics; the
 wrist's travel (the motion programs: 5 s gestures against ~1 s letters) and the dropout run
 lengths are reported, not matched.
 
-Seeds: candidates are generated from ``seed`` (default :data:`SEARCH_SEED` = 100000) and checked
-on ``seed + 1``; the reported runs use seeds 0-99, so the search never sees their data.
+Seeds: candidates are generated from ``seed .. seed + k - 1`` (default :data:`SEARCH_SEED` =
+100000, ``k`` = :data:`SEEDS_PER_CANDIDATE`) and checked on ``seed + k .. seed + 2k - 1``; the
+reported runs use seeds 0-99, so the search never sees their data.
 """
 from __future__ import annotations
 
@@ -50,13 +59,16 @@ import numpy as np
 from repro.data.lexicon import INTERPOLATED_LANGUAGES
 from repro.data.table import LandmarkSet
 from repro.errors import ConfigError
-from repro.realism import NOISE_STATISTICS, STATISTICS, compare, image_coordinates, retime_all, statistics_of, summary
+from repro.realism import (
+    NOISE_STATISTICS, STATISTICS, compare, image_coordinates, missing_rate, retime_all, statistics_of, summary,
+)
 from repro.synth.generate import GeneratorConfig, SplitPlan, generate
 
 __all__ = [
-    "MATCHED", "UNMATCHABLE", "VIEW_MATCHED_GESTURES", "SEARCH_SEED", "KNOB_RANGES", "RealismKnobs",
-    "RealismCalibration", "real_statistics", "apply_knobs", "apply_overrides", "synthetic_statistics", "objective",
-    "calibrate_realism", "preset_text", "nearer",
+    "MATCHED", "UNMATCHABLE", "VIEW_MATCHED_GESTURES", "SEARCH_SEED", "SEEDS_PER_CANDIDATE", "KNOB_RANGES",
+    "RATE_STATISTICS", "RealismKnobs", "RealismCalibration", "real_statistics", "apply_knobs", "apply_overrides",
+    "synthetic_statistics", "pooled_statistics", "distance_to_real", "distance_rows", "objective", "calibrate_realism", "preset_text",
+    "nearer",
 ]
 
 MATCHED: tuple[str, ...] = (
@@ -74,8 +86,8 @@ _LIMITS: dict[str, str] = {
               "jitter (0.34-0.83 hand sizes against the real q75-q95 0.19-0.41), which no noise knob moves; "
               "the noise moves only the lower half, and a real median with little white noise costs an "
               "autocorrelation about twice the real one",
-    "dropout_rate": "re-timing fills interior gaps on both sides, so only missing clip ends count; the real "
-                    "rate is 0 in 514 of 559 clips, so every setting is within about its mean (0.0066) of it",
+    "dropout_rate": "re-timing fills interior gaps on both sides, so only missing clip ends count (edge_dropout); "
+                    "the real missing rate is 0.0066, carried by 45 of 559 clips",
 }
 """What limits a matched statistic when the calibration could not bring it nearer than the default."""
 VIEW_MATCHED_GESTURES: tuple[str, ...] = ("wave", "push")
@@ -85,6 +97,11 @@ synthetic camera (2-D palm length 0.013 m against 0.085 m in 3-D), so any statis
 the 2-D hand size is inflated for them by the view, not by the sensor."""
 SEARCH_SEED = 100_000
 """First seed of the search; disjoint from the reported seeds (0-99)."""
+SEEDS_PER_CANDIDATE = 4
+"""Seeds whose clips are pooled to judge one candidate (and to check the result on fresh ones)."""
+RATE_STATISTICS: dict[str, Any] = {"dropout_rate": missing_rate}
+"""Statistics compared by one rate of each set (their difference) rather than by the distance
+between per-clip distributions: the missing rate within clips that show the hand."""
 KNOB_RANGES: dict[str, tuple[float, float]] = {
     "xy_noise_px": (0.0, 6.0),
     "detector_jitter_m": (0.0, 0.003),
@@ -206,6 +223,39 @@ def synthetic_statistics(
     return statistics_of(data, landmarks=points, lengths=lengths)
 
 
+def pooled_statistics(cfg: GeneratorConfig, *, seeds: Sequence[int], **kw) -> dict[str, np.ndarray]:
+    """:func:`synthetic_statistics` of each seed, concatenated (per-clip and per-group values)."""
+    parts = [synthetic_statistics(cfg, seed=int(s), **kw) for s in seeds]
+    return {name: np.concatenate([p[name] for p in parts]) for name in parts[0]}
+
+
+def distance_to_real(synth: Mapping[str, np.ndarray], real: Mapping[str, np.ndarray], *,
+                     names: Sequence[str] = STATISTICS) -> dict[str, float]:
+    """Per statistic, how far the synthetic set is from the real one: the Wasserstein-1 distance
+    of their per-clip (per-group) values, or for :data:`RATE_STATISTICS` the absolute difference
+    of the two sets' rates. NaN when either side is undefined."""
+    out = {}
+    w = compare(synth, real, names=[n for n in names if n not in RATE_STATISTICS])
+    for name in names:
+        if name in RATE_STATISTICS:
+            out[name] = float(abs(RATE_STATISTICS[name](synth) - RATE_STATISTICS[name](real)))
+        else:
+            out[name] = float(w[name].wasserstein)
+    return out
+
+
+def distance_rows(synth, real) -> dict[str, dict[str, float]]:
+    """Per statistic, :func:`repro.realism.compare`'s two-sample distances plus ``distance``
+    (:func:`distance_to_real`) and, for rate statistics, both sets' ``rate``."""
+    rows = {k: v.to_dict() for k, v in compare(synth, real).items()}
+    for name, d in distance_to_real(synth, real).items():
+        rows[name]["distance"] = d
+        if name in RATE_STATISTICS:
+            rows[name]["rate"] = RATE_STATISTICS[name](synth)
+            rows[name]["rate_real"] = RATE_STATISTICS[name](real)
+    return rows
+
+
 def nearer(w_candidate: float, w_reference: float) -> bool:
     """Whether a Wasserstein distance to the real hands is below the reference's (an undefined
     candidate distance never is; an undefined reference one always is beaten by a defined one)."""
@@ -224,11 +274,11 @@ def _spreads(real: Mapping[str, np.ndarray], names: Sequence[str]) -> dict[str, 
 
 def objective(real: Mapping[str, np.ndarray], synth: Mapping[str, np.ndarray], *,
               names: Sequence[str] = MATCHED, spreads: Mapping[str, float] | None = None) -> float:
-    """Sum over ``names`` of Wasserstein(synthetic, real) / real 10-90 % spread (a statistic
+    """Sum over ``names`` of :func:`distance_to_real` / real 10-90 % spread (a statistic
     undefined on the synthetic side counts as its full spread, 1 per statistic)."""
     spreads = spreads or _spreads(real, names)
-    d = compare(synth, real, names=names)
-    return float(sum(d[n].wasserstein / spreads[n] if np.isfinite(d[n].wasserstein) else 1.0 for n in names))
+    d = distance_to_real(synth, real, names=names)
+    return float(sum(d[n] / spreads[n] if np.isfinite(d[n]) else 1.0 for n in names))
 
 
 @dataclass
@@ -238,13 +288,14 @@ class RealismCalibration:
     knobs: RealismKnobs
     config: GeneratorConfig
     objective: float
-    """Search objective at ``knobs`` on the search seed."""
+    """Search objective at ``knobs`` on the search seeds."""
     check_objective: float
-    """The same on ``seed + 1`` (fresh clips)."""
+    """The same on the check seeds (fresh clips)."""
     baseline_objective: float
-    """The uncalibrated ``base`` on ``seed + 1``."""
+    """The uncalibrated ``base`` on the check seeds."""
     distances: dict[str, dict[str, float]]
-    """Per statistic: synthetic (calibrated, ``seed + 1``) vs real."""
+    """Per statistic: synthetic (calibrated, check seeds) vs real (:func:`distance_rows`;
+    ``distance`` is the one compared)."""
     baseline_distances: dict[str, dict[str, float]]
     real_summary: dict[str, dict[str, float]]
     synth_summary: dict[str, dict[str, float]]
@@ -259,7 +310,11 @@ class RealismCalibration:
     """Per knob, the range over the candidates within 25 % of the best objective: the settings
     these statistics cannot tell apart from the best."""
     trace: list[tuple[dict[str, float], float, dict[str, float]]] = field(default_factory=list)
-    """(knobs, objective, Wasserstein per matched statistic) of every evaluated candidate, in order."""
+    """(knobs, objective, distance per matched statistic) of every evaluated candidate, in order."""
+    seeds: tuple[int, ...] = ()
+    """The search seeds (pooled per candidate)."""
+    check_seeds: tuple[int, ...] = ()
+    """The fresh seeds the result and the default are compared on."""
 
     @property
     def closer_on_every_matched(self) -> bool:
@@ -289,6 +344,7 @@ def calibrate_realism(
     candidates: int = 48,
     rounds: int = 2,
     time_factors: Sequence[float] | None = None,
+    seeds_per_candidate: int = SEEDS_PER_CANDIDATE,
 ) -> RealismCalibration:
     """Fit :class:`RealismKnobs` jointly to ``real``'s :data:`MATCHED` statistics.
 
@@ -300,17 +356,18 @@ def calibrate_realism(
         Starting configuration (default: the generator's defaults); everything but the knobs is
         kept, and so is every knob not in ``ranges``.
     seed : int
-        Search seed (>= :data:`SEARCH_SEED` keeps it disjoint from reported seeds); all
-        candidates share it (common random numbers), the design's own draws use it too, and the
-        result is checked on ``seed + 1``.
+        First search seed (>= :data:`SEARCH_SEED` keeps it disjoint from reported seeds); all
+        candidates share the seeds ``seed .. seed + seeds_per_candidate - 1`` (common random
+        numbers, their clips pooled), the design's own draws use ``seed`` too, and the result is
+        checked on the next ``seeds_per_candidate`` seeds.
     ranges : mapping knob -> (low, high)
         The searched box (default :data:`KNOB_RANGES`).
     candidates : int
         Points of the Latin hypercube per round.
     rounds : int
         Round 1 spans the box; each further round a box of half the width around the best so far.
-        "Best": nearer the real hands than ``base`` on every matched statistic (Wasserstein, search
-        seed) if any candidate is, then the lowest objective.
+        "Best": nearer the real hands than ``base`` on every matched statistic
+        (:func:`distance_to_real`, search seeds) if any candidate is, then the lowest objective.
     time_factors : sequence of float, optional
         The real clips' re-timing factors (:func:`synthetic_statistics`).
 
@@ -323,8 +380,11 @@ def calibrate_realism(
     unknown = set(ranges) - {f.name for f in dataclasses.fields(RealismKnobs)}
     if unknown:
         raise ConfigError(f"unknown realism knob(s) {sorted(unknown)}")
-    if candidates < 1 or rounds < 1:
-        raise ConfigError(f"realism candidates and rounds must be >= 1, got {candidates}, {rounds}")
+    if candidates < 1 or rounds < 1 or seeds_per_candidate < 1:
+        raise ConfigError(f"realism candidates, rounds and seeds_per_candidate must be >= 1, got {candidates}, "
+                          f"{rounds}, {seeds_per_candidate}")
+    search_seeds = tuple(range(seed, seed + seeds_per_candidate))
+    check_seeds = tuple(range(seed + seeds_per_candidate, seed + 2 * seeds_per_candidate))
     base = base or GeneratorConfig()
     factors = tuple(float(f) for f in time_factors) if time_factors else None
     spreads = _spreads(real, MATCHED)
@@ -336,10 +396,10 @@ def calibrate_realism(
     def score(k: RealismKnobs) -> tuple[float, bool]:
         """(objective, closer than the start on every matched statistic) on the search seed."""
         if k not in cache:
-            stats = synthetic_statistics(apply_knobs(base, k), seed=seed, gestures=gestures,
-                                         videos_per_gesture=videos_per_gesture, time_factors=factors)
-            d = compare(stats, real, names=MATCHED)
-            w = {n: d[n].wasserstein if np.isfinite(d[n].wasserstein) else np.inf for n in MATCHED}
+            stats = pooled_statistics(apply_knobs(base, k), seeds=search_seeds, gestures=gestures,
+                                      videos_per_gesture=videos_per_gesture, time_factors=factors)
+            d = distance_to_real(stats, real, names=MATCHED)
+            w = {n: d[n] if np.isfinite(d[n]) else np.inf for n in MATCHED}
             if not floor:
                 floor.update(w)
             cache[k] = (objective(real, stats, spreads=spreads), all(w[n] < floor[n] for n in MATCHED))
@@ -367,18 +427,18 @@ def calibrate_realism(
                    min(ranges[k][1], getattr(knobs, k) + 0.25 * (hi - lo))) for k, (lo, hi) in box.items()}
 
     cfg = apply_knobs(base, knobs)
-    kw = dict(seed=seed + 1, gestures=gestures, videos_per_gesture=videos_per_gesture, time_factors=factors)
-    check = synthetic_statistics(cfg, **kw)
-    before = synthetic_statistics(base, **kw)
-    distances = {k: v.to_dict() for k, v in compare(check, real).items()}
-    baseline = {k: v.to_dict() for k, v in compare(before, real).items()}
+    kw = dict(seeds=check_seeds, gestures=gestures, videos_per_gesture=videos_per_gesture, time_factors=factors)
+    check = pooled_statistics(cfg, **kw)
+    before = pooled_statistics(base, **kw)
+    distances = distance_rows(check, real)
+    baseline = distance_rows(before, real)
     not_closer = {}
     for name in STATISTICS:
-        d, b = distances[name]["wasserstein"], baseline[name]["wasserstein"]
+        d, b = distances[name]["distance"], baseline[name]["distance"]
         if not nearer(d, b):
             why = UNMATCHABLE.get(name) or _LIMITS.get(name, "the joint optimum trades it against the other "
                                                               "matched statistics")
-            not_closer[name] = f"W1 {d:.4g} on the check seed against the uncalibrated {b:.4g}: {why}"
+            not_closer[name] = f"distance {d:.4g} on the check seeds against the uncalibrated {b:.4g}: {why}"
     near = [k for k, s, _ in trace if s <= 1.25 * best[0]]
     consistent = {name: (min(k[name] for k in near), max(k[name] for k in near)) for name in ranges}
     return RealismCalibration(
@@ -388,12 +448,16 @@ def calibrate_realism(
         distances=distances, baseline_distances=baseline,
         real_summary=summary(real), synth_summary=summary(check), baseline_summary=summary(before),
         evaluations=len(cache), seed=seed, time_factors=factors, not_closer=not_closer,
-        consistent_ranges=consistent, trace=trace,
+        consistent_ranges=consistent, trace=trace, seeds=search_seeds, check_seeds=check_seeds,
     )
 
 
 def _g(x: float) -> str:
     return f"{x:.4g}"
+
+
+def _seed_range(seeds: Sequence[int]) -> str:
+    return f"{seeds[0]}-{seeds[-1]}" if len(seeds) > 1 else str(seeds[0]) if seeds else "-"
 
 
 def preset_text(result: RealismCalibration, *, provenance: str, real_note: str) -> str:
@@ -411,20 +475,24 @@ def preset_text(result: RealismCalibration, *, provenance: str, real_note: str) 
         "# target=realism realism.install=true` (repro.realism_calibration.calibrate_realism); rerun, do not edit.",
         f"# {provenance}",
         f"# Real targets: {real_note}",
-        f"# Search: seed {result.seed} (disjoint from reported seeds 0-99), {result.evaluations} candidates",
-        f"# (Latin hypercube rounds), gestures {list(VIEW_MATCHED_GESTURES)} (palm towards the camera); checked on",
-        f"# seed {result.seed + 1}. Synthetic points in image coordinates, {rate}.",
-        f"# Objective (sum of Wasserstein / real 10-90% spread over {list(MATCHED)}):",
+        f"# Search: seeds {_seed_range(result.seeds)} pooled per candidate (disjoint from reported seeds 0-99),",
+        f"# {result.evaluations} candidates (Latin hypercube rounds), gestures {list(VIEW_MATCHED_GESTURES)} (palm",
+        f"# towards the camera); checked on seeds {_seed_range(result.check_seeds)}. Synthetic points in image",
+        f"# coordinates, {rate}.",
+        f"# Objective (sum of distance / real 10-90% spread over {list(MATCHED)}; distance: W1 of the",
+        "# per-clip values, for dropout_rate the difference of the missing rates within clips that show the hand):",
         f"#   uncalibrated {_g(result.baseline_objective)} -> calibrated {_g(result.check_objective)}.",
-        "# statistic: real median [q10, q90] | calibrated median | W1 calibrated (uncalibrated) | KS",
+        "# statistic: real median [q10, q90] | calibrated median | distance calibrated (uncalibrated) | KS",
     ]
     for name in STATISTICS:
         r, s = result.real_summary[name], result.synth_summary[name]
         d, b = result.distances[name], result.baseline_distances[name]
         tag = "matched" if name in MATCHED else "reported, not matched"
+        rate = (f" (missing rate {_g(d['rate'])} / {_g(b['rate'])}, real {_g(d['rate_real'])})"
+                if "rate" in d else "")
         lines.append(
             f"#   {name} ({tag}): {_g(r['median'])} [{_g(r['q10'])}, {_g(r['q90'])}] | {_g(s['median'])} | "
-            f"{_g(d['wasserstein'])} ({_g(b['wasserstein'])}) | {_g(d['ks'])}"
+            f"{_g(d['distance'])} ({_g(b['distance'])}){rate} | {_g(d['ks'])}"
         )
     if result.not_closer:
         lines.append("# Not closer than the uncalibrated generator:")
@@ -442,7 +510,7 @@ def preset_text(result: RealismCalibration, *, provenance: str, real_note: str) 
         # save the realism evidence (realism.json) for the report
         "realism_evidence": True,
         # the search and check seeds: a run on one of them is refused (repro.replicates)
-        "calibration_seeds": [int(result.seed), int(result.seed) + 1],
+        "calibration_seeds": [int(x) for x in (*result.seeds, *result.check_seeds)] or [int(result.seed)],
         "synth": {
             "sensor": {name: float(getattr(k, name)) for name in _SENSOR_KNOBS},
             "persons": {

@@ -10,8 +10,9 @@ A run on realism-calibrated data (``data.realism_evidence=true``, set by
   ``None`` with the reason when it is not fetched.
 
 Synthetic sets are the view-matched gestures (:data:`~repro.realism_calibration.VIEW_MATCHED_GESTURES`)
-on :data:`EVIDENCE_SEED`, a seed of the search range (disjoint from the reported seeds 0-99 and
-from the search's own seeds), so the distances are out-of-sample for the calibration too. They
+on the :data:`~repro.realism_calibration.SEEDS_PER_CANDIDATE` seeds from :data:`EVIDENCE_SEED`
+pooled, seeds of the search range (disjoint from the reported seeds 0-99 and from the search's
+own seeds), so the distances are out-of-sample for the calibration too. They
 are compared in image coordinates and re-timed like the real clips
 (:func:`lexicon_time_factors`; :func:`repro.realism_calibration.synthetic_statistics`).
 """
@@ -25,9 +26,10 @@ import numpy as np
 
 from repro.data.lexicon import INTERPOLATION_RULE, lexicon_dir
 from repro.data.pose import read_pose
-from repro.realism import STATISTICS, compare, summary
+from repro.realism import STATISTICS, summary
 from repro.realism_calibration import (
-    MATCHED, SEARCH_SEED, VIEW_MATCHED_GESTURES, nearer, objective, real_statistics, synthetic_statistics,
+    MATCHED, SEARCH_SEED, SEEDS_PER_CANDIDATE, VIEW_MATCHED_GESTURES, distance_rows, nearer, objective,
+    pooled_statistics, real_statistics,
 )
 from repro.synth.generate import GeneratorConfig
 
@@ -37,7 +39,8 @@ __all__ = [
 ]
 
 EVIDENCE_SEED = SEARCH_SEED + 10
-"""Seed of the synthetic sets of the evidence (the search uses 100000 and checks on 100001)."""
+"""First seed of the synthetic sets of the evidence (the search uses 100000-100003 and checks on
+100004-100007)."""
 SETS: tuple[str, ...] = ("uncalibrated", "calibrated", "real")
 """The compared sets, in the order the report shows them."""
 
@@ -132,31 +135,32 @@ def realism_evidence(calibrated: GeneratorConfig, *, real: Mapping[str, np.ndarr
         ``statistics``, ``matched``, ``gestures``, ``seed``, ``real`` (``real_info``),
         ``values`` (set -> statistic -> list, None for undefined), ``summary`` (set ->
         statistic -> median/q10/q90/n), ``distances`` (synthetic set -> statistic ->
-        wasserstein/ks/n; empty without real data), ``objective`` (synthetic set -> the
+        wasserstein/ks/n and ``distance``, the one compared; empty without real data), ``objective`` (synthetic set -> the
         calibration's objective; empty without real data), ``closer`` (statistic -> whether the
         calibrated set is nearer the real one than the uncalibrated), ``space``,
         ``time_factors``. JSON-ready.
     """
     if time_factors is None:
         time_factors = list((real_info.get("time_factors") or {}).values()) or None
-    kw = dict(seed=seed, videos_per_gesture=videos_per_gesture, time_factors=time_factors)
+    seeds = list(range(seed, seed + SEEDS_PER_CANDIDATE))
+    kw = dict(seeds=seeds, videos_per_gesture=videos_per_gesture, time_factors=time_factors)
     sets = {
-        "uncalibrated": synthetic_statistics(GeneratorConfig(), **kw),
-        "calibrated": synthetic_statistics(calibrated, **kw),
+        "uncalibrated": pooled_statistics(GeneratorConfig(), **kw),
+        "calibrated": pooled_statistics(calibrated, **kw),
     }
     if real is not None:
         sets["real"] = dict(real)
     distances, objectives, closer = {}, {}, {}
     if real is not None:
         for name in ("uncalibrated", "calibrated"):
-            distances[name] = {k: v.to_dict() for k, v in compare(sets[name], real).items()}
+            distances[name] = distance_rows(sets[name], real)
             objectives[name] = objective(real, sets[name])
         for stat in STATISTICS:
-            closer[stat] = nearer(distances["calibrated"][stat]["wasserstein"],
-                                  distances["uncalibrated"][stat]["wasserstein"])
+            closer[stat] = nearer(distances["calibrated"][stat]["distance"],
+                                  distances["uncalibrated"][stat]["distance"])
     return json_ready({
         "statistics": list(STATISTICS), "matched": list(MATCHED), "gestures": list(VIEW_MATCHED_GESTURES),
-        "seed": seed, "videos_per_gesture": videos_per_gesture, "real": dict(real_info),
+        "seed": seed, "seeds": seeds, "videos_per_gesture": videos_per_gesture, "real": dict(real_info),
         "values": {name: _values(s) for name, s in sets.items()},
         "summary": {name: summary(s) for name, s in sets.items()},
         "distances": distances, "objective": objectives, "closer": closer,

@@ -62,7 +62,8 @@ def calibrate_to_realism(settings, out_dir: str | Path, *, conf: str | Path) -> 
         raise ConfigError(f"realism.lexicon: {info['missing']}")
     factors = list(info.get("time_factors", {}).values()) or None
     result = calibrate_realism(real, seed=settings.seed, videos_per_gesture=settings.videos_per_gesture,
-                               candidates=settings.candidates, rounds=settings.rounds, time_factors=factors)
+                               candidates=settings.candidates, rounds=settings.rounds, time_factors=factors,
+                               seeds_per_candidate=settings.seeds_per_candidate)
     git = git_state()
     where = Path(info["path"])
     try:  # a preset names project files relative to the project, not to this machine
@@ -80,21 +81,22 @@ def calibrate_to_realism(settings, out_dir: str | Path, *, conf: str | Path) -> 
     evidence = realism_evidence(result.config, real=real, real_info=info,
                                 videos_per_gesture=settings.videos_per_gesture, time_factors=factors)
     report = {
-        "target": "realism", "seed": result.seed, "check_seed": result.seed + 1, "real": info,
+        "target": "realism", "seed": result.seed, "seeds": list(result.seeds), "check_seeds": list(result.check_seeds),
+        "real": info,
         "knobs": result.knobs.as_dict(), "knob_ranges": {k: list(v) for k, v in KNOB_RANGES.items()},
         "consistent_ranges": {k: list(v) for k, v in result.consistent_ranges.items()},
         "time_factors": list(result.time_factors) if result.time_factors else None,
         "objective_search": result.objective, "objective_check": result.check_objective,
         "objective_uncalibrated": result.baseline_objective, "evaluations": result.evaluations,
-        "distances": {name: {"calibrated": result.distances[name]["wasserstein"],
-                             "uncalibrated": result.baseline_distances[name]["wasserstein"],
+        "distances": {name: {"calibrated": result.distances[name]["distance"],
+                             "uncalibrated": result.baseline_distances[name]["distance"],
                              "closer": name not in result.not_closer} for name in result.distances},
         "not_closer": result.not_closer, "closer_on_every_matched": result.closer_on_every_matched,
         "trace": [{"knobs": k, "objective": o, "wasserstein": w} for k, o, w in result.trace],
         "seconds": round(time.time() - started, 1),
     }
     for name, d in report["distances"].items():
-        log.info("  %-20s W1 to real: calibrated %.4g, uncalibrated %.4g%s", name, d["calibrated"], d["uncalibrated"],
+        log.info("  %-20s distance to real: calibrated %.4g, uncalibrated %.4g%s", name, d["calibrated"], d["uncalibrated"],
                  "" if d["closer"] else f"  NOT CLOSER ({result.not_closer[name]})")
     write_json_atomic(evidence, out_dir / "realism.json")
     write_text_atomic(text, out_dir / REALISTIC_PRESET)
@@ -109,8 +111,8 @@ def calibrate_to_realism(settings, out_dir: str | Path, *, conf: str | Path) -> 
         log.warning("calibrate target=realism: preset NOT installed: %s (it is in %s)", report["not_installed"],
                     out_dir / REALISTIC_PRESET)
     write_json_atomic(json_ready(report), out_dir / REALISM_CALIBRATION_FILE)
-    log.info("calibrate target=realism: %d candidates, objective %.3f (uncalibrated) -> %.3f (check seed %d); "
-             "wrote %s%s", result.evaluations, result.baseline_objective, result.check_objective, result.seed + 1,
+    log.info("calibrate target=realism: %d candidates, objective %.3f (uncalibrated) -> %.3f (check seeds %s); "
+             "wrote %s%s", result.evaluations, result.baseline_objective, result.check_objective, list(result.check_seeds),
              out_dir / REALISTIC_PRESET, f" and installed {report['installed']}" if "installed" in report else
              "" if settings.install else " (realism.install=true installs it as conf/data/realistic.yaml)")
     return report
