@@ -1,9 +1,10 @@
 # `repro calibrate`: tune the synthetic data so the default pipeline's mean training silhouette
-# matches the paper's Table III (within 0.01); writes the preset paper_calibrated.yaml to the run
+# matches the paper's Table III (within what its >= 20 seeds resolve: the 95 % half-width of
+# the mean over them, derived from the seed-to-seed spread); writes the preset paper_calibrated.yaml to the run
 # directory, and installs it as conf/data/paper_calibrated.yaml only with calibrate.install=true.
 # The run being calibrated is composed exactly like `repro run` (same groups, same overrides);
 # `calibrate.*` sets the search (src/repro/app/calibrate.py). Example:
-#   repro calibrate calibrate.seeds='[0,1,2,3,4,5,6,7,8,9]'
+#   repro calibrate calibrate.seeds='[20,21,...,49]'   (30 seeds: a narrower tolerance)
 # `repro calibrate target=realism` instead matches the generator to real hands' statistics
 # (never a silhouette; realism.*, docs/real_hands.md); realism.install=true installs the preset
 # as conf/data/realistic.yaml, otherwise it stays in the run directory.
@@ -28,8 +29,8 @@ cache:
   dir: ${oc.env:REPRO_CACHE_DIR,${repro_root:}/.cache/repro}
 calibrate:
   target: null            # null: the paper's value of calibrated_claims[0] (conf/paper/claims.yaml)
-  tolerance: 0.01
-  seeds: [0, 1, 2, 3, 4, 5, 6, 7]
+  tolerance: null         # null: the 95 % half-width of the mean over the seeds (a value below it is refused)
+  seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19]   # at least 20
   difficulty_grid: [0.0, 0.5, 1.0, 2.0, 4.0, 8.0]
   variability_bounds: [0.0, 1.0]
   max_evals: 20

@@ -47,9 +47,13 @@ def _calibrate_cfg(tmp_path, *extra):
     return cfg
 
 
-def test_calibrate_writes_a_preset_that_reproduces_its_target(tmp_path, caplog):
+def test_calibrate_writes_a_preset_that_reproduces_its_target(tmp_path, caplog, monkeypatch):
     """A small, quick calibration whose target is known to be reachable: the silhouette the
-    pipeline gives at variability 0.5 on two seeds."""
+    pipeline gives at variability 0.5 on two seeds (the search's mechanics; the 20-seed minimum
+    is lowered for it, and its tolerance is what two seeds resolve)."""
+    import repro.app.calibrate as calibrate_module
+
+    monkeypatch.setattr(calibrate_module, "MIN_SEEDS", 2)
     probe = _calibrate_cfg(tmp_path)
     from omegaconf import OmegaConf
 
@@ -76,11 +80,18 @@ def test_calibrate_writes_a_preset_that_reproduces_its_target(tmp_path, caplog):
     assert report["preset"] == str(tmp_path / "run" / "paper_calibrated.yaml") and "installed" not in report
     assert not out.exists() and (CONF / "data" / "paper_calibrated.yaml").read_bytes() == committed
     out.write_text((tmp_path / "run" / "paper_calibrated.yaml").read_text())
+    tol = report["tolerance"]
     if report["knob"] == "difficulty":  # possible in principle; the data decide
         assert report["difficulty_reaches_target"]
-    else:
-        assert "cannot reach" in report["note"] and report["value"] == pytest.approx(0.5)
-    assert report["within_tolerance"] and abs(report["silhouette_train_mean"] - target) <= 0.01
+    else:  # common random numbers: 0.5 gives the target exactly, any knob within tol is as good
+        assert "cannot reach" in report["note"]
+        assert any(abs(m - target) <= tol for m in [r["mean"] for r in report["search_trace"]] +
+                   list(report["variability_bounds_response"].values()))
+    assert tol == report["tolerance_derived"] == calibrate_module.derived_tolerance(
+        [r["per_seed"] for r in report["difficulty_response"]])
+    assert report["within_tolerance"] and abs(report["silhouette_train_mean"] - target) <= tol
+    lo, hi = report["silhouette_train_ci"]
+    assert lo <= target <= hi
     text = out.read_text()
     assert "WRITTEN BY `repro calibrate`" in text and "per seed" in text
     body = yaml.safe_load(text)
@@ -119,3 +130,51 @@ def test_committed_preset_reproduces_table3_over_its_seeds(tmp_path):
     assert abs(np.mean(values) - paper) <= 0.01, values
     recorded = re.search(r"silhouette_train mean ([0-9.]+)", text).group(1)
     assert f"{np.mean(values):.4f}" == recorded
+
+
+def test_derived_tolerance_is_the_t_half_width_of_a_mean_over_the_seeds():
+    """Two candidates on the same 4 seeds: their means differ (the knob), their spreads are
+    pooled: t(0.975, 6) * sqrt(pooled variance / 4)."""
+    from scipy import stats as st
+
+    from repro.app.calibrate import derived_tolerance
+
+    a, b = [0.50, 0.54, 0.58, 0.62], [0.70, 0.71, 0.79, 0.80]
+    pooled = (np.var(a, ddof=1) * 3 + np.var(b, ddof=1) * 3) / 6
+    assert derived_tolerance([a, b]) == pytest.approx(st.t.ppf(0.975, 6) * np.sqrt(pooled / 4))
+    # the knob's effect (the difference of the means) is not seed noise
+    assert derived_tolerance([a, [x + 0.3 for x in a]]) == pytest.approx(derived_tolerance([a]) * st.t.ppf(0.975, 6)
+                                                                       / st.t.ppf(0.975, 3))
+
+
+@pytest.mark.parametrize("extra, message", [
+    (["calibrate.seeds=[0,1,2,3,4,5,6,7]"], "8 distinct seed"),
+    (["calibrate.calibrated_claims=[table3_silhouette_proposed,table3_silhouette_baseline]"], "expected one claim"),
+])
+def test_calibrate_refuses_too_few_seeds_and_untargeted_claims_before_any_fit(tmp_path, monkeypatch, extra, message):
+    import repro.app.calibrate as calibrate_module
+    from repro.errors import ConfigError
+
+    def no_fit(*a, **k):
+        raise AssertionError("a fit ran before the config was checked")
+
+    monkeypatch.setattr(calibrate_module, "training_silhouette", no_fit)
+    cfg = _calibrate_cfg(tmp_path, *extra)
+    with pytest.raises(ConfigError, match=message):
+        calibrate(cfg, tmp_path / "run", conf=CONF)
+    assert not (tmp_path / "run" / "calibration.json").exists()
+
+
+@pytest.mark.slow  # 20 run configs composed (~1 s each under load), no fit
+def test_a_tolerance_below_the_seeds_resolution_is_refused(tmp_path, monkeypatch):
+    """0.01 against 20 seeds whose silhouettes spread by 0.05 (half-width ~0.023): refused once
+    the spread is measured (step 1), before any search or preset."""
+    import repro.app.calibrate as calibrate_module
+    from repro.errors import ConfigError
+
+    spread = {s: 0.05 * ((s * 7919) % 11 - 5) / 5 for s in range(20)}
+    monkeypatch.setattr(calibrate_module, "training_silhouette", lambda c: 0.6 + spread[c.seed])
+    cfg = _calibrate_cfg(tmp_path, "calibrate.tolerance=0.01", "calibrate.difficulty_grid=[0.0]")
+    with pytest.raises(ConfigError, match="calibrate.tolerance=0.01 is below"):
+        calibrate(cfg, tmp_path / "run", conf=CONF)
+    assert not (tmp_path / "run" / "paper_calibrated.yaml").exists()

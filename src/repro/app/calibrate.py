@@ -21,8 +21,14 @@ Procedure (every step is measured, nothing assumed):
    (this, not the search objective, is what the preset's comment records).
 
 Every candidate uses the same seeds (common random numbers), so candidates differ only by the
-knob. The search objective is the mean over seeds, and the result is accepted only if it lies
-within ``calibrate.tolerance`` of the target.
+knob. The search objective is the mean over at least :data:`MIN_SEEDS` seeds, and the result is
+accepted only if it lies within the tolerance of the target. The tolerance is what the seeds can
+resolve: by default the half-width of the 95 % t-interval of a mean over the seeds, from the
+seed-to-seed spread measured in step 1 (:func:`derived_tolerance`); a target closer than that
+cannot be told from seed noise, and a tolerance below it would tune the knob to the seeds' own
+draw (8 seeds and 0.01 against a standard error of about 0.017 did: the preset then gave 0.665
+on fresh seeds against the paper's 0.6244). The verification accepts when the target lies inside
+the verified mean's own 95 % interval. The preset labels one claim ``calibrated``: the target.
 """
 from __future__ import annotations
 
@@ -39,13 +45,19 @@ from tqdm import tqdm
 
 from repro.app.calibrate_realism import calibrate_to_realism
 from repro.atomic import write_text_atomic
+from repro.stats import mean_interval
 
-__all__ = ["CALIBRATE_KEYS", "calibrate", "variability_overrides", "training_silhouette"]
+__all__ = ["CALIBRATE_KEYS", "MIN_SEEDS", "calibrate", "derived_tolerance", "variability_overrides",
+           "training_silhouette"]
 
 CALIBRATE_KEYS = ("calibrate", "target", "realism")
 """Keys of the ``repro calibrate`` config that are the command's, not the calibrated run's."""
 
 log = logging.getLogger("repro.app.calibrate")
+
+MIN_SEEDS = 20
+"""Seeds a calibration needs at least: fewer give a mean whose standard error exceeds the
+differences the search resolves."""
 
 PRESET_NAME = "paper_calibrated.yaml"
 """File name of the preset, in the run directory and (``calibrate.install=true``) in conf/data/."""
@@ -70,6 +82,26 @@ def variability_overrides(scale: float) -> dict[str, Any]:
         elif f.name in _SCALED_SPREADS:
             out[f.name] = _round(value * scale)
     return out
+
+
+def derived_tolerance(per_seed: list[list[float]]) -> float:
+    """Half-width of the 95 % t-interval of a mean over ``n`` seeds, from the seed-to-seed
+    spread pooled over candidates measured on the same seeds (``per_seed``: one row of ``n``
+    values per candidate): ``t(0.975, k (n - 1)) * sqrt(mean of the rows' variances) / sqrt(n)``.
+    Pooling keeps the knob's effect (the rows' means) out of the spread."""
+    from scipy import stats as st
+
+    from repro.stats import CONFIDENCE
+
+    rows = [np.asarray(r, dtype=float) for r in per_seed]
+    rows = [r[np.isfinite(r)] for r in rows]
+    rows = [r for r in rows if r.size >= 2]
+    if not rows:
+        return float("nan")
+    n = min(r.size for r in rows)
+    df = sum(r.size - 1 for r in rows)
+    var = sum(((r - r.mean()) ** 2).sum() for r in rows) / df
+    return float(st.t.ppf(0.5 + CONFIDENCE / 2, df) * np.sqrt(var / n))
 
 
 def _round(x: float) -> float:
@@ -182,8 +214,13 @@ def _calibrate(cfg, out_dir: str | Path, *, conf: str | Path, bar) -> dict[str, 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     seeds = list(s.seeds)
-    if len(seeds) < 2:
-        raise ConfigError("calibrate.seeds needs at least 2 seeds (the target is a mean over seeds)")
+    if len(set(seeds)) < MIN_SEEDS:
+        raise ConfigError(f"calibrate.seeds: {len(set(seeds))} distinct seed(s), expected at least {MIN_SEEDS} "
+                          "(the target is a mean over seeds; fewer cannot resolve it from seed noise)")
+    claims = list(s.calibrated_claims)
+    if len(claims) > 1:
+        raise ConfigError(f"calibrate.calibrated_claims: {claims}, expected one claim (the search's target, "
+                          f"{claims[0]}); the others were never a target and would be labelled calibrated")
     started = time.time()
     n_fits = 0
 
@@ -214,8 +251,8 @@ def _calibrate(cfg, out_dir: str | Path, *, conf: str | Path, bar) -> dict[str, 
                  difficulty, variability, mean, np.round(per_seed, 3).tolist())
         return mean, per_seed
 
-    target, tol = (s.target if s.target is not None else _claim_value(cfg, s.calibrated_claims)), s.tolerance
-    report: dict[str, Any] = {"target": target, "tolerance": tol, "seeds": seeds}
+    target = s.target if s.target is not None else _claim_value(cfg, s.calibrated_claims)
+    report: dict[str, Any] = {"target": target, "seeds": seeds}
 
     # 1. difficulty
     grid = sorted(s.difficulty_grid)
@@ -225,6 +262,17 @@ def _calibrate(cfg, out_dir: str | Path, *, conf: str | Path, bar) -> dict[str, 
         mean, per_seed = objective(difficulty=d)
         response.append({"difficulty": d, "mean": mean, "per_seed": per_seed})
     report["difficulty_response"] = response
+    se_tol = derived_tolerance([r["per_seed"] for r in response])
+    if s.tolerance is not None and s.tolerance < se_tol:
+        raise ConfigError(
+            f"calibrate.tolerance={s.tolerance} is below what {len(seeds)} seeds resolve: the 95 % half-width of "
+            f"a mean over them is {se_tol:.4f} (seed-to-seed spread over the difficulty grid); leave it null "
+            "(derived) or add seeds")
+    tol = se_tol if s.tolerance is None else float(s.tolerance)
+    report["tolerance"] = tol
+    report["tolerance_derived"] = se_tol
+    report["tolerance_rule"] = ("half-width of the 95 % t-interval of the mean over the seeds (seed-to-seed spread "
+                                "pooled over the difficulty grid)" if s.tolerance is None else "calibrate.tolerance")
     means = [r["mean"] for r in response]
     knob, value, result = None, None, None
     trace: list = []
@@ -284,15 +332,18 @@ def _calibrate(cfg, out_dir: str | Path, *, conf: str | Path, bar) -> dict[str, 
     report["verification"] = verify
     report["silhouette_train_mean"] = float(sil.mean())
     report["silhouette_train_sd"] = float(sil.std(ddof=1))
-    report["within_tolerance"] = bool(abs(sil.mean() - target) <= tol)
+    verified = mean_interval(sil)
+    report["silhouette_train_ci"] = [verified.low, verified.high]
+    # the target inside the verified mean's 95 % interval (and within the search's tolerance)
+    report["within_tolerance"] = bool(abs(sil.mean() - target) <= tol and verified.low <= target <= verified.high)
     report["fits"] = n_fits + len(seeds)
     report["seconds"] = round(time.time() - started, 1)
     if not report["within_tolerance"]:
         raise ConfigError(
-            f"calibrate: the full pipeline gives mean silhouette_train {sil.mean():.4f} at {knob}={value}, "
-            f"not within {tol} of {target}"
+            f"calibrate: the full pipeline gives mean silhouette_train {sil.mean():.4f} (95 % CI "
+            f"[{verified.low:.4f}, {verified.high:.4f}]) at {knob}={value}, not within {tol:.4f} of {target}"
         )
-    preset = _preset_text(report, difficulty, variability, list(s.calibrated_claims), base)
+    preset = _preset_text(report, difficulty, variability, claims[:1], base)
     write_text_atomic(preset, out_dir / PRESET_NAME)
     report["preset"] = str(out_dir / PRESET_NAME)
     if s.install:  # only on request: the installed preset is a committed file
@@ -325,7 +376,8 @@ def _preset_text(report: dict, difficulty: float, variability: float | None, cla
         f"# by hand (rerun it). {time.strftime('%Y-%m-%d')}, commit {git['commit'][:12]}"
         f"{' (dirty)' if git['dirty'] == 'true' else ''}.",
         "#",
-        f"# Target: mean training silhouette {report['target']} +- {report['tolerance']} over seeds {report['seeds']}.",
+        f"# Target: mean training silhouette {report['target']} +- {report['tolerance']:.4f} over seeds {report['seeds']}",
+        f"# (tolerance: {report['tolerance_rule']}).",
     ]
     if report.get("note"):
         lines += ["# " + line for line in _wrap(report["note"])]
@@ -333,7 +385,8 @@ def _preset_text(report: dict, difficulty: float, variability: float | None, cla
         f"# Knob: {report['knob']} = {report['value']:.6g}"
         + (" (every person-to-person spread of the generator times this; 1 = defaults)" if report["knob"] == "variability" else ""),
         f"# Full pipeline at this preset: silhouette_train mean {report['silhouette_train_mean']:.4f}, "
-        f"sd {report['silhouette_train_sd']:.4f} over {len(sil)} seeds;",
+        f"sd {report['silhouette_train_sd']:.4f}, 95 % CI [{report['silhouette_train_ci'][0]:.4f}, "
+        f"{report['silhouette_train_ci'][1]:.4f}] over {len(sil)} seeds;",
         "#   per seed " + ", ".join(f"{v['silhouette_train']:.3f}" for v in sil) + ".",
         "# Claims listed in calibrated_claims are labelled 'calibrated' (agreement by construction:",
         "# they were measured on the data this search tuned); every other claim -- Table IV, the",

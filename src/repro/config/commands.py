@@ -13,7 +13,7 @@ from repro.config.stages import (
     NotesConfig, SweepConfig, TrackingConfig, VotingConfig,
 )
 from repro.config.video import VideoConfig
-from repro.realism_calibration import SEARCH_SEED
+from repro.realism_calibration import SEARCH_SEED, SEEDS_PER_CANDIDATE
 
 __all__ = [
     "OutputConfig", "DataCommandConfig", "GenerateConfig", "RunConfig", "RUN_KEY_EXCLUDE",
@@ -105,10 +105,14 @@ class CalibrationSettings:
     target: Optional[float] = None
     """Mean training silhouette to reach; ``None``: the paper's value of the first of
     ``calibrated_claims`` (Table III's GMM score, from conf/paper/claims.yaml)."""
-    tolerance: float = bounded(0.01, gt=0)
-    seeds: List[int] = field(default_factory=lambda: list(range(8)))
+    tolerance: Optional[float] = bounded(None, gt=0)
+    """Accepted distance of the mean over seeds from the target; ``None``: derived from the
+    seed-to-seed spread, the half-width of the 95 % t-interval of a mean over ``seeds``
+    (:func:`repro.app.calibrate.derived_tolerance`). A value below that is refused: the search
+    would be fitting seed noise."""
+    seeds: List[int] = field(default_factory=lambda: list(range(20)))
     """Seeds the mean silhouette is taken over (common to every candidate, so candidates
-    differ by the knob only)."""
+    differ by the knob only); at least :data:`repro.app.calibrate.MIN_SEEDS`."""
     difficulty_grid: List[float] = field(default_factory=lambda: [0.0, 0.5, 1.0, 2.0, 4.0, 8.0])
     """Where the response of the silhouette to ``data.synth.difficulty`` is measured first."""
     variability_bounds: List[float] = field(default_factory=lambda: [0.0, 1.0])
@@ -122,8 +126,8 @@ class CalibrationSettings:
     """Also install the preset into ``conf/`` (a committed file); by default it is written to the
     run directory only (``paper_calibrated.yaml`` beside ``calibration.json``)."""
     calibrated_claims: List[str] = field(default_factory=lambda: ["table3_silhouette_proposed"])
-    """Claims the preset marks ``calibrated``: the first is the search's target; list another only
-    if the search targets it too (the baseline's Table III score is not, so it stays out of sample)."""
+    """The claim the preset marks ``calibrated``: the search's one target. More than one is refused
+    (the baseline's Table III score is never a target, so it stays out of sample)."""
 
 
 class CalibrationTarget(Enum):
@@ -151,6 +155,8 @@ class RealismCalibrationSettings:
     """Points of the search's Latin hypercube per round."""
     rounds: int = bounded(2, ge=1)
     """Rounds of the design: the knobs' whole box, then boxes of half the width around the best."""
+    seeds_per_candidate: int = bounded(SEEDS_PER_CANDIDATE, ge=1, le=50)
+    """Seeds whose clips are pooled per candidate (and fresh ones to check the result)."""
     install: bool = False
     """Also install the preset as ``conf/data/realistic.yaml`` (else only the run directory)."""
 
