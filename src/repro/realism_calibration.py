@@ -366,8 +366,10 @@ def calibrate_realism(
         Points of the Latin hypercube per round.
     rounds : int
         Round 1 spans the box; each further round a box of half the width around the best so far.
-        "Best": nearer the real hands than ``base`` on every matched statistic
-        (:func:`distance_to_real`, search seeds) if any candidate is, then the lowest objective.
+        "Best": the fewest matched statistics *not* nearer the real hands than ``base``
+        (:func:`distance_to_real`, search seeds), then the lowest objective. (The objective alone
+        trades a statistic of wide real spread, jitter, for the others: the preset must be nearer
+        on each, so each counts first.)
     time_factors : sequence of float, optional
         The real clips' re-timing factors (:func:`synthetic_statistics`).
 
@@ -388,13 +390,13 @@ def calibrate_realism(
     base = base or GeneratorConfig()
     factors = tuple(float(f) for f in time_factors) if time_factors else None
     spreads = _spreads(real, MATCHED)
-    cache: dict[RealismKnobs, tuple[float, bool]] = {}
+    cache: dict[RealismKnobs, tuple[float, int]] = {}
     trace: list[tuple[dict[str, float], float, dict[str, float]]] = []
     start = RealismKnobs.of(base)
     floor: dict[str, float] = {}
 
-    def score(k: RealismKnobs) -> tuple[float, bool]:
-        """(objective, closer than the start on every matched statistic) on the search seed."""
+    def score(k: RealismKnobs) -> tuple[float, int]:
+        """(objective, matched statistics not closer than the start's) on the search seeds."""
         if k not in cache:
             stats = pooled_statistics(apply_knobs(base, k), seeds=search_seeds, gestures=gestures,
                                       videos_per_gesture=videos_per_gesture, time_factors=factors)
@@ -402,15 +404,15 @@ def calibrate_realism(
             w = {n: d[n] if np.isfinite(d[n]) else np.inf for n in MATCHED}
             if not floor:
                 floor.update(w)
-            cache[k] = (objective(real, stats, spreads=spreads), all(w[n] < floor[n] for n in MATCHED))
+            cache[k] = (objective(real, stats, spreads=spreads), sum(not w[n] < floor[n] for n in MATCHED))
             trace.append((k.as_dict(), cache[k][0], {n: float(v) for n, v in w.items()}))
         return cache[k]
 
-    def better(a: tuple[float, bool], b: tuple[float, bool]) -> bool:
-        # a candidate nearer the real hands than the start on every matched statistic beats
-        # one that is not; between equals, the lower objective wins
+    def better(a: tuple[float, int], b: tuple[float, int]) -> bool:
+        # fewer matched statistics not nearer the real hands than the start's first; between
+        # equals, the lower objective
         if a[1] != b[1]:
-            return a[1]
+            return a[1] < b[1]
         return a[0] < b[0] - 1e-12
 
     knobs = start
