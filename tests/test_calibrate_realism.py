@@ -124,3 +124,22 @@ def test_repro_calibrate_target_realism_cli(lexicon, tmp_path):
                    "realism.rounds=1", "realism.candidates=2", f"hydra.run.dir={out}")
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert {"realistic.yaml", "realism.json", "realism_calibration.json"} <= {p.name for p in out.iterdir()}
+
+
+def test_a_statistic_not_closer_installs_only_when_accepted_by_name(lexicon, tmp_path, verdict):
+    """realism.accept_not_closer=[jitter] installs a preset not nearer on jitter, and its header
+    says it was accepted; another statistic not nearer still blocks; an unknown name is refused
+    before the search."""
+    verdict({"jitter": "traded"})
+    conf = tmp_path / "conf"
+    settings = RealismCalibrationSettings(lexicon=str(lexicon), install=True, accept_not_closer=["jitter"], **TINY)
+    report = calibrate_to_realism(settings, tmp_path / "r", conf=conf)
+    text = (conf / "data" / "realistic.yaml").read_text()
+    assert report["accepted_not_closer"] == ["jitter"] and "jitter (accepted: realism.accept_not_closer)" in text
+    verdict({"jitter": "traded", "bone_cv": "traded"})
+    report = calibrate_to_realism(settings, tmp_path / "r2", conf=tmp_path / "conf2")
+    assert "bone_cv" in report["not_installed"] and not (tmp_path / "conf2" / "data" / "realistic.yaml").exists()
+    with pytest.raises(ConfigError, match="accept_not_closer"):
+        calibrate_to_realism(RealismCalibrationSettings(lexicon=str(lexicon), accept_not_closer=["wrist_travel"], **TINY),
+                             tmp_path / "r3", conf=tmp_path)
+    assert not (tmp_path / "r3").exists()

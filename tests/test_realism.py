@@ -327,12 +327,16 @@ def test_knob_ranges_cover_the_knobs_and_the_defaults():
 
 # --------------------------------------------------------------------------- real data (slow)
 
-REAL_DISTANCE = {"bone_cv": 0.05, "bone_autocorr": 0.16, "jitter": 0.2, "dropout_rate": 0.012}
-"""How far (Wasserstein-1 over the per-sequence values, image coordinates, the lexicon's rate) the
-calibrated generator may be from the real hands on fresh seeds, per statistic: about a third of
-the real 10-90 % spread for bone CV, under half of it for the autocorrelation (the default:
-0.21-0.23); for jitter and the missing rate, which the calibration cannot reliably bring nearer
-than the default (docs/real_hands.md), a bound the default also meets."""
+REAL_DISTANCE = {"bone_cv": 0.05, "bone_autocorr": 0.16, "jitter": 0.12, "dropout_rate": 0.003}
+"""How far the committed ``data=realistic`` preset may be from the real hands on fresh seeds, per
+statistic (:func:`repro.realism_calibration.distance_to_real`, image coordinates, the lexicon's
+rate): W1 of the per-clip values for bone CV (under a third of the real 10-90 % spread, 0.17),
+the bone-length autocorrelation (under half of it, 0.37) and jitter (under half of it, 0.28: the
+gestures' own motion at the lexicon's rate keeps the upper tail apart, docs/real_hands.md); for
+the missing rate the difference of the rates within clips that show the hand (under half the
+real 0.0066)."""
+FRESH_SEEDS = tuple(range(SEARCH_SEED + 20, SEARCH_SEED + 20 + SEEDS_PER_CANDIDATE))
+"""Seeds neither the search, its check nor the report's evidence use."""
 
 
 def _real_statistics(data):
@@ -355,26 +359,23 @@ def real_and_factors(real_hands):
 
 
 @pytest.mark.slow
-def test_calibrated_generator_is_near_the_real_hands_on_fresh_seeds(real_and_factors):
-    """>= 500 real clips; the joint calibration (its default design); two seeds it never saw. Bone
-    CV, autocorrelation, finger spread and the two anatomy spreads are nearer the real hands than
-    the default's on both, and bone CV, autocorrelation, jitter and missing rate are within
-    REAL_DISTANCE of them. Jitter and the missing rate are not required to be nearer: the
-    calibration cannot make jitter so (its not_closer), and the missing rate's difference
-    (W1 0.005-0.007 for every setting, 40 clips) is within seed-to-seed noise."""
+def test_committed_realistic_preset_is_nearer_the_real_hands_than_the_default(real_and_factors):
+    """>= 500 real clips; conf/data/realistic.yaml against the generator's defaults on 4 fresh seeds
+    pooled (160 clips each), in the real clips' coordinates and at their rate: bone CV, jitter,
+    bone-length autocorrelation and missing rate each within REAL_DISTANCE of the real hands and
+    nearer than the default's."""
+    from pathlib import Path
+
     real, factors = real_and_factors
-    result = calibrate_realism(real, time_factors=factors)
-    assert result.check_objective < result.baseline_objective
-    nearer = ["bone_cv", "bone_autocorr", "finger_spread", "finger_ratio_spread", "palm_ratio_spread"]
-    assert not set(nearer) & set(result.not_closer)
-    for seed in (SEARCH_SEED + 10, SEARCH_SEED + 11):
-        kw = dict(seed=seed, time_factors=factors)
-        preset = compare(synthetic_statistics(result.config, **kw), real)
-        default = compare(synthetic_statistics(GeneratorConfig(), **kw), real)
-        for name, bound in REAL_DISTANCE.items():
-            assert preset[name].wasserstein < bound, (seed, name, preset[name].wasserstein)
-        for name in nearer:
-            assert preset[name].wasserstein < default[name].wasserstein, (seed, name)
+    body = yaml.safe_load((Path(__file__).parents[1] / "conf" / "data" / "realistic.yaml").read_text())
+    assert not set(FRESH_SEEDS) & set(body["calibration_seeds"])
+    preset_cfg = apply_overrides(GeneratorConfig(), body["synth"])
+    kw = dict(seeds=FRESH_SEEDS, time_factors=factors)
+    preset = distance_to_real(pooled_statistics(preset_cfg, **kw), real)
+    default = distance_to_real(pooled_statistics(GeneratorConfig(), **kw), real)
+    for name, bound in REAL_DISTANCE.items():
+        assert preset[name] < bound, (name, preset[name])
+        assert preset[name] < default[name], (name, preset[name], default[name])
 
 
 def test_same_seed_gives_identical_statistics():

@@ -462,7 +462,7 @@ def _seed_range(seeds: Sequence[int]) -> str:
     return f"{seeds[0]}-{seeds[-1]}" if len(seeds) > 1 else str(seeds[0]) if seeds else "-"
 
 
-def preset_text(result: RealismCalibration, *, provenance: str, real_note: str) -> str:
+def preset_text(result: RealismCalibration, *, provenance: str, real_note: str, accepted: Sequence[str] = ()) -> str:
     """The ``conf/data/realistic.yaml`` preset: the knobs as ``synth`` overrides of the
     synthetic defaults, with matched statistics and real targets recorded as comments (the
     data config's schema has no free-form keys)."""
@@ -498,7 +498,8 @@ def preset_text(result: RealismCalibration, *, provenance: str, real_note: str) 
         )
     if result.not_closer:
         lines.append("# Not closer than the uncalibrated generator:")
-        lines += [f"#   {name}: {why}" for name, why in result.not_closer.items()]
+        lines += [f"#   {name}{' (accepted: realism.accept_not_closer)' if name in accepted else ''}: {why}"
+                  for name, why in result.not_closer.items()]
     lines.append("# Knob ranges within 25 % of the best objective (realism-consistent):")
     lines += [f"#   {name}: [{_g(lo)}, {_g(hi)}]" for name, (lo, hi) in result.consistent_ranges.items()]
     lines += [

@@ -56,6 +56,9 @@ def calibrate_to_realism(settings, out_dir: str | Path, *, conf: str | Path) -> 
     """
     if settings.seed < SEARCH_SEED:
         raise ConfigError(f"realism.seed must be >= {SEARCH_SEED} (disjoint from the reported seeds), got {settings.seed}")
+    unknown = sorted(set(settings.accept_not_closer) - set(MATCHED))
+    if unknown:
+        raise ConfigError(f"realism.accept_not_closer: {unknown} are not matched statistics; expected some of {list(MATCHED)}")
     started = time.time()
     real, info = real_lexicon_statistics(settings.lexicon, hand=settings.hand)
     if real is None:
@@ -74,7 +77,7 @@ def calibrate_to_realism(settings, out_dir: str | Path, *, conf: str | Path) -> 
             f"2-D image coordinates ({where}); "
             + ("noise statistics on non-interpolated languages" if info["noise_certified"]
                else "noise statistics on all clips (interpolated languages not determinable)"))
-    text = preset_text(result, provenance=f"repro calibrate target=realism, {time.strftime('%Y-%m-%d')}, "
+    text = preset_text(result, accepted=list(settings.accept_not_closer), provenance=f"repro calibrate target=realism, {time.strftime('%Y-%m-%d')}, "
                        f"commit {(git['commit'] or 'unknown')[:12]}{' (dirty)' if git['dirty'] else ''}.", real_note=note)
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -100,14 +103,17 @@ def calibrate_to_realism(settings, out_dir: str | Path, *, conf: str | Path) -> 
                  "" if d["closer"] else f"  NOT CLOSER ({result.not_closer[name]})")
     write_json_atomic(evidence, out_dir / "realism.json")
     write_text_atomic(text, out_dir / REALISTIC_PRESET)
-    if settings.install and result.closer_on_every_matched:
+    missed = sorted(set(result.not_closer) & set(MATCHED))
+    accepted = sorted(set(missed) & set(settings.accept_not_closer))
+    report["accepted_not_closer"] = accepted
+    if settings.install and set(missed) <= set(accepted):
         target = realistic_preset_path(conf)
         target.parent.mkdir(parents=True, exist_ok=True)
         write_text_atomic(text, target)
         report["installed"] = str(target)
     elif settings.install:
-        missed = sorted(set(result.not_closer) & set(MATCHED))
-        report["not_installed"] = f"not closer than the uncalibrated generator on {missed}"
+        report["not_installed"] = (f"not closer than the uncalibrated generator on {sorted(set(missed) - set(accepted))}"
+                                   " (realism.accept_not_closer names the ones accepted)")
         log.warning("calibrate target=realism: preset NOT installed: %s (it is in %s)", report["not_installed"],
                     out_dir / REALISTIC_PRESET)
     write_json_atomic(json_ready(report), out_dir / REALISM_CALIBRATION_FILE)

@@ -159,6 +159,10 @@ class RealismCalibrationSettings:
     """Seeds whose clips are pooled per candidate (and fresh ones to check the result)."""
     install: bool = False
     """Also install the preset as ``conf/data/realistic.yaml`` (else only the run directory)."""
+    accept_not_closer: List[str] = field(default_factory=list)
+    """Matched statistics the preset may be installed without being nearer the real hands than the
+    default on (each named in the preset's header as accepted, with why); any other that is not
+    nearer still blocks the install."""
 
 
 @dataclass
