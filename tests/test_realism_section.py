@@ -18,7 +18,13 @@ from repro.synth.generate import GeneratorConfig
 def test_paper_tables_on_realistic_data_claims_no_calibration():
     cfg = compose("run", ["experiment=paper_tables", "data=realistic"])
     assert cfg.data.calibrated_claims == [] and cfg.data.realism_evidence
-    assert cfg.data.synth.sensor.xy_noise_px == 4.0  # the preset, not paper_calibrated's
+    from pathlib import Path
+
+    import yaml
+
+    preset = yaml.safe_load((Path(__file__).parents[1] / "conf" / "data" / "realistic.yaml").read_text())
+    assert preset["synth"]["sensor"]["xy_noise_px"] != GeneratorConfig().sensor.xy_noise_px
+    assert cfg.data.synth.sensor.xy_noise_px == preset["synth"]["sensor"]["xy_noise_px"]  # the preset, not paper_calibrated's
     assert compose("run", ["experiment=paper_tables"]).data.calibrated_claims  # Table III preset is
 
 
@@ -41,8 +47,15 @@ def test_realistic_run_saves_the_evidence_and_measured_classes(realistic_run):
     assert REALISM_FILE not in REQUIRED_FILES and (out / REALISM_FILE).is_file()
     ev = json.loads((out / REALISM_FILE).read_text())
     assert set(ev["values"]) == {"uncalibrated", "calibrated"} and "make real-hands" in ev["real"]["missing"]
-    # the calibrated set is the run's generator: its dropout rate is the preset's 0
-    assert ev["summary"]["calibrated"]["dropout_rate"]["q90"] == 0.0 < ev["summary"]["uncalibrated"]["dropout_rate"]["median"]
+    # the calibrated set is the run's generator on the evidence seeds (pooled), the other the defaults
+    from repro.realism_calibration import pooled_statistics
+
+    synth = compose("run", [*SMALL, "data=realistic", "notes.enabled=false"]).data.synth
+    kw = dict(seeds=ev["seeds"], videos_per_gesture=ev["videos_per_gesture"], time_factors=ev["time_factors"])
+    assert len(ev["seeds"]) > 1 and ev["seeds"][0] == ev["seed"]
+    for name, cfg in (("calibrated", synth), ("uncalibrated", GeneratorConfig())):
+        again = pooled_statistics(cfg, **kw)["bone_cv"]
+        np.testing.assert_allclose(np.array(ev["values"][name]["bone_cv"], dtype=float), again, rtol=1e-12)
     assert results["realism"]["real_fetched"] is False and any("realism evidence" in w for w in results["warnings"])
     assert not any(c["class"] == "calibrated" for c in results["claims"])
     assert {c["class"] for c in results["claims"] if c["id"].startswith("table3_silhouette")} == {"measured"}
@@ -84,7 +97,7 @@ def test_section_reads_the_saved_evidence(tmp_path, with_real):
     ev = json.loads((tmp_path / REALISM_FILE).read_text())
     assert len(figures) == 1 and figures[0].png.startswith(b"\x89PNG")
     if with_real:
-        w1 = ev["distances"]["calibrated"]["bone_cv"]["wasserstein"]
+        w1 = ev["distances"]["calibrated"]["bone_cv"]["distance"]
         assert f"{w1:.3f}" in text and "not fetched" not in text
         table = next(b for b in section.blocks if hasattr(b, "rows"))
         nearer = table.columns.index("calibrated nearer?")
@@ -94,7 +107,8 @@ def test_section_reads_the_saved_evidence(tmp_path, with_real):
     else:
         assert "not fetched" in text and ev["distances"] == {}
         table = next(b for b in section.blocks if hasattr(b, "rows"))
-        distance_cols = [i for i, c in enumerate(table.columns) if c.startswith("W1")]
+        distance_cols = [i for i, c in enumerate(table.columns) if c.startswith("d / KS")]
+        assert len(distance_cols) == 2
         assert {row[i].text for row in table.rows for i in distance_cols} == {"-"}  # nothing measured
 
 

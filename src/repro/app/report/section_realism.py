@@ -37,7 +37,7 @@ def _table(ev: dict[str, Any]) -> Table:
         for name in ("uncalibrated", "calibrated"):
             row.append(_quantiles(ev["summary"][name][stat]))
             d = ev["distances"].get(name, {}).get(stat)
-            row.append("-" if not d else f"{fmt(d['wasserstein'], 3)} / {fmt(d['ks'], 3)}")
+            row.append("-" if not d else f"{fmt(d.get('distance', d['wasserstein']), 3)} / {fmt(d['ks'], 3)}")
         closer = ev.get("closer", {}).get(stat)
         row.append("-" if closer is None else "yes" if closer else "no")
         rows.append(row)
@@ -45,8 +45,8 @@ def _table(ev: dict[str, Any]) -> Table:
     rate = (f"re-timed like the real clips (factors {fmt(min(ev['time_factors']), 3)}-{fmt(max(ev['time_factors']), 3)})"
             if ev.get("time_factors") else "at the generator's native rate")
     return Table(
-        ["statistic", "calibration", "real: median [q10, q90]", "uncalibrated", "W1 / KS to real",
-         "realism-calibrated", "W1 / KS to real", "calibrated nearer?"], rows,
+        ["statistic", "calibration", "real: median [q10, q90]", "uncalibrated", "d / KS to real",
+         "realism-calibrated", "d / KS to real", "calibrated nearer?"], rows,
         caption="Realism statistics (x and y only, in hand sizes; repro.realism; per sequence, the ratio "
                 "spreads per gesture or letter): median and 10-90 % range of each set, each synthetic set's "
                 "Wasserstein-1 / Kolmogorov-Smirnov distance to the real clips (repro.stats.two_sample_distance), "
@@ -78,7 +78,7 @@ def _figure(ev: dict[str, Any]):
     fig.suptitle("Realism statistics per sequence: uncalibrated / realism-calibrated synthetic / real "
                  "(* matched by the calibration)")
     caption = (f"Violin plots of each statistic over the sequences of each set: synthetic sets of "
-               f"{ev['videos_per_gesture']} clips per gesture of {ev['gestures']} on seed {ev['seed']}; "
+               f"{ev['videos_per_gesture']} clips per gesture of {ev['gestures']} on seed(s) {_seeds(ev)}; "
                + (f"real: {ev['real'].get('clips')} clips of {ev['real'].get('languages')} sign languages."
                   if "real" in ev["values"] else "real hands not fetched."))
     return Figure("realism", "How real is the synthetic hand?", caption, render_png(fig))
@@ -103,12 +103,18 @@ def realism_section(run) -> tuple[Section, list]:
             f"The generator's hands against {ev['real']['clips']} real MediaPipe hand sequences "
             f"({ev['real']['languages']} sign languages, fingerspelling): the realism calibration matched "
             f"{', '.join(ev['matched'])} (never a silhouette or an accuracy). Its objective, the sum of "
-            f"Wasserstein distances over the matched statistics each divided by the real 10-90 % spread, is "
+            f"distances (W1; for the missing rate the difference of the rates within clips that show the hand) "
+            f"over the matched statistics each divided by the real 10-90 % spread, is "
             f"{fmt(obj['uncalibrated'], 3)} for the uncalibrated generator and {fmt(obj['calibrated'], 3)} "
-            f"for the calibrated one on fresh seed {ev['seed']}.", cls="lead"))
+            f"for the calibrated one on fresh seed(s) {_seeds(ev)}.", cls="lead"))
         if ev["real"].get("note"):
             s.add(Paragraph("Caveat: " + ev["real"]["note"] + ".", cls="small"))
     s.add(_table(ev))
     figure = _figure(ev)
     s.add(FigureBlock(figure))
     return s, [figure]
+
+
+def _seeds(ev: dict[str, Any]) -> str:
+    seeds = ev.get("seeds") or [ev["seed"]]
+    return f"{seeds[0]}-{seeds[-1]} (pooled)" if len(seeds) > 1 else str(seeds[0])
