@@ -13,9 +13,6 @@ from repro.app.run_index import HEADLINE_METRICS, discover
 
 __all__ = ["ls_main", "rows"]
 
-_SHORT = {"accuracy_test": "acc_test", "accuracy_people": "acc_people", "silhouette_train": "sil_train",
-          "silhouette_test": "sil_test"}
-
 
 def _verdict_counts(runs: list[dict]) -> dict[str, int]:
     counts: dict[str, int] = {}
@@ -30,7 +27,7 @@ def _verdict_counts(runs: list[dict]) -> dict[str, int]:
 def _row(item: dict[str, Any]) -> dict[str, Any]:
     if item["kind"] == "run":
         runs, status = [item], item["status"]
-        metrics = {m: item["metrics"].get(m) for m in HEADLINE_METRICS}
+        metrics = {m: item["metrics"].get(m) for m, *_ in HEADLINE_METRICS}
     else:
         runs = item["jobs"]
         by_status: dict[str, int] = {}
@@ -40,7 +37,7 @@ def _row(item: dict[str, Any]) -> dict[str, Any]:
             f", {n} {s}" for s, n in sorted(by_status.items()))
         done = [j for j in runs if j["complete"]]
         metrics = {m: (mean(vals) if (vals := [j["metrics"][m] for j in done if m in j["metrics"]]) else None)
-                   for m in HEADLINE_METRICS}
+                   for m, *_ in HEADLINE_METRICS}
     return {"kind": item["kind"], "name": item["name"], "tags": item["tags"], "date": item["date"],
             "experiment": item["experiment"], "status": status, "metrics": metrics,
             "verdicts": _verdict_counts(runs), "path": item["path"]}
@@ -59,10 +56,10 @@ def _fmt(value: Any) -> str:
 
 
 def table(found: list[dict[str, Any]]) -> str:
-    head = ["kind", "name", "date", "experiment", "status", *(_SHORT[m] for m in HEADLINE_METRICS),
+    head = ["kind", "name", "date", "experiment", "status", *(m.short for m in HEADLINE_METRICS),
             "verdicts", "tags", "path"]
     body = [[r["kind"], r["name"], r["date"], r["experiment"] or "-", r["status"],
-             *(_fmt(r["metrics"][m]) for m in HEADLINE_METRICS),
+             *(_fmt(r["metrics"][m]) for m, *_ in HEADLINE_METRICS),
              ", ".join(f"{n} {v}" for v, n in r["verdicts"].items()) or "-",
              ",".join(r["tags"]) or "-", r["path"]] for r in found]
     widths = [max(len(str(c)) for c in col) for col in zip(head, *body)]

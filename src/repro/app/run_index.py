@@ -11,16 +11,32 @@ import json
 import os
 import time
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any, Iterator, NamedTuple
 
 from repro.file_names import JOB_FILE, MULTIRUN_FILE, RESULTS_FILE, SWEEP_FILE
 from repro.app.report.kind import is_sweep_dir
 
-__all__ = ["HEADLINE_METRICS", "flatten", "is_run_dir", "read_run", "read_sweep",
+__all__ = ["HEADLINE_METRICS", "Headline", "flatten", "is_run_dir", "read_run", "read_sweep",
            "sweep_jobs", "discover", "varying_overrides"]
 
-HEADLINE_METRICS = ("accuracy_test", "accuracy_people", "silhouette_train", "silhouette_test")
-"""The metrics ``repro ls`` shows per run (a sweep: their mean over its finished jobs)."""
+
+
+class Headline(NamedTuple):
+    """A headline metric: its key in results.json, its label in a figure, its column in a table."""
+
+    key: str
+    label: str
+    short: str
+
+
+HEADLINE_METRICS = (
+    Headline("silhouette_train", "silhouette (train)", "sil_train"),
+    Headline("silhouette_test", "silhouette (test)", "sil_test"),
+    Headline("accuracy_test", "accuracy (test)", "acc_test"),
+    Headline("accuracy_people", "accuracy (people)", "acc_people"),
+)
+"""The metrics ``repro ls`` shows per run (a sweep: their mean over its finished jobs) and a sweep
+report plots per ablation axis, in the paper's order (Tables III/IV, then real-time accuracy)."""
 _MAX_DEPTH = 6  # outputs/<command>/<date>/<time>: runs sit 3 levels down; a little slack
 
 

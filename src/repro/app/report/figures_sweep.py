@@ -8,16 +8,11 @@ from __future__ import annotations
 from repro.app.report.aggregate import axis_value
 from repro.app.report.figure_canvas import Figure, new_figure, render_png, use_report_style
 from repro.app.report.palette import SERIES_PALETTE
+from repro.app.run_index import HEADLINE_METRICS
 from repro.stats import parse_override
 
-__all__ = ["AXIS_METRICS", "axis_plot", "sweep_figures"]
+__all__ = ["axis_plot", "sweep_figures"]
 
-AXIS_METRICS = (
-    ("silhouette_train", "silhouette (train)"),
-    ("silhouette_test", "silhouette (test)"),
-    ("accuracy_test", "accuracy (test)"),
-    ("accuracy_people", "accuracy (people)"),
-)
 
 
 def axis_plot(groups, axis: str, index: int) -> Figure:
@@ -29,9 +24,9 @@ def axis_plot(groups, axis: str, index: int) -> Figure:
         rest = " ".join(o for o in g.overrides if parse_override(o)[0] != axis and o not in g.common) or "(no other axis)"
         series.setdefault(rest, []).append(g)
     fig = new_figure(7.5, 2.4)
-    axes = fig.subplots(1, len(AXIS_METRICS), squeeze=False)[0]
+    axes = fig.subplots(1, len(HEADLINE_METRICS), squeeze=False)[0]
     n_series = len(series)
-    for ax, (metric, label) in zip(axes, AXIS_METRICS):
+    for ax, (metric, label, _) in zip(axes, HEADLINE_METRICS):
         for s, (rest, members) in enumerate(series.items()):
             offset = (s - (n_series - 1) / 2) * 0.12
             for g in members:
