@@ -35,9 +35,9 @@ from pathlib import Path
 from typing import Any, Callable, Iterator
 
 import numpy as np
-from tqdm import tqdm
 
 from repro.app.calibrate_realism import calibrate_to_realism
+from repro.app.progress import Progress
 from repro.atomic import write_text_atomic
 
 __all__ = ["CALIBRATE_KEYS", "calibrate", "variability_overrides", "training_silhouette"]
@@ -156,15 +156,15 @@ def calibrate(cfg, out_dir: str | Path, *, conf: str | Path) -> dict[str, Any]:
         ``conf/data/paper_calibrated.yaml`` (or ``calibrate.output``); nothing in it is
         written otherwise.
 
-    Progress: one tqdm line on an interactive stderr (fits done, ETA); each fit's stage logs
-    are DEBUG-only (``-v``) during the search.
+    Progress: a line at most every few seconds (fits done, ETA: :mod:`repro.app.progress`),
+    on a terminal or not; each fit's stage logs are DEBUG-only (``-v``) during the search.
     """
-    with _quiet_fits(), tqdm(total=0, desc="calibrate", unit="fit", disable=None, leave=False) as bar:
+    with _quiet_fits(), Progress(0, "calibrate", unit="fits", logger=log) as bar:
         return _calibrate(cfg, out_dir, conf=conf, bar=bar)
 
 
 def _calibrate(cfg, out_dir: str | Path, *, conf: str | Path, bar) -> dict[str, Any]:
-    # bar: the tqdm progress of the fits (its total grows as bisection steps are taken)
+    # bar: the progress of the fits (its total grows as bisection steps are taken)
     from omegaconf import OmegaConf
 
     from repro.config import CalibrationTarget, RunConfig
@@ -206,7 +206,6 @@ def _calibrate(cfg, out_dir: str | Path, *, conf: str | Path, bar) -> dict[str, 
         nonlocal n_fits
         if bar.n + len(seeds) > bar.total:  # bisection steps are not known in advance
             bar.total = bar.n + len(seeds)
-            bar.refresh()
         per_seed = [fit(seed, difficulty, variability) for seed in seeds]
         n_fits += len(per_seed)
         mean = float(np.mean(per_seed))

@@ -33,7 +33,8 @@ _interrupt: dict = {"what": "starting", "run_dir": None}
 USAGE = """\
 usage: repro <command> [overrides...]
 
-Hydra commands (accept Hydra overrides, --cfg job, --help, -m; -v: debug logs):
+Hydra commands (accept Hydra overrides, --cfg job, --help, -m; -v: debug logs;
+                   -q: only warnings, errors and the final line):
   generate    write a synthetic landmark table + manifest.json to the run directory
   run         the paper's recognition experiment: features, GMM, voting, metrics, claims
   render      write synthetic RGB-D clips (colour video + depth + sidecar) of a generated dataset
@@ -84,6 +85,11 @@ def _guard(task: Callable, command: str):
             check_composed(cfg)
             outcome = task(cfg)
             _interrupt["what"] = "finishing"
+            if hydra_dir and not _is_multirun():
+                from repro.app.progress import is_quiet
+
+                if is_quiet():  # the run's own last log line is hidden in quiet mode
+                    print(f"repro {command}: done; results in {hydra_dir}", file=sys.stderr)
             return outcome
         except ReproError as exc:
             error = exc
@@ -402,6 +408,11 @@ def _main(args: list[str]) -> int:
         return 0
     if "-v" in rest or "--verbose" in rest:  # detail: the repro loggers at DEBUG (Hydra's own switch)
         rest = [a for a in rest if a not in ("-v", "--verbose")] + ["hydra.verbose=repro"]
+    if "-q" in rest or "--quiet" in rest:  # only warnings, errors and the final line (repro.app.progress)
+        from repro.app import progress
+
+        os.environ[progress.QUIET_ENV] = "1"  # inherited by a launcher's workers and SLURM tasks
+        rest = [a for a in rest if a not in ("-q", "--quiet")] + progress.quiet_overrides()
     if "--all-groups" in rest:  # --cfg job of every group: Hydra's own printing
         rest = [a for a in rest if a != "--all-groups"]
     elif cli_help.wants_used_config(rest):

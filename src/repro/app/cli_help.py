@@ -289,8 +289,9 @@ def command_help(command: str, conf: Path, *, summary: str) -> str:
         "",
         "Also: -m / --multirun (sweep over comma-separated values), hydra.run.dir=DIR (output directory),",
         "--cfg job (the composed config of the groups this run uses; add --all-groups for every group),",
-        "-v (debug logs of every stage; progress bars show on a terminal either way), --hydra-help (Hydra's",
-        "own flags). Shell completion: eval \"$(repro completion bash)\".",
+        "-v (debug logs of every stage), -q / --quiet (only warnings, errors and the final line; progress",
+        "lines otherwise, on a terminal or not), --hydra-help (Hydra's own flags).",
+        "Shell completion: eval \"$(repro completion bash)\".",
     ]
     return "\n".join(lines) + "\n"
 

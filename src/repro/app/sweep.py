@@ -38,6 +38,7 @@ from repro.stats import DEFAULT_REPLICATE_KEYS
 from repro.table_files import csv_text
 from repro.app.run_record import run_label, run_tags
 from repro.app import tracking
+from repro.app.progress import SweepProgress, final
 
 # A launcher's worker process unpickles this module's callback before it resolves the job's
 # config, so registering here makes ${repro_root:} and ${repro_pid:} resolvable there.
@@ -58,6 +59,8 @@ class _ProcessSweeps:
         # the thread opening the parent run while the jobs launch; kept here, not in the
         # callback, which the launcher pickles meanwhile
         self.opening: threading.Thread | None = None
+        # the lines per finished job (repro.app.progress), also kept out of the pickled callback
+        self.progress: SweepProgress | None = None
 
 
 _SWEEPS = _ProcessSweeps()
@@ -123,6 +126,8 @@ class SweepCallback(Callback):
             self.state["parent"] = self._parent_description(config)
         write_json(self.state, sweep_dir / SWEEP_FILE)
         _SWEEPS.active = self
+        _SWEEPS.progress = SweepProgress(sweep_dir, self.state["sweep_id"], len(self.state["planned"]),
+                                         started=self.state["started"]).start()
         if "tracking" in self.state:
             _SWEEPS.opening = threading.Thread(target=tracking.open_parent, args=(sweep_dir,),
                                                name="repro-sweep-parent", daemon=True)
@@ -180,6 +185,9 @@ class SweepCallback(Callback):
         """Write summary/aggregate and log the sweep (also after an interrupted sweep)."""
         if not self.state:
             return {}
+        watching, _SWEEPS.progress = _SWEEPS.progress, None
+        if watching is not None:
+            watching.stop()
         self._join_parent()
         sweep_dir = Path(self.state["sweep_dir"])
         rows = collect_jobs(sweep_dir, self.state["sweep_id"], since=self.state["started"])
@@ -215,12 +223,12 @@ class SweepCallback(Callback):
         _SWEEPS.last = dict(outcome)
         self.state = {}
         _SWEEPS.active = None
-        log.info(
+        final(
             "sweep done: %d jobs, %d ok, %d skipped (already done), %d failed%s%s -- %s, %s",
             len(rows), counts["n_ok"], counts["n_skipped"], counts["n_failed"],
             f", {counts['n_killed'] + counts['n_incomplete']} killed/incomplete" if counts["n_killed"] + counts["n_incomplete"] else "",
             f", {counts['n_not_started']} not started" if counts["n_not_started"] else "",
-            sweep_dir / SUMMARY_FILE, sweep_dir / AGGREGATE_FILE,
+            sweep_dir / SUMMARY_FILE, sweep_dir / AGGREGATE_FILE, logger=log,
         )
         return outcome
 

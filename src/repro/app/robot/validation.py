@@ -19,6 +19,7 @@ import numpy as np
 
 from repro.config import RobotConfig
 from repro.errors import ConfigError, DataError
+from repro.app.progress import iterate
 from repro.app.robot.tasks import ROBOT, TASK_ENVS, EpisodeResult, TaskEnvs, check_config, check_seed
 from repro.stats import proportion_interval
 
@@ -45,10 +46,8 @@ def episode_seed(seed: int, video_id: str) -> int:
 
 
 def _progress(iterable, *, total: int, desc: str):
-    from tqdm import tqdm
-
-    # disable=None: a bar on an interactive stderr only, nothing in logs or captured output.
-    return tqdm(iterable, total=total, desc=desc, unit="ep", disable=None, leave=False)
+    # lines on a terminal or not, at most one per few seconds (repro.app.progress)
+    return iterate(iterable, total=total, desc=desc, unit="episodes")
 
 
 def run_benchmark(cfg: RobotConfig, *, seed: int) -> dict[str, Any]:
