@@ -443,6 +443,8 @@ def chromium():
         subprocess.run(["apt-get", "update", "-qq"], env=env, capture_output=True, timeout=600)
         subprocess.run(["apt-get", "install", "-y", "-qq", "chromium"], env=env, capture_output=True, timeout=1200)
         exe = find_chromium()
+    if exe is None and os.environ.get("CI") == "true":  # CI installs it (scripts/cluster/cluster.sh install)
+        pytest.fail("CI=true but no Chromium: the browser checks of the report must run in CI")
     if exe is None:
         pytest.skip("Chromium is not installed and could not be installed (apt-get install -y chromium as root)")
     return exe
@@ -517,3 +519,104 @@ def test_one_colour_per_gesture_in_every_figure():
     for module in (figures, figures_sweep):
         source = Path(module.__file__).read_text()
         assert not re.search(r'color="#(?!bbbbbb|999999|888888)[0-9a-f]{6}"', source), f"a colour outside the palette module in {module.__name__}"
+
+
+@pytest.mark.slow  # builds the committed sample's report and opens it in Chromium (~15 s)
+def test_first_claim_row_is_above_the_fold_at_1366x768(chromium, tmp_path):
+    """The committed sample at 1366x768: the verdict table starts the page (its first claim row
+    entirely visible without scrolling), the table of contents comes after it, and nothing makes
+    the page scroll sideways (wide tables scroll inside their box)."""
+    from repro.app.report.browser import check_page
+    from repro.app.report.first_screen import FIRST_SCREEN_ID
+
+    index = build_report(ROOT / "reports" / "paper_tables" / "run", tmp_path / "report", attach=False)
+    first_row = f"#{FIRST_SCREEN_ID}-table tbody tr"
+    check = check_page(index, chromium=chromium, width=1366, height=768, boxes=(first_row, "nav", "main"))
+    assert check.problems == [], check.problems
+    row, nav = check.boxes[first_row], check.boxes["nav"]
+    assert row is not None and 0 <= row["top"] and row["bottom"] <= 768, row
+    assert nav["top"] >= row["bottom"]  # the contents below the verdicts
+    assert check.scroll_width <= 1366
+    assert check.headings[0] == SECTION_TITLES[FIRST_SCREEN_ID]
+    # the screenshot shows it too: the verdict colours (ok green, mixed amber) are on the first screen
+    import numpy as np
+    from PIL import Image
+
+    shot = np.asarray(Image.open(io.BytesIO(check.screenshot)).convert("RGB"))
+    assert shot.shape == (768, 1366, 3)
+    for colour in ((0x1a, 0x7f, 0x37), (0x9a, 0x67, 0x00)):
+        assert (shot == colour).all(axis=2).any(), colour
+
+
+def _judged_sample_claims():
+    """Every claim of the current conf/paper/claims.yaml judged over the committed sample's
+    replicate metrics (the fields a run writes today: heading, ci_kind, paper_interval_kind)."""
+    from repro.claims import judge_claims
+
+    results = json.loads((ROOT / "reports" / "paper_tables" / "run" / "results.json").read_text())
+    specs = yaml.safe_load((ROOT / "conf" / "paper" / "claims.yaml").read_text())["claims"]
+    reps = results["replicates"]
+    return judge_claims(specs, [r["metrics"] for r in reps], undefined=[r.get("undefined") or {} for r in reps],
+                        data_source="synthetic")
+
+
+def test_interval_kinds_say_what_each_rule_computes():
+    """CI_KINDS is what the rules put in ``ci``: a t-interval of the replicate values, or the
+    Wilson interval of the pooled count (a wrong label fails here)."""
+    from repro.claims import CI_KINDS
+    from repro.stats import mean_interval, metric_bounds, proportion_interval
+
+    claims = _judged_sample_claims()
+    assert {c["rule"] for c in claims} <= set(CI_KINDS)
+    checked = set()
+    for c in claims:
+        assert c["ci_kind"] == CI_KINDS[c["rule"]].kind
+        kind, (low, high) = c["ci_kind"], c["ci"]
+        if kind is None or low is None:
+            continue
+        if kind.startswith("Student-t") and c["rule"] in ("predictive", "at_least", "at_most", "within"):
+            m = mean_interval(c["values"], bounds=metric_bounds(c["metric"]))
+            assert (low, high) == pytest.approx((m.low, m.high)), c["id"]
+            checked.add("t")
+        elif kind.startswith("Wilson") and c["rule"] == "rate_at_least":
+            k, n = c["details"]["successes"], c["details"]["trials"]
+            assert (low, high) == pytest.approx(proportion_interval(k, n)) and c["n"] == n, c["id"]
+            checked.add("wilson")
+    assert checked == {"t", "wilson"}
+
+
+def test_first_screen_rows_label_intervals_and_take_any_verdicts():
+    from repro.app.report.document import Table
+    from repro.app.report.first_screen import VerdictRow, first_screen, rows_from_claims
+
+    claims = _judged_sample_claims()
+    rows = rows_from_claims(claims)
+    measured = [c for c in claims if c["class"] == "measured"]
+    assert [r.claim_id for r in rows] == [c["id"] for c in measured] and rows
+    by_id = {r.claim_id: r for r in rows}
+    rt = by_id["realtime_accuracy"]
+    assert rt.heading == "Real-time accuracy over 50 people"  # the plain-language heading, not the statement
+    assert "(Wilson 95 % of 48/50)" in rt.paper  # the paper's interval by its kind ...
+    assert "(Student-t 95 % of the mean per-replicate rate)" in rt.measured  # ... and ours by its own
+    assert "n = 20 replicates" in rt.measured and "beta-binomial predictive 95 %" in rt.measured
+    robot = next(c for c in claims if c["id"] == "robot_executes_tasks")
+    robot = dict(robot, **{"class": "measured", "mean": 0.875, "ci": [0.53, 0.98], "n": 8})
+    (rrow,) = rows_from_claims([robot])
+    assert "Wilson 95 % of the pooled rate" in rrow.measured and "n = 8 trials" in rrow.measured
+    # a verdict from elsewhere (judged across worlds) fills the same table
+    section = first_screen([VerdictRow("x", "Some claim", "robust: consistent", "0.5", "0.51 [0.4, 0.6] (t)",
+                                       note="in 3 of 3 worlds", verdict_cls="ok")], lead="one world row")
+    (table,) = [b for b in section.blocks if isinstance(b, Table)]
+    assert table.id == "verdicts-table"
+    assert table.rows[0][1].text == "robust: consistent (in 3 of 3 worlds)" and table.rows[0][1].cls == "ok"
+
+
+@pytest.mark.slow  # builds the committed sample's report (~15 s)
+def test_report_puts_the_verdicts_above_the_contents(tmp_path):
+    """Rendered HTML and Markdown: the verdict table comes before the table of contents (HTML) and
+    before section 1 (Markdown)."""
+    index = build_report(ROOT / "reports" / "paper_tables" / "run", tmp_path / "r", attach=False)
+    page = index.read_text()
+    assert page.index('id="verdicts-table"') < page.index("<nav") < page.index('<section id="summary"')
+    md = (tmp_path / "r" / "report.md").read_text()
+    assert md.index("## Verdicts at a glance") < md.index("## Summary: the paper's claims")

@@ -21,6 +21,7 @@ min_replicates: 5
 claims:
   - id: table3_silhouette_proposed
     statement: "Training Silhouette score of the GMM model is 0.6244"
+    heading: "Training silhouette of the GMM"
     source: "Table III"
     metric: silhouette_train
     rule: predictive
@@ -29,6 +30,7 @@ claims:
     interpretations: [front_end_landmarks, normalisation_zscore, z_convention]
   - id: table3_silhouette_baseline
     statement: "Training Silhouette score of the baseline [Maharani 2018] is 0.6081"
+    heading: "Training silhouette of the K-means baseline"
     source: "Table III"
     metric: baseline_silhouette_train
     rule: predictive
@@ -37,6 +39,7 @@ claims:
     interpretations: [baseline_kmeans_on_same_points, front_end_landmarks, normalisation_zscore]
   - id: table3_proposed_beats_baseline
     statement: "The proposed model's training Silhouette score is better than the baseline's"
+    heading: "GMM beats the baseline on training silhouette"
     source: "Table III, Sec. V-B"
     metric: silhouette_train
     rule: greater
@@ -46,6 +49,7 @@ claims:
     interpretations: [baseline_kmeans_on_same_points, normalisation_zscore]
   - id: table4_silhouette_proposed
     statement: "Testing Silhouette score of the GMM model is 0.6337"
+    heading: "Testing silhouette of the GMM"
     source: "Table IV"
     metric: silhouette_test
     rule: predictive
@@ -54,6 +58,7 @@ claims:
     interpretations: [front_end_landmarks, normalisation_zscore, z_convention]
   - id: table4_silhouette_baseline
     statement: "Testing Silhouette score of the baseline [Maharani 2018] is 0.6101"
+    heading: "Testing silhouette of the K-means baseline"
     source: "Table IV"
     metric: baseline_silhouette_test
     rule: predictive
@@ -62,6 +67,7 @@ claims:
     interpretations: [baseline_kmeans_on_same_points, front_end_landmarks, normalisation_zscore]
   - id: table4_proposed_beats_baseline
     statement: "The proposed model's testing Silhouette score is better than the baseline's"
+    heading: "GMM beats the baseline on testing silhouette"
     source: "Table IV, Sec. V-B"
     metric: silhouette_test
     rule: greater
@@ -71,6 +77,7 @@ claims:
     interpretations: [baseline_kmeans_on_same_points, normalisation_zscore]
   - id: test_silhouette_above_train
     statement: "The testing Silhouette score (0.6337) is above the training score (0.6244)"
+    heading: "Testing silhouette above training silhouette"
     source: "Table IV vs Table III"
     metric: silhouette_test
     rule: greater
@@ -81,12 +88,14 @@ claims:
     interpretations: [normalisation_zscore]
   - id: realtime_accuracy
     statement: "Real-time accuracy of 94-96 % over 50 persons (48 of 50 tests correct)"
+    heading: "Real-time accuracy over 50 people"
     source: "Sec. V-B, last paragraph"
     metric: accuracy_people
     rule: proportion
     evidence: measured
     paper_value: 0.96
     paper_interval: [0.8654, 0.9890]   # Wilson 95 % interval of 48/50
+    paper_interval_kind: "Wilson 95 % of 48/50"
     paper_successes: 48
     paper_trials: 50
     successes_metric: accuracy_people_correct
@@ -95,6 +104,7 @@ claims:
     interpretations: [component_mapping, vote_tie_rule, front_end_landmarks]
   - id: detection_time_per_frame
     statement: "Detection time of 0.33 s per frame (GeForce GT-710)"
+    heading: "Detection time per frame"
     source: "Tables III and IV"
     metric: detection_time_s_per_frame
     rule: at_most
@@ -103,6 +113,7 @@ claims:
     note: "measured by video.backend=mediapipe or by the detection probe (video.detection_probe, set by experiment=paper_tables): MediaPipe Hands.process per frame on this machine's CPU, no GPU (docs/video.md) -- another detector on other hardware than the paper's GT-710, so a pass says only that a CPU detector meets the 0.33 s budget; the marker backend does not report it"
   - id: realtime_arithmetic
     statement: "Gestures are recognised in real time from 5 s clips of 150 frames at 0.33 s per frame"
+    heading: "Recognition keeps up with real time"
     source: "Abstract; Sec. III-D; Tables III and IV; Sec. V-B"
     rule: realtime_budget
     evidence: paper_inconsistency
@@ -110,6 +121,7 @@ claims:
     note: "the paper's own numbers: detection alone would take about ten times the clip's duration"
   - id: realtime_range_vs_count
     statement: "Real-time accuracy of 94-96 %, i.e. 48 of 50 tests correct"
+    heading: "The 94-96 % range against 48 of 50"
     source: "Sec. V-B, last paragraph"
     rule: paper_rate_range
     evidence: paper_inconsistency
@@ -117,6 +129,7 @@ claims:
     interpretations: [realtime_range_reading]
   - id: training_accuracy
     statement: "The accuracy during training proves the efficacy of the methodology"
+    heading: "Training accuracy is high"
     source: "Abstract"
     metric: accuracy_train
     rule: at_least
@@ -126,6 +139,7 @@ claims:
     interpretations: [training_efficacy_threshold, component_mapping, vote_tie_rule]
   - id: fig5_training_clusters
     statement: "After training, the features aligned each gesture in appropriate clusters"
+    heading: "Training gestures fall into their own clusters"
     source: "Fig. 5 (b)"
     metric: ari_train
     rule: at_least
@@ -135,6 +149,7 @@ claims:
     interpretations: [clusters_appropriate]
   - id: modest_computational_cost
     statement: "The approach requires only a modest computational cost"
+    heading: "Modest computational cost"
     source: "Sec. VI (Conclusion)"
     metric: recognition_time_s_per_clip
     rule: at_most
@@ -144,6 +159,7 @@ claims:
     interpretations: [modest_cost]
   - id: em_converges
     statement: "The EM updates of mean, covariance and mixing weights converge"
+    heading: "EM converges"
     source: "Sec. IV (Theorem), Algorithm 1"
     metric: em_converged
     rule: all_true
@@ -156,6 +172,7 @@ claims:
   # these axes, so they hold by construction there and are evidence only on imported data.
   - id: fig4_wave_axes
     statement: "Wave: movement largely in x-y directions"
+    heading: "Wave moves in x-y (training)"
     source: "Fig. 4 (a)"
     metric: axis_share_train
     rule: dominant_axes
@@ -166,6 +183,7 @@ claims:
     interpretations: [z_convention, front_end_landmarks]
   - id: fig4_pick_axes
     statement: "Pick: movement largely in y direction"
+    heading: "Pick moves in y (training)"
     source: "Fig. 4 (c)"
     metric: axis_share_train
     rule: dominant_axes
@@ -176,6 +194,7 @@ claims:
     interpretations: [z_convention, front_end_landmarks]
   - id: fig4_stack_axes
     statement: "Stack: movement in all x-y-z directions"
+    heading: "Stack moves in x-y-z (training)"
     source: "Fig. 4 (e)"
     metric: axis_share_train
     rule: dominant_axes
@@ -186,6 +205,7 @@ claims:
     interpretations: [z_convention, front_end_landmarks]
   - id: fig4_push_axes
     statement: "Push: movement largely in z direction"
+    heading: "Push moves in z (training)"
     source: "Fig. 4 (g)"
     metric: axis_share_train
     rule: dominant_axes
@@ -198,6 +218,7 @@ claims:
   # renormalised over x and y.
   - id: fig6_pick_axes
     statement: "Pick (test): variance largely in y than x"
+    heading: "Pick varies more in y than x (testing)"
     source: "Fig. 6 (a)"
     metric: axis_share_test
     rule: dominant_axes
@@ -209,6 +230,7 @@ claims:
     interpretations: [front_end_landmarks]
   - id: fig6_wave_axes
     statement: "Wave (test): variance distributed in both x-y directions"
+    heading: "Wave varies in x and y (testing)"
     source: "Fig. 6 (b)"
     metric: axis_share_test
     rule: dominant_axes
@@ -220,6 +242,7 @@ claims:
     interpretations: [front_end_landmarks]
   - id: fig6_stack_axes
     statement: "Stack (test): variance follows a uniform pattern in x-y directions"
+    heading: "Stack varies evenly in x-y (testing)"
     source: "Fig. 6 (c)"
     metric: axis_share_test
     rule: dominant_axes
@@ -231,6 +254,7 @@ claims:
     interpretations: [front_end_landmarks]
   - id: fig6_push_axes
     statement: "Push (test): variance largely in y than x"
+    heading: "Push varies more in y than x (testing)"
     source: "Fig. 6 (d)"
     metric: axis_share_test
     rule: dominant_axes
@@ -242,6 +266,7 @@ claims:
     interpretations: [front_end_landmarks]
   - id: robot_executes_tasks
     statement: "The robot manipulator accurately executed each task based on the identified gestures"
+    heading: "The robot executes each recognised task"
     source: "Sec. V-B; Fig. 4 (b, d, f, h)"
     metric: task_success_rate
     rule: rate_at_least
@@ -254,6 +279,7 @@ claims:
     note: "arm simulated (robosuite Kinova Gen3, scripted skills: not the paper's robot, so not evidence), object pose from a noisy estimate (robot.perception); the paper gives no rate: 'accurately ... each task' read as >= 95 % (our tolerance)"
   - id: train_videos
     statement: "80 training videos (20 per gesture x 4 gestures)"
+    heading: "80 training videos"
     source: "Sec. V-B"
     metric: n_train_videos
     rule: equals
@@ -261,6 +287,7 @@ claims:
     paper_value: 80
   - id: train_points
     statement: "1680 x 3 training features (80 videos x 21 landmarks)"
+    heading: "1680 training points"
     source: "Sec. V-B"
     metric: n_train_points
     rule: equals
@@ -268,6 +295,7 @@ claims:
     paper_value: 1680
   - id: test_videos
     statement: "8 testing videos (2 per gesture)"
+    heading: "8 testing videos"
     source: "Table IV"
     metric: n_test_videos
     rule: equals
@@ -275,6 +303,7 @@ claims:
     paper_value: 8
   - id: frames_per_video
     statement: "Each 5 s video is converted into 150 frames"
+    heading: "150 frames per video"
     source: "Sec. V-B"
     metric: n_frames
     rule: equals
@@ -282,6 +311,7 @@ claims:
     paper_value: 150
   - id: realtime_persons
     statement: "Real-time test with 50 different people"
+    heading: "50 people in the real-time test"
     source: "Sec. V-B"
     metric: n_people_persons
     rule: equals

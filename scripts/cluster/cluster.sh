@@ -80,7 +80,8 @@ cmd_install() {
     # No /run on these machines: adduser (slurm's postinst) needs /run/adduser.
     mkdir -p /run
     export DEBIAN_FRONTEND=noninteractive
-    local pkgs=(munge slurm-wlm slurmdbd mariadb-server "postgresql-$REPRO_PG_VERSION" postgresql-common curl)
+    # chromium: the report's browser checks (tests/test_report.py), which CI must not skip
+    local pkgs=(munge slurm-wlm slurmdbd mariadb-server "postgresql-$REPRO_PG_VERSION" postgresql-common curl chromium)
     local installed
     installed=$(dpkg-query -W -f='${Status}\n' "${pkgs[@]}" 2>/dev/null | grep -c "install ok installed" || true)
     if [[ "$installed" -ne ${#pkgs[@]} ]]; then

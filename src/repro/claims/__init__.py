@@ -33,6 +33,7 @@ from typing import Any, Iterable, Mapping, Sequence
 
 from repro.claims.estimands import ALPHA
 from repro.claims.rules import (
+    CI_KINDS,
     RULE_DOCS,
     RULE_FUNCS as _RULE_FUNCS,
     RULES,
@@ -61,6 +62,7 @@ __all__ = [
     "EVIDENCE",
     "RULES",
     "RULE_DOCS",
+    "CI_KINDS",
     "CLASS_DOCS",
     "DEFAULT_MIN_REPLICATES",
     "evidence_class",
@@ -296,16 +298,19 @@ def _judge_one(spec, replicates, undefined, calibrated, data_source, min_replica
     record = {
         "id": cid,
         "statement": spec.get("statement", ""),
+        "heading": spec.get("heading") or spec.get("statement", ""),
         "source": spec.get("source", ""),
         "metric": metric,
         "rule": rule,
         "class": cls,
         "paper_value": spec.get("paper_value"),
         "paper_interval": spec.get("paper_interval"),
+        "paper_interval_kind": spec.get("paper_interval_kind") or "",
         "tolerance": spec.get("tolerance"),
         "values": [None if v is None else float(v) for v in outcome["values"]],
         "mean": outcome["mean"],
         "ci": outcome["ci"],
+        "ci_kind": CI_KINDS[rule].kind if rule in CI_KINDS else None,
         "n": int(outcome["n"]),
         "min_replicates": needed,
         "verdict": outcome["verdict"],

@@ -8,7 +8,7 @@ comes from :mod:`repro.stats`.
 from __future__ import annotations
 
 import math
-from typing import Any, Mapping, Sequence
+from typing import Any, Mapping, NamedTuple, Sequence
 
 import numpy as np
 
@@ -18,7 +18,7 @@ from repro.claims.outcome import Outcome, _ci_text, _mean_ci, _num, _present, _v
 from repro.errors import ConfigError
 from repro.variance_axes import AXES as _AXES, axis_share_key
 
-__all__ = ["RULE_DOCS", "RULES", "RULE_FUNCS", "Outcome", "fmt"]
+__all__ = ["CI_KINDS", "IntervalKind", "RULE_DOCS", "RULES", "RULE_FUNCS", "Outcome", "fmt"]
 
 RULE_DOCS: dict[str, str] = {
     "within": "Equivalence of the replicate mean (the world's mean, not one experiment: use `predictive` "
@@ -219,4 +219,30 @@ RULE_FUNCS = {
     "realtime_budget": _rule_realtime_budget,
 }
 assert set(RULE_FUNCS) == set(RULE_DOCS), "every rule is documented"
+
+
+class IntervalKind(NamedTuple):
+    """What a claim record's ``ci`` is (``kind``; ``None``: the rule gives none) and what its
+    ``n`` counts (``n_of``)."""
+
+    kind: str | None
+    n_of: str
+
+
+CI_KINDS: dict[str, IntervalKind] = {
+    "within": IntervalKind("Student-t 95 % of the mean", "replicates"),
+    "at_least": IntervalKind("Student-t 95 % of the mean", "replicates"),
+    "at_most": IntervalKind("Student-t 95 % of the mean", "replicates"),
+    "predictive": IntervalKind("Student-t 95 % of the mean", "replicates"),
+    "dominant_axes": IntervalKind("Student-t 95 % of the mean margin", "replicates"),
+    "greater": IntervalKind("Student-t 95 % of the mean paired difference", "replicates"),
+    "proportion": IntervalKind("Student-t 95 % of the mean per-replicate rate", "replicates"),
+    "all_true": IntervalKind("Wilson 95 % of the rate", "replicates"),
+    "rate_at_least": IntervalKind("Wilson 95 % of the pooled rate", "trials"),
+    "equals": IntervalKind(None, "replicates"),
+    "paper_rate_range": IntervalKind(None, "the paper's numbers"),
+    "realtime_budget": IntervalKind(None, "the paper's numbers"),
+}
+"""The interval each rule's ``_rule_*`` puts in ``ci`` (from :mod:`repro.stats`), as the report labels it."""
+assert set(CI_KINDS) == set(RULE_FUNCS), "every rule says what its interval is"
 

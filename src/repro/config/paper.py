@@ -61,6 +61,8 @@ class ClaimSpec(PaperEntry):
     """One number or statement of the paper and how a reproduction is judged against it."""
 
     statement: str = ""
+    heading: str = ""
+    """A short plain-language heading (the report's first screen); empty: the statement."""
     metric: str = ""
     """Key in results.json ``metrics`` (for ``dominant_axes``: the prefix of
     ``<metric>_<gesture>_<axis>``)."""
@@ -75,6 +77,8 @@ class ClaimSpec(PaperEntry):
     margin_from: List[str] = field(default_factory=list)
     """``greater``: two claim ids whose paper values' difference is the paper's own margin."""
     paper_interval: Optional[List[float]] = None
+    paper_interval_kind: str = ""
+    """How ``paper_interval`` was made (e.g. "Wilson 95 % of 48/50"), shown beside it."""
     paper_successes: Optional[int] = bounded(None, ge=0)
     paper_trials: Optional[int] = bounded(None, ge=1)
     successes_metric: Optional[str] = None

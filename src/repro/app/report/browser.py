@@ -61,6 +61,11 @@ class BrowserCheck:
     title: str = ""
     headings: list[str] = field(default_factory=list)
     screenshot: bytes = b""
+    boxes: dict = field(default_factory=dict)
+    """Per CSS selector asked for: the first matching element's bounding box in the first screen
+    (``top``, ``bottom``, ``left``, ``right``, ``width``, ``height`` in CSS pixels), or None."""
+    scroll_width: int = 0
+    """The page's scroll width: above the window's width, the page scrolls sideways."""
     _urls: dict = field(default_factory=dict, repr=False)
 
     @property
@@ -171,6 +176,13 @@ def _collect(event: dict, check: BrowserCheck) -> str | None:
 
 _PROBE = """JSON.stringify({
   title: document.title,
+  scrollWidth: document.documentElement.scrollWidth,
+  boxes: Object.fromEntries(SELECTORS.map(s => {
+    const e = document.querySelector(s);
+    if (!e) return [s, null];
+    const r = e.getBoundingClientRect();
+    return [s, {top: r.top, bottom: r.bottom, left: r.left, right: r.right, width: r.width, height: r.height}];
+  })),
   headings: [...document.querySelectorAll('h2')].map(h => h.textContent.trim()),
   images: [...document.images].map(i => ({src: i.src.slice(0, 40), alt: i.alt, complete: i.complete,
                                           width: i.naturalWidth, height: i.naturalHeight}))
@@ -189,8 +201,9 @@ def _high(*fds: int) -> tuple[int, ...]:
 
 
 def check_page(path: str | Path, *, chromium: str | None = None, width: int = 1280, height: int = 900,
-               timeout: float = 60, settle: float = 0.5) -> BrowserCheck:
-    """Load ``path`` (an HTML file) in headless Chromium; see the module docstring."""
+               timeout: float = 60, settle: float = 0.5, boxes: tuple[str, ...] = ()) -> BrowserCheck:
+    """Load ``path`` (an HTML file) in headless Chromium; see the module docstring. ``boxes``:
+    CSS selectors whose first element's bounding box to measure (:attr:`BrowserCheck.boxes`)."""
     exe = chromium or find_chromium()
     if exe is None:
         raise FileNotFoundError("no Chromium found (install Debian's `chromium`, or set REPRO_CHROMIUM)")
@@ -237,9 +250,11 @@ def check_page(path: str | Path, *, chromium: str | None = None, width: int = 12
                     continue
                 if _collect(event, check) == "Page.loadEventFired":
                     loaded_at = time.monotonic()
-            probe = cdp.send("Runtime.evaluate", {"expression": _PROBE, "returnByValue": True}, session=session)
+            expression = f"(() => {{ const SELECTORS = {json.dumps(list(boxes))};\nreturn {_PROBE}; }})()"
+            probe = cdp.send("Runtime.evaluate", {"expression": expression, "returnByValue": True}, session=session)
             info = json.loads(probe["result"]["value"])
             check.title, check.headings, check.images = info["title"], info["headings"], info["images"]
+            check.boxes, check.scroll_width = info["boxes"], int(info["scrollWidth"])
             shot = cdp.send("Page.captureScreenshot", {"format": "png"}, session=session)
             import base64
 

@@ -6,7 +6,8 @@ sentences of the reviewer notes are chosen from those numbers (e.g. "the same pr
 208 of 208 clips"), not written by hand. Two builds of the same inputs give the same bytes
 except for the build timestamp (``SOURCE_DATE_EPOCH`` pins it).
 
-Sections, in order: Summary, The paper's tables, Figures, Robot execution, Reviewer notes, Provenance.
+First the verdicts at a glance (above the table of contents), then the sections, in order: Summary,
+The paper's tables, Figures, Robot execution, Reviewer notes, Provenance.
 A ``repro robot -m`` noise sweep (``noise_curve.json``) gets the robot noise section alone.
 """
 from __future__ import annotations
@@ -27,13 +28,14 @@ from repro.app.report.document import FigureBlock, Paragraph, Section
 from repro.atomic import write_bytes_atomic
 from repro.errors import ReproError, io_operation
 from repro.app.report.load import Reader, ReportInputError, RobotSweepData, RunData, load, snapshot_name
-from repro.app.report.section_claims import interpretations_section
+from repro.app.report.first_screen import counts_text, first_screen, rows_from_claims, rows_from_groups
+from repro.app.report.section_claims import interpretations_section, lead_text
 from repro.app.report.section_notes import notes_section, sweep_notes_table
 from repro.app.report.section_robot import noise_section, robot_figures, robot_section
 from repro.app.report.section_provenance import provenance_run, provenance_sweep
 from repro.app.report.section_realism import realism_section
 from repro.app.report.section_summary import summary_run
-from repro.app.report.section_sweep import summary_sweep, sweep_title
+from repro.app.report.section_sweep import group_verdicts, summary_sweep, sweep_title
 from repro.app.report.section_tables import tables_section_run, tables_section_sweep
 
 
@@ -72,7 +74,9 @@ def _built_at() -> str:
     return when.strftime("%Y-%m-%dT%H:%M:%SZ")
 
 
-def _document(data, out_dir: Path) -> tuple[str, list[Section], list]:
+def _document(data, out_dir: Path) -> tuple[str, Section | None, list[Section], list]:
+    """The title, the first screen (:mod:`~repro.app.report.first_screen`; none for a robot noise
+    sweep), the sections and the figures of a report."""
     from repro.app.report.figures import run_figures
     from repro.app.report.figures_sweep import sweep_figures
 
@@ -94,12 +98,13 @@ def _document(data, out_dir: Path) -> tuple[str, list[Section], list]:
             realism, realism_figs = realism_section(data)
             sections.insert(4, realism)
         title = f"Reproduction report: run {data.name}"
-        return title, sections, claim_figs + run_figs + robot_figs + note_figs + realism_figs
+        first = first_screen(rows_from_claims(data.results["claims"]), lead=lead_text(data))
+        return title, first, sections, claim_figs + run_figs + robot_figs + note_figs + realism_figs
     if isinstance(data, RobotSweepData):
         from repro.app.report.figures_robot import noise_curve_figure
 
         figs = [noise_curve_figure(data.curve)]
-        return f"Robot noise ablation: sweep {data.name}", [noise_section(data, figs)], figs
+        return f"Robot noise ablation: sweep {data.name}", None, [noise_section(data, figs)], figs
     from repro.app.report.aggregate import group_jobs, varying_axes
 
     groups, source = group_jobs(data)
@@ -117,8 +122,12 @@ def _document(data, out_dir: Path) -> tuple[str, list[Section], list]:
              else Section("robot", SECTION_TITLES["robot"]).add(Paragraph("No completed job.")))
     if rep is not None and rep.results.get("robot"):
         robot.blocks.insert(0, Paragraph(f"Of the representative job {rep.name}."))
+    verdicts = [group_verdicts(g) for g in groups]
+    lead = (f"{len(data.jobs)} job(s), {len(data.completed)} completed, in {len(groups)} group(s); each claim judged "
+            "over its group's replicate seeds" + (f". {counts_text(verdicts[0])}" if len(groups) == 1 and verdicts[0] else "."))
+    first = first_screen(rows_from_groups([g.label for g in groups], verdicts), lead=lead)
     sections = [
-        summary_sweep(data, groups, source),
+        summary_sweep(data, groups, source, verdicts),
         tables_section_sweep(data, groups, rep),
         _figures_section(run_figs, sweep_figs, rep.name if rep is not None else None),
         robot,
@@ -128,7 +137,7 @@ def _document(data, out_dir: Path) -> tuple[str, list[Section], list]:
     ]
     if axes:
         sections[2].blocks.insert(0, Paragraph("Ablation axes (overrides that differ between groups): " + ", ".join(axes) + "."))
-    return sweep_title(data), sections, sweep_figs + run_figs + robot_figs + note_figs
+    return sweep_title(data), first, sections, sweep_figs + run_figs + robot_figs + note_figs
 
 
 def _block_kind(block) -> str:
@@ -261,7 +270,7 @@ def build_report(path: str | Path, out: str | Path | None = None, *, snapshot: b
         data, reader = load(out_dir / "run")
     with io_operation("write the report", out_dir):
         out_dir.mkdir(parents=True, exist_ok=True)
-    title, sections, figs = _document(data, out_dir)
+    title, first, sections, figs = _document(data, out_dir)
     # index.html goes first and comes last: a build that fails half-way (a full disk) leaves no
     # index.html of the last build beside this build's figures
     for name in ("index.html", "report.md"):
@@ -277,6 +286,7 @@ def build_report(path: str | Path, out: str | Path | None = None, *, snapshot: b
     env = _env()
     context = {
         "title": title,
+        "first_screen": first,
         "sections": sections,
         "built_at": _built_at(),
         "version": __version__,

@@ -6,6 +6,7 @@ from repro.app.report.load import RunData
 
 
 SECTION_TITLES = {
+    "verdicts": "Verdicts at a glance",
     "summary": "Summary: the paper's claims",
     "tables": "The paper's tables, re-made",
     "figures": "Figures",

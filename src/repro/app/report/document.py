@@ -34,6 +34,7 @@ class Table:
     rows: list[list[Cell]]
     caption: str | None = None
     compact: bool = False
+    id: str | None = None
 
     def __post_init__(self):
         self.rows = [[cell(c) for c in row] for row in self.rows]

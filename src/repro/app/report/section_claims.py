@@ -16,7 +16,7 @@ from repro.app.report.cells import SECTION_TITLES, paper_text, verdict_cell
 from repro.app.report.document import Cell, FigureBlock, Paragraph, Section, Table, fmt, interval
 from repro.app.report.load import RunData
 
-__all__ = ["claims_overview", "interpretations_section", "distribution_text"]
+__all__ = ["claims_overview", "lead_text", "interpretations_section", "distribution_text"]
 
 
 def distribution_text(claim: dict[str, Any]) -> str:
@@ -72,18 +72,25 @@ def _rules_table(claims: list[dict]) -> Table:
     return Table(["rule or class", "meaning"], rows, caption="How the verdicts are decided (repro.claims).")
 
 
+def lead_text(run: RunData) -> str:
+    """The first screen's sentence: the verdict counts and what the claims were judged over."""
+    from repro.app.report.first_screen import counts_text
+
+    return f"{counts_text(run.results['claims'])} Judged over {_seeds_text(run)}."
+
+
 def claims_overview(run: RunData) -> tuple[list, Any]:
-    """Blocks of the first screen and the strip-plot figure (``None`` when nothing to plot)."""
+    """Blocks of the summary section (the verdict engine's summary line, the measured claims in
+    full with the reasons, the others, the rules) and the strip-plot figure (``None`` when nothing
+    to plot)."""
     from repro.app.report.figure_claims import claim_distributions
 
     claims = run.results["claims"]
     measured = [c for c in claims if c.get("class") == EVIDENCE]
     other = [c for c in claims if c.get("class") != EVIDENCE]
     fig = claim_distributions(measured)
-    blocks: list = [
-        Paragraph(f"{summary_line(claims)} Judged over {_seeds_text(run)}.", cls="lead"),
-        _measured_table(measured),
-    ]
+    blocks: list = [Paragraph(f"{summary_line(claims)} Judged over {_seeds_text(run)}.", cls="lead"),
+                    _measured_table(measured)]
     if fig is not None:
         blocks.append(FigureBlock(fig))
     blocks += [_other_table(other), _rules_table(claims)]

@@ -84,14 +84,15 @@ def _jobs_table(sweep: SweepData) -> Table:
     return Table(["job", "overrides", "status", "note"], rows, caption="jobs of the sweep")
 
 
-def summary_sweep(sweep: SweepData, groups, source: str) -> Section:
+def summary_sweep(sweep: SweepData, groups, source: str, verdicts: list[list[dict]] | None = None) -> Section:
     s = Section("summary", SECTION_TITLES["summary"])
     n_ok = len(sweep.completed)
     s.add(Paragraph(f"Sweep '{sweep.name}': {len(sweep.jobs)} job(s), {n_ok} completed, in {len(groups)} group(s) "
                     f"of overrides other than seeds. Means and 95 % intervals over seeds are {source}.", cls="lead"))
     if groups and groups[0].common:
         s.add(Paragraph("Overrides common to every job: " + " ".join(groups[0].common), cls="small"))
-    verdicts = [group_verdicts(g) for g in groups]
+    if verdicts is None:
+        verdicts = [group_verdicts(g) for g in groups]
     if any(verdicts):
         s.add(comparison_table(groups, verdicts))
     details = s.sub("summary-groups", "Per-group details")
