@@ -176,3 +176,40 @@ def test_name_and_tags_reach_the_mlflow_run(tracking_env, tmp_path):
     assert run.info.run_name.startswith("my-baseline")
     assert run.data.tags["repro.name"] == "my-baseline" and run.data.tags["repro.tags"] == "friday,abl"
 
+
+
+@pytest.mark.slow  # a tracked run and a tracked 2-job sweep (imports mlflow), ~60 s
+def test_ls_lists_the_runs_of_an_mlflow_store(tracking_env, tmp_path):
+    uri = tracking_env["MLFLOW_TRACKING_URI"]
+    proj = tmp_path / "proj"
+    proj.mkdir()
+    run_dir, sweep_dir = proj / "outputs" / "r", proj / "multirun" / "s"
+    proc = run_cli("run", *SMALL, "name=tracked", "tags=[t1]", f"hydra.run.dir={run_dir}", env=tracking_env, cwd=proj)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    proc = run_cli("run", "-m", *SMALL, "hydra/launcher=basic", "seed=0,1", f"hydra.sweep.dir={sweep_dir}",
+                   env=tracking_env, cwd=proj)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    from_dirs = {r["path"]: r for r in json.loads(run_cli("ls", "--json", cwd=proj).stdout)}
+
+    elsewhere = tmp_path / "elsewhere"  # no run directories here: every row comes from the store
+    elsewhere.mkdir()
+    proc = run_cli("ls", "--json", "--uri", uri, cwd=elsewhere, env=tracking_env)
+    assert proc.returncode == 0, proc.stderr
+    tracked = {r["path"]: r for r in json.loads(proc.stdout)}
+    assert set(tracked) == {str(run_dir.resolve()), str(sweep_dir.resolve())}  # jobs are their sweep's row
+    run, sweep = tracked[str(run_dir.resolve())], tracked[str(sweep_dir.resolve())]
+    want_run, want_sweep = from_dirs[str(run_dir)], from_dirs[str(sweep_dir)]
+    assert run["kind"] == "run" and run["name"] == "tracked" and run["tags"] == ["t1"] and run["status"] == "ok"
+    assert run["verdicts"] == want_run["verdicts"] and sum(run["verdicts"].values()) > 0
+    assert run["metrics"] == pytest.approx(want_run["metrics"])
+    assert sweep["kind"] == "sweep" and sweep["status"] == "2 jobs, 2 ok"
+    assert sweep["verdicts"] == want_sweep["verdicts"]
+    assert sweep["metrics"] == pytest.approx(want_sweep["metrics"])
+
+    merged = json.loads(run_cli("ls", "--json", "--uri", uri, cwd=proj, env=tracking_env).stdout)
+    assert len(merged) == 2 and all(r["mlflow_run_id"] for r in merged)  # one row per directory
+    text = run_cli("ls", "--uri", uri, cwd=proj, env=tracking_env).stdout
+    assert "mlflow run" in text.splitlines()[0] and merged[0]["mlflow_run_id"][:12] in text
+    missing = run_cli("ls", "--uri", f"sqlite:///{tmp_path / 'none.db'}", cwd=proj)
+    assert missing.returncode == 2 and len(missing.stderr.strip().splitlines()) == 1 and "none.db" in missing.stderr
+    assert not (tmp_path / "none.db").exists()

@@ -213,7 +213,7 @@ def test_sweep_report_opens_with_one_comparison_table_of_group_verdicts(sweep_di
 
     index = build_report(sweep_dir, tmp_path / "s", attach=False)
     md = index.with_name("report.md").read_text()
-    summary = md.split("\n## ")[1]
+    summary = next(part for part in md.split("\n## ") if part.startswith(SECTION_TITLES["summary"]))
     first_table = summary[summary.index("| claim |"):].split("\n\n")[0].replace("\\_", "_")
     header = first_table.splitlines()[0]
     assert "model.covariance_type=full (2 of 3)" in header and "model.covariance_type=diag (2 of 2)" in header
@@ -378,6 +378,10 @@ def test_committed_sample_report_matches_current_code(tmp_path):
     assert size < 2 * 1024 * 1024, f"the committed sample report is {size / 1e6:.1f} MB"
 
 
+_CLAIM_LABELS = ("heading", "ci_kind", "paper_interval_kind")
+"""How the report names a claim and its intervals: words, not results (a sample may not have them)."""
+
+
 def _comparable(results: dict) -> dict:
     """results.json without what legitimately differs between two runs of the same config."""
     from repro.experiment import TIMING_METRICS
@@ -392,7 +396,12 @@ def _comparable(results: dict) -> dict:
     if results.get("replicates"):  # the headline replicate carries the run's timings too
         out["replicates"] = [{**r, "metrics": {k: v for k, v in r["metrics"].items() if k not in TIMING_METRICS}}
                              for r in results["replicates"]]
-    out["claims"] = [c for c in results["claims"] if c["metric"] not in TIMING_METRICS]
+    out["claims"] = [{k: v for k, v in c.items() if k not in _CLAIM_LABELS}
+                     for c in results["claims"] if c["metric"] not in TIMING_METRICS]
+    paper = out["config"].get("paper") or {}
+    if paper.get("claims"):
+        out["config"] = {**out["config"], "paper": {**paper, "claims": [
+            {k: v for k, v in c.items() if k not in _CLAIM_LABELS} for c in paper["claims"]]}}
     # the detection probe needs the MediaPipe environment: whether it ran is about the machine
     out["undefined"] = {k: v for k, v in results.get("undefined", {}).items() if k not in TIMING_METRICS}
     if "robot" in results:  # the robot stage's wall-clock fields (episode seconds, latency)

@@ -16,7 +16,7 @@ from typing import Any, Iterator, NamedTuple
 from repro.file_names import JOB_FILE, MULTIRUN_FILE, RESULTS_FILE, SWEEP_FILE
 from repro.app.report.kind import is_sweep_dir
 
-__all__ = ["HEADLINE_METRICS", "Headline", "flatten", "is_run_dir", "read_run", "read_sweep",
+__all__ = ["HEADLINE_METRICS", "Headline", "verdict_counts", "flatten", "is_run_dir", "read_run", "read_sweep",
            "sweep_jobs", "discover", "varying_overrides"]
 
 
@@ -38,6 +38,15 @@ HEADLINE_METRICS = (
 """The metrics ``repro ls`` shows per run (a sweep: their mean over its finished jobs) and a sweep
 report plots per ablation axis, in the paper's order (Tables III/IV, then real-time accuracy)."""
 _MAX_DEPTH = 6  # outputs/<command>/<date>/<time>: runs sit 3 levels down; a little slack
+
+
+def verdict_counts(verdicts) -> dict[str, int]:
+    """``{verdict: count}`` of the verdict words of measured claims, most frequent first, then by
+    name (a stable order): the words as the runs recorded them."""
+    counts: dict[str, int] = {}
+    for verdict in verdicts:
+        counts[verdict] = counts.get(verdict, 0) + 1
+    return dict(sorted(counts.items(), key=lambda kv: (-kv[1], str(kv[0]))))
 
 
 def _json(path: Path) -> Any:

@@ -20,6 +20,7 @@ failed, and nothing computed is touched. mlflow is imported only inside these fu
 from __future__ import annotations
 
 import errno
+import json
 import logging
 import math
 import os
@@ -31,11 +32,13 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, Callable, Iterable, Mapping
 
+from repro.claims.vocabulary import EVIDENCE
 from repro.config.stages import TrackingConfig
 from repro.errors import ConfigError
 from repro.file_names import JOB_FILE, RESULTS_FILE, SWEEP_FILE
 from repro.app.job_record import read_json, write_json
 from repro.app.mlflow_store import experiment_id, get_client, resolve_uri, sqlite_path
+from repro.app.run_index import verdict_counts
 from repro.app.run_record import MAX_VALUE, dataset_input, job_params, run_label, run_tags
 
 __all__ = ["attach_report", "describe_error", "log_directory", "metric_values", "new_record_id", "open_parent",
@@ -285,6 +288,9 @@ def _job_content(run_dir: Path, job: Mapping[str, Any], settings: Mapping[str, A
                     name=name, tags=",".join(map(str, user_tags)) or None)
     tags.update({"repro.status": job.get("status"), "repro.host": job.get("host") or socket.gethostname()})
     tags.update({f"claim.{c['id']}": f"{c['verdict']} ({c['status']})" for c in results.get("claims") or []})
+    if results.get("claims"):  # what `repro ls --uri` counts: the measured claims' verdicts
+        tags["repro.verdicts"] = json.dumps(verdict_counts(
+            c["verdict"] for c in results["claims"] if c.get("class") == EVIDENCE))
     if results.get("dataset_sha256"):
         tags["repro.dataset_sha256"] = results["dataset_sha256"]
     if job.get("reused_from"):
