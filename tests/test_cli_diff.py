@@ -184,7 +184,9 @@ def test_ls_lists_the_runs_of_an_mlflow_store(tracking_env, tmp_path):
     proj = tmp_path / "proj"
     proj.mkdir()
     run_dir, sweep_dir = proj / "outputs" / "r", proj / "multirun" / "s"
-    proc = run_cli("run", *SMALL, "name=tracked", "tags=[t1]", f"hydra.run.dir={run_dir}", env=tracking_env, cwd=proj)
+    # seed 5: not one of the sweep's (a job of the same run key would reuse this run's result and record)
+    proc = run_cli("run", *SMALL, "seed=5", "name=tracked", "tags=[t1]", f"hydra.run.dir={run_dir}",
+                   env=tracking_env, cwd=proj)
     assert proc.returncode == 0, proc.stderr[-2000:]
     proc = run_cli("run", "-m", *SMALL, "hydra/launcher=basic", "seed=0,1", f"hydra.sweep.dir={sweep_dir}",
                    env=tracking_env, cwd=proj)

@@ -78,11 +78,19 @@ def _mlflow_row(run, children: list) -> dict[str, Any]:
     metrics = {m: (mean(vals) if (vals := [r.data.metrics[m] for r in finished if m in r.data.metrics]) else None)
                for m, *_ in HEADLINE_METRICS}
     if sweep:
-        by_status: dict[str, int] = {}
-        for child in children:
-            st = child.data.tags.get("repro.status") or child.info.status
-            by_status[st] = by_status.get(st, 0) + 1
-        status = f"{len(children)} jobs" + "".join(f", {n} {st}" for st, n in sorted(by_status.items()))
+        from repro.app.sweep_summary import JOB_STATUSES
+
+        outcome = run.data.metrics  # the sweep's counts, logged on its parent run at its end
+        if "n_jobs" in outcome:
+            status = f"{int(outcome['n_jobs'])} jobs" + "".join(
+                f", {int(n)} {word}" for word in JOB_STATUSES if (n := outcome.get("n_" + word.replace(" ", "_"))))
+        else:  # not ended (or killed before it could say): what its jobs' runs say
+            by_status: dict[str, int] = {}
+            for child in children:
+                st = child.data.tags.get("repro.status") or child.info.status
+                by_status[st] = by_status.get(st, 0) + 1
+            status = f"{run.info.status.lower()}, {len(children)} job runs" + "".join(
+                f", {n} {st}" for st, n in sorted(by_status.items()))
         experiment = next((c.data.tags["repro.experiment"] for c in children if c.data.tags.get("repro.experiment")), None)
     else:
         status = tags.get("repro.status") or run.info.status.lower()

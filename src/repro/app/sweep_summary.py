@@ -53,12 +53,16 @@ def collect_jobs(sweep_dir: Path, sweep_id: str | None = None, since: float | No
     return rows
 
 
+JOB_STATUSES = ("ok", "skipped", "failed", "killed", "incomplete", "not started")
+"""Every status a job row of a sweep can have; the outcome counts each as ``n_<status>``
+(spaces as ``_``)."""
+
+
 def outcome_of(rows: list[dict], interrupted: BaseException | None = None) -> dict[str, Any]:
     """The counts of a sweep's job rows (``n_jobs``, ``n_ok``, ..., ``n_bad`` = did not succeed)
     and the status its parent run ends with: KILLED if interrupted, FAILED if a job did not
     succeed, else FINISHED (with the reason as ``error``)."""
-    counts = {s: sum(r.get("status") == s for r in rows)
-              for s in ("ok", "skipped", "failed", "killed", "incomplete", "not started")}
+    counts = {s: sum(r.get("status") == s for r in rows) for s in JOB_STATUSES}
     counts["not_started"] = counts.pop("not started")
     n_bad = counts["failed"] + counts["killed"] + counts["incomplete"] + counts["not_started"]
     outcome = {"n_jobs": len(rows), **{f"n_{k}": v for k, v in counts.items()}, "n_bad": n_bad,
