@@ -97,3 +97,13 @@ def test_quiet_single_run_prints_only_its_final_line(tmp_path):
 def test_quiet_still_shows_errors(tmp_path, flag):
     proc = run_cli("run", *SMALL, "tracking=none", "model.n_components=-3", f"hydra.run.dir={tmp_path / 'r'}", flag)
     assert proc.returncode == 2 and "n_components" in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+
+
+@pytest.mark.slow  # robosuite episodes, ~25-60 s
+def test_robot_episodes_show_progress_when_piped(tmp_path):
+    """The robot stage said nothing while its episodes ran unless stderr was a terminal."""
+    proc = run_cli("robot", "robot.episodes=2", "robot.tasks=[pick]", "tracking=none", f"hydra.run.dir={tmp_path / 'r'}")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    out = proc.stdout + proc.stderr
+    assert re.search(r"\[1/2\] pick episodes, elapsed \d+:\d\d, ETA \d+:\d\d", out), out[-2000:]
+    assert re.search(r"\[2/2\] pick episodes, elapsed \d+:\d\d$", out, re.M), out[-2000:]
