@@ -16,7 +16,7 @@ from repro.claims import CI_KINDS, EVIDENCE, summary_counts
 from repro.app.report.cells import SECTION_TITLES, verdict_cell
 from repro.app.report.document import Cell, Paragraph, Section, Table, fmt, interval
 
-__all__ = ["FIRST_SCREEN_ID", "VerdictRow", "counts_text", "first_screen", "measured_text", "paper_value_text",
+__all__ = ["FIRST_SCREEN_ID", "VerdictRow", "counts_text", "first_screen", "interval_label", "measured_text", "paper_value_text",
            "rows_from_claims", "rows_from_groups"]
 
 FIRST_SCREEN_ID = "verdicts"
@@ -74,6 +74,12 @@ def _kind(claim: dict[str, Any]) -> tuple[str | None, str]:
     spec = CI_KINDS.get(claim.get("rule") or "")
     kind = claim.get("ci_kind") or (spec.kind if spec else None)
     return kind, spec.n_of if spec else "replicates"
+
+
+def interval_label(claim: dict[str, Any]) -> str:
+    """What a claim's ``ci`` and ``n`` are: ``Student-t 95 % of the mean; n: replicates``."""
+    kind, n_of = _kind(claim)
+    return f"{kind or 'no interval'}; n: {n_of}"
 
 
 def measured_text(claim: dict[str, Any]) -> str:

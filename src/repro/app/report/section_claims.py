@@ -13,6 +13,7 @@ from typing import Any
 
 from repro.claims import CLASS_DOCS, EVIDENCE, RULE_DOCS, summary_line
 from repro.app.report.cells import SECTION_TITLES, paper_text, verdict_cell
+from repro.app.report.first_screen import counts_text, interval_label
 from repro.app.report.document import Cell, FigureBlock, Paragraph, Section, Table, fmt, interval
 from repro.app.report.load import RunData
 
@@ -50,10 +51,10 @@ def _measured_table(claims: list[dict]) -> Table:
     for c in claims:
         rows.append([
             Cell(c["id"], code=True), f"{c['statement']} ({c['source']})", paper_text(c),
-            distribution_text(c), verdict_cell(c["verdict"]), _holm_text(c), c.get("reason", ""),
+            distribution_text(c), interval_label(c), verdict_cell(c["verdict"]), _holm_text(c), c.get("reason", ""),
         ])
-    return Table(["claim", "statement (where)", "paper", "replicates: mean [95 % CI] (n)", "verdict",
-                  "after Holm (p)", "why"], rows,
+    return Table(["claim", "statement (where)", "paper", "measured: mean [interval] (n)", "the interval; n counts",
+                  "verdict", "after Holm (p)", "why"], rows,
                  caption="Measured claims, the evidence: the metric over the replicate seeds (for a "
                          "comparison, the paired difference; for the axis claims, the margin).")
 
@@ -74,8 +75,6 @@ def _rules_table(claims: list[dict]) -> Table:
 
 def lead_text(run: RunData) -> str:
     """The first screen's sentence: the verdict counts and what the claims were judged over."""
-    from repro.app.report.first_screen import counts_text
-
     return f"{counts_text(run.results['claims'])} Judged over {_seeds_text(run)}."
 
 
