@@ -46,7 +46,7 @@ Hydra commands (accept Hydra overrides, --cfg job, --help, -m; -v: debug logs;
 Other commands:
   report      repro report RUN_OR_SWEEP_DIR [--out DIR] [--snapshot]: HTML + Markdown report
   diff        repro diff A B [--json]: config keys, metrics and verdicts that differ (runs or sweeps)
-  ls          repro ls [--root DIR] [--json] (alias: show): the runs and sweeps, with status and verdicts
+  ls          repro ls [--root DIR] [--uri URI] [--json] (alias show): runs, sweeps, verdicts
   cache       `repro cache info` / `clear [STAGE]` / `prune --max-size 2G`: the stage cache
   log         repro log RUN_OR_SWEEP_DIR [--uri URI]: log (or complete) a finished run or sweep in MLflow
   describe    repro describe GROUP [--command CMD]: a group's keys, types, defaults, allowed values

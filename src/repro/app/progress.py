@@ -14,8 +14,13 @@ from __future__ import annotations
 import logging
 import os
 import sys
+import threading
 import time
+from pathlib import Path
 from typing import Callable, Iterable, Iterator, TypeVar
+
+from repro.app.job_record import read_json
+from repro.file_names import JOB_FILE
 
 T = TypeVar("T")
 
@@ -123,9 +128,6 @@ class SweepProgress:
     POLL_S = 0.5
 
     def __init__(self, sweep_dir, sweep_id: str, n_jobs: int, *, started: float | None = None) -> None:
-        import threading
-        from pathlib import Path
-
         self.sweep_dir, self.sweep_id = Path(sweep_dir), sweep_id
         self.bar = Progress(n_jobs, min_interval=0.0)
         if started is not None:  # the sweep's own start (wall clock) -> the bar's monotonic clock
@@ -146,9 +148,6 @@ class SweepProgress:
 
     def scan(self) -> None:
         """Log a line for each job that finished since the last scan (job-number order)."""
-        from repro.app.job_record import read_json
-        from repro.file_names import JOB_FILE
-
         with self._lock:
             try:
                 dirs = sorted((d for d in self.sweep_dir.iterdir() if d.name.isdigit() and d.name not in self.seen),
