@@ -629,3 +629,22 @@ def test_report_puts_the_verdicts_above_the_contents(tmp_path):
     assert page.index('id="verdicts-table"') < page.index("<nav") < page.index('<section id="summary"')
     md = (tmp_path / "r" / "report.md").read_text()
     assert md.index("## Verdicts at a glance") < md.index("## Summary: the paper's claims")
+
+
+@pytest.mark.slow  # a sweep report in Chromium (~20 s)
+def test_sweep_report_first_screen_and_no_sideways_scroll(sweep_dir, chromium, tmp_path):
+    """A sweep's report opens with the verdict table too (one row per measured claim, the groups'
+    verdicts in it), and its wide claims-by-group table scrolls inside its box, not the page."""
+    from repro.app.report.browser import check_page
+    from repro.app.report.first_screen import FIRST_SCREEN_ID
+
+    index = build_report(sweep_dir, tmp_path / "s", attach=False)
+    first_row = f"#{FIRST_SCREEN_ID}-table tbody tr"
+    check = check_page(index, chromium=chromium, width=1366, height=768, boxes=(first_row, "nav"))
+    assert check.problems == [], check.problems
+    row = check.boxes[first_row]
+    assert row is not None and row["bottom"] <= 768 and check.boxes["nav"]["top"] >= row["bottom"]
+    assert check.scroll_width <= 1366, check.scroll_width
+    page = html.unescape(index.read_text())
+    first = page[page.index(f'id="{FIRST_SCREEN_ID}-table"'):page.index("<nav")]
+    assert "model.covariance_type=full: " in first and "model.covariance_type=diag: " in first
