@@ -97,11 +97,14 @@ def _mlflow_row(run, children: list) -> dict[str, Any]:
         experiment = tags.get("repro.experiment") or None
     user_tags = [t for t in (tags.get("repro.tags") or "").split(",") if t]
     started = run.info.start_time
-    return {"kind": "sweep" if sweep else "run", "name": tags.get("repro.name") or run.info.run_name,
+    where = tags.get("repro.sweep_dir" if sweep else "repro.run_dir")
+    # unnamed: the directory's name, as for a directory's row (the MLflow run name is a long label)
+    name = tags.get("repro.name") or (Path(where).name if where else run.info.run_name)
+    return {"kind": "sweep" if sweep else "run", "name": name,
             "tags": user_tags,
             "date": time.strftime("%Y-%m-%d %H:%M", time.localtime(started / 1000)) if started else "",
             "experiment": experiment, "status": status, "metrics": metrics, "verdicts": verdicts,
-            "path": tags.get("repro.sweep_dir" if sweep else "repro.run_dir") or f"runs:/{run.info.run_id}",
+            "path": where or f"runs:/{run.info.run_id}",
             "mlflow_run_id": run.info.run_id, "mlflow_experiment": run.experiment_name}
 
 
