@@ -11,13 +11,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from repro.config.stages import REFERENCE_MODELS  # the baseline schema's options
 from repro.metrics import silhouette
 from repro.model.voting import count_votes, majority_decision, map_components
 
 __all__ = ["KMeansBaseline", "fit_svm", "fit_reference", "REFERENCE_MODELS"]
 
-REFERENCE_MODELS: tuple[str, ...] = ("logistic_regression",)
-"""Supervised references :func:`fit_reference` fits (``baseline.reference``)."""
 
 
 class KMeansBaseline:

@@ -5,7 +5,8 @@ A schema field states what a type cannot (``fps: float = bounded(30.0, gt=0)``);
 one, and checks the bounds and options declared here (:func:`repro.validation.validate_config`
 adds unknown keys, cross-field rules and the budget). One place for a field's rule: the schema
 that also holds its default. A schema whose fields are an estimator's parameters says so with a
-``_parameter_constraints`` class attribute (scikit-learn's), and those are its fields' bounds.
+``_parameter_constraints`` class attribute (scikit-learn's, or a callable returning them), and
+those are its fields' bounds.
 
 This module imports nothing heavy: option lists that live with scikit-learn or a table writer
 are given as a callable that the validator calls only when it checks the field.
@@ -152,6 +153,8 @@ def _interval_bounds(constraints: list) -> Bounds | None:
 def _bounds_of(owner: type, f: dataclasses.Field) -> Bounds | None:
     # A schema whose fields are an estimator's parameters names the estimator's constraints.
     constraints = getattr(owner, "_parameter_constraints", None)
+    if callable(constraints):  # read when a value is checked, so the schema loads no estimator
+        constraints = constraints()
     if constraints is not None and f.name in constraints:
         return _interval_bounds(constraints[f.name])
     return field_bounds(f)

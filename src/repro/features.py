@@ -23,6 +23,7 @@ from sklearn.base import BaseEstimator, TransformerMixin
 
 from repro.data.schema import LANDMARK_NAMES, N_LANDMARKS
 from repro.errors import ConfigError, DataError
+from repro.feature_options import FEATURE_KINDS, NORMALISATIONS, Z_REFERENCES
 
 __all__ = [
     "FEATURE_KINDS",
@@ -34,10 +35,6 @@ __all__ = [
     "VarianceFeatures",
     "PointNormaliser",
 ]
-
-FEATURE_KINDS = ("variance", "std", "range", "velocity", "temporal")
-NORMALISATIONS = ("zscore", "none", "log_zscore", "robust")
-Z_REFERENCES = ("camera", "wrist")
 
 
 def wrist_relative(landmarks: np.ndarray) -> np.ndarray:

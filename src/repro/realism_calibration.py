@@ -47,6 +47,7 @@ from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
 
+from repro.config.commands import SEARCH_SEED  # the calibrate schema's default
 from repro.data.lexicon import INTERPOLATED_LANGUAGES
 from repro.data.table import LandmarkSet
 from repro.errors import ConfigError
@@ -83,8 +84,6 @@ VIEW_MATCHED_GESTURES: tuple[str, ...] = ("wave", "push")
 fingerspelling hand does. ``pick`` and ``stack`` hold the palm down, seen edge-on by the
 synthetic camera (2-D palm length 0.013 m against 0.085 m in 3-D), so any statistic divided by
 the 2-D hand size is inflated for them by the view, not by the sensor."""
-SEARCH_SEED = 100_000
-"""First seed of the search; disjoint from the reported seeds (0-99)."""
 KNOB_RANGES: dict[str, tuple[float, float]] = {
     "xy_noise_px": (0.0, 6.0),
     "detector_jitter_m": (0.0, 0.003),

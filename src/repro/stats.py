@@ -28,6 +28,8 @@ from typing import Any, Callable, Iterable, Sequence
 import numpy as np
 from scipy import stats as _st
 
+from repro.config.stages import DEFAULT_REPLICATE_KEYS  # the sweep schema's default
+
 __all__ = [
     "CONFIDENCE",
     "DEFAULT_REPLICATE_KEYS",
@@ -63,8 +65,6 @@ __all__ = [
 CONFIDENCE = 0.95
 """Two-sided confidence of every interval the project reports."""
 
-DEFAULT_REPLICATE_KEYS: tuple[str, ...] = ("seed", "*.seed")
-"""Override keys (fnmatch patterns) that repeat an experiment rather than change it."""
 
 
 # --------------------------------------------------------------------------- bounds

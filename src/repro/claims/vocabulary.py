@@ -1,6 +1,8 @@
 """The words of a verdict: verdicts, evidence classes and what each class means."""
 from __future__ import annotations
 
+from repro.config.paper import DEFAULT_MIN_REPLICATES  # the paper schema's default
+
 __all__ = ["VERDICTS", "EVIDENCE", "EVIDENCE_CLASSES", "CLASS_DOCS", "DEFAULT_MIN_REPLICATES"]
 
 VERDICTS = (
@@ -36,5 +38,3 @@ CLASS_DOCS: dict[str, str] = {
     "paper inconsistency": "the paper contradicts itself or its own arithmetic; decided from the paper's numbers",
 }
 
-DEFAULT_MIN_REPLICATES = 5
-"""Fewest replicates that may decide a measured claim (below: ``inconclusive``)."""

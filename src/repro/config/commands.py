@@ -13,12 +13,11 @@ from repro.config.stages import (
     NotesConfig, SweepConfig, TrackingConfig, VotingConfig,
 )
 from repro.config.video import VideoConfig
-from repro.realism_calibration import SEARCH_SEED
 
 __all__ = [
     "OutputConfig", "DataCommandConfig", "GenerateConfig", "RunConfig", "RUN_KEY_EXCLUDE",
     "CalibrationSettings", "CalibrationTarget", "RealismCalibrationSettings", "CalibrateConfig",
-    "ClipCommandConfig", "RenderCommandConfig", "ExtractConfig", "RobotCommandConfig",
+    "ClipCommandConfig", "RenderCommandConfig", "ExtractConfig", "RobotCommandConfig", "SEARCH_SEED",
 ]
 
 
@@ -133,6 +132,10 @@ class CalibrationTarget(Enum):
     """Table III's training silhouette (``calibrate.*``; writes conf/data/paper_calibrated.yaml)."""
     realism = "realism"
     """Real hands' realism statistics (``realism.*``; never a silhouette or an accuracy)."""
+
+
+SEARCH_SEED = 100_000
+"""First seed of the realism search; disjoint from the reported seeds (0-99)."""
 
 
 @dataclass

@@ -1,21 +1,19 @@
 """Config enums built from the option lists the stages define (one list, written once).
 
 Member names equal their values, so what a config records (``k-means++``) is what a user types
-back as an override. The lists live with the code that uses them (:mod:`repro.features`,
-:mod:`repro.data.schema`, :class:`~repro.model.classifier.GestureGMMClassifier`'s parameter
-constraints); this module only turns them into the ``Enum`` types Hydra checks at compose time.
+back as an override. The lists live with the code that uses them (:mod:`repro.feature_options`,
+:mod:`repro.data.schema`, :mod:`repro.model.defaults`, :mod:`repro.model.em`; the estimator's
+parameter constraints are built from the same lists); this module only turns them into the ``Enum`` types Hydra checks at compose time.
 """
 from __future__ import annotations
 
 from enum import Enum
 from typing import Iterable
 
-from sklearn.utils._param_validation import StrOptions
-
 from repro.data.schema import DATA_SOURCES
-from repro.features import FEATURE_KINDS, NORMALISATIONS, Z_REFERENCES
-from repro.model.classifier import GestureGMMClassifier
-from repro.model.em import COVARIANCE_TYPES
+from repro.feature_options import FEATURE_KINDS, NORMALISATIONS, Z_REFERENCES
+from repro.model.defaults import BACKEND_NAMES, GRANULARITIES, MAPPINGS, VOTING_RULES
+from repro.model.em import COVARIANCE_TYPES, INIT_PARAMS
 
 __all__ = [
     "DataSource", "FeatureKind", "Normalisation", "ZReference", "Backend", "CovarianceType",
@@ -31,12 +29,6 @@ def _options(name: str, values: Iterable[str], doc: str) -> type[Enum]:
     return options
 
 
-def _estimator_options(param: str) -> list[str]:
-    """The string options :class:`GestureGMMClassifier` accepts for ``param`` (its own list)."""
-    (constraint,) = [c for c in GestureGMMClassifier._parameter_constraints[param] if isinstance(c, StrOptions)]
-    return sorted(constraint.options)
-
-
 DataSource = _options(
     "DataSource", DATA_SOURCES,
     "Where landmarks come from: synthetic generator, landmark table (data.path = file), RGB-D clips "
@@ -49,13 +41,13 @@ ZReference = _options(
     "ZReference", Z_REFERENCES,
     "camera: z is the depth in the camera frame (what an RGB-D camera gives); wrist: z relative to "
     "the wrist, as MediaPipe reports it (hides motion along the optical axis).")
-Backend = _options("Backend", _estimator_options("backend"), "EM implementation: the paper's (numpy) or scikit-learn's.")
+Backend = _options("Backend", sorted(BACKEND_NAMES), "EM implementation: the paper's (numpy) or scikit-learn's.")
 CovarianceType = _options("CovarianceType", COVARIANCE_TYPES, "Covariance structure of the mixture's components.")
-InitParams = _options("InitParams", _estimator_options("init_params"), "How EM's starting parameters are drawn.")
+InitParams = _options("InitParams", sorted(INIT_PARAMS), "How EM's starting parameters are drawn.")
 Granularity = _options(
-    "Granularity", _estimator_options("granularity"),
+    "Granularity", sorted(GRANULARITIES),
     "points: every landmark of every video is one point (the paper: 80 x 21 = 1680 points); "
     "videos: one 21*d-dimensional vector per video.")
-Mapping = _options("Mapping", _estimator_options("mapping"), "How components become gestures (training labels).")
-VotingRule = _options("VotingRule", _estimator_options("voting"), "How a video's landmark decisions become one gesture.")
+Mapping = _options("Mapping", sorted(MAPPINGS), "How components become gestures (training labels).")
+VotingRule = _options("VotingRule", sorted(VOTING_RULES), "How a video's landmark decisions become one gesture.")
 

@@ -5,10 +5,10 @@ from dataclasses import dataclass, field
 from enum import Enum
 from typing import Dict, List, Optional
 
-from repro.claims import DEFAULT_MIN_REPLICATES
 from repro.bounds import bounded
 
-__all__ = ["ClaimRule", "EvidenceClass", "PaperEntry", "ClaimSpec", "InterpretationSpec", "PaperConfig"]
+__all__ = ["ClaimRule", "EvidenceClass", "PaperEntry", "ClaimSpec", "InterpretationSpec", "PaperConfig",
+           "DEFAULT_MIN_REPLICATES"]
 
 
 class ClaimRule(Enum):
@@ -109,6 +109,10 @@ class InterpretationSpec(PaperEntry):
     """Overrides that switch the run to the alternative reading (empty: not expressible here).
     ``python -m repro.app.sensitivity RUN_DIR`` reruns the run's protocol under each and records how
     the verdicts move (``sensitivity.json``); measured numbers never live in the config."""
+
+
+DEFAULT_MIN_REPLICATES = 5
+"""Fewest replicates that may decide a measured claim (below: ``inconclusive``)."""
 
 
 @dataclass

@@ -13,15 +13,17 @@ from repro.config.options import (
     VotingRule, ZReference,
 )
 from repro.data.schema import DEFAULT_GESTURES, MAX_FRAME_RATIO, MAX_FRAMES
-from repro.model.classifier import GestureGMMClassifier
 from repro.model.defaults import GMM_DEFAULTS
-from repro.stats import DEFAULT_REPLICATE_KEYS
-from repro.synth.generate import GeneratorConfig
+from repro.synth.spec import GeneratorConfig
 
 __all__ = [
     "DataConfig", "FeatureConfig", "ModelConfig", "VotingConfig", "MetricsConfig", "BaselineConfig",
     "NotesConfig", "EvalMode", "EvalConfig", "TrackingConfig", "CacheConfig", "SweepConfig", "BudgetConfig",
 ]
+
+DEFAULT_REPLICATE_KEYS: tuple[str, ...] = ("seed", "*.seed")
+"""Override keys (fnmatch patterns) that repeat an experiment rather than change it: the seeds
+(:func:`repro.stats.is_replicate_key`)."""
 
 MAX_WORKERS = 256
 """Most worker processes a stage may start (a process pool's size must fit a C int; no machine this
@@ -48,9 +50,18 @@ def svm_kernels() -> list[str]:
     return sorted(set(options) - {"precomputed"})
 
 
-def reference_models() -> list[str]:
-    from repro.baselines import REFERENCE_MODELS
+def estimator_constraints() -> dict:
+    """The estimator's own parameter rules, which are the model group's."""
+    from repro.model.classifier import GestureGMMClassifier
 
+    return GestureGMMClassifier._parameter_constraints
+
+
+REFERENCE_MODELS: tuple[str, ...] = ("logistic_regression",)
+"""Supervised references :func:`repro.baselines.fit_reference` fits (``baseline.reference``)."""
+
+
+def reference_models() -> list[str]:
     return list(REFERENCE_MODELS)
 
 
@@ -121,7 +132,7 @@ class ModelConfig:
     (:data:`repro.model.defaults.GMM_DEFAULTS`), and so are their rules (its parameter constraints).
     """
 
-    _parameter_constraints = GestureGMMClassifier._parameter_constraints  # not a field: no annotation
+    _parameter_constraints = staticmethod(estimator_constraints)  # not a field: no annotation
 
     backend: Backend = Backend(GMM_DEFAULTS.backend)
     n_components: Optional[int] = GMM_DEFAULTS.n_components

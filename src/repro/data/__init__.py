@@ -1,11 +1,14 @@
-"""The landmark data boundary: vocabulary, the landmark table format and splits."""
+"""The landmark data boundary: vocabulary, the landmark table format and splits.
+
+The vocabulary (:mod:`repro.data.schema`) is imported here; the table code, which needs pandas,
+only when one of its names is asked for, so the config schema loads no pandas.
+"""
 from repro.data.schema import (
     DEFAULT_GESTURES,
     LANDMARK_NAMES,
     N_LANDMARKS,
     TABLE_COLUMNS,
 )
-from repro.data.table import LandmarkSet, read_table, write_table
 
 __all__ = [
     "DEFAULT_GESTURES",
@@ -16,3 +19,11 @@ __all__ = [
     "read_table",
     "write_table",
 ]
+
+
+def __getattr__(name: str):
+    if name in ("LandmarkSet", "read_table", "write_table"):
+        from repro.data import table
+
+        return getattr(table, name)
+    raise AttributeError(f"module 'repro.data' has no attribute {name!r}")

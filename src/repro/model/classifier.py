@@ -20,7 +20,7 @@ from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, column_or_1d
 
 from repro.errors import DataError, ModelError
-from repro.model.defaults import GMM_DEFAULTS
+from repro.model.defaults import GMM_DEFAULTS, GRANULARITIES, MAPPINGS, VOTING_RULES
 from repro.model.em import COVARIANCE_TYPES, INIT_PARAMS, e_step, logsumexp
 from repro.model.inputs import check_features
 from repro.model.starts import (
@@ -28,13 +28,11 @@ from repro.model.starts import (
 )
 from repro.model.state import classifier_state, restore_classifier
 from repro.model.voting import (
-    MAPPINGS, VOTING_RULES, canonical_order, count_votes, first_max, majority_decision, map_components,
+    canonical_order, count_votes, first_max, majority_decision, map_components,
 )
 
 __all__ = ["GestureGMMClassifier", "GRANULARITIES", "WORSE_OPTIMUM_TOLERANCE"]
 
-GRANULARITIES = ("points", "videos")
-"""What one mixture point is: a landmark of a video, or a whole video."""
 
 
 # A dataclass writes scikit-learn's __init__ (each parameter stored unchanged, as get_params and

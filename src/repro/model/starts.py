@@ -6,6 +6,7 @@ from dataclasses import replace
 import numpy as np
 from sklearn.utils.validation import check_random_state
 
+from repro.model.defaults import BACKEND_NAMES
 from repro.model.em import EMResult, e_step, fit_em, initial_responsibilities, m_step
 from repro.model.sklearn_em import fit_em_sklearn
 from repro.model.voting import TIE_RTOL
@@ -15,7 +16,7 @@ __all__ = [
     "count_worse_starts", "permute_components", "start_tie_tolerance",
 ]
 
-BACKENDS = {"paper": fit_em, "sklearn": fit_em_sklearn}
+BACKENDS = dict(zip(BACKEND_NAMES, (fit_em, fit_em_sklearn), strict=True))
 """EM implementation by ``backend`` name; both take the same initial parameters."""
 
 WORSE_OPTIMUM_TOLERANCE = 0.01

@@ -7,15 +7,13 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
+from repro.model.defaults import MAPPINGS, VOTING_RULES
+
 __all__ = [
     "MAPPINGS", "VOTING_RULES", "TIE_RTOL", "first_max", "canonical_order", "map_components", "count_votes",
     "majority_decision",
 ]
 
-MAPPINGS = ("hungarian", "majority")
-"""How components become classes (:func:`map_components`)."""
-VOTING_RULES = ("majority", "sum_log_prob")
-"""How a video's voter decisions become one class (the classifier's ``voting``)."""
 
 TIE_RTOL = 1e-9
 """Two floats that a decision compares (log-responsibilities, summed log-responsibilities,
