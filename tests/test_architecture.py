@@ -95,18 +95,12 @@ def test_no_import_cycles():
     assert find_cycles(graph) == []
 
 
-OPTIONAL_SHELL_STAGES = {
-    # core module -> shell modules it imports (lazily) only when a config asks for that stage
-    "repro.data.load": {"repro.app.video.extract"},  # data.source=video
-    "repro.evaluation": {"repro.app.video.probe"},  # video.detection_probe
-    "repro.pipeline": {"repro.app.robot_stage"},  # robot.enabled=true
-}
-
-
-def test_core_imports_shell_modules_only_for_optional_stages():
+def test_no_core_module_imports_the_shell():
+    # lazy imports included: the shell hands its sources and stages in (repro.extensions)
     graph = import_graph()
-    used = {m: {d for d in deps if d.startswith(SHELLS)} for m, deps in graph.items() if m in CORE}
-    assert {m: d for m, d in used.items() if d} == OPTIONAL_SHELL_STAGES
+    assert graph["repro.app.cli"] and any(d.startswith(SHELLS) for d in graph["repro.app.jobs"])  # the graph sees the shell
+    used = {m: sorted(d for d in deps if d.startswith(SHELLS)) for m, deps in graph.items() if m in CORE}
+    assert {m: d for m, d in used.items() if d} == {}
 
 
 if __name__ == "__main__":  # python tests/test_architecture.py: print the cycles

@@ -9,11 +9,13 @@ import sys
 import pytest
 
 from conftest import ROOT
-from repro.app import cli_help
+from repro.app import cli_help, cli_overrides
+from repro.app.extensions import EXTENSIONS
 from repro.app.cli import USAGE, main
 from repro.app import cli_completion as completion
 from repro.app.cli_completion import COMMANDS as COMMAND_LIST
 from repro.features import FEATURE_KINDS
+from repro.extensions import unused_sections
 from repro.model.em import COVARIANCE_TYPES
 
 
@@ -88,9 +90,9 @@ def test_cfg_job_leaves_out_the_sections_the_run_does_not_use(capsys):
 
 
 def test_cfg_job_is_printed_here_unless_a_hydra_only_flag_is_given():
-    assert not cli_help.wants_used_config(["--cfg", "job", "-m"])
-    assert cli_help.wants_used_config(["seed=1", "--cfg", "job", "hydra.verbose=repro"])
-    assert not cli_help.wants_used_config(["--cfg", "hydra"])
+    assert not cli_overrides.wants_used_config(["--cfg", "job", "-m"])
+    assert cli_overrides.wants_used_config(["seed=1", "--cfg", "job", "hydra.verbose=repro"])
+    assert not cli_overrides.wants_used_config(["--cfg", "hydra"])
 
 
 def test_cfg_job_with_a_typo_is_one_line_exit_2(capsys):
@@ -111,7 +113,9 @@ class _Cfg:  # unused_sections reads attributes only: a DictConfig or a dataclas
     ("synthetic", True, True, ()),
 ])
 def test_unused_sections(source, probe, robot, unused):
-    assert cli_help.unused_sections(_Cfg(source, probe, robot)) == unused
+    assert unused_sections(_Cfg(source, probe, robot), EXTENSIONS) == unused
+    plain = {"data": {"source": source}, "video": {"detection_probe": probe}, "robot": {"enabled": robot}}
+    assert unused_sections(plain, EXTENSIONS) == unused  # a run's resolved config (its MLflow params)
 
 
 def test_completion_of_commands_groups_options_and_enum_values(conf_copy):

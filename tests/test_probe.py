@@ -7,6 +7,7 @@ from pathlib import Path
 import pytest
 
 from repro.pipeline import run_pipeline
+from repro.app.extensions import EXTENSIONS
 from repro.app.video.mediapipe_backend import mediapipe_available
 from repro.app.video.probe import measure_detection
 from repro.config.video import VideoConfig
@@ -16,7 +17,7 @@ PIANIST = Path(__file__).resolve().parents[1] / ".cache" / "pianist" / "pianist.
 
 def test_missing_probe_makes_the_claim_not_applicable_with_the_reason(small_run_config, tmp_path):
     cfg = small_run_config(f"video.detection_probe={tmp_path / 'absent.avi'}", "tracking=none")
-    results = run_pipeline(cfg, tmp_path / "run")
+    results = run_pipeline(cfg, tmp_path / "run", extensions=EXTENSIONS)
     claim = next(c for c in results["claims"] if c["id"] == "detection_time_per_frame")
     assert claim["verdict"] == "not applicable"
     assert "absent.avi" in claim["reason"] and "make pianist" in claim["reason"]

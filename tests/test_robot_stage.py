@@ -247,11 +247,12 @@ def test_robot_stage_in_the_pipeline_is_cached_and_feeds_the_claim_and_the_repor
 
     from repro.cache import StageCache
     from repro.pipeline import run_pipeline
+    from repro.app.extensions import EXTENSIONS
     from repro.app.report.build import build_report
 
     cfg = compose("run", TINY_ROBOT_RUN)
     cache = StageCache(tmp_path / "cache")
-    first = run_pipeline(cfg, tmp_path / "run1", cache=cache)
+    first = run_pipeline(cfg, tmp_path / "run1", cache=cache, extensions=EXTENSIONS)
     robot = first["robot"]
     assert first["cache"]["robot"]["hit"] is False and first["cache"]["robot_filmstrips"]["hit"] is False
     assert robot["budget"]["episodes"] == 4 and set(robot["tasks"]) == {"wave", "pick", "stack", "push"}
@@ -272,7 +273,7 @@ def test_robot_stage_in_the_pipeline_is_cached_and_feeds_the_claim_and_the_repor
 
     # A rerun: cache hits, and nothing simulates or renders (the entry points would raise).
     _no_simulation(monkeypatch)
-    second = run_pipeline(cfg, tmp_path / "run2", cache=cache)
+    second = run_pipeline(cfg, tmp_path / "run2", cache=cache, extensions=EXTENSIONS)
     assert second["cache"]["robot"]["hit"] is True and second["cache"]["robot_filmstrips"]["hit"] is True
     assert second["robot"]["latency"]["measured_in_this_run"] is False
     assert second["robot"]["videos"] == robot["videos"] and second["metrics"]["task_success_rate"] == m["task_success_rate"]

@@ -51,6 +51,7 @@ def test_error_metric_sees_a_wrong_calibration(tmp_path):
 def test_recognition_matches_the_ground_truth_table():
     """Noisy clips: landmarks within 2 mm, and the same recognition accuracy (within 2 points)
     as the landmark table they were rendered from."""
+    from repro.app.extensions import EXTENSIONS
     from repro.data.load import load_landmarks
     from repro.evaluation import evaluate
     from repro.experiment import fit_experiment
@@ -59,7 +60,7 @@ def test_recognition_matches_the_ground_truth_table():
     common = ["data.min_valid_frames=20", "metrics.timing_repeats=1", "video.progress=false"]
     cfg_video = compose("run", ["data=video", f"data.path={clips}", *common])
     cfg_table = compose("run", ["data=landmarks", f"data.path={clips / 'ground_truth.csv.gz'}", *common])
-    video = load_landmarks(cfg_video.data, seed=0, video=cfg_video.video)
+    video = load_landmarks(cfg_video.data, seed=0, sections={"video": cfg_video.video}, extensions=EXTENSIONS)
     table = load_landmarks(cfg_table.data, seed=0)
     assert video.metrics["landmark_error_mm"] < 2.0, video.metrics
     assert video.metrics["landmark_recall"] > 0.9, video.metrics

@@ -19,6 +19,7 @@ from repro.crossval import leave_one_person_out
 from repro.data.schema import LANDMARK_NAMES, SPLITS
 from repro.errors import ConfigError
 from repro.experiment import TIMING_METRICS, Experiment, build_classifier
+from repro.extensions import Extensions
 from repro.metrics import (
     accuracy_with_interval,
     best_time,
@@ -256,11 +257,12 @@ def replicate_metrics(exp: Experiment, cfg: RunConfig, cache: StageCache | None 
 
 
 def evaluate(exp: Experiment, cfg: RunConfig, cache: StageCache | None = None, *,
-             extra_metrics: dict[str, Any] | None = None) -> dict[str, Any]:
+             extra_metrics: dict[str, Any] | None = None, extensions: Extensions | None = None) -> dict[str, Any]:
     """Every metric, table and claim verdict of a fitted experiment (the results dict).
 
     ``extra_metrics`` (e.g. the robot stage's ``task_success_rate``) join the metrics before
-    the claims are judged, so claims on them get a verdict."""
+    the claims are judged, so claims on them get a verdict. ``extensions`` provide the
+    detection probe that ``video.detection_probe`` asks for (:mod:`repro.extensions`)."""
     cache = cache if cache is not None else StageCache(enabled=False)
     metrics, undefined, tables, lopo = _evaluation_stage(exp, cfg, cache)
     metrics, undefined = dict(metrics), dict(undefined)
@@ -270,10 +272,10 @@ def evaluate(exp: Experiment, cfg: RunConfig, cache: StageCache | None = None, *
     metrics.update(exp.loaded.metrics)
     metrics.update(extra_metrics or {})
     if cfg.video.detection_probe and "detection_time_s_per_frame" not in metrics:
-        from repro.app.video.probe import measure_detection  # the video shell (MediaPipe), only when asked
-
+        extensions = extensions or Extensions()
+        extensions.check(cfg)
         with timed(exp.timings, "detection_probe"):
-            probe, reason = measure_detection(cfg.video)
+            probe, reason = extensions.stage("detection_probe").run(cfg.video)
         metrics.update(probe)
         if reason:
             undefined["detection_time_s_per_frame"] = reason

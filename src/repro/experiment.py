@@ -15,10 +15,11 @@ import numpy as np
 import pandas as pd
 
 from repro.cache import CacheEntry, StageCache, code_version, digest, file_sha256
-from repro.config import RUN_KEY_EXCLUDE, DataSource, RunConfig, as_plain
+from repro.config import RUN_KEY_EXCLUDE, RunConfig, as_plain
 from repro.data.table import LandmarkSet
-from repro.data.load import LoadedData, load_landmarks
+from repro.data.load import CORE_SOURCES, LoadedData, load_landmarks, source_of
 from repro.errors import ConfigError, io_operation
+from repro.extensions import Extensions
 from repro.features import PointNormaliser, VarianceFeatures
 from repro.model.classifier import GestureGMMClassifier
 from repro.stages import cached_stage, timed
@@ -73,36 +74,40 @@ def build_classifier(cfg: RunConfig, n_gestures: int) -> GestureGMMClassifier:
     return GestureGMMClassifier(**params, voting=cfg.voting.rule.value)
 
 
-def _input_sha256(cfg: RunConfig) -> str | None:
-    """Content hash of the file a run reads, or None (synthetic data, or no readable file --
-    then the data stage raises its own clear error)."""
-    if cfg.data.source == DataSource.landmarks and cfg.data.path and os.path.isfile(cfg.data.path):
+def _input_sha256(cfg: RunConfig, extensions: Extensions | None = None) -> str | None:
+    """Content hash of the file a run reads, or None (a source without an input file, or no
+    readable file -- then the data stage raises its own clear error)."""
+    source = (extensions or Extensions()).sources.get(cfg.data.source.value) or CORE_SOURCES.get(cfg.data.source.value)
+    if source is not None and source.input_file and cfg.data.path and os.path.isfile(cfg.data.path):
         with io_operation("read the input table (to hash it)", cfg.data.path):
             return file_sha256(cfg.data.path)
     return None
 
 
-def run_key(cfg: RunConfig) -> str:
+def run_key(cfg: RunConfig, extensions: Extensions | None = None) -> str:
     """Hash of everything that decides a run's results: the config (minus tracking, cache and
     sweep settings), the input file's content and the code version of the whole package.
     Resume skips a job whose run key already has complete results."""
     plain = {k: v for k, v in as_plain(cfg).items() if k not in RUN_KEY_EXCLUDE}
-    return digest("run", code_version(), plain, _input_sha256(cfg))
+    return digest("run", code_version(), plain, _input_sha256(cfg, extensions))
 
 
 # --------------------------------------------------------------------------- stages
 
 
-def _data_stage(cfg: RunConfig, cache: StageCache, record: dict) -> LoadedData:
-    def load() -> LoadedData:
-        return load_landmarks(cfg.data, seed=cfg.seed, video=cfg.video)
+def _data_stage(cfg: RunConfig, cache: StageCache, record: dict, extensions: Extensions | None) -> LoadedData:
+    source = source_of(cfg.data.source.value, extensions)
 
-    sha = _input_sha256(cfg)
+    def load() -> LoadedData:
+        sections = {name: getattr(cfg, name) for name in source.sections}
+        return load_landmarks(cfg.data, seed=cfg.seed, sections=sections, extensions=extensions)
+
+    sha = _input_sha256(cfg, extensions)
     cached_sha: dict[str, str] = {}
     # Only sources whose identity is config + file content are cached (a video backend's
-    # detection timings, say, must be measured each time); a landmark file that cannot be
+    # detection timings, say, must be measured each time); an input file that cannot be
     # read is not cached either, so loading it raises its own missing-file error.
-    cacheable = cfg.data.source == DataSource.synthetic or (cfg.data.source == DataSource.landmarks and sha)
+    cacheable = source.cacheable and (sha is not None or not source.input_file)
     # workers: the data do not depend on it; calibrated_claims: a label, not data
     conf = {k: v for k, v in as_plain(cfg.data).items() if k not in ("calibrated_claims", "workers")}
     loaded = cached_stage(
@@ -172,10 +177,12 @@ def _model_stage(cfg: RunConfig, normalised: np.ndarray, labels: np.ndarray, cac
     )
 
 
-def fit_experiment(cfg: RunConfig, loaded: LoadedData | None = None, cache: StageCache | None = None) -> Experiment:
+def fit_experiment(cfg: RunConfig, loaded: LoadedData | None = None, cache: StageCache | None = None,
+                   extensions: Extensions | None = None) -> Experiment:
     """Load (or take) the data, extract and normalise features, fit the GMM and decide every video.
 
-    ``cache`` (optional) serves and stores the data, features and model stages by content key.
+    ``cache`` (optional) serves and stores the data, features and model stages by content key;
+    ``extensions`` add the caller's data sources (:mod:`repro.extensions`).
     """
     timings: dict[str, float] = {}
     record: dict[str, dict[str, Any]] = {}
@@ -184,7 +191,7 @@ def fit_experiment(cfg: RunConfig, loaded: LoadedData | None = None, cache: Stag
         raise ConfigError(f"model.n_components must be >= 1 or null, got {cfg.model.n_components}")
     with timed(timings, "data"):
         if loaded is None:
-            loaded = _data_stage(cfg, cache, record)
+            loaded = _data_stage(cfg, cache, record, extensions)
         else:
             record["data"] = {"key": None, "hit": False}
     data = loaded.data

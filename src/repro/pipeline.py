@@ -2,7 +2,7 @@
 
 data -> features -> normalisation -> GMM (fit on train) -> mapping -> voting
 (:mod:`repro.experiment`) -> optional robot tasks of the recognised gestures
-(:mod:`repro.app.robot_stage`) -> metrics, baselines, claims (:mod:`repro.evaluation`) -> reviewer
+(a stage the ``repro`` command provides, :mod:`repro.extensions`) -> metrics, baselines, claims (:mod:`repro.evaluation`) -> reviewer
 notes (:mod:`repro.notes`) -> files (:mod:`repro.outputs`, listed once in :mod:`repro.manifest`). ``results.json`` is written last and atomically, so its presence
 means the run completed (a failed run leaves no results.json).
 
@@ -23,7 +23,9 @@ from repro.cache import CacheEntry, StageCache
 from repro.claims import summary_line
 from repro.config import RUN_KEY_EXCLUDE, RunConfig, as_plain
 from repro.evaluation import evaluate, judge
+from repro.data.load import source_of
 from repro.experiment import Experiment, fit_experiment, run_key
+from repro.extensions import Extensions
 from repro.notes import reviewer_notes
 from repro.outputs import write_outputs
 from repro.provenance import package_versions, run_provenance
@@ -62,21 +64,21 @@ def _notes_stage(exp: Experiment, cfg: RunConfig, metrics: dict, cache: StageCac
     )
 
 
-def _stages(cfg: RunConfig, seeds: list[int], cache: StageCache | None):
-    """The stages in order: fit, evaluate, robot, replicates, reviewer notes."""
-    exp = fit_experiment(cfg, cache=cache)
+def _stages(cfg: RunConfig, seeds: list[int], cache: StageCache | None, extensions: Extensions):
+    """The stages in order: fit, robot, evaluate, replicates, reviewer notes."""
+    exp = fit_experiment(cfg, cache=cache, extensions=extensions)
     robot = None
     if cfg.robot.enabled:  # once, on the headline seed (its replicates are episodes)
-        from repro.app.robot_stage import robot_stage  # the robot shell (robosuite), only when asked
-
-        robot = robot_stage(exp, cfg, cache=cache)
-    results = evaluate(exp, cfg, cache=cache, extra_metrics=robot["metrics"] if robot else None)
-    results["run_key"] = run_key(cfg)
+        robot = extensions.stage("robot").run(exp, cfg, cache)
+    results = evaluate(exp, cfg, cache=cache, extra_metrics=robot["metrics"] if robot else None,
+                       extensions=extensions)
+    results["run_key"] = run_key(cfg, extensions)
     if robot is not None:
         results["robot"] = robot
     if len(seeds) > 1:
         with timed(exp.timings, "replicates"):
-            others = run_replicates(cfg, seeds, cache=cache, workers=cfg.eval.workers, progress=_log_progress)
+            others = run_replicates(cfg, seeds, cache=cache, workers=cfg.eval.workers, progress=_log_progress,
+                                    extensions=extensions)
         headline = {"seed": seeds[0], "metrics": results["metrics"], "undefined": results["undefined"]}
         results["replicates"] = [headline] + others
         results["claims"] = judge(cfg, [r["metrics"] for r in results["replicates"]],
@@ -90,7 +92,8 @@ def _stages(cfg: RunConfig, seeds: list[int], cache: StageCache | None):
     return results, exp, samples
 
 
-def run_pipeline(cfg: RunConfig, out_dir: str | os.PathLike, *, cache: StageCache | None = None) -> dict[str, Any]:
+def run_pipeline(cfg: RunConfig, out_dir: str | os.PathLike, *, cache: StageCache | None = None,
+                 extensions: Extensions | None = None) -> dict[str, Any]:
     """Run the whole experiment and write its files to ``out_dir``; return the results dict.
 
     Parameters
@@ -99,12 +102,18 @@ def run_pipeline(cfg: RunConfig, out_dir: str | os.PathLike, *, cache: StageCach
     out_dir : path-like
     cache : StageCache, optional
         Stage cache to read and fill; ``None`` computes every stage.
+    extensions : Extensions, optional
+        Data sources and optional stages besides the core's (:mod:`repro.extensions`): the
+        ``repro`` command passes its video source, detection probe and robot stage.
     """
+    extensions = extensions or Extensions()
+    extensions.check(cfg)  # a source or stage nobody provided is refused before any work
+    source_of(cfg.data.source.value, extensions)
     seeds = replicate_seeds(cfg)  # refuses calibration seeds before any work
-    # One BLAS/OpenMP thread: the fits are small, threads only add spin-waiting on a busy machine
-    # (K-means 100x slower, measured) and a machine-dependent summation order.
+    # One BLAS/OpenMP thread: the fits are small, and threads only add spin-waiting on a busy
+    # machine and a machine-dependent summation order.
     with threadpool_limits(1):
-        results, exp, samples = _stages(cfg, seeds, cache)
+        results, exp, samples = _stages(cfg, seeds, cache, extensions)
     # the realism evidence depends on the generator, not on the seeds (it has its own seed)
     realism = realism_stage(exp, results, cfg) if cfg.data.realism_evidence else None
     results["provenance"] = run_provenance("run")

@@ -24,6 +24,7 @@ from repro.config import RunConfig
 from repro.errors import ConfigError
 from repro.evaluation import replicate_metrics
 from repro.experiment import fit_experiment
+from repro.extensions import Extensions
 
 __all__ = ["MAX_SEED", "replicate_seeds", "shifted", "run_replicates"]
 
@@ -70,16 +71,18 @@ def shifted(cfg: RunConfig, offset: int) -> RunConfig:
     )
 
 
-def _one(cfg: RunConfig, seed: int, offset: int, cache: StageCache | None) -> dict[str, Any]:
+def _one(cfg: RunConfig, seed: int, offset: int, cache: StageCache | None,
+         extensions: Extensions | None) -> dict[str, Any]:
     with threadpool_limits(1):
         rep = shifted(cfg, offset)
-        exp = fit_experiment(rep, cache=cache)
+        exp = fit_experiment(rep, cache=cache, extensions=extensions)
         metrics, undefined = replicate_metrics(exp, rep, cache)
     return {"seed": seed, "metrics": metrics, "undefined": undefined}
 
 
 def run_replicates(
-    cfg: RunConfig, seeds: list[int], *, cache: StageCache | None = None, workers: int = 1, progress: Any = None
+    cfg: RunConfig, seeds: list[int], *, cache: StageCache | None = None, workers: int = 1, progress: Any = None,
+    extensions: Extensions | None = None,
 ) -> list[dict[str, Any]]:
     """Metrics of every replicate seed but the first (the headline run, computed by the caller).
 
@@ -96,6 +99,8 @@ def run_replicates(
         function of its config and seed).
     progress : callable, optional
         Called as ``progress(done, total, seed)`` after each replicate, in seed order.
+    extensions : Extensions, optional
+        The caller's data sources (:mod:`repro.extensions`), used by every replicate.
 
     Returns
     -------
@@ -107,9 +112,9 @@ def run_replicates(
         from joblib import Parallel, delayed
 
         runs = Parallel(n_jobs=min(workers, len(todo)), backend="loky", return_as="generator")(
-            delayed(_one)(cfg, seed, offset, cache) for seed, offset in todo)
+            delayed(_one)(cfg, seed, offset, cache, extensions) for seed, offset in todo)
     else:
-        runs = (_one(cfg, seed, offset, cache) for seed, offset in todo)
+        runs = (_one(cfg, seed, offset, cache, extensions) for seed, offset in todo)
     out = []
     for i, run in enumerate(runs, start=1):
         out.append(run)

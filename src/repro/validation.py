@@ -27,7 +27,7 @@ from repro.budget import check_budget
 from repro.bounds import SEED_MAX, check_values, numeric_fields
 from repro.errors import ConfigError
 
-__all__ = ["SEED_MAX", "numeric_fields", "unknown_keys", "check_values", "check_cross_field", "validate_config"]
+__all__ = ["SEED_MAX", "numeric_fields", "unknown_keys", "check_keys", "check_values", "check_cross_field", "validate_config"]
 
 
 # --------------------------------------------------------------------------- keys
@@ -35,7 +35,8 @@ __all__ = ["SEED_MAX", "numeric_fields", "unknown_keys", "check_values", "check_
 
 def unknown_keys(obj: Any, keys: Iterable[str], extra: Iterable[str] = ()) -> Iterator[tuple[str, list[str]]]:
     """Dotted ``keys`` (those a command line added with ``+key=value``) that the schema instance
-    ``obj`` has no field for: (key, the valid keys where it left the schema). ``extra``:
+    ``obj`` has no field for: (the key up to its first part the schema lacks, the valid names
+    there). ``extra``:
     top-level keys that are flags of the invocation, not of the schema. Below a field that is
     not a dataclass (a dict, a list, a value) the schema says nothing more."""
     extra = set(extra)
@@ -43,17 +44,19 @@ def unknown_keys(obj: Any, keys: Iterable[str], extra: Iterable[str] = ()) -> It
         if key in extra:
             continue
         node = obj
-        for part in key.split("."):
+        parts = key.split(".")
+        for depth, part in enumerate(parts, start=1):
             if not dataclasses.is_dataclass(node):
                 break
             names = [f.name for f in dataclasses.fields(node)]
             if part not in names:
-                yield key, names
+                yield ".".join(parts[:depth]), names
                 break
             node = getattr(node, part)
 
 
-def _check_keys(obj: Any, keys: Iterable[str], extra: Iterable[str]) -> None:
+def check_keys(obj: Any, keys: Iterable[str], extra: Iterable[str] = ()) -> None:
+    """Refuse the first of ``keys`` that :func:`unknown_keys` finds, naming the nearest valid key."""
     for key, valid in unknown_keys(obj, keys, extra):
         parent, _, leaf = key.rpartition(".")
         near = difflib.get_close_matches(leaf, valid, n=1)
@@ -130,7 +133,7 @@ def validate_config(settings: Any, *, added_keys: Iterable[str] = (), extra_keys
     """
     if not dataclasses.is_dataclass(settings) or isinstance(settings, type):
         raise TypeError(f"validate_config needs a config dataclass instance, got {type(settings).__name__}")
-    _check_keys(settings, added_keys, extra_keys)
+    check_keys(settings, added_keys, extra_keys)
     check_values(settings)
     check_budget(settings)  # before the rules across fields: they may enumerate what it bounds (seeds)
     check_cross_field(settings)

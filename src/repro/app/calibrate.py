@@ -266,6 +266,7 @@ def _calibrate(cfg, out_dir: str | Path, *, conf: str | Path, bar) -> dict[str, 
     report["value"] = value
 
     # 3. verify with the full pipeline
+    from repro.app.extensions import EXTENSIONS
     from repro.pipeline import run_pipeline
 
     difficulty = value if knob == "difficulty" else float(base.data.synth.difficulty)
@@ -274,7 +275,8 @@ def _calibrate(cfg, out_dir: str | Path, *, conf: str | Path, bar) -> dict[str, 
     bar.total = bar.n + len(seeds)
     bar.set_description("calibrate (verify)")
     for seed in seeds:
-        res = run_pipeline(run_config(seed, difficulty, variability), out_dir / f"verify_seed{seed}")
+        res = run_pipeline(run_config(seed, difficulty, variability), out_dir / f"verify_seed{seed}",
+                           extensions=EXTENSIONS)
         bar.update()
         m = res["metrics"]
         verify.append({k: m.get(k) for k in ("silhouette_train", "baseline_silhouette_train", "silhouette_test",

@@ -402,10 +402,17 @@ def _main(args: list[str]) -> int:
         return 0
     if "-v" in rest or "--verbose" in rest:  # detail: the repro loggers at DEBUG (Hydra's own switch)
         rest = [a for a in rest if a not in ("-v", "--verbose")] + ["hydra.verbose=repro"]
+    from repro.app import cli_overrides
+
+    try:
+        cli_overrides.check_override_keys(command, rest)
+    except ReproError as exc:
+        print(f"repro {command}: error: {exc}", file=sys.stderr)
+        return 2
     if "--all-groups" in rest:  # --cfg job of every group: Hydra's own printing
         rest = [a for a in rest if a != "--all-groups"]
-    elif cli_help.wants_used_config(rest):
-        return cli_help.print_used_config(command, rest, conf_dir())
+    elif cli_overrides.wants_used_config(rest):
+        return cli_overrides.print_used_config(command, rest, conf_dir())
     sys.argv = [f"repro-{command}", *rest]  # Hydra parses sys.argv
     try:
         return _hydra_command(config_name, task, command)

@@ -8,9 +8,8 @@ Importing the schemas costs seconds (they import scikit-learn for its option lis
 rendered texts are cached under ``.cache/cli-help/``, keyed by the sha256 of every source file
 and config file they are derived from: an edit to either rebuilds them on the next call.
 
-It also holds the one rule of which config sections a run actually uses
-(:func:`unused_sections`), so ``--cfg job`` (and anything else listing a run's settings) can
-leave out robot and video blocks that the run never reads. Shell completion: :mod:`repro.app.cli_completion`.
+Shell completion: :mod:`repro.app.cli_completion`; the overrides of a command line checked
+before Hydra and ``--cfg job``: :mod:`repro.app.cli_overrides`.
 """
 from __future__ import annotations
 
@@ -41,12 +40,9 @@ __all__ = [
     "field_infos",
     "command_help",
     "describe",
-    "unused_sections",
     "cached",
     "print_help",
     "describe_main",
-    "print_used_config",
-    "wants_used_config",
 ]
 
 COMMAND_SCHEMAS: dict[str, tuple[str, str]] = {
@@ -79,7 +75,7 @@ class FieldInfo:
 
 def schema_of(command: str) -> type:
     """The schema dataclass of a command (imports :mod:`repro.config`)."""
-    # Imported here, not at module level: it costs seconds and a cached text does not need it.
+    # Imported here, not at module level: a cached text does not need it.
     from repro import config
 
     return getattr(config, COMMAND_SCHEMAS[command][1])
@@ -314,24 +310,6 @@ def describe(group: str, *, command: str = "run") -> str:
     return "\n".join(lines) + "\n"
 
 
-def unused_sections(cfg: Any) -> tuple[str, ...]:
-    """Sections of a composed run config (DictConfig or dataclass) that the run never reads.
-
-    ``video`` is read only for video data (``data.source=video``) or the detection probe
-    (``video.detection_probe``); ``robot`` only with ``robot.enabled=true``.
-    """
-    unused = []
-    source = getattr(getattr(cfg, "data", None), "source", None)
-    source = getattr(source, "value", source)
-    video = getattr(cfg, "video", None)
-    if video is not None and source != "video" and not getattr(video, "detection_probe", False):
-        unused.append("video")
-    robot = getattr(cfg, "robot", None)
-    if robot is not None and not getattr(robot, "enabled", False):
-        unused.append("robot")
-    return tuple(unused)
-
-
 # --------------------------------------------------------------------------- entry points of repro.app.cli
 
 
@@ -373,42 +351,4 @@ def describe_main(args: list[str], conf: Path) -> int:
         print(f"repro describe: error: {exc}", file=sys.stderr)
         return 2
     print(text, end="")
-    return 0
-
-
-HYDRA_ONLY_FLAGS = ("-m", "--multirun", "--package", "-p", "--resolve", "--info", "-i", "--run", "-r",
-                    "--config-path", "-cp", "--config-name", "-cn", "--config-dir", "-cd")
-"""Flags after which ``--cfg job`` is left to Hydra's own printing."""
-
-
-def wants_used_config(args: list[str]) -> bool:
-    """``--cfg job`` among the arguments, and nothing only Hydra can honour."""
-    return ("--cfg" in args and args[args.index("--cfg") + 1:][:1] == ["job"]
-            and not set(args) & set(HYDRA_ONLY_FLAGS))
-
-
-def print_used_config(command: str, args: list[str], conf: Path) -> int:
-    """``--cfg job``: the composed config without the sections this run never reads."""
-    from hydra import compose, initialize_config_dir
-    from hydra.errors import HydraException
-    from omegaconf import OmegaConf
-    from omegaconf.errors import OmegaConfBaseException
-
-    from repro.config import register
-
-    i = args.index("--cfg")
-    overrides = args[:i] + args[i + 2:]
-    register()
-    try:
-        with initialize_config_dir(config_dir=str(conf), version_base="1.3", job_name=command):
-            cfg = compose(COMMAND_SCHEMAS[command][0], overrides=overrides)
-    except (HydraException, OmegaConfBaseException) as exc:  # Hydra's own message, no traceback
-        cause = f" ({str(exc.__cause__).splitlines()[0]})" if exc.__cause__ else ""
-        print(f"repro {command}: error: {str(exc).splitlines()[0]}{cause}", file=sys.stderr)
-        return 2
-    dropped = unused_sections(cfg)
-    plain = {k: v for k, v in OmegaConf.to_container(cfg, resolve=False).items() if k not in dropped}
-    if dropped:
-        print(f"# not used by this run (add --all-groups to show): {', '.join(dropped)}")
-    print(OmegaConf.to_yaml(plain), end="")
     return 0

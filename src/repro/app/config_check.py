@@ -17,15 +17,10 @@ from typing import Any, Iterable
 
 from hydra.experimental.callback import Callback
 
+from repro.app.cli_overrides import INVOCATION_FLAGS, OVERWRITE_KEY
 from repro.errors import ConfigError, ReproError, io_operation
 
 __all__ = ["OVERWRITE_KEY", "INVOCATION_FLAGS", "added_keys", "check_composed", "claim_explicit_run_dir", "PreflightCallback"]
-
-OVERWRITE_KEY = "overwrite"
-"""``repro run +overwrite=true``: move an earlier run's files aside instead of refusing the directory."""
-INVOCATION_FLAGS = (OVERWRITE_KEY,)
-"""Top-level keys a command line may add (``+key=value``) that are flags of this invocation, not
-part of the schema (they are not recorded as the experiment's config)."""
 
 
 def added_keys(overrides: Iterable[str]) -> list[str]:

@@ -38,6 +38,7 @@ from repro.experiment import run_key
 from repro.manifest import ERROR_FILE, JOB_FILE, RESULTS_FILE, SWEEP_FILE, earlier_run, move_aside
 from repro.pipeline import run_pipeline
 from repro.app.config_check import OVERWRITE_KEY
+from repro.app.extensions import EXTENSIONS
 from repro.app.job_record import fail, new_record, now, read_json, write_json
 from repro.app.job_resume import finished_run, input_stats, register, reuse
 from repro.app.mlflow_store import check_store
@@ -141,7 +142,7 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
     """
     out_dir = Path(out_dir)
     started = time.time()
-    key = run_key(settings)
+    key = run_key(settings, EXTENSIONS)
     tracking = settings_record(settings.tracking)
     if settings.tracking.enabled:
         check_store(tracking["uri"])  # a store it could never log to is refused before any work
@@ -178,7 +179,8 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
                 # must not leave its results.json (or an older error.txt) beside this run's record.
                 for name in (RESULTS_FILE, ERROR_FILE):
                     (out_dir / name).unlink(missing_ok=True)
-                results = run_pipeline(settings, out_dir, cache=StageCache.from_config(settings.cache))
+                results = run_pipeline(settings, out_dir, cache=StageCache.from_config(settings.cache),
+                                       extensions=EXTENSIONS)
                 record["status"] = "ok"
                 if store is not None:
                     # Registered as soon as results.json exists: from here on a resumed sweep

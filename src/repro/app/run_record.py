@@ -10,7 +10,9 @@ from pathlib import Path
 from typing import Any, Iterable, Mapping
 
 from repro import provenance
+from repro.app.extensions import EXTENSIONS
 from repro.cache import digest
+from repro.extensions import unused_sections
 
 __all__ = ["MAX_VALUE", "flatten", "job_params", "dataset_input", "git_state", "run_tags", "run_label"]
 
@@ -47,14 +49,8 @@ _DIGESTED = ("paper.claims", "paper.interpretations")
 
 def job_params(config: Mapping[str, Any]) -> dict[str, str]:
     """The params of a job's MLflow run: its resolved config flattened (:func:`flatten`),
-    without the groups the job does not use -- ``robot.*`` unless ``robot.enabled``, ``video.*``
-    unless the data are clips (``data.source=video``) or the detection probe runs."""
-    data, video, robot = config.get("data") or {}, config.get("video") or {}, config.get("robot") or {}
-    unused = set()
-    if not robot.get("enabled"):
-        unused.add("robot")
-    if str(data.get("source")) != "video" and not video.get("detection_probe"):
-        unused.add("video")
+    without the sections the job does not use (:func:`repro.extensions.unused_sections`)."""
+    unused = unused_sections(config, EXTENSIONS)
     return flatten({k: v for k, v in config.items() if k not in unused})
 
 

@@ -33,6 +33,7 @@ from repro.config import register
 from repro.errors import ReproError
 from repro.manifest import SENSITIVITY_FILE
 from repro.paths import conf_dir
+from repro.app.extensions import EXTENSIONS
 from repro.pipeline import run_pipeline
 
 __all__ = ["SENSITIVITY_FILE", "OFF_FOR_SENSITIVITY", "measure_sensitivity", "changed_verdicts"]
@@ -87,7 +88,7 @@ def measure_sensitivity(run_dir: Path, *, only: list[str] | None = None) -> dict
         with tempfile.TemporaryDirectory() as tmp:
             # the run's own cache: alternatives that change only features or the model reuse
             # the dataset (and each other's features) instead of regenerating it per reading
-            alt = run_pipeline(cfg, Path(tmp) / "run", cache=StageCache.from_config(cfg.cache))
+            alt = run_pipeline(cfg, Path(tmp) / "run", cache=StageCache.from_config(cfg.cache), extensions=EXTENSIONS)
         entries[item["id"]] = {
             "overrides": list(item["alternative_overrides"]),
             "seconds": round(time.perf_counter() - t, 1),

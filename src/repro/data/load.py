@@ -9,7 +9,7 @@ import sys
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import Any, Mapping
 
 from repro import __version__
 from repro.atomic import write_json_atomic
@@ -19,12 +19,10 @@ from repro.data.pose import read_pose
 from repro.data.table import LandmarkSet, read_table, write_table
 from repro.data.validate import person_disjoint_split, validate
 from repro.errors import ConfigError
+from repro.extensions import Extensions, Source
 from repro.synth.generate import generate, plan_videos
 
-if TYPE_CHECKING:
-    from repro.config.video import VideoConfig
-
-__all__ = ["LoadedData", "load_landmarks", "write_generated", "manifest_of", "write_json_atomic"]
+__all__ = ["LoadedData", "CORE_SOURCES", "source_of", "load_landmarks", "write_generated", "manifest_of", "write_json_atomic"]
 
 
 @dataclass
@@ -58,59 +56,52 @@ def _progress_bar(total: int, what: str, *, threshold: int = 5000):
         yield bar.update
 
 
-def load_landmarks(cfg: DataConfig, *, seed: int, video: "VideoConfig | None" = None) -> LoadedData:
+def load_landmarks(cfg: DataConfig, *, seed: int, sections: Mapping[str, Any] | None = None,
+                   extensions: Extensions | None = None) -> LoadedData:
     """Generate or import the landmarks ``cfg`` describes.
 
     Parameters
     ----------
     cfg : DataConfig
     seed : int
-    video : VideoConfig, optional
-        Backend and settings for ``cfg.source=video`` (defaults: ``VideoConfig()``, the marker
-        backend). The video path's load-time measurements (time per frame, hand-found
-        fraction, landmark error against ground truth) go into ``LoadedData.metrics``.
+    sections : mapping, optional
+        The command's config sections the source reads (:attr:`repro.extensions.Source.sections`:
+        ``{"video": VideoConfig}`` for clips); a missing one is its schema's default.
+    extensions : Extensions, optional
+        Sources besides the core's (:data:`CORE_SOURCES`), e.g. the shell's video clips.
     """
     if cfg.min_valid_frames < 1:
         raise ConfigError(f"data.min_valid_frames must be >= 1, got {cfg.min_valid_frames}")
-    if cfg.source == DataSource.synthetic:
-        cfg.synth.validate(cfg.gestures, prefix="data.synth")
-        n_videos = len(plan_videos(cfg.synth, cfg.gestures))
-        with _progress_bar(n_videos, "generating videos") as bar:
-            data = generate(cfg.synth, seed=seed, gestures=cfg.gestures, workers=cfg.workers, progress=bar)
-    elif cfg.source == DataSource.landmarks:
-        if not cfg.path:
-            raise ConfigError("data=landmarks needs data.path=FILE (a .csv, .csv.gz or .parquet table)")
-        data = read_table(
-            cfg.path,
-            gestures=cfg.gestures,
-            min_valid_frames=cfg.min_valid_frames,
-            max_frames=cfg.max_frames,
-            max_frame_ratio=cfg.max_frame_ratio,
-            fps=cfg.fps,
-            test_person_fraction=cfg.test_person_fraction,
-            split_seed=seed,
-        )
-    elif cfg.source == DataSource.video:
-        if not cfg.path:
-            raise ConfigError("data=video needs data.path=DIR (a directory of clips, see docs/video.md)")
-        from repro.app.video.extract import extract_landmarks
-        from repro.config.video import VideoConfig
-
-        ex = extract_landmarks(
-            cfg.path, video if video is not None else VideoConfig(), gestures=cfg.gestures,
-            test_person_fraction=cfg.test_person_fraction, seed=seed,
-        )
-        warnings = validate(ex.data, gestures=cfg.gestures, min_valid_frames=cfg.min_valid_frames)
-        return LoadedData(ex.data, ex.warnings + warnings, ex.metrics)
-    elif cfg.source == DataSource.pose:
-        data = _load_pose(cfg, seed=seed)
-    else:  # pragma: no cover - the enum admits nothing else
-        raise ConfigError(f"data.source={cfg.source} is not supported")
-    warnings = validate(data, gestures=cfg.gestures, min_valid_frames=cfg.min_valid_frames)
-    return LoadedData(data, warnings)
+    source = source_of(cfg.source.value, extensions)
+    given = dict(sections or {})
+    loaded = source.load(cfg, seed, {name: given.get(name) for name in source.sections})
+    warnings = validate(loaded.data, gestures=cfg.gestures, min_valid_frames=cfg.min_valid_frames)
+    return LoadedData(loaded.data, loaded.warnings + warnings, loaded.metrics)
 
 
-def _load_pose(cfg: DataConfig, *, seed: int) -> LandmarkSet:
+def _load_synthetic(cfg: DataConfig, seed: int, sections: Mapping[str, Any]) -> LoadedData:
+    cfg.synth.validate(cfg.gestures, prefix="data.synth")
+    n_videos = len(plan_videos(cfg.synth, cfg.gestures))
+    with _progress_bar(n_videos, "generating videos") as bar:
+        return LoadedData(generate(cfg.synth, seed=seed, gestures=cfg.gestures, workers=cfg.workers, progress=bar))
+
+
+def _load_table(cfg: DataConfig, seed: int, sections: Mapping[str, Any]) -> LoadedData:
+    if not cfg.path:
+        raise ConfigError("data=landmarks needs data.path=FILE (a .csv, .csv.gz or .parquet table)")
+    return LoadedData(read_table(
+        cfg.path,
+        gestures=cfg.gestures,
+        min_valid_frames=cfg.min_valid_frames,
+        max_frames=cfg.max_frames,
+        max_frame_ratio=cfg.max_frame_ratio,
+        fps=cfg.fps,
+        test_person_fraction=cfg.test_person_fraction,
+        split_seed=seed,
+    ))
+
+
+def _load_pose(cfg: DataConfig, seed: int, sections: Mapping[str, Any]) -> LoadedData:
     """``.pose`` clips (:func:`~repro.data.pose.read_pose`, letters = ``cfg.gestures``) with the
     table import's seeded person-disjoint split (person = sign language)."""
     if not cfg.path:
@@ -121,7 +112,25 @@ def _load_pose(cfg: DataConfig, *, seed: int) -> LandmarkSet:
     )
     meta = data.meta.copy()
     meta["split"] = person_disjoint_split(meta, cfg.test_person_fraction, seed, data.source)
-    return LandmarkSet(data.landmarks, meta, fps=data.fps, source=data.source)
+    return LoadedData(LandmarkSet(data.landmarks, meta, fps=data.fps, source=data.source))
+
+
+CORE_SOURCES: dict[str, Source] = {
+    "synthetic": Source(_load_synthetic),
+    "landmarks": Source(_load_table, input_file=True),
+    # a directory of clips has no one file to hash: loaded afresh each run
+    "pose": Source(_load_pose, cacheable=False),
+}
+"""The sources the core loads itself; ``video`` comes from the shell (:mod:`repro.extensions`)."""
+
+
+def source_of(name: str, extensions: Extensions | None = None) -> Source:
+    """The source of ``data.source=name``: the caller's, else the core's."""
+    found = (extensions or Extensions()).sources.get(name) or CORE_SOURCES.get(name)
+    if found is None:
+        raise ConfigError(f"data.source={name} is loaded by a stage of the repro command, which this caller did "
+                          f"not provide (run it through `repro run`, or pass its extensions)")
+    return found
 
 
 def manifest_of(data: LandmarkSet, settings: GenerateConfig, table: Path) -> dict:
