@@ -1,5 +1,6 @@
 # `repro run`: the paper's recognition experiment. Each stage is a config group; pick options
-# with `group=option` and change values with `group.key=value`. Schema: src/repro/config.py.
+# with `group=option` and change values with `group.key=value`. Schema: repro.config.RunConfig
+# (src/repro/config/commands.py); `repro describe GROUP` lists a group's keys and defaults.
 defaults:
   - base_run
   - hydra: default   # run/sweep directories (conf/hydra/default.yaml)

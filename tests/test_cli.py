@@ -26,7 +26,7 @@ def test_hydra_help_and_cfg_job():
 def test_typo_in_override_fails_at_compose_time(tmp_path):
     proc = run_cli("run", "model.covarance_type=full", f"hydra.run.dir={tmp_path}")
     assert proc.returncode != 0
-    assert "covarance_type" in proc.stderr and "not in" in proc.stderr
+    assert proc.returncode == 2 and "did you mean model.covariance_type?" in proc.stderr
     assert not (tmp_path / "results.json").exists()
 
 

@@ -3,14 +3,17 @@
 Hydra 1.3's ``_run_hydra`` composes the whole config once only to read ``hydra.mode``
 (``Hydra.get_mode``) and then composes it again to run. ``hydra.mode`` is ``None`` unless a
 config file or an override sets it, and for ``None`` Hydra uses the command line (``-m`` or
-not), so where nothing sets it the first composition (~0.3 s of every ``repro`` command, measured
-0.25-0.34 s for ``run``) decides nothing. :func:`install` replaces ``get_mode`` by a check that
+not), so where nothing sets it the first composition -- as long as the second, half of what
+composing costs every ``repro`` command (``benchmarks/config_speed.py`` prints both) -- decides
+nothing. :func:`install` replaces ``get_mode`` by a check that
 answers ``None`` without composing when no override names ``hydra.mode`` and no YAML file of the
 config directory could set it, and otherwise asks Hydra's own ``get_mode``.
 
 The check reads only file text, and errs towards Hydra: any file that mentions ``hydra`` and has
 a ``mode:`` key anywhere makes Hydra compose as before. tests/test_cli.py holds that the
 project's configs set no mode and that a config or override that does still switches the mode.
+It patches a private method of Hydra (pinned in the lock file): the tests above fail, not the
+users, when a Hydra upgrade changes it.
 """
 from __future__ import annotations
 

@@ -114,8 +114,7 @@ class RobotConfig:
     frame_height: int = bounded(360, ge=16)
     per_task: int = bounded(2, ge=1)
     """End-to-end stage of the default reproduction (:func:`repro.app.robot.recognised.execute_recognised`):
-    recognised test clips executed per true gesture (2 x 4 tasks: 21.7 s measured on 2 busy cores with
-    robosuite's numba kernels already compiled, docs/robot.md)."""
+    recognised test clips executed per true gesture (2 x 4 episodes by default; their cost: docs/robot.md)."""
     filmstrips: bool = True
     """End-to-end stage: also render one filmstrip per task (offscreen, :func:`repro.app.robot.frames.filmstrips`)
     for the report's "Robot execution" section."""

@@ -23,8 +23,8 @@ WORSE_OPTIMUM_TOLERANCE = 0.01
 """A start ended in a *worse optimum* when its final mean log-likelihood (per point, in nats)
 lies more than this below the best start's. EM stops when one iteration changes the mean
 log-likelihood by less than ``tol`` (1e-3 by default), so starts that reach the same optimum
-agree to about that; the bad optima met on landmark features lie about 1 nat per point lower
-(issue 10), far beyond this threshold."""
+agree to about that; the bad optima met on landmark features lie about 1 nat per point lower,
+far beyond this threshold."""
 
 START_TIE_TOLERANCE_IN_TOL = 1e-6
 """A later EM start replaces the kept one only if its final mean log-likelihood is higher by
