@@ -21,20 +21,9 @@ defaults:
   - tracking: none
   - _self_
 
-seed: 0
-target: table3            # table3 (calibrate.*) | realism (realism.*)
 cache:
   enabled: false
   dir: ${oc.env:REPRO_CACHE_DIR,${repro_root:}/.cache/repro}
-calibrate:
-  target: null            # null: the paper's value of calibrated_claims[0] (conf/paper/claims.yaml)
-  tolerance: 0.01
-  seeds: [0, 1, 2, 3, 4, 5, 6, 7]
-  difficulty_grid: [0.0, 0.5, 1.0, 2.0, 4.0, 8.0]
-  variability_bounds: [0.0, 1.0]
-  max_evals: 20
-  output: null            # where install=true writes; null: <conf>/data/paper_calibrated.yaml
-  install: false          # true: also overwrite the committed preset in conf/
 
 hydra:
   job:

@@ -7,10 +7,6 @@ defaults:
   - video: default
   - _self_
 
-seed: 0
-output:
-  table_format: csv.gz
-
 hydra:
   job:
     name: extract

@@ -5,10 +5,6 @@ defaults:
   - data: synthetic
   - _self_
 
-seed: 0
-output:
-  table_format: csv.gz
-
 hydra:
   job:
     name: generate

@@ -8,8 +8,6 @@ defaults:
   - video: default
   - _self_
 
-seed: 0
-
 hydra:
   job:
     name: render

@@ -20,14 +20,8 @@ defaults:
   - optional experiment: null
   - override hydra/launcher: joblib2   # `-m` runs 2 jobs at a time locally (docs/tracking.md)
 
-seed: 0
-
 cache:
-  enabled: true
   dir: ${oc.env:REPRO_CACHE_DIR,${repro_root:}/.cache/repro}
-  verify: true
-sweep:
-  resume: true
 
 hydra:
   job:

@@ -1,7 +1,2 @@
 # The paper's comparison (Maharani et al. 2018, K-means clustering + SVM) on the same features,
 # plus a supervised reference (the ceiling a labelled model reaches on these features).
-enabled: true
-svm_kernel: rbf
-svm_c: 1.0
-reference: logistic_regression
-seed: null   # null: the run seed

@@ -4,7 +4,3 @@
 # landmark, x, y, z (split optional: then a seeded person-disjoint split is made). See README.
 source: landmarks
 path: ???
-gestures: [wave, pick, stack, push]
-min_valid_frames: 30
-fps: 30.0
-test_person_fraction: 0.25

@@ -6,11 +6,7 @@
 # train/test split is the table import's seeded person- (language-) disjoint one.
 source: pose
 path: ???
-hand: right            # right | left (Irish, ise, signs with the left hand)
-languages: null        # null = all; e.g. [ase, gsg, lls]
-skip_missing_hand: true
 # Letters present in 15 of the 18 right-handed languages; J and Z are the ones with motion.
 gestures: [A, B, C, J, Y, Z]
 min_valid_frames: 6    # the shortest lexicon clip has 6 frames
 fps: 25.0              # the clips' own fps are kept in the metadata (25 or 29.97)
-test_person_fraction: 0.25

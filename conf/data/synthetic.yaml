@@ -2,17 +2,3 @@
 # paper: 150 frames at 30 fps; train 20 videos per gesture (80), test 2 per gesture, and a
 # 50-person "real-time" split. Every knob of src/repro/synth/ can be overridden here, e.g.
 # data.synth.difficulty=2 or data.synth.persons.amplitude.low=0.5.
-source: synthetic
-gestures: [wave, pick, stack, push]
-min_valid_frames: 30
-synth:
-  n_frames: 150
-  fps: 30.0
-  difficulty: 1.0
-  splits:
-    train_persons: 5
-    train_videos_per_gesture: 20
-    test_persons: 2
-    test_videos_per_gesture: 2
-    people_persons: 50
-    people_gestures_per_person: 4

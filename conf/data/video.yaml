@@ -4,7 +4,3 @@
 # recordings) next to their colour video and depth archive.
 source: video
 path: ???
-gestures: [wave, pick, stack, push]
-min_valid_frames: 30
-fps: 30.0
-test_person_fraction: 0.25

@@ -3,6 +3,3 @@
 # person's videos. Persons are the unit generalisation is about; adds lopo_* metrics and
 # lopo.csv (one row per fold).
 mode: lopo
-splits: [train, test]
-n_seeds: 1
-workers: 2           # processes for the replicate seeds (results do not depend on it)

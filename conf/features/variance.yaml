@@ -1,6 +1,2 @@
 # The paper's feature: per landmark, the variance of x, y and z over the clip's frames,
 # z-scored with statistics of the training points only.
-kind: variance
-normalise: zscore
-z_reference: camera
-min_valid_frames: 2

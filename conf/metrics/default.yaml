@@ -1,4 +1,2 @@
-silhouette_metric: euclidean
-timing_repeats: 5
-table2_videos: 4
-people_silhouette: false
+# Silhouettes, recognition time and Table II's responsibilities, as the schema's defaults
+# (MetricsConfig, `repro describe metrics`).

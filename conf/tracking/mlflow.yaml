@@ -3,9 +3,4 @@
 # one store; $MLFLOW_TRACKING_URI overrides it, and so does tracking.uri=http://127.0.0.1:5000
 # for a running `mlflow server`. Browse:
 #   mlflow ui --backend-store-uri sqlite:///$PWD/mlruns.db
-enabled: true
 uri: ${oc.env:MLFLOW_TRACKING_URI,sqlite:///${repro_root:}/mlruns.db}
-experiment_name: repro
-run_name: null      # null: built from the overrides; a unique suffix is always appended
-log_artifacts: true
-sqlite_wal: true    # false when mlruns.db is on NFS / a cluster file system
