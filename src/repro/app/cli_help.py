@@ -4,9 +4,9 @@ Hydra's own ``--help`` composes the config and, to list each group's options, de
 config repository once per option (4-11 s here). This module answers the same questions from
 the two places they are defined -- the option files ``conf/<group>/*.yaml`` and the schema
 dataclasses of :mod:`repro.config` with their attribute docstrings -- without importing Hydra.
-Importing the schemas costs seconds (they import scikit-learn for its option lists), so the
-rendered texts are cached under ``.cache/cli-help/``, keyed by the sha256 of every source file
-and config file they are derived from: an edit to either rebuilds them on the next call.
+Rendering reads every schema's source for its attribute docstrings, so the rendered texts are
+cached under ``.cache/cli-help/``, keyed by the sha256 of every source file and config file they
+are derived from: an edit to either rebuilds them on the next call.
 
 Shell completion: :mod:`repro.app.cli_completion`; the overrides of a command line checked
 before Hydra and ``--cfg job``: :mod:`repro.app.cli_overrides`.

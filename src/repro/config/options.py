@@ -1,9 +1,10 @@
 """Config enums built from the option lists the stages define (one list, written once).
 
 Member names equal their values, so what a config records (``k-means++``) is what a user types
-back as an override. The lists live with the code that uses them (:mod:`repro.feature_options`,
-:mod:`repro.data.schema`, :mod:`repro.model.defaults`, :mod:`repro.model.em`; the estimator's
-parameter constraints are built from the same lists); this module only turns them into the ``Enum`` types Hydra checks at compose time.
+back as an override. The lists live with the stages that use them, in modules that import
+nothing heavy (:mod:`repro.feature_options`, :mod:`repro.data.schema`, :mod:`repro.model.defaults`,
+:mod:`repro.model.em`; the estimator's parameter constraints are built from the same lists); this
+module only turns them into the ``Enum`` types Hydra checks at compose time.
 """
 from __future__ import annotations
 
