@@ -257,14 +257,14 @@ def test_prune_removes_least_recently_used_first_and_only_entries(tmp_path):
 
 
 def test_cache_cli_prune_and_size_warning(tmp_path, capsys, monkeypatch):
-    from repro import cache as cache_module
+    from repro import cache_upkeep
     from repro.app.cli import main
 
     cache = StageCache(tmp_path)
     for n in range(3):
         _entry_of(cache, "model", n, 1_000_000)
     assert cache.size_warning() is None  # 3 MB: below the 5 GB default
-    monkeypatch.setattr(cache_module, "WARN_BYTES", 2_000_000)
+    monkeypatch.setattr(cache_upkeep, "WARN_BYTES", 2_000_000)  # where size_warning reads it
     assert "repro cache prune" in cache.size_warning()
     assert main(["cache", "info", "--dir", str(tmp_path)]) == 0
     assert "repro cache prune" in capsys.readouterr().out
