@@ -1,6 +1,8 @@
 # Every claim the paper makes, with the rule a reproduction is judged by (texts of the rules:
 # repro.claims.RULE_DOCS) and its evidence class (repro.claims.CLASS_DOCS):
 #   measured            out-of-sample evidence, the only class counted in the summary
+#   conditioning        an observation of the paper's world the multiverse conditions its worlds on
+#                       (Table III; repro.multiverse), or a consequence of it: never counted
 #   by_construction     set by the configuration (sizes; what the generator is programmed to do)
 #   calibrated          set per run: a claim listed in data.calibrated_claims (data tuned to it)
 #   not_comparable      other detector / hardware than the paper's
@@ -24,7 +26,7 @@ claims:
     source: "Table III"
     metric: silhouette_train
     rule: predictive
-    evidence: measured
+    evidence: conditioning
     paper_value: 0.6244
     interpretations: [front_end_landmarks, normalisation_zscore, z_convention]
   - id: table3_silhouette_baseline
@@ -32,7 +34,7 @@ claims:
     source: "Table III"
     metric: baseline_silhouette_train
     rule: predictive
-    evidence: measured
+    evidence: conditioning
     paper_value: 0.6081
     interpretations: [baseline_kmeans_on_same_points, front_end_landmarks, normalisation_zscore]
   - id: table3_proposed_beats_baseline
@@ -40,9 +42,10 @@ claims:
     source: "Table III, Sec. V-B"
     metric: silhouette_train
     rule: greater
-    evidence: measured
+    evidence: conditioning
     compare_to: baseline_silhouette_train
     margin_from: [table3_silhouette_proposed, table3_silhouette_baseline]
+    note: "conditioning: the worlds are accepted by how plausible they make both Table III values, so the sign of their difference is not independent evidence"
     interpretations: [baseline_kmeans_on_same_points, normalisation_zscore]
   - id: table4_silhouette_proposed
     statement: "Testing Silhouette score of the GMM model is 0.6337"

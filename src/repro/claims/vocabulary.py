@@ -23,10 +23,13 @@ margin, by TOST) / ``not robust``: a comparison (:mod:`repro.claims.estimands`).
 EVIDENCE = "measured"
 """The one evidence class: out-of-sample measurement."""
 
-EVIDENCE_CLASSES = (EVIDENCE, "by construction", "calibrated", "not comparable", "paper inconsistency")
+EVIDENCE_CLASSES = (EVIDENCE, "conditioning", "by construction", "calibrated", "not comparable", "paper inconsistency")
 
 CLASS_DOCS: dict[str, str] = {
     "measured": "out-of-sample evidence: measured on data that were not tuned to it; the only class counted",
+    "conditioning": "an observation of the paper's world that the multiverse's worlds are conditioned on "
+    "(repro.multiverse: a world is kept when a paper-sized experiment in it makes the paper's value plausible), "
+    "or a consequence of it: never evidence",
     "by construction": "set by the configuration (dataset sizes, or what the synthetic generator is "
     "programmed to do) or guaranteed by the method (EM's likelihood cannot decrease): agreement says "
     "nothing about the paper",

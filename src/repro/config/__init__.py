@@ -28,6 +28,7 @@ from repro.config.commands import (
     ExtractConfig, GenerateConfig, OutputConfig, RealismCalibrationSettings, RenderCommandConfig,
     RobotCommandConfig, RunConfig,
 )
+from repro.config.multiverse import DesignMethod, KnobSpec, MultiverseConfig, ScreenSpec
 from repro.config.options import (
     Backend, CovarianceType, DataSource, FeatureKind, Granularity, InitParams, Mapping, Normalisation,
     VotingRule, ZReference,
@@ -56,6 +57,8 @@ __all__ = [
     "OutputConfig", "DataCommandConfig", "GenerateConfig", "RunConfig", "RUN_KEY_EXCLUDE",
     "CalibrationSettings", "CalibrationTarget", "RealismCalibrationSettings", "CalibrateConfig",
     "RenderCommandConfig", "ExtractConfig", "RobotCommandConfig",
+    # multiverse
+    "DesignMethod", "KnobSpec", "ScreenSpec", "MultiverseConfig",
     # registration
     "register", "register_resolvers", "as_plain",
 ]

@@ -41,6 +41,7 @@ class EvidenceClass(Enum):
     """What agreement with a claim is worth (the texts: ``repro.claims.CLASS_DOCS``)."""
 
     measured = "measured"
+    conditioning = "conditioning"
     by_construction = "by construction"
     calibrated = "calibrated"
     not_comparable = "not comparable"
