@@ -2,6 +2,8 @@
 robust / world-dependent verdicts and the deciding knob."""
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -180,3 +182,70 @@ def test_a_multiverse_without_conditioning_claims_is_refused():
     specs = [dict(s, evidence="measured") for s in SPECS]
     with pytest.raises(ConfigError, match="conditioning"):
         mv.judge_multiverse(specs, [], ["k"])
+
+
+# --------------------------------------------------------------------------- the command
+
+
+def test_bad_multiverse_input_is_one_line_and_exit_2_before_any_work(tmp_path):
+    from conftest import run_cli
+
+    for args, says in [(["name=nope"], "conf/multiverse/nope.yaml"),
+                       ([], "needs name=NAME"),
+                       (["name=tiny", "multiverse.n_worlds=1"], "n_worlds"),
+                       (["name=tiny", "multiverse.knobs.0.low=abc"], "low")]:
+        done = run_cli("multiverse", *args, f"hydra.sweep.dir={tmp_path / 'sweep'}")
+        assert done.returncode == 2, (args, done.stderr)
+        lines = [l for l in done.stderr.splitlines() if l.strip()]
+        assert len(lines) == 1 and lines[0].startswith("repro multiverse: error:") and says in lines[0], lines
+        assert "Traceback" not in done.stderr
+    assert not (tmp_path / "sweep").exists()
+
+
+TINY_DATA = ["data.synth.n_frames=60", "data.synth.splits.train_videos_per_gesture=6",
+             "data.synth.splits.test_videos_per_gesture=2", "data.synth.splits.people_persons=6",
+             "data.synth.splits.people_gestures_per_person=2", "data.min_valid_frames=20", "metrics.timing_repeats=1"]
+
+
+@pytest.mark.slow
+def test_repro_multiverse_runs_each_world_as_a_sweep_job_and_writes_the_record(tmp_path):
+    import json
+
+    import yaml
+
+    from conftest import run_cli
+    from repro.app.multiverse import load_multiverse
+
+    sweep = tmp_path / "mv"
+    done = run_cli("multiverse", "name=tiny", "tracking=none", *TINY_DATA, f"hydra.sweep.dir={sweep}")
+    assert done.returncode == 0, done.stderr[-3000:]
+    record = json.loads((sweep / "multiverse.json").read_text())
+    cfg = load_multiverse("tiny")
+    worlds = mv.design(mv.knobs_of(cfg), cfg.n_worlds, method=cfg.design, seed=cfg.design_seed)
+    assert [w["knobs"] for w in record["worlds"]] == worlds
+    assert record["counts"]["run"] == 3 and record["counts"]["failed"] == 0
+    for w in record["worlds"]:  # each world ran with its own knobs, on the generator's defaults
+        res = json.loads((Path(w["run_dir"]) / "results.json").read_text())
+        splits = res["config"]["data"]["synth"]["splits"]
+        assert splits["train_persons"] == int(w["knobs"]["train_persons"])
+        half = (res["config"]["data"]["synth"]["persons"]["amplitude"]["high"] - 1.0)
+        assert abs(half - 0.25 * w["knobs"]["variability"]) < 1e-5
+        assert res["config"]["data"]["calibrated_claims"] == [] and len(res["replicates"]) == 5
+        assert w["accepted"] == (w["conditioning"]["p_value"] is not None and w["conditioning"]["p_value"] > 0.05)
+    claims = {c["id"]: c for c in record["claims"]}
+    assert claims["table3_silhouette_proposed"]["class"] == "conditioning"
+    assert claims["fig4_wave_axes"]["class"] == "by construction"  # synthetic worlds: the axis claims are not evidence
+    acc = claims["table4_silhouette_proposed"]["across_worlds"]
+    assert acc["n_worlds"] == record["counts"]["accepted"] and abs(sum(acc["shares"].values()) - 1) < 1e-9
+    assert claims["table4_silhouette_proposed"]["pooled"]["n"] == 5 * record["counts"]["accepted"]
+    summary = (sweep / "summary.csv").read_text()
+    assert summary.count("\n") >= 4
+    assert all("data.synth={" in " ".join(yaml.safe_load((sweep / str(i) / ".hydra" / "overrides.yaml").read_text()))
+               for i in range(3))
+    # a rerun resumes in place: nothing recomputed, the same record
+    stamps = [(sweep / str(i) / "results.json").stat().st_mtime_ns for i in range(3)]
+    again = run_cli("multiverse", "name=tiny", "tracking=none", *TINY_DATA, f"hydra.sweep.dir={sweep}")
+    assert again.returncode == 0, again.stderr[-3000:]
+    record2 = json.loads((sweep / "multiverse.json").read_text())
+    assert [w["verdicts"] for w in record2["worlds"]] == [w["verdicts"] for w in record["worlds"]]
+    assert [(sweep / str(i) / "results.json").stat().st_mtime_ns for i in range(3)] == stamps

@@ -43,7 +43,7 @@ import numpy as np
 from scipy import stats as sstats
 from scipy.stats import qmc
 
-from repro.claims import EVIDENCE, judge_claims
+from repro.claims import EVIDENCE, evidence_class, judge_claims
 from repro.claims.estimands import ALPHA
 from repro.config.multiverse import DesignMethod, MultiverseConfig
 from repro.errors import ConfigError
@@ -231,11 +231,11 @@ def condition(values: np.ndarray | Sequence[Sequence[float]], observed: Sequence
     return Conditioning(acc, p, d2, stat, crit, math.exp(-d2 / 2), n, means, sds, reason)
 
 
-def conditioning_targets(specs: Iterable[Mapping[str, Any]]) -> dict[str, float]:
+def conditioning_targets(specs: Iterable[Mapping[str, Any]], data_source: str = "synthetic") -> dict[str, float]:
     """metric -> paper value of the point claims of evidence class ``conditioning``."""
     out = {}
     for s in specs:
-        if _class(s) == CONDITIONING and _value(s.get("rule")) == "predictive":
+        if _class(s, data_source) == CONDITIONING and _value(s.get("rule")) == "predictive":
             out[str(s["metric"])] = float(s["paper_value"])
     return out
 
@@ -244,8 +244,8 @@ def _value(v: Any) -> Any:
     return getattr(v, "value", v)
 
 
-def _class(spec: Mapping[str, Any]) -> str:
-    return str(_value(spec.get("evidence") or EVIDENCE)).replace("_", " ")
+def _class(spec: Mapping[str, Any], data_source: str) -> str:
+    return evidence_class(spec, data_source=data_source)
 
 
 # --------------------------------------------------------------------------- per claim
@@ -321,7 +321,8 @@ def _majority(labels: Sequence[str]) -> str | None:
 
 
 def judge_multiverse(specs: Sequence[Mapping[str, Any]], worlds: Sequence[Mapping[str, Any]],
-                     knob_names: Sequence[str], *, min_replicates: int = 5) -> dict[str, Any]:
+                     knob_names: Sequence[str], *, min_replicates: int = 5,
+                     data_source: str = "synthetic") -> dict[str, Any]:
     """Condition the worlds, judge every claim pooled and per world: ``multiverse.json``'s body.
 
     Parameters
@@ -331,14 +332,15 @@ def judge_multiverse(specs: Sequence[Mapping[str, Any]], worlds: Sequence[Mappin
         holds one metrics dict per seed; anything else -- ``screened out``, ``failed``,
         ``not run`` -- is listed and not used) and optional ``screen`` / ``error`` details.
     knob_names : the knobs in the design's order (deciding-knob ties go to the earlier one).
+    data_source : the worlds' ``data.source`` (claims whose class depends on it, the axis claims).
     """
     specs = [{k: _value(v) for k, v in dict(s).items()} for s in specs]
-    targets = conditioning_targets(specs)
+    targets = conditioning_targets(specs, data_source)
     if not targets:
         raise ConfigError("no claim of evidence class 'conditioning' with rule 'predictive' in the claims: "
                           "nothing to condition the worlds on")
     metrics = list(targets)
-    measured = {s["id"] for s in specs if _class(s) == EVIDENCE}
+    measured = {s["id"] for s in specs if _class(s, data_source) == EVIDENCE}
     out_worlds, accepted = [], []
     for w in worlds:
         rec = {"index": int(w["index"]), "knobs": dict(w["knobs"]), "status": w.get("status", "run")}
@@ -353,7 +355,7 @@ def judge_multiverse(specs: Sequence[Mapping[str, Any]], worlds: Sequence[Mappin
             rec["conditioning"] = c.to_dict()
             rec["n_replicates"] = len(reps)
             rec["accepted"] = c.accepted
-            judged = [r for r in judge_claims(specs, reps, min_replicates=min_replicates) if r["id"] in measured]
+            judged = [r for r in judge_claims(specs, reps, min_replicates=min_replicates, data_source=data_source) if r["id"] in measured]
             rec["verdicts"] = {r["id"]: r["verdict"] for r in judged}
             rec["effects"] = {r["id"]: effect(r["values"]) for r in judged}
             if c.accepted:
@@ -362,14 +364,14 @@ def judge_multiverse(specs: Sequence[Mapping[str, Any]], worlds: Sequence[Mappin
             rec["accepted"] = False
         out_worlds.append(rec)
     pooled_reps = [r for _, reps in accepted for r in reps]
-    pooled = judge_claims(specs, pooled_reps, min_replicates=min_replicates) if pooled_reps else []
+    pooled = judge_claims(specs, pooled_reps, min_replicates=min_replicates, data_source=data_source) if pooled_reps else []
     pooled_by_id = {r["id"]: r for r in pooled}
     x = np.array([[rec["knobs"][k] for k in knob_names] for rec, _ in accepted], dtype=float)
     claims = []
     for s in specs:
         cid = s["id"]
         entry: dict[str, Any] = {"id": cid, "statement": s.get("statement", ""), "source": s.get("source", ""),
-                                 "class": _class(s), "rule": s.get("rule"), "paper_value": s.get("paper_value")}
+                                 "class": _class(s, data_source), "rule": s.get("rule"), "paper_value": s.get("paper_value")}
         p = pooled_by_id.get(cid)
         if p is not None:
             entry["pooled"] = {k: p.get(k) for k in ("verdict", "verdict_holm", "p_value", "p_holm", "n", "mean",
@@ -385,7 +387,7 @@ def judge_multiverse(specs: Sequence[Mapping[str, Any]], worlds: Sequence[Mappin
     return {
         "knobs": list(knob_names),
         "conditioning": {"metrics": metrics, "paper_values": [targets[m] for m in metrics], "alpha": ALPHA,
-                         "claims": [s["id"] for s in specs if _class(s) == CONDITIONING]},
+                         "claims": [s["id"] for s in specs if _class(s, data_source) == CONDITIONING]},
         "counts": {"worlds": len(out_worlds), "run": n_run, "accepted": len(accepted),
                    "rejected": n_run - len(accepted),
                    "screened_out": sum(1 for w in out_worlds if w["status"] == "screened out"),

@@ -41,6 +41,8 @@ Hydra commands (accept Hydra overrides, --cfg job, --help, -m; -v: debug logs):
   robot       each gesture's task with robosuite's Kinova3 over N seeds -> robot.json + table
   calibrate   tune the generator so the training silhouette matches Table III; writes the
               preset to its run directory (calibrate.install=true: into conf/data/)
+  multiverse  repro multiverse name=NAME [multiverse.KEY=V] [run overrides]: every world of
+              conf/multiverse/NAME.yaml as a job of `repro run -m`, then multiverse.json
 
 Other commands:
   report      repro report RUN_OR_SWEEP_DIR [--out DIR] [--snapshot]: HTML + Markdown report
@@ -381,6 +383,11 @@ def _main(args: list[str]) -> int:
         return ls_main(rest, prog=f"repro {command}")
     if command == "log":
         return log_main(rest)
+    if command == "multiverse":
+        from repro.app.multiverse import multiverse_main
+
+        _interrupt["what"] = "running the multiverse"
+        return multiverse_main(rest)
     if command == "describe":
         from repro.app.cli_help import describe_main
 

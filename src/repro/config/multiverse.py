@@ -54,7 +54,7 @@ class ScreenSpec:
     ``max_distance`` is listed as screened out and not used."""
 
     enabled: bool = True
-    max_distance: float = bounded(4.0, gt=0)
+    max_distance: float = bounded(6.0, gt=0)
     videos_per_gesture: int = bounded(6, ge=1)
     seed: int = seed_field(100_002)
     """Seed of the screening clips (>= 100000: disjoint from the reported seeds)."""
