@@ -15,6 +15,12 @@ REPRO_RUN   := outputs/reproduce/$(REPORT_NAME)
 REPRO_REPORT := outputs/reports/$(REPORT_NAME)
 # Extra overrides of the reproduction's `repro run` (tests use a tiny config: tests/test_clean_tree.py).
 REPRO_OVERRIDES ?=
+# The verdicts come from a multiverse of plausible generators (conf/multiverse/$(MULTIVERSE).yaml,
+# `repro multiverse`); the run above it is one world, reported below the multiverse's section.
+# Its sweep directory is kept: a rerun resumes there (finished worlds are not recomputed).
+MULTIVERSE ?= small
+MULTIVERSE_OVERRIDES ?=
+REPRO_MULTIVERSE := outputs/multiverse/$(MULTIVERSE)
 # experiment=<name> only once conf/experiment/<name>.yaml exists (until then: the defaults).
 EXPERIMENT_OVERRIDE = $(if $(wildcard conf/experiment/$(EXPERIMENT).yaml),experiment=$(EXPERIMENT))
 
@@ -103,9 +109,10 @@ video-check: $(MACROS) $(MP_STAMP) $(PIANIST) $(FINGERS_GIF)
 # MediaPipe and the pianist clip: the detection-time claim is measured on real footage.
 # Writes only under outputs/ (and the git-ignored stores: mlruns.db, .cache/).
 reproduce: $(NUMBA_WARM) $(MP_STAMP) $(PIANIST)
+	$(BIN)/repro multiverse name=$(MULTIVERSE) $(MULTIVERSE_OVERRIDES) hydra.sweep.dir=$(REPRO_MULTIVERSE)
 	rm -rf $(REPRO_RUN)
 	$(BIN)/repro run $(EXPERIMENT_OVERRIDE) $(REPRO_OVERRIDES) hydra.run.dir=$(REPRO_RUN)
-	$(BIN)/repro report $(REPRO_RUN) --out $(REPRO_REPORT) --snapshot
+	$(BIN)/repro report $(REPRO_RUN) --out $(REPRO_REPORT) --snapshot --multiverse $(REPRO_MULTIVERSE)
 
 # The committed sample report (reports/$(REPORT_NAME)/): the reproduction's report, copied in.
 # It also measures the interpretations' sensitivity (reruns under each alternative reading,
@@ -113,7 +120,7 @@ reproduce: $(NUMBA_WARM) $(MP_STAMP) $(PIANIST)
 sample-report: reproduce
 	$(BIN)/python -m repro.app.sensitivity $(REPRO_RUN)
 	rm -rf reports/$(REPORT_NAME)
-	$(BIN)/repro report $(REPRO_RUN) --out reports/$(REPORT_NAME) --snapshot
+	$(BIN)/repro report $(REPRO_RUN) --out reports/$(REPORT_NAME) --snapshot --multiverse $(REPRO_MULTIVERSE)
 	$(BIN)/python -m repro.app.report.findings --results reports/$(REPORT_NAME)/run/results.json
 
 # How the verdicts of the last reproduction move under each interpretation's alternative.

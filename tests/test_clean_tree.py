@@ -32,12 +32,15 @@ def test_make_reproduce_leaves_git_status_clean(tmp_path):
     proc = subprocess.run(
         ["make", "--no-print-directory", "-C", str(clone), "reproduce", f"VENV={venv}",
          "-o", f"{venv}/.robosuite-macros", "-o", f"{venv}/.installed", "-o", ".venv-mediapipe/.installed",
-         "-o", ".cache/pianist/pianist.avi", f"REPRO_OVERRIDES={overrides}"],
+         "-o", ".cache/pianist/pianist.avi", f"REPRO_OVERRIDES={overrides}", "MULTIVERSE=tiny",
+         f"MULTIVERSE_OVERRIDES={' '.join(s for s in SMALL if 'train_persons' not in s)}"],
         env=env, capture_output=True, text=True, timeout=900,
     )
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
     assert (clone / "outputs" / "reproduce" / "paper_tables" / "results.json").is_file()
     assert (clone / "outputs" / "reports" / "paper_tables" / "index.html").is_file()
+    assert (clone / "outputs" / "multiverse" / "tiny" / "multiverse.json").is_file()
+    assert "Across plausible worlds" in (clone / "outputs" / "reports" / "paper_tables" / "report.md").read_text()
     status = subprocess.run(["git", "-C", str(clone), "status", "--porcelain", "--untracked-files=all"],
                             capture_output=True, text=True, check=True).stdout
     assert status == "", f"make reproduce changed the tree:\n{status}"

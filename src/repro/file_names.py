@@ -6,7 +6,7 @@ is before anything heavy loads (``repro report /tmp`` is refused at once).
 """
 from __future__ import annotations
 
-__all__ = ["RESULTS_FILE", "JOB_FILE", "NOISE_CURVE_FILE", "SWEEP_FILE", "SUMMARY_FILE", "MULTIRUN_FILE"]
+__all__ = ["RESULTS_FILE", "JOB_FILE", "NOISE_CURVE_FILE", "SWEEP_FILE", "SUMMARY_FILE", "MULTIRUN_FILE", "MULTIVERSE_FILE"]
 
 RESULTS_FILE = "results.json"
 """A run's results, written last: its presence means the run completed."""
@@ -20,3 +20,6 @@ SUMMARY_FILE = "summary.csv"
 """A sweep's table of jobs, one row per job (repro.app.sweep_summary)."""
 MULTIRUN_FILE = "multirun.yaml"
 """Hydra's record of a multirun's config, in its sweep directory."""
+MULTIVERSE_FILE = "multiverse.json"
+"""What ``repro multiverse`` writes into its sweep directory: the worlds, their conditioning and the
+verdicts across them (repro.app.multiverse)."""

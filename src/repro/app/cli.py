@@ -169,6 +169,8 @@ def report_main(argv: list[str]) -> int:
                         "beside the run's outputs/ or multirun/, else the working directory's)")
     parser.add_argument("--snapshot", action="store_true",
                         help="copy the files the report reads into DIR/run/ and build from the copy")
+    parser.add_argument("--multiverse", metavar="SWEEP_DIR", help="a `repro multiverse` sweep directory (or its "
+                        "multiverse.json): its section goes first, the run's own tables follow as one world")
     args = parser.parse_args(argv)
     from repro.app.report.kind import refusal
 
@@ -181,7 +183,7 @@ def report_main(argv: list[str]) -> int:
 
     start = time.perf_counter()
     try:
-        index = build_report(args.path, args.out, snapshot=args.snapshot)
+        index = build_report(args.path, args.out, snapshot=args.snapshot, multiverse=args.multiverse)
     except ReproError as exc:
         print(f"repro report: error: {exc}", file=sys.stderr)
         return 2

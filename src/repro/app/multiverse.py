@@ -33,6 +33,7 @@ from repro.atomic import write_json_atomic
 from repro.bounds import check_values
 from repro.config.multiverse import MultiverseConfig
 from repro.errors import ConfigError, ReproError
+from repro.file_names import MULTIVERSE_FILE
 from repro.manifest import JOB_FILE, RESULTS_FILE
 from repro.multiverse import RULE_TEXT, ROBUST_SHARE, TREE_DEPTH, Knob, design, judge_multiverse, knobs_of
 
@@ -41,8 +42,6 @@ __all__ = ["MULTIVERSE_FILE", "SWEEP_PREFIX", "load_multiverse", "world_synth", 
 
 log = logging.getLogger("repro.app.multiverse")
 
-MULTIVERSE_FILE = "multiverse.json"
-"""The record of a multiverse, in its sweep directory."""
 SWEEP_PREFIX = "multiverse-"
 """Sweep name of multiverse NAME: ``multirun/multiverse-NAME`` (a rerun resumes there)."""
 _KEY = "data.synth"

@@ -15,6 +15,7 @@ import base64
 import datetime as _dt
 import gzip
 import io
+import json
 import logging
 import os
 import shutil
@@ -31,6 +32,7 @@ from repro.app.report.section_claims import interpretations_section
 from repro.app.report.section_notes import notes_section, sweep_notes_table
 from repro.app.report.section_robot import noise_section, robot_figures, robot_section
 from repro.app.report.section_provenance import provenance_run, provenance_sweep
+from repro.app.report.multiverse import MULTIVERSE_RECORD, load_multiverse_record, multiverse_section
 from repro.app.report.section_realism import realism_section
 from repro.app.report.section_summary import summary_run
 from repro.app.report.section_sweep import summary_sweep, sweep_title
@@ -228,7 +230,7 @@ def _write(path: Path, data: bytes) -> None:
 
 
 def build_report(path: str | Path, out: str | Path | None = None, *, snapshot: bool = False,
-                 attach: bool = True) -> Path:
+                 attach: bool = True, multiverse: str | Path | None = None) -> Path:
     """Build the report of a run or sweep directory.
 
     Parameters
@@ -240,6 +242,10 @@ def build_report(path: str | Path, out: str | Path | None = None, *, snapshot: b
     snapshot : bool
         Copy the files the report reads into ``<out>/run/`` and build from that copy, so the
         report directory is self-sufficient and can be rebuilt byte-for-byte.
+    multiverse : path, optional
+        A multiverse's sweep directory (or its ``multiverse.json``): its section goes first and the
+        run's own sections are labelled one world. A sweep directory holding ``multiverse.json`` gets
+        it without asking, and so does a snapshot (``snapshot`` copies the record to ``<out>/run/``).
     attach : bool
         Log ``index.html`` and ``report.md`` as artefacts (``report/``) of the MLflow run the
         run's ``job.json`` (a sweep's ``sweep.json``: its parent run) names; a store that cannot
@@ -262,6 +268,15 @@ def build_report(path: str | Path, out: str | Path | None = None, *, snapshot: b
     with io_operation("write the report", out_dir):
         out_dir.mkdir(parents=True, exist_ok=True)
     title, sections, figs = _document(data, out_dir)
+    if multiverse is None and path.is_dir() and (path / MULTIVERSE_RECORD).is_file():
+        multiverse = path  # a multiverse's sweep, or a snapshot that copied its record
+    if multiverse is not None:
+        record = load_multiverse_record(multiverse)
+        if snapshot:  # the snapshot rebuilds the same report on its own
+            _write(out_dir / "run" / MULTIVERSE_RECORD, json.dumps(record, indent=1, sort_keys=True).encode("utf-8"))
+        mv_section, mv_figs = multiverse_section(record, one_world_below=isinstance(data, RunData))
+        sections.insert(0, mv_section)
+        figs = mv_figs + figs
     # index.html goes first and comes last: a build that fails half-way (a full disk) leaves no
     # index.html of the last build beside this build's figures
     for name in ("index.html", "report.md"):
