@@ -249,3 +249,33 @@ def test_repro_multiverse_runs_each_world_as_a_sweep_job_and_writes_the_record(t
     record2 = json.loads((sweep / "multiverse.json").read_text())
     assert [w["verdicts"] for w in record2["worlds"]] == [w["verdicts"] for w in record["worlds"]]
     assert [(sweep / str(i) / "results.json").stat().st_mtime_ns for i in range(3)] == stamps
+
+
+# --------------------------------------------------------------------------- the report section
+
+
+def test_the_report_section_answers_per_claim_and_draws_a_specification_curve():
+    from repro.app.report.multiverse import multiverse_section, summary_table
+
+    rng = np.random.default_rng(4)
+    worlds = [_world(i, 0.62 if i < 10 else 0.80, 0.03 if i / 11 > 0.45 else 0.0, rng,
+                     knobs={"noise": float(rng.uniform()), "amp": i / 11}) for i in range(12)]
+    body = mv.judge_multiverse(SPECS, worlds, ["noise", "amp"])
+    record = {**body, "name": "t", "rule": "r", "screening": {"status": "not screened", "reason": "no real hands"},
+              "cost": {"seconds_per_world_cell_median": 1.5, "cells_timed": 12, "sweep_wall_s": 30.0},
+              "design": {"method": "sobol", "seed": 0, "n_worlds": 12, "n_seeds": 20, "first_seed": 1000,
+                         "knobs": [{"name": "noise", "target": "difficulty", "low": 0.0, "high": 1.0},
+                                   {"name": "amp", "target": "persons.amplitude", "low": 0.0, "high": 1.0,
+                                    "scale": True}]}}
+    table = summary_table(record)
+    rows = {r[0].text: r for r in table.rows}
+    assert set(rows) == {"t4_gmm", "t4_beats"}  # measured claims only: the conditioning ones are not rows
+    assert rows["t4_beats"][2].text.startswith("depends on the world: amp")
+    assert rows["t4_gmm"][2].text == "robust: consistent"
+    assert "equivalent 50%" in rows["t4_beats"][3].text
+    assert "10 of 12 worlds accepted" in table.caption
+    section, figures = multiverse_section(record, one_world_below=True)
+    assert [f.name for f in figures] == ["multiverse_t4_gmm", "multiverse_t4_beats"]
+    assert all(f.png.startswith(b"\x89PNG") for f in figures)
+    texts = " ".join(getattr(b, "text", "") for b in section.blocks)
+    assert "No realism screening: no real hands" in texts and "ONE world" in texts

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import json
 import logging
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -360,10 +361,10 @@ def multiverse_main(argv: Sequence[str]) -> int:
     if not any(a.startswith("hydra.sweep.dir=") for a in rest):
         args.append(f"hydra.sweep.dir={sweep_dir}")
     args += rest
-    from repro.app.cli import main as repro_main
-
     started = time.perf_counter()
-    code = repro_main(args)
+    # its own process: the sweep is exactly `repro run -m ...` (Hydra's state, logging, exit code)
+    code = subprocess.run([sys.executable, "-c", "import sys; from repro.app.cli import main; sys.exit(main())",
+                           *args]).returncode
     wall = time.perf_counter() - started
     if code not in (0, 1):  # refused (2) or interrupted (130): nothing to aggregate
         return code
