@@ -1,11 +1,12 @@
 # @package _global_
-# The main reproduction (`make reproduce`): one run of the paper's protocol -- 80 training
-# videos, 8 test videos, the 50-person real-time test, variance features, K = 4 full-covariance
-# GMM fitted with the paper's EM, majority vote -- on synthetic data calibrated to Table III's
-# training silhouette (conf/data/paper_calibrated.yaml, written by `repro calibrate`). Table III
-# is therefore labelled *calibrated*; Table IV, the real-time accuracy and the comparison with
-# the baseline are out-of-sample predictions. One run of 20 replicate seeds (1000-1019, disjoint
-# from the calibration's 0-7): every claim is judged on their distribution, never on one seed.
+# The paper's protocol -- 80 training videos, 8 test videos, the 50-person real-time test,
+# variance features, K = 4 full-covariance GMM fitted with the paper's EM, majority vote -- with
+# 20 replicate seeds (1000-1019). Every world of a multiverse (`repro multiverse`,
+# conf/multiverse/) is this protocol on the generator's defaults plus the world's knobs; the
+# reproduction's verdicts are the multiverse's. Run alone (`make reproduce`'s single run, shown
+# below the multiverse section as ONE world) it uses data calibrated to Table III's training
+# silhouette (conf/data/paper_calibrated.yaml, written by `repro calibrate`): its verdicts are
+# that world's, and its Table III claims are conditioning / calibrated, never evidence.
 defaults:
   - override /data: paper_calibrated
   - override /eval: holdout

@@ -94,7 +94,7 @@ claims:
     paper_trials: 50
     successes_metric: accuracy_people_correct
     trials_metric: n_people_videos
-    note: "its level depends on the generator's person-variability knob, which data=paper_calibrated tunes to Table III's training silhouette: on that preset this is a prediction at a tuned knob; the replicates test each person several times (data.synth.splits), the paper 50 people once"
+    note: "its level depends on the generator's person-variability knob: the multiverse (conf/multiverse/) varies it and conditions on Table III instead of tuning it (data=paper_calibrated tunes it: there this is a prediction at a tuned knob); the number of tests per person is a knob of the multiverse too (the paper: 50 people once each)"
     interpretations: [component_mapping, vote_tie_rule, front_end_landmarks]
   - id: detection_time_per_frame
     statement: "Detection time of 0.33 s per frame (GeForce GT-710)"

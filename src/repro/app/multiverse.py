@@ -335,6 +335,7 @@ def multiverse_main(argv: Sequence[str]) -> int:
     if any(a in ("-h", "--help") for a in argv):
         print(__doc__)
         return 0
+    logging.basicConfig(level=logging.INFO, format="[%(asctime)s][%(name)s][%(levelname)s] - %(message)s")
     try:
         name, mine, rest = _split_args(argv)
         cfg = load_multiverse(name, mine)
@@ -344,6 +345,8 @@ def multiverse_main(argv: Sequence[str]) -> int:
     except ReproError as exc:
         print(f"repro multiverse: error: {exc}", file=sys.stderr)
         return 2
+    if cfg.screen.enabled:
+        log.info("multiverse %s: realism screening of %d worlds ...", name, len(worlds))
     screening = screen(cfg, knobs, worlds, synths)
     keep = [i for i in range(len(worlds)) if screening.get("status") != "screened"
             or screening["distances"][i] <= screening["max_distance"]]
