@@ -376,6 +376,8 @@ def judge_multiverse(specs: Sequence[Mapping[str, Any]], worlds: Sequence[Mappin
         if p is not None:
             entry["pooled"] = {k: p.get(k) for k in ("verdict", "verdict_holm", "p_value", "p_holm", "n", "mean",
                                                      "ci", "reason", "class")}
+            if p.get("paper_margin") is not None:
+                entry["paper_margin"] = p["paper_margin"]
             pi = (p.get("details") or {}).get("predictive_interval")
             if pi is not None:
                 entry["pooled"]["predictive_interval"] = pi

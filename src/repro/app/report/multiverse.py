@@ -112,14 +112,20 @@ def _spec_curve(record: dict[str, Any], claim: dict[str, Any]):
     ref = claim.get("paper_value")
     if claim.get("rule") == "greater":
         top.axhline(0.0, color="#555555", lw=0.8)
-        margin = (claim.get("pooled") or {}).get("paper_margin")
-        ref = margin if margin is not None else None
+        ref = claim.get("paper_margin")
     if ref is not None:
-        top.axhline(float(ref), color="#d62728", lw=0.9, ls="--", label="paper")
-        top.legend(loc="upper left", frameon=False)
+        top.axhline(float(ref), color="#d62728", lw=0.9, ls="--")
+    from matplotlib.lines import Line2D
+
     seen = sorted({w["verdicts"][claim["id"]] for w in worlds})
-    top.set_title(f"{claim['id']}: per accepted world (sorted), mean and central 95 % of its replicates; "
-                  f"colour = the world's verdict ({', '.join(seen)})", fontsize=8)
+    handles = [Line2D([], [], color=_VERDICT_COLOURS.get(v, "#333333"), marker="o", ms=4, lw=1.2, label=v)
+               for v in seen]
+    if ref is not None:
+        handles.append(Line2D([], [], color="#d62728", ls="--", lw=0.9,
+                              label="paper margin" if claim.get("rule") == "greater" else "paper"))
+    top.legend(handles=handles, loc="best", frameon=False, fontsize=7)
+    top.set_title(f"{claim['id']} per accepted world, sorted (mean, central 95 % of its replicates)", fontsize=8)
+    top.xaxis.get_major_locator().set_params(integer=True)
     for r, k in enumerate(knobs):
         lo, hi = ranges.get(k, (0.0, 1.0))
         vals = [(w["knobs"][k] - lo) / (hi - lo) if hi > lo else 0.5 for w in worlds]
