@@ -15,7 +15,7 @@ from repro.app.cli_help import COMMAND_SCHEMAS, cached, default_choices, field_i
 
 __all__ = ["COMMANDS", "completion_script", "complete", "main"]
 
-COMMANDS = [*COMMAND_SCHEMAS, "report", "diff", "ls", "show", "cache", "log", "describe", "completion", "help"]
+COMMANDS = [*COMMAND_SCHEMAS, "report", "diff", "ls", "show", "cache", "log", "multiverse", "describe", "completion", "help"]
 """Every command of ``repro`` (the dispatcher is :func:`repro.app.cli.main`)."""
 
 

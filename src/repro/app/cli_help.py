@@ -62,7 +62,7 @@ COMMAND_SCHEMAS: dict[str, tuple[str, str]] = {
 CACHE_SUBDIR = "cli-help"
 """Directory under ``<project>/.cache/`` holding the rendered help texts."""
 
-_NOT_GROUPS = ("hydra",)  # conf/hydra/ configures Hydra itself, not the run
+_NOT_GROUPS = ("hydra", "multiverse")  # conf/hydra/ configures Hydra itself; conf/multiverse/ `repro multiverse`
 
 
 @dataclasses.dataclass(frozen=True)
