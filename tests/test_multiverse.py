@@ -271,7 +271,7 @@ def test_the_report_section_answers_per_claim_and_draws_a_specification_curve():
     rows = {r[0].text: r for r in table.rows}
     assert set(rows) == {"t4_gmm", "t4_beats"}  # measured claims only: the conditioning ones are not rows
     assert rows["t4_beats"][2].text.startswith("depends on the world: amp")
-    assert rows["t4_gmm"][2].text == "robust: consistent"
+    assert rows["t4_gmm"][2].text == "robust (100% of worlds): consistent"
     assert "equivalent 50%" in rows["t4_beats"][3].text
     assert "10 of 12 worlds accepted" in table.caption
     section, figures = multiverse_section(record, one_world_below=True)

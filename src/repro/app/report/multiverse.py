@@ -51,7 +51,7 @@ def _shares(aw: dict[str, Any]) -> str:
 
 def _across(aw: dict[str, Any]) -> str:
     if aw.get("robust"):
-        return f"robust: {aw['verdict']}"
+        return f"robust ({aw['shares'][aw['verdict']]:.0%} of worlds): {aw['verdict']}"
     if aw.get("verdict") == "depends on the world":
         knob = aw.get("deciding_knob")
         split = aw.get("split")
@@ -182,11 +182,11 @@ def multiverse_section(record: dict[str, Any], *, one_world_below: bool = False)
         screen_text = f"No realism screening: {scr.get('reason', 'not configured')}."
     cost = record.get("cost") or {}
     s.add(Paragraph("How: " + record.get("rule", "")), Paragraph(screen_text, cls="small"))
-    s.add(Paragraph(f"Cost: {fmt(cost.get('seconds_per_world_cell_median'), 3)} s per world-cell (one world, one "
+    s.add(Paragraph(f"Cost: {fmt(cost.get('seconds_per_world_cell_median'), 2)} s per world-cell (one world, one "
                     f"seed; median over {cost.get('cells_timed', 0)} computed worlds); sweep wall time "
-                    f"{fmt(cost.get('sweep_wall_s'), 4)} s.", cls="small"))
+                    f"{'-' if cost.get('sweep_wall_s') is None else round(cost['sweep_wall_s'])} s.", cls="small"))
     knob_rows = [[Cell(k["name"], code=True), Cell(k["target"], code=True),
-                  f"{fmt(k['low'], 4)} .. {fmt(k['high'], 4)}" + (" (integer)" if k.get("integer") else "")
+                  f"{k['low']:g} .. {k['high']:g}" + (" (integer)" if k.get("integer") else "")
                   + (" (x default)" if k.get("scale") else ""), k.get("why", "")] for k in d["knobs"]]
     s.add(Table(["knob", "data.synth target", "range", "why the paper leaves it open"], knob_rows,
                 caption="The knobs of the multiverse (conf/multiverse/" + record["name"] + ".yaml)."))
