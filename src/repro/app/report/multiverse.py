@@ -18,6 +18,7 @@ import numpy as np
 from repro.app.report.document import Cell, FigureBlock, Paragraph, Section, Table, fmt
 from repro.app.report.load import ReportInputError
 from repro.file_names import MULTIVERSE_FILE as MULTIVERSE_RECORD
+from repro.multiverse import TREE_DEPTH
 
 __all__ = ["MULTIVERSE_RECORD", "MULTIVERSE_TITLE", "load_multiverse_record", "summary_table", "multiverse_section"]
 
@@ -57,7 +58,9 @@ def _across(aw: dict[str, Any]) -> str:
         split = aw.get("split")
         how = (f" ({split['knob']} <= {fmt(split['threshold'], 3)}: {split['below']}; above: {split['above']})"
                if split else "")
-        return f"depends on the world: {knob or 'no single knob'}{how}"
+        acc = aw.get("tree_accuracy")
+        fit = f"; the depth-{TREE_DEPTH} tree classifies {acc:.0%} of worlds" if acc is not None else ""
+        return f"depends on the world: {knob or 'no single knob'}{how}{fit}"
     return aw.get("verdict", "-")
 
 
