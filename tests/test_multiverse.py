@@ -274,6 +274,8 @@ def test_the_report_section_answers_per_claim_and_draws_a_specification_curve():
     assert rows["t4_gmm"][2].text == "robust (100% of worlds): consistent"
     assert "equivalent 50%" in rows["t4_beats"][3].text
     assert "10 of 12 worlds accepted" in table.caption
+    share = record["claims"][3]["pooled"]["share_at_margin"]  # t4_beats: the per-experiment reading
+    assert 0 <= share <= 1 and f"probability {share:.2f}" in rows["t4_beats"][4].text
     section, figures = multiverse_section(record, one_world_below=True)
     assert [f.name for f in figures] == ["multiverse_t4_gmm", "multiverse_t4_beats"]
     assert all(f.png.startswith(b"\x89PNG") for f in figures)

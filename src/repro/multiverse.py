@@ -378,6 +378,10 @@ def judge_multiverse(specs: Sequence[Mapping[str, Any]], worlds: Sequence[Mappin
                                                      "ci", "reason", "class")}
             if p.get("paper_margin") is not None:
                 entry["paper_margin"] = p["paper_margin"]
+            comp = (p.get("details") or {}).get("comparison") or {}
+            if comp.get("share_at_margin") is not None:  # P(one paper-sized experiment shows the paper's margin)
+                entry["pooled"]["share_at_margin"] = comp["share_at_margin"]
+                entry["pooled"]["share_interval"] = comp.get("share_interval")
             pi = (p.get("details") or {}).get("predictive_interval")
             if pi is not None:
                 entry["pooled"]["predictive_interval"] = pi

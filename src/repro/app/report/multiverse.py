@@ -75,6 +75,8 @@ def _pooled(c: dict[str, Any]) -> str:
         if holm is not None and p.get("p_holm") is not None:
             text += f"; Holm {fmt(p['p_holm'], 3)}: {holm}"
         text += ")"
+    if p.get("share_at_margin") is not None:
+        text += f"; one experiment shows the paper's margin or more with probability {p['share_at_margin']:.2f}"
     return text
 
 
@@ -93,7 +95,9 @@ def summary_table(record: dict[str, Any]) -> Table:
         caption=(f"{c['accepted']} of {c['run']} worlds accepted by conditioning on Table III "
                  f"({c['rejected']} rejected, {c['screened_out']} screened out by realism, {c['failed']} failed); "
                  f"robust = one verdict in >= {record.get('robust_share', 0.9):.0%} of the accepted worlds; pooled = "
-                 f"the claim's rule on the {c['pooled_replicates']} replicates of the accepted worlds."))
+                 f"the claim's rule on the {c['pooled_replicates']} replicates of the accepted worlds (for a comparison "
+                 "its signed-rank test is about the mean effect and sharpens with the pooled count; the probability "
+                 "that one paper-sized experiment shows the paper's margin is the per-experiment reading)."))
 
 
 def _spec_curve(record: dict[str, Any], claim: dict[str, Any]):
