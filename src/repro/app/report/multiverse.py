@@ -47,7 +47,8 @@ def _measured(record: dict[str, Any]) -> list[dict[str, Any]]:
 
 
 def _shares(aw: dict[str, Any]) -> str:
-    return ", ".join(f"{v} {s:.0%}" for v, s in aw.get("shares", {}).items()) or "-"
+    shares = aw.get("shares", {})  # most frequent first, ties by name (a JSON copy may sort its keys)
+    return ", ".join(f"{v} {shares[v]:.0%}" for v in sorted(shares, key=lambda v: (-shares[v], v))) or "-"
 
 
 def _across(aw: dict[str, Any]) -> str:
