@@ -42,6 +42,8 @@ Hydra commands (accept Hydra overrides, --cfg job, --help, -m; -v: debug logs;
   robot       each gesture's task with robosuite's Kinova3 over N seeds -> robot.json + table
   calibrate   tune the generator so the training silhouette matches Table III; writes the
               preset to its run directory (calibrate.install=true: into conf/data/)
+  multiverse  repro multiverse name=NAME [multiverse.KEY=V] [run overrides]: every world of
+              conf/multiverse/NAME.yaml as a job of `repro run -m`, then multiverse.json
 
 Other commands:
   report      repro report RUN_OR_SWEEP_DIR [--out DIR] [--snapshot]: HTML + Markdown report
@@ -173,6 +175,8 @@ def report_main(argv: list[str]) -> int:
                         "beside the run's outputs/ or multirun/, else the working directory's)")
     parser.add_argument("--snapshot", action="store_true",
                         help="copy the files the report reads into DIR/run/ and build from the copy")
+    parser.add_argument("--multiverse", metavar="SWEEP_DIR", help="a `repro multiverse` sweep directory (or its "
+                        "multiverse.json): its section goes first, the run's own tables follow as one world")
     args = parser.parse_args(argv)
     from repro.app.report.kind import refusal
 
@@ -185,7 +189,7 @@ def report_main(argv: list[str]) -> int:
 
     start = time.perf_counter()
     try:
-        index = build_report(args.path, args.out, snapshot=args.snapshot)
+        index = build_report(args.path, args.out, snapshot=args.snapshot, multiverse=args.multiverse)
     except ReproError as exc:
         print(f"repro report: error: {exc}", file=sys.stderr)
         return 2
@@ -387,6 +391,11 @@ def _main(args: list[str]) -> int:
         return ls_main(rest, prog=f"repro {command}")
     if command == "log":
         return log_main(rest)
+    if command == "multiverse":
+        from repro.app.multiverse import multiverse_main
+
+        _interrupt["what"] = "running the multiverse"
+        return multiverse_main(rest)
     if command == "describe":
         from repro.app.cli_help import describe_main
 

@@ -17,7 +17,7 @@ from repro.app.report.cells import SECTION_TITLES, verdict_cell
 from repro.app.report.document import Cell, Paragraph, Section, Table, fmt, interval
 
 __all__ = ["FIRST_SCREEN_ID", "VerdictRow", "counts_text", "first_screen", "interval_label", "measured_text", "paper_value_text",
-           "rows_from_claims", "rows_from_groups"]
+           "rows_from_claims", "rows_from_groups", "rows_from_multiverse"]
 
 FIRST_SCREEN_ID = "verdicts"
 """The element id of the first-screen table (the screenshot test measures it)."""
@@ -133,6 +133,49 @@ def rows_from_groups(labels: Sequence[str], verdicts: Sequence[Sequence[dict[str
                     "; ".join(f"{label}: {c['verdict']}, {measured_text(c)}" for label, c in per_group))
         rows.append(VerdictRow(claim["id"], claim.get("heading") or claim.get("statement") or claim["id"],
                                verdict, paper_value_text(claim), measured, verdict_cls=cls))
+    return rows
+
+
+def _multiverse_measured(claim: dict[str, Any]) -> str:
+    """What one paper-sized experiment in an accepted world shows (the paper's estimand)."""
+    p = claim.get("pooled") or {}
+    if not p:
+        return "not measured"
+    n = p.get("n")
+    if p.get("share_at_margin") is not None:
+        text = f"one experiment shows the paper's margin or more with probability {fmt(p['share_at_margin'])}"
+        iv = p.get("share_interval")
+        return text + (f" {interval(*iv)} (Wilson 95 %)" if iv else "") + f", n = {n} replicates over the accepted worlds"
+    pred = p.get("predictive_interval")
+    if pred and claim.get("rule") == "proportion":
+        return f"one experiment: {pred[0]}-{pred[1]} correct (beta-binomial predictive 95 %), n = {n} replicates"
+    if pred:
+        return f"one experiment: {interval(*pred)} (predictive 95 %), n = {n} replicates over the accepted worlds"
+    return f"{fmt(p.get('mean'))}, n = {n} replicates over the accepted worlds"
+
+
+def rows_from_multiverse(record: dict[str, Any], headings: dict[str, str] | None = None) -> list[VerdictRow]:
+    """The measured claims judged across the accepted worlds of a multiverse (``multiverse.json``):
+    the verdict is robust (one verdict in at least the record's robust share of worlds) or depends
+    on the world (the deciding knob in the note); measured is the predictive check of one
+    paper-sized experiment pooled over the accepted worlds."""
+    headings = headings or {}
+    rows = []
+    for c in record.get("claims", []):
+        aw = c.get("across_worlds")
+        if not aw:
+            continue
+        shares = aw.get("shares") or {}
+        share_text = ", ".join(f"{v} {shares[v]:.0%}" for v in sorted(shares, key=lambda v: (-shares[v], v)))
+        if aw.get("robust"):
+            verdict, cls = f"robust: {aw['verdict']}", None
+        else:
+            verdict, cls = "depends on the world", "mixed"
+            if aw.get("deciding_knob"):
+                share_text += f"; decided by {aw['deciding_knob']}"
+        rows.append(VerdictRow(c["id"], headings.get(c["id"]) or c.get("statement") or c["id"], verdict,
+                               paper_value_text(c), _multiverse_measured(c),
+                               note=f"{aw.get('n_worlds')} worlds: {share_text}", verdict_cls=cls))
     return rows
 
 
