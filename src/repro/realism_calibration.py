@@ -56,6 +56,7 @@ from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
 
+from repro.config.commands import SEARCH_SEED, SEEDS_PER_CANDIDATE  # the calibrate schema's defaults
 from repro.data.lexicon import INTERPOLATED_LANGUAGES
 from repro.data.table import LandmarkSet
 from repro.errors import ConfigError
@@ -95,10 +96,6 @@ VIEW_MATCHED_GESTURES: tuple[str, ...] = ("wave", "push")
 fingerspelling hand does. ``pick`` and ``stack`` hold the palm down, seen edge-on by the
 synthetic camera (2-D palm length 0.013 m against 0.085 m in 3-D), so any statistic divided by
 the 2-D hand size is inflated for them by the view, not by the sensor."""
-SEARCH_SEED = 100_000
-"""First seed of the search; disjoint from the reported seeds (0-99)."""
-SEEDS_PER_CANDIDATE = 4
-"""Seeds whose clips are pooled to judge one candidate (and to check the result on fresh ones)."""
 RATE_STATISTICS: dict[str, Any] = {"dropout_rate": missing_rate}
 """Statistics compared by one rate of each set (their difference) rather than by the distance
 between per-clip distributions: the missing rate within clips that show the hand."""

@@ -33,7 +33,8 @@ _interrupt: dict = {"what": "starting", "run_dir": None}
 USAGE = """\
 usage: repro <command> [overrides...]
 
-Hydra commands (accept Hydra overrides, --cfg job, --help, -m; -v: debug logs):
+Hydra commands (accept Hydra overrides, --cfg job, --help, -m; -v: debug logs;
+                   -q: only warnings, errors and the final line):
   generate    write a synthetic landmark table + manifest.json to the run directory
   run         the paper's recognition experiment: features, GMM, voting, metrics, claims
   render      write synthetic RGB-D clips (colour video + depth + sidecar) of a generated dataset
@@ -41,11 +42,13 @@ Hydra commands (accept Hydra overrides, --cfg job, --help, -m; -v: debug logs):
   robot       each gesture's task with robosuite's Kinova3 over N seeds -> robot.json + table
   calibrate   tune the generator so the training silhouette matches Table III; writes the
               preset to its run directory (calibrate.install=true: into conf/data/)
+  multiverse  repro multiverse name=NAME [multiverse.KEY=V] [run overrides]: every world of
+              conf/multiverse/NAME.yaml as a job of `repro run -m`, then multiverse.json
 
 Other commands:
   report      repro report RUN_OR_SWEEP_DIR [--out DIR] [--snapshot]: HTML + Markdown report
   diff        repro diff A B [--json]: config keys, metrics and verdicts that differ (runs or sweeps)
-  ls          repro ls [--root DIR] [--json] (alias: show): the runs and sweeps, with status and verdicts
+  ls          repro ls [--root DIR] [--uri URI] [--json] (alias show): runs, sweeps, verdicts
   cache       `repro cache info` / `clear [STAGE]` / `prune --max-size 2G`: the stage cache
   log         repro log RUN_OR_SWEEP_DIR [--uri URI]: log (or complete) a finished run or sweep in MLflow
   describe    repro describe GROUP [--command CMD]: a group's keys, types, defaults, allowed values
@@ -84,6 +87,11 @@ def _guard(task: Callable, command: str):
             check_composed(cfg)
             outcome = task(cfg)
             _interrupt["what"] = "finishing"
+            if hydra_dir and not _is_multirun():
+                from repro.app.progress import is_quiet
+
+                if is_quiet():  # the run's own last log line is hidden in quiet mode
+                    print(f"repro {command}: done; results in {hydra_dir}", file=sys.stderr)
             return outcome
         except ReproError as exc:
             error = exc
@@ -167,6 +175,8 @@ def report_main(argv: list[str]) -> int:
                         "beside the run's outputs/ or multirun/, else the working directory's)")
     parser.add_argument("--snapshot", action="store_true",
                         help="copy the files the report reads into DIR/run/ and build from the copy")
+    parser.add_argument("--multiverse", metavar="SWEEP_DIR", help="a `repro multiverse` sweep directory (or its "
+                        "multiverse.json): its section goes first, the run's own tables follow as one world")
     args = parser.parse_args(argv)
     from repro.app.report.kind import refusal
 
@@ -179,7 +189,7 @@ def report_main(argv: list[str]) -> int:
 
     start = time.perf_counter()
     try:
-        index = build_report(args.path, args.out, snapshot=args.snapshot)
+        index = build_report(args.path, args.out, snapshot=args.snapshot, multiverse=args.multiverse)
     except ReproError as exc:
         print(f"repro report: error: {exc}", file=sys.stderr)
         return 2
@@ -381,6 +391,11 @@ def _main(args: list[str]) -> int:
         return ls_main(rest, prog=f"repro {command}")
     if command == "log":
         return log_main(rest)
+    if command == "multiverse":
+        from repro.app.multiverse import multiverse_main
+
+        _interrupt["what"] = "running the multiverse"
+        return multiverse_main(rest)
     if command == "describe":
         from repro.app.cli_help import describe_main
 
@@ -402,10 +417,22 @@ def _main(args: list[str]) -> int:
         return 0
     if "-v" in rest or "--verbose" in rest:  # detail: the repro loggers at DEBUG (Hydra's own switch)
         rest = [a for a in rest if a not in ("-v", "--verbose")] + ["hydra.verbose=repro"]
+    if "-q" in rest or "--quiet" in rest:  # only warnings, errors and the final line (repro.app.progress)
+        from repro.app import progress
+
+        os.environ[progress.QUIET_ENV] = "1"  # inherited by a launcher's workers and SLURM tasks
+        rest = [a for a in rest if a not in ("-q", "--quiet")] + progress.quiet_overrides()
+    from repro.app import cli_overrides
+
+    try:
+        cli_overrides.check_override_keys(command, rest)
+    except ReproError as exc:
+        print(f"repro {command}: error: {exc}", file=sys.stderr)
+        return 2
     if "--all-groups" in rest:  # --cfg job of every group: Hydra's own printing
         rest = [a for a in rest if a != "--all-groups"]
-    elif cli_help.wants_used_config(rest):
-        return cli_help.print_used_config(command, rest, conf_dir())
+    elif cli_overrides.wants_used_config(rest):
+        return cli_overrides.print_used_config(command, rest, conf_dir())
     sys.argv = [f"repro-{command}", *rest]  # Hydra parses sys.argv
     try:
         return _hydra_command(config_name, task, command)

@@ -1,6 +1,8 @@
 """The words of a verdict: verdicts, evidence classes and what each class means."""
 from __future__ import annotations
 
+from repro.config.paper import DEFAULT_MIN_REPLICATES  # the paper schema's default
+
 __all__ = ["VERDICTS", "EVIDENCE", "EVIDENCE_CLASSES", "CLASS_DOCS", "DEFAULT_MIN_REPLICATES"]
 
 VERDICTS = (
@@ -23,10 +25,13 @@ margin, by TOST) / ``not robust``: a comparison (:mod:`repro.claims.estimands`).
 EVIDENCE = "measured"
 """The one evidence class: out-of-sample measurement."""
 
-EVIDENCE_CLASSES = (EVIDENCE, "by construction", "calibrated", "not comparable", "paper inconsistency")
+EVIDENCE_CLASSES = (EVIDENCE, "conditioning", "by construction", "calibrated", "not comparable", "paper inconsistency")
 
 CLASS_DOCS: dict[str, str] = {
     "measured": "out-of-sample evidence: measured on data that were not tuned to it; the only class counted",
+    "conditioning": "an observation of the paper's world that the multiverse's worlds are conditioned on "
+    "(repro.multiverse: a world is kept when a paper-sized experiment in it makes the paper's value plausible), "
+    "or a consequence of it: never evidence",
     "by construction": "set by the configuration (dataset sizes, or what the synthetic generator is "
     "programmed to do) or guaranteed by the method (EM's likelihood cannot decrease): agreement says "
     "nothing about the paper",
@@ -36,5 +41,3 @@ CLASS_DOCS: dict[str, str] = {
     "paper inconsistency": "the paper contradicts itself or its own arithmetic; decided from the paper's numbers",
 }
 
-DEFAULT_MIN_REPLICATES = 5
-"""Fewest replicates that may decide a measured claim (below: ``inconclusive``)."""

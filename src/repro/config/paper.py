@@ -5,10 +5,10 @@ from dataclasses import dataclass, field
 from enum import Enum
 from typing import Dict, List, Optional
 
-from repro.claims import DEFAULT_MIN_REPLICATES
 from repro.bounds import bounded
 
-__all__ = ["ClaimRule", "EvidenceClass", "PaperEntry", "ClaimSpec", "InterpretationSpec", "PaperConfig"]
+__all__ = ["ClaimRule", "EvidenceClass", "PaperEntry", "ClaimSpec", "InterpretationSpec", "PaperConfig",
+           "DEFAULT_MIN_REPLICATES"]
 
 
 class ClaimRule(Enum):
@@ -41,6 +41,7 @@ class EvidenceClass(Enum):
     """What agreement with a claim is worth (the texts: ``repro.claims.CLASS_DOCS``)."""
 
     measured = "measured"
+    conditioning = "conditioning"
     by_construction = "by construction"
     calibrated = "calibrated"
     not_comparable = "not comparable"
@@ -61,6 +62,8 @@ class ClaimSpec(PaperEntry):
     """One number or statement of the paper and how a reproduction is judged against it."""
 
     statement: str = ""
+    heading: str = ""
+    """A short plain-language heading (the report's first screen); empty: the statement."""
     metric: str = ""
     """Key in results.json ``metrics`` (for ``dominant_axes``: the prefix of
     ``<metric>_<gesture>_<axis>``)."""
@@ -75,6 +78,8 @@ class ClaimSpec(PaperEntry):
     margin_from: List[str] = field(default_factory=list)
     """``greater``: two claim ids whose paper values' difference is the paper's own margin."""
     paper_interval: Optional[List[float]] = None
+    paper_interval_kind: str = ""
+    """How ``paper_interval`` was made (e.g. "Wilson 95 % of 48/50"), shown beside it."""
     paper_successes: Optional[int] = bounded(None, ge=0)
     paper_trials: Optional[int] = bounded(None, ge=1)
     successes_metric: Optional[str] = None
@@ -113,6 +118,10 @@ class InterpretationSpec(PaperEntry):
     """Overrides that switch the run to the alternative reading (empty: not expressible here).
     ``python -m repro.app.sensitivity RUN_DIR`` reruns the run's protocol under each and records how
     the verdicts move (``sensitivity.json``); measured numbers never live in the config."""
+
+
+DEFAULT_MIN_REPLICATES = 5
+"""Fewest replicates that may decide a measured claim (below: ``inconclusive``)."""
 
 
 @dataclass

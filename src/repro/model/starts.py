@@ -6,6 +6,7 @@ from dataclasses import replace
 import numpy as np
 from sklearn.utils.validation import check_random_state
 
+from repro.model.defaults import BACKEND_NAMES
 from repro.model.em import EMResult, e_step, fit_em, initial_responsibilities, m_step
 from repro.model.sklearn_em import fit_em_sklearn
 from repro.model.voting import TIE_RTOL
@@ -15,15 +16,15 @@ __all__ = [
     "count_worse_starts", "permute_components", "start_tie_tolerance",
 ]
 
-BACKENDS = {"paper": fit_em, "sklearn": fit_em_sklearn}
+BACKENDS = dict(zip(BACKEND_NAMES, (fit_em, fit_em_sklearn), strict=True))
 """EM implementation by ``backend`` name; both take the same initial parameters."""
 
 WORSE_OPTIMUM_TOLERANCE = 0.01
 """A start ended in a *worse optimum* when its final mean log-likelihood (per point, in nats)
 lies more than this below the best start's. EM stops when one iteration changes the mean
 log-likelihood by less than ``tol`` (1e-3 by default), so starts that reach the same optimum
-agree to about that; the bad optima met on landmark features lie about 1 nat per point lower
-(issue 10), far beyond this threshold."""
+agree to about that; the bad optima met on landmark features lie about 1 nat per point lower,
+far beyond this threshold."""
 
 START_TIE_TOLERANCE_IN_TOL = 1e-6
 """A later EM start replaces the kept one only if its final mean log-likelihood is higher by
