@@ -1,9 +1,10 @@
 # `repro calibrate`: tune the synthetic data so the default pipeline's mean training silhouette
-# matches the paper's Table III (within 0.01); writes the preset paper_calibrated.yaml to the run
+# matches the paper's Table III (within what its >= 20 seeds resolve: the 95 % half-width of
+# the mean over them, derived from the seed-to-seed spread); writes the preset paper_calibrated.yaml to the run
 # directory, and installs it as conf/data/paper_calibrated.yaml only with calibrate.install=true.
 # The run being calibrated is composed exactly like `repro run` (same groups, same overrides);
 # `calibrate.*` sets the search (src/repro/app/calibrate.py). Example:
-#   repro calibrate calibrate.seeds='[0,1,2,3,4,5,6,7,8,9]'
+#   repro calibrate calibrate.seeds='[20,21,...,49]'   (30 seeds: a narrower tolerance)
 # `repro calibrate target=realism` instead matches the generator to real hands' statistics
 # (never a silhouette; realism.*, docs/real_hands.md); realism.install=true installs the preset
 # as conf/data/realistic.yaml, otherwise it stays in the run directory.

@@ -16,7 +16,7 @@ from repro.realism_calibration import SEARCH_SEED
 pytest.importorskip("pose_format")
 from test_data_pose_source import make_lexicon  # noqa: E402
 
-TINY = dict(videos_per_gesture=2, candidates=2, rounds=1)
+TINY = dict(videos_per_gesture=2, candidates=2, rounds=1, seeds_per_candidate=2)
 
 
 @pytest.fixture
@@ -49,13 +49,15 @@ def test_writes_preset_and_evidence_into_the_run_dir_only(lexicon, tmp_path, for
     preset = yaml.safe_load((out / "realistic.yaml").read_text())
     assert preset["realism_evidence"] is True and "calibrated_claims" not in preset
     assert preset["synth"]["sensor"]["xy_noise_px"] == report["knobs"]["xy_noise_px"]
-    assert report["seed"] >= SEARCH_SEED and report["check_seed"] == report["seed"] + 1
+    assert report["seed"] >= SEARCH_SEED and report["seeds"] == [report["seed"], report["seed"] + 1]
+    assert report["check_seeds"] == [report["seed"] + 2, report["seed"] + 3]  # fresh seeds, pooled
+    assert preset["calibration_seeds"] == report["seeds"] + report["check_seeds"]
     assert report["objective_search"] in [t["objective"] for t in report["trace"]]
     assert set(report["knobs"]) == set(report["knob_ranges"]) == set(report["consistent_ranges"])
     assert set(report["distances"]) == set(STATISTICS)
     evidence = json.loads((out / "realism.json").read_text())
     assert set(evidence["values"]) == {"uncalibrated", "calibrated", "real"}
-    assert evidence["seed"] >= SEARCH_SEED and evidence["seed"] not in (report["seed"], report["check_seed"])
+    assert evidence["seed"] >= SEARCH_SEED and not set(evidence["seeds"]) & set(report["seeds"] + report["check_seeds"])
     assert len(evidence["values"]["real"]["bone_cv"]) == 24  # 4 languages x 2 letters x 3, left-only skipped
     assert set(evidence["distances"]["calibrated"]) == set(STATISTICS)
 
@@ -122,3 +124,22 @@ def test_repro_calibrate_target_realism_cli(lexicon, tmp_path):
                    "realism.rounds=1", "realism.candidates=2", f"hydra.run.dir={out}")
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert {"realistic.yaml", "realism.json", "realism_calibration.json"} <= {p.name for p in out.iterdir()}
+
+
+def test_a_statistic_not_closer_installs_only_when_accepted_by_name(lexicon, tmp_path, verdict):
+    """realism.accept_not_closer=[jitter] installs a preset not nearer on jitter, and its header
+    says it was accepted; another statistic not nearer still blocks; an unknown name is refused
+    before the search."""
+    verdict({"jitter": "traded"})
+    conf = tmp_path / "conf"
+    settings = RealismCalibrationSettings(lexicon=str(lexicon), install=True, accept_not_closer=["jitter"], **TINY)
+    report = calibrate_to_realism(settings, tmp_path / "r", conf=conf)
+    text = (conf / "data" / "realistic.yaml").read_text()
+    assert report["accepted_not_closer"] == ["jitter"] and "jitter (accepted: realism.accept_not_closer)" in text
+    verdict({"jitter": "traded", "bone_cv": "traded"})
+    report = calibrate_to_realism(settings, tmp_path / "r2", conf=tmp_path / "conf2")
+    assert "bone_cv" in report["not_installed"] and not (tmp_path / "conf2" / "data" / "realistic.yaml").exists()
+    with pytest.raises(ConfigError, match="accept_not_closer"):
+        calibrate_to_realism(RealismCalibrationSettings(lexicon=str(lexicon), accept_not_closer=["wrist_travel"], **TINY),
+                             tmp_path / "r3", conf=tmp_path)
+    assert not (tmp_path / "r3").exists()

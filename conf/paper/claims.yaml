@@ -103,7 +103,8 @@ claims:
     paper_trials: 50
     successes_metric: accuracy_people_correct
     trials_metric: n_people_videos
-    note: "its level depends on the generator's person-variability knob: the multiverse (conf/multiverse/) varies it and conditions on Table III instead of tuning it (data=paper_calibrated tunes it: there this is a prediction at a tuned knob); the number of tests per person is a knob of the multiverse too (the paper: 50 people once each)"
+    units_metric: n_people_persons
+    note: "its level depends on the generator's person-variability knob: the multiverse (conf/multiverse/) varies it and conditions on Table III instead of tuning it (data=paper_calibrated tunes it: there this is a prediction at a tuned knob); each replicate is the paper's protocol by default, 50 people tested once (data.synth.splits.people_gestures_per_person=4 tests each person on every gesture), and the number of tests per person is a knob of the multiverse too"
     interpretations: [component_mapping, vote_tie_rule, front_end_landmarks]
   - id: detection_time_per_frame
     statement: "Detection time of 0.33 s per frame (GeForce GT-710)"

@@ -56,13 +56,17 @@ def calibrate_to_realism(settings, out_dir: str | Path, *, conf: str | Path) -> 
     """
     if settings.seed < SEARCH_SEED:
         raise ConfigError(f"realism.seed must be >= {SEARCH_SEED} (disjoint from the reported seeds), got {settings.seed}")
+    unknown = sorted(set(settings.accept_not_closer) - set(MATCHED))
+    if unknown:
+        raise ConfigError(f"realism.accept_not_closer: {unknown} are not matched statistics; expected some of {list(MATCHED)}")
     started = time.time()
     real, info = real_lexicon_statistics(settings.lexicon, hand=settings.hand)
     if real is None:
         raise ConfigError(f"realism.lexicon: {info['missing']}")
     factors = list(info.get("time_factors", {}).values()) or None
     result = calibrate_realism(real, seed=settings.seed, videos_per_gesture=settings.videos_per_gesture,
-                               candidates=settings.candidates, rounds=settings.rounds, time_factors=factors)
+                               candidates=settings.candidates, rounds=settings.rounds, time_factors=factors,
+                               seeds_per_candidate=settings.seeds_per_candidate)
     git = git_state()
     where = Path(info["path"])
     try:  # a preset names project files relative to the project, not to this machine
@@ -73,44 +77,48 @@ def calibrate_to_realism(settings, out_dir: str | Path, *, conf: str | Path) -> 
             f"2-D image coordinates ({where}); "
             + ("noise statistics on non-interpolated languages" if info["noise_certified"]
                else "noise statistics on all clips (interpolated languages not determinable)"))
-    text = preset_text(result, provenance=f"repro calibrate target=realism, {time.strftime('%Y-%m-%d')}, "
+    text = preset_text(result, accepted=list(settings.accept_not_closer), provenance=f"repro calibrate target=realism, {time.strftime('%Y-%m-%d')}, "
                        f"commit {(git['commit'] or 'unknown')[:12]}{' (dirty)' if git['dirty'] else ''}.", real_note=note)
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     evidence = realism_evidence(result.config, real=real, real_info=info,
                                 videos_per_gesture=settings.videos_per_gesture, time_factors=factors)
     report = {
-        "target": "realism", "seed": result.seed, "check_seed": result.seed + 1, "real": info,
+        "target": "realism", "seed": result.seed, "seeds": list(result.seeds), "check_seeds": list(result.check_seeds),
+        "real": info,
         "knobs": result.knobs.as_dict(), "knob_ranges": {k: list(v) for k, v in KNOB_RANGES.items()},
         "consistent_ranges": {k: list(v) for k, v in result.consistent_ranges.items()},
         "time_factors": list(result.time_factors) if result.time_factors else None,
         "objective_search": result.objective, "objective_check": result.check_objective,
         "objective_uncalibrated": result.baseline_objective, "evaluations": result.evaluations,
-        "distances": {name: {"calibrated": result.distances[name]["wasserstein"],
-                             "uncalibrated": result.baseline_distances[name]["wasserstein"],
+        "distances": {name: {"calibrated": result.distances[name]["distance"],
+                             "uncalibrated": result.baseline_distances[name]["distance"],
                              "closer": name not in result.not_closer} for name in result.distances},
         "not_closer": result.not_closer, "closer_on_every_matched": result.closer_on_every_matched,
         "trace": [{"knobs": k, "objective": o, "wasserstein": w} for k, o, w in result.trace],
         "seconds": round(time.time() - started, 1),
     }
     for name, d in report["distances"].items():
-        log.info("  %-20s W1 to real: calibrated %.4g, uncalibrated %.4g%s", name, d["calibrated"], d["uncalibrated"],
+        log.info("  %-20s distance to real: calibrated %.4g, uncalibrated %.4g%s", name, d["calibrated"], d["uncalibrated"],
                  "" if d["closer"] else f"  NOT CLOSER ({result.not_closer[name]})")
     write_json_atomic(evidence, out_dir / "realism.json")
     write_text_atomic(text, out_dir / REALISTIC_PRESET)
-    if settings.install and result.closer_on_every_matched:
+    missed = sorted(set(result.not_closer) & set(MATCHED))
+    accepted = sorted(set(missed) & set(settings.accept_not_closer))
+    report["accepted_not_closer"] = accepted
+    if settings.install and set(missed) <= set(accepted):
         target = realistic_preset_path(conf)
         target.parent.mkdir(parents=True, exist_ok=True)
         write_text_atomic(text, target)
         report["installed"] = str(target)
     elif settings.install:
-        missed = sorted(set(result.not_closer) & set(MATCHED))
-        report["not_installed"] = f"not closer than the uncalibrated generator on {missed}"
+        report["not_installed"] = (f"not closer than the uncalibrated generator on {sorted(set(missed) - set(accepted))}"
+                                   " (realism.accept_not_closer names the ones accepted)")
         log.warning("calibrate target=realism: preset NOT installed: %s (it is in %s)", report["not_installed"],
                     out_dir / REALISTIC_PRESET)
     write_json_atomic(json_ready(report), out_dir / REALISM_CALIBRATION_FILE)
-    log.info("calibrate target=realism: %d candidates, objective %.3f (uncalibrated) -> %.3f (check seed %d); "
-             "wrote %s%s", result.evaluations, result.baseline_objective, result.check_objective, result.seed + 1,
+    log.info("calibrate target=realism: %d candidates, objective %.3f (uncalibrated) -> %.3f (check seeds %s); "
+             "wrote %s%s", result.evaluations, result.baseline_objective, result.check_objective, list(result.check_seeds),
              out_dir / REALISTIC_PRESET, f" and installed {report['installed']}" if "installed" in report else
              "" if settings.install else " (realism.install=true installs it as conf/data/realistic.yaml)")
     return report
