@@ -13,7 +13,7 @@ BENCHMARKS = sorted((Path(__file__).resolve().parents[1] / "benchmarks").glob("[
 
 
 def test_there_are_benchmarks():
-    assert {p.stem for p in BENCHMARKS} >= {"resume", "tracking", "reproduction", "cli_help", "recognition"}
+    assert {p.stem for p in BENCHMARKS} >= {"resume", "tracking", "reproduction", "config_speed", "recognition"}
 
 
 @pytest.mark.parametrize("path", BENCHMARKS, ids=lambda p: p.stem)

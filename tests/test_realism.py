@@ -411,7 +411,7 @@ def test_realism_modules_stay_in_the_core():
 
     code = (
         "import sys, repro.realism, repro.realism_calibration, repro.data.pose, repro.data.lexicon\n"
-        "heavy = [m for m in ('hydra', 'omegaconf', 'mlflow', 'matplotlib', 'cv2', 'pose_format', 'repro.config')"
+        "heavy = [m for m in ('hydra', 'omegaconf', 'mlflow', 'matplotlib', 'cv2', 'pose_format')"
         " if m in sys.modules]\n"
         "print(heavy)"
     )

@@ -58,7 +58,7 @@ def test_realistic_run_saves_the_evidence_and_measured_classes(realistic_run):
         np.testing.assert_allclose(np.array(ev["values"][name]["bone_cv"], dtype=float), again, rtol=1e-12)
     assert results["realism"]["real_fetched"] is False and any("realism evidence" in w for w in results["warnings"])
     assert not any(c["class"] == "calibrated" for c in results["claims"])
-    assert {c["class"] for c in results["claims"] if c["id"].startswith("table3_silhouette")} == {"measured"}
+    assert {c["class"] for c in results["claims"] if c["id"].startswith("table3_silhouette")} == {"conditioning"}  # Table III conditions the worlds: never counted
 
 
 def test_synthetic_run_saves_no_evidence(tmp_path):
