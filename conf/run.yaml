@@ -18,6 +18,7 @@ defaults:
   # last: an experiment preset overrides this file's values too (seed, cache, sweep)
   - optional experiment: null
   - override hydra/launcher: joblib2   # `-m` runs 2 jobs at a time locally (docs/tracking.md)
+  - override hydra/sweeper: compose_once   # checks a sweep's jobs without composing each one
 
 seed: 0
 

@@ -545,3 +545,59 @@ for name in ("a", "b"):
         assert client.get_run(parent).info.status == "FINISHED"
         assert all(client.get_run(j["mlflow_run_id"]).data.tags["mlflow.parentRunId"] == parent for j in jobs)
     assert len(parents) == 2
+
+
+def _sweep_master(overrides: list[str]):
+    """The composed config of `repro run -m OVERRIDES` as the sweep process holds it (with its
+    hydra node), and Hydra's config loader; GlobalHydra is left initialised for the caller."""
+    from hydra import initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+    from hydra.types import RunMode
+
+    from repro.config import register
+
+    register()
+    GlobalHydra.instance().clear()
+    initialize_config_dir(config_dir=str(CONF), version_base="1.3")
+    loader = GlobalHydra.instance().config_loader()
+    return loader.load_configuration("run", overrides, run_mode=RunMode.MULTIRUN), loader
+
+
+@pytest.mark.slow  # 8 full compositions to compare against: ~20 s under load
+def test_cheap_job_keys_equal_the_keys_of_a_full_composition():
+    """A sweep over config groups (data=, features=) and values (a nested enum, the seed, a
+    list): the run key JobConfigs derives for each job is the one the job computes from its
+    own full composition (Hydra's load_sweep_config), with one composition per distinct set of
+    group choices, not per job."""
+    from hydra.core.global_hydra import GlobalHydra
+    from omegaconf import OmegaConf
+
+    from repro.app.sweep_compose import JobConfigs, _task_config, expand_sweep
+    from repro.config import as_plain
+    from repro.experiment import run_key
+
+    command = [*SWEEP_SMALL, "tracking=none", "data=synthetic,realistic", "features=std",
+               "model.covariance_type=full,diag", "seed=0,7", "data.gestures=[wave,pick,push]"]
+    master, loader = _sweep_master(command)
+    try:
+        jobs = expand_sweep(list(master.hydra.overrides.task))
+        assert len(jobs) == 8
+        configs = JobConfigs(master, loader)
+        keys = []
+        for job in jobs:
+            full = OmegaConf.to_object(_task_config(loader.load_sweep_config(master, job)))
+            cheap = configs.settings(job)
+            assert as_plain(cheap) == as_plain(full), job
+            assert configs.run_key(job) == run_key(full), job
+            keys.append(run_key(full))
+            assert cheap.data.gestures == ["wave", "pick", "push"]
+        assert len(set(keys)) == 8  # every job its own result: the comparison is not vacuous
+        assert configs.compositions == 2  # one per data preset
+        # an override it cannot apply over a composition is composed in full: same answer
+        extra = jobs[0] + ["model={covariance_type:tied}"]
+        assert configs.settings(extra).model.covariance_type.value == "tied"
+        assert as_plain(configs.settings(extra)) == as_plain(
+            OmegaConf.to_object(_task_config(loader.load_sweep_config(master, extra))))
+        assert configs.compositions == 4
+    finally:
+        GlobalHydra.instance().clear()

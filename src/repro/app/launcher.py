@@ -3,7 +3,8 @@
 Hydra's submitit SLURM launcher submits every job of a sweep. Rerunning a cancelled sweep
 would then queue (and wait for a node for) jobs whose results already exist, only for each to
 find them and copy them (status ``skipped``). This launcher asks the resume index first
-(:func:`repro.pipeline.run_key` -> ``<cache dir>/run/``, the same lookup the job does) and
+(:func:`repro.app.sweep_resume.finished_jobs`: the job's run key -> ``<cache dir>/run/``, the
+same lookup the job does, keys derived without composing every job) and
 submits only the jobs without a registered result; the finished ones are reused in the
 sweep's own process, through the ordinary job code, so summary.csv and MLflow record them as
 ``skipped`` exactly as in a local resume. (A registered result whose files no longer check
@@ -20,6 +21,8 @@ from hydra_plugins.hydra_submitit_launcher.config import BaseQueueConf
 from hydra_plugins.hydra_submitit_launcher.submitit_launcher import SlurmLauncher
 from omegaconf import OmegaConf, open_dict
 
+from repro.app.sweep_resume import finished_jobs
+
 __all__ = ["ResumingSlurmLauncher"]
 
 log = logging.getLogger("repro.app.launcher")
@@ -34,7 +37,8 @@ class ResumingSlurmLauncher(SlurmLauncher):
 
     def launch(self, job_overrides: Sequence[Sequence[str]], initial_job_idx: int) -> Sequence[JobReturn]:
         numbered = list(enumerate((list(o) for o in job_overrides), start=initial_job_idx))
-        done = [(idx, o) for idx, o in numbered if self._has_result(o)]
+        hits = finished_jobs(self.config, [o for _, o in numbered], config_loader=self.hydra_context.config_loader)
+        done = [job for job, hit in zip(numbered, hits) if hit]
         done_idx = {idx for idx, _ in done}
         todo = [(idx, o) for idx, o in numbered if idx not in done_idx]
         log.info("resume: %d of %d jobs already have results and are not submitted; submitting %d",
@@ -44,21 +48,6 @@ class ResumingSlurmLauncher(SlurmLauncher):
         returns = {idx: self._run_here(idx, o) for idx, o in done}
         returns.update((idx, job.results()[0]) for (idx, _), job in zip(todo, jobs))
         return [returns[idx] for idx, _ in numbered]
-
-    # ------------------------------------------------------------------ which jobs are done
-
-    def _has_result(self, overrides: list[str]) -> bool:
-        from repro.cache import StageCache
-        from repro.experiment import run_key
-
-        config = self.hydra_context.config_loader.load_sweep_config(self.config, overrides)
-        with open_dict(config):
-            del config["hydra"]
-        settings = OmegaConf.to_object(config)
-        if not settings.sweep.resume:
-            return False
-        store = StageCache(settings.cache.dir, enabled=True, verify=True)
-        return store.load("run", run_key(settings)) is not None
 
     # ------------------------------------------------------------------ running them
 

@@ -8,9 +8,13 @@ same command resumes in place. Two answers to "is anything left?", cheapest firs
   since (:func:`fingerprint`: the command, every file of the config search path, the code
   version), nor any file a job wrote or read (sizes and modification times): then no job
   config is composed, no job launched and MLflow is not opened;
-* :func:`nothing_left` -- every planned job, composed again, has its results and its FINISHED
-  MLflow run under its run key (the resume index :mod:`repro.app.jobs` resumes from): the
-  jobs are then checked in the sweep's own process instead of starting workers.
+* :func:`nothing_left` -- every planned job has its results and its FINISHED MLflow run under
+  its run key (the resume index :mod:`repro.app.jobs` resumes from; keys derived by
+  :class:`~repro.app.sweep_compose.JobConfigs`, milliseconds a job): the jobs are then checked
+  in the sweep's own process instead of starting workers.
+
+:func:`finished_jobs` answers the same per job for a launcher that submits only what is left
+(:mod:`repro.app.launcher`).
 """
 from __future__ import annotations
 
@@ -18,7 +22,7 @@ import logging
 import os
 import re
 from pathlib import Path
-from typing import Any
+from typing import Any, Sequence
 
 from omegaconf import OmegaConf, open_dict, read_write
 
@@ -29,30 +33,29 @@ from repro.manifest import JOB_FILE
 from repro.app.job_record import read_json
 from repro.app.job_resume import untouched
 from repro.app.mlflow_store import resolve_uri
+from repro.app.sweep_compose import JobConfigs, expand_sweep
 
-__all__ = ["IN_PROCESS_LAUNCHER", "FINISHED_SWEEPER", "completion", "fingerprint", "finished_sweep", "nothing_left",
-           "planned_jobs", "resume_dir", "sweep_key", "use_dir"]
+__all__ = ["IN_PROCESS_LAUNCHER", "FINISHED_SWEEPER", "completion", "finished_jobs", "fingerprint", "finished_sweep",
+           "nothing_left", "planned_jobs", "resume_dir", "sweep_key", "use_dir"]
 
 log = logging.getLogger("repro.app.sweep")
 
 
 def planned_jobs(config) -> list[list[str]] | None:
-    """The job override lists Hydra's basic sweeper will launch, in job-number order (None for
-    other sweepers, whose jobs are not known in advance)."""
-    if not str(OmegaConf.select(config, "hydra.sweeper._target_") or "").endswith("BasicSweeper"):
+    """The job override lists the basic sweeper (Hydra's or :class:`~repro.app.sweep_compose.ComposeOnceSweeper`)
+    will launch, in job-number order (None for other sweepers, whose jobs are not known in advance)."""
+    if not str(OmegaConf.select(config, "hydra.sweeper._target_") or "").endswith(_BASIC_SWEEPERS):
         return None
     try:
-        from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
-        from hydra.core.override_parser.overrides_parser import OverridesParser
-
         params = OmegaConf.select(config, "hydra.sweeper.params")
-        args = [f"{k}={v}" for k, v in (OmegaConf.to_container(params).items() if params is not None else [])]
-        args += list(config.hydra.overrides.task)
-        batches = BasicSweeper.split_arguments(OverridesParser.create().parse_overrides(args), None)
-        return [list(job) for batch in batches for job in batch]
+        return expand_sweep(list(config.hydra.overrides.task), OmegaConf.to_container(params) if params is not None else None)
     except Exception as exc:  # only used to name jobs that never started
         log.debug("could not expand the sweep: %s", exc)
         return None
+
+
+# Sweepers whose jobs are the product of the overrides (:func:`~repro.app.sweep_compose.expand_sweep`).
+_BASIC_SWEEPERS = ("BasicSweeper", "ComposeOnceSweeper")
 
 
 def sweep_key(config) -> str:
@@ -102,20 +105,38 @@ def use_dir(config, sweep_dir: Path) -> None:
 IN_PROCESS_LAUNCHER = "hydra._internal.core_plugins.basic_launcher.BasicLauncher"
 
 
+def finished_jobs(config, overrides_list: Sequence[Sequence[str]], *, config_loader: Any = None) -> list[bool]:
+    """Per job (its overrides, in ``overrides_list``): whether it resumes (``sweep.resume``) and
+    its run key already has a registered result in the resume index -- the lookup the job itself
+    makes first. The keys come from :class:`~repro.app.sweep_compose.JobConfigs` (one composition
+    per distinct set of group choices), equal to the keys the jobs compute."""
+    configs = JobConfigs(config, config_loader)
+    stores: dict[str, StageCache] = {}
+    done = []
+    for overrides in overrides_list:
+        settings = configs.settings(list(overrides))
+        if not settings.sweep.resume:
+            done.append(False)
+            continue
+        store = stores.get(settings.cache.dir)
+        if store is None:
+            store = stores[settings.cache.dir] = StageCache(settings.cache.dir, enabled=True, verify=True)
+        done.append(store.load("run", run_key(settings)) is not None)
+    return done
+
+
 def nothing_left(config, planned: list[list[str]] | None, sweep_dir: Path) -> bool:
     """Whether every planned job already has complete results under its run key in this sweep
     directory, and (with tracking) a FINISHED MLflow run in this store -- by the same run key
     and registry as :mod:`repro.app.jobs` resumes from; any doubt answers False."""
     if not planned or not OmegaConf.select(config, "sweep.resume", default=False):
         return False
-    from hydra import compose
-
     tracking = OmegaConf.select(config, "tracking", default=None)
     uri = resolve_uri(tracking.uri) if tracking is not None and tracking.enabled else None
     store = StageCache(str(config.cache.dir), enabled=True, verify=False)
+    configs = JobConfigs(config)
     for num, overrides in enumerate(planned):
-        settings = OmegaConf.to_object(compose(config_name=config.hydra.job.config_name, overrides=overrides))
-        entry = store.load("run", run_key(settings))
+        entry = store.load("run", configs.run_key(overrides))
         if entry is None or Path(entry.data.get("run_dir", "")) != (sweep_dir / str(num)).resolve():
             return False
         if uri is not None and (entry.data.get("mlflow") or {}).get("tracking_uri") != uri:
