@@ -601,3 +601,57 @@ def test_cheap_job_keys_equal_the_keys_of_a_full_composition():
         assert configs.compositions == 4
     finally:
         GlobalHydra.instance().clear()
+
+
+def test_the_sweeper_checks_each_batch_with_one_composition_per_group_choice(tmp_path):
+    """ComposeOnceSweeper launches the basic sweeper's jobs, in its batches and job numbers, after
+    checking every job of a batch -- composing once per data preset, not once per job -- and a
+    job that cannot compose stops the sweep before its batch is launched, as Hydra's does."""
+    from types import SimpleNamespace
+
+    from hydra.core.global_hydra import GlobalHydra
+    from hydra.errors import ConfigCompositionException
+
+    from repro.app.sweep_compose import ComposeOnceSweeper, expand_sweep
+
+    class Counting:
+        def __init__(self, loader):
+            self.loader, self.composed = loader, 0
+
+        def load_sweep_config(self, master, overrides):
+            self.composed += 1
+            return self.loader.load_sweep_config(master, overrides)
+
+        def __getattr__(self, name):
+            return getattr(self.loader, name)
+
+    class Launcher:
+        def __init__(self):
+            self.calls = []
+
+        def launch(self, batch, initial_job_idx):
+            self.calls.append((initial_job_idx, [list(job) for job in batch]))
+            return [SimpleNamespace(return_value=None) for _ in batch]
+
+    def sweeper_for(command, max_batch_size):
+        master, loader = _sweep_master([*command, f"hydra.sweep.dir={tmp_path / 'sweep'}"])
+        sweeper = ComposeOnceSweeper(max_batch_size=max_batch_size)
+        sweeper.hydra_context = SimpleNamespace(config_loader=Counting(loader))
+        sweeper.config, sweeper.launcher = master, Launcher()
+        return sweeper, list(master.hydra.overrides.task)
+
+    try:
+        sweeper, args = sweeper_for([*SWEEP_SMALL, "tracking=none", "data=synthetic,realistic", "seed=0,1,2,3"], 3)
+        sweeper.sweep(args)
+        jobs = expand_sweep(args)
+        assert len(jobs) == 8
+        assert sweeper.launcher.calls == [(0, jobs[0:3]), (3, jobs[3:6]), (6, jobs[6:8])]
+        assert sweeper.hydra_context.config_loader.composed == 2
+        assert (tmp_path / "sweep" / "multirun.yaml").is_file()
+
+        sweeper, args = sweeper_for([*SWEEP_SMALL, "tracking=none", "model.covariance_type=full,bogus", "seed=0,1"], 2)
+        with pytest.raises(ConfigCompositionException, match="bogus"):
+            sweeper.sweep(args)
+        assert [idx for idx, _ in sweeper.launcher.calls] == [0]  # the batch holding the bad job never launched
+    finally:
+        GlobalHydra.instance().clear()

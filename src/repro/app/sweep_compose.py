@@ -15,19 +15,21 @@ previous job's (the last value of a key wins) instead of over a fresh copy. A jo
 overrides cannot be applied that way (``+key``, ``~key``, dict values, ``hydra.*`` keys, or any
 error) is composed by Hydra in full, so its config and its errors are Hydra's own.
 
-:class:`ComposeOnceSweeper` is Hydra's basic sweeper (same job list, batches and ``params``)
-checking its jobs through :class:`JobConfigs`; ``conf/run.yaml`` selects it
+:class:`ComposeOnceSweeper` is Hydra's basic sweeper (same job list -- Hydra's own expansion --,
+batches and ``params``) checking its jobs through :class:`JobConfigs`; ``conf/run.yaml`` selects it
 (``hydra/sweeper=compose_once``; ``hydra/sweeper=basic`` is Hydra's own).
 """
 from __future__ import annotations
 
 import copy
 import logging
+from pathlib import Path
 from typing import Any, Sequence
 
 from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
 from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.core.override_parser.types import Override
+from hydra.plugins.sweeper import Sweeper
 from omegaconf import DictConfig, OmegaConf, open_dict, read_write
 
 from repro.experiment import run_key
@@ -37,12 +39,14 @@ __all__ = ["ComposeOnceSweeper", "JobConfigs", "expand_sweep"]
 log = logging.getLogger("repro.app.sweep")
 
 
-def expand_sweep(arguments: Sequence[str], params: dict | None = None) -> list[list[str]]:
+def expand_sweep(arguments: Sequence[str], params: dict | None = None, *, config_loader: Any = None) -> list[list[str]]:
     """Every job's override list, in job-number order, of a basic sweep over ``params``
-    (``hydra.sweeper.params``) and the command's ``arguments`` -- the basic sweeper's own
-    expansion, unbatched."""
+    (``hydra.sweeper.params``) and the command's ``arguments`` -- Hydra's basic sweeper's own
+    expansion (its static ``split_arguments``), unbatched. ``config_loader`` resolves
+    ``glob(...)`` sweeps over config groups."""
     args = [f"{k}={v}" for k, v in (params or {}).items()] + list(arguments)
-    batches = BasicSweeper.split_arguments(OverridesParser.create().parse_overrides(args), None)
+    parser = OverridesParser.create(config_loader=config_loader)
+    batches = BasicSweeper.split_arguments(parser.parse_overrides(args), None)
     return [list(job) for batch in batches for job in batch]
 
 
@@ -154,14 +158,45 @@ class JobConfigs:
         return work
 
 
-class ComposeOnceSweeper(BasicSweeper):
-    """Hydra's basic sweeper whose check of each batch before launching it (that every job's
-    config composes) goes through :class:`JobConfigs`: one composition per distinct set of
-    config-group choices instead of one per job."""
+class ComposeOnceSweeper(Sweeper):
+    """Hydra's basic sweeper -- the product of the overrides and ``params``, launched in batches
+    of ``max_batch_size`` (None: one batch) -- whose check that every job's config composes,
+    before a batch is launched, goes through :class:`JobConfigs`: one composition per distinct
+    set of config-group choices instead of one per job."""
 
-    def validate_batch_is_legal(self, batch: Sequence[Sequence[str]]) -> None:
-        assert self.config is not None and self.hydra_context is not None
-        configs = JobConfigs(self.config, self.hydra_context.config_loader)
-        for overrides in batch:
-            configs.config(list(overrides))
-        log.debug("checked %d job configs with %d composition(s)", len(batch), configs.compositions)
+    def __init__(self, max_batch_size: int | None = None, params: dict | None = None) -> None:
+        self.max_batch_size = max_batch_size
+        self.params = dict(params or {})
+        self.hydra_context: Any = None
+        self.config: DictConfig | None = None
+        self.launcher: Any = None
+
+    def setup(self, *, hydra_context: Any, task_function: Any, config: DictConfig) -> None:
+        from hydra.core.plugins import Plugins
+
+        self.hydra_context, self.config = hydra_context, config
+        self.launcher = Plugins.instance().instantiate_launcher(hydra_context=hydra_context,
+                                                                task_function=task_function, config=config)
+
+    def sweep(self, arguments: list[str]) -> Any:
+        assert self.config is not None and self.launcher is not None
+        loader = self.hydra_context.config_loader
+        jobs = expand_sweep(arguments, self.params, config_loader=loader)
+        sweep_dir = Path(str(self.config.hydra.sweep.dir))
+        sweep_dir.mkdir(parents=True, exist_ok=True)
+        OmegaConf.save(self.config, sweep_dir / "multirun.yaml")  # as Hydra's basic sweeper does
+        size = len(jobs) if self.max_batch_size in (None, -1) else self.max_batch_size
+        if size < 1:
+            raise ValueError(f"hydra.sweeper.max_batch_size: expected a positive number or null, got {size}")
+        configs = JobConfigs(self.config, loader)
+        returns = []
+        for start in range(0, len(jobs), size):
+            batch = jobs[start:start + size]
+            for overrides in batch:  # a job that cannot compose stops the sweep before it launches
+                configs.config(overrides)
+            log.debug("checked %d job configs with %d composition(s)", len(batch), configs.compositions)
+            results = self.launcher.launch(batch, initial_job_idx=start)
+            for r in results:
+                _ = r.return_value  # raises for a failed job, as with Hydra's basic sweeper
+            returns.append(results)
+        return returns
