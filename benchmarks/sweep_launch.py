@@ -20,7 +20,9 @@ Printed for each size N (and N = 1, which gives the fixed cost):
    launch run started it), its result registered in the resume index, ``sweep.json`` marked
    complete -- so only the rerun's own cost is measured.
 
-Per-job figures are (time - fixed cost at N = 1) / N.
+Per-job figures are (time - the same time at N = 1) / N, in wall seconds and in CPU seconds (of
+the sweep process up to the launch; of the command and its children for a rerun; of this
+process for the resume check): on a shared machine the CPU figures are the stable ones.
 
 Baselines, measured in the same run, on 16 jobs: the launch with Hydra's basic sweeper
 (``hydra/sweeper=basic``), which composes every job in the sweep process before launching;
@@ -34,6 +36,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import shutil
 import signal
 import subprocess
@@ -57,9 +60,16 @@ def command(n: int, sweep_dir: Path, *extra: str) -> list[str]:
     return [str(REPRO), "run", "-m", *SMALL, f"seed=range({n})", *extra, f"hydra.sweep.dir={sweep_dir}"]
 
 
-def launch(argv: list[str], sweep_dir: Path, env: dict, timeout: float = 900) -> tuple[float, float]:
-    """Seconds from start to the ``Launching jobs`` line and to the first ``job.json``; then the
-    command (its whole process group: the sweep process and its workers) is stopped."""
+def _cpu_s(pid: int) -> float:
+    """CPU seconds (user + system) the process ``pid`` has used so far."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def launch(argv: list[str], sweep_dir: Path, env: dict, timeout: float = 900) -> tuple[float, float, float]:
+    """Seconds from start to the ``Launching jobs`` line, CPU seconds the sweep process had used
+    by then, and seconds to the first ``job.json``; then the command (its whole process group:
+    the sweep process and its workers) is stopped."""
     start = time.perf_counter()
     proc = subprocess.Popen(argv, cwd=sweep_dir.parent, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                             text=True, start_new_session=True)
@@ -71,6 +81,7 @@ def launch(argv: list[str], sweep_dir: Path, env: dict, timeout: float = 900) ->
             tail[:] = (tail + [line])[-30:]
             if not launched and "Launching jobs" in line:
                 launched.append(time.perf_counter() - start)
+                launched.append(_cpu_s(proc.pid))
 
     reader = threading.Thread(target=read, daemon=True)
     reader.start()
@@ -90,7 +101,7 @@ def launch(argv: list[str], sweep_dir: Path, env: dict, timeout: float = 900) ->
     finally:
         _stop(proc)
     reader.join(5)
-    return launched[0], first
+    return launched[0], launched[1], first
 
 
 def _stop(proc: subprocess.Popen) -> None:
@@ -111,6 +122,14 @@ def _stop(proc: subprocess.Popen) -> None:
         pass
 
 
+def timed_cpu(argv: list[str], **kwargs) -> tuple[float, float]:
+    """:func:`timed_run` plus the CPU seconds of the command and its children."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    wall = timed_run(argv, **kwargs)
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+
+
 def _master(argv: list[str]):
     """The composed config of the sweep command (as its sweep process holds it) and Hydra's loader."""
     from hydra import initialize_config_dir
@@ -126,8 +145,9 @@ def _master(argv: list[str]):
     return loader.load_configuration("run", argv[3:], run_mode=RunMode.MULTIRUN), loader
 
 
-def resume_check(n: int, sweep_dir: Path, full: bool = False) -> float:
-    """Seconds to answer "which of the N jobs are finished" (``full``: one Hydra composition per job)."""
+def resume_check(n: int, sweep_dir: Path, full: bool = False) -> tuple[float, float]:
+    """Wall and CPU seconds to answer "which of the N jobs are finished" (``full``: one Hydra
+    composition per job)."""
     from omegaconf import OmegaConf
 
     from repro.app.sweep_compose import _task_config, expand_sweep
@@ -137,14 +157,14 @@ def resume_check(n: int, sweep_dir: Path, full: bool = False) -> float:
 
     master, loader = _master(command(n, sweep_dir))
     jobs = expand_sweep(list(master.hydra.overrides.task))
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     if full:
         for job in jobs:
             settings = OmegaConf.to_object(_task_config(loader.load_sweep_config(master, job)))
             StageCache(settings.cache.dir, enabled=True, verify=True).load("run", run_key(settings))
     else:
         finished_jobs(master, jobs, config_loader=loader)
-    return time.perf_counter() - start
+    return time.perf_counter() - start, time.process_time() - cpu
 
 
 def fabricate_finished(n: int, sweep_dir: Path, real_job: Path) -> None:
@@ -218,7 +238,7 @@ def main() -> None:
         # the real first run and its rerun, 16 jobs
         real = tmp / "real16"
         first = timed_run(command(16, real), cwd=tmp, env=env)
-        rerun16 = timed_run(command(16, real), cwd=tmp, env=env, log=tmp / "rerun16.log")
+        rerun16, _ = timed_cpu(command(16, real), cwd=tmp, env=env, log=tmp / "rerun16.log")
         if "nothing changed since" not in (tmp / "rerun16.log").read_text():
             raise SystemExit("the rerun of the finished 16-job sweep did not find it complete")
         print(f"  16 jobs, first run (everything computed): {first:6.1f} s; its rerun {rerun16:5.2f} s", flush=True)
@@ -226,36 +246,40 @@ def main() -> None:
         print(f"  16 jobs, rerun with every result valid but the sweep's fingerprint changed (nothing left, each "
               f"job checked): in the sweep's process {inproc:5.2f} s; in joblib workers {workers:5.2f} s", flush=True)
 
-        base_launch, base_first = launch(command(16, tmp / "basic16", "hydra/sweeper=basic"), tmp / "basic16", env)
-        base_check = resume_check(16, tmp / "basic16", full=True)
+        base = {"launch": launch(command(16, tmp / "basic16", "hydra/sweeper=basic"), tmp / "basic16", env)[:2],
+                "resume check": resume_check(16, tmp / "basic16", full=True)}
         rows = {}
         for n in [1, *sizes]:
             sweep_dir = tmp / f"n{n}"
-            t_launch, t_first = launch(command(n, sweep_dir), sweep_dir, env)
+            t_launch, c_launch, t_first = launch(command(n, sweep_dir), sweep_dir, env)
             check = resume_check(n, sweep_dir)
             fabricate_finished(n, sweep_dir, real / "0")
             log = tmp / f"rerun{n}.log"
-            t_rerun = timed_run(command(n, sweep_dir), cwd=tmp, env=env, log=log)
+            rerun = timed_cpu(command(n, sweep_dir), cwd=tmp, env=env, log=log)
             if "nothing changed since" not in log.read_text():
                 raise SystemExit(f"the rerun of the finished {n}-job sweep did not find it complete")
-            rows[n] = (t_launch, t_first, check, t_rerun)
-            print(f"  {n:5d} job(s): launch {t_launch:6.2f} s (first job started {t_first:6.2f} s), resume check "
-                  f"{check:6.2f} s, rerun of the finished sweep {t_rerun:6.2f} s", flush=True)
-        fixed_launch, _, _, fixed_rerun = rows[1]
-        base_per_launch = (base_launch - fixed_launch) / 16
-        base_per_check = base_check / 16
-        print(f"  baseline, 16 jobs: Hydra's basic sweeper, launch {base_launch:.2f} s (first job {base_first:.2f} s), "
-              f"{base_per_launch * 1000:.0f} ms/job over the fixed cost; resume check with one full composition "
-              f"per job {base_check:.2f} s, {base_per_check * 1000:.0f} ms/job")
-        print(f"  fixed cost (1 job): launch {fixed_launch:.2f} s, rerun {fixed_rerun:.2f} s")
-        print("  per job, (time - fixed cost) / N; resume check: time / N; target <= 50 ms/job:")
+            rows[n] = {"launch": (t_launch, c_launch), "resume check": check, "rerun": rerun}
+            print(f"  {n:5d} job(s), wall / CPU s: launch {t_launch:6.2f} / {c_launch:5.2f} (first job started at "
+                  f"{t_first:6.2f}), resume check {check[0]:6.2f} / {check[1]:5.2f}, rerun of the finished sweep "
+                  f"{rerun[0]:6.2f} / {rerun[1]:5.2f}", flush=True)
+        fixed = rows[1]
+
+        def per_job(times: dict, n: int) -> dict:
+            return {k: tuple((t - f) / n for t, f in zip(times[k], fixed[k])) for k in times}
+
+        base_per = per_job(base, 16)
+        print("  fixed cost (1 job), wall / CPU s: " + ", ".join(f"{k} {w:.2f} / {c:.2f}" for k, (w, c) in fixed.items()))
+        print("  baseline, 16 jobs, one Hydra composition per job (launch: hydra/sweeper=basic; resume check: "
+              "load_sweep_config per job), per job over the fixed cost, wall / CPU: "
+              + ", ".join(f"{k} {w * 1000:.0f} / {c * 1000:.0f} ms" for k, (w, c) in base_per.items()))
+        print("  per job, (time - fixed cost) / N, wall / CPU ms; target <= 50 ms/job:")
         for n in sizes:
-            t_launch, _, check, t_rerun = rows[n]
-            per = {"launch": (t_launch - fixed_launch) / n, "resume check": check / n, "rerun": (t_rerun - fixed_rerun) / n}
-            ratio = {"launch": base_per_launch, "resume check": base_per_check}
-            text = ", ".join(f"{k} {v * 1000:6.1f} ms" + (f" (baseline / this {ratio[k] / max(v, 1e-4):5.1f})" if k in ratio else "")
-                             for k, v in per.items())
-            print(f"    {n:5d} jobs: {text}   target: {'met' if max(per.values()) <= TARGET_S else 'NOT met'}")
+            per = per_job(rows[n], n)
+            text = ", ".join(f"{k} {w * 1000:6.1f} / {c * 1000:5.1f}"
+                             + (f" (baseline / this, CPU: {base_per[k][1] / max(c, 1e-4):5.1f})" if k in base_per else "")
+                             for k, (w, c) in per.items())
+            met = max(w for w, _ in per.values()) <= TARGET_S
+            print(f"    {n:5d} jobs: {text}   target (wall): {'met' if met else 'NOT met'}")
         print(f"  load average at the end {os.getloadavg()[0]:.1f}")
 
 

@@ -655,3 +655,31 @@ def test_the_sweeper_checks_each_batch_with_one_composition_per_group_choice(tmp
         assert [idx for idx, _ in sweeper.launcher.calls] == [0]  # the batch holding the bad job never launched
     finally:
         GlobalHydra.instance().clear()
+
+
+def test_finished_jobs_finds_the_registered_results_by_the_jobs_own_run_key(tmp_path):
+    """finished_jobs (the SLURM launcher's question before submitting): a job is finished when its
+    own run key (a full composition's) has a registered result in the cache its config names,
+    and never with sweep.resume=false."""
+    from hydra.core.global_hydra import GlobalHydra
+    from omegaconf import OmegaConf
+
+    from repro.app.sweep_compose import _task_config, expand_sweep
+    from repro.app.sweep_resume import finished_jobs
+    from repro.cache import CacheEntry, StageCache
+    from repro.experiment import run_key
+
+    cache = tmp_path / "cache"
+    try:
+        for resume in ("true", "false"):
+            master, loader = _sweep_master([*SWEEP_SMALL, "tracking=none", f"cache.dir={cache}",
+                                            f"sweep.resume={resume}", "data=synthetic,realistic", "seed=0,1"])
+            jobs = expand_sweep(list(master.hydra.overrides.task))
+            if resume == "true":
+                settings = OmegaConf.to_object(_task_config(loader.load_sweep_config(master, jobs[2])))
+                StageCache(str(cache), enabled=True).store("run", run_key(settings), CacheEntry(data={"run_dir": "x"}))
+                assert finished_jobs(master, jobs, config_loader=loader) == [False, False, True, False]
+            else:
+                assert finished_jobs(master, jobs, config_loader=loader) == [False] * 4
+    finally:
+        GlobalHydra.instance().clear()
