@@ -3,22 +3,22 @@
 Tiny jobs: the test suite's small data, ``tracking=none``, the local (joblib) launcher,
 ``seed=range(N)``, one fresh stage cache and resume index for the whole benchmark.
 
-Printed for each size N (and N = 1, which gives the fixed cost):
+Printed first: a real 16-job sweep (everything computed), its rerun, and a rerun that cannot be
+taken as unchanged (every job launched, each finding its own result). Then for each size N (and
+N = 1, which gives the fixed cost):
 
 1. **launch**: wall time from starting ``repro run -m ... seed=range(N)`` to the launcher's
    ``Launching jobs`` line (everything the sweep process does before handing jobs to the
    workers) and to the first job's ``job.json`` (a worker started a job); the command is then
    stopped: the jobs themselves are not measured.
 2. **resume check**: :func:`repro.app.sweep_resume.finished_jobs` over the N jobs, in this
-   process (what the SLURM launcher asks before submitting; the callback's ``nothing_left``
-   derives the same keys).
+   process (what the SLURM launcher asks before submitting).
 3. **rerun of a finished sweep**: wall time of the same command run again once every job has
-   finished. At N = 16 the first run is real (its wall time is printed too). At larger N the
-   jobs are made trivial: the finished state is written by this benchmark from the one real
-   job -- each job directory a copy of that job's files, its ``job.json`` carrying its own run
-   key (derived by ``JobConfigs`` and checked against the key the job itself wrote when the
-   launch run started it), its result registered in the resume index, ``sweep.json`` marked
-   complete -- so only the rerun's own cost is measured.
+   finished. The jobs are made trivial: the finished state is written by this benchmark from
+   the one real job -- each job directory a copy of that job's files, its ``job.json`` carrying
+   its own run key (derived by ``JobConfigs`` and checked against the key the job itself wrote
+   when the launch run started it), its result registered in the resume index, ``sweep.json``
+   marked complete -- so only the rerun's own cost is measured.
 
 Per-job figures are (time - the same time at N = 1) / N, in wall seconds and in CPU seconds (of
 the sweep process up to the launch; of the command and its children for a rerun; of this
@@ -40,7 +40,6 @@ import resource
 import shutil
 import signal
 import subprocess
-import sys
 import tempfile
 import threading
 import time
@@ -205,23 +204,16 @@ def fabricate_finished(n: int, sweep_dir: Path, real_job: Path) -> None:
     write_json(state, sweep_dir / SWEEP_FILE)
 
 
-def nothing_left_reruns(real: Path, tmp: Path, env: dict) -> tuple[float, float]:
-    """Seconds of a rerun of the finished 16-job sweep ``real`` that the callback cannot take
-    as unchanged (``MLFLOW_TRACKING_URI``, which the configs read, differs; tracking is off so
-    nothing else does) but finds nothing left in: its jobs checked in the sweep's own process
-    (``IN_PROCESS_LAUNCHER``, as shipped), then, for comparison, in the joblib workers."""
-    times = []
-    for i, launcher in enumerate((None, "hydra_plugins.hydra_joblib_launcher.joblib_launcher.JoblibLauncher")):
-        patch = "" if launcher is None else f"import repro.app.sweep as s; s.IN_PROCESS_LAUNCHER = {launcher!r}; "
-        argv = [sys.executable, "-c", f"import sys; {patch}from repro.app.cli import main; sys.exit(main())",
-                *command(16, real)[1:]]
-        log = tmp / f"nothing-left{i}.log"
-        times.append(timed_run(argv, cwd=tmp, env={**env, "MLFLOW_TRACKING_URI": f"sqlite:///{tmp}/unused{i}.db"},
-                               log=log))
-        text = log.read_text()
-        if "checking them in this process" not in text or "16 skipped" not in text:
-            raise SystemExit(f"the nothing-left rerun did not find every job done:\n{text[-2000:]}")
-    return times[0], times[1]
+def changed_rerun(real: Path, tmp: Path, env: dict) -> float:
+    """Seconds of a rerun of the finished 16-job sweep ``real`` that the callback cannot take as
+    unchanged (``MLFLOW_TRACKING_URI``, which the configs read, differs; tracking is off, so
+    nothing else does): every job is launched and finds its own result."""
+    log = tmp / "changed-rerun.log"
+    wall = timed_run(command(16, real), cwd=tmp, env={**env, "MLFLOW_TRACKING_URI": f"sqlite:///{tmp}/unused.db"},
+                     log=log)
+    if "16 skipped" not in log.read_text():
+        raise SystemExit(f"the changed rerun did not skip every job:\n{log.read_text()[-2000:]}")
+    return wall
 
 
 def main() -> None:
@@ -242,9 +234,8 @@ def main() -> None:
         if "nothing changed since" not in (tmp / "rerun16.log").read_text():
             raise SystemExit("the rerun of the finished 16-job sweep did not find it complete")
         print(f"  16 jobs, first run (everything computed): {first:6.1f} s; its rerun {rerun16:5.2f} s", flush=True)
-        inproc, workers = nothing_left_reruns(real, tmp, env)
-        print(f"  16 jobs, rerun with every result valid but the sweep's fingerprint changed (nothing left, each "
-              f"job checked): in the sweep's process {inproc:5.2f} s; in joblib workers {workers:5.2f} s", flush=True)
+        print(f"  16 jobs, rerun with every result valid but the sweep's fingerprint changed (each job launched, "
+              f"checks its files and is skipped): {changed_rerun(real, tmp, env):5.2f} s", flush=True)
 
         base = {"launch": launch(command(16, tmp / "basic16", "hydra/sweeper=basic"), tmp / "basic16", env)[:2],
                 "resume check": resume_check(16, tmp / "basic16", full=True)}

@@ -603,6 +603,7 @@ def test_cheap_job_keys_equal_the_keys_of_a_full_composition():
         GlobalHydra.instance().clear()
 
 
+@pytest.mark.slow  # composes several configs: 10-45 s under load
 def test_the_sweeper_checks_each_batch_with_one_composition_per_group_choice(tmp_path):
     """ComposeOnceSweeper launches the basic sweeper's jobs, in its batches and job numbers, after
     checking every job of a batch -- composing once per data preset, not once per job -- and a
@@ -657,6 +658,7 @@ def test_the_sweeper_checks_each_batch_with_one_composition_per_group_choice(tmp
         GlobalHydra.instance().clear()
 
 
+@pytest.mark.slow  # composes several configs: 10-45 s under load
 def test_finished_jobs_finds_the_registered_results_by_the_jobs_own_run_key(tmp_path):
     """finished_jobs (the SLURM launcher's question before submitting): a job is finished when its
     own run key (a full composition's) has a registered result in the cache its config names,

@@ -29,8 +29,8 @@ from repro.atomic import atomic_path
 from repro.config import register_resolvers
 from repro.config.stages import TrackingConfig
 from repro.app.job_record import read_json, write_json
-from repro.app.sweep_resume import (FINISHED_SWEEPER, IN_PROCESS_LAUNCHER, completion, fingerprint, finished_sweep,
-                                    nothing_left, planned_jobs, resume_dir, sweep_key, use_dir)
+from repro.app.sweep_resume import (FINISHED_SWEEPER, completion, fingerprint, finished_sweep, planned_jobs, resume_dir,
+                                    sweep_key, use_dir)
 from repro.app.sweep_summary import (AGGREGATE_FILE, AGGREGATE_LONG_FILE, SUMMARY_FILE, aggregate_rows, collect_jobs,
                                      outcome_of, sweep_params, write_summary)
 from repro.manifest import SWEEP_FILE
@@ -98,16 +98,6 @@ class SweepCallback(Callback):
                 log.debug("could not fingerprint the sweep: %s", exc)
         if resumed and self._resume_finished(config, sweep_dir):
             return
-        if resumed:
-            try:
-                idle = nothing_left(config, self.state["planned"], sweep_dir)
-            except Exception as exc:  # only an optimisation: the jobs then find out themselves
-                log.debug("could not check the sweep's earlier results: %s", exc)
-                idle = False
-            if idle:
-                log.info("resume: all %d jobs of %s are done; checking them in this process", len(self.state["planned"]), sweep_dir)
-                with read_write(config), open_dict(config):
-                    config.hydra.launcher = {"_target_": IN_PROCESS_LAUNCHER}
         # Hydra turns an exception in a callback into a warning and goes on, so failures here
         # are logged as errors; the jobs then run (and are tracked) without a parent run.
         try:

@@ -1,20 +1,17 @@
 """Where a rerun of a sweep finds its earlier self, and whether anything is left to do.
 
 :func:`resume_dir` names the sweep directory after the command (or ``sweep.name``) so that the
-same command resumes in place. Two answers to "is anything left?", cheapest first:
+same command resumes in place. Whether anything is left to do:
 
 * :func:`finished_sweep` -- the sweep ended complete last time (``sweep.json`` ``complete``,
   written by :func:`completion`) and nothing its jobs were composed or keyed from has changed
   since (:func:`fingerprint`: the command, every file of the config search path, the code
   version), nor any file a job wrote or read (sizes and modification times): then no job
-  config is composed, no job launched and MLflow is not opened;
-* :func:`nothing_left` -- every planned job has its results and its FINISHED MLflow run under
-  its run key (the resume index :mod:`repro.app.jobs` resumes from; keys derived by
-  :class:`~repro.app.sweep_compose.JobConfigs`, milliseconds a job): the jobs are then checked
-  in the sweep's own process instead of starting workers.
-
-:func:`finished_jobs` answers the same per job for a launcher that submits only what is left
-(:mod:`repro.app.launcher`).
+  config is composed, no job launched and MLflow is not opened; otherwise every job is
+  launched and finds its own earlier result (the resume index of :mod:`repro.app.jobs`);
+* :func:`finished_jobs` -- per job, whether its run key has a registered result (keys derived
+  by :class:`~repro.app.sweep_compose.JobConfigs`, milliseconds a job), for a launcher that
+  submits only what is left (:mod:`repro.app.launcher`).
 """
 from __future__ import annotations
 
@@ -35,8 +32,8 @@ from repro.app.job_resume import untouched
 from repro.app.mlflow_store import resolve_uri
 from repro.app.sweep_compose import JobConfigs, expand_sweep
 
-__all__ = ["IN_PROCESS_LAUNCHER", "FINISHED_SWEEPER", "completion", "finished_jobs", "fingerprint", "finished_sweep",
-           "nothing_left", "planned_jobs", "resume_dir", "sweep_key", "use_dir"]
+__all__ = ["FINISHED_SWEEPER", "completion", "finished_jobs", "fingerprint", "finished_sweep", "planned_jobs",
+           "resume_dir", "sweep_key", "use_dir"]
 
 log = logging.getLogger("repro.app.sweep")
 
@@ -99,12 +96,6 @@ def use_dir(config, sweep_dir: Path) -> None:
         config.hydra.overrides.hydra.append("hydra.sweep.dir='{}'".format(str(sweep_dir).replace("'", "\\'")))
 
 
-# Hydra's basic launcher (Hydra accepts only its own or hydra_plugins launchers): a resumed
-# sweep with nothing left to compute runs its skipped jobs in the sweep's own process instead
-# of starting workers, whose imports alone cost seconds each. Set by code, never composed.
-IN_PROCESS_LAUNCHER = "hydra._internal.core_plugins.basic_launcher.BasicLauncher"
-
-
 def finished_jobs(config, overrides_list: Sequence[Sequence[str]], *, config_loader: Any = None) -> list[bool]:
     """Per job (its overrides, in ``overrides_list``): whether it resumes (``sweep.resume``) and
     its run key already has a registered result in the resume index -- the lookup the job itself
@@ -123,25 +114,6 @@ def finished_jobs(config, overrides_list: Sequence[Sequence[str]], *, config_loa
             store = stores[settings.cache.dir] = StageCache(settings.cache.dir, enabled=True, verify=True)
         done.append(store.load("run", run_key(settings)) is not None)
     return done
-
-
-def nothing_left(config, planned: list[list[str]] | None, sweep_dir: Path) -> bool:
-    """Whether every planned job already has complete results under its run key in this sweep
-    directory, and (with tracking) a FINISHED MLflow run in this store -- by the same run key
-    and registry as :mod:`repro.app.jobs` resumes from; any doubt answers False."""
-    if not planned or not OmegaConf.select(config, "sweep.resume", default=False):
-        return False
-    tracking = OmegaConf.select(config, "tracking", default=None)
-    uri = resolve_uri(tracking.uri) if tracking is not None and tracking.enabled else None
-    store = StageCache(str(config.cache.dir), enabled=True, verify=False)
-    configs = JobConfigs(config)
-    for num, overrides in enumerate(planned):
-        entry = store.load("run", configs.run_key(overrides))
-        if entry is None or Path(entry.data.get("run_dir", "")) != (sweep_dir / str(num)).resolve():
-            return False
-        if uri is not None and (entry.data.get("mlflow") or {}).get("tracking_uri") != uri:
-            return False
-    return True
 
 
 # A sweeper that launches nothing (src/hydra_plugins/repro_launcher): a sweep found complete.
