@@ -104,21 +104,25 @@ def launch(argv: list[str], sweep_dir: Path, env: dict, timeout: float = 900) ->
 
 
 def _stop(proc: subprocess.Popen) -> None:
-    """Ctrl-C to the command's process group, then SIGKILL for whatever is left of it."""
-    for sig, wait in ((signal.SIGINT, 20), (signal.SIGKILL, 10)):
-        try:
-            os.killpg(proc.pid, sig)
-        except ProcessLookupError:
-            return
-        try:
-            proc.wait(wait)
-            time.sleep(0.5)  # the workers leave the group after the sweep process
-        except subprocess.TimeoutExpired:
-            pass
+    """Ctrl-C to the command's process group, then SIGKILL until no process of the group is left:
+    a worker still writing its job directory would race with :func:`fabricate_finished`."""
     try:
-        os.killpg(proc.pid, signal.SIGKILL)
+        os.killpg(proc.pid, signal.SIGINT)
+        proc.wait(20)
     except ProcessLookupError:
         pass
+    except subprocess.TimeoutExpired:
+        pass
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            return
+        if proc.poll() is None:
+            proc.wait()
+        time.sleep(0.2)
+    raise SystemExit(f"process group {proc.pid} still alive 60 s after SIGKILL")
 
 
 def timed_cpu(argv: list[str], **kwargs) -> tuple[float, float]:
@@ -172,7 +176,7 @@ def fabricate_finished(n: int, sweep_dir: Path, real_job: Path) -> None:
     from repro.app.job_record import read_json, write_json
     from repro.app.job_resume import register
     from repro.app.sweep_compose import JobConfigs, expand_sweep
-    from repro.app.sweep_resume import completion
+    from repro.app.sweep_resume import completion, finished_sweep
     from repro.cache import StageCache
     from repro.manifest import JOB_FILE, RESULTS_FILE, SWEEP_FILE
 
@@ -202,6 +206,9 @@ def fabricate_finished(n: int, sweep_dir: Path, real_job: Path) -> None:
     state["complete"] = completion(state, rows)
     assert state["complete"], "the fabricated sweep is not complete"
     write_json(state, sweep_dir / SWEEP_FILE)
+    # the rerun's own check, here: a state it would not take would send the rerun through every job
+    if not finished_sweep(master, state, jobs, sweep_dir.resolve(), fingerprint_now=state["fingerprint"]):
+        raise SystemExit(f"{sweep_dir}: the finished state written is not one a rerun takes as complete")
 
 
 def changed_rerun(real: Path, tmp: Path, env: dict) -> float:
@@ -219,6 +226,8 @@ def changed_rerun(real: Path, tmp: Path, env: dict) -> float:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", default="16,256,1000", help="sweep sizes (comma-separated)")
+    parser.add_argument("--changed", action="store_true",
+                        help="also time a 16-job rerun the callback cannot take as unchanged (every job launched)")
     args = parser.parse_args()
     sizes = sorted({int(s) for s in args.sizes.split(",")} | {16})
     with tempfile.TemporaryDirectory(prefix="repro-sweep-launch-") as tmp_name:
@@ -234,8 +243,9 @@ def main() -> None:
         if "nothing changed since" not in (tmp / "rerun16.log").read_text():
             raise SystemExit("the rerun of the finished 16-job sweep did not find it complete")
         print(f"  16 jobs, first run (everything computed): {first:6.1f} s; its rerun {rerun16:5.2f} s", flush=True)
-        print(f"  16 jobs, rerun with every result valid but the sweep's fingerprint changed (each job launched, "
-              f"checks its files and is skipped): {changed_rerun(real, tmp, env):5.2f} s", flush=True)
+        if args.changed:
+            print(f"  16 jobs, rerun with every result valid but the sweep's fingerprint changed (each job launched, "
+                  f"checks its files and is skipped): {changed_rerun(real, tmp, env):5.2f} s", flush=True)
 
         base = {"launch": launch(command(16, tmp / "basic16", "hydra/sweeper=basic"), tmp / "basic16", env)[:2],
                 "resume check": resume_check(16, tmp / "basic16", full=True)}
