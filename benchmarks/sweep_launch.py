@@ -199,8 +199,8 @@ def fabricate_finished(n: int, sweep_dir: Path, real_job: Path) -> None:
         shutil.rmtree(job_dir, ignore_errors=True)
         shutil.copytree(real_job, job_dir, ignore=shutil.ignore_patterns(JOB_FILE, ".hydra"))
         (job_dir / RESULTS_FILE).write_text(json.dumps({**results, "run_key": key}))
-        write_json({**template, "status": "ok", "run_key": key, "overrides": job, "job_num": num, "sweep_id": state["sweep_id"],
-                    "output_dir": str(job_dir.resolve()), "inputs": {}}, job_dir / JOB_FILE)
+        write_json({**template, "status": "ok", "run_key": key, "overrides": job, "job_num": num,
+                    "sweep_id": state["sweep_id"], "output_dir": str(job_dir.resolve()), "inputs": {}}, job_dir / JOB_FILE)
         register(store, key, job_dir)
         rows.append({"job_num": num, "status": "ok", "run_key": key})
     state["complete"] = completion(state, rows)

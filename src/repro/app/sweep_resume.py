@@ -39,13 +39,15 @@ log = logging.getLogger("repro.app.sweep")
 
 
 def planned_jobs(config) -> list[list[str]] | None:
-    """The job override lists the basic sweeper (Hydra's or :class:`~repro.app.sweep_compose.ComposeOnceSweeper`)
-    will launch, in job-number order (None for other sweepers, whose jobs are not known in advance)."""
+    """The job override lists the basic sweeper (Hydra's, or
+    :class:`~repro.app.sweep_compose.ComposeOnceSweeper`) will launch, in job-number order (None
+    for other sweepers, whose jobs are not known in advance)."""
     if not str(OmegaConf.select(config, "hydra.sweeper._target_") or "").endswith(_BASIC_SWEEPERS):
         return None
     try:
         params = OmegaConf.select(config, "hydra.sweeper.params")
-        return expand_sweep(list(config.hydra.overrides.task), OmegaConf.to_container(params) if params is not None else None)
+        return expand_sweep(list(config.hydra.overrides.task),
+                            OmegaConf.to_container(params) if params is not None else None)
     except Exception as exc:  # only used to name jobs that never started
         log.debug("could not expand the sweep: %s", exc)
         return None
