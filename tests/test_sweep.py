@@ -545,3 +545,143 @@ for name in ("a", "b"):
         assert client.get_run(parent).info.status == "FINISHED"
         assert all(client.get_run(j["mlflow_run_id"]).data.tags["mlflow.parentRunId"] == parent for j in jobs)
     assert len(parents) == 2
+
+
+def _sweep_master(overrides: list[str]):
+    """The composed config of `repro run -m OVERRIDES` as the sweep process holds it (with its
+    hydra node), and Hydra's config loader; GlobalHydra is left initialised for the caller."""
+    from hydra import initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+    from hydra.types import RunMode
+
+    from repro.config import register
+
+    register()
+    GlobalHydra.instance().clear()
+    initialize_config_dir(config_dir=str(CONF), version_base="1.3")
+    loader = GlobalHydra.instance().config_loader()
+    return loader.load_configuration("run", overrides, run_mode=RunMode.MULTIRUN), loader
+
+
+@pytest.mark.slow  # 8 full compositions to compare against: ~20 s under load
+def test_cheap_job_keys_equal_the_keys_of_a_full_composition():
+    """A sweep over config groups (data=, features=) and values (a nested enum, the seed, a
+    list): the run key JobConfigs derives for each job is the one the job computes from its
+    own full composition (Hydra's load_sweep_config), with one composition per distinct set of
+    group choices, not per job."""
+    from hydra.core.global_hydra import GlobalHydra
+    from omegaconf import OmegaConf
+
+    from repro.app.sweep_compose import JobConfigs, _task_config, expand_sweep
+    from repro.config import as_plain
+    from repro.experiment import run_key
+
+    command = [*SWEEP_SMALL, "tracking=none", "data=synthetic,realistic", "features=std",
+               "model.covariance_type=full,diag", "seed=0,7", "data.gestures=[wave,pick,push]"]
+    master, loader = _sweep_master(command)
+    try:
+        jobs = expand_sweep(list(master.hydra.overrides.task))
+        assert len(jobs) == 8
+        configs = JobConfigs(master, loader)
+        keys = []
+        for job in jobs:
+            full = OmegaConf.to_object(_task_config(loader.load_sweep_config(master, job)))
+            cheap = configs.settings(job)
+            assert as_plain(cheap) == as_plain(full), job
+            assert configs.run_key(job) == run_key(full), job
+            keys.append(run_key(full))
+            assert cheap.data.gestures == ["wave", "pick", "push"]
+        assert len(set(keys)) == 8  # every job its own result: the comparison is not vacuous
+        assert configs.compositions == 2  # one per data preset
+        # an override it cannot apply over a composition is composed in full: same answer
+        extra = jobs[0] + ["model={covariance_type:tied}"]
+        assert configs.settings(extra).model.covariance_type.value == "tied"
+        assert as_plain(configs.settings(extra)) == as_plain(
+            OmegaConf.to_object(_task_config(loader.load_sweep_config(master, extra))))
+        assert configs.compositions == 4
+    finally:
+        GlobalHydra.instance().clear()
+
+
+@pytest.mark.slow  # composes several configs: 10-45 s under load
+def test_the_sweeper_checks_each_batch_with_one_composition_per_group_choice(tmp_path):
+    """ComposeOnceSweeper launches the basic sweeper's jobs, in its batches and job numbers, after
+    checking every job of a batch -- composing once per data preset, not once per job -- and a
+    job that cannot compose stops the sweep before its batch is launched, as Hydra's does."""
+    from types import SimpleNamespace
+
+    from hydra.core.global_hydra import GlobalHydra
+    from hydra.errors import ConfigCompositionException
+
+    from repro.app.sweep_compose import ComposeOnceSweeper, expand_sweep
+
+    class Counting:
+        def __init__(self, loader):
+            self.loader, self.composed = loader, 0
+
+        def load_sweep_config(self, master, overrides):
+            self.composed += 1
+            return self.loader.load_sweep_config(master, overrides)
+
+        def __getattr__(self, name):
+            return getattr(self.loader, name)
+
+    class Launcher:
+        def __init__(self):
+            self.calls = []
+
+        def launch(self, batch, initial_job_idx):
+            self.calls.append((initial_job_idx, [list(job) for job in batch]))
+            return [SimpleNamespace(return_value=None) for _ in batch]
+
+    def sweeper_for(command, max_batch_size):
+        master, loader = _sweep_master([*command, f"hydra.sweep.dir={tmp_path / 'sweep'}"])
+        sweeper = ComposeOnceSweeper(max_batch_size=max_batch_size)
+        sweeper.hydra_context = SimpleNamespace(config_loader=Counting(loader))
+        sweeper.config, sweeper.launcher = master, Launcher()
+        return sweeper, list(master.hydra.overrides.task)
+
+    try:
+        sweeper, args = sweeper_for([*SWEEP_SMALL, "tracking=none", "data=synthetic,realistic", "seed=0,1,2,3"], 3)
+        sweeper.sweep(args)
+        jobs = expand_sweep(args)
+        assert len(jobs) == 8
+        assert sweeper.launcher.calls == [(0, jobs[0:3]), (3, jobs[3:6]), (6, jobs[6:8])]
+        assert sweeper.hydra_context.config_loader.composed == 2
+        assert (tmp_path / "sweep" / "multirun.yaml").is_file()
+
+        sweeper, args = sweeper_for([*SWEEP_SMALL, "tracking=none", "model.covariance_type=full,bogus", "seed=0,1"], 2)
+        with pytest.raises(ConfigCompositionException, match="bogus"):
+            sweeper.sweep(args)
+        assert [idx for idx, _ in sweeper.launcher.calls] == [0]  # the batch holding the bad job never launched
+    finally:
+        GlobalHydra.instance().clear()
+
+
+@pytest.mark.slow  # composes several configs: 10-45 s under load
+def test_finished_jobs_finds_the_registered_results_by_the_jobs_own_run_key(tmp_path):
+    """finished_jobs (the SLURM launcher's question before submitting): a job is finished when its
+    own run key (a full composition's) has a registered result in the cache its config names,
+    and never with sweep.resume=false."""
+    from hydra.core.global_hydra import GlobalHydra
+    from omegaconf import OmegaConf
+
+    from repro.app.sweep_compose import _task_config, expand_sweep
+    from repro.app.sweep_resume import finished_jobs
+    from repro.cache import CacheEntry, StageCache
+    from repro.experiment import run_key
+
+    cache = tmp_path / "cache"
+    try:
+        for resume in ("true", "false"):
+            master, loader = _sweep_master([*SWEEP_SMALL, "tracking=none", f"cache.dir={cache}",
+                                            f"sweep.resume={resume}", "data=synthetic,realistic", "seed=0,1"])
+            jobs = expand_sweep(list(master.hydra.overrides.task))
+            if resume == "true":
+                settings = OmegaConf.to_object(_task_config(loader.load_sweep_config(master, jobs[2])))
+                StageCache(str(cache), enabled=True).store("run", run_key(settings), CacheEntry(data={"run_dir": "x"}))
+                assert finished_jobs(master, jobs, config_loader=loader) == [False, False, True, False]
+            else:
+                assert finished_jobs(master, jobs, config_loader=loader) == [False] * 4
+    finally:
+        GlobalHydra.instance().clear()
