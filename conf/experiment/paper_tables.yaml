@@ -1,14 +1,12 @@
 # @package _global_
-# The paper's protocol -- 80 training videos, 8 test videos, the 50-person real-time test,
-# variance features, K = 4 full-covariance GMM fitted with the paper's EM, majority vote -- with
-# 20 replicate seeds (1000-1019). Every world of a multiverse (`repro multiverse`,
-# conf/multiverse/) is this protocol on the generator's defaults plus the world's knobs; the
-# reproduction's verdicts are the multiverse's. Run alone (`make reproduce`'s single run, shown
-# below the multiverse section as ONE world) it uses data calibrated to Table III's training
-# silhouette (conf/data/paper_calibrated.yaml, written by `repro calibrate`): its verdicts are
-# that world's, and its Table III claims are conditioning / calibrated, never evidence.
+# The paper's protocol -- 80 training videos, 8 test videos, the 50-person real-time test (one
+# test each: "out of 50 tests"), variance features, K = 4 full-covariance GMM fitted with the
+# paper's EM, majority vote -- with 20 replicate seeds (1000-1019). Every world of a multiverse
+# (`repro multiverse`, conf/multiverse/) is this protocol on the generator's defaults plus the
+# world's knobs; the reproduction's verdicts are the multiverse's. Run alone (`make reproduce`'s
+# single run, shown below the multiverse section as ONE world) it uses the generator's defaults,
+# not a preset tuned to the paper: no verdict rests on data=paper_calibrated.
 defaults:
-  - override /data: paper_calibrated
   - override /eval: holdout
 experiment: paper_tables
 seed: 1000

@@ -28,12 +28,6 @@ knobs:
     low: 2
     high: 10
     why: "80 training videos, but from how many people is not stated"
-  - name: tests_per_person
-    target: splits.people_gestures_per_person
-    integer: true
-    low: 1
-    high: 4
-    why: "the real-time test has 50 people; how many gestures each performed is not stated"
   - name: finger_bone_spread
     target: persons.finger_bone_spread
     range_from: realism
