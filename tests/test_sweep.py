@@ -379,9 +379,9 @@ def test_rerunning_a_sweep_resumes_in_place_and_counts_each_job_once(tmp_path, t
     # per-group mean and interval on the parent, equal to aggregate.csv's
     aggregate = _rows(sweep_dir / "aggregate.csv")
     full = next(a for a in aggregate if a["model.covariance_type"] == "full")
-    key = next(k for k in parent.data.metrics if k.endswith("/silhouette_train_mean") and "full" in k)
+    key = "model.covariance_type:full/silhouette_train/mean"
     assert parent.data.metrics[key] == pytest.approx(float(full["silhouette_train_mean"]))
-    assert parent.data.metrics[key.replace("_mean", "_ci_low")] == pytest.approx(float(full["silhouette_train_ci_low"]))
+    assert parent.data.metrics[key.replace("/mean", "/ci_low")] == pytest.approx(float(full["silhouette_train_ci_low"]))
     # the docs' recipe (docs/tracking.md) counts 2 seeds per group
     mlflow.set_tracking_uri(uri)
     df = mlflow.search_runs(experiment_names=["repro"])
@@ -409,10 +409,11 @@ def test_rerunning_a_sweep_resumes_in_place_and_counts_each_job_once(tmp_path, t
     assert len(live) == 5 and len([r for r in live if r.data.tags.get("mlflow.parentRunId") == parent.info.run_id]) == 4
 
 
-def test_a_tracked_sweep_logs_each_job_in_its_worker_under_one_complete_parent(tmp_path, tracking_env):
-    """A tracked joblib sweep: each job logs its own directory in its worker process, nested
-    under the parent the sweep opened at its start; the parent has the sweep's params, the
-    counts and per-group metrics, the tables as artefacts, and ends FINISHED."""
+def test_a_tracked_local_sweep_logs_its_jobs_from_its_own_process_under_one_complete_parent(tmp_path, tracking_env):
+    """A tracked joblib sweep: the sweep's process logs each finished job directory (the workers
+    never import mlflow), nested under the parent it opened at its start, before summary.csv is
+    written (which names every run); the parent has the sweep's params, the counts and per-group
+    metrics under readable names, the tables as artefacts, and ends FINISHED."""
     sweep_dir = tmp_path / "sweep"
     proc = run_cli("run", "-m", *SWEEP_SMALL, "seed=0,1", "model.covariance_type=full,diag",
                    f"hydra.sweep.dir={sweep_dir}", env=tracking_env, cwd=tmp_path)
@@ -428,7 +429,12 @@ def test_a_tracked_sweep_logs_each_job_in_its_worker_under_one_complete_parent(t
     assert parent.info.status == "FINISHED" and parent.data.tags["repro.role"] == "sweep"
     assert parent.data.params["seed"] == "0,1" and parent.data.params["model.covariance_type"] == "full,diag"
     assert parent.data.metrics["n_ok"] == 4 and parent.data.metrics["n_failed"] == 0
-    assert [k for k in parent.data.metrics if k.endswith("/accuracy_test_mean")], sorted(parent.data.metrics)[:20]
+    assert sweep["jobs_logged_by"] == "sweep"
+    assert [r["mlflow_run_id"] for r in _rows(sweep_dir / "summary.csv")] == [j["mlflow_run_id"] for j in jobs]
+    names = set(parent.data.metrics)
+    assert {f"model.covariance_type:{c}/{m}" for c in ("full", "diag")
+            for m in ("accuracy_test/mean", "accuracy_test/ci_low", "n_jobs")} <= names, sorted(names)[:20]
+    assert not [k for k in names if "_ci_high/" in k or "_ci_low/" in k or k.startswith("group")], sorted(names)[:20]
     assert {f.path for f in client.list_artifacts(parent.info.run_id)} == {"summary.csv", "aggregate.csv",
                                                                             "aggregate_long.csv"}
     assert parent.data.tags["repro.sweep_dir"] == str(sweep_dir)

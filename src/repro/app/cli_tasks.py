@@ -155,7 +155,7 @@ def robot_task(cfg):
 
     from repro.config import as_plain
     from repro.app.run_record import flatten, run_label, run_tags
-    from repro.app.tracking import tracked_command
+    from repro.app.tracking_commands import tracked_command
 
     out = output_dir()
     overrides = list(HydraConfig.get().overrides.task)

@@ -17,7 +17,7 @@ from pathlib import Path
 from repro.cache import CacheEntry, file_sha256
 from repro.manifest import REQUIRED_FILES, RESULTS_FILE, copy_run, file_hashes
 
-__all__ = ["file_stats", "finished_run", "input_stats", "register", "reuse", "untouched"]
+__all__ = ["file_stats", "finished_run", "input_stats", "note_logged", "register", "reuse", "untouched"]
 
 log = logging.getLogger("repro.app.sweep")
 
@@ -95,6 +95,23 @@ def register(store, key: str, out_dir: Path, mlflow: dict | None = None, *,
         "finished": time.strftime("%Y-%m-%dT%H:%M:%S"),
     }))
     return files
+
+
+def note_logged(cache_dir: str | os.PathLike, key: str, run_dir: Path, logged: dict) -> None:
+    """Add the MLflow run ``logged`` (``run_id``, ``run_name``, ``uri``, ``experiment_id``) to
+    the resume index's entry of ``key`` if that entry points at ``run_dir`` and names no run yet:
+    what :func:`register` records when a job logs itself, for a job the sweep's process logged."""
+    from repro.cache import StageCache
+
+    if not (Path(cache_dir) / "run").is_dir():
+        return
+    store = StageCache(cache_dir, enabled=True, verify=False)
+    entry = store.load("run", key)
+    if entry is None or entry.data.get("mlflow") or Path(entry.data["run_dir"]) != Path(run_dir).resolve():
+        return
+    register(store, key, Path(run_dir), {"run_id": logged["run_id"], "run_name": logged["run_name"],
+                                         "tracking_uri": logged["uri"], "experiment_id": logged["experiment_id"]},
+             files=entry.data["files"])
 
 
 def finished_run(reused: dict, uri: str | None) -> dict | None:

@@ -13,7 +13,8 @@ multirun, in whatever process the launcher runs it):
    complete here;
 5. then copy the finished directory to MLflow (:func:`repro.app.tracking.log_directory`: retried
    within ``tracking.retry_budget_s``; a failure leaves ``"tracking": {"status": "pending"}`` and a
-   warning, never a failed job).
+   warning, never a failed job) -- except in a local sweep, whose own process logs its jobs
+   (:mod:`repro.app.tracking_sweep`), so that a worker never imports mlflow.
 
 In a multirun a failing job does **not** raise: Hydra's basic sweeper stops at the first
 exception and never calls ``on_multirun_end``, so a failure is recorded (``job.json``,
@@ -41,7 +42,7 @@ from repro.app.config_check import OVERWRITE_KEY
 from repro.app.job_record import fail, new_record, now, read_json, write_json
 from repro.app.job_resume import finished_run, input_stats, register, reuse
 from repro.app.mlflow_store import check_store
-from repro.app.tracking import log_directory, preload, settings_record
+from repro.app.tracking import log_directory, logged_by_sweep, preload, settings_record
 
 __all__ = ["execute_run", "record_refused_job", "run_job"]
 
@@ -143,15 +144,18 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
     started = time.time()
     key = run_key(settings)
     tracking = settings_record(settings.tracking)
+    sweep = (read_json(sweep_dir / SWEEP_FILE) if sweep_dir is not None else None) or {}
+    # a local sweep's process logs its jobs' runs itself: this process then never imports mlflow
+    log_here = settings.tracking.enabled and not logged_by_sweep(sweep)
     if settings.tracking.enabled:
-        check_store(tracking["uri"])  # a store it could never log to is refused before any work
+        # a store it could never (or must not) log to is refused before any work
+        check_store(tracking["uri"], sqlite_wal=settings.tracking.sqlite_wal)
+    if log_here:
         preload(tracking["uri"])
     previous = read_json(out_dir / JOB_FILE) or {}  # an earlier attempt of this job, in place
     _claim_run_dir(out_dir, key, multirun=multirun, overwrite=overwrite)
     if not (out_dir / JOB_FILE).is_file():  # moved aside: it was another run's
         previous = {}
-    sweep = read_json(sweep_dir / SWEEP_FILE) if sweep_dir is not None else None
-    sweep = sweep or {}
     # A job resumed in place stays the same MLflow run; one whose run key changed replaces its run.
     same = previous.get("run_key") == key
     record = new_record(key, overrides, job_num, sweep, out_dir, started,
@@ -192,7 +196,7 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
         raise
     except Exception as exc:
         failed = fail(record, out_dir, exc, started)
-        if settings.tracking.enabled:
+        if log_here:
             failed["mlflow_run_id"] = _log(out_dir).get("run_id")
         if not multirun:
             raise
@@ -208,7 +212,7 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
         record["tracking"] = {**tracking, "status": "logged", "run_id": earlier["run_id"], "reused": True,
                               "error": None}
     write_json(record, out_dir / JOB_FILE)  # the record is complete: MLflow only copies it
-    if settings.tracking.enabled and earlier is None:
+    if log_here and earlier is None:
         logged = _log(out_dir)
         if logged["status"] == "logged" and store is not None and reused is None:
             # a rerun finds this run and logs no duplicate
@@ -245,7 +249,7 @@ def record_refused_job(exc: Exception) -> dict[str, Any]:
     tracking = {**swept, "status": "pending"} if swept.get("uri") else None
     record = new_record(None, job["overrides"], job["job_num"], sweep, out_dir, started, tracking=tracking)
     failed = fail(record, out_dir, exc, started)
-    if tracking is not None:
+    if tracking is not None and not logged_by_sweep(sweep):
         failed["mlflow_run_id"] = _log(out_dir).get("run_id")
     return failed
 

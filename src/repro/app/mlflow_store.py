@@ -11,6 +11,7 @@ from __future__ import annotations
 import fcntl
 import logging
 import os
+import re
 import sqlite3
 import uuid
 from contextlib import contextmanager
@@ -20,7 +21,8 @@ from typing import Any, Iterator
 from repro import paths
 from repro.errors import ConfigError
 
-__all__ = ["resolve_uri", "sqlite_path", "check_store", "ensure_sqlite_store", "get_client", "experiment_id"]
+__all__ = ["NETWORK_FILE_SYSTEMS", "resolve_uri", "sqlite_path", "check_store", "ensure_sqlite_store", "file_system",
+           "get_client", "experiment_id"]
 
 log = logging.getLogger("repro.app.tracking")
 
@@ -180,14 +182,61 @@ def _existing_store(path: Path) -> bool:
     return False
 
 
-def check_store(uri: str) -> None:
+NETWORK_FILE_SYSTEMS = ("nfs", "nfs4", "cifs", "smb", "smb2", "smb3", "smbfs", "lustre", "gpfs", "beegfs", "ceph",
+                        "glusterfs", "fuse.glusterfs", "fuse.sshfs", "fuse.s3fs", "9p", "afs", "ocfs2", "gfs2")
+"""File-system types (``/proc/mounts``' third field) on which SQLite's WAL journal is unsafe: its
+shared-memory index needs every process on one host (sqlite.org/wal.html)."""
+
+
+def _unescape_mount(field: str) -> str:
+    # /proc/mounts writes space, tab, newline and backslash in a path as octal escapes
+    return re.sub(r"\\([0-7]{3})", lambda m: chr(int(m.group(1), 8)), field)
+
+
+def file_system(path: str | os.PathLike, mounts: str | None = None) -> tuple[str, str] | None:
+    """(type, mount point) of the file system holding ``path`` (or, if it does not exist yet,
+    its nearest existing parent): the longest mount point of ``mounts`` (the text of
+    ``/proc/mounts``, read when None) containing it; None where no mounts table can be read."""
+    if mounts is None:
+        try:
+            mounts = Path("/proc/mounts").read_text()
+        except OSError:
+            return None
+    target = Path(os.path.abspath(path))
+    while not target.exists() and target != target.parent:
+        target = target.parent
+    target = target.resolve()
+    best: tuple[str, str] | None = None
+    for line in mounts.splitlines():
+        fields = line.split()
+        if len(fields) < 3:
+            continue
+        point = _unescape_mount(fields[1])
+        if (target == Path(point) or Path(point) in target.parents) and (best is None or len(point) > len(best[1])):
+            best = (fields[2], point)
+    return best
+
+
+def check_store(uri: str, *, sqlite_wal: bool = True, mounts: str | None = None) -> None:
     """Refuse, before a run does any work, a SQLite store it could never log to (another
-    schema revision holding runs, not an MLflow store, a directory): a :class:`ConfigError`
-    naming the file. A store that is absent (created when the run logs) or a server (which may
-    be away now and back later) passes."""
+    schema revision holding runs, not an MLflow store, a directory) or must not (WAL journaling
+    on a network file system, :data:`NETWORK_FILE_SYSTEMS`): a :class:`ConfigError` naming the
+    file. Without WAL such a store is allowed with a warning. A store that is absent (created
+    when the run logs) or a server (which may be away now and back later) passes.
+    ``mounts``: the mounts table to read (default ``/proc/mounts``)."""
     path = sqlite_path(uri)
-    if path is not None:
-        _existing_store(path)
+    if path is None:
+        return
+    where = file_system(path, mounts)
+    if where is not None and where[0] in NETWORK_FILE_SYSTEMS:
+        if sqlite_wal:
+            raise ConfigError(
+                f"{path}: the SQLite tracking store is on a network file system ({where[0]} mounted at {where[1]}), "
+                "where SQLite's WAL journal is unsafe: expected an mlflow server (tracking.uri=http://HOST:PORT, the "
+                "cluster default, docs/cluster.md), a store on a local disk, or tracking.sqlite_wal=false")
+        log.warning("%s: SQLite tracking store on a network file system (%s at %s): concurrent writers may still "
+                    "corrupt it; an mlflow server is the safe choice (docs/cluster.md)", path, where[0], where[1])
+    _existing_store(path)
 
 
 def ensure_sqlite_store(path: str | os.PathLike) -> None:

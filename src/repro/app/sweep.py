@@ -7,8 +7,9 @@ rerun resumes, and whether anything is left to do, is :mod:`repro.app.sweep_resu
 writes ``sweep.json`` (sweep id, what the parent run is, where it is tracked) into the sweep
 directory, where every job -- in any launcher's process or on any SLURM node sharing the file
 system -- reads it, and opens (or, resumed in place, reopens) the parent MLflow run in a
-background thread (:func:`repro.app.tracking.open_parent`), so the launch does not wait for
-``import mlflow`` or the store. ``on_multirun_end`` reads every job's ``job.json``, writes
+background thread (:func:`repro.app.tracking_sweep.open_parent`), so the launch does not wait for
+``import mlflow`` or the store; in a local sweep it also logs the jobs' runs once they ended
+(:func:`repro.app.tracking_sweep.log_jobs`, before the tables). ``on_multirun_end`` reads every job's ``job.json``, writes
 ``summary.csv`` and ``aggregate.csv`` / ``aggregate_long.csv`` and the outcome into
 ``sweep.json``, then logs the finished sweep directory (:func:`repro.app.tracking.log_directory`:
 the jobs' runs still pending, the parent's metrics, tables and status), as ``repro log`` would.
@@ -37,7 +38,7 @@ from repro.manifest import SWEEP_FILE
 from repro.stats import DEFAULT_REPLICATE_KEYS
 from repro.table_files import csv_text
 from repro.app.run_record import run_label, run_tags
-from repro.app import tracking
+from repro.app import tracking, tracking_sweep
 
 # A launcher's worker process unpickles this module's callback before it resolves the job's
 # config, so registering here makes ${repro_root:} and ${repro_pid:} resolvable there.
@@ -46,6 +47,21 @@ register_resolvers()
 __all__ = ["SUMMARY_FILE", "SweepCallback", "finish_active", "settle"]
 
 log = logging.getLogger("repro.app.sweep")
+
+
+def _refuse_unsafe_store(settings: TrackingConfig) -> None:
+    """A store no job may log to (:func:`repro.app.mlflow_store.check_store`: e.g. SQLite with WAL
+    on a network file system) ends the sweep before it starts: one line, exit 2."""
+    import sys
+
+    from repro.app.mlflow_store import check_store
+    from repro.errors import ConfigError
+
+    try:
+        check_store(tracking.settings_record(settings)["uri"], sqlite_wal=settings.sqlite_wal)
+    except ConfigError as exc:
+        print(f"repro run: error: {exc}", file=sys.stderr)
+        raise SystemExit(2) from None
 
 
 class _ProcessSweeps:
@@ -119,12 +135,15 @@ class SweepCallback(Callback):
                       type(exc).__name__, exc)
             settings = None
         if settings is not None and settings.enabled:
+            _refuse_unsafe_store(settings)
             self.state["tracking"] = tracking.settings_record(settings)
             self.state["parent"] = self._parent_description(config)
+            launcher = str(config.hydra.launcher.get("_target_", ""))
+            self.state["jobs_logged_by"] = "sweep" if tracking_sweep.sweep_logs_jobs(launcher) else "job"
         write_json(self.state, sweep_dir / SWEEP_FILE)
         _SWEEPS.active = self
         if "tracking" in self.state:
-            _SWEEPS.opening = threading.Thread(target=tracking.open_parent, args=(sweep_dir,),
+            _SWEEPS.opening = threading.Thread(target=tracking_sweep.open_parent, args=(sweep_dir,),
                                                name="repro-sweep-parent", daemon=True)
             _SWEEPS.opening.start()
 
@@ -182,6 +201,9 @@ class SweepCallback(Callback):
             return {}
         self._join_parent()
         sweep_dir = Path(self.state["sweep_dir"])
+        if tracking.logged_by_sweep(self.state) and not self.state.get("finished_before"):
+            # before the tables, so that summary.csv names every job's run
+            tracking_sweep.log_jobs(sweep_dir)
         rows = collect_jobs(sweep_dir, self.state["sweep_id"], since=self.state["started"])
         seen = {r.get("job_num") for r in rows}
         for num, overrides in enumerate(self.state.get("planned") or []):

@@ -23,7 +23,7 @@ from repro.table_files import csv_text
 
 __all__ = [
     "SUMMARY_FILE", "AGGREGATE_FILE", "AGGREGATE_LONG_FILE", "collect_jobs", "write_summary", "aggregate_rows",
-    "group_metrics", "sweep_params", "outcome_of",
+    "group_metrics", "override_keys", "sweep_params", "outcome_of",
 ]
 
 
@@ -53,6 +53,17 @@ def collect_jobs(sweep_dir: Path, sweep_id: str | None = None, since: float | No
     return rows
 
 
+_NOT_COLUMNS = ("tracking",)
+"""Override groups that say where a sweep is recorded, not what it computes: no column of
+summary.csv / aggregate.csv, no part of a group."""
+
+
+def override_keys(rows: Iterable[dict]) -> list[str]:
+    """The override keys of the jobs' rows, first seen first, without :data:`_NOT_COLUMNS`."""
+    keys = dict.fromkeys(parse_override(o)[0] for r in rows for o in r.get("overrides", []))
+    return [k for k in keys if k.lstrip("+~").split(".")[0].split("/")[0] not in _NOT_COLUMNS]
+
+
 def outcome_of(rows: list[dict], interrupted: BaseException | None = None) -> dict[str, Any]:
     """The counts of a sweep's job rows (``n_jobs``, ``n_ok``, ..., ``n_bad`` = did not succeed)
     and the status its parent run ends with: KILLED if interrupted, FAILED if a job did not
@@ -72,7 +83,7 @@ def outcome_of(rows: list[dict], interrupted: BaseException | None = None) -> di
 
 def write_summary(rows: list[dict], path: Path) -> list[str]:
     """``summary.csv``: job, overrides (one column each), status, error, every metric."""
-    keys = list(dict.fromkeys(parse_override(o)[0] for r in rows for o in r.get("overrides", [])))
+    keys = override_keys(rows)
     metric_names = list(dict.fromkeys(m for r in rows for m in (r.get("metrics") or {})))
     records = []
     for r in rows:
@@ -118,7 +129,7 @@ def aggregate_rows(rows: list[dict], group_keys: list[str] | None = None, *,
     """
     replicate_keys = tuple(replicate_keys)
     if group_keys is None:
-        group_keys = list(dict.fromkeys(parse_override(o)[0] for r in rows for o in r.get("overrides", [])))
+        group_keys = override_keys(rows)
     group_keys = [k for k in group_keys if not is_replicate_key(k, replicate_keys)]
     groups: dict[tuple, dict[str, Any]] = {}
     for r in rows:
@@ -126,7 +137,8 @@ def aggregate_rows(rows: list[dict], group_keys: list[str] | None = None, *,
         ov = dict(parse_override(o) for o in overrides)
         g = tuple(ov.get(k) for k in group_keys)
         entry = groups.setdefault(g, {"metrics": {}, "n_failed": 0, "n_jobs": 0, "overrides": [
-            o for o in overrides if not is_replicate_key(parse_override(o)[0], replicate_keys)]})
+            o for o in overrides if not is_replicate_key(parse_override(o)[0], replicate_keys)
+            and override_keys([{"overrides": [o]}])]})
         entry["n_jobs"] += 1
         if r.get("status") not in ("ok", "skipped"):
             entry["n_failed"] += 1
@@ -154,33 +166,43 @@ def aggregate_rows(rows: list[dict], group_keys: list[str] | None = None, *,
     return pd.DataFrame(wide, columns=wide_cols), pd.DataFrame(long, columns=long_cols)
 
 
-def _group_metric_prefix(overrides: str, index: int) -> str:
-    """MLflow-safe metric prefix of a group (keys allow letters, digits, ``_-. /``)."""
-    label = re.sub(r"[^A-Za-z0-9_\-. /]+", "_", overrides.replace("=", "_")) if overrides else "all"
-    return f"group{index}.{label[:120]}"
+_STATS = ("mean", "ci_low", "ci_high", "n")
+_INTERVAL_BOUNDS = ("_ci_low", "_ci_high")
 
 
 def group_metrics(wide: pd.DataFrame, metrics: Iterable[str] | None = None) -> dict[str, float]:
-    """Per-group mean and 95 % interval (``<group>/<metric>_mean``, ``_ci_low``, ``_ci_high``,
-    ``_n``) from :func:`aggregate_rows`' wide table, as MLflow metrics of the parent run."""
+    """The parent run's per-group metrics from :func:`aggregate_rows`' wide table:
+    ``<group>/<metric>/mean``, ``/ci_low``, ``/ci_high``, ``/n``, and ``<group>/n_jobs``,
+    ``/n_failed``. A group is named by the overrides that set it apart (those every group shares
+    left out), ``key:value`` each (``model.covariance_type:full features:std``; MLflow keys allow
+    no ``=``), ``all`` for a sweep of one group. A job metric that is itself an interval bound
+    (``accuracy_people_ci_high``) is left out: its mean over seeds is in aggregate.csv."""
     out: dict[str, float] = {}
     names = [c[: -len("_mean")] for c in wide.columns if c.endswith("_mean")]
-    if metrics is not None:
-        names = [m for m in names if m in set(metrics)]
+    names = [m for m in names if not m.endswith(_INTERVAL_BOUNDS) and (metrics is None or m in set(metrics))]
     records = wide.to_dict(orient="records")
     texts = [str(r.get("overrides") or "") if isinstance(r.get("overrides"), str) else "" for r in records]
-    # name a group by what sets it apart: overrides every group shares are left out
     common = set.intersection(*(set(t.split()) for t in texts)) if len(texts) > 1 else set()
-    for i, row in enumerate(records):
-        prefix = _group_metric_prefix(" ".join(o for o in texts[i].split() if o not in common), i)
-        out[f"{prefix}/n_jobs"] = float(row["n_jobs"])
-        out[f"{prefix}/n_failed"] = float(row["n_failed"])
+    used: set[str] = set()
+    for text, row in zip(texts, records):
+        group = _group_name(" ".join(o for o in text.split() if o not in common))
+        while group in used:  # two groups alike once made MLflow-safe
+            group += "_"
+        used.add(group)
+        out[f"{group}/n_jobs"] = float(row["n_jobs"])
+        out[f"{group}/n_failed"] = float(row["n_failed"])
         for m in names:
-            for stat in ("mean", "ci_low", "ci_high", "n"):
+            for stat in _STATS:
                 v = row.get(f"{m}_{stat}")
                 if v is not None and not (isinstance(v, float) and math.isnan(v)):
-                    out[f"{prefix}/{m}_{stat}"] = float(v)
+                    out[f"{group}/{m}/{stat}"] = float(v)
     return out
+
+
+def _group_name(overrides: str) -> str:
+    """MLflow-safe name of a group (keys allow letters, digits, ``_-. /:``)."""
+    text = overrides.replace("=", ":").replace("/", ":")
+    return re.sub(r"[^A-Za-z0-9_\-. :]+", "_", text)[:150].strip() or "all"
 
 
 def sweep_params(overrides: Iterable[str]) -> dict[str, str]:

@@ -2,10 +2,10 @@
 
 The run directory is the record: ``results.json`` and ``job.json``'s final status are written
 before MLflow is touched. :func:`log_directory` then copies a *finished* directory into MLflow --
-a run directory as one run, a sweep directory as its parent run with one nested run per job --
-in batches (MLflow's per-request limits), with retries and bounded exponential back-off inside
-``tracking.retry_budget_s``. It is the one function behind both the end of ``repro run`` (and of
-each sweep job, in its own process) and ``repro log DIR``, so the two cannot drift.
+a run directory as one run, a sweep directory as its parent run with one nested run per job
+(:mod:`repro.app.tracking_sweep`) -- in batches (MLflow's per-request limits), with retries and
+bounded exponential back-off inside ``tracking.retry_budget_s``. It is the one function behind
+the end of ``repro run``, the end of a sweep and ``repro log DIR``, so they cannot drift.
 
 Idempotent: a run is found by the identity tag ``repro.record_id`` (``job.json``'s
 ``record_id``, kept by a job resumed in place), a sweep's parent by ``repro.sweep_key`` and
@@ -15,7 +15,7 @@ status), never duplicated.
 If logging fails within the budget the run still stands: ``job.json`` (``sweep.json``) gets
 ``"tracking": {"status": "pending", "error": ...}``, one warning line names the URI and what
 failed, and nothing computed is touched. mlflow is imported only inside these functions
-(``import mlflow`` costs about a second that ``tracking=none`` runs never pay).
+(``import mlflow`` and its SQLite store cost 1.5-3 s that ``tracking=none`` runs never pay).
 """
 from __future__ import annotations
 
@@ -27,7 +27,6 @@ import socket
 import threading
 import time
 import uuid
-from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, Callable, Iterable, Mapping
 
@@ -38,8 +37,8 @@ from repro.app.job_record import read_json, write_json
 from repro.app.mlflow_store import experiment_id, get_client, resolve_uri, sqlite_path
 from repro.app.run_record import MAX_VALUE, dataset_input, job_params, run_label, run_tags
 
-__all__ = ["attach_report", "describe_error", "log_directory", "metric_values", "new_record_id", "open_parent",
-           "settings_record", "tracked_command"]
+__all__ = ["describe_tracking_error", "log_directory", "logged_by_sweep", "metric_values", "new_record_id", "preload",
+           "settings_record"]
 
 log = logging.getLogger("repro.app.tracking")
 
@@ -317,7 +316,9 @@ def log_directory(path: str | os.PathLike, *, uri: str | None = None, budget_s: 
     """
     path = Path(path)
     if (path / SWEEP_FILE).is_file():
-        return _log_sweep(path, uri, budget_s)
+        from repro.app.tracking_sweep import log_sweep
+
+        return log_sweep(path, uri, budget_s)
     job = read_json(path / JOB_FILE)
     if job is None:
         raise ConfigError(f"{path}: no readable {JOB_FILE} or {SWEEP_FILE}: not a run or sweep directory of `repro run`")
@@ -326,6 +327,12 @@ def log_directory(path: str | os.PathLike, *, uri: str | None = None, budget_s: 
                           f"(pid {job.get('pid')} on {job.get('host')}): only a finished run is logged")
     settings = _settings(job, uri)
     return _log_job(path, job, settings, _deadline(settings, budget_s), parent_run_id)
+
+
+def logged_by_sweep(sweep: Mapping[str, Any] | None) -> bool:
+    """Whether a job of the sweep recorded in ``sweep`` (its ``sweep.json``) leaves its run to the
+    sweep's process (:func:`repro.app.tracking_sweep.sweep_logs_jobs`) instead of logging it."""
+    return bool(sweep) and sweep.get("jobs_logged_by") == "sweep" and bool(sweep.get("tracking"))
 
 
 def _sweep_parent_id(run_dir: Path, job: Mapping[str, Any]) -> str | None:
@@ -373,205 +380,3 @@ def _mark(record_file: Path, record: dict, settings: dict, *, error: str | None 
     if record_file.name == JOB_FILE:
         record["tracking_overhead_s"] = round(elapsed, 4)
     write_json(record, record_file)
-
-
-# ----------------------------------------------------------------------------- sweeps
-
-def _parent_content(state: Mapping[str, Any]) -> dict[str, Any]:
-    parent = state.get("parent") or {}
-    return {"label": parent.get("label") or "sweep", "params": parent.get("params") or {},
-            "tags": parent.get("tags") or {}, "metrics": {}, "status": "RUNNING"}
-
-
-def _parent_identity(state: Mapping[str, Any]) -> dict[str, str]:
-    return {"repro.sweep_key": state.get("sweep_key") or "", "repro.sweep_dir": str(state.get("sweep_dir") or "")}
-
-
-def open_parent(sweep_dir: str | os.PathLike) -> str | None:
-    """Find (a sweep resumed in place) or create the sweep's parent run, RUNNING, and name it in
-    ``sweep.json`` (where the jobs read it); None (logged) if the store cannot be reached within
-    the budget -- the sweep's end, or ``repro log``, creates it then."""
-    sweep_file = Path(sweep_dir) / SWEEP_FILE
-    state = read_json(sweep_file) or {}
-    settings = _settings(state, None)
-
-    def attempt():
-        client, exp_id = _client(settings)
-        found = _find(client, exp_id, _parent_identity(state))
-        if found is not None and found.info.status != "RUNNING":
-            client.update_run(found.info.run_id, status="RUNNING")  # resumed: running again
-        return _write_run(client, exp_id, _parent_content(state), identity=_parent_identity(state),
-                          parent_run_id=None, log_artifacts=False)
-
-    try:
-        info = _retrying(attempt, _deadline(settings, None), first_wait_s=_first_wait(settings))
-    except Exception as exc:
-        log.error("sweep: could not open the parent MLflow run at %s (%s); the jobs run all the same and "
-                  "the sweep's end (or `repro log %s`) creates it", settings["uri"], describe_tracking_error(exc, settings["uri"]),
-                  sweep_dir)
-        return None
-    state = read_json(sweep_file) or state  # re-read: only the parent's fields are this function's
-    state.update(_parent_fields(info, settings))
-    write_json(state, sweep_file)
-    return info["run_id"]
-
-
-def _parent_fields(info: Mapping[str, str], settings: Mapping[str, Any]) -> dict[str, Any]:
-    return {"parent_run_id": info["run_id"], "parent_run_name": info["run_name"], "tracking_uri": settings["uri"],
-            "experiment_name": settings["experiment"], "experiment_id": info["experiment_id"]}
-
-
-def _log_sweep(sweep_dir: Path, uri: str | None, budget_s: float | None) -> dict[str, Any]:
-    """The parent (found or created), each job's run (logged if pending, nested under the parent),
-    then the parent's counts, per-group metrics, tables and status (from ``sweep.json``'s
-    ``outcome``, written by the sweep's end; a sweep that never ended is KILLED)."""
-    from repro.app.sweep_summary import (AGGREGATE_FILE, AGGREGATE_LONG_FILE, SUMMARY_FILE, collect_jobs,
-                                         group_metrics, outcome_of)
-
-    sweep_file = sweep_dir / SWEEP_FILE
-    state = read_json(sweep_file)
-    if state is None:
-        raise ConfigError(f"{sweep_file}: not readable JSON")
-    settings = _settings(state, uri)
-    deadline = _deadline(settings, budget_s)
-    outcome = state.get("outcome") or {**outcome_of(collect_jobs(sweep_dir)), "status": "KILLED",
-                                       "error": "the sweep ended without writing its summary (killed?)"}
-    metrics = {k: v for k, v in outcome.items() if k.startswith("n_") or k == "wall_s"}
-    try:
-        import pandas as pd
-
-        from repro.table_files import unescape_frame
-
-        metrics.update(group_metrics(unescape_frame(pd.read_csv(sweep_dir / AGGREGATE_FILE))))
-    except (OSError, ValueError):  # no aggregate (a killed sweep): the counts still go
-        pass
-    content = {**_parent_content(state), "metrics": metric_values(metrics), "status": "RUNNING",
-               "extra_artifacts": [p for p in (sweep_dir / n for n in (SUMMARY_FILE, AGGREGATE_FILE, AGGREGATE_LONG_FILE))
-                                   if p.is_file()]}
-    if outcome.get("error"):
-        content["tags"] = {**content["tags"], "repro.error": outcome["error"]}
-    start = time.perf_counter()
-
-    def parent_attempt():
-        client, exp_id = _client(settings)
-        return _write_run(client, exp_id, content, identity=_parent_identity(state), parent_run_id=None,
-                          log_artifacts=False)
-
-    try:
-        info = _retrying(parent_attempt, deadline, first_wait_s=_first_wait(settings))
-    except Exception as exc:
-        error = describe_tracking_error(exc, settings["uri"])
-        _mark(sweep_file, state, settings, error=error)
-        log.warning("tracking: sweep %s is complete on disk but not in MLflow at %s (%s); `repro log %s` logs it later",
-                    sweep_dir, settings["uri"], error, sweep_dir)
-        return {"status": "pending", "uri": settings["uri"], "error": error}
-    state.update(_parent_fields(info, settings))
-    write_json(state, sweep_file)
-    children, pending, errors = 0, 0, []
-    for job_dir in sorted((d for d in sweep_dir.iterdir() if (d / JOB_FILE).is_file()),
-                          key=lambda d: (len(d.name), d.name)):
-        job = read_json(job_dir / JOB_FILE) or {}
-        if job.get("status") not in _STATUS:
-            continue  # running (its process died): counted incomplete in the outcome
-        block = job.get("tracking") or {}
-        if block.get("status") == "logged" and block.get("uri") == settings["uri"]:
-            if not block.get("parent_run_id") and not block.get("reused"):
-                # logged before the parent existed: nested now (a reused run keeps its own parent)
-                result = _log_job(job_dir, job, _settings(job, uri or settings["uri"]), deadline, info["run_id"])
-                pending += result["status"] != "logged"
-                errors += [result["error"]] if result["error"] else []
-            children += 1
-            continue
-        result = _log_job(job_dir, job, _settings(job, uri or settings["uri"]), deadline, info["run_id"])
-        if result["status"] == "logged":
-            children += 1
-        else:
-            pending += 1
-            errors.append(result["error"])
-    content["status"] = outcome.get("status") or "FINISHED"
-
-    def close_attempt():
-        client, exp_id = _client(settings)
-        return _write_run(client, exp_id, content, identity=_parent_identity(state), parent_run_id=None,
-                          log_artifacts=False)
-
-    try:  # ended with its status even when some jobs' runs are pending: never left RUNNING
-        info = _retrying(close_attempt, deadline, first_wait_s=_first_wait(settings))
-    except Exception as exc:
-        errors.append(describe_tracking_error(exc, settings["uri"]))
-    if pending or errors:
-        _mark(sweep_file, state, settings, error=f"{pending} job run(s) not logged; {errors[0]}" if errors else None)
-        return {"status": "pending", "uri": settings["uri"], "error": errors[0] if errors else None,
-                "children": children, **info}
-    _mark(sweep_file, state, settings, logged=info)
-    log.debug("tracking: sweep %s logged in %.2f s", sweep_dir, time.perf_counter() - start)
-    return {"status": "logged", "uri": settings["uri"], "error": None, "children": children, **info}
-
-
-# ----------------------------------------------------------------------------- other commands
-
-def describe_error(error: BaseException | str) -> tuple[str, str]:
-    """(one-line summary, full text with traceback) of a run's error."""
-    import traceback
-
-    if isinstance(error, str):
-        return error, error
-    text = "".join(traceback.format_exception(type(error), error, error.__traceback__))
-    return f"{type(error).__name__}: {error}", text
-
-
-def attach_report(run: Mapping[str, str], files: Iterable[str | os.PathLike], *, artifact_path: str = "report") -> None:
-    """Log report files as artefacts (under ``report/``) of an existing run.
-
-    ``run`` is the record the report found (``run_id``, ``tracking_uri``: a job's ``job.json``
-    or a sweep's ``sweep.json``); a :class:`ConfigError` names the store if it is unreachable.
-    """
-    uri = run.get("tracking_uri") or resolve_uri(None)
-    try:
-        client = get_client(uri)
-        for path in files:
-            client.log_artifact(run["run_id"], str(path), artifact_path=artifact_path)
-    except ConfigError:
-        raise
-    except Exception as exc:
-        raise ConfigError(f"tracking: cannot attach the report to MLflow run {run['run_id']} at {uri}: "
-                          f"{describe_tracking_error(exc, uri)}") from exc
-
-
-class _CommandRun:
-    """The MLflow run of a non-pipeline command (``repro robot``), open while it runs."""
-
-    def __init__(self, client, run_id: str, name: str, uri: str):
-        self.client, self.run_id, self.name, self.uri = client, run_id, name, uri
-
-    def log_metrics(self, metrics: Mapping[str, Any]) -> None:
-        _log_batched(self.client, self.run_id, metrics=metric_values(metrics))
-
-
-@contextmanager
-def tracked_command(cfg, *, label: str, params: Mapping[str, str], tags: Mapping[str, str],
-                    out_dir: str | os.PathLike):
-    """One MLflow run around a non-pipeline command (``repro robot``), ended honestly: FINISHED
-    after ``out_dir``'s files are logged, FAILED with the error, KILLED on Ctrl-C. ``cfg`` is a
-    :class:`TrackingConfig`; disabled, nothing is logged and ``None`` is yielded."""
-    if not cfg.enabled:
-        yield None
-        return
-    settings = settings_record(cfg)
-    client, exp_id = _client(settings)
-    run = client.create_run(exp_id, run_name=cfg.run_name or label)
-    tracker = _CommandRun(client, run.info.run_id, f"{cfg.run_name or label}-{run.info.run_id[:12]}", settings["uri"])
-    _log_batched(client, tracker.run_id, params=params, tags={**tags, "mlflow.runName": tracker.name})
-    try:
-        yield tracker
-    except BaseException as exc:
-        status = "KILLED" if isinstance(exc, KeyboardInterrupt) else "FAILED"
-        try:
-            client.set_tag(tracker.run_id, "repro.error", describe_error(exc)[0][:MAX_VALUE] or "error")
-            client.set_terminated(tracker.run_id, status=status)
-        except Exception as end_exc:  # the command's own error is the one to see
-            log.warning("could not end MLflow run %s as %s: %s", tracker.run_id, status, end_exc)
-        raise
-    if cfg.log_artifacts:
-        _upload(client, tracker.run_id, Path(out_dir), exclude=_SKIPPED_FILES, already=set())
-    client.set_terminated(tracker.run_id, status="FINISHED")

@@ -285,7 +285,7 @@ def build_report(path: str | Path, out: str | Path | None = None, *, snapshot: b
     _write(out_dir / "report.md", env.get_template("report.md.j2").render(**context).encode("utf-8"))
     _write(out_dir / "index.html", env.get_template("report.html.j2").render(**context).encode("utf-8"))
     if mlflow_run is not None:
-        from repro.app.tracking import attach_report  # imports mlflow: only for a tracked run
+        from repro.app.tracking_commands import attach_report  # imports mlflow: only for a tracked run
 
         try:
             attach_report(mlflow_run, [out_dir / "index.html", out_dir / "report.md"])
