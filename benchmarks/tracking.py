@@ -9,7 +9,8 @@ Baseline, measured in the same run: the same command with ``tracking=none``. The
    baseline shorter, so the ratio is the stricter one), stage cache off so that every arm
    computes; ``--quick`` uses the default config (one seed) instead;
 3. a local sweep of ``--jobs`` seeds (joblib launcher, 2 workers, warm stage cache): at most
-   +0.3 s per job (each worker imports mlflow once; the sweep's process opens the parent).
+   +0.3 s per job (the sweep's process imports mlflow once, opens the parent and logs every job;
+   the workers never import it).
 
 Each tracked measurement logs into a fresh copy of a migrated SQLite store (the one-off schema
 migration is not charged) and is checked afterwards: the store must hold the runs it timed,
@@ -50,7 +51,7 @@ def _check_recorded(db: Path, n_runs: int) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--rounds", type=int, default=2)
+    parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--jobs", type=int, default=12)
     parser.add_argument("--quick", action="store_true", help="the default config as the reproduction-sized run")
     args = parser.parse_args()

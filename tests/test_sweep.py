@@ -58,6 +58,31 @@ def test_aggregate_mean_std_and_t_interval():
     assert la["mean"] == pytest.approx(x.mean()) and la["ci_high"] == pytest.approx(x.mean() + half)
 
 
+def test_parent_metrics_have_readable_names_and_tracking_overrides_are_no_columns(tmp_path):
+    """The parent's per-group metrics are named by the overrides that set a group apart
+    (``key:value``), one ``/<stat>`` per statistic, no ``group<i>.`` prefix and no interval of
+    an interval bound (``..._ci_high_ci_high``); tracking settings are no column nor group."""
+    from repro.app.sweep_summary import group_metrics, write_summary
+
+    rows = [{"overrides": [f"seed={s}", f"model.covariance_type={c}", "features=std", "tracking.uri=http://h:5000",
+                           "tracking.experiment_name=e"], "status": "ok", "job_num": i,
+             "metrics": {"accuracy_test": 0.5 + s / 10, "accuracy_people_ci_high": 0.9}}
+            for i, (c, s) in enumerate((c, s) for c in ("full", "diag") for s in range(3))]
+    keys = write_summary(rows, tmp_path / "summary.csv")
+    assert keys == ["seed", "model.covariance_type", "features"]
+    assert not [c for c in _rows(tmp_path / "summary.csv")[0] if c.startswith("tracking.")]
+    wide, long = aggregate_rows(rows)
+    assert not [c for c in list(wide.columns) + list(long.columns) if c.startswith("tracking")]
+    assert list(wide["overrides"]) == ["model.covariance_type=full features=std", "model.covariance_type=diag features=std"]
+    names = group_metrics(wide)
+    assert names["model.covariance_type:full/accuracy_test/mean"] == pytest.approx(0.6)
+    assert names["model.covariance_type:diag/accuracy_test/n"] == 3
+    assert {"model.covariance_type:diag/accuracy_test/ci_low", "model.covariance_type:full/n_jobs"} <= set(names)
+    assert not [k for k in names if "ci_high/" in k or "_ci_high_ci_high" in k or k.startswith("group")]
+    one = group_metrics(aggregate_rows(rows[:3])[0])  # a sweep of one group: named by its overrides
+    assert "model.covariance_type:full features:std/accuracy_test/mean" in one
+
+
 def test_intervals_of_bounded_metrics_stay_in_range():
     rows = [{"overrides": [f"seed={s}"], "status": "ok",
              "metrics": {"accuracy_test": v, "silhouette_train": -v, "em_lower_bound": v}}

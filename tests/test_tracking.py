@@ -569,3 +569,112 @@ def test_half_migrated_store_without_runs_is_replaced_and_with_runs_named(tmp_pa
     garbage.write_bytes(b"not a database at all" * 100)
     with pytest.raises(ConfigError, match="not a readable SQLite database"):
         ensure_sqlite_store(garbage)
+
+
+# --------------------------------------------------------------------------- who logs a sweep's jobs
+
+_JOB_OF_A_LOCAL_SWEEP = """
+import json, sys
+from pathlib import Path
+sys.path.insert(0, sys.argv[1])
+from conftest import SMALL, compose
+from repro.app.jobs import run_job
+
+sweep_dir = Path(sys.argv[2])
+out = run_job(compose("run", SMALL), sweep_dir / "0", overrides=["seed=0"], multirun=True, job_num=0,
+              sweep_dir=sweep_dir)
+print(json.dumps({"status": out["status"], "mlflow_imported": "mlflow" in sys.modules}))
+"""
+
+
+def test_a_local_sweeps_job_leaves_its_run_to_the_sweeps_process(tmp_path, tracking_env):
+    """A job of a sweep whose sweep.json says the sweep logs its jobs never imports mlflow and
+    ends with its run pending; the sweep's process then logs it, nested under the parent, and
+    notes the run in the resume index (so a rerun reuses it without a new run)."""
+    from repro.app import tracking, tracking_sweep
+    from repro.app.job_resume import finished_run
+    from repro.cache import StageCache
+    from repro.config.stages import TrackingConfig
+
+    sweep_dir = tmp_path / "sweep"
+    sweep_dir.mkdir()
+    settings = tracking.settings_record(TrackingConfig(uri=tracking_env["MLFLOW_TRACKING_URI"]))
+    state = {"sweep_id": "s1", "sweep_dir": str(sweep_dir), "sweep_key": "k1", "tracking": settings,
+             "jobs_logged_by": "sweep", "cache_dir": tracking_env["REPRO_CACHE_DIR"],
+             "parent": {"label": "sweep test", "params": {"seed": "0"}, "tags": {"repro.role": "sweep"}}}
+    (sweep_dir / "sweep.json").write_text(json.dumps(state))
+    parent_id = tracking_sweep.open_parent(sweep_dir)
+    assert parent_id
+    proc = subprocess.run([sys.executable, "-c", _JOB_OF_A_LOCAL_SWEEP, str(Path(__file__).parent), str(sweep_dir)],
+                          capture_output=True, text=True, timeout=300, env={**os.environ, **tracking_env})
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert json.loads(proc.stdout.strip().splitlines()[-1]) == {"status": "ok", "mlflow_imported": False}
+    job = json.loads((sweep_dir / "0" / "job.json").read_text())
+    assert job["status"] == "ok" and job["tracking"]["status"] == "pending" and not job.get("mlflow_run_id")
+
+    done = tracking_sweep.log_jobs(sweep_dir)
+    assert done == {"children": 1, "pending": 0, "errors": []}
+    job = json.loads((sweep_dir / "0" / "job.json").read_text())
+    assert job["tracking"]["status"] == "logged" and job["tracking"]["parent_run_id"] == parent_id
+    run = _client(tracking_env).get_run(job["mlflow_run_id"])
+    assert run.info.status == "FINISHED" and run.data.tags["mlflow.parentRunId"] == parent_id
+    assert run.data.metrics["accuracy_test"] == job["metrics"]["accuracy_test"]
+    entry = StageCache(tracking_env["REPRO_CACHE_DIR"], enabled=True).load("run", job["run_key"])
+    assert finished_run(entry.data, settings["uri"])["run_id"] == job["mlflow_run_id"]
+    # idempotent: a second pass (repro log) logs nothing new
+    assert tracking_sweep.log_jobs(sweep_dir)["children"] == 1
+    assert len([r for r in _runs(tracking_env) if r.data.tags.get("mlflow.parentRunId") == parent_id]) == 1
+
+
+def test_which_launchers_leave_the_jobs_to_the_sweep():
+    from repro.app.tracking_sweep import sweep_logs_jobs
+
+    assert sweep_logs_jobs("hydra_plugins.hydra_joblib_launcher.joblib_launcher.JoblibLauncher")
+    assert sweep_logs_jobs("hydra._internal.core_plugins.basic_launcher.BasicLauncher")
+    assert sweep_logs_jobs("hydra_plugins.hydra_submitit_launcher.submitit_launcher.LocalLauncher")
+    assert not sweep_logs_jobs("hydra_plugins.repro_launcher.ResumingSlurmLauncher")
+    assert not sweep_logs_jobs("hydra_plugins.hydra_submitit_launcher.submitit_launcher.SlurmLauncher")
+
+
+# --------------------------------------------------------------------------- SQLite on a network file system
+
+_MOUNTS = """\
+/dev/sda1 / ext4 rw,relatime 0 0
+server:/export /mnt/shared nfs4 rw,relatime,vers=4.2 0 0
+//nas/lab /mnt/lab\\040share cifs rw 0 0
+tmpfs /mnt/sharedtmp tmpfs rw 0 0
+"""
+
+
+def test_a_sqlite_store_with_wal_on_a_network_file_system_is_refused(tmp_path, caplog):
+    from repro.app.mlflow_store import check_store, file_system
+    from repro.errors import ConfigError
+
+    assert file_system("/mnt/shared/project/mlruns.db", _MOUNTS) == ("nfs4", "/mnt/shared")
+    assert file_system("/mnt/lab share/x/mlruns.db", _MOUNTS) == ("cifs", "/mnt/lab share")
+    assert file_system("/mnt/sharedtmp/mlruns.db", _MOUNTS) == ("tmpfs", "/mnt/sharedtmp")  # not a prefix match
+    assert file_system("/home/u/mlruns.db", _MOUNTS) == ("ext4", "/")
+    with pytest.raises(ConfigError) as err:
+        check_store("sqlite:////mnt/shared/project/mlruns.db", mounts=_MOUNTS)
+    line = str(err.value)
+    assert "\n" not in line and line.startswith("/mnt/shared/project/mlruns.db: ")
+    assert "nfs4" in line and "tracking.sqlite_wal=false" in line and "mlflow server" in line
+    with caplog.at_level("WARNING", logger="repro.app.tracking"):
+        check_store("sqlite:////mnt/shared/project/mlruns.db", sqlite_wal=False, mounts=_MOUNTS)
+    assert "network file system" in caplog.text
+    check_store(f"sqlite:///{tmp_path}/mlruns.db", mounts=_MOUNTS)  # a local disk: fine
+    check_store("http://127.0.0.1:5000", mounts=_MOUNTS)  # a server: nothing to check here
+
+
+def test_a_sweep_with_its_store_on_nfs_is_refused_before_any_job(tmp_path, monkeypatch, capsys):
+    """The sweep's start checks the store once (each job would otherwise fail alike)."""
+    from repro.app import mlflow_store, sweep
+    from repro.config.stages import TrackingConfig
+
+    monkeypatch.setattr(mlflow_store, "file_system", lambda path, mounts=None: ("nfs", "/mnt/shared"))
+    with pytest.raises(SystemExit) as exit_:
+        sweep._refuse_unsafe_store(TrackingConfig(uri=f"sqlite:///{tmp_path}/mlruns.db"))
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("repro run: error: ") and "nfs" in err and "\n" not in err
+    sweep._refuse_unsafe_store(TrackingConfig(uri=f"sqlite:///{tmp_path}/mlruns.db", sqlite_wal=False))

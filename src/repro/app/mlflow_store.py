@@ -202,10 +202,10 @@ def file_system(path: str | os.PathLike, mounts: str | None = None) -> tuple[str
             mounts = Path("/proc/mounts").read_text()
         except OSError:
             return None
-    target = Path(os.path.abspath(path))
-    while not target.exists() and target != target.parent:
-        target = target.parent
-    target = target.resolve()
+    target, tail = Path(os.path.abspath(path)), []
+    while not target.exists() and target != target.parent:  # symlinks resolved where they exist
+        target, tail = target.parent, [target.name, *tail]
+    target = target.resolve().joinpath(*tail)
     best: tuple[str, str] | None = None
     for line in mounts.splitlines():
         fields = line.split()

@@ -175,7 +175,7 @@ def group_metrics(wide: pd.DataFrame, metrics: Iterable[str] | None = None) -> d
     ``<group>/<metric>/mean``, ``/ci_low``, ``/ci_high``, ``/n``, and ``<group>/n_jobs``,
     ``/n_failed``. A group is named by the overrides that set it apart (those every group shares
     left out), ``key:value`` each (``model.covariance_type:full features:std``; MLflow keys allow
-    no ``=``), ``all`` for a sweep of one group. A job metric that is itself an interval bound
+    no ``=``), ``all`` for a group without overrides. A job metric that is itself an interval bound
     (``accuracy_people_ci_high``) is left out: its mean over seeds is in aggregate.csv."""
     out: dict[str, float] = {}
     names = [c[: -len("_mean")] for c in wide.columns if c.endswith("_mean")]
