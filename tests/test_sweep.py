@@ -576,3 +576,50 @@ for name in ("a", "b"):
         assert client.get_run(parent).info.status == "FINISHED"
         assert all(client.get_run(j["mlflow_run_id"]).data.tags["mlflow.parentRunId"] == parent for j in jobs)
     assert len(parents) == 2
+
+
+def _docs_recipe() -> str:
+    """The Python block of docs/tracking.md that counts a sweep's jobs (the one naming the parent)."""
+    text = (Path(__file__).resolve().parents[1] / "docs" / "tracking.md").read_text()
+    blocks = [b.split("```", 1)[0] for b in text.split("```python\n")[1:]]
+    [recipe] = [b for b in blocks if "mlflow.parentRunId" in b]
+    return recipe
+
+
+@pytest.mark.slow
+def test_the_docs_recipe_counts_each_sweeps_jobs_on_a_real_server(tmp_path, mlflow_template_db):
+    """docs/tracking.md's search_runs/groupby recipe, run as written against a real `mlflow
+    server` holding two sweeps of one experiment: each sweep's own counts (filtering by
+    experiment alone would mix them)."""
+    import shutil
+
+    import mlflow
+
+    db = tmp_path / "server.db"
+    shutil.copyfile(mlflow_template_db, db)
+    server = MlflowServer(db, tmp_path / "artifacts")
+    env = {"REPRO_CACHE_DIR": str(tmp_path / "cache")}
+    recipe = _docs_recipe()
+    placeholder = "multirun/ablation_covariance-e8cebe492b49/sweep.json"
+    assert placeholder in recipe
+    try:
+        server.start()
+        dirs = {}
+        for name, seeds in (("a", "0,1"), ("b", "2")):
+            dirs[name] = tmp_path / name
+            proc = run_cli("run", "-m", *SWEEP_SMALL, f"seed={seeds}", "model.covariance_type=full,diag",
+                           f"hydra.sweep.dir={dirs[name]}", f"tracking.uri={server.uri}", env=env, cwd=tmp_path)
+            assert proc.returncode == 0, proc.stderr[-3000:]
+        counts = {}
+        for name, sweep_dir in dirs.items():
+            scope: dict = {}
+            exec(recipe.replace(placeholder, str(sweep_dir / "sweep.json")), scope)
+            counts[name] = scope["table"]["count"].to_dict()
+        assert counts == {"a": {"diag": 2, "full": 2}, "b": {"diag": 1, "full": 1}}
+        # both sweeps in one experiment: the experiment alone would have counted 3 per group
+        mlflow.set_tracking_uri(server.uri)
+        everything = mlflow.search_runs(experiment_names=["repro"])
+        everything = everything[everything["tags.repro.role"] != "sweep"]
+        assert everything.groupby("params.model.covariance_type").size().to_dict() == {"diag": 3, "full": 3}
+    finally:
+        server.stop()
