@@ -80,6 +80,7 @@ def main() -> None:
                     extra = ["tracking=none"] if arm == "none" else []
                     env = {**base_env, "MLFLOW_TRACKING_URI": f"sqlite:///{db}"}
                     times.setdefault((what, arm), []).append(timed_run([REPRO, *cmd, *extra, where], cwd=tmp, env=env))
+                    print(f"  round {i + 1} {what:12s} {arm:6s}: {times[(what, arm)][-1]:7.2f} s", flush=True)
                     if arm == "mlflow":  # a figure of a run that was not recorded is not a measurement
                         _check_recorded(db, n_runs)
         med = {k: statistics.median(v) for k, v in times.items()}

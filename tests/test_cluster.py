@@ -330,7 +330,7 @@ _WRITER = """
 import os, sys, time
 uri, experiment, index, go = sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4]
 from repro.app.mlflow_store import experiment_id, get_client
-from repro.app.tracking import _log_batched
+from repro.app.tracking_run import _log_batched
 client = get_client(uri)  # import mlflow and connect before the start line
 open(f"{go}.ready{index}", "w").close()
 while not os.path.exists(go):

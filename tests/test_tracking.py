@@ -299,7 +299,7 @@ def test_unreachable_server_costs_no_result(tmp_path):
 
 
 def test_retries_back_off_and_stop_within_the_budget(monkeypatch):
-    from repro.app import tracking
+    from repro.app import tracking_run
 
     calls = []
 
@@ -309,7 +309,7 @@ def test_retries_back_off_and_stop_within_the_budget(monkeypatch):
             raise ConnectionError("refused")
         return "done"
 
-    assert tracking._retrying(flaky, time.monotonic() + 30) == "done"
+    assert tracking_run._retrying(flaky, time.monotonic() + 30) == "done"
     gaps = [b - a for a, b in zip(calls, calls[1:])]
     assert len(calls) == 3 and 0.4 < gaps[0] < gaps[1] < 3  # 0.5 s, then 1 s
     calls.clear()
@@ -319,7 +319,7 @@ def test_retries_back_off_and_stop_within_the_budget(monkeypatch):
         raise ConnectionError("down")
 
     with pytest.raises(ConnectionError):
-        tracking._retrying(down, time.monotonic() + 2)
+        tracking_run._retrying(down, time.monotonic() + 2)
     assert time.monotonic() - start < 3 and len(calls) == 3  # at 0, 0.5 and 1.5 s; the next would pass 2 s
     from repro.errors import ConfigError
 
@@ -330,11 +330,11 @@ def test_retries_back_off_and_stop_within_the_budget(monkeypatch):
         raise ConfigError("not an MLflow store")
 
     with pytest.raises(ConfigError):
-        tracking._retrying(permanent, time.monotonic() + 30)
+        tracking_run._retrying(permanent, time.monotonic() + 30)
     assert len(tries) == 1  # another attempt cannot fix it
     start = time.monotonic()
     with pytest.raises(TimeoutError):
-        tracking._retrying(lambda: time.sleep(30), time.monotonic() + 0.5)  # a request that never returns
+        tracking_run._retrying(lambda: time.sleep(30), time.monotonic() + 0.5)  # a request that never returns
     assert time.monotonic() - start < 2
 
 

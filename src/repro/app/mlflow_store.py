@@ -9,6 +9,7 @@ otherwise named in a one-line error with the fix.
 from __future__ import annotations
 
 import fcntl
+import functools
 import logging
 import os
 import re
@@ -64,8 +65,9 @@ _DATA_TABLES = ("runs", "registered_models", "logged_models", "trace_info")
 _SQLITE_SIDE_FILES = ("-wal", "-shm", "-journal")
 
 
-def _store_revision(path: Path) -> tuple[str | None, int]:
-    """(alembic revision or None, rows of user data) of an existing SQLite file.
+def _store_revision(path: Path, head: str) -> tuple[str | None, int]:
+    """(alembic revision or None, rows of user data) of an existing SQLite file; the rows are
+    counted only for a store not at revision ``head`` (0 otherwise: nothing reads them then).
 
     Raises :class:`ConfigError` for a file that is not an SQLite database or holds tables that
     are not MLflow's.
@@ -83,8 +85,9 @@ def _store_revision(path: Path) -> tuple[str | None, int]:
             if "alembic_version" in tables:
                 row = con.execute("SELECT version_num FROM alembic_version").fetchone()
                 revision = row[0] if row else None
-            rows = sum(con.execute(f"SELECT COUNT(*) FROM {t}").fetchone()[0] for t in _DATA_TABLES if t in tables)
-            if "experiments" in tables:  # the Default experiment is created with every store
+            rows = 0 if revision == head else sum(
+                con.execute(f"SELECT COUNT(*) FROM {t}").fetchone()[0] for t in _DATA_TABLES if t in tables)
+            if "experiments" in tables and revision != head:  # the Default experiment is in every store
                 rows += con.execute("SELECT COUNT(*) FROM experiments WHERE name != 'Default'").fetchone()[0]
         finally:
             con.close()
@@ -137,6 +140,7 @@ def _remove_stale_temporaries(path: Path) -> None:
             pass
 
 
+@functools.cache
 def _head_revision() -> str:
     """MLflow's newest schema revision, read from its migration scripts without importing mlflow
     (which costs 1-2 s that a run would pay before its work): the one revision no other script
@@ -165,8 +169,8 @@ def _existing_store(path: Path) -> bool:
     without data, so it may be created anew); :class:`ConfigError` naming the file and the fix
     for one that must not be touched."""
     if path.is_file() and path.stat().st_size > 0:
-        revision, rows = _store_revision(path)
         head = _head_revision()
+        revision, rows = _store_revision(path, head)
         if revision == head:
             return True
         if rows:

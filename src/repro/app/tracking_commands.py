@@ -12,7 +12,7 @@ from typing import Iterable, Mapping
 from repro.errors import ConfigError
 from repro.app.mlflow_store import get_client, resolve_uri
 from repro.app.run_record import MAX_VALUE
-from repro.app.tracking import _SKIPPED_FILES, _client, _log_batched, _upload, describe_tracking_error, metric_values, \
+from repro.app.tracking_run import _SKIPPED_FILES, _client, _log_batched, _upload, describe_tracking_error, metric_values, \
     settings_record
 
 __all__ = ["attach_report", "describe_error", "tracked_command"]

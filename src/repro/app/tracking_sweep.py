@@ -22,7 +22,7 @@ from typing import Any, Mapping
 from repro.errors import ConfigError
 from repro.file_names import JOB_FILE, SWEEP_FILE
 from repro.app.job_record import read_json, write_json
-from repro.app.tracking import (_STATUS, _client, _deadline, _find, _first_wait, _log_job, _mark, _retrying, _settings,
+from repro.app.tracking_run import (_STATUS, _client, _deadline, _find, _first_wait, _log_job, _mark, _retrying, _settings,
                                 _write_run, describe_tracking_error, metric_values)
 
 __all__ = ["log_jobs", "log_sweep", "open_parent", "sweep_logs_jobs"]
