@@ -15,12 +15,15 @@ Baseline, measured in the same run: the same command with ``tracking=none``. The
 Each tracked measurement logs into a fresh copy of a migrated SQLite store (the one-off schema
 migration is not charged) and is checked afterwards: the store must hold the runs it timed,
 FINISHED, with metrics (and artefacts for jobs). Arms alternate (none, mlflow, mlflow, none, ...)
-so a drift of the machine's load hits both alike; medians are printed.
+so a drift of the machine's load hits both alike; medians are printed, of wall time (the
+budget) and of CPU time (user + system of the command and its workers, which a shared machine
+inflates less).
 """
 from __future__ import annotations
 
 import argparse
 import os
+import resource
 import shutil
 import statistics
 import sys
@@ -33,6 +36,13 @@ SMALL = ["data.synth.n_frames=60", "data.synth.splits.train_persons=3", "data.sy
          "data.synth.splits.test_videos_per_gesture=2", "data.synth.splits.people_persons=6",
          "data.synth.splits.people_gestures_per_person=2", "data.min_valid_frames=20", "metrics.timing_repeats=1"]
 REPRODUCTION = ["experiment=paper_tables", "robot.enabled=false", "video.detection_probe=null", "cache.enabled=false"]
+
+
+def _children_cpu() -> float:
+    """User + system CPU seconds of this process's finished children (a command and the workers
+    it waited for): next to wall time, a figure a busy machine inflates less."""
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
 
 
 def _check_recorded(db: Path, n_runs: int) -> None:
@@ -70,6 +80,7 @@ def main() -> None:
         timed_run([REPRO, "run", "-m", seeds, "tracking=none", f"hydra.sweep.dir={tmp / 'warm'}"], cwd=tmp, env=base_env)
         timed_run([REPRO, "run", *SMALL, "tracking=none", f"hydra.run.dir={tmp / 'warm-small'}"], cwd=tmp, env=base_env)
         times: dict[tuple[str, str], list[float]] = {}
+        cpu: dict[tuple[str, str], list[float]] = {}
         for i in range(args.rounds):
             for arm in (("none", "mlflow") if i % 2 == 0 else ("mlflow", "none")):
                 for what, (cmd, n_runs) in commands.items():
@@ -79,15 +90,20 @@ def main() -> None:
                     where = f"hydra.sweep.dir={out}" if what == "sweep" else f"hydra.run.dir={out}"
                     extra = ["tracking=none"] if arm == "none" else []
                     env = {**base_env, "MLFLOW_TRACKING_URI": f"sqlite:///{db}"}
+                    before = _children_cpu()
                     times.setdefault((what, arm), []).append(timed_run([REPRO, *cmd, *extra, where], cwd=tmp, env=env))
-                    print(f"  round {i + 1} {what:12s} {arm:6s}: {times[(what, arm)][-1]:7.2f} s", flush=True)
+                    cpu.setdefault((what, arm), []).append(_children_cpu() - before)
+                    print(f"  round {i + 1} {what:12s} {arm:6s}: {times[(what, arm)][-1]:7.2f} s wall, "
+                          f"{cpu[(what, arm)][-1]:7.2f} s CPU", flush=True)
                     if arm == "mlflow":  # a figure of a run that was not recorded is not a measurement
                         _check_recorded(db, n_runs)
         med = {k: statistics.median(v) for k, v in times.items()}
+        med_cpu = {k: statistics.median(v) for k, v in cpu.items()}
 
         def line(what: str, label: str) -> tuple[float, float]:
             none, tracked = med[(what, "none")], med[(what, "mlflow")]
-            print(f"{label}: baseline tracking=none {none:.2f} s, default MLflow {tracked:.2f} s", end="")
+            print(f"{label}: baseline tracking=none {none:.2f} s, default MLflow {tracked:.2f} s "
+                  f"(CPU {med_cpu[(what, 'none')]:.2f} -> {med_cpu[(what, 'mlflow')]:.2f} s)", end="")
             return none, tracked
 
         none, tracked = line("small", "small repro run")
