@@ -58,6 +58,31 @@ def test_aggregate_mean_std_and_t_interval():
     assert la["mean"] == pytest.approx(x.mean()) and la["ci_high"] == pytest.approx(x.mean() + half)
 
 
+def test_parent_metrics_have_readable_names_and_tracking_overrides_are_no_columns(tmp_path):
+    """The parent's per-group metrics are named by the overrides that set a group apart
+    (``key:value``), one ``/<stat>`` per statistic, no ``group<i>.`` prefix and no interval of
+    an interval bound (``..._ci_high_ci_high``); tracking settings are no column nor group."""
+    from repro.app.sweep_summary import group_metrics, write_summary
+
+    rows = [{"overrides": [f"seed={s}", f"model.covariance_type={c}", "features=std", "tracking.uri=http://h:5000",
+                           "tracking.experiment_name=e"], "status": "ok", "job_num": i,
+             "metrics": {"accuracy_test": 0.5 + s / 10, "accuracy_people_ci_high": 0.9}}
+            for i, (c, s) in enumerate((c, s) for c in ("full", "diag") for s in range(3))]
+    keys = write_summary(rows, tmp_path / "summary.csv")
+    assert keys == ["seed", "model.covariance_type", "features"]
+    assert not [c for c in _rows(tmp_path / "summary.csv")[0] if c.startswith("tracking.")]
+    wide, long = aggregate_rows(rows)
+    assert not [c for c in list(wide.columns) + list(long.columns) if c.startswith("tracking")]
+    assert list(wide["overrides"]) == ["model.covariance_type=full features=std", "model.covariance_type=diag features=std"]
+    names = group_metrics(wide)
+    assert names["model.covariance_type:full/accuracy_test/mean"] == pytest.approx(0.6)
+    assert names["model.covariance_type:diag/accuracy_test/n"] == 3
+    assert {"model.covariance_type:diag/accuracy_test/ci_low", "model.covariance_type:full/n_jobs"} <= set(names)
+    assert not [k for k in names if "ci_high/" in k or "_ci_high_ci_high" in k or k.startswith("group")]
+    one = group_metrics(aggregate_rows(rows[:3])[0])  # a sweep of one group: named by its overrides
+    assert "model.covariance_type:full features:std/accuracy_test/mean" in one
+
+
 def test_intervals_of_bounded_metrics_stay_in_range():
     rows = [{"overrides": [f"seed={s}"], "status": "ok",
              "metrics": {"accuracy_test": v, "silhouette_train": -v, "em_lower_bound": v}}
@@ -379,9 +404,9 @@ def test_rerunning_a_sweep_resumes_in_place_and_counts_each_job_once(tmp_path, t
     # per-group mean and interval on the parent, equal to aggregate.csv's
     aggregate = _rows(sweep_dir / "aggregate.csv")
     full = next(a for a in aggregate if a["model.covariance_type"] == "full")
-    key = next(k for k in parent.data.metrics if k.endswith("/silhouette_train_mean") and "full" in k)
+    key = "model.covariance_type:full/silhouette_train/mean"
     assert parent.data.metrics[key] == pytest.approx(float(full["silhouette_train_mean"]))
-    assert parent.data.metrics[key.replace("_mean", "_ci_low")] == pytest.approx(float(full["silhouette_train_ci_low"]))
+    assert parent.data.metrics[key.replace("/mean", "/ci_low")] == pytest.approx(float(full["silhouette_train_ci_low"]))
     # the docs' recipe (docs/tracking.md) counts 2 seeds per group
     mlflow.set_tracking_uri(uri)
     df = mlflow.search_runs(experiment_names=["repro"])
@@ -409,10 +434,11 @@ def test_rerunning_a_sweep_resumes_in_place_and_counts_each_job_once(tmp_path, t
     assert len(live) == 5 and len([r for r in live if r.data.tags.get("mlflow.parentRunId") == parent.info.run_id]) == 4
 
 
-def test_a_tracked_sweep_logs_each_job_in_its_worker_under_one_complete_parent(tmp_path, tracking_env):
-    """A tracked joblib sweep: each job logs its own directory in its worker process, nested
-    under the parent the sweep opened at its start; the parent has the sweep's params, the
-    counts and per-group metrics, the tables as artefacts, and ends FINISHED."""
+def test_a_tracked_local_sweep_logs_its_jobs_from_its_own_process_under_one_complete_parent(tmp_path, tracking_env):
+    """A tracked joblib sweep: the sweep's process logs each finished job directory (the workers
+    never import mlflow), nested under the parent it opened at its start, before summary.csv is
+    written (which names every run); the parent has the sweep's params, the counts and per-group
+    metrics under readable names, the tables as artefacts, and ends FINISHED."""
     sweep_dir = tmp_path / "sweep"
     proc = run_cli("run", "-m", *SWEEP_SMALL, "seed=0,1", "model.covariance_type=full,diag",
                    f"hydra.sweep.dir={sweep_dir}", env=tracking_env, cwd=tmp_path)
@@ -428,7 +454,12 @@ def test_a_tracked_sweep_logs_each_job_in_its_worker_under_one_complete_parent(t
     assert parent.info.status == "FINISHED" and parent.data.tags["repro.role"] == "sweep"
     assert parent.data.params["seed"] == "0,1" and parent.data.params["model.covariance_type"] == "full,diag"
     assert parent.data.metrics["n_ok"] == 4 and parent.data.metrics["n_failed"] == 0
-    assert [k for k in parent.data.metrics if k.endswith("/accuracy_test_mean")], sorted(parent.data.metrics)[:20]
+    assert sweep["jobs_logged_by"] == "sweep"
+    assert [r["mlflow_run_id"] for r in _rows(sweep_dir / "summary.csv")] == [j["mlflow_run_id"] for j in jobs]
+    names = set(parent.data.metrics)
+    assert {f"model.covariance_type:{c}/{m}" for c in ("full", "diag")
+            for m in ("accuracy_test/mean", "accuracy_test/ci_low", "n_jobs")} <= names, sorted(names)[:20]
+    assert not [k for k in names if "_ci_high/" in k or "_ci_low/" in k or k.startswith("group")], sorted(names)[:20]
     assert {f.path for f in client.list_artifacts(parent.info.run_id)} == {"summary.csv", "aggregate.csv",
                                                                             "aggregate_long.csv"}
     assert parent.data.tags["repro.sweep_dir"] == str(sweep_dir)
@@ -685,3 +716,50 @@ def test_finished_jobs_finds_the_registered_results_by_the_jobs_own_run_key(tmp_
                 assert finished_jobs(master, jobs, config_loader=loader) == [False] * 4
     finally:
         GlobalHydra.instance().clear()
+
+
+def _docs_recipe() -> str:
+    """The Python block of docs/tracking.md that counts a sweep's jobs (the one naming the parent)."""
+    text = (Path(__file__).resolve().parents[1] / "docs" / "tracking.md").read_text()
+    blocks = [b.split("```", 1)[0] for b in text.split("```python\n")[1:]]
+    [recipe] = [b for b in blocks if "mlflow.parentRunId" in b]
+    return recipe
+
+
+@pytest.mark.slow
+def test_the_docs_recipe_counts_each_sweeps_jobs_on_a_real_server(tmp_path, mlflow_template_db):
+    """docs/tracking.md's search_runs/groupby recipe, run as written against a real `mlflow
+    server` holding two sweeps of one experiment: each sweep's own counts (filtering by
+    experiment alone would mix them)."""
+    import shutil
+
+    import mlflow
+
+    db = tmp_path / "server.db"
+    shutil.copyfile(mlflow_template_db, db)
+    server = MlflowServer(db, tmp_path / "artifacts")
+    env = {"REPRO_CACHE_DIR": str(tmp_path / "cache")}
+    recipe = _docs_recipe()
+    placeholder = "multirun/ablation_covariance-e8cebe492b49/sweep.json"
+    assert placeholder in recipe
+    try:
+        server.start()
+        dirs = {}
+        for name, seeds in (("a", "0,1"), ("b", "2")):
+            dirs[name] = tmp_path / name
+            proc = run_cli("run", "-m", *SWEEP_SMALL, f"seed={seeds}", "model.covariance_type=full,diag",
+                           f"hydra.sweep.dir={dirs[name]}", f"tracking.uri={server.uri}", env=env, cwd=tmp_path)
+            assert proc.returncode == 0, proc.stderr[-3000:]
+        counts = {}
+        for name, sweep_dir in dirs.items():
+            scope: dict = {}
+            exec(recipe.replace(placeholder, str(sweep_dir / "sweep.json")), scope)
+            counts[name] = scope["table"]["count"].to_dict()
+        assert counts == {"a": {"diag": 2, "full": 2}, "b": {"diag": 1, "full": 1}}
+        # both sweeps in one experiment: the experiment alone would have counted 3 per group
+        mlflow.set_tracking_uri(server.uri)
+        everything = mlflow.search_runs(experiment_names=["repro"])
+        everything = everything[everything["tags.repro.role"] != "sweep"]
+        assert everything.groupby("params.model.covariance_type").size().to_dict() == {"diag": 3, "full": 3}
+    finally:
+        server.stop()
