@@ -1,9 +1,10 @@
 # The paper's multiverse: every generator knob whose value the paper does not fix, with a range a
-# reader of the paper could defend, and a 64-world Sobol design (repro.multiverse). Each world is
+# reader of the paper could defend, and a 160-world Sobol design (repro.multiverse; the first 160
+# points of the scrambled sequence: enough worlds that >= 64 survive conditioning). Each world is
 # the paper's protocol (experiment=paper_tables on the generator's defaults, data=synthetic) with
 # 20 replicate seeds; worlds are accepted by how plausible they make Table III (conditioning) and
 # every other claim is judged over the accepted ones. Schema: repro.config.multiverse.
-n_worlds: 64
+n_worlds: 160
 n_seeds: 20
 knobs:
   - name: variability
