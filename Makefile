@@ -57,7 +57,7 @@ $(STAMP): requirements.lock pyproject.toml
 # robosuite's private macro file (robosuite/macros_private.py), which robosuite's import looks
 # for and warns about on every import when missing; never overwrites an existing one.
 $(MACROS): $(STAMP)
-	$(BIN)/python -m repro.app.robosuite_setup
+	$(BIN)/python -m repro.robot.robosuite_setup
 	@touch $@
 
 # robosuite compiles its controller kernels with numba on first use and caches them in the
@@ -66,7 +66,7 @@ $(MACROS): $(STAMP)
 NUMBA_WARM := $(VENV)/.robosuite-numba
 $(NUMBA_WARM): $(MACROS)
 	@echo "==> set-up 4/4: robosuite's numba kernels (compiled once into $(VENV); about 20 s)"
-	$(BIN)/python -m repro.app.robot.warmup
+	$(BIN)/python -m repro.robot.warmup
 	@touch $@
 
 venv: $(NUMBA_WARM)

@@ -12,7 +12,7 @@ Printed (medians of ``--repeats`` repetitions, each cold repetition with a new e
    includes the interpreter and Hydra start-up (about 1.5 s here) that no cache can remove;
    it is printed so the in-process figure is not mistaken for the command's;
 4. the code versions a run keys its stages with (every stage's import graph and the whole
-   package's, :mod:`repro.cache_keys`), computed once from scratch / the cached rerun.
+   package's, :mod:`repro.store.cache_keys`), computed once from scratch / the cached rerun.
 """
 from __future__ import annotations
 
@@ -38,8 +38,8 @@ def main() -> None:
     logging.disable(logging.INFO)
     from conftest import compose  # composes real configs from conf/, as the CLI does
 
-    from repro.cache import StageCache
-    from repro.pipeline import run_pipeline
+    from repro.store.cache import StageCache
+    from repro.run.pipeline import run_pipeline
 
     cfg = compose("run", [])
     vote = compose("run", ["voting=sum_log_prob"])
@@ -87,7 +87,7 @@ def main() -> None:
 
 def _code_version_cost(repeats: int) -> dict:
     """Median time to compute, in a fresh graph, every code version this process's runs used."""
-    from repro import cache_keys
+    from repro.store import cache_keys
 
     used = list(cache_keys._code_versions)
     wall, cpu = [], []

@@ -1,11 +1,11 @@
 """How real is the synthetic hand? `python benchmarks/realism.py [--write] [--seed S]`.
 
-Prints every realism statistic (:mod:`repro.realism`) of the real fingerspelling clips
+Prints every realism statistic (:mod:`repro.realism.statistics`) of the real fingerspelling clips
 (``make real-hands``; right hand, 2-D image coordinates) next to the default generator's and the
 committed realism-calibrated preset's (``conf/data/realistic.yaml``), both in the same space and
 at the same rate as the real clips (projected to the image, re-timed by the lexicon's
-per-language factors: :func:`repro.realism_calibration.synthetic_statistics`), with each
-synthetic set's distance to the real one (:func:`repro.realism_calibration.distance_to_real`: the
+per-language factors: :func:`repro.realism.calibration.synthetic_statistics`), with each
+synthetic set's distance to the real one (:func:`repro.realism.calibration.distance_to_real`: the
 Wasserstein-1 distance of the per-clip values, for the missing rate the difference of the rates
 within clips that show the hand), its Kolmogorov-Smirnov statistic, and whether the preset is the
 nearer. Synthetic sets: 20 clips per gesture of the view-matched gestures (wave, push) on each of
@@ -14,7 +14,7 @@ search's own).
 
 A second, native-rate reference (``make dancer``: ``examples/dancer.avi`` of musicalgestures
 1.32.0, GPL-3.0-or-later, 25 fps, no labels) goes through MediaPipe (``.venv-mediapipe``) when
-both are there; its runs of tracked frames (:func:`repro.realism.tracked_segments`) give the noise
+both are there; its runs of tracked frames (:func:`repro.realism.statistics.tracked_segments`) give the noise
 statistics (bone CV, bone-length autocorrelation, jitter), set beside the synthetic sets re-timed
 from 30 to 25 fps only. Skipped, with the reason, otherwise.
 
@@ -36,11 +36,11 @@ import numpy as np
 
 from repro.app.calibrate_realism import calibrate_to_realism, realistic_preset_path
 from repro.config import RealismCalibrationSettings
-from repro.realism import NOISE_STATISTICS, STATISTICS, compare, sequence_statistics, summary, tracked_segments
-from repro.realism_calibration import (
+from repro.realism.statistics import NOISE_STATISTICS, STATISTICS, compare, sequence_statistics, summary, tracked_segments
+from repro.realism.calibration import (
     MATCHED, SEARCH_SEED, SEEDS_PER_CANDIDATE, apply_overrides, distance_to_real, objective, pooled_statistics,
 )
-from repro.realism_evidence import real_lexicon_statistics
+from repro.realism.evidence import real_lexicon_statistics
 from repro.synth.generate import GeneratorConfig
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -52,7 +52,7 @@ NOISE = [name for name in STATISTICS if name in NOISE_STATISTICS]
 def dancer_statistics(path: Path = DANCER) -> tuple[dict | None, str, float | None]:
     """Noise statistics of dancer.avi's tracked runs (MediaPipe image landmarks in pixels), a
     description and its frame rate; or None, why not, None."""
-    from repro.app.video.mediapipe_backend import INSTALL_HINT, mediapipe_available, run_mediapipe
+    from repro.video.mediapipe_backend import INSTALL_HINT, mediapipe_available, run_mediapipe
     from repro.config.video import MediaPipeConfig
 
     if not path.is_file():

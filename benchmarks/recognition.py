@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from repro.features import PointNormaliser, landmark_features
-from repro.metrics import best_time
+from repro.evaluation.metrics import best_time
 from repro.model.classifier import GestureGMMClassifier
 from repro.synth import GeneratorConfig, generate
 

@@ -5,13 +5,13 @@ then measures, in the same process:
 
 1. **baseline** -- the recognition itself: ``fit_experiment`` (data, features, GMM fit, vote;
    cache off), the cost every ``repro run`` pays;
-2. **robot stage** -- ``import repro.app.robot`` plus
-   ``repro.app.robot.recognised.execute_recognised(predictions, cfg.robot, seed=cfg.seed)`` with the
+2. **robot stage** -- ``import repro.robot`` plus
+   ``repro.robot.recognised.execute_recognised(predictions, cfg.robot, seed=cfg.seed)`` with the
    default budget (``robot.per_task`` recognised test clips per gesture): environment
    construction, robosuite's numba warm-up and the episodes. The ratio stage / baseline is printed.
    ``--cold-numba`` points ``NUMBA_CACHE_DIR`` at an empty directory first, so robosuite's
    controller kernels are compiled as in a fresh clone's first ``make reproduce``;
-3. **latency** -- ``repro.app.robot.latency.command_latency`` on the test clips: end of a clip ->
+3. **latency** -- ``repro.robot.latency.command_latency`` on the test clips: end of a clip ->
    first command handed to the arm (features + normalisation + GMM + vote + task dispatch).
 
 Usage::
@@ -55,7 +55,7 @@ def main(argv: list[str] | None = None) -> int:
 
     import pandas as pd
 
-    from repro.pipeline import fit_experiment
+    from repro.run.pipeline import fit_experiment
 
     load_before = os.getloadavg()
     cfg = _compose(["experiment=paper_tables", "tracking=none", "cache.enabled=false"])
@@ -67,9 +67,9 @@ def main(argv: list[str] | None = None) -> int:
                                 "gesture": meta["gesture"].astype(str), "predicted": exp.predicted.astype(str)})
 
     start = time.perf_counter()
-    import repro.app.robot  # noqa: F401  (robosuite import, counted: a first run pays it)
-    from repro.app.robot.latency import command_latency
-    from repro.app.robot.recognised import execute_recognised
+    import repro.robot  # noqa: F401  (robosuite import, counted: a first run pays it)
+    from repro.robot.latency import command_latency
+    from repro.robot.recognised import execute_recognised
 
     result = execute_recognised(predictions, cfg.robot, seed=cfg.seed, per_task=args.per_task)
     stage = time.perf_counter() - start
@@ -86,7 +86,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"robot stage benchmark: {os.cpu_count()} CPUs, load average {load_before[0]:.2f} before / "
           f"{load_after[0]:.2f} after, numba cache {'cold (empty)' if args.cold_numba else 'warm'}")
     print(f"baseline = fit_experiment of experiment=paper_tables (cache off): {baseline:.2f} s")
-    print(f"robot stage = import repro.app.robot + execute_recognised, {b['per_task']} clips per task, "
+    print(f"robot stage = import repro.robot + execute_recognised, {b['per_task']} clips per task, "
           f"{b['episodes']} episodes: {stage:.2f} s ({stage / baseline:.1f} x baseline)")
     episodes = sum(v["seconds"] for v in result["videos"])
     print(f"  of which episodes (reset + skill): {episodes:.2f} s; environments, numba warm-up, import: "

@@ -1,7 +1,7 @@
 """Benchmark: success rate and time per episode of each robot task, against a bare-stepping baseline.
 
 Runs ``--episodes`` seeded episodes (default 20, seeds ``--seed ..``) of each task with the
-scripted skills (``repro.app.robot.validation.run_benchmark``, the code ``repro robot`` runs), then
+scripted skills (``repro.robot.validation.run_benchmark``, the code ``repro robot`` runs), then
 measures, in the same process and environments, the **baseline** "bare step loop": ``reset()``
 followed by as many ``env.step(zeros)`` calls as the task's skill used on average. The ratio
 skill / baseline is what the skills' own computation (sim-state reads, rotations) adds on top of
@@ -51,8 +51,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
 
     from repro.config import RobotConfig
-    from repro.app.robot.tasks import TaskEnvs
-    from repro.app.robot.validation import run_benchmark
+    from repro.robot.tasks import TaskEnvs
+    from repro.robot.validation import run_benchmark
 
     load_before = os.getloadavg()
     cfg = RobotConfig(episodes=args.episodes)

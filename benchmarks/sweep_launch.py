@@ -155,8 +155,8 @@ def resume_check(n: int, sweep_dir: Path, full: bool = False) -> tuple[float, fl
 
     from repro.app.sweep_compose import _task_config, expand_sweep
     from repro.app.sweep_resume import finished_jobs
-    from repro.cache import StageCache
-    from repro.experiment import run_key
+    from repro.store.cache import StageCache
+    from repro.run.experiment import run_key
 
     master, loader = _master(command(n, sweep_dir))
     jobs = expand_sweep(list(master.hydra.overrides.task))
@@ -177,8 +177,8 @@ def fabricate_finished(n: int, sweep_dir: Path, real_job: Path) -> None:
     from repro.app.job_resume import register
     from repro.app.sweep_compose import JobConfigs, expand_sweep
     from repro.app.sweep_resume import completion, finished_sweep
-    from repro.cache import StageCache
-    from repro.manifest import JOB_FILE, RESULTS_FILE, SWEEP_FILE
+    from repro.store.cache import StageCache
+    from repro.run.manifest import JOB_FILE, RESULTS_FILE, SWEEP_FILE
 
     state = read_json(sweep_dir / SWEEP_FILE)
     master, loader = _master(command(n, sweep_dir))

@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from repro.provenance import cpu_model
+from repro.run.provenance import cpu_model
 
 ROOT = Path(__file__).resolve().parents[1]
 REPEATS = 3
@@ -38,12 +38,12 @@ def main() -> int:
     import cv2
 
     from repro.synth.generate import GeneratorConfig, SplitPlan, generate
-    from repro.app.video.clip import find_clips
-    from repro.app.video.clip_stream import ClipReader
-    from repro.app.video.markers import MarkerFinder
-    from repro.app.video.mediapipe_backend import mediapipe_available, run_mediapipe
-    from repro.app.video.render import render_dataset
-    from repro.app.video.segment import segment_hand
+    from repro.video.clip import find_clips
+    from repro.video.clip_stream import ClipReader
+    from repro.video.markers import MarkerFinder
+    from repro.video.mediapipe_backend import mediapipe_available, run_mediapipe
+    from repro.video.render import render_dataset
+    from repro.video.segment import segment_hand
     from repro.config.video import MarkerConfig, MediaPipeConfig, RenderConfig, SegmentConfig
 
     if hasattr(os, "sched_setaffinity"):

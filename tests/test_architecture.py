@@ -8,17 +8,24 @@ import sys
 from pathlib import Path
 
 import repro
-from repro.import_graph import ImportGraph
+from repro.store.import_graph import ImportGraph
 
 SRC = Path(repro.__file__).resolve().parent
 SHELLS = ("repro.app",)
-"""The application layer (commands, tracking, sweeps, calibration, reports, robot and video) is the
-``repro.app`` subpackage. Everything else is the core, usable from a notebook without a config
+"""The application layer (commands, tracking, sweeps, calibration, reports) is the ``repro.app``
+subpackage."""
+STAGES = ("repro.robot", "repro.video")
+"""Optional stages that need heavy libraries (robosuite/MuJoCo, OpenCV/MediaPipe): packages of
+their own that the shell hands to the core (repro.run.extensions); the core never imports them and
+they never import the shell. Everything else is the core, usable from a notebook without a config
 framework."""
 HEAVY = ("hydra", "omegaconf", "mlflow", "robosuite", "mujoco", "cv2", "jinja2", "matplotlib")
+PIPELINE_PACKAGES = ("data", "synth", "features", "model", "evaluation", "claims", "run", "store", "config",
+                     "realism")
+"""The core's subpackages and modules in the order of the pipeline (README's layout section)."""
 
 MODULES = sorted(m.name for m in pkgutil.walk_packages(repro.__path__, "repro."))
-CORE = [m for m in MODULES if not m.startswith(SHELLS)]
+CORE = [m for m in MODULES if not m.startswith(SHELLS + STAGES)]
 
 
 def _loaded_heavy(modules: list[str]) -> list[str]:
@@ -28,14 +35,20 @@ def _loaded_heavy(modules: list[str]) -> list[str]:
     return out.stdout.split()
 
 
-def test_the_application_layer_is_one_subpackage():
+def test_the_layout_is_the_documented_map():
     top = {m.split(".")[1] for m in MODULES}
-    assert "app" in top and not top & {"cli", "sweep", "jobs", "tracking", "calibrate", "report", "robot", "video"}
-    assert "repro.app.cli" in MODULES and "repro.config.video" in CORE
+    assert not top & {"cli", "sweep", "jobs", "tracking", "calibrate", "report"}  # the shell is repro.app
+    assert {"app", "robot", "video", *PIPELINE_PACKAGES} <= top
+    assert "repro.app.cli" in MODULES and "repro.config.video" in CORE and "repro.robot.tasks" not in CORE
+    # no flat prefix families left in the core's top level (cache_*, realism_*, ...)
+    flat = [m for m in CORE if m.count(".") == 1 and m.split(".")[1] not in PIPELINE_PACKAGES]
+    assert sorted(flat) == ["repro.errors", "repro.feature_options", "repro.multiverse", "repro.paths", "repro.progress"]
+    readme = (SRC.parents[1] / "README.md").read_text()
+    assert all(f"`{p}/`" in readme or f"`{p}.py`" in readme for p in PIPELINE_PACKAGES + ("app", "robot", "video"))
 
 
 def test_core_modules_load_no_shell_dependency():
-    assert len(CORE) > 20 and "repro.pipeline" in CORE and "repro.model.em" in CORE
+    assert len(CORE) > 20 and "repro.run.pipeline" in CORE and "repro.model.em" in CORE
     heavy = _loaded_heavy(CORE)
     if heavy:  # name the module that pulls them in
         culprits = {m: _loaded_heavy([m]) for m in CORE}
@@ -91,16 +104,19 @@ def test_the_cycle_finder_finds_a_cycle():
 
 def test_no_import_cycles():
     graph = import_graph()
-    assert graph["repro.pipeline"] >= {"repro.experiment", "repro.evaluation"}
+    assert graph["repro.run.pipeline"] >= {"repro.run.experiment", "repro.evaluation.protocol"}
     assert find_cycles(graph) == []
 
 
 def test_no_core_module_imports_the_shell():
-    # lazy imports included: the shell hands its sources and stages in (repro.extensions)
+    # lazy imports included: the shell hands its sources and stages in (repro.run.extensions)
     graph = import_graph()
     assert graph["repro.app.cli"] and any(d.startswith(SHELLS) for d in graph["repro.app.jobs"])  # the graph sees the shell
-    used = {m: sorted(d for d in deps if d.startswith(SHELLS)) for m, deps in graph.items() if m in CORE}
+    used = {m: sorted(d for d in deps if d.startswith(SHELLS + STAGES)) for m, deps in graph.items() if m in CORE}
     assert {m: d for m, d in used.items() if d} == {}
+    # the optional stages may use the core, never the shell
+    staged = {m: sorted(d for d in deps if d.startswith(SHELLS)) for m, deps in graph.items() if m.startswith(STAGES)}
+    assert {m: d for m, d in staged.items() if d} == {}
 
 
 if __name__ == "__main__":  # python tests/test_architecture.py: print the cycles

@@ -33,7 +33,7 @@ import pytest
 
 import warm_repro
 
-from repro.cache import StageCache
+from repro.store.cache import StageCache
 from repro.data.table import to_long
 from repro.synth import GeneratorConfig, SplitPlan, generate
 
@@ -217,7 +217,7 @@ def test_sidecar_gesture_outside_the_vocabulary_is_refused(tmp_path):
 def test_cache_clear_on_a_project_directory_removes_only_cache_entries(tmp_path):
     """Defect 1: `repro cache clear --dir .` in a project root deleted data/ and outputs/."""
     cache = StageCache(tmp_path)
-    from repro.cache import CacheEntry
+    from repro.store.cache import CacheEntry
     import numpy as np
 
     keys = {stage: cache.key(stage, {"probe": stage}) for stage in ("data", "model", "run")}
@@ -296,7 +296,7 @@ def test_half_migrated_store(with_run, long_table, tmp_path, mlflow_template_db)
 
 # --------------------------------------------------------------------------- config values (defect 6)
 
-# id -> (command, overrides, needles). Every value is refused by repro.validation before the
+# id -> (command, overrides, needles). Every value is refused by repro.config.validation before the
 # command reads or writes anything, with one line naming the key, the value and what is allowed.
 CONFIG_PROBES: dict[str, tuple[str, tuple[str, ...], tuple[str, ...]]] = {
     "seed_negative": ("run", ("seed=-5",), ("seed=-5", "0 to 2\\*\\*32-1")),
@@ -319,7 +319,7 @@ CONFIG_PROBES: dict[str, tuple[str, tuple[str, ...], tuple[str, ...]]] = {
     "tremor_low_nan": ("run", ("data.synth.persons.tremor_m.low=nan",), ("data.synth.persons.tremor_m.low=nan",)),
     "camera_fx_inf": ("render", ("video.render.camera.fx=inf",), ("video.render.camera.fx=inf", "> 0")),
     "generate_outlier_prob_nan": ("generate", ("data.synth.sensor.outlier_prob=nan",), ("outlier_prob=nan",)),
-    # sizes beyond the budget (repro.budget): refused before any work, naming the fields
+    # sizes beyond the budget (repro.config.budget): refused before any work, naming the fields
     "n_frames_billion": ("run", ("data.synth.n_frames=1000000000",),
                          ("data.synth.n_frames=1000000000", "GiB", "budget.memory_gib")),
     "n_frames_200000": ("run", ("data.synth.n_frames=200000",), ("data.synth.n_frames=200000", "budget.memory_gib")),
@@ -457,7 +457,7 @@ def test_an_os_error_inside_a_command_is_one_line(errno_, reason, monkeypatch, c
 
 def test_unreadable_input_is_named_with_the_operation(tmp_path, monkeypatch):
     """PermissionError while hashing the input (simulated: the tests run as root, which reads anything)."""
-    from repro import experiment
+    from repro.run import experiment
     from repro.config import DataConfig, DataSource, RunConfig
     from repro.errors import StorageError
 

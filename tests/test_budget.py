@@ -1,4 +1,4 @@
-"""The estimate of a run's size (repro.budget): the counts it rests on are the generator's own,
+"""The estimate of a run's size (repro.config.budget): the counts it rests on are the generator's own,
 it grows with every size field, and a config beyond the budget is refused naming the fields."""
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ from dataclasses import replace
 
 import pytest
 
-from repro.budget import DEFAULT_MEMORY_GIB, check_budget, estimate, synthetic_videos
+from repro.config.budget import DEFAULT_MEMORY_GIB, check_budget, estimate, synthetic_videos
 from repro.config import BudgetConfig, GenerateConfig, RunConfig
 from repro.errors import ConfigError
 from repro.synth import SplitPlan

@@ -7,9 +7,9 @@ import logging
 import numpy as np
 import pytest
 
-from repro.cache import CacheEntry, StageCache, code_version
-from repro.experiment import TIMING_METRICS
-from repro.pipeline import run_pipeline
+from repro.store.cache import CacheEntry, StageCache, code_version
+from repro.run.experiment import TIMING_METRICS
+from repro.run.pipeline import run_pipeline
 
 from conftest import SMALL, compose
 
@@ -97,7 +97,7 @@ def test_corrupt_entry_is_detected_removed_and_rebuilt(tmp_path, caplog, damage)
         target.write_bytes(raw[:-9] + bytes([raw[-9] ^ 0xFF]) + raw[-8:])
     else:
         target.unlink()
-    with caplog.at_level(logging.WARNING, logger="repro.cache"):
+    with caplog.at_level(logging.WARNING, logger="repro.store.cache"):
         res = _run(cfg, tmp_path, "again", StageCache(cache_dir))
     assert "corrupt" in caplog.text
     assert not res["cache"]["data"]["hit"]
@@ -192,7 +192,7 @@ def test_landmark_file_content_is_part_of_the_key(tmp_path):
 
 def test_clear_and_info_see_only_the_caches_own_entries(tmp_path, caplog):
     """Issue 11, defect 1: what decides deletion is an entry's manifest, not a folder's name."""
-    from repro.cache import CacheEntry
+    from repro.store.cache import CacheEntry
 
     cache = StageCache(tmp_path)
     key = cache.key("features", {"a": 1}, code="v1")
@@ -211,7 +211,7 @@ def test_clear_and_info_see_only_the_caches_own_entries(tmp_path, caplog):
 
     info = cache.info()
     assert info["entries"] == 1 and info["stale_temp"] == 0
-    with caplog.at_level("WARNING", logger="repro.cache"):
+    with caplog.at_level("WARNING", logger="repro.store.cache"):
         assert cache.clear() == 1
     assert not cache.path("features", key).exists()
     assert all(d.is_dir() for d in lookalikes) and (tmp_path / "notes.txt").is_file()
@@ -232,7 +232,7 @@ def test_prune_removes_least_recently_used_first_and_only_entries(tmp_path):
     """Used = stored or last hit (the entry directory's mtime, touched by load)."""
     import os
 
-    from repro.cache import parse_size
+    from repro.store.cache import parse_size
 
     cache = StageCache(tmp_path)
     keys = [_entry_of(cache, "features", n, 100_000) for n in range(4)]
@@ -257,7 +257,7 @@ def test_prune_removes_least_recently_used_first_and_only_entries(tmp_path):
 
 
 def test_cache_cli_prune_and_size_warning(tmp_path, capsys, monkeypatch):
-    from repro import cache_upkeep
+    from repro.store import cache_upkeep
     from repro.app.cli import main
 
     cache = StageCache(tmp_path)

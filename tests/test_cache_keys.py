@@ -10,9 +10,13 @@ from pathlib import Path
 
 import pytest
 
-from repro import cache_keys, paths, stages
-from repro.cache_keys import STAGES, code_version, stage_modules
-from repro.import_graph import ImportGraph
+from repro import paths
+
+from repro.store import cache_keys
+
+from repro.run import stages
+from repro.store.cache_keys import STAGES, code_version, stage_modules
+from repro.store.import_graph import ImportGraph
 
 from conftest import SMALL, compose
 
@@ -49,7 +53,7 @@ def _record_stages(monkeypatch, run_compute: bool):
         return real(None, stage, compute=traced, **kwargs)
 
     for name, module in list(sys.modules.items()):
-        if name.startswith("repro.") and name != "repro.stages" and getattr(module, "cached_stage", None) is real:
+        if name.startswith("repro.") and name != "repro.run.stages" and getattr(module, "cached_stage", None) is real:
             monkeypatch.setattr(module, "cached_stage", recording)
     return computes, executed
 
@@ -59,8 +63,8 @@ def small_run_stages(tmp_path_factory):
     """stage -> (compute function, package files executed) for the stages of one small run, and
     the compute functions of the robot stages (recorded, not simulated)."""
     import repro.app.robot_stage
-    from repro.experiment import fit_experiment
-    from repro.pipeline import run_pipeline
+    from repro.run.experiment import fit_experiment
+    from repro.run.pipeline import run_pipeline
 
     with pytest.MonkeyPatch.context() as mp:
         computes, executed = _record_stages(mp, run_compute=True)
@@ -82,7 +86,7 @@ def stage_computes(small_run_stages):
 def test_every_cached_stage_is_seen_and_versioned_by_the_module_defining_its_computation(stage_computes):
     assert set(stage_computes) == set(STAGES) - {"run"}
     entries = {s: stage_modules(c) for s, c in stage_computes.items()}
-    assert entries["data"] == ("repro.experiment",) and entries["evaluation"] == ("repro.evaluation",)
+    assert entries["data"] == ("repro.run.experiment",) and entries["evaluation"] == ("repro.evaluation.protocol",)
     assert entries["robot"] == entries["robot_filmstrips"] == ("repro.app.robot_stage",)
 
 
@@ -107,7 +111,7 @@ def test_the_code_each_stage_runs_lies_inside_its_code_version(small_run_stages)
 def test_the_robot_stages_run_code_inside_their_version(tmp_path):
     """The robot stages simulated and rendered for real (4 episodes, one filmstrip), traced."""
     import repro.app.robot_stage
-    from repro.experiment import fit_experiment
+    from repro.run.experiment import fit_experiment
     from test_robot_stage import TINY_ROBOT_RUN
 
     cfg = compose("run", TINY_ROBOT_RUN)
@@ -148,11 +152,11 @@ CASES = [  # stage, a file it reaches only through imports (shown: the import ch
     ("data", "synth/sensor.py"),  # experiment -> data.load -> synth.generate -> synth.sensor
     ("features", "data/schema.py"),  # experiment -> data.table -> data.schema
     ("model", "model/em.py"),  # experiment -> model.classifier -> model.em
-    ("evaluation", "variance_axes.py"),  # evaluation -> variance_axes (the stale hit of issue 21)
+    ("evaluation", "evaluation/variance_axes.py"),  # evaluation -> variance_axes (the stale hit of issue 21)
     ("notes", "model/voting.py"),  # pipeline -> notes -> model.voting
-    ("outputs", "atomic.py"),  # outputs -> manifest -> atomic
-    ("robot", "app/robot/servo.py"),  # robot_stage -(in a function)-> latency -> tasks -> servo
-    ("robot_filmstrips", "app/robot/frames.py"),  # robot_stage -(in a function)-> frames
+    ("outputs", "store/atomic.py"),  # outputs -> manifest -> atomic
+    ("robot", "robot/servo.py"),  # robot_stage -(in a function)-> latency -> tasks -> servo
+    ("robot_filmstrips", "robot/frames.py"),  # robot_stage -(in a function)-> frames
     ("run", "app/report/build.py"),  # the whole package
 ]
 
@@ -180,7 +184,7 @@ def test_editing_the_report_leaves_every_computed_stage_alone(package_copy, stag
 def test_a_function_local_import_is_followed(package_copy, stage_computes):
     """A new module imported only inside a function of the evaluation is part of its version."""
     (package_copy / "extra_step.py").write_text("FACTOR = 1.0\n")
-    _edit(package_copy, "evaluation.py", "\n\ndef _later():\n    from repro import extra_step\n\n"
+    _edit(package_copy, "evaluation/protocol.py", "\n\ndef _later():\n    from repro import extra_step\n\n"
                                          "    return extra_step.FACTOR\n")
     before = _versions(package_copy, stage_computes)
     _edit(package_copy, "extra_step.py", "FACTOR = 0.5\n")
@@ -202,4 +206,4 @@ def test_versions_are_computed_once_per_process(monkeypatch):
     monkeypatch.setattr(cache_keys, "_code_versions", {})
     first = code_version(("repro.features",))
     assert code_version(["repro.features"]) == first and len(calls) == 1
-    assert code_version(("repro.metrics",)) != first and len(calls) == 2
+    assert code_version(("repro.evaluation.metrics",)) != first and len(calls) == 2

@@ -10,7 +10,7 @@ import pytest
 import yaml
 
 from repro.app.calibrate import CALIBRATE_KEYS, _bisect, calibrate, training_silhouette, variability_overrides
-from repro.pipeline import run_pipeline
+from repro.run.pipeline import run_pipeline
 from repro.synth.persons import PersonDistribution
 
 from conftest import CONF, SMALL, compose

@@ -10,8 +10,8 @@ from conftest import compose, run_cli
 from repro.app.calibrate_realism import calibrate_to_realism
 from repro.config import CalibrationTarget, RealismCalibrationSettings
 from repro.errors import ConfigError
-from repro.realism import STATISTICS
-from repro.realism_calibration import SEARCH_SEED
+from repro.realism.statistics import STATISTICS
+from repro.realism.calibration import SEARCH_SEED
 
 pytest.importorskip("pose_format")
 from test_data_pose_source import make_lexicon  # noqa: E402
@@ -29,16 +29,16 @@ def forbid_claim_metrics(monkeypatch):
     """Any silhouette, fitted experiment or accuracy during the calibration fails the test."""
     import sklearn.metrics
 
-    import repro.experiment
-    import repro.metrics
+    import repro.run.experiment
+    import repro.evaluation.metrics
 
     def boom(*a, **k):
         raise AssertionError("the realism calibration computed a claim metric")
 
     monkeypatch.setattr(sklearn.metrics, "silhouette_score", boom)
-    monkeypatch.setattr(repro.metrics, "silhouette", boom)
-    monkeypatch.setattr(repro.experiment, "fit_experiment", boom)
-    monkeypatch.setattr(repro.metrics, "wilson_interval", boom, raising=False)
+    monkeypatch.setattr(repro.evaluation.metrics, "silhouette", boom)
+    monkeypatch.setattr(repro.run.experiment, "fit_experiment", boom)
+    monkeypatch.setattr(repro.evaluation.metrics, "wilson_interval", boom, raising=False)
 
 
 def test_writes_preset_and_evidence_into_the_run_dir_only(lexicon, tmp_path, forbid_claim_metrics):

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import yaml
 
-from repro import stats
+from repro.evaluation import stats
 from repro.claims import (
     CLASS_DOCS,
     EVIDENCE_CLASSES,
@@ -22,7 +22,7 @@ from repro.claims import (
     summary_line,
 )
 from repro.errors import ConfigError
-from repro.variance_axes import axis_share_metrics, axis_shares
+from repro.evaluation.variance_axes import axis_share_metrics, axis_shares
 
 ROOT = Path(__file__).resolve().parents[1]
 CLAIMS = yaml.safe_load((ROOT / "conf" / "paper" / "claims.yaml").read_text())

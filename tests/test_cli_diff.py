@@ -142,7 +142,7 @@ def test_ls_lists_runs_and_sweeps_with_names_tags_status(runs):
 def test_name_and_tags_do_not_change_the_run_key(runs):
     """A name is a label: the same computation under two names has one run key (resume, cache)."""
     from conftest import compose
-    from repro.experiment import run_key
+    from repro.run.experiment import run_key
 
     plain = compose("run", SMALL)
     named = compose("run", SMALL + ["name=x", "tags=[a]"])

@@ -15,7 +15,7 @@ from repro.app.cli import USAGE, main
 from repro.app import cli_completion as completion
 from repro.app.cli_completion import COMMANDS as COMMAND_LIST
 from repro.features import FEATURE_KINDS
-from repro.extensions import unused_sections
+from repro.run.extensions import unused_sections
 from repro.model.em import COVARIANCE_TYPES
 
 

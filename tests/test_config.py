@@ -6,7 +6,7 @@ import re
 import pytest
 
 from repro.config import BaselineConfig, InitParams, ModelConfig, RunConfig, as_plain
-from repro.experiment import build_classifier
+from repro.run.experiment import build_classifier
 from repro.features import FEATURE_KINDS
 from repro.model.em import COVARIANCE_TYPES
 
@@ -90,7 +90,7 @@ def _schemas():
 
 
 def _numeric():
-    from repro.validation import numeric_fields
+    from repro.config.validation import numeric_fields
 
     seen = {}
     for schema in _schemas():
@@ -116,7 +116,7 @@ def _with(obj, key: str, value):
 
 def _refusal(schema, key: str, value) -> str | None:
     from repro.errors import ConfigError
-    from repro.validation import validate_config
+    from repro.config.validation import validate_config
 
     try:
         validate_config(_with(schema(), key, value))
@@ -170,14 +170,14 @@ def test_zero_negative_and_huge_values_are_refused_in_one_line_or_accepted(key, 
 
 
 def test_the_defaults_of_every_schema_pass():
-    from repro.validation import validate_config
+    from repro.config.validation import validate_config
 
     for schema in _schemas():
         validate_config(schema())
 
 
 def test_a_default_outside_its_own_bounds_fails_at_definition():
-    from repro.bounds import bounded
+    from repro.config.bounds import bounded
 
     with pytest.raises(ValueError, match="outside its own bounds"):
         bounded(0, ge=1)
@@ -193,8 +193,8 @@ def test_a_value_the_check_accepts_is_one_the_synthetic_run_completes_with(key, 
     """Probe every numeric field a synthetic run reads with 0, -1 and 1e12: a value the check
     accepts must not be refused (or crash) later, after the run directory was claimed."""
     from repro.errors import ConfigError
-    from repro.pipeline import run_pipeline
-    from repro.validation import validate_config
+    from repro.run.pipeline import run_pipeline
+    from repro.config.validation import validate_config
 
     kind = NUMERIC[key][1]
     small = SMALL + ["notes.enabled=false", "eval.workers=1"]

@@ -11,7 +11,7 @@ import pytest
 from repro.app.cli_overrides import override_keys
 from repro.config import RunConfig
 from repro.errors import ConfigError
-from repro.validation import check_keys
+from repro.config.validation import check_keys
 
 HEAVY = ("sklearn", "scipy", "pandas", "matplotlib")
 

@@ -5,11 +5,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from repro.crossval import leave_one_person_out
+from repro.evaluation.crossval import leave_one_person_out
 from repro.errors import ConfigError
 from repro.model.classifier import GestureGMMClassifier
-from repro.experiment import fit_experiment
-from repro.pipeline import run_pipeline
+from repro.run.experiment import fit_experiment
+from repro.run.pipeline import run_pipeline
 
 from conftest import SMALL, compose
 

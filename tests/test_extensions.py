@@ -1,4 +1,4 @@
-"""The seams of a run (:mod:`repro.extensions`): the core loads its own sources and refuses a
+"""The seams of a run (:mod:`repro.run.extensions`): the core loads its own sources and refuses a
 source or optional stage that the caller did not hand in, before any work; the shell's
 extensions declare the sections they read."""
 from __future__ import annotations
@@ -12,8 +12,8 @@ from repro.app.extensions import EXTENSIONS
 from repro.data.load import CORE_SOURCES, LoadedData, load_landmarks, source_of
 from repro.data.schema import DATA_SOURCES
 from repro.errors import ConfigError
-from repro.extensions import Extensions, Source
-from repro.pipeline import run_pipeline
+from repro.run.extensions import Extensions, Source
+from repro.run.pipeline import run_pipeline
 
 
 def test_every_data_source_is_provided_by_the_core_or_the_shell():

@@ -38,7 +38,7 @@ RESULT_PARTS = ("metrics", "undefined", "claims", "mapping", "contingency", "con
 def fingerprint(results: dict) -> dict:
     """What of a run's results.json must be the same for the same config and seed (wall-clock
     metrics, and verdicts of claims on them, vary with the machine's load)."""
-    from repro.experiment import TIMING_METRICS
+    from repro.run.experiment import TIMING_METRICS
 
     out = {part: results[part] for part in RESULT_PARTS if part in results}
     out["metrics"] = {k: v for k, v in results["metrics"].items() if k not in TIMING_METRICS}
@@ -49,8 +49,8 @@ def fingerprint(results: dict) -> dict:
 def _run(name: str, out: Path, cache_dir: Path | None) -> dict:
     from conftest import SMALL, compose
 
-    from repro.cache import StageCache
-    from repro.pipeline import run_pipeline
+    from repro.store.cache import StageCache
+    from repro.run.pipeline import run_pipeline
 
     cfg = compose("run", SMALL + CASES[name])
     cache = StageCache(cache_dir, enabled=True, verify=True) if cache_dir else None
@@ -106,7 +106,7 @@ _FIT = """
 import json, sys
 sys.path.insert(0, {tests!r})
 from conftest import SMALL, compose
-from repro.experiment import fit_experiment
+from repro.run.experiment import fit_experiment
 exp = fit_experiment(compose("run", SMALL))
 clf = exp.classifier
 print(json.dumps({{

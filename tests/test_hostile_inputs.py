@@ -51,7 +51,7 @@ MOMENTS = {
     "importing the command": lambda seen, run_dir: "repro.errors" in seen,  # cli.py's own imports
     "importing hydra": lambda seen, run_dir: "hydra.core" in seen,
     "registering the config": lambda seen, run_dir: "hydra" in seen and "repro.config.registration" in seen,
-    "checking the config": lambda seen, run_dir: "repro.validation" in seen,  # Hydra composed, task started
+    "checking the config": lambda seen, run_dir: "repro.config.validation" in seen,  # Hydra composed, task started
     "running": lambda seen, run_dir: _job_running(run_dir),
 }
 
@@ -179,7 +179,7 @@ def test_a_cache_frame_written_over_is_rebuilt_even_without_sha256_checks(tmp_pa
     still caught (its pages' checksums) and the entry rebuilt instead of served."""
     import pandas as pd
 
-    from repro.cache import CacheEntry, StageCache
+    from repro.store.cache import CacheEntry, StageCache
 
     cache = StageCache(tmp_path, verify=False)
     frame = pd.DataFrame({"video_id": [f"v{i // 50}" for i in range(5000)], "y": np.random.default_rng(0).normal(size=5000)})
@@ -209,7 +209,7 @@ HOSTILE_IDS = ["=HYPERLINK(\"http://x\",\"y\")", "+SUM(1,2)", "-2+3", "@cmd", "\
 
 
 def test_escape_cell_round_trips_every_text_and_defuses_formulas():
-    from repro.table_files import FORMULA_START, escape_cell, unescape_cell
+    from repro.store.table_files import FORMULA_START, escape_cell, unescape_cell
 
     texts = HOSTILE_IDS + ["", "'", "''", "'''=", "=", "-", "+", "@", "\r1", "'\t", "-0.5", "+1e3", "-.5", "-inf", "a=b"]
     for s in texts:
@@ -223,7 +223,7 @@ def test_escape_cell_round_trips_every_text_and_defuses_formulas():
 def test_csv_text_escapes_text_cells_only():
     import pandas as pd
 
-    from repro.table_files import csv_text
+    from repro.store.table_files import csv_text
 
     frame = pd.DataFrame({"video_id": ["=1+1", "-x", "ok"], "value": [-0.5, 1.0, -2.0], "n": [-1, 2, 3]})
     lines = csv_text(frame).splitlines()
@@ -354,7 +354,7 @@ def test_a_cache_store_on_a_full_disk_names_the_entry_and_leaves_none(tmp_path, 
     """numpy writes .npy files with C fwrite, whose short write on a full disk was an OSError
     naming no path ("264600 requested and 32752 written"); now it is one StorageError naming the
     entry and the disk, and no entry (or temporary directory) is left."""
-    from repro.cache import CacheEntry, StageCache
+    from repro.store.cache import CacheEntry, StageCache
     from repro.errors import StorageError
 
     namespace: dict = {}
@@ -446,7 +446,7 @@ def test_cache_commands_refuse_a_dir_that_is_not_one(target, tmp_path):
 def test_cache_clear_removes_nothing_it_did_not_create(tmp_path):
     """An empty ``data/`` of a project root, and a directory that only looks like a temporary
     directory of a dead writer, are kept; a real leftover of a dead writer is removed."""
-    from repro.cache import CacheEntry, StageCache
+    from repro.store.cache import CacheEntry, StageCache
 
     root = tmp_path / "project"
     (root / "data").mkdir(parents=True)  # a project's (empty) data directory, a stage's name

@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from repro import paths
-from repro.import_graph import ImportGraph
+from repro.store.import_graph import ImportGraph
 
 FILES = {
     "__init__.py": '"""The package."""\n',

@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from repro.manifest import JOB_FILE, REQUIRED_FILES, RESULTS_FILE, RUN_FILES, SILHOUETTE_SAMPLES_FILE, present_files
+from repro.run.manifest import JOB_FILE, REQUIRED_FILES, RESULTS_FILE, RUN_FILES, SILHOUETTE_SAMPLES_FILE, present_files
 from repro.app.jobs import run_job
 
 
@@ -30,7 +30,7 @@ def test_a_resumed_job_directory_has_exactly_the_files_of_a_fresh_one(small_run_
 
 
 def test_a_rerun_without_notes_leaves_no_stale_optional_file(small_run_config, tmp_path):
-    from repro.pipeline import run_pipeline
+    from repro.run.pipeline import run_pipeline
 
     run_pipeline(small_run_config("eval=lopo"), tmp_path)
     assert {SILHOUETTE_SAMPLES_FILE, "lopo.csv"} <= set(_files(tmp_path))

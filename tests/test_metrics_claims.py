@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from repro.claims import claims_markdown, evaluate_claims
-from repro.metrics import accuracy_with_interval, cluster_agreement, silhouette
-from repro.stats import proportion_interval
+from repro.evaluation.metrics import accuracy_with_interval, cluster_agreement, silhouette
+from repro.evaluation.stats import proportion_interval
 
 
 def test_wilson_interval_of_the_papers_48_of_50():

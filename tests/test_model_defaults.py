@@ -39,7 +39,7 @@ def test_every_estimator_default_is_the_config_schemas():
 
 
 def test_repro_run_builds_the_estimator_the_api_builds():
-    from repro.experiment import build_classifier
+    from repro.run.experiment import build_classifier
 
     cfg = compose("run", [])  # conf/model/gmm.yaml and conf/voting/majority.yaml on top of the schema
     built = build_classifier(cfg, n_gestures=len(cfg.data.gestures)).get_params()

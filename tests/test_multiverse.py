@@ -10,7 +10,7 @@ import pytest
 from repro import multiverse as mv
 from repro.config import KnobSpec, MultiverseConfig
 from repro.errors import ConfigError
-from repro.realism_calibration import KNOB_RANGES
+from repro.realism.calibration import KNOB_RANGES
 
 
 def _cfg(*knobs):

@@ -7,9 +7,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from repro.stats import proportion_interval
-from repro.experiment import fit_experiment
-from repro.pipeline import run_pipeline
+from repro.evaluation.stats import proportion_interval
+from repro.run.experiment import fit_experiment
+from repro.run.pipeline import run_pipeline
 
 
 @pytest.fixture(scope="module")

@@ -14,9 +14,9 @@ from repro.config import DataSource, Backend
 from repro.data.table import write_table
 from repro.data.load import load_landmarks
 from repro.errors import DataError, ModelError
-from repro.manifest import REQUIRED_FILES
-from repro.experiment import TIMING_METRICS
-from repro.pipeline import run_pipeline
+from repro.run.manifest import REQUIRED_FILES
+from repro.run.experiment import TIMING_METRICS
+from repro.run.pipeline import run_pipeline
 
 CONTRACT_METRICS = (
     "silhouette_train", "silhouette_test", "baseline_silhouette_train", "baseline_silhouette_test",

@@ -6,10 +6,10 @@ from pathlib import Path
 
 import pytest
 
-from repro.pipeline import run_pipeline
+from repro.run.pipeline import run_pipeline
 from repro.app.extensions import EXTENSIONS
-from repro.app.video.mediapipe_backend import mediapipe_available
-from repro.app.video.probe import measure_detection
+from repro.video.mediapipe_backend import mediapipe_available
+from repro.video.probe import measure_detection
 from repro.config.video import VideoConfig
 
 PIANIST = Path(__file__).resolve().parents[1] / ".cache" / "pianist" / "pianist.avi"

@@ -8,12 +8,12 @@ import pytest
 import yaml
 
 from repro.errors import ConfigError, DataError
-from repro.realism import (
+from repro.realism.statistics import (
     FINGER_BONES, HAND_SIZE_BONE, NOISE_STATISTICS, PALM_BONES, SEQUENCE_STATISTICS, STATISTICS, anatomy_spread,
     bone_cv_per_bone, compare, image_coordinates, missing_rate, retime, sequence_statistics, summary,
     tracked_segments,
 )
-from repro.realism_calibration import (
+from repro.realism.calibration import (
     KNOB_RANGES, MATCHED, SEARCH_SEED, SEEDS_PER_CANDIDATE, UNMATCHABLE, RealismKnobs, apply_knobs, apply_overrides,
     calibrate_realism, distance_to_real, objective, pooled_statistics, preset_text, real_statistics,
     synthetic_statistics,
@@ -329,7 +329,7 @@ def test_knob_ranges_cover_the_knobs_and_the_defaults():
 
 REAL_DISTANCE = {"bone_cv": 0.05, "bone_autocorr": 0.16, "jitter": 0.2, "dropout_rate": 0.004}
 """How far the committed ``data=realistic`` preset may be from the real hands on fresh seeds, per
-statistic (:func:`repro.realism_calibration.distance_to_real`, image coordinates, the lexicon's
+statistic (:func:`repro.realism.calibration.distance_to_real`, image coordinates, the lexicon's
 rate): W1 of the per-clip values for bone CV (under a third of the real 10-90 % spread, 0.17),
 the bone-length autocorrelation (under half of it, 0.37) and jitter (under three quarters of it,
 0.28: the gestures' own motion at the lexicon's rate keeps the upper tail apart,
@@ -348,7 +348,7 @@ def _real_statistics(data):
 
 @pytest.fixture(scope="module")
 def real_and_factors(real_hands):
-    from repro.realism_evidence import lexicon_time_factors, real_lexicon_statistics
+    from repro.realism.evidence import lexicon_time_factors, real_lexicon_statistics
 
     real = _real_statistics(real_hands)
     for name in SEQUENCE_STATISTICS:
@@ -410,7 +410,7 @@ def test_realism_modules_stay_in_the_core():
     import sys
 
     code = (
-        "import sys, repro.realism, repro.realism_calibration, repro.data.pose, repro.data.lexicon\n"
+        "import sys, repro.realism.statistics, repro.realism.calibration, repro.data.pose, repro.data.lexicon\n"
         "heavy = [m for m in ('hydra', 'omegaconf', 'mlflow', 'matplotlib', 'cv2', 'pose_format')"
         " if m in sys.modules]\n"
         "print(heavy)"

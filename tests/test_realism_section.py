@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from conftest import SMALL, compose
-from repro.manifest import REALISM_FILE, REQUIRED_FILES
-from repro.pipeline import run_pipeline
-from repro.realism import STATISTICS
-from repro.realism_evidence import realism_evidence
+from repro.run.manifest import REALISM_FILE, REQUIRED_FILES
+from repro.run.pipeline import run_pipeline
+from repro.realism.statistics import STATISTICS
+from repro.realism.evidence import realism_evidence
 from repro.synth.generate import GeneratorConfig
 
 
@@ -48,7 +48,7 @@ def test_realistic_run_saves_the_evidence_and_measured_classes(realistic_run):
     ev = json.loads((out / REALISM_FILE).read_text())
     assert set(ev["values"]) == {"uncalibrated", "calibrated"} and "make real-hands" in ev["real"]["missing"]
     # the calibrated set is the run's generator on the evidence seeds (pooled), the other the defaults
-    from repro.realism_calibration import pooled_statistics
+    from repro.realism.calibration import pooled_statistics
 
     synth = compose("run", [*SMALL, "data=realistic", "notes.enabled=false"]).data.synth
     kw = dict(seeds=ev["seeds"], videos_per_gesture=ev["videos_per_gesture"], time_factors=ev["time_factors"])

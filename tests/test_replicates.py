@@ -1,4 +1,4 @@
-"""repro.replicates: a reproduction is a set of seeds, judged on its distribution."""
+"""repro.run.replicates: a reproduction is a set of seeds, judged on its distribution."""
 from __future__ import annotations
 
 import csv
@@ -7,9 +7,9 @@ import pytest
 
 from conftest import SMALL, compose
 from repro.errors import ConfigError
-from repro.experiment import TIMING_METRICS
-from repro.pipeline import run_pipeline
-from repro.replicates import replicate_seeds, run_replicates, shifted
+from repro.run.experiment import TIMING_METRICS
+from repro.run.pipeline import run_pipeline
+from repro.run.replicates import replicate_seeds, run_replicates, shifted
 
 
 def _deterministic(metrics: dict) -> dict:

@@ -384,7 +384,7 @@ _CLAIM_LABELS = ("heading", "ci_kind", "paper_interval_kind")
 
 def _comparable(results: dict) -> dict:
     """results.json without what legitimately differs between two runs of the same config."""
-    from repro.experiment import TIMING_METRICS
+    from repro.run.experiment import TIMING_METRICS
 
     # cache: which stages were served from the stage cache; run_key: includes the code version
     out = {k: v for k, v in results.items() if k not in ("provenance", "timings", "versions", "cache", "run_key")}
@@ -426,7 +426,7 @@ def test_committed_sample_run_is_what_the_default_reproduction_gives(tmp_path):
     """Re-running the committed run's overrides with the current code reproduces its results."""
     _sample_present()
     from conftest import compose
-    from repro.pipeline import run_pipeline
+    from repro.run.pipeline import run_pipeline
 
     overrides = yaml.safe_load((SAMPLE / "run" / ".hydra" / "overrides.yaml").read_text()) or []
     results = run_pipeline(compose("run", overrides), tmp_path / "run")
@@ -573,7 +573,7 @@ def test_interval_kinds_say_what_each_rule_computes():
     """CI_KINDS is what the rules put in ``ci``: a t-interval of the replicate values, or the
     Wilson interval of the pooled count (a wrong label fails here)."""
     from repro.claims import CI_KINDS
-    from repro.stats import mean_interval, metric_bounds, proportion_interval
+    from repro.evaluation.stats import mean_interval, metric_bounds, proportion_interval
 
     claims = _judged_sample_claims()
     assert {c["rule"] for c in claims} <= set(CI_KINDS)

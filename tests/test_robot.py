@@ -1,4 +1,4 @@
-"""Robot validation (src/repro/app/robot/): real robosuite simulation of the Kinova3, no mocks of physics.
+"""Robot validation (src/repro/robot/): real robosuite simulation of the Kinova3, no mocks of physics.
 
 The default suite runs every task's skill on a few fixed seeds, checks the Push and GripperInit
 success tests through the simulation state, the end-to-end scoring of wrong predictions, and
@@ -51,7 +51,7 @@ def test_import_repro_robot_is_quiet_and_registers_envs():
     # `make venv` writes) and none of the two known-harmless start-up warnings.
     proc = _run_python(
         """
-        import repro.app.robot
+        import repro.robot
         from robosuite.environments.base import REGISTERED_ENVS
         assert "Push" in REGISTERED_ENVS and "GripperInit" in REGISTERED_ENVS
         """
@@ -59,7 +59,7 @@ def test_import_repro_robot_is_quiet_and_registers_envs():
     assert proc.returncode == 0, proc.stderr
     output = proc.stdout + proc.stderr
     assert "No private macro file" not in output, (
-        "robosuite's private macro file is missing: run `python -m repro.app.robosuite_setup` (make venv does)"
+        "robosuite's private macro file is missing: run `python -m repro.robot.robosuite_setup` (make venv does)"
     )
     assert "robosuite_models" not in output
     assert output.strip() == ""
@@ -68,7 +68,7 @@ def test_import_repro_robot_is_quiet_and_registers_envs():
 def test_write_private_macros(tmp_path, monkeypatch):
     import importlib.util
 
-    from repro.app import robosuite_setup
+    from repro.robot import robosuite_setup
 
     pkg = tmp_path / "robosuite"
     pkg.mkdir()
@@ -87,7 +87,7 @@ def test_write_private_macros(tmp_path, monkeypatch):
 
 
 def test_missing_robosuite_is_a_clear_error(monkeypatch):
-    from repro.app.robot._deps import require_robosuite
+    from repro.robot._deps import require_robosuite
 
     monkeypatch.setitem(sys.modules, "robosuite", None)  # what `import robosuite` sees when absent
     with pytest.raises(OptionalDependencyError, match=r"pip install \"robosuite==1\.5\.1\" \"mujoco>=3\.3,<3\.8\""):
@@ -95,7 +95,7 @@ def test_missing_robosuite_is_a_clear_error(monkeypatch):
 
 
 def test_unsupported_mujoco_version_is_a_clear_error(monkeypatch):
-    from repro.app import robosuite_setup
+    from repro.robot import robosuite_setup
 
     real = robosuite_setup.metadata.version
     monkeypatch.setattr(
@@ -146,7 +146,7 @@ def test_every_gesture_has_one_task_env_and_one_step_budget():
     """The robot's gesture-keyed tables follow the core's gesture list (data.schema.GESTURE_TASKS)."""
     from dataclasses import fields
 
-    from repro.app.robot.tasks import TASK_ENVS
+    from repro.robot.tasks import TASK_ENVS
     from repro.config import RobotStepBudgets
     from repro.data.schema import DEFAULT_GESTURES, GESTURE_TASKS
 
@@ -167,7 +167,7 @@ def test_every_gesture_has_one_task_env_and_one_step_budget():
     ],
 )
 def test_bad_robot_config_is_a_config_error(change, match):
-    from repro.app.robot.tasks import check_config
+    from repro.robot.tasks import check_config
 
     with pytest.raises(ConfigError, match=match):
         check_config(RobotConfig(**change))
@@ -178,7 +178,7 @@ def test_bad_robot_config_is_a_config_error(change, match):
 
 @pytest.fixture(scope="module")
 def envs():
-    from repro.app.robot.tasks import TaskEnvs
+    from repro.robot.tasks import TaskEnvs
 
     with TaskEnvs(RobotConfig()) as pool:
         yield pool
@@ -226,7 +226,7 @@ def test_episodes_differ_between_seeds(fixed_results):
 
 
 def test_step_budget_stops_the_skill(envs):
-    from repro.app.robot.skills import run_skill
+    from repro.robot.skills import run_skill
 
     env = envs.get("stack")
     np.random.seed(0)
@@ -267,8 +267,8 @@ def test_push_success_check_through_sim_state(envs):
 
 
 def test_push_latches_a_real_grasp(envs):
-    from repro.app.robot.servo import Servo
-    from repro.app.robot.skills import _grasp
+    from repro.robot.servo import Servo
+    from repro.robot.skills import _grasp
 
     env = envs.get("push")
     np.random.seed(4)
@@ -281,7 +281,7 @@ def test_push_latches_a_real_grasp(envs):
 
 
 def test_gripper_init_success_needs_home_and_measured_cycle(envs):
-    from repro.app.robot.servo import fingerpad_distance
+    from repro.robot.servo import fingerpad_distance
 
     env = envs.get("wave")
     np.random.seed(5)
@@ -319,7 +319,7 @@ def test_gripper_cycle_is_measured_not_commanded(envs):
 def test_wrong_prediction_fails_the_intended_task():
     from scipy.stats import binomtest
 
-    from repro.app.robot.validation import execute_predictions
+    from repro.robot.validation import execute_predictions
 
     predictions = pd.DataFrame(
         {
@@ -363,14 +363,14 @@ def test_wrong_prediction_fails_the_intended_task():
     ],
 )
 def test_bad_predictions_are_data_errors(frame, match):
-    from repro.app.robot.validation import execute_predictions
+    from repro.robot.validation import execute_predictions
 
     with pytest.raises(DataError, match=match):
         execute_predictions(frame, RobotConfig(), seed=0)
 
 
 def test_robot_rates_carry_textbook_wilson_intervals():
-    from repro.app.robot.validation import _rate_metrics
+    from repro.robot.validation import _rate_metrics
 
     # Wilson 95 % for 19/20 and 20/20 (z = 1.96), computed by hand from the formula.
     m = _rate_metrics("rate", 19, 20)
@@ -412,7 +412,7 @@ def test_repro_robot_command_writes_robot_json(tmp_path, tracking_env):
 
 @pytest.mark.slow
 def test_twenty_seed_success_rate_meets_target():
-    from repro.app.robot.validation import format_table, run_benchmark
+    from repro.robot.validation import format_table, run_benchmark
 
     cfg = RobotConfig()
     result = run_benchmark(cfg, seed=0)
@@ -426,7 +426,7 @@ def test_offscreen_frames_are_rendered(tmp_path):
     # Headless EGL (Mesa) works on this machine; see docs/robot.md.
     from PIL import Image
 
-    from repro.app.robot.frames import record_frames
+    from repro.robot.frames import record_frames
 
     cfg = RobotConfig(tasks=["wave"], frame_width=64, frame_height=48)
     records = record_frames(cfg, seed=0, out_dir=tmp_path)

@@ -27,7 +27,7 @@ def _cfg(position_sd=0.0, yaw_sd_deg=0.0, **kw) -> RobotConfig:
 
 @pytest.fixture(scope="module")
 def pick_env():
-    from repro.app.robot.tasks import TaskEnvs
+    from repro.robot.tasks import TaskEnvs
 
     with TaskEnvs(RobotConfig()) as envs:
         yield envs.get("pick")
@@ -43,14 +43,14 @@ def pick_env():
     ],
 )
 def test_bad_perception_config_is_a_config_error(perception, match):
-    from repro.app.robot.tasks import check_config
+    from repro.robot.tasks import check_config
 
     with pytest.raises(ConfigError, match=match):
         check_config(RobotConfig(perception=perception))
 
 
 def test_pose_error_is_seeded_scales_with_sd_and_is_exact_at_zero(pick_env):
-    from repro.app.robot.tasks import pose_estimate
+    from repro.robot.tasks import pose_estimate
 
     env = pick_env
     np.random.seed(4)
@@ -88,7 +88,7 @@ def test_pose_error_is_seeded_scales_with_sd_and_is_exact_at_zero(pick_env):
 
 
 def test_noise_leaves_the_scene_and_reaches_the_skill(pick_env):
-    from repro.app.robot.tasks import run_episode
+    from repro.robot.tasks import run_episode
 
     env = pick_env
     starts = {}
@@ -120,8 +120,8 @@ def _records(task, sd, successes, n):
 
 
 def test_noise_curve_rates_intervals_and_collapse():
-    from repro.app.robot.ablation import noise_curve
-    from repro.stats import proportion_interval
+    from repro.app.robot_ablation import noise_curve
+    from repro.evaluation.stats import proportion_interval
 
     records = (
         _records("pick", 0.0, 10, 10) + _records("pick", 0.01, 6, 10) + _records("pick", 0.005, 9, 10)
@@ -142,7 +142,7 @@ def test_noise_curve_rates_intervals_and_collapse():
 
 
 def test_noise_curve_skips_unexecuted_videos_and_rejects_bad_records():
-    from repro.app.robot.ablation import noise_curve
+    from repro.app.robot_ablation import noise_curve
 
     # End-to-end records: the executed task's own success counts (a wrong prediction executed well
     # is a success of the skill), videos with nothing executed are no episode.
@@ -159,7 +159,7 @@ def test_noise_curve_skips_unexecuted_videos_and_rejects_bad_records():
 
 
 def test_load_episode_records_names_a_bad_file(tmp_path):
-    from repro.app.robot.ablation import load_episode_records
+    from repro.app.robot_ablation import load_episode_records
 
     with pytest.raises(DataError, match="no \\*/robot.json"):
         load_episode_records(tmp_path)

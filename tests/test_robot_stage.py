@@ -26,7 +26,7 @@ def _predictions() -> pd.DataFrame:
 
 
 def test_select_clips_is_seeded_per_gesture_and_ignores_row_order():
-    from repro.app.robot.recognised import select_clips
+    from repro.robot.recognised import select_clips
 
     preds = _predictions()
     chosen = select_clips(preds, seed=0, per_task=2)
@@ -45,8 +45,8 @@ def test_select_clips_is_seeded_per_gesture_and_ignores_row_order():
 
 
 def test_recognised_cache_config_is_the_content_that_decides_the_result():
-    from repro.cache import digest
-    from repro.app.robot.recognised import recognised_cache_config
+    from repro.store.cache import digest
+    from repro.robot.recognised import recognised_cache_config
 
     preds = _predictions()
     cfg = RobotConfig()
@@ -78,7 +78,7 @@ def test_recognised_cache_config_is_the_content_that_decides_the_result():
 def test_execute_recognised_counts_confusion_and_records():
     import json
 
-    from repro.app.robot.recognised import execute_recognised
+    from repro.robot.recognised import execute_recognised
 
     # One clip per gesture: wave right, pick recognised as wave, stack without a decision, no push clip.
     preds = pd.DataFrame({
@@ -122,8 +122,8 @@ def test_execute_recognised_counts_confusion_and_records():
 def test_filmstrip_decodes_is_not_blank_and_is_the_measured_episode():
     from PIL import Image
 
-    from repro.app.robot.frames import filmstrips
-    from repro.app.robot.tasks import TaskEnvs
+    from repro.robot.frames import filmstrips
+    from repro.robot.tasks import TaskEnvs
 
     cfg = RobotConfig(tasks=["wave"])
     out = filmstrips(cfg, seed=0, n_frames=4, width=64, height=48)
@@ -147,7 +147,7 @@ def test_filmstrip_decodes_is_not_blank_and_is_the_measured_episode():
 
 
 def test_filmstrips_without_a_renderer_give_a_reason(monkeypatch):
-    import repro.app.robot.frames as frames
+    import repro.robot.frames as frames
 
     def no_gl(*args, **kwargs):
         raise RuntimeError("Cannot initialize a EGL device display.\nmore detail")
@@ -166,7 +166,7 @@ def test_filmstrips_without_a_renderer_give_a_reason(monkeypatch):
      ({"tasks": ["fly"]}, "tasks"), ({"camera": "moonview", "tasks": ["wave"]}, "moonview")],
 )
 def test_bad_filmstrip_arguments_are_config_errors(kwargs, match):
-    from repro.app.robot.frames import filmstrips
+    from repro.robot.frames import filmstrips
 
     with pytest.raises(ConfigError, match=match):
         filmstrips(RobotConfig(), seed=0, **kwargs)
@@ -176,8 +176,8 @@ def test_bad_filmstrip_arguments_are_config_errors(kwargs, match):
 
 
 def test_command_latency_times_recognition_and_dispatch(small_run_config):
-    from repro.experiment import fit_experiment
-    from repro.app.robot.latency import command_latency
+    from repro.run.experiment import fit_experiment
+    from repro.robot.latency import command_latency
 
     exp = fit_experiment(small_run_config())
     test = np.flatnonzero(exp.mask("test"))[:2]
@@ -195,7 +195,7 @@ def test_command_latency_times_recognition_and_dispatch(small_run_config):
 
 
 def test_command_latency_rejects_bad_input():
-    from repro.app.robot.latency import command_latency
+    from repro.robot.latency import command_latency
 
     class Fixed:
         def transform(self, x):
@@ -225,9 +225,9 @@ TINY_ROBOT_RUN = [
 
 def _no_simulation(monkeypatch):
     """Make every simulating or rendering entry point of the stage fail loudly."""
-    import repro.app.robot.frames as frames
-    import repro.app.robot.latency as latency
-    import repro.app.robot.recognised as recognised
+    import repro.robot.frames as frames
+    import repro.robot.latency as latency
+    import repro.robot.recognised as recognised
 
     def boom(*args, **kwargs):
         raise AssertionError("the robot stage simulated on a cache hit")
@@ -245,8 +245,8 @@ def test_robot_stage_in_the_pipeline_is_cached_and_feeds_the_claim_and_the_repor
     from PIL import Image
     from conftest import compose
 
-    from repro.cache import StageCache
-    from repro.pipeline import run_pipeline
+    from repro.store.cache import StageCache
+    from repro.run.pipeline import run_pipeline
     from repro.app.extensions import EXTENSIONS
     from repro.app.report.build import build_report
 

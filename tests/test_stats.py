@@ -1,11 +1,11 @@
-"""repro.stats: the one statistics module (intervals and tests from scipy.stats)."""
+"""repro.evaluation.stats: the one statistics module (intervals and tests from scipy.stats)."""
 import math
 
 import numpy as np
 import pytest
 from scipy import stats as st
 
-from repro import stats
+from repro.evaluation import stats
 
 
 def test_mean_interval_is_the_student_t_interval():

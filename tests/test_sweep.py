@@ -94,7 +94,7 @@ def test_intervals_of_bounded_metrics_stay_in_range():
 
 
 def test_replicates_follow_sweep_replicate_keys():
-    """One replicate rule (repro.stats): ``*.seed`` is a replicate by default, and any key can
+    """One replicate rule (repro.evaluation.stats): ``*.seed`` is a replicate by default, and any key can
     be declared one -- the same grouping as the report's."""
     rows = [{"overrides": [f"model.seed={s}", f"data.path={p}", "k=a"], "status": "ok", "metrics": {"m": s + i}}
             for i, p in enumerate(["x.csv", "y.csv"]) for s in range(2)]
@@ -605,7 +605,7 @@ def test_cheap_job_keys_equal_the_keys_of_a_full_composition():
 
     from repro.app.sweep_compose import JobConfigs, _task_config, expand_sweep
     from repro.config import as_plain
-    from repro.experiment import run_key
+    from repro.run.experiment import run_key
 
     command = [*SWEEP_SMALL, "tracking=none", "data=synthetic,realistic", "features=std",
                "model.covariance_type=full,diag", "seed=0,7", "data.gestures=[wave,pick,push]"]
@@ -699,8 +699,8 @@ def test_finished_jobs_finds_the_registered_results_by_the_jobs_own_run_key(tmp_
 
     from repro.app.sweep_compose import _task_config, expand_sweep
     from repro.app.sweep_resume import finished_jobs
-    from repro.cache import CacheEntry, StageCache
-    from repro.experiment import run_key
+    from repro.store.cache import CacheEntry, StageCache
+    from repro.run.experiment import run_key
 
     cache = tmp_path / "cache"
     try:

@@ -245,7 +245,7 @@ def test_sigkill_while_logging_leaves_the_record_complete_and_repro_log_complete
     status is on disk before any copy: a run killed while it logs (to a server that never
     answers) has job.json `ok`, its results intact, and `repro log` logs it; `repro report`
     reads it as a complete run."""
-    from repro.manifest import run_dir_problem
+    from repro.run.manifest import run_dir_problem
 
     hang = subprocess.Popen([sys.executable, "-c", _HANGING_SERVER], stdout=subprocess.PIPE, text=True)
     try:
@@ -593,7 +593,7 @@ def test_a_local_sweeps_job_leaves_its_run_to_the_sweeps_process(tmp_path, track
     notes the run in the resume index (so a rerun reuses it without a new run)."""
     from repro.app import tracking, tracking_sweep
     from repro.app.job_resume import finished_run
-    from repro.cache import StageCache
+    from repro.store.cache import StageCache
     from repro.config.stages import TrackingConfig
 
     sweep_dir = tmp_path / "sweep"

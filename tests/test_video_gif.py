@@ -12,9 +12,9 @@ import pytest
 
 from conftest import run_cli
 from repro.errors import DataError
-from repro.app.video.clip import find_clips, gif_fps
-from repro.app.video.clip_stream import ClipReader
-from repro.app.video.mediapipe_backend import mediapipe_available
+from repro.video.clip import find_clips, gif_fps
+from repro.video.clip_stream import ClipReader
+from repro.video.mediapipe_backend import mediapipe_available
 
 ROOT = Path(__file__).resolve().parents[1]
 FINGERS_GIF = ROOT / ".cache" / "fingerpose" / "fingers-lq.gif"

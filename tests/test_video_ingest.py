@@ -12,9 +12,9 @@ from conftest import run_cli
 from video_helpers import copy_of, rendered
 
 from repro.errors import DataError
-from repro.app.video.clip import find_clips, read_sidecar
-from repro.app.video.clip_stream import ClipReader, DepthWriter
-from repro.app.video.extract import extract_landmarks
+from repro.video.clip import find_clips, read_sidecar
+from repro.video.clip_stream import ClipReader, DepthWriter
+from repro.video.extract import extract_landmarks
 from repro.config.video import VideoConfig
 
 QUIET = VideoConfig(progress=False)
@@ -188,7 +188,7 @@ def test_cli_render_then_extract(tmp_path):
 
 def test_sidecar_gesture_outside_the_vocabulary_is_refused_before_decoding(tmp_path, monkeypatch):
     """Issue 11, defect 2: a clip labelled 'clap' used to become a fifth class."""
-    import repro.app.video.extract as extract
+    import repro.video.extract as extract
 
     clips = copy_of("tiny", tmp_path)
     sidecar = _first(clips)

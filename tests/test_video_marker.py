@@ -12,7 +12,7 @@ from video_helpers import rendered
 
 from repro.errors import DataError
 from repro.features import VarianceFeatures
-from repro.app.video.extract import extract_landmarks
+from repro.video.extract import extract_landmarks
 from repro.config.video import SegmentConfig, VideoConfig
 
 QUIET = VideoConfig(progress=False)
@@ -53,8 +53,8 @@ def test_recognition_matches_the_ground_truth_table():
     as the landmark table they were rendered from."""
     from repro.app.extensions import EXTENSIONS
     from repro.data.load import load_landmarks
-    from repro.evaluation import evaluate
-    from repro.experiment import fit_experiment
+    from repro.evaluation.protocol import evaluate
+    from repro.run.experiment import fit_experiment
 
     clips = rendered("noisy")
     common = ["data.min_valid_frames=20", "metrics.timing_repeats=1", "video.progress=false"]
@@ -94,7 +94,7 @@ def _digest(directory):
 
 def test_render_is_deterministic(tmp_path):
     from repro.synth.generate import generate
-    from repro.app.video.render import render_dataset
+    from repro.video.render import render_dataset
     from video_helpers import SETS
 
     gen, cfg = SETS["tiny"]
@@ -109,7 +109,7 @@ def test_render_is_deterministic(tmp_path):
 
 def test_render_refuses_a_directory_with_clips():
     from repro.synth.generate import generate
-    from repro.app.video.render import render_dataset
+    from repro.video.render import render_dataset
     from video_helpers import SETS
 
     gen, cfg = SETS["tiny"]
@@ -136,7 +136,7 @@ def _scene():
 
 @pytest.mark.parametrize("downscale", [1, 2])
 def test_segmentation_needs_colour_and_depth(downscale):
-    from repro.app.video.segment import segment_hand
+    from repro.video.segment import segment_hand
 
     color, depth = _scene()
     both = segment_hand(color, depth, cfg=SegmentConfig(downscale=downscale, roi_margin_px=0))
@@ -151,7 +151,7 @@ def test_segmentation_needs_colour_and_depth(downscale):
 
 
 def test_segmentation_reports_no_hand():
-    from repro.app.video.segment import segment_hand
+    from repro.video.segment import segment_hand
 
     color = np.full((120, 160, 3), (40, 120, 60), np.uint8)
     depth = np.full((120, 160), 600, np.uint16)

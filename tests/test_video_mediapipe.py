@@ -10,8 +10,8 @@ import pytest
 
 from repro.errors import OptionalDependencyError
 from repro.synth.generate import GeneratorConfig, SplitPlan, generate
-from repro.app.video.clip import Intrinsics
-from repro.app.video.mediapipe_backend import colour_only, mediapipe_available, run_mediapipe, with_depth
+from repro.video.clip import Intrinsics
+from repro.video.mediapipe_backend import colour_only, mediapipe_available, run_mediapipe, with_depth
 from repro.config.video import MediaPipeConfig, VideoBackend, VideoConfig
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -86,7 +86,7 @@ def test_pianist_hand_found_bones_consistent_and_timed(pianist_result):
     assert found.mean() >= 0.80
     # Bone lengths in pixels (3-D, MediaPipe's z in the scale of x) are stable within the clip:
     # the median bone's interquartile range is below 40 % of its median (measured: ~0.27).
-    from repro.app.video.mediapipe_backend import bone_length_stats
+    from repro.video.mediapipe_backend import bone_length_stats
 
     stats = bone_length_stats(r.image, 640, 480)
     ratio = np.array(stats["iqr_over_median"])
@@ -104,7 +104,7 @@ def test_pianist_hand_found_bones_consistent_and_timed(pianist_result):
 @needs_mediapipe
 @needs_pianist
 def test_colour_only_clip_through_extract(tmp_path):
-    from repro.app.video.extract import extract_landmarks
+    from repro.video.extract import extract_landmarks
 
     cfg = VideoConfig(backend=VideoBackend.mediapipe, progress=False)
     cfg.mediapipe = replace(cfg.mediapipe, max_frames=300)

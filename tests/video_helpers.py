@@ -7,7 +7,7 @@ import tempfile
 from pathlib import Path
 
 from repro.synth.generate import GeneratorConfig, SplitPlan, generate
-from repro.app.video.render import render_dataset
+from repro.video.render import render_dataset
 from repro.config.video import RenderConfig
 
 _CACHE: dict[str, Path] = {}

@@ -36,9 +36,9 @@ _SERVER = r"""
 import atexit, json, os, sys, threading, traceback
 import numpy, pandas, scipy.stats, sklearn.base, hydra, omegaconf  # noqa: F401  (the warm part)
 import importlib, importlib.util, pkgutil
-import repro.app.cli, repro.app.jobs, repro.pipeline  # noqa: F401
+import repro.app.cli, repro.app.jobs, repro.run.pipeline  # noqa: F401
 # what a run command loads besides (whichever of them this version of the package has)
-for _name in ("repro.app.cli_tasks", "repro.app.cli_help", "repro.app.launcher", "repro.app.sweep", "repro.validation"):
+for _name in ("repro.app.cli_tasks", "repro.app.cli_help", "repro.app.launcher", "repro.app.sweep", "repro.config.validation"):
     if importlib.util.find_spec(_name) is not None:
         importlib.import_module(_name)
 import hydra._internal.core_plugins, hydra_plugins  # the modules Hydra's plugin scan imports (not the scan)

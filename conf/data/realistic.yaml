@@ -1,5 +1,5 @@
 # Synthetic data whose hands match real MediaPipe hand statistics -- WRITTEN BY `repro calibrate
-# target=realism realism.install=true` (repro.realism_calibration.calibrate_realism); rerun, do not edit.
+# target=realism realism.install=true` (repro.realism.calibration.calibrate_realism); rerun, do not edit.
 # repro calibrate target=realism, 2026-12-18, commit 7f8fbb35d0b2.
 # Real targets: 559 clips, 18 languages, right hand, 2-D image coordinates (.cache/realhands/spoken_to_signed/assets/fingerspelling_lexicon); noise statistics on all clips (interpolated languages not determinable)
 # Search: seeds 100000-100003 pooled per candidate (disjoint from reported seeds 0-99),

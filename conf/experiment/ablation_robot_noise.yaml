@@ -18,5 +18,5 @@ hydra:
       robot.perception.position_sd: 0,0.005,0.01,0.02
   callbacks:
     robot_noise_curve:
-      _target_: repro.app.robot.ablation.NoiseCurveCallback
+      _target_: repro.app.robot_ablation.NoiseCurveCallback
       collapse_rate: 0.5

@@ -13,7 +13,7 @@ seed: 1000
 eval:
   n_seeds: 20
 # The paper's detection time (0.33 s/frame): MediaPipe timed on real hand footage on this
-# machine (`make pianist`, `make mediapipe-env`; src/repro/app/video/probe.py). Without them the
+# machine (`make pianist`, `make mediapipe-env`; src/repro/video/probe.py). Without them the
 # claim is 'not applicable', with the reason.
 video:
   detection_probe: .cache/pianist/pianist.avi

@@ -7,7 +7,7 @@
 # the paper's claims are about its own four gestures, so its claims table here is not evidence.
 #
 # Letters: J and Z, traced in the air in the manual alphabets derived from the French/American
-# one (the lexicon's median wrist travel, repro.realism: J 3.54, Z 3.32 hand sizes), and A (fist)
+# one (the lexicon's median wrist travel, repro.realism.statistics: J 3.54, Z 3.32 hand sizes), and A (fist)
 # and B (flat hand), two held shapes as different as letters get (A 2.77, B 2.31: the clips
 # include the hand's approach). The variance feature sees motion, not shape (a held pose only
 # has the detector's jitter as variance), so this set asks two questions: are the moving letters

@@ -171,7 +171,7 @@ claims:
     note: "EM's likelihood cannot decrease, so convergence within model.max_iter holds by construction; the theorem's 'accurate gesture distributions' is not guaranteed by EM (local optima: see the EM starts' log-likelihoods)"
     interpretations: [em_restarts]
   # Fig. 4 (training gestures): wave x-y, pick y, stack x-y-z, push z. Metrics
-  # axis_share_train_<gesture>_<axis> (repro.variance_axes.axis_share_metrics on the raw
+  # axis_share_train_<gesture>_<axis> (repro.evaluation.variance_axes.axis_share_metrics on the raw
   # variance features of the training videos). The synthetic generator is programmed with
   # these axes, so they hold by construction there and are evidence only on imported data.
   - id: fig4_wave_axes

@@ -93,10 +93,10 @@ def knobs_of(cfg: MultiverseConfig, realism_ranges: Mapping[str, tuple[float, fl
     """The knobs of a multiverse config, ranges resolved and checked (one line naming the field).
 
     ``realism_ranges``: where ``range_from: realism`` looks (default
-    :data:`repro.realism_calibration.KNOB_RANGES`).
+    :data:`repro.realism.calibration.KNOB_RANGES`).
     """
     if realism_ranges is None:
-        from repro.realism_calibration import KNOB_RANGES as realism_ranges  # the one place those bounds live
+        from repro.realism.calibration import KNOB_RANGES as realism_ranges  # the one place those bounds live
     if not cfg.knobs:
         raise ConfigError(f"multiverse '{cfg.name}': knobs is empty; expected at least one knob with a range")
     out, seen = [], set()

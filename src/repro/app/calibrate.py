@@ -44,8 +44,8 @@ import numpy as np
 
 from repro.app.calibrate_realism import calibrate_to_realism
 from repro.app.progress import Progress
-from repro.atomic import write_text_atomic
-from repro.stats import mean_interval
+from repro.store.atomic import write_text_atomic
+from repro.evaluation.stats import mean_interval
 
 __all__ = ["CALIBRATE_KEYS", "MIN_SEEDS", "calibrate", "derived_tolerance", "variability_overrides",
            "training_silhouette"]
@@ -91,7 +91,7 @@ def derived_tolerance(per_seed: list[list[float]]) -> float:
     Pooling keeps the knob's effect (the rows' means) out of the spread."""
     from scipy import stats as st
 
-    from repro.stats import CONFIDENCE
+    from repro.evaluation.stats import CONFIDENCE
 
     rows = [np.asarray(r, dtype=float) for r in per_seed]
     rows = [r[np.isfinite(r)] for r in rows]
@@ -110,9 +110,9 @@ def _round(x: float) -> float:
 
 def training_silhouette(run_cfg) -> float:
     """silhouette_train of the pipeline's model on ``run_cfg`` -- the same computation as
-    :func:`repro.evaluation._split_metrics`, without the other splits and baselines."""
-    from repro.metrics import silhouette
-    from repro.experiment import fit_experiment
+    :func:`repro.evaluation.protocol._split_metrics`, without the other splits and baselines."""
+    from repro.evaluation.metrics import silhouette
+    from repro.run.experiment import fit_experiment
 
     exp = fit_experiment(run_cfg)
     train = exp.mask("train")
@@ -156,8 +156,8 @@ def _claim_value(cfg, claim_ids) -> float:
 
 @contextmanager
 def _quiet_fits() -> Iterator[None]:
-    """Each of the search's hundreds of fits logs its stages (``repro.experiment``,
-    ``repro.stages``, ...) at INFO: raise the ``repro`` logger to WARNING while searching,
+    """Each of the search's hundreds of fits logs its stages (``repro.run.experiment``,
+    ``repro.run.stages``, ...) at INFO: raise the ``repro`` logger to WARNING while searching,
     unless DEBUG was asked for (``-v``), and keep this module's own INFO lines."""
     root, own = logging.getLogger("repro"), log
     if root.isEnabledFor(logging.DEBUG):
@@ -314,7 +314,7 @@ def _calibrate(cfg, out_dir: str | Path, *, conf: str | Path, bar) -> dict[str, 
 
     # 3. verify with the full pipeline
     from repro.app.extensions import EXTENSIONS
-    from repro.pipeline import run_pipeline
+    from repro.run.pipeline import run_pipeline
 
     difficulty = value if knob == "difficulty" else float(base.data.synth.difficulty)
     variability = value if knob == "variability" else None
@@ -366,7 +366,7 @@ def _preset_text(report: dict, difficulty: float, variability: float | None, cla
     from repro.app.run_record import git_state
 
     git = git_state()
-    # the seeds measured here: a run on this preset refuses them (repro.replicates)
+    # the seeds measured here: a run on this preset refuses them (repro.run.replicates)
     body: dict[str, Any] = {"calibration_seeds": [int(x) for x in report["seeds"]], "calibrated_claims": claims,
                             "synth": {"difficulty": _round(difficulty)}}
     if variability is not None:

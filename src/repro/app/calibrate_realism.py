@@ -1,6 +1,6 @@
 """``repro calibrate target=realism``: match the generator to real hands' statistics.
 
-The search itself is :func:`repro.realism_calibration.calibrate_realism` (core, realism
+The search itself is :func:`repro.realism.calibration.calibrate_realism` (core, realism
 statistics only); this module reads the real clips, writes the preset ``realistic.yaml``,
 ``realism_calibration.json`` and the evidence ``realism.json`` into the run directory, and
 installs the preset into ``conf/data/`` on request. ``repro calibrate`` (:mod:`repro.app.calibrate`)
@@ -13,12 +13,12 @@ import time
 from pathlib import Path
 from typing import Any
 
-from repro.atomic import write_json_atomic, write_text_atomic
+from repro.store.atomic import write_json_atomic, write_text_atomic
 from repro.errors import ConfigError
 from repro.paths import project_root
-from repro.provenance import git_state
-from repro.realism_calibration import KNOB_RANGES, MATCHED, SEARCH_SEED, calibrate_realism, preset_text
-from repro.realism_evidence import json_ready, real_lexicon_statistics, realism_evidence
+from repro.run.provenance import git_state
+from repro.realism.calibration import KNOB_RANGES, MATCHED, SEARCH_SEED, calibrate_realism, preset_text
+from repro.realism.evidence import json_ready, real_lexicon_statistics, realism_evidence
 
 __all__ = ["REALISTIC_PRESET", "REALISM_CALIBRATION_FILE", "calibrate_to_realism", "realistic_preset_path"]
 
@@ -38,7 +38,7 @@ def calibrate_to_realism(settings, out_dir: str | Path, *, conf: str | Path) -> 
     """``repro calibrate target=realism``: match the generator to real hands' statistics.
 
     Reads the real clips (``settings.lexicon`` or the fetched lexicon), runs
-    :func:`repro.realism_calibration.calibrate_realism` (realism statistics only: no feature,
+    :func:`repro.realism.calibration.calibrate_realism` (realism statistics only: no feature,
     silhouette or accuracy is computed), and writes into ``out_dir`` the preset
     (``realistic.yaml``), ``realism_calibration.json`` (knobs, objectives, trace) and
     ``realism.json`` (the evidence the report's realism section reads). With

@@ -208,7 +208,7 @@ def cache_command(args: list[str]) -> int:
     """``repro cache info|clear [STAGE]|prune --max-size SIZE [--dir DIR]``."""
     import argparse
 
-    from repro.cache import STAGES, StageCache, parse_size
+    from repro.store.cache import STAGES, StageCache, parse_size
 
     parser = argparse.ArgumentParser(prog="repro cache", description="Inspect, clear or prune the stage cache.")
     parser.add_argument("action", choices=["info", "clear", "prune"])
@@ -320,7 +320,7 @@ def _interrupted_line(command: str | None) -> str:
         return line
     try:
         from repro.app.job_record import now, read_json, write_json
-        from repro.manifest import JOB_FILE
+        from repro.run.manifest import JOB_FILE
 
         record = read_json(run_dir / JOB_FILE)
         if not isinstance(record, dict):  # not claimed yet, or a command without a job record

@@ -3,7 +3,7 @@
 Config keys that differ (from each run's recorded config), metrics that changed with the
 absolute and relative change, and claims whose verdict changed. Two sweeps: their configs, each
 pair of jobs matched by the overrides that tell a sweep's jobs apart, and the mean of each metric
-over the finished jobs. Wall-clock metrics (:data:`repro.experiment.TIMING_METRICS`) differ on
+over the finished jobs. Wall-clock metrics (:data:`repro.run.experiment.TIMING_METRICS`) differ on
 every run and are left out unless ``--all``.
 """
 from __future__ import annotations
@@ -18,7 +18,7 @@ from typing import Any
 
 from repro.app.report.kind import is_sweep_dir
 from repro.app.run_index import is_run_dir, read_run, read_sweep, varying_overrides
-from repro.file_names import JOB_FILE, RESULTS_FILE
+from repro.run.file_names import JOB_FILE, RESULTS_FILE
 
 __all__ = ["REL_TOL", "ABS_TOL", "diff_runs", "diff_sweeps", "diff_main"]
 
@@ -29,7 +29,7 @@ machines when the decisions agree; anything larger is a change worth showing).""
 
 
 def _timing_metrics() -> tuple[str, ...]:
-    from repro.experiment import TIMING_METRICS  # the one list; importing it loads the core (~1 s)
+    from repro.run.experiment import TIMING_METRICS  # the one list; importing it loads the core (~1 s)
 
     return TIMING_METRICS
 

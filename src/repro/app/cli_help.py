@@ -29,7 +29,7 @@ from typing import Any, Iterator
 import yaml
 
 from repro import paths
-from repro.atomic import write_text_atomic
+from repro.store.atomic import write_text_atomic
 
 __all__ = [
     "COMMAND_SCHEMAS",

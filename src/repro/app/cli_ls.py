@@ -91,10 +91,10 @@ def _mlflow_row(run, children: list) -> dict[str, Any]:
                 by_status[st] = by_status.get(st, 0) + 1
             status = f"{run.info.status.lower()}, {len(children)} job runs" + "".join(
                 f", {n} {st}" for st, n in sorted(by_status.items()))
-        experiment = next((c.data.tags["repro.experiment"] for c in children if c.data.tags.get("repro.experiment")), None)
+        experiment = next((c.data.tags["repro.run.experiment"] for c in children if c.data.tags.get("repro.run.experiment")), None)
     else:
         status = tags.get("repro.status") or run.info.status.lower()
-        experiment = tags.get("repro.experiment") or None
+        experiment = tags.get("repro.run.experiment") or None
     user_tags = [t for t in (tags.get("repro.tags") or "").split(",") if t]
     started = run.info.start_time
     where = tags.get("repro.sweep_dir" if sweep else "repro.run_dir")

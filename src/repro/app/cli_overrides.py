@@ -40,7 +40,7 @@ def override_keys(args: list[str]) -> list[str]:
 def check_override_keys(command: str, args: list[str]) -> None:
     """Refuse (:class:`~repro.errors.ConfigError`, one line) an override key ``command``'s schema
     does not have, naming the nearest valid one."""
-    from repro.validation import check_keys
+    from repro.config.validation import check_keys
 
     check_keys(schema_of(command)(), override_keys(args), INVOCATION_FLAGS)
 
@@ -65,7 +65,7 @@ def print_used_config(command: str, args: list[str], conf: Path) -> int:
 
     from repro.app.extensions import EXTENSIONS
     from repro.config import register
-    from repro.extensions import unused_sections
+    from repro.run.extensions import unused_sections
 
     i = args.index("--cfg")
     overrides = args[:i] + args[i + 2:]

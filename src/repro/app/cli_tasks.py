@@ -57,7 +57,7 @@ def generate_task(cfg) -> None:
 
 def run_task(cfg):
     # Tracking, resume and job status live in repro.app.jobs; the pipeline itself is
-    # repro.pipeline.run_pipeline (see repro.app.jobs.run_job).
+    # repro.run.pipeline.run_pipeline (see repro.app.jobs.run_job).
     from repro.app.jobs import execute_run
 
     outcome = execute_run(cfg)
@@ -66,12 +66,12 @@ def run_task(cfg):
 
 
 def _warn_cache_size(cfg) -> None:
-    """One line when the stage cache is larger than :data:`repro.cache.WARN_BYTES` (a single run,
+    """One line when the stage cache is larger than :data:`repro.store.cache.WARN_BYTES` (a single run,
     or the first job of a sweep: not once per job)."""
     from hydra.core.hydra_config import HydraConfig
     from omegaconf import OmegaConf
 
-    from repro.cache import StageCache
+    from repro.store.cache import StageCache
 
     try:  # a finished run never fails because its cache could not be measured
         if HydraConfig.initialized() and (OmegaConf.select(HydraConfig.get(), "job.num",
@@ -95,10 +95,10 @@ def calibrate_task(cfg):
 
 def render_task(cfg) -> None:
     from repro.config import RenderCommandConfig, as_plain
-    from repro.atomic import write_json_atomic
+    from repro.store.atomic import write_json_atomic
     from repro.data.load import load_landmarks
     from repro.config import DataSource
-    from repro.app.video.render import render_dataset
+    from repro.video.render import render_dataset
 
     settings = _to_object(cfg, RenderCommandConfig)
     if settings.data.source != DataSource.synthetic:
@@ -124,12 +124,12 @@ def render_task(cfg) -> None:
 
 def extract_task(cfg):
     from repro.config import ExtractConfig, as_plain
-    from repro.app.video.extract import extract_landmarks, write_extraction
+    from repro.video.extract import extract_landmarks, write_extraction
 
     settings = _to_object(cfg, ExtractConfig)
     if not settings.data.path:
         raise ConfigError("repro extract needs data.path=DIR (a clip directory, a .clip.json or a video file)")
-    fmt = settings.output.table_format  # one of TABLE_FORMATS (repro.validation checked it)
+    fmt = settings.output.table_format  # one of TABLE_FORMATS (repro.config.validation checked it)
     ex = extract_landmarks(
         settings.data.path, settings.video, gestures=settings.data.gestures,
         test_person_fraction=settings.data.test_person_fraction, seed=settings.seed,
@@ -145,11 +145,11 @@ def extract_task(cfg):
 
 def robot_task(cfg):
     from repro.config import RobotCommandConfig
-    from repro.atomic import write_json_atomic
+    from repro.store.atomic import write_json_atomic
 
     settings = _to_object(cfg, RobotCommandConfig)
     # Imports robosuite: a missing or broken install is an OptionalDependencyError (one line).
-    from repro.app.robot.validation import format_table, run_benchmark
+    from repro.robot.validation import format_table, run_benchmark
 
     from hydra.core.hydra_config import HydraConfig
 
@@ -165,7 +165,7 @@ def robot_task(cfg):
         result = run_benchmark(settings.robot, seed=settings.seed)
         out.mkdir(parents=True, exist_ok=True)
         if settings.robot.frames:
-            from repro.app.robot.frames import record_frames
+            from repro.robot.frames import record_frames
 
             result["frames"] = record_frames(settings.robot, seed=settings.seed, out_dir=out / "frames")
             log.info("wrote %d frames to %s", 2 * len(result["frames"]), out / "frames")

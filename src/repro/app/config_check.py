@@ -31,11 +31,11 @@ def added_keys(overrides: Iterable[str]) -> list[str]:
 
 def check_composed(cfg: Any, overrides: Iterable[str] | None = None) -> Any:
     """Turn a composed config (with or without Hydra's node) into its schema instance and
-    check it (:func:`repro.validation.validate_config`); returns the instance. ``overrides``:
+    check it (:func:`repro.config.validation.validate_config`); returns the instance. ``overrides``:
     the command line's (default: the running Hydra job's, or those in ``cfg.hydra``)."""
     from omegaconf import OmegaConf
 
-    from repro.validation import validate_config
+    from repro.config.validation import validate_config
 
     if "hydra" in cfg and overrides is None:
         overrides = list(cfg.hydra.overrides.task)

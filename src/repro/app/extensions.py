@@ -1,4 +1,4 @@
-"""The sources and optional stages the ``repro`` command adds to the core (:mod:`repro.extensions`):
+"""The sources and optional stages the ``repro`` command adds to the core (:mod:`repro.run.extensions`):
 clips through a hand detector (``data.source=video``), the detection probe
 (``video.detection_probe``) and the robot tasks (``robot.enabled``). Their heavy libraries
 (OpenCV, MediaPipe, robosuite) load only when a config asks for them.
@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from typing import Any, Mapping
 
-from repro.extensions import Extensions, OptionalStage, Source
+from repro.run.extensions import Extensions, OptionalStage, Source
 
 __all__ = ["EXTENSIONS"]
 
@@ -17,7 +17,7 @@ def _load_video(cfg: Any, seed: int, sections: Mapping[str, Any]):
         from repro.errors import ConfigError
 
         raise ConfigError("data=video needs data.path=DIR (a directory of clips, see docs/video.md)")
-    from repro.app.video.extract import extract_landmarks
+    from repro.video.extract import extract_landmarks
     from repro.config.video import VideoConfig
     from repro.data.load import LoadedData
 
@@ -27,7 +27,7 @@ def _load_video(cfg: Any, seed: int, sections: Mapping[str, Any]):
 
 
 def _detection_probe(video: Any):
-    from repro.app.video.probe import measure_detection
+    from repro.video.probe import measure_detection
 
     return measure_detection(video)
 

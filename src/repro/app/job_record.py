@@ -13,8 +13,8 @@ import uuid
 from pathlib import Path
 from typing import Any
 
-from repro.atomic import write_json_atomic
-from repro.manifest import ERROR_FILE, JOB_FILE
+from repro.store.atomic import write_json_atomic
+from repro.run.manifest import ERROR_FILE, JOB_FILE
 
 __all__ = ["fail", "new_record", "now", "read_json", "write_json"]
 

@@ -14,8 +14,8 @@ import os
 import time
 from pathlib import Path
 
-from repro.cache import CacheEntry, file_sha256
-from repro.manifest import REQUIRED_FILES, RESULTS_FILE, copy_run, file_hashes
+from repro.store.cache import CacheEntry, file_sha256
+from repro.run.manifest import REQUIRED_FILES, RESULTS_FILE, copy_run, file_hashes
 
 __all__ = ["file_stats", "finished_run", "input_stats", "note_logged", "register", "reuse", "untouched"]
 
@@ -101,7 +101,7 @@ def note_logged(cache_dir: str | os.PathLike, key: str, run_dir: Path, logged: d
     """Add the MLflow run ``logged`` (``run_id``, ``run_name``, ``uri``, ``experiment_id``) to
     the resume index's entry of ``key`` if that entry points at ``run_dir`` and names no run yet:
     what :func:`register` records when a job logs itself, for a job the sweep's process logged."""
-    from repro.cache import StageCache
+    from repro.store.cache import StageCache
 
     if not (Path(cache_dir) / "run").is_dir():
         return

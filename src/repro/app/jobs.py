@@ -6,7 +6,7 @@ multirun, in whatever process the launcher runs it):
 1. write ``job.json`` (status ``running``, pid, host, its identity ``record_id`` and where it is
    to be tracked) in the job's output directory;
 2. in a multirun with ``sweep.resume=true``: if a complete result with the same *run key*
-   (config hash + code version, :func:`repro.experiment.run_key`) exists, copy it instead of
+   (config hash + code version, :func:`repro.run.experiment.run_key`) exists, copy it instead of
    recomputing (status ``skipped``);
 3. otherwise run the pipeline with the stage cache, and register the result for resume;
 4. rewrite ``job.json`` with the final status, the error text and the metrics -- the record is
@@ -32,12 +32,12 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, Iterator
 
-from repro.cache import StageCache
+from repro.store.cache import StageCache
 from repro.config import RunConfig
 from repro.errors import ConfigError, io_operation
-from repro.experiment import run_key
-from repro.manifest import ERROR_FILE, JOB_FILE, RESULTS_FILE, SWEEP_FILE, earlier_run, move_aside
-from repro.pipeline import run_pipeline
+from repro.run.experiment import run_key
+from repro.run.manifest import ERROR_FILE, JOB_FILE, RESULTS_FILE, SWEEP_FILE, earlier_run, move_aside
+from repro.run.pipeline import run_pipeline
 from repro.app.config_check import OVERWRITE_KEY
 from repro.app.extensions import EXTENSIONS
 from repro.app.job_record import fail, new_record, now, read_json, write_json
@@ -114,7 +114,7 @@ def execute_run(cfg) -> dict[str, Any]:
 
 def _claim_run_dir(out_dir: Path, key: str, *, multirun: bool, overwrite: bool) -> None:
     """Make ``out_dir`` this run's: refuse it when it holds another run's files, or with
-    ``overwrite`` move them aside (:func:`repro.manifest.move_aside`). A multirun job meeting its
+    ``overwrite`` move them aside (:func:`repro.run.manifest.move_aside`). A multirun job meeting its
     own run key again (a resumed sweep) keeps them: resume decides; one meeting another key (the
     code changed since the sweep last ran) moves them aside, as a sweep cannot stop to ask."""
     with io_operation("create the run directory", out_dir):
@@ -237,7 +237,7 @@ def _log(out_dir: Path) -> dict[str, Any]:
 
 
 def record_refused_job(exc: Exception) -> dict[str, Any]:
-    """A multirun job whose config :mod:`repro.validation` refused before it started: write its
+    """A multirun job whose config :mod:`repro.config.validation` refused before it started: write its
     error record (``job.json`` failed, ``error.txt``) and return the failed job, so the sweep
     goes on and its summary names the job and the error (as for any failing job)."""
     job = _hydra_job()

@@ -30,12 +30,12 @@ from typing import Any, Sequence
 import yaml
 
 from repro import paths
-from repro.atomic import write_json_atomic
-from repro.bounds import check_values
+from repro.store.atomic import write_json_atomic
+from repro.config.bounds import check_values
 from repro.config.multiverse import MultiverseConfig
 from repro.errors import ConfigError, ReproError
-from repro.file_names import MULTIVERSE_FILE
-from repro.manifest import JOB_FILE, RESULTS_FILE
+from repro.run.file_names import MULTIVERSE_FILE
+from repro.run.manifest import JOB_FILE, RESULTS_FILE
 from repro.multiverse import RULE_TEXT, ROBUST_SHARE, TREE_DEPTH, Knob, design, judge_multiverse, knobs_of
 
 __all__ = ["MULTIVERSE_FILE", "SWEEP_PREFIX", "load_multiverse", "world_synth", "synth_override", "multiverse_main",
@@ -115,7 +115,7 @@ def world_synth(knobs: Sequence[Knob], values: dict[str, float]) -> dict[str, An
     value an earlier knob set). Checked against the generator's schema: an unknown path is a
     :class:`ConfigError` naming it."""
     from repro.app.calibrate import variability_overrides  # the one definition of the variability scale
-    from repro.realism_calibration import apply_overrides
+    from repro.realism.calibration import apply_overrides
     from repro.synth.generate import GeneratorConfig
 
     out: dict[str, Any] = {}
@@ -191,8 +191,8 @@ def screen(cfg: MultiverseConfig, knobs: Sequence[Knob], worlds: list[dict[str, 
     """Realism distance of every world to the real hand sequences, when they are fetched."""
     if not cfg.screen.enabled:
         return {"status": "off", "reason": "screen.enabled=false"}
-    from repro.realism_calibration import MATCHED, _spreads, apply_overrides, objective, synthetic_statistics
-    from repro.realism_evidence import real_lexicon_statistics
+    from repro.realism.calibration import MATCHED, _spreads, apply_overrides, objective, synthetic_statistics
+    from repro.realism.evidence import real_lexicon_statistics
     from repro.synth.generate import GeneratorConfig
 
     real, info = real_lexicon_statistics(None, hand="right")

@@ -1,11 +1,11 @@
 """The end-to-end robot stage of ``repro run`` (``robot.enabled=true``; on in ``experiment=paper_tables``).
 
 Recognised gesture -> its task on the simulated Kinova Gen3 -> success of the intended task,
-for ``robot.per_task`` test clips per gesture (:func:`repro.app.robot.recognised.execute_recognised`),
-plus the command latency (:func:`repro.app.robot.latency.command_latency`) and one filmstrip per task
-(:func:`repro.app.robot.frames.filmstrips`). Both parts go through :func:`repro.stages.cached_stage`
+for ``robot.per_task`` test clips per gesture (:func:`repro.robot.recognised.execute_recognised`),
+plus the command latency (:func:`repro.robot.latency.command_latency`) and one filmstrip per task
+(:func:`repro.robot.frames.filmstrips`). Both parts go through :func:`repro.run.stages.cached_stage`
 under content keys, so a rerun of the same reproduction simulates and renders nothing (it still
-imports :mod:`repro.app.robot`, i.e. robosuite, for the pure key functions: about 0.5 s).
+imports :mod:`repro.robot`, i.e. robosuite, for the pure key functions: about 0.5 s).
 
 The stage runs once per run, on the run's own ``seed``, from the fitted experiment only (its
 predictions, classifier, normaliser and test clips): nothing else of a run, or of a loop over
@@ -23,14 +23,14 @@ from typing import Any
 
 import pandas as pd
 
-from repro.cache import CacheEntry, StageCache
+from repro.store.cache import CacheEntry, StageCache
 from repro.config import RunConfig
-from repro.experiment import TIMING_METRICS, Experiment
-from repro.stages import cached_stage, timed
+from repro.run.experiment import TIMING_METRICS, Experiment
+from repro.run.stages import cached_stage, timed
 
 __all__ = ["ROBOT_SPLITS", "FILMSTRIP_OPTIONS", "robot_stage", "without_wall_clock"]
 
-log = logging.getLogger("repro.pipeline")
+log = logging.getLogger("repro.run.pipeline")
 
 ROBOT_SPLITS = ("test",)
 """Splits the stage draws its clips from (the paper's test videos; training videos are not commands)."""
@@ -49,8 +49,8 @@ def _predictions(exp: Experiment) -> pd.DataFrame:
 
 def _execution(exp: Experiment, cfg: RunConfig, preds: pd.DataFrame) -> dict[str, Any]:
     """Episodes of the selected clips, then the latency on the test clips (one robosuite session)."""
-    from repro.app.robot.latency import command_latency  # imports robosuite
-    from repro.app.robot.recognised import execute_recognised
+    from repro.robot.latency import command_latency  # imports robosuite
+    from repro.robot.recognised import execute_recognised
 
     out = execute_recognised(preds, cfg.robot, seed=cfg.seed, splits=ROBOT_SPLITS)
     clips = exp.loaded.data.landmarks[exp.mask("test")]
@@ -61,7 +61,7 @@ def _execution(exp: Experiment, cfg: RunConfig, preds: pd.DataFrame) -> dict[str
 
 
 def _filmstrips(cfg: RunConfig) -> dict[str, Any]:
-    from repro.app.robot.frames import filmstrips  # imports robosuite
+    from repro.robot.frames import filmstrips  # imports robosuite
 
     strips = filmstrips(cfg.robot, seed=cfg.seed, **FILMSTRIP_OPTIONS)
     for strip in strips["strips"].values():  # JSON-ready: the image as base64 text
@@ -85,14 +85,14 @@ def robot_stage(exp: Experiment, cfg: RunConfig, *, cache: StageCache | None = N
     -------
     dict
         JSON-ready, stored as results.json ``robot``: ``tasks``, ``confusion``, ``metrics``,
-        ``videos``, ``budget`` (:func:`~repro.app.robot.recognised.execute_recognised`), ``latency``
-        (:func:`~repro.app.robot.latency.command_latency` + ``measured_in_this_run``) and
+        ``videos``, ``budget`` (:func:`~repro.robot.recognised.execute_recognised`), ``latency``
+        (:func:`~repro.robot.latency.command_latency` + ``measured_in_this_run``) and
         ``filmstrips`` (``available``, ``reason``, ``renderer``, ``strips``: per task the
-        fields of :func:`~repro.app.robot.frames.filmstrips` with ``image_base64`` for the image;
+        fields of :func:`~repro.robot.frames.filmstrips` with ``image_base64`` for the image;
         ``{"available": False, "reason": "robot.filmstrips=false"}`` when switched off).
     """
-    from repro.app.robot.frames import filmstrip_cache_config  # pure, but imports the robot package
-    from repro.app.robot.recognised import recognised_cache_config
+    from repro.robot.frames import filmstrip_cache_config  # pure, but imports the robot package
+    from repro.robot.recognised import recognised_cache_config
 
     preds = _predictions(exp)
     record = exp.cache
@@ -125,7 +125,7 @@ def without_wall_clock(robot: dict[str, Any]) -> dict[str, Any]:
     """results.json ``robot`` without its wall-clock fields (what two runs of one config share).
 
     Drops the latency, ``budget.seconds_total``, per-task ``seconds_per_episode``, per-video
-    ``seconds`` and the metrics of :data:`repro.experiment.TIMING_METRICS`; everything else is
+    ``seconds`` and the metrics of :data:`repro.run.experiment.TIMING_METRICS`; everything else is
     identical for the same config and seed.
     """
     out = {k: v for k, v in robot.items() if k != "latency"}

@@ -13,7 +13,7 @@ import time
 from pathlib import Path
 from typing import Any, Iterator, NamedTuple
 
-from repro.file_names import JOB_FILE, MULTIRUN_FILE, RESULTS_FILE, SWEEP_FILE
+from repro.run.file_names import JOB_FILE, MULTIRUN_FILE, RESULTS_FILE, SWEEP_FILE
 from repro.app.report.kind import is_sweep_dir
 
 __all__ = ["HEADLINE_METRICS", "Headline", "verdict_counts", "flatten", "is_run_dir", "read_run", "read_sweep",

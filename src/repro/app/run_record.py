@@ -9,10 +9,10 @@ import os
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
-from repro import provenance
+from repro.run import provenance
 from repro.app.extensions import EXTENSIONS
-from repro.cache import digest
-from repro.extensions import unused_sections
+from repro.store.cache import digest
+from repro.run.extensions import unused_sections
 
 __all__ = ["MAX_VALUE", "flatten", "job_params", "dataset_input", "git_state", "run_tags", "run_label"]
 
@@ -49,7 +49,7 @@ _DIGESTED = ("paper.claims", "paper.interpretations")
 
 def job_params(config: Mapping[str, Any]) -> dict[str, str]:
     """The params of a job's MLflow run: its resolved config flattened (:func:`flatten`),
-    without the sections the job does not use (:func:`repro.extensions.unused_sections`)."""
+    without the sections the job does not use (:func:`repro.run.extensions.unused_sections`)."""
     unused = unused_sections(config, EXTENSIONS)
     return flatten({k: v for k, v in config.items() if k not in unused})
 
@@ -66,7 +66,7 @@ def dataset_input(sha256: str, *, name: str, source: str, context: str = "traini
 
 
 def git_state(root: str | os.PathLike | None = None) -> dict[str, str]:
-    """Commit and dirty flag (:func:`repro.provenance.git_state`) as tag strings (memoised per
+    """Commit and dirty flag (:func:`repro.run.provenance.git_state`) as tag strings (memoised per
     process)."""
     if "state" not in _git:
         git = provenance.git_state(Path(root) if root is not None else None)

@@ -26,15 +26,15 @@ from hydra import compose, initialize_config_dir
 from hydra.core.global_hydra import GlobalHydra
 from omegaconf import OmegaConf
 
-from repro.atomic import write_json_atomic
-from repro.cache import StageCache
+from repro.store.atomic import write_json_atomic
+from repro.store.cache import StageCache
 from repro.claims import EVIDENCE
 from repro.config import register
 from repro.errors import ReproError
-from repro.manifest import SENSITIVITY_FILE
+from repro.run.manifest import SENSITIVITY_FILE
 from repro.paths import conf_dir
 from repro.app.extensions import EXTENSIONS
-from repro.pipeline import run_pipeline
+from repro.run.pipeline import run_pipeline
 
 __all__ = ["SENSITIVITY_FILE", "OFF_FOR_SENSITIVITY", "measure_sensitivity", "changed_verdicts"]
 
@@ -111,7 +111,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--only", nargs="*", help="interpretation ids (default: every one with alternative_overrides)")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
-    logging.getLogger("repro.pipeline").setLevel(logging.WARNING)
+    logging.getLogger("repro.run.pipeline").setLevel(logging.WARNING)
     try:
         out = measure_sensitivity(args.run_dir, only=args.only)
     except ReproError as exc:

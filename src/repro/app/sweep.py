@@ -26,7 +26,7 @@ from typing import Any
 from hydra.experimental.callback import Callback
 from omegaconf import OmegaConf, open_dict, read_write
 
-from repro.atomic import atomic_path
+from repro.store.atomic import atomic_path
 from repro.config import register_resolvers
 from repro.config.stages import TrackingConfig
 from repro.app.job_record import read_json, write_json
@@ -34,9 +34,9 @@ from repro.app.sweep_resume import (FINISHED_SWEEPER, completion, fingerprint, f
                                     sweep_key, use_dir)
 from repro.app.sweep_summary import (AGGREGATE_FILE, AGGREGATE_LONG_FILE, SUMMARY_FILE, aggregate_rows, collect_jobs,
                                      outcome_of, sweep_params, write_summary)
-from repro.manifest import SWEEP_FILE
-from repro.stats import DEFAULT_REPLICATE_KEYS
-from repro.table_files import csv_text
+from repro.run.manifest import SWEEP_FILE
+from repro.evaluation.stats import DEFAULT_REPLICATE_KEYS
+from repro.store.table_files import csv_text
 from repro.app.run_record import run_label, run_tags
 from repro.app import tracking, tracking_sweep
 from repro.app.progress import SweepProgress, final

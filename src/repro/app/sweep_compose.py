@@ -9,7 +9,7 @@ thousand jobs before the first one starts takes minutes.
 ``experiment=...``) and applies a job's value overrides (``seed=3``,
 ``model.covariance_type=diag``) to that composition the way Hydra applies them -- after the
 defaults, in command-line order, ``OmegaConf.update(..., merge=True)`` on the struct config --
-so that the job's config, and its run key (:func:`repro.experiment.run_key`), cost milliseconds.
+so that the job's config, and its run key (:func:`repro.run.experiment.run_key`), cost milliseconds.
 Jobs of one sweep set the same keys in the same order, so each job's values are applied over the
 previous job's (the last value of a key wins) instead of over a fresh copy. A job whose
 overrides cannot be applied that way (``+key``, ``~key``, dict values, ``hydra.*`` keys, or any
@@ -32,7 +32,7 @@ from hydra.core.override_parser.types import Override
 from hydra.plugins.sweeper import Sweeper
 from omegaconf import DictConfig, OmegaConf, open_dict, read_write
 
-from repro.experiment import run_key
+from repro.run.experiment import run_key
 
 __all__ = ["ComposeOnceSweeper", "JobConfigs", "expand_sweep"]
 
@@ -100,7 +100,7 @@ class JobConfigs:
         return OmegaConf.to_object(self.config(overrides))
 
     def run_key(self, overrides: Sequence[str]) -> str:
-        """The run key the job computes (:func:`repro.experiment.run_key` of its settings)."""
+        """The run key the job computes (:func:`repro.run.experiment.run_key` of its settings)."""
         return run_key(self.settings(overrides))
 
     # ------------------------------------------------------------------ internals

@@ -24,9 +24,9 @@ from typing import Any, Sequence
 from omegaconf import OmegaConf, open_dict, read_write
 
 from repro import paths
-from repro.cache import StageCache, code_version, digest, file_sha256
-from repro.experiment import run_key
-from repro.manifest import JOB_FILE
+from repro.store.cache import StageCache, code_version, digest, file_sha256
+from repro.run.experiment import run_key
+from repro.run.manifest import JOB_FILE
 from repro.app.job_record import read_json
 from repro.app.job_resume import untouched
 from repro.app.mlflow_store import resolve_uri

@@ -15,11 +15,11 @@ from typing import Any, Iterable
 import pandas as pd
 import yaml
 
-from repro.atomic import atomic_path
+from repro.store.atomic import atomic_path
 from repro.app.job_record import read_json
-from repro.file_names import JOB_FILE, SUMMARY_FILE
-from repro.stats import DEFAULT_REPLICATE_KEYS, is_replicate_key, mean_interval, metric_bounds, parse_override
-from repro.table_files import csv_text
+from repro.run.file_names import JOB_FILE, SUMMARY_FILE
+from repro.evaluation.stats import DEFAULT_REPLICATE_KEYS, is_replicate_key, mean_interval, metric_bounds, parse_override
+from repro.store.table_files import csv_text
 
 __all__ = [
     "SUMMARY_FILE", "AGGREGATE_FILE", "AGGREGATE_LONG_FILE", "collect_jobs", "write_summary", "aggregate_rows",
@@ -109,7 +109,7 @@ def write_summary(rows: list[dict], path: Path) -> list[str]:
 def aggregate_rows(rows: list[dict], group_keys: list[str] | None = None, *,
                    replicate_keys: Iterable[str] = DEFAULT_REPLICATE_KEYS):
     """Per group of overrides except replicates: n, mean, std and 95 % Student-t interval of
-    the mean of every metric over the group's successful jobs (:func:`repro.stats.mean_interval`,
+    the mean of every metric over the group's successful jobs (:func:`repro.evaluation.stats.mean_interval`,
     clipped to the range of bounded metrics).
 
     Parameters

@@ -27,7 +27,7 @@ import os
 from pathlib import Path
 from typing import Any
 
-from repro.file_names import SWEEP_FILE
+from repro.run.file_names import SWEEP_FILE
 from repro.app.tracking_run import (describe_tracking_error, log_run, logged_by_sweep, metric_values, new_record_id,
                                     preload, settings_record)
 from repro.app.tracking_sweep import log_sweep

@@ -20,7 +20,7 @@ from typing import Any, Callable, Iterable, Mapping
 from repro.claims.vocabulary import EVIDENCE
 from repro.config.stages import TrackingConfig
 from repro.errors import ConfigError
-from repro.file_names import JOB_FILE, RESULTS_FILE, SWEEP_FILE
+from repro.run.file_names import JOB_FILE, RESULTS_FILE, SWEEP_FILE
 from repro.app.job_record import read_json, write_json
 from repro.app.mlflow_store import experiment_id, get_client, resolve_uri, sqlite_path
 from repro.app.run_index import verdict_counts

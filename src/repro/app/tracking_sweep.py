@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from repro.errors import ConfigError
-from repro.file_names import JOB_FILE, SWEEP_FILE
+from repro.run.file_names import JOB_FILE, SWEEP_FILE
 from repro.app.job_record import read_json, write_json
 from repro.app.tracking_run import (_STATUS, _client, _deadline, _find, _first_wait, _log_job, _mark, _retrying, _settings,
                                 _write_run, describe_tracking_error, metric_values)
@@ -139,7 +139,7 @@ def log_sweep(sweep_dir: Path, uri: str | None, budget_s: float | None) -> dict[
     try:
         import pandas as pd
 
-        from repro.table_files import unescape_frame
+        from repro.store.table_files import unescape_frame
 
         metrics.update(group_metrics(unescape_frame(pd.read_csv(sweep_dir / AGGREGATE_FILE))))
     except (OSError, ValueError):  # no aggregate (a killed sweep): the counts still go

@@ -10,7 +10,7 @@ does, which is why a mean-vs-tolerance rule ends up decided by its tolerance).
 Each rule returns an :class:`~repro.claims.outcome.Outcome` with ``tests`` (name -> p-value) and
 ``decide`` (the verdict as a function of those p-values), so a multiplicity adjustment
 (:mod:`repro.claims.multiplicity`) re-decides the same verdict from adjusted p-values with the
-same code. All statistics come from :mod:`repro.stats`.
+same code. All statistics come from :mod:`repro.evaluation.stats`.
 """
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from repro import stats
+from repro.evaluation import stats
 from repro.claims.outcome import Outcome, _ci_text, _mean_ci, _values, fmt
 
 __all__ = ["ALPHA", "ESTIMAND_DOCS", "rule_predictive", "rule_comparison", "rule_count", "deciding_test"]

@@ -4,7 +4,7 @@ The family is every test a *measured* claim's verdict rests on (the predictive c
 value or a count; the difference and the equivalence test of a comparison), in the replicates
 judged together. Claims that are not evidence, claims below ``min_replicates`` and rules that
 rest on an interval rather than a test (``within``, ``dominant_axes``, ...) are not members. Each
-member's p-value is adjusted by :func:`repro.stats.holm`, and the claim's verdict is decided
+member's p-value is adjusted by :func:`repro.evaluation.stats.holm`, and the claim's verdict is decided
 again from the adjusted values by the rule's own ``decide``: ``verdict_holm`` is the same rule
 at a family-wise 5 % level, never a second rule.
 """
@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from typing import Any, Mapping, Sequence
 
-from repro import stats
+from repro.evaluation import stats
 from repro.claims.estimands import deciding_test
 
 __all__ = ["adjust_family"]

@@ -6,7 +6,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from repro import stats
+from repro.evaluation import stats
 
 __all__ = ["Outcome", "fmt"]
 

@@ -3,7 +3,7 @@
 Each ``_rule_*`` takes a claim spec and the replicates (one metrics dict each) and returns an
 :class:`Outcome`: the measured verdict, whether the rule's check holds, the judged value per
 replicate, its mean and 95 % interval and the reason with the numbers. Every interval and test
-comes from :mod:`repro.stats`.
+comes from :mod:`repro.evaluation.stats`.
 """
 from __future__ import annotations
 
@@ -12,11 +12,11 @@ from typing import Any, Mapping, NamedTuple, Sequence
 
 import numpy as np
 
-from repro import stats
+from repro.evaluation import stats
 from repro.claims.estimands import ESTIMAND_DOCS, RULES as _ESTIMAND_RULES
 from repro.claims.outcome import Outcome, _ci_text, _mean_ci, _num, _present, _values, fmt
 from repro.errors import ConfigError
-from repro.variance_axes import AXES as _AXES, axis_share_key
+from repro.evaluation.variance_axes import AXES as _AXES, axis_share_key
 
 __all__ = ["CI_KINDS", "IntervalKind", "RULE_DOCS", "RULES", "RULE_FUNCS", "Outcome", "fmt"]
 
@@ -243,6 +243,6 @@ CI_KINDS: dict[str, IntervalKind] = {
     "paper_rate_range": IntervalKind(None, "the paper's numbers"),
     "realtime_budget": IntervalKind(None, "the paper's numbers"),
 }
-"""The interval each rule's ``_rule_*`` puts in ``ci`` (from :mod:`repro.stats`), as the report labels it."""
+"""The interval each rule's ``_rule_*`` puts in ``ci`` (from :mod:`repro.evaluation.stats`), as the report labels it."""
 assert set(CI_KINDS) == set(RULE_FUNCS), "every rule says what its interval is"
 

@@ -5,7 +5,7 @@ from dataclasses import dataclass, field, replace
 from enum import Enum
 from typing import List, Optional
 
-from repro.bounds import SEED_MAX, bounded, seed_field
+from repro.config.bounds import SEED_MAX, bounded, seed_field
 from repro.config.paper import PaperConfig
 from repro.config.robot import RobotConfig
 from repro.config.stages import (
@@ -45,7 +45,7 @@ class DataCommandConfig:
     seed: int = seed_field(0)
     data: DataConfig = field(default_factory=DataConfig)
     budget: BudgetConfig = field(default_factory=BudgetConfig)
-    """The estimated memory and work a command may take (:mod:`repro.budget`)."""
+    """The estimated memory and work a command may take (:mod:`repro.config.budget`)."""
 
 
 @dataclass

@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 from enum import Enum
 from typing import List, Optional
 
-from repro.bounds import bounded, seed_field
+from repro.config.bounds import bounded, seed_field
 
 __all__ = ["DesignMethod", "KnobSpec", "ScreenSpec", "MultiverseConfig", "DEFAULT_RUN_OVERRIDES"]
 
@@ -32,7 +32,7 @@ class KnobSpec:
     ``repro calibrate`` searches). With ``scale: true`` the knob multiplies the target (both
     ends of a uniform range, e.g. ``persons.amplitude``) instead of replacing it.
     ``range_from: realism`` takes ``low`` / ``high`` from the realism-consistent ranges of
-    :data:`repro.realism_calibration.KNOB_RANGES` (the knob's last path component names it).
+    :data:`repro.realism.calibration.KNOB_RANGES` (the knob's last path component names it).
     """
 
     name: str = ""
@@ -49,7 +49,7 @@ class KnobSpec:
 @dataclass
 class ScreenSpec:
     """Realism screening of the worlds against the real hand sequences (when they are fetched):
-    a world whose realism objective (:func:`repro.realism_calibration.objective`: sum over the
+    a world whose realism objective (:func:`repro.realism.calibration.objective`: sum over the
     matched statistics of the Wasserstein distance / real 10-90 % spread) exceeds
     ``max_distance`` is listed as screened out and not used."""
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import List
 
-from repro.bounds import bounded
+from repro.config.bounds import bounded
 from repro.data.schema import DEFAULT_GESTURES
 
 __all__ = ["RobotStepBudgets", "SkillConfig", "PerceptionConfig", "RobotConfig"]
@@ -113,9 +113,9 @@ class RobotConfig:
     frame_width: int = bounded(480, ge=16)
     frame_height: int = bounded(360, ge=16)
     per_task: int = bounded(2, ge=1)
-    """End-to-end stage of the default reproduction (:func:`repro.app.robot.recognised.execute_recognised`):
+    """End-to-end stage of the default reproduction (:func:`repro.robot.recognised.execute_recognised`):
     recognised test clips executed per true gesture (2 x 4 episodes by default; their cost: docs/robot.md)."""
     filmstrips: bool = True
-    """End-to-end stage: also render one filmstrip per task (offscreen, :func:`repro.app.robot.frames.filmstrips`)
+    """End-to-end stage: also render one filmstrip per task (offscreen, :func:`repro.robot.frames.filmstrips`)
     for the report's "Robot execution" section."""
 

@@ -6,8 +6,8 @@ from dataclasses import dataclass, field
 from enum import Enum
 from typing import List, Optional
 
-from repro.budget import DEFAULT_MEMORY_GIB, DEFAULT_OPERATIONS
-from repro.bounds import bounded, seed_field
+from repro.config.budget import DEFAULT_MEMORY_GIB, DEFAULT_OPERATIONS
+from repro.config.bounds import bounded, seed_field
 from repro.config.options import (
     Backend, CovarianceType, DataSource, FeatureKind, Granularity, InitParams, Mapping, Normalisation,
     VotingRule, ZReference,
@@ -23,7 +23,7 @@ __all__ = [
 
 DEFAULT_REPLICATE_KEYS: tuple[str, ...] = ("seed", "*.seed")
 """Override keys (fnmatch patterns) that repeat an experiment rather than change it: the seeds
-(:func:`repro.stats.is_replicate_key`)."""
+(:func:`repro.evaluation.stats.is_replicate_key`)."""
 
 MAX_WORKERS = 256
 """Most worker processes a stage may start (a process pool's size must fit a C int; no machine this
@@ -58,7 +58,7 @@ def estimator_constraints() -> dict:
 
 
 REFERENCE_MODELS: tuple[str, ...] = ("logistic_regression",)
-"""Supervised references :func:`repro.baselines.fit_reference` fits (``baseline.reference``)."""
+"""Supervised references :func:`repro.evaluation.baselines.fit_reference` fits (``baseline.reference``)."""
 
 
 def reference_models() -> list[str]:
@@ -92,7 +92,7 @@ class DataConfig:
     workers: int = bounded(1, ge=1, le=MAX_WORKERS)
     """Processes generating synthetic chunks; the data do not depend on it."""
     realism_evidence: bool = False
-    """Write ``realism.json`` (:mod:`repro.realism_evidence`): realism statistics of this
+    """Write ``realism.json`` (:mod:`repro.realism.evidence`): realism statistics of this
     generator, the uncalibrated one and the real lexicon (if fetched), for the report's "How
     real is the synthetic hand?" section. Set by the realism-calibrated preset."""
     calibrated_claims: List[str] = field(default_factory=list)
@@ -103,7 +103,7 @@ class DataConfig:
     calibration_seeds: List[int] = field(default_factory=list)
     """Seeds the calibration of this preset measured (``repro calibrate`` records them). A run
     on this preset refuses them: a seed the data were tuned on is no evidence
-    (:func:`repro.replicates.replicate_seeds`)."""
+    (:func:`repro.run.replicates.replicate_seeds`)."""
     max_frames: int = bounded(MAX_FRAMES, ge=1)
     """Imported tables: a frame index at or above it is an error (the cap on a clip's length)."""
     max_frame_ratio: float = bounded(MAX_FRAME_RATIO, ge=1.0)
@@ -182,7 +182,7 @@ class BaselineConfig:
 
 @dataclass
 class NotesConfig:
-    """Reviewer notes computed by the run for the report (:mod:`repro.notes`)."""
+    """Reviewer notes computed by the run for the report (:mod:`repro.evaluation.notes`)."""
 
     enabled: bool = True
     splits: List[str] = field(default_factory=lambda: ["test", "people"])
@@ -206,7 +206,7 @@ class EvalConfig:
     n_seeds: int = bounded(1, ge=1)
     """Replicates of the whole protocol in one run: seeds ``seed .. seed + n_seeds - 1``, each
     with its own data, model and baselines; claims are judged over their distribution
-    (:mod:`repro.replicates`). The first seed is the headline run whose files are written."""
+    (:mod:`repro.run.replicates`). The first seed is the headline run whose files are written."""
     workers: int = bounded(2, ge=1, le=MAX_WORKERS)
     """Processes computing the replicate seeds (results do not depend on it)."""
 
@@ -266,7 +266,7 @@ class SweepConfig:
 
 @dataclass
 class BudgetConfig:
-    """What a run may cost, checked against its estimate before any work (:mod:`repro.budget`)."""
+    """What a run may cost, checked against its estimate before any work (:mod:`repro.config.budget`)."""
 
     memory_gib: float = bounded(DEFAULT_MEMORY_GIB, gt=0)
     """Estimated peak memory of the landmark data (GiB); raise it on a larger machine."""

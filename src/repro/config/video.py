@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 from enum import Enum
 from typing import List, Optional
 
-from repro.bounds import bounded, check_values
+from repro.config.bounds import bounded, check_values
 from repro.errors import ConfigError
 
 __all__ = [
@@ -167,12 +167,12 @@ class VideoConfig:
     """Extract only the first N clips of a directory (sorted by name; null = all)."""
     detection_probe: Optional[str] = None
     """A colour video on which MediaPipe's time per frame is measured in every `repro run`
-    (the paper's detection-time claim; src/repro/app/video/probe.py). null = not measured.
+    (the paper's detection-time claim; src/repro/video/probe.py). null = not measured.
     Relative paths are resolved against the project root."""
     detection_probe_frames: int = bounded(300, ge=1)
 
     def validate(self, prefix: str = "video") -> None:
-        """What a field's bounds cannot say (those are checked by :mod:`repro.validation` from the
+        """What a field's bounds cannot say (those are checked by :mod:`repro.config.validation` from the
         schema): colour boxes, the depth band's order, the downscale steps, MediaPipe's models."""
         check_values(self, f"{prefix}.")  # the bounds beside each field, for direct callers
         s, m = self.segment, self.mediapipe

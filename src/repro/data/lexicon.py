@@ -79,7 +79,7 @@ speed-up produces (mean -> about 1 s). Interpolation also fills interior gaps of
 
 INTERPOLATED_LANGUAGES: frozenset[str] | None = None
 """Languages known to be re-interpolated, or None: not determinable from the wheel (see
-:data:`INTERPOLATION_RULE`). Noise statistics (:data:`repro.realism.NOISE_STATISTICS`) on the
+:data:`INTERPOLATION_RULE`). Noise statistics (:data:`repro.realism.statistics.NOISE_STATISTICS`) on the
 lexicon therefore come with the flag ``non_interpolated_certified = False``."""
 
 

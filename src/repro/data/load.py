@@ -12,14 +12,14 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from repro import __version__
-from repro.atomic import write_json_atomic
-from repro.cache import file_sha256
+from repro.store.atomic import write_json_atomic
+from repro.store.cache import file_sha256
 from repro.config import DataConfig, DataSource, GenerateConfig, as_plain
 from repro.data.pose import read_pose
 from repro.data.table import LandmarkSet, read_table, write_table
 from repro.data.validate import person_disjoint_split, validate
 from repro.errors import ConfigError
-from repro.extensions import Extensions, Source
+from repro.run.extensions import Extensions, Source
 from repro.synth.generate import generate, plan_videos
 
 __all__ = ["LoadedData", "CORE_SOURCES", "source_of", "load_landmarks", "write_generated", "manifest_of", "write_json_atomic"]
@@ -65,7 +65,7 @@ def load_landmarks(cfg: DataConfig, *, seed: int, sections: Mapping[str, Any] | 
     cfg : DataConfig
     seed : int
     sections : mapping, optional
-        The command's config sections the source reads (:attr:`repro.extensions.Source.sections`:
+        The command's config sections the source reads (:attr:`repro.run.extensions.Source.sections`:
         ``{"video": VideoConfig}`` for clips); a missing one is its schema's default.
     extensions : Extensions, optional
         Sources besides the core's (:data:`CORE_SOURCES`), e.g. the shell's video clips.
@@ -121,7 +121,7 @@ CORE_SOURCES: dict[str, Source] = {
     # a directory of clips has no one file to hash: loaded afresh each run
     "pose": Source(_load_pose, cacheable=False),
 }
-"""The sources the core loads itself; ``video`` comes from the shell (:mod:`repro.extensions`)."""
+"""The sources the core loads itself; ``video`` comes from the shell (:mod:`repro.run.extensions`)."""
 
 
 def source_of(name: str, extensions: Extensions | None = None) -> Source:
@@ -163,7 +163,7 @@ def write_generated(settings: GenerateConfig, out_dir: Path) -> dict:
     """
     if settings.data.source != DataSource.synthetic:
         raise ConfigError("repro generate needs data=synthetic (it writes generated data)")
-    fmt = settings.output.table_format  # one of TABLE_FORMATS (repro.validation checked it)
+    fmt = settings.output.table_format  # one of TABLE_FORMATS (repro.config.validation checked it)
     data = load_landmarks(settings.data, seed=settings.seed).data
     out_dir.mkdir(parents=True, exist_ok=True)
     table = write_table(data, out_dir / f"landmarks.{fmt}")

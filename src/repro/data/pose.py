@@ -8,7 +8,7 @@ detected and becomes NaN, so a missing hand is a dropout exactly as in the synth
 
 Clips differ in length; in the :class:`LandmarkSet` they are padded with NaN to the longest,
 and the metadata keep each clip's own ``n_frames`` and ``fps`` (plus ``language`` and
-``letter`` from ``index.csv``) so that per-sequence statistics (:mod:`repro.realism`) see only
+``letter`` from ``index.csv``) so that per-sequence statistics (:mod:`repro.realism.statistics`) see only
 the recorded frames. Coordinates are whatever the file holds (the fingerspelling lexicon:
 shoulder-width units, z effectively flat); statistics that compare with the synthetic hand
 are made scale-free by dividing by the hand's size.

@@ -19,7 +19,7 @@ from typing import Iterable
 import numpy as np
 import pandas as pd
 
-from repro.atomic import atomic_path
+from repro.store.atomic import atomic_path
 from repro.data.landmark_set import META_COLUMNS, LandmarkSet
 from repro.data.schema import (
     DEFAULT_GESTURES,
@@ -33,7 +33,7 @@ from repro.data.schema import (
 from repro.data.table_checks import checked_frame_count, coordinate_column, first_bad, integer_column
 from repro.data.validate import check_gestures, person_disjoint_split, validate
 from repro.errors import ConfigError, DataError, OptionalDependencyError
-from repro.table_files import csv_text, read_parquet, unescape_frame, write_parquet
+from repro.store.table_files import csv_text, read_parquet, unescape_frame, write_parquet
 
 __all__ = ["LandmarkSet", "META_COLUMNS", "TABLE_FORMATS", "read_table", "write_table", "to_long"]
 
@@ -82,7 +82,7 @@ def write_table(data: LandmarkSet, path: str | os.PathLike, *, with_split: bool 
 
     The file is written to a temporary name and renamed, so a crash never leaves a partial
     table under the final name. Gzip output has a zero timestamp, so equal data gives equal bytes.
-    CSV ids that a spreadsheet would take for formulas are escaped (:mod:`repro.table_files`;
+    CSV ids that a spreadsheet would take for formulas are escaped (:mod:`repro.store.table_files`;
     :func:`read_table` reads them back as written); Parquet pages carry checksums.
     """
     path = Path(path)
@@ -223,7 +223,7 @@ def read_table(
         raise DataError("table has a header but no rows", source=source)
 
     has_split = "split" in df.columns
-    if _format_of(path) != "parquet":  # CSV ids escaped against spreadsheet formulas (repro.table_files)
+    if _format_of(path) != "parquet":  # CSV ids escaped against spreadsheet formulas (repro.store.table_files)
         unescape_frame(df, _STRING_COLUMNS)
     for column in _STRING_COLUMNS:
         if column == "split" and not has_split:

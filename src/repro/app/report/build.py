@@ -23,10 +23,10 @@ import shutil
 from pathlib import Path
 
 from repro import __version__
-from repro.manifest import RESULTS_FILE
+from repro.run.manifest import RESULTS_FILE
 from repro.app.report.cells import SECTION_TITLES
 from repro.app.report.document import FigureBlock, Paragraph, Section
-from repro.atomic import write_bytes_atomic
+from repro.store.atomic import write_bytes_atomic
 from repro.errors import ReproError, io_operation
 from repro.app.report.load import Reader, ReportInputError, RobotSweepData, RunData, load, snapshot_name
 from repro.app.report.first_screen import (counts_text, first_screen, rows_from_claims, rows_from_groups,

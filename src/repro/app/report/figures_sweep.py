@@ -1,7 +1,7 @@
 """The report's figures of a sweep: one plot per ablation axis, from the jobs' metrics.
 
 Nothing is fitted or measured here: each point is a group's statistic
-(:mod:`repro.app.report.aggregate`, intervals from :mod:`repro.stats`) or a seed's own value.
+(:mod:`repro.app.report.aggregate`, intervals from :mod:`repro.evaluation.stats`) or a seed's own value.
 """
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from repro.app.report.aggregate import axis_value
 from repro.app.report.figure_canvas import Figure, new_figure, render_png, use_report_style
 from repro.app.report.palette import SERIES_PALETTE
 from repro.app.run_index import HEADLINE_METRICS
-from repro.stats import parse_override
+from repro.evaluation.stats import parse_override
 
 __all__ = ["axis_plot", "sweep_figures"]
 

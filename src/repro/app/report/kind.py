@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from repro.file_names import MULTIRUN_FILE, NOISE_CURVE_FILE, RESULTS_FILE, SUMMARY_FILE, SWEEP_FILE
+from repro.run.file_names import MULTIRUN_FILE, NOISE_CURVE_FILE, RESULTS_FILE, SUMMARY_FILE, SWEEP_FILE
 
 __all__ = ["SWEEP_MARKERS", "is_sweep_dir", "not_a_run_or_sweep", "refusal"]
 

@@ -24,12 +24,12 @@ import pandas as pd
 from repro.errors import ReproError
 from repro.app.report.kind import is_sweep_dir, not_a_run_or_sweep, refusal
 from repro.app.report.results_check import check_results
-from repro.manifest import (
+from repro.run.manifest import (
     FEATURES_FILE, JOB_FILE, MODEL_FILE, NOISE_CURVE_FILE, REALISM_FILE, RESULTS_FILE, ROBOT_FILE, SENSITIVITY_FILE,
     SILHOUETTE_SAMPLES_FILE, SWEEP_FILE, run_dir_problem,
 )
-from repro.stats import DEFAULT_REPLICATE_KEYS, split_replicates
-from repro.table_files import unescape_frame
+from repro.evaluation.stats import DEFAULT_REPLICATE_KEYS, split_replicates
+from repro.store.table_files import unescape_frame
 
 __all__ = ["ReportInputError", "Reader", "RunData", "SweepData", "RobotSweepData", "load"]
 
@@ -96,7 +96,7 @@ class _Grouped:
 
     @property
     def group_overrides(self) -> list[str]:
-        """The overrides except replicates (:func:`repro.stats.split_replicates`), sorted."""
+        """The overrides except replicates (:func:`repro.evaluation.stats.split_replicates`), sorted."""
         return list(split_replicates(self.overrides, self.replicate_keys)[0])
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 from repro.app.report.cells import SECTION_TITLES, percent
 from repro.app.report.document import Cell, FigureBlock, Paragraph, Section, Table, fmt, interval
 from repro.app.report.load import RunData
-from repro.stats import mean_interval
+from repro.evaluation.stats import mean_interval
 
 
 def _note_time_order(notes: dict) -> Section:

@@ -1,10 +1,10 @@
 """Report section "How real is the synthetic hand?": synthetic vs real hands' realism statistics.
 
-Reads the run's ``realism.json`` (:mod:`repro.realism_evidence`, saved by runs on
+Reads the run's ``realism.json`` (:mod:`repro.realism.evidence`, saved by runs on
 ``data=realistic`` and by ``repro calibrate target=realism``); never recomputes a statistic.
 Shows, per statistic, the distributions of the uncalibrated generator, the realism-calibrated
 one and the real clips side by side, with each synthetic set's two-sample distances to the
-real one (Wasserstein-1 and Kolmogorov-Smirnov, :func:`repro.stats.two_sample_distance`).
+real one (Wasserstein-1 and Kolmogorov-Smirnov, :func:`repro.evaluation.stats.two_sample_distance`).
 """
 from __future__ import annotations
 
@@ -47,9 +47,9 @@ def _table(ev: dict[str, Any]) -> Table:
     return Table(
         ["statistic", "calibration", "real: median [q10, q90]", "uncalibrated", "d / KS to real",
          "realism-calibrated", "d / KS to real", "calibrated nearer?"], rows,
-        caption="Realism statistics (x and y only, in hand sizes; repro.realism; per sequence, the ratio "
+        caption="Realism statistics (x and y only, in hand sizes; repro.realism.statistics; per sequence, the ratio "
                 "spreads per gesture or letter): median and 10-90 % range of each set, each synthetic set's "
-                "Wasserstein-1 / Kolmogorov-Smirnov distance to the real clips (repro.stats.two_sample_distance), "
+                "Wasserstein-1 / Kolmogorov-Smirnov distance to the real clips (repro.evaluation.stats.two_sample_distance), "
                 f"and whether the calibrated set is nearer than the uncalibrated. Synthetic sets in {space}, {rate}.")
 
 

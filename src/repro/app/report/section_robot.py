@@ -2,7 +2,7 @@
 
 For a run (results.json ``robot``, written by :mod:`repro.app.robot_stage`): per task the success
 rate of the intended task with its Wilson 95 % interval (computed by the run with
-:func:`repro.stats.proportion_interval`), seconds per episode, the confusion between the
+:func:`repro.evaluation.stats.proportion_interval`), seconds per episode, the confusion between the
 intended and the executed task, the command latency beside the paper's 0.33 s/frame, and one
 filmstrip per task (inline JPEG) -- or, when the run had no offscreen renderer, the reason and
 the numbers only. For a ``repro robot -m experiment=ablation_robot_noise`` sweep
