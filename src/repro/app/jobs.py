@@ -24,6 +24,7 @@ interrupted job is not logged: ``repro log`` records it KILLED later).
 from __future__ import annotations
 
 import logging
+import os
 import signal
 import threading
 import time
@@ -52,20 +53,45 @@ class _Terminated(KeyboardInterrupt):
     """SIGTERM (a cluster's pre-emption, ``kill``) handled like Ctrl-C: the run ends KILLED."""
 
 
+class _Requeued(SystemExit):
+    """The SLURM task was checkpointed and requeued by submitit (:mod:`repro.app.slurm_requeue`):
+    the process ends, the requeued task runs the job again from the stage cache."""
+
+
 @contextmanager
 def _sigterm_as_interrupt() -> Iterator[None]:
+    """SIGTERM ends the run KILLED; in a SLURM task run by submitit, SIGTERM while the job
+    still runs (a pre-emption notice) and submitit's time-limit warning requeue it instead."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
+    from repro.app.slurm_requeue import job_running, requeue_handler
+
+    submitit = requeue_handler()
 
     def handler(signum, frame):
+        if submitit is not None and (signum == submitit[0] or job_running()):
+            try:
+                submitit[1](signum, frame)  # checkpoint, `scontrol requeue`, sys.exit
+            except SystemExit as exc:
+                raise _Requeued(exc.code) from None
+            except Exception as exc:  # not requeued (timed out too often, scontrol refused)
+                raise _Terminated(f"signal {signum}, not requeued: {exc}") from None
         raise _Terminated(f"signal {signum}")
 
-    previous = signal.signal(signal.SIGTERM, handler)
+    signals = [signal.SIGTERM] + ([submitit[0]] if submitit is not None else [])
+    previous = {s: signal.signal(s, handler) for s in signals}
     try:
         yield
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for s, h in previous.items():
+            signal.signal(s, h)
+
+
+def _slurm_task_id() -> str:
+    """The SLURM id the sweep's submitit knows the task by (``<array>_<index>`` in an array)."""
+    array, index = os.environ.get("SLURM_ARRAY_JOB_ID"), os.environ.get("SLURM_ARRAY_TASK_ID")
+    return f"{array}_{index}" if array and index else os.environ["SLURM_JOB_ID"]
 
 
 def _scalar_metrics(metrics: dict) -> dict[str, float]:
@@ -159,6 +185,8 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
     if not same and previous.get("mlflow_run_id") and previous.get("mlflow_tracking_uri") == tracking["uri"]:
         record["supersedes"] = previous["mlflow_run_id"]
     record["inputs"] = input_stats(settings)  # what a rerun of a finished sweep checks is unchanged
+    if os.environ.get("SLURM_JOB_ID"):  # which task ran it, and how often SLURM requeued that task
+        record["slurm"] = {"job_id": _slurm_task_id(), "restart_count": int(os.environ.get("SLURM_RESTART_COUNT", 0))}
     with io_operation("write the job record", out_dir / JOB_FILE):
         write_json(record, out_dir / JOB_FILE)
 
@@ -184,10 +212,12 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
                     # Registered as soon as results.json exists: from here on a resumed sweep
                     # reuses this job even if the process dies while logging to MLflow.
                     hashes = register(store, key, out_dir)
-    except KeyboardInterrupt as exc:
-        # Not logged now: a Ctrl-C'd sweep's launcher SIGKILLs its workers soon after the SIGINT.
-        record.update(status="killed", error=f"interrupted: {exc or 'Ctrl-C'}", finished=now(),
-                      duration_s=round(time.time() - started, 3))
+    except (KeyboardInterrupt, _Requeued) as exc:
+        # Not logged now: a Ctrl-C'd sweep's launcher SIGKILLs its workers soon after the SIGINT;
+        # a requeued job rewrites this record when it runs again.
+        error = "requeued by SLURM (pre-empted or near its time limit)" if isinstance(exc, _Requeued) \
+            else f"interrupted: {exc or 'Ctrl-C'}"
+        record.update(status="killed", error=error, finished=now(), duration_s=round(time.time() - started, 3))
         write_json(record, out_dir / JOB_FILE)
         raise
     except Exception as exc:
