@@ -254,7 +254,8 @@ postgres_up() {
     say "postgresql up on 127.0.0.1:$REPRO_PG_PORT"
 }
 
-mlflow_health() { curl -fsS "http://127.0.0.1:$1/health" >/dev/null; }
+# a probe: its answer is its exit status (a first probe before the server runs must print nothing)
+mlflow_health() { curl -fs -o /dev/null "http://127.0.0.1:$1/health"; }
 
 # mlflow_start DB PORT FRESH: a server on database DB (created; dropped first when FRESH=1).
 mlflow_start() {
