@@ -389,3 +389,118 @@ def test_eight_concurrent_writers_on_a_fresh_store(tmp_path, fresh_server):
         assert _metrics(run) == {f"m{k}": float(i * 1000 + 400 + k) for k in range(40)}  # latest values
         history = _rest(fresh_server, "metrics/get-history", query={"run_id": run_id, "metric_key": "m7"})
         assert sorted(m["value"] for m in history["metrics"]) == [float(i * 1000 + s * 100 + 7) for s in range(5)]
+
+
+# --------------------------------------------------------------------------- packing, requeue, lost tasks, dry run
+
+def _wait_submitted(proc: subprocess.Popen, sweep_dir: Path, timeout: float = 180) -> list[str]:
+    deadline = time.monotonic() + timeout
+    while not (sweep_dir / ".submitit").is_dir() or not _attempts(sweep_dir) or not _slurm_ids(_attempts(sweep_dir)[-1]):
+        assert proc.poll() is None, proc.stderr.read()[-3000:]
+        assert time.monotonic() < deadline, "nothing was submitted"
+        time.sleep(0.1)
+    return _slurm_ids(_attempts(sweep_dir)[-1])
+
+
+@pytest.mark.parametrize("signal_name", ["USR2", "TERM"])
+def test_signalled_job_is_requeued_and_completes_from_the_cache(tmp_path, cluster, signal_name):
+    """A running SLURM task gets submitit's time-limit warning (USR2, what `--signal=USR2@...`
+    sends before the limit) or a pre-emption notice (SIGTERM while RUNNING) once its first four
+    stages are cached: submitit checkpoints and requeues it (sacct REQUEUED, then COMPLETED) and
+    the requeued task finishes the job reading those stages from the cache; only the stage that
+    was running (reviewer notes, slow here through its timing repeats) is computed again."""
+    experiment = f"cluster-requeue-{uuid.uuid4().hex[:8]}"
+    sweep_dir = tmp_path / "sweep"
+    # default data: the notes stage takes seconds after the evaluation is cached
+    args = ["run", "-m", "hydra/launcher=slurm", "baseline=none", "metrics.timing_repeats=3000", "seed=31",
+            f"tracking.uri={cluster['uri']}", f"tracking.experiment_name={experiment}", f"hydra.sweep.dir={sweep_dir}"]
+    env = {**os.environ, **_env(tmp_path, cluster)}
+    proc = subprocess.Popen([str(Path(sys.executable).with_name("repro")), *args], cwd=tmp_path, env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    [job_id] = _wait_submitted(proc, sweep_dir)
+    deadline = time.monotonic() + 900  # it may wait for a node on a shared cluster
+    while not list((tmp_path / "cache" / "evaluation").glob("*/*")):
+        assert proc.poll() is None, proc.stderr.read()[-3000:]
+        assert time.monotonic() < deadline, "the job never cached its evaluation"
+        time.sleep(0.05)
+    subprocess.run(["scancel", f"--signal={signal_name}", job_id], check=True)
+    _, err = proc.communicate(timeout=900)
+    assert proc.returncode == 0, err[-3000:]
+
+    record = json.loads((sweep_dir / "0" / "job.json").read_text())
+    assert record["status"] == "ok"
+    assert record["slurm"] == {"job_id": job_id, "restart_count": 1}, "the signal came too late (job already done?)"
+    assert record["cache"] == {"data": True, "features": True, "model": True, "evaluation": True, "notes": False}
+    history = subprocess.run(["sacct", "-n", "-X", "-D", "-P", "-j", job_id, "-o", "State"],
+                             capture_output=True, text=True, check=True).stdout.split()
+    assert history[0] == "REQUEUED" and history[-1] == "COMPLETED", history
+    log_text = "\n".join(p.read_text() for p in _attempts(sweep_dir)[0].glob(f"{job_id}/*_log.out"))
+    assert f"Requeued job {job_id}" in log_text
+    [row] = _rows(sweep_dir / "summary.csv")
+    assert row["status"] == "ok"
+    runs = _runs(cluster["uri"], [_experiment_id(cluster["uri"], experiment)])
+    assert sorted(r["info"]["status"] for r in runs) == ["FINISHED", "FINISHED"]  # the parent and one child
+
+
+def test_packed_jobs_in_arrays_split_at_the_array_limit(tmp_path, cluster):
+    """5 jobs, 2 per SLURM task, at most 2 tasks per array: 3 tasks in 2 arrays; each job has
+    its own run directory, job.json (naming the task that ran it) and MLflow child."""
+    experiment = f"cluster-pack-{uuid.uuid4().hex[:8]}"
+    sweep_dir = tmp_path / "sweep"
+    proc = run_cli(*_sweep_args(cluster, experiment, sweep_dir, "seed=41,42,43,44,45",
+                                "hydra.launcher.jobs_per_task=2", "hydra.launcher.max_array_size=2"),
+                   env=_env(tmp_path, cluster), cwd=tmp_path, timeout=900)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    [attempt] = _attempts(sweep_dir)
+    ids = _slurm_ids(attempt)
+    assert len(ids) == 3 and len({i.split("_")[0] for i in ids}) == 2, ids
+    assert set(_final_states(ids).values()) == {"COMPLETED"}
+    records = {n: json.loads((sweep_dir / str(n) / "job.json").read_text()) for n in range(5)}
+    assert {r["status"] for r in records.values()} == {"ok"}
+    tasks = [records[n]["slurm"]["job_id"] for n in range(5)]
+    assert set(tasks) == set(ids) and sorted(tasks.count(i) for i in ids) == [1, 2, 2]
+    runs = _runs(cluster["uri"], [_experiment_id(cluster["uri"], experiment)])
+    [parent] = [r for r in runs if _tags(r).get("repro.role") == "sweep"]
+    kids = [r for r in runs if _tags(r).get("mlflow.parentRunId") == parent["info"]["run_id"]]
+    assert len(kids) == 5 and {k["info"]["status"] for k in kids} == {"FINISHED"}
+    assert {r["mlflow_run_id"] for r in _rows(sweep_dir / "summary.csv")} == {k["info"]["run_id"] for k in kids}
+
+
+def test_task_that_never_ran_is_recorded_failed_and_resubmitted(tmp_path, cluster):
+    """The tasks' batch script fails before the job starts (a setup line exits 3): no
+    traceback, exit 1, summary.csv names each job's SLURM task and state; the same command
+    without the broken setup submits both jobs again and they complete."""
+    sweep_dir = tmp_path / "sweep"
+    args = ["run", "-m", "hydra/launcher=slurm", *FAST, "seed=51,52", "tracking=none", f"hydra.sweep.dir={sweep_dir}"]
+    broken = run_cli(*args, 'hydra.launcher.setup=["exit 3"]', env=_env(tmp_path, cluster), cwd=tmp_path, timeout=900)
+    assert broken.returncode == 1, broken.stderr[-3000:]
+    assert "Traceback" not in broken.stderr and "2 of 2 jobs did not succeed" in broken.stderr
+    [first] = _attempts(sweep_dir)
+    ids = _slurm_ids(first)
+    rows = _rows(sweep_dir / "summary.csv")
+    assert [r["status"] for r in rows] == ["failed", "failed"]
+    for row, task in zip(rows, ids):
+        assert f"SLURM task {task} ended FAILED without a result" in row["error"], row["error"]
+    again = run_cli(*args, env=_env(tmp_path, cluster), cwd=tmp_path, timeout=900)
+    assert again.returncode == 0, again.stderr[-3000:]
+    assert [r["status"] for r in _rows(sweep_dir / "summary.csv")] == ["ok", "ok"]
+    old, new = _attempts(sweep_dir)
+    assert old == first and len(_slurm_ids(new)) == 2
+
+
+def test_dry_run_prints_the_sbatch_script_and_submits_nothing(tmp_path):
+    """`hydra.launcher.dry_run=true` with the slurm_array preset: the sbatch script of the one
+    array (3 jobs, 2 per task: 2 tasks) with the preset's resources, exit 0, nothing submitted."""
+    sweep_dir = tmp_path / "sweep"
+    proc = run_cli("run", "-m", "hydra/launcher=slurm_array", *FAST, "seed=61,62,63", "tracking=none",
+                   "hydra.launcher.jobs_per_task=2", "hydra.launcher.dry_run=true", f"hydra.sweep.dir={sweep_dir}",
+                   env={"REPRO_CACHE_DIR": str(tmp_path / "cache")}, cwd=tmp_path, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    out = proc.stdout
+    assert "# dry run: sbatch script 1 of 1: 2 SLURM task(s), jobs 0-2 (3), nothing submitted" in out
+    for line in ("#SBATCH --array=0-1%2", "#SBATCH --mem=4GB", "#SBATCH --time=120", "#SBATCH --cpus-per-task=1",
+                 "#SBATCH --signal=USR2@120", "-m submitit.core._submit"):
+        assert line in out, out
+    submitted = list((sweep_dir / ".submitit").glob("*/*/*_submitted.pkl")) if (sweep_dir / ".submitit").is_dir() else []
+    assert submitted == []
+    assert not any((sweep_dir / str(n) / "job.json").exists() for n in range(3))
