@@ -438,8 +438,12 @@ def test_signalled_job_is_requeued_and_completes_from_the_cache(tmp_path, cluste
     assert f"Requeued job {job_id}" in log_text
     [row] = _rows(sweep_dir / "summary.csv")
     assert row["status"] == "ok"
+    # one child, FINISHED: the interrupted first run was not logged (its record is rewritten)
     runs = _runs(cluster["uri"], [_experiment_id(cluster["uri"], experiment)])
-    assert sorted(r["info"]["status"] for r in runs) == ["FINISHED", "FINISHED"]  # the parent and one child
+    [parent] = [r for r in runs if _tags(r).get("repro.role") == "sweep"]
+    [child] = [r for r in runs if r is not parent]
+    assert _tags(child)["mlflow.parentRunId"] == parent["info"]["run_id"] and child["info"]["status"] == "FINISHED"
+    assert child["info"]["run_id"] == row["mlflow_run_id"]
 
 
 def test_packed_jobs_in_arrays_split_at_the_array_limit(tmp_path, cluster):
