@@ -197,9 +197,8 @@ class ResumingSlurmLauncher(SlurmLauncher):
             record = new_record(None, overrides, idx, sweep, out_dir, time.time(),
                                 tracking={**swept, "status": "pending"} if swept.get("uri") else None)
             record["slurm"] = {"job_id": str(job.job_id), "state": state}
-            first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
             record = fail(record, out_dir, LostTask(f"SLURM task {job.job_id} ended {state} without a result for "
-                                                    f"this job ({first})"), time.time())
+                                                    f"this job (its log: {job.paths.stdout})"), time.time())
             log.error("job %d: SLURM task %s ended %s without a result; recorded failed in %s",
                       idx, job.job_id, state, out_dir / JOB_FILE)
         return JobReturn(overrides=overrides, cfg=config, hydra_cfg=config, working_dir=str(out_dir),
