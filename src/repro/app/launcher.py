@@ -89,8 +89,8 @@ class ResumingSlurmLauncher(SlurmLauncher):
         for pack, job in zip(packs, jobs):
             try:
                 returns.update((idx, ret) for (idx, _), ret in zip(pack, job.results()[0]))
-            except _uncompleted() as exc:
-                returns.update((idx, self._lost(idx, o, job, exc)) for idx, o in pack)
+            except _uncompleted():
+                returns.update((idx, self._lost(idx, o, job)) for idx, o in pack)
         return [returns[idx] for idx, _ in numbered]
 
     # ------------------------------------------------------------------ which jobs are done
@@ -174,12 +174,12 @@ class ResumingSlurmLauncher(SlurmLauncher):
         if not arrays:
             print("# dry run: every job has a result; nothing would be submitted")
 
-    def _lost(self, idx: int, overrides: list[str], job: Any, exc: Exception) -> JobReturn:
+    def _lost(self, idx: int, overrides: list[str], job: Any) -> JobReturn:
         """A job whose SLURM task ended without a result (FAILED / NODE_FAIL before it ran, or
         killed): its own record if the task wrote a final one, else a failed ``job.json``
         naming the task and its SLURM state. The job returns normally, so the sweep goes on
         and counts it; a rerun submits it again (it has no registered result)."""
-        from repro.app.job_record import fail, new_record, read_json
+        from repro.app.job_record import fail, new_record, read_json, write_json
         from repro.manifest import JOB_FILE, SWEEP_FILE
 
         config = self.hydra_context.config_loader.load_sweep_config(self.config, overrides)
@@ -190,15 +190,26 @@ class ResumingSlurmLauncher(SlurmLauncher):
         record = read_json(out_dir / JOB_FILE) or {}
         ran = (record.get("slurm") or {}).get("job_id") == str(job.job_id) and record.get("status") != "running"
         if not ran:
+            from repro.experiment import run_key
+
             state = _state(job)
             out_dir.mkdir(parents=True, exist_ok=True)
             sweep = read_json(Path(str(config.hydra.sweep.dir)) / SWEEP_FILE) or {}
             swept = sweep.get("tracking") or {}
-            record = new_record(None, overrides, idx, sweep, out_dir, time.time(),
+            job_config = config.copy()
+            with open_dict(job_config):
+                del job_config["hydra"]
+            # the job's own run key: its rerun resumes this record in place (same MLflow run)
+            key = run_key(OmegaConf.to_object(job_config))
+            record = new_record(key, overrides, idx, sweep, out_dir, time.time(),
+                                record_id=record.get("record_id") if record.get("run_key") == key else None,
                                 tracking={**swept, "status": "pending"} if swept.get("uri") else None)
             record["slurm"] = {"job_id": str(job.job_id), "state": state}
             record = fail(record, out_dir, LostTask(f"SLURM task {job.job_id} ended {state} without a result for "
                                                     f"this job (its log: {job.paths.stdout})"), time.time())
+            if state.startswith("CANCELLED"):  # scancel'd before it ran: killed, as a running job would be
+                record["status"] = "killed"
+                write_json(record, out_dir / JOB_FILE)
             log.error("job %d: SLURM task %s ended %s without a result; recorded failed in %s",
                       idx, job.job_id, state, out_dir / JOB_FILE)
         return JobReturn(overrides=overrides, cfg=config, hydra_cfg=config, working_dir=str(out_dir),
@@ -244,7 +255,8 @@ def _state(job: Any) -> str:
     """The SLURM state of a submitit job, from sacct (submitit's own view if sacct says nothing)."""
     proc = subprocess.run(["sacct", "-n", "-X", "-P", "-j", str(job.job_id), "-o", "State"],
                           capture_output=True, text=True)
-    states = [s for s in proc.stdout.split() if s] if proc.returncode == 0 else []
+    # one line per run of the task (a requeued one has several); "CANCELLED by 0" -> CANCELLED
+    states = [line.split()[0] for line in proc.stdout.splitlines() if line.strip()] if proc.returncode == 0 else []
     return states[-1] if states else str(job.state)
 
 
