@@ -56,6 +56,7 @@ def sweep(tmp: Path, n: int, jobs_per_task: int) -> dict[str, float]:
             lines.append(line)
             if "launch" not in out and "] submitted " in line:
                 out["launch"] = time.perf_counter() - start
+                print(f"  {n} jobs: submitted after {out['launch']:.2f} s", flush=True)
 
     reader = threading.Thread(target=read, daemon=True)
     reader.start()
