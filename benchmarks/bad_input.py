@@ -36,7 +36,8 @@ def main() -> None:
     from repro.synth import GeneratorConfig, SplitPlan, generate
 
     cfg = GeneratorConfig(n_frames=40, splits=SplitPlan(
-        train_persons=2, train_videos_per_gesture=2, test_persons=1, test_videos_per_gesture=1, people_persons=1))
+        train_persons=2, train_videos_per_gesture=2, test_persons=1, test_videos_per_gesture=1, people_persons=1,
+        people_gestures_per_person=4))
     long = to_long(generate(cfg, seed=7)).dropna(subset=["x"]).reset_index(drop=True)
     with tempfile.TemporaryDirectory(prefix="repro-bad-input-bench-") as d:
         tmp = Path(d)

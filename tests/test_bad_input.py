@@ -92,7 +92,8 @@ def assert_no_artefacts(run_dir: Path, cache_dir: Path) -> None:
 def long_table() -> pd.DataFrame:
     """A valid long table: 16 videos x 40 frames, every split and gesture (dropouts included)."""
     cfg = GeneratorConfig(n_frames=40, splits=SplitPlan(
-        train_persons=2, train_videos_per_gesture=2, test_persons=1, test_videos_per_gesture=1, people_persons=1))
+        train_persons=2, train_videos_per_gesture=2, test_persons=1, test_videos_per_gesture=1, people_persons=1,
+        people_gestures_per_person=4))
     return to_long(generate(cfg, seed=7)).dropna(subset=["x"]).reset_index(drop=True)
 
 

@@ -177,7 +177,7 @@ def test_the_defaults_of_every_schema_pass():
 
 
 def test_a_default_outside_its_own_bounds_fails_at_definition():
-    from repro.config.bounds import bounded
+    from repro.bounds import bounded
 
     with pytest.raises(ValueError, match="outside its own bounds"):
         bounded(0, ge=1)

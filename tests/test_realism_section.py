@@ -25,7 +25,7 @@ def test_paper_tables_on_realistic_data_claims_no_calibration():
     preset = yaml.safe_load((Path(__file__).parents[1] / "conf" / "data" / "realistic.yaml").read_text())
     assert preset["synth"]["sensor"]["xy_noise_px"] != GeneratorConfig().sensor.xy_noise_px
     assert cfg.data.synth.sensor.xy_noise_px == preset["synth"]["sensor"]["xy_noise_px"]  # the preset, not paper_calibrated's
-    assert compose("run", ["experiment=paper_tables"]).data.calibrated_claims  # Table III preset is
+    assert compose("run", ["experiment=paper_tables", "data=paper_calibrated"]).data.calibrated_claims  # that preset is
 
 
 @pytest.fixture(scope="module")

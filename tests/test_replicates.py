@@ -17,7 +17,9 @@ def _deterministic(metrics: dict) -> dict:
 
 
 def test_reported_seeds_are_disjoint_from_the_calibration_seeds():
-    cfg = compose("run", ["experiment=paper_tables"])
+    # the reproduction rests on no calibrated preset; run on one, its seeds avoid the calibration's
+    assert compose("run", ["experiment=paper_tables"]).data.calibration_seeds == []
+    cfg = compose("run", ["experiment=paper_tables", "data=paper_calibrated"])
     seeds = replicate_seeds(cfg)
     assert len(seeds) >= 20 and cfg.data.calibration_seeds  # the preset records its calibration
     assert not set(seeds) & set(cfg.data.calibration_seeds)

@@ -16,7 +16,8 @@ from repro.synth import GeneratorConfig, SplitPlan, generate
 def small_set() -> LandmarkSet:
     cfg = GeneratorConfig(
         n_frames=40, splits=SplitPlan(train_persons=2, train_videos_per_gesture=2, test_persons=1,
-                                       test_videos_per_gesture=1, people_persons=1)
+                                       test_videos_per_gesture=1, people_persons=1,
+                                       people_gestures_per_person=4)
     )
     return generate(cfg, seed=7)
 

@@ -31,7 +31,7 @@ import yaml
 
 from repro import paths
 from repro.store.atomic import write_json_atomic
-from repro.config.bounds import check_values
+from repro.bounds import check_values
 from repro.config.multiverse import MultiverseConfig
 from repro.errors import ConfigError, ReproError
 from repro.run.file_names import MULTIVERSE_FILE

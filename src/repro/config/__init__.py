@@ -3,7 +3,7 @@
 The dataclasses here are the schema: ``conf/<group>/*.yaml`` files are merged into them, so a
 misspelt key, a wrong type or an unknown choice (the ``Enum`` fields) fails when the config is
 composed, with Hydra's own message, before any work starts. Ranges and string options that a
-type cannot express are declared beside each field (:mod:`repro.config.bounds`) and checked right
+type cannot express are declared beside each field (:mod:`repro.bounds`) and checked right
 after composition by :mod:`repro.config.validation`, which walks the schema.
 
 The package imports no Hydra at import time: the pipeline can build these dataclasses directly

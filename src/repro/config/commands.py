@@ -5,7 +5,7 @@ from dataclasses import dataclass, field, replace
 from enum import Enum
 from typing import List, Optional
 
-from repro.config.bounds import SEED_MAX, bounded, seed_field
+from repro.bounds import SEED_MAX, bounded, seed_field
 from repro.config.paper import PaperConfig
 from repro.config.robot import RobotConfig
 from repro.config.stages import (

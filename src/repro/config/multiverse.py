@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 from enum import Enum
 from typing import List, Optional
 
-from repro.config.bounds import bounded, seed_field
+from repro.bounds import bounded, seed_field
 
 __all__ = ["DesignMethod", "KnobSpec", "ScreenSpec", "MultiverseConfig", "DEFAULT_RUN_OVERRIDES"]
 

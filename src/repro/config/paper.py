@@ -5,7 +5,7 @@ from dataclasses import dataclass, field
 from enum import Enum
 from typing import Dict, List, Optional
 
-from repro.config.bounds import bounded
+from repro.bounds import bounded
 
 __all__ = ["ClaimRule", "EvidenceClass", "PaperEntry", "ClaimSpec", "InterpretationSpec", "PaperConfig",
            "DEFAULT_MIN_REPLICATES"]

@@ -4,7 +4,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import List
 
-from repro.config.bounds import bounded
+from repro.bounds import bounded
 from repro.data.schema import DEFAULT_GESTURES
 
 __all__ = ["RobotStepBudgets", "SkillConfig", "PerceptionConfig", "RobotConfig"]

@@ -7,7 +7,7 @@ from enum import Enum
 from typing import List, Optional
 
 from repro.config.budget import DEFAULT_MEMORY_GIB, DEFAULT_OPERATIONS
-from repro.config.bounds import bounded, seed_field
+from repro.bounds import bounded, seed_field
 from repro.config.options import (
     Backend, CovarianceType, DataSource, FeatureKind, Granularity, InitParams, Mapping, Normalisation,
     VotingRule, ZReference,

@@ -2,7 +2,7 @@
 
 The schema (:mod:`repro.config`) fixes keys, types and the choices of its ``Enum`` fields when
 Hydra composes a config; what a type cannot say is declared beside the field
-(:func:`repro.config.bounds.bounded`: bounds of a number, options of a plain string). The model
+(:func:`repro.bounds.bounded`: bounds of a number, options of a plain string). The model
 group's rules are the estimator's own ``_parameter_constraints``. :func:`validate_config` walks
 a composed config and refuses, in one :class:`~repro.errors.ConfigError` line naming the key:
 
@@ -24,7 +24,7 @@ import difflib
 from typing import Any, Iterable, Iterator
 
 from repro.config.budget import check_budget
-from repro.config.bounds import SEED_MAX, check_values, numeric_fields
+from repro.bounds import SEED_MAX, check_values, numeric_fields
 from repro.errors import ConfigError
 
 __all__ = ["SEED_MAX", "numeric_fields", "unknown_keys", "check_keys", "check_values", "check_cross_field", "validate_config"]

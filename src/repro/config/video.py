@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 from enum import Enum
 from typing import List, Optional
 
-from repro.config.bounds import bounded, check_values
+from repro.bounds import bounded, check_values
 from repro.errors import ConfigError
 
 __all__ = [

@@ -10,7 +10,7 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
-from repro.config.bounds import bounded
+from repro.bounds import bounded
 from repro.errors import ConfigError
 
 __all__ = ["Uniform", "PersonDistribution", "sample_persons", "sample_repetitions"]

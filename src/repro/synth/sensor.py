@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from repro.config.bounds import bounded
+from repro.bounds import bounded
 from repro.errors import ConfigError
 
 __all__ = ["SensorConfig", "apply_sensor", "draw_dropouts", "correlated_noise"]

@@ -27,7 +27,7 @@ __all__ = ["SEED_MAX", "BOUNDS_KEY", "OPTIONS_KEY", "Bounds", "bounded", "seed_f
 SEED_MAX = 2**32 - 1
 """Largest seed numpy's ``RandomState`` and scikit-learn accept."""
 
-BOUNDS_KEY = "repro.config.bounds"
+BOUNDS_KEY = "repro.bounds"
 """Field-metadata key of a :class:`Bounds`."""
 OPTIONS_KEY = "repro.options"
 """Field-metadata key of a callable returning the allowed strings of a plain-string field."""
