@@ -1,4 +1,4 @@
-"""repro.replicates: a reproduction is a set of seeds, judged on its distribution."""
+"""repro.run.replicates: a reproduction is a set of seeds, judged on its distribution."""
 from __future__ import annotations
 
 import csv
@@ -7,9 +7,9 @@ import pytest
 
 from conftest import SMALL, compose
 from repro.errors import ConfigError
-from repro.experiment import TIMING_METRICS
-from repro.pipeline import run_pipeline
-from repro.replicates import replicate_seeds, run_replicates, shifted
+from repro.run.experiment import TIMING_METRICS
+from repro.run.pipeline import run_pipeline
+from repro.run.replicates import replicate_seeds, run_replicates, shifted
 
 
 def _deterministic(metrics: dict) -> dict:
@@ -17,7 +17,9 @@ def _deterministic(metrics: dict) -> dict:
 
 
 def test_reported_seeds_are_disjoint_from_the_calibration_seeds():
-    cfg = compose("run", ["experiment=paper_tables"])
+    # the reproduction rests on no calibrated preset; run on one, its seeds avoid the calibration's
+    assert compose("run", ["experiment=paper_tables"]).data.calibration_seeds == []
+    cfg = compose("run", ["experiment=paper_tables", "data=paper_calibrated"])
     seeds = replicate_seeds(cfg)
     assert len(seeds) >= 20 and cfg.data.calibration_seeds  # the preset records its calibration
     assert not set(seeds) & set(cfg.data.calibration_seeds)

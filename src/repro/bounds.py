@@ -2,7 +2,7 @@
 
 A schema field states what a type cannot (``fps: float = bounded(30.0, gt=0)``);
 :func:`check_values` walks every field of a config, refuses a non-finite value in any numeric
-one, and checks the bounds and options declared here (:func:`repro.validation.validate_config`
+one, and checks the bounds and options declared here (:func:`repro.config.validation.validate_config`
 adds unknown keys, cross-field rules and the budget). One place for a field's rule: the schema
 that also holds its default. A schema whose fields are an estimator's parameters says so with a
 ``_parameter_constraints`` class attribute (scikit-learn's, or a callable returning them), and

@@ -45,7 +45,7 @@ class DataCommandConfig:
     seed: int = seed_field(0)
     data: DataConfig = field(default_factory=DataConfig)
     budget: BudgetConfig = field(default_factory=BudgetConfig)
-    """The estimated memory and work a command may take (:mod:`repro.budget`)."""
+    """The estimated memory and work a command may take (:mod:`repro.config.budget`)."""
 
 
 @dataclass
