@@ -285,18 +285,18 @@ def test_the_report_section_answers_per_claim_and_draws_a_specification_curve():
 
 @pytest.mark.slow
 def test_committed_multiverse_sample_rebuilds_from_its_own_snapshot(tmp_path):
-    """reports/multiverse_paper/run/ holds the record; rebuilding gives the committed report.md and figures."""
+    """reports/paper_tables/run/ holds the multiverse's record; rebuilding gives the committed report.md and figures."""
     import re
     import shutil
 
     from repro.app.report.build import build_report
 
-    sample = Path(__file__).resolve().parents[1] / "reports" / "multiverse_paper"
+    sample = Path(__file__).resolve().parents[1] / "reports" / "paper_tables"
     copy = tmp_path / "s"
     shutil.copytree(sample, copy, ignore=shutil.ignore_patterns("index.html"))
     build_report(copy / "run", copy)
     strip = lambda t: re.sub(r"Built at \S+", "", t)  # noqa: E731
     assert strip((copy / "report.md").read_text()) == strip((sample / "report.md").read_text())
-    assert "27 of 53 worlds accepted" in (sample / "report.md").read_text()
+    assert "worlds accepted by conditioning on Table III" in (sample / "report.md").read_text()
     for f in (sample / "figures").iterdir():
         assert (copy / "figures" / f.name).read_bytes() == f.read_bytes(), f.name

@@ -426,10 +426,11 @@ def test_committed_sample_run_is_what_the_default_reproduction_gives(tmp_path):
     """Re-running the committed run's overrides with the current code reproduces its results."""
     _sample_present()
     from conftest import compose
+    from repro.app.extensions import EXTENSIONS  # the robot stage and detection probe, as `repro run` has them
     from repro.run.pipeline import run_pipeline
 
     overrides = yaml.safe_load((SAMPLE / "run" / ".hydra" / "overrides.yaml").read_text()) or []
-    results = run_pipeline(compose("run", overrides), tmp_path / "run")
+    results = run_pipeline(compose("run", overrides), tmp_path / "run", extensions=EXTENSIONS)
     committed = json.loads((SAMPLE / "run" / "results.json").read_text())
     # decisions exact, floats to FLOAT_RTOL, what MuJoCo simulates to SIMULATOR_RTOL
     # (docs/determinism.md); a JSON round trip first, as the committed side went through one

@@ -168,7 +168,7 @@ def rows_from_multiverse(record: dict[str, Any], headings: dict[str, str] | None
         shares = aw.get("shares") or {}
         share_text = ", ".join(f"{v} {shares[v]:.0%}" for v in sorted(shares, key=lambda v: (-shares[v], v)))
         if aw.get("robust"):
-            verdict, cls = f"robust: {aw['verdict']}", None
+            verdict, cls = f"robust: {aw['verdict']}", verdict_cell(aw["verdict"]).cls  # the verdict's own colour
         else:
             verdict, cls = "depends on the world", "mixed"
             if aw.get("deciding_knob"):
