@@ -74,8 +74,11 @@ def test_calibrate_writes_a_preset_that_reproduces_its_target(tmp_path, caplog, 
                          "calibrate.difficulty_grid=[0.0,1.0]", f"calibrate.output={out}")
     with caplog.at_level(logging.INFO, logger="repro"):
         report = calibrate(cfg, tmp_path / "run", conf=CONF)
-    # quiet by default: the search's own summary lines, not one per fit (~10 fits here)
-    assert len([r for r in caplog.records if r.levelno == logging.INFO]) <= 3, [r.getMessage() for r in caplog.records]
+    # quiet by default: the search's own summary lines and rate-limited progress, not one line per
+    # fit (~10 fits here): the first fit, one line per 5 s at most, and the last
+    info = [r.getMessage() for r in caplog.records if r.levelno == logging.INFO]
+    progress = [m for m in info if m.startswith("[")]
+    assert len(info) - len(progress) <= 3 and 1 <= len(progress) <= 2 + int(report.get("seconds", 60) // 5), info
     # the preset goes to the run directory only; conf/ and calibrate.output wait for install=true
     assert report["preset"] == str(tmp_path / "run" / "paper_calibrated.yaml") and "installed" not in report
     assert not out.exists() and (CONF / "data" / "paper_calibrated.yaml").read_bytes() == committed
@@ -102,7 +105,7 @@ def test_calibrate_writes_a_preset_that_reproduces_its_target(tmp_path, caplog, 
 
 
 def test_calibrated_preset_labels_table3_calibrated_and_the_rest_out_of_sample(tmp_path):
-    res = run_pipeline(compose("run", ["data=paper_calibrated", "seed=8", *SMALL]), tmp_path)  # 0-7 calibrated it
+    res = run_pipeline(compose("run", ["data=paper_calibrated", "seed=20", *SMALL]), tmp_path)  # 0-19 calibrated it
     status = {c["id"]: c["status"] for c in res["claims"]}
     assert status["table3_silhouette_proposed"] == "calibrated"
     for cid in ("table3_silhouette_baseline",  # never a target of the search: out of sample
@@ -122,7 +125,7 @@ def test_committed_preset_reproduces_table3_over_its_seeds(tmp_path):
     text = (CONF / "data" / "paper_calibrated.yaml").read_text()
     seeds = json.loads(re.search(r"over seeds (\[[0-9, ]+\])", text).group(1))
     # the calibration's own seeds, which a run refuses: here the calibration itself is checked
-    assert seeds == compose("run", ["data=paper_calibrated", "seed=8"]).data.calibration_seeds
+    assert seeds == compose("run", ["data=paper_calibrated", "seed=20"]).data.calibration_seeds
     cfgs = [compose("run", ["data=paper_calibrated", f"seed={s}", "data.calibration_seeds=[]", "metrics.timing_repeats=1"])
             for s in seeds]
     (paper,) = [c.paper_value for c in cfgs[0].paper.claims if c.id == "table3_silhouette_proposed"]

@@ -49,9 +49,13 @@ class Progress:
 
     def __init__(self, total: int | None = None, desc: str = "", *, unit: str = "",
                  min_interval: float = MIN_INTERVAL_S, clock: Callable[[], float] = time.monotonic,
-                 logger: logging.Logger | None = None) -> None:
+                 logger: logging.Logger | None = None, growing: bool = False) -> None:
         self.total, self.desc, self.unit = total, desc, unit
+        self.growing = growing
+        """The total grows as the work is found (a search): reaching it is not the end, so the
+        last line is logged when the context closes, not each time ``n`` catches up with it."""
         self.n = 0
+        self._logged_n: int | None = None
         self.min_interval = min_interval
         self._clock = clock
         self._log = logger or log
@@ -62,7 +66,13 @@ class Progress:
         return self
 
     def __exit__(self, *exc) -> None:
+        if self.growing and self.n and self._logged_n != self.n:
+            self._emit("")
         return None
+
+    def _emit(self, detail: str) -> None:
+        self._last, self._logged_n = self._clock(), self.n
+        self._log.info("%s", self.line(detail))
 
     def set_description(self, desc: str) -> None:
         self.desc = desc
@@ -82,10 +92,9 @@ class Progress:
         this is the last step."""
         self.n += n
         now = self._clock()
-        last_step = self.total is not None and self.n >= self.total
+        last_step = not self.growing and self.total is not None and self.n >= self.total
         if last_step or self._last is None or now - self._last >= self.min_interval:
-            self._last = now
-            self._log.info("%s", self.line(detail))
+            self._emit(detail)
 
 
 def iterate(iterable: Iterable[T], *, total: int, desc: str, unit: str = "") -> Iterator[T]:

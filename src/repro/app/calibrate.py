@@ -191,7 +191,7 @@ def calibrate(cfg, out_dir: str | Path, *, conf: str | Path) -> dict[str, Any]:
     Progress: a line at most every few seconds (fits done, ETA: :mod:`repro.app.progress`),
     on a terminal or not; each fit's stage logs are DEBUG-only (``-v``) during the search.
     """
-    with _quiet_fits(), Progress(0, "calibrate", unit="fits", logger=log) as bar:
+    with _quiet_fits(), Progress(0, "calibrate", unit="fits", logger=log, growing=True) as bar:
         return _calibrate(cfg, out_dir, conf=conf, bar=bar)
 
 
