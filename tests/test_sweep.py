@@ -257,7 +257,7 @@ def test_experiment_configs_compose_and_sweep_enough_seeds():
             params = OmegaConf.to_container(node) if node is not None else {}
             if name == "paper_tables":
                 assert not params
-                assert cfg.data.calibrated_claims  # the calibrated preset
+                assert not cfg.data.calibrated_claims  # the generator's defaults: no preset tuned to the paper
                 assert cfg.eval.n_seeds >= 20  # a set of replicate seeds, not one
                 continue
             if not params:  # a single-run preset (real_fingerspelling: leave-one-language-out folds)
