@@ -15,6 +15,7 @@ from typing import Any, Sequence
 from repro.claims import CI_KINDS, EVIDENCE, summary_counts
 from repro.app.report.cells import SECTION_TITLES, verdict_cell
 from repro.app.report.document import Cell, Paragraph, Section, Table, fmt, interval
+from repro.app.report.multiverse import shares_text
 
 __all__ = ["FIRST_SCREEN_ID", "VerdictRow", "counts_text", "first_screen", "interval_label", "measured_text", "paper_value_text",
            "rows_from_claims", "rows_from_groups", "rows_from_multiverse"]
@@ -165,8 +166,7 @@ def rows_from_multiverse(record: dict[str, Any], headings: dict[str, str] | None
         aw = c.get("across_worlds")
         if not aw:
             continue
-        shares = aw.get("shares") or {}
-        share_text = ", ".join(f"{v} {shares[v]:.0%}" for v in sorted(shares, key=lambda v: (-shares[v], v)))
+        share_text = shares_text(aw)
         if aw.get("robust"):
             verdict, cls = f"robust: {aw['verdict']}", verdict_cell(aw["verdict"]).cls  # the verdict's own colour
         else:

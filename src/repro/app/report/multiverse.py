@@ -46,7 +46,8 @@ def _measured(record: dict[str, Any]) -> list[dict[str, Any]]:
     return [c for c in record["claims"] if c.get("across_worlds")]
 
 
-def _shares(aw: dict[str, Any]) -> str:
+def shares_text(aw: dict[str, Any]) -> str:
+    """``consistent 96%, inconclusive 4%``: the share of worlds per verdict, most frequent first."""
     shares = aw.get("shares", {})  # most frequent first, ties by name (a JSON copy may sort its keys)
     return ", ".join(f"{v} {shares[v]:.0%}" for v in sorted(shares, key=lambda v: (-shares[v], v))) or "-"
 
@@ -89,7 +90,7 @@ def summary_table(record: dict[str, Any]) -> Table:
         aw = claim["across_worlds"]
         robust = bool(aw.get("robust"))
         rows.append([Cell(claim["id"], code=True), claim.get("statement", ""),
-                     Cell(_across(aw), strong=robust, cls="ok" if robust else "warn"), _shares(aw), _pooled(claim)])
+                     Cell(_across(aw), strong=robust, cls="ok" if robust else "warn"), shares_text(aw), _pooled(claim)])
     return Table(
         ["claim", "statement", "across accepted worlds", "share of worlds per verdict",
          "pooled predictive check (one paper-sized experiment)"], rows,
