@@ -2,11 +2,18 @@
 from __future__ import annotations
 
 import os
+import signal
 from pathlib import Path
 
 import pytest
 
 from warm_repro import run_repro
+
+# A suite started in the background of a non-interactive shell inherits SIGINT ignored, and so would
+# every command it starts; the Ctrl-C tests need the default disposition (a handler is reset to it
+# across exec, an ignored signal is not).
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 ROOT = Path(__file__).resolve().parents[1]
 CONF = ROOT / "conf"
