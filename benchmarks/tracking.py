@@ -3,11 +3,11 @@
 Baseline, measured in the same run: the same command with ``tracking=none``. The budget:
 
 1. a small ``repro run`` (the test suite's small data, warm stage cache): at most +3 s;
-2. a reproduction-sized run: at most +10 % -- stand-in for ``make reproduce``:
-   ``experiment=paper_tables`` (20 replicate seeds on the calibrated data) without its robot stage
-   and MediaPipe probe (both cached or external in ``make reproduce``; leaving them out makes the
-   baseline shorter, so the ratio is the stricter one), stage cache off so that every arm
-   computes; ``--quick`` uses the default config (one seed) instead;
+2. ``make reproduce``: at most +10 % -- its two computing commands, ``repro multiverse
+   name=small`` (a sweep of 8 worlds x 10 seeds) then ``repro run experiment=paper_tables``, with
+   the stage cache off so that every arm computes, and the run without its robot stage and
+   MediaPipe probe (leaving them out makes the baseline shorter, so the ratio is the stricter
+   one); ``--quick`` uses the default config (one seed) instead;
 3. a local sweep of ``--jobs`` seeds (joblib launcher, 2 workers, warm stage cache): at most
    +0.3 s per job (the sweep's process imports mlflow once, opens the parent and logs every job;
    the workers never import it).
@@ -36,6 +36,7 @@ SMALL = ["data.synth.n_frames=60", "data.synth.splits.train_persons=3", "data.sy
          "data.synth.splits.test_videos_per_gesture=2", "data.synth.splits.people_persons=6",
          "data.synth.splits.people_gestures_per_person=2", "data.min_valid_frames=20", "metrics.timing_repeats=1"]
 REPRODUCTION = ["experiment=paper_tables", "robot.enabled=false", "video.detection_probe=null", "cache.enabled=false"]
+MULTIVERSE = ["multiverse", "name=small", "cache.enabled=false"]
 
 
 def _children_cpu() -> float:
@@ -43,6 +44,13 @@ def _children_cpu() -> float:
     it waited for): next to wall time, a figure a busy machine inflates less."""
     usage = resource.getrusage(resource.RUSAGE_CHILDREN)
     return usage.ru_utime + usage.ru_stime
+
+
+def _n_runs(out: Path) -> int:
+    """The MLflow runs a timed command must have left: one per job directory, plus a parent per sweep directory."""
+    jobs = sum(1 for _ in out.rglob("job.json"))
+    sweeps = sum(1 for _ in out.rglob("sweep.json"))
+    return jobs + sweeps
 
 
 def _check_recorded(db: Path, n_runs: int) -> None:
@@ -73,30 +81,33 @@ def main() -> None:
         MlflowClient(tracking_uri=f"sqlite:///{template}").search_experiments(max_results=1)
         base_env = {**os.environ, "REPRO_CACHE_DIR": str(tmp / "cache")}
         seeds = f"seed=range({args.jobs})"
-        big = ["cache.enabled=false"] if args.quick else REPRODUCTION
+        # each arm: its commands, each with where it writes (hydra.run.dir / hydra.sweep.dir under `out`)
+        reproduction = ([(["run", "cache.enabled=false"], "run")] if args.quick else
+                        [(MULTIVERSE, "sweep"), (["run", *REPRODUCTION], "run")])
         # sweep.resume=false: every job computes (from the warm stage cache) in both arms
-        commands = {"small": (["run", *SMALL], 1), "reproduction": (["run", *big], 1),
-                    "sweep": (["run", "-m", seeds, "sweep.resume=false"], args.jobs + 1)}
+        commands = {"small": [(["run", *SMALL], "run")], "reproduction": reproduction,
+                    "sweep": [(["run", "-m", seeds, "sweep.resume=false"], "sweep")]}
         timed_run([REPRO, "run", "-m", seeds, "tracking=none", f"hydra.sweep.dir={tmp / 'warm'}"], cwd=tmp, env=base_env)
         timed_run([REPRO, "run", *SMALL, "tracking=none", f"hydra.run.dir={tmp / 'warm-small'}"], cwd=tmp, env=base_env)
         times: dict[tuple[str, str], list[float]] = {}
         cpu: dict[tuple[str, str], list[float]] = {}
         for i in range(args.rounds):
             for arm in (("none", "mlflow") if i % 2 == 0 else ("mlflow", "none")):
-                for what, (cmd, n_runs) in commands.items():
+                for what, steps in commands.items():
                     db = tmp / f"{what}-{arm}-{i}.db"
                     shutil.copyfile(template, db)
                     out = tmp / f"{what}-{arm}-{i}"
-                    where = f"hydra.sweep.dir={out}" if what == "sweep" else f"hydra.run.dir={out}"
                     extra = ["tracking=none"] if arm == "none" else []
                     env = {**base_env, "MLFLOW_TRACKING_URI": f"sqlite:///{db}"}
                     before = _children_cpu()
-                    times.setdefault((what, arm), []).append(timed_run([REPRO, *cmd, *extra, where], cwd=tmp, env=env))
+                    wall = sum(timed_run([REPRO, *cmd, *extra, f"hydra.{kind}.dir={out / str(k)}"], cwd=tmp, env=env)
+                               for k, (cmd, kind) in enumerate(steps))
+                    times.setdefault((what, arm), []).append(wall)
                     cpu.setdefault((what, arm), []).append(_children_cpu() - before)
                     print(f"  round {i + 1} {what:12s} {arm:6s}: {times[(what, arm)][-1]:7.2f} s wall, "
                           f"{cpu[(what, arm)][-1]:7.2f} s CPU", flush=True)
                     if arm == "mlflow":  # a figure of a run that was not recorded is not a measurement
-                        _check_recorded(db, n_runs)
+                        _check_recorded(db, _n_runs(out))
         med = {k: statistics.median(v) for k, v in times.items()}
         med_cpu = {k: statistics.median(v) for k, v in cpu.items()}
 
@@ -108,7 +119,8 @@ def main() -> None:
 
         none, tracked = line("small", "small repro run")
         print(f" -> {tracked - none:+.2f} s (budget <= +3 s: {'met' if tracked - none <= 3 else 'NOT met'})")
-        none, tracked = line("reproduction", "reproduction-sized run" + (" (default config)" if args.quick else ""))
+        none, tracked = line("reproduction", "default config run (--quick)" if args.quick else
+                             "make reproduce (multiverse small + paper_tables run)")
         ratio = tracked / none
         print(f" -> ratio {ratio:.3f}, {100 * (ratio - 1):+.1f} % (budget <= +10 %: {'met' if ratio <= 1.10 else 'NOT met'})")
         none, tracked = line("sweep", f"sweep of {args.jobs} jobs")

@@ -112,7 +112,7 @@ def test_an_interrupted_run_is_recorded_killed_on_disk_and_repro_log_logs_it_kil
         raise KeyboardInterrupt
 
     monkeypatch.setattr(repro.app.jobs, "run_pipeline", interrupted)  # the name the job calls
-    monkeypatch.setattr(repro.app.jobs, "log_directory", lambda *a, **k: pytest.fail("logged while interrupted"))
+    monkeypatch.setattr(repro.app.jobs, "log_finished", lambda *a, **k: pytest.fail("logged while interrupted"))
     with pytest.raises(KeyboardInterrupt):
         run_job(compose("run", SMALL), tmp_path / "x", overrides=[])
     job = json.loads((tmp_path / "x" / "job.json").read_text())
@@ -401,6 +401,45 @@ def test_tracking_none_does_not_import_mlflow(tmp_path):
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert proc.stdout.strip().endswith("NO-MLFLOW")
     assert (tmp_path / "results.json").exists()
+
+
+def test_a_run_is_logged_by_its_logger_process_and_never_imports_mlflow_itself(tmp_path, tracking_env):
+    """The run's own process hands the finished directory to its logger process (which imported
+    mlflow while the run composed and computed): the run is logged, complete, and mlflow was never
+    imported in the run's process. Logging in the run's process would break the second assert."""
+    code = (
+        "import sys; from repro.app.cli import main; "
+        f"main(['run', *{SMALL!r}, 'hydra.run.dir={tmp_path / 'run'}']); "
+        "print('MLFLOW' if 'mlflow' in sys.modules else 'NO-MLFLOW')"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300,
+                          env={**os.environ, **tracking_env})
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert proc.stdout.strip().endswith("NO-MLFLOW")
+    job = json.loads((tmp_path / "run" / "job.json").read_text())
+    assert job["tracking"]["status"] == "logged"
+    [run] = _runs(tracking_env)
+    assert run.info.run_id == job["mlflow_run_id"] and run.info.status == "FINISHED" and run.data.metrics
+
+
+def test_a_logger_process_that_dies_leaves_the_logging_to_the_run(tmp_path, tracking_env, monkeypatch):
+    """A logger process that ends without an answer (crashed, killed, no interpreter): the run's
+    process logs the directory itself, once."""
+    import repro.app.tracking as tracking
+    from repro.app import tracking_child
+
+    run_job(compose("run", [*SMALL, "tracking.enabled=false"]), tmp_path / "x", overrides=[])
+    job_file = tmp_path / "x" / "job.json"
+    job = json.loads(job_file.read_text())
+    job["tracking"] = {"status": "pending", "uri": tracking_env["MLFLOW_TRACKING_URI"]}
+    job_file.write_text(json.dumps(job))
+    dead = subprocess.Popen([sys.executable, "-c", "import sys; sys.stdin.readline(); sys.exit(3)"],
+                            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    monkeypatch.setattr(tracking_child, "_child", dead)
+    assert tracking.log_finished(tmp_path / "x")["status"] == "logged"
+    assert dead.poll() == 3 and tracking_child._child is None
+    [run] = _runs(tracking_env)
+    assert json.loads(job_file.read_text())["mlflow_run_id"] == run.info.run_id
 
 
 # --------------------------------------------------------------------------- store creation

@@ -370,6 +370,14 @@ def _report_interrupt(command: str | None) -> int:
     return INTERRUPTED_EXIT
 
 
+def _may_log_itself(overrides: list[str]) -> bool:
+    """Whether a ``repro run`` with these arguments may log its own run to MLflow: not a sweep
+    (its process logs the jobs), not with tracking switched off on the command line. Where the
+    config switches it off, the run discards its logger process (:mod:`repro.app.tracking_child`)."""
+    off = {"tracking=none", "tracking.enabled=false", "tracking.enabled=False"}
+    return not any(a in ("-m", "--multirun") or a in off or a.startswith("hydra.mode=") for a in overrides)
+
+
 def _main(args: list[str]) -> int:
     if not args or args[0] in ("-h", "--help", "help"):
         print(USAGE, end="")
@@ -433,6 +441,10 @@ def _main(args: list[str]) -> int:
         rest = [a for a in rest if a != "--all-groups"]
     elif cli_overrides.wants_used_config(rest):
         return cli_overrides.print_used_config(command, rest, conf_dir())
+    if command == "run" and _may_log_itself(rest):
+        from repro.app import tracking_child
+
+        tracking_child.start()  # mlflow imported on another core while Hydra composes and the run computes
     sys.argv = [f"repro-{command}", *rest]  # Hydra parses sys.argv
     try:
         return _hydra_command(config_name, task, command)

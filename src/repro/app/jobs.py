@@ -44,7 +44,8 @@ from repro.app.extensions import EXTENSIONS
 from repro.app.job_record import fail, new_record, now, read_json, write_json
 from repro.app.job_resume import finished_run, input_stats, register, reuse
 from repro.app.mlflow_store import check_store
-from repro.app.tracking import log_directory, logged_by_sweep, preload, settings_record
+from repro.app import tracking_child
+from repro.app.tracking import log_finished, logged_by_sweep, settings_record
 
 __all__ = ["execute_run", "record_refused_job", "run_job"]
 
@@ -178,7 +179,9 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
         # a store it could never (or must not) log to is refused before any work
         check_store(tracking["uri"], sqlite_wal=settings.tracking.sqlite_wal)
     if log_here:
-        preload(tracking["uri"])
+        tracking_child.start()  # started by the CLI already, unless run_job is called directly
+    else:
+        tracking_child.discard()
     previous = read_json(out_dir / JOB_FILE) or {}  # an earlier attempt of this job, in place
     _claim_run_dir(out_dir, key, multirun=multirun, overwrite=overwrite)
     if not (out_dir / JOB_FILE).is_file():  # moved aside: it was another run's
@@ -257,10 +260,10 @@ def run_job(settings, out_dir: Path, *, overrides: list[str], multirun: bool = F
 
 
 def _log(out_dir: Path) -> dict[str, Any]:
-    """:func:`log_directory` of a finished job; a record it cannot read (the disk that failed the
+    """:func:`~repro.app.tracking.log_finished` of a finished job; a record it cannot read (the disk that failed the
     run) is a warning, never an error masking the run's own outcome."""
     try:
-        return log_directory(out_dir)
+        return log_finished(out_dir)
     except ConfigError as exc:
         log.warning("tracking: %s", exc)
         return {"status": "pending", "error": str(exc)}

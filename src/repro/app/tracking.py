@@ -15,7 +15,10 @@ status), never duplicated.
 If logging fails within the budget the run still stands: ``job.json`` (``sweep.json``) gets
 ``"tracking": {"status": "pending", "error": ...}``, one warning line names the URI and what
 failed, and nothing computed is touched. mlflow is imported only inside these functions
-(``import mlflow`` and its SQLite store cost 1.5-3 s that ``tracking=none`` runs never pay).
+(``import mlflow`` and its SQLite store cost 2-3 CPU-seconds that ``tracking=none`` runs never pay).
+A run that logs itself pays them in its logger process (:mod:`repro.app.tracking_child`), which
+imports mlflow on another core while the run composes and computes; :func:`log_finished` hands it
+the finished directory.
 
 This module is the entry point; the work is in :mod:`repro.app.tracking_run` (one run),
 :mod:`repro.app.tracking_sweep` (a sweep's parent, who logs its jobs) and
@@ -23,17 +26,22 @@ This module is the entry point; the work is in :mod:`repro.app.tracking_run` (on
 """
 from __future__ import annotations
 
+import logging
 import os
 from pathlib import Path
 from typing import Any
 
+from repro.errors import ConfigError
 from repro.run.file_names import SWEEP_FILE
+from repro.app import tracking_child
 from repro.app.tracking_run import (describe_tracking_error, log_run, logged_by_sweep, metric_values, new_record_id,
-                                    preload, settings_record)
+                                    settings_record)
 from repro.app.tracking_sweep import log_sweep
 
-__all__ = ["describe_tracking_error", "log_directory", "logged_by_sweep", "metric_values", "new_record_id", "preload",
-           "settings_record"]
+__all__ = ["describe_tracking_error", "log_directory", "log_finished", "logged_by_sweep", "metric_values",
+           "new_record_id", "settings_record"]
+
+log = logging.getLogger("repro.app.tracking")
 
 
 def log_directory(path: str | os.PathLike, *, uri: str | None = None, budget_s: float | None = None,
@@ -49,3 +57,18 @@ def log_directory(path: str | os.PathLike, *, uri: str | None = None, budget_s: 
     if (path / SWEEP_FILE).is_file():
         return log_sweep(path, uri, budget_s)
     return log_run(path, uri=uri, budget_s=budget_s, parent_run_id=parent_run_id)
+
+
+
+def log_finished(path: str | os.PathLike) -> dict[str, Any]:
+    """:func:`log_directory` of the finished ``path``, by the run's logger process
+    (:mod:`repro.app.tracking_child`) if there is one, in this process if not (or it failed).
+    Warnings it logged are logged here."""
+    answer = tracking_child.hand_over(path)
+    if answer is None:
+        return log_directory(path)
+    for level, message in answer["log"]:
+        log.log(level, "%s", message)
+    if "config_error" in answer:
+        raise ConfigError(answer["config_error"])
+    return answer["result"]

@@ -26,7 +26,7 @@ from repro.app.mlflow_store import experiment_id, get_client, resolve_uri, sqlit
 from repro.app.run_index import verdict_counts
 from repro.app.run_record import MAX_VALUE, dataset_input, job_params, run_label, run_tags
 
-__all__ = ["describe_tracking_error", "log_run", "logged_by_sweep", "metric_values", "new_record_id", "preload",
+__all__ = ["describe_tracking_error", "log_run", "logged_by_sweep", "metric_values", "new_record_id",
            "settings_record"]
 
 log = logging.getLogger("repro.app.tracking")
@@ -121,9 +121,6 @@ def _retrying(fn: Callable[[], Any], deadline: float, *, first_wait_s: float = 0
         delay = min(2 * delay, _BACKOFF_MAX_S)
 
 
-_preloading: list[threading.Thread] = []
-
-
 def _import_mlflow(sqlite: bool = True) -> None:
     import mlflow  # noqa: F401
 
@@ -131,21 +128,9 @@ def _import_mlflow(sqlite: bool = True) -> None:
         import mlflow.store.tracking.sqlalchemy_store  # noqa: F401 -- a SQLite store's ORM
 
 
-def preload(uri: str) -> None:
-    """Start importing mlflow in a background thread (once per process), so that the import
-    overlaps the run's numerical work, which releases the GIL, instead of following it."""
-    if not _preloading and "mlflow" not in os.sys.modules:
-        thread = threading.Thread(target=_import_mlflow, args=(sqlite_path(uri) is not None,),
-                                  name="repro-mlflow-import", daemon=True)
-        _preloading.append(thread)
-        thread.start()
-
-
 def _deadline(settings: Mapping[str, Any], budget_s: float | None) -> float:
     """When the retry budget ends. The budget is for the store; importing mlflow (1-4 s on a busy
     machine, never a network wait) is done before the clock starts."""
-    for thread in _preloading:
-        thread.join()
     _import_mlflow(sqlite_path(settings["uri"]) is not None)
     budget = settings.get("retry_budget_s") if budget_s is None else budget_s
     return time.monotonic() + max(0.0, float(budget or 0.0))
