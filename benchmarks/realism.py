@@ -7,8 +7,8 @@ at the same rate as the real clips (projected to the image, re-timed by the lexi
 per-language factors: :func:`repro.realism.calibration.synthetic_statistics`), with each
 synthetic set's distance to the real one (:func:`repro.realism.calibration.distance_to_real`: the
 Wasserstein-1 distance of the per-clip values, for the missing rate the difference of the rates
-within clips that show the hand), its Kolmogorov-Smirnov statistic, and whether the preset is the
-nearer. Synthetic sets: 20 clips per gesture of the view-matched gestures (wave, push) on each of
+within clips that show the hand), its Kolmogorov-Smirnov statistic, whether the preset is the
+nearer, and each set's missing rate with its standard error. Synthetic sets: 20 clips per gesture of the view-matched gestures (wave, push) on each of
 4 seeds of the search range, pooled (>= 100000, disjoint from reported seeds and from the
 search's own).
 
@@ -36,7 +36,9 @@ import numpy as np
 
 from repro.app.calibrate_realism import calibrate_to_realism, realistic_preset_path
 from repro.config import RealismCalibrationSettings
-from repro.realism.statistics import NOISE_STATISTICS, STATISTICS, compare, sequence_statistics, summary, tracked_segments
+from repro.realism.statistics import (
+    NOISE_STATISTICS, STATISTICS, compare, missing_rate, missing_rate_se, sequence_statistics, summary, tracked_segments,
+)
 from repro.realism.calibration import (
     MATCHED, SEARCH_SEED, SEEDS_PER_CANDIDATE, apply_overrides, distance_to_real, objective, pooled_statistics,
 )
@@ -114,6 +116,10 @@ def main() -> int:
           "(W1; missing rate: difference of the rates), KS")
     _table(real, sets, STATISTICS)
     print("* matched by the calibration; the others are reported only")
+    # the missing rate's order against the default is within its sampling error: show the error
+    print("missing rate of the clips that show the hand, +- standard error (clips independent): "
+          + " | ".join(f"{name} {missing_rate(v):.4f} +- {missing_rate_se(v):.4f}"
+                       for name, v in {"real": real, **sets}.items()))
     for name, values in sets.items():
         print(f"objective ({name}): {objective(real, values):.3f}")
 

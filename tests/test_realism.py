@@ -10,7 +10,7 @@ import yaml
 from repro.errors import ConfigError, DataError
 from repro.realism.statistics import (
     FINGER_BONES, HAND_SIZE_BONE, NOISE_STATISTICS, PALM_BONES, SEQUENCE_STATISTICS, STATISTICS, anatomy_spread,
-    bone_cv_per_bone, compare, image_coordinates, missing_rate, retime, sequence_statistics, summary,
+    bone_cv_per_bone, compare, image_coordinates, missing_rate, missing_rate_se, retime, sequence_statistics, summary,
     tracked_segments,
 )
 from repro.realism.calibration import (
@@ -105,6 +105,9 @@ def test_missing_rate_counts_only_clips_that_show_the_hand():
     a = {"dropout_rate": np.array([0.0, 0.0, 0.1, 1.0, np.nan])}
     assert missing_rate(a) == pytest.approx(0.1 / 3)
     assert np.isnan(missing_rate({"dropout_rate": np.array([1.0, np.nan])}))
+    # its standard error over the same clips: s.d. (ddof 1) of 0, 0, 0.1 over sqrt(3)
+    assert missing_rate_se(a) == pytest.approx(np.std([0.0, 0.0, 0.1], ddof=1) / np.sqrt(3))
+    assert np.isnan(missing_rate_se({"dropout_rate": np.array([0.1, 1.0, np.nan])}))
     zeros = {name: np.zeros(4) for name in STATISTICS}
     some = {**zeros, "dropout_rate": np.array([0.0, 0.0, 0.0, 0.04])}
     d = distance_to_real(zeros, {**some, "dropout_rate": np.array([0.0, 0.02, 1.0, 0.0])}, names=["dropout_rate"])
@@ -358,41 +361,78 @@ def real_and_factors(real_hands):
     return real, list(factors.values())
 
 
+def _missing_rate_problem(preset, default, real):
+    """Why the preset's missing rate is not as near the real one as the default's, or None.
+
+    Their order against each other flips between sets of 160 fresh clips: both rates sit within
+    two standard errors of the real one and their distances differ by less than one
+    (docs/real_hands.md). "Nearer" is therefore judged with the errors of the sets at hand
+    (:func:`~repro.realism.statistics.missing_rate_se`): the preset's rate within two standard
+    errors of the real one, and its distance not above the default's by more than the standard
+    error of the two synthetic rates' difference."""
+    gap = abs(missing_rate(preset) - missing_rate(real))
+    tolerance = 2.0 * np.hypot(missing_rate_se(preset), missing_rate_se(real))
+    if not gap < tolerance:
+        return f"missing rate {missing_rate(preset):.4g} is {gap:.4g} from the real one, over 2 SE ({tolerance:.4g})"
+    d_preset = distance_to_real(preset, real, names=["dropout_rate"])["dropout_rate"]
+    d_default = distance_to_real(default, real, names=["dropout_rate"])["dropout_rate"]
+    se = np.hypot(missing_rate_se(preset), missing_rate_se(default))
+    if not d_preset <= d_default + se:
+        return f"missing-rate distance {d_preset:.4g} exceeds the default's {d_default:.4g} + 1 SE ({se:.4g})"
+    return None
+
+
+def test_missing_rate_criterion_rejects_a_rate_off_by_its_errors():
+    """The slow test's missing-rate criterion can fail: a preset without dropouts, and one nearer
+    the real rate than two errors but farther than the default beyond one error."""
+    real = {"dropout_rate": np.r_[np.zeros(90), np.full(10, 0.05)]}  # rate 0.005, SE 0.0015
+    default = {"dropout_rate": np.r_[np.zeros(90), np.full(10, 0.05)]}
+    assert _missing_rate_problem(default, default, real) is None
+    assert "over 2 SE" in _missing_rate_problem({"dropout_rate": np.zeros(100)}, default, real)
+    far = {"dropout_rate": np.r_[np.zeros(1000), np.full(140, 0.05)]}  # rate 0.0061, SE 0.0005
+    exact = {"dropout_rate": np.r_[np.zeros(9000), np.full(1000, 0.05)]}  # rate 0.005, SE 0.00015
+    assert "exceeds the default" in _missing_rate_problem(far, exact, real)
+
+
 @pytest.fixture(scope="module")
 def preset_and_default(real_and_factors):
-    """Distances to the real hands of conf/data/realistic.yaml and of the generator's defaults on
-    FRESH_SEEDS pooled (160 clips each), in the real clips' coordinates and at their rate."""
+    """Statistics of conf/data/realistic.yaml and of the generator's defaults on FRESH_SEEDS pooled
+    (160 clips each), in the real clips' coordinates and at their rate, with the real ones."""
     from pathlib import Path
 
     real, factors = real_and_factors
     body = yaml.safe_load((Path(__file__).parents[1] / "conf" / "data" / "realistic.yaml").read_text())
     assert not set(FRESH_SEEDS) & set(body["calibration_seeds"])
     kw = dict(seeds=FRESH_SEEDS, time_factors=factors)
-    preset = distance_to_real(pooled_statistics(apply_overrides(GeneratorConfig(), body["synth"]), **kw), real)
-    default = distance_to_real(pooled_statistics(GeneratorConfig(), **kw), real)
-    return preset, default
+    preset = pooled_statistics(apply_overrides(GeneratorConfig(), body["synth"]), **kw)
+    default = pooled_statistics(GeneratorConfig(), **kw)
+    return preset, default, real
 
 
 @pytest.mark.slow
 def test_committed_realistic_preset_is_near_the_real_hands_on_fresh_seeds(preset_and_default):
     """>= 500 real clips: bone CV, jitter, bone-length autocorrelation and missing rate each within
-    REAL_DISTANCE of the real hands; bone CV and autocorrelation nearer than the default's. Not
-    asserted (open, docs/real_hands.md): jitter nearer (below) and the missing rate nearer (the
-    preset's 0.004 and the default's 0.0036 against the real 0.0066: which is nearer flips between
-    sets of 160 fresh clips)."""
-    preset, default = preset_and_default
+    REAL_DISTANCE of the real hands; bone CV and autocorrelation nearer than the default's; the
+    missing rate as near as the default's within its standard errors (:func:`_missing_rate_problem`).
+    Jitter nearer: below (open)."""
+    preset, default, real = preset_and_default
+    d_preset, d_default = distance_to_real(preset, real), distance_to_real(default, real)
     for name, bound in REAL_DISTANCE.items():
-        assert preset[name] < bound, (name, preset[name])
+        assert d_preset[name] < bound, (name, d_preset[name])
     for name in ("bone_cv", "bone_autocorr"):
-        assert preset[name] < default[name], (name, preset[name], default[name])
+        assert d_preset[name] < d_default[name], (name, d_preset[name], d_default[name])
+    problem = _missing_rate_problem(preset, default, real)
+    assert problem is None, problem
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="open (issue 23): no setting of the noise knobs brings jitter nearer the real "
-                   "hands than the default's while bone CV and autocorrelation are matched (docs/real_hands.md)")
+@pytest.mark.xfail(strict=True, reason="open (issue 23): jitter's distance is the gestures' motion at the lexicon's "
+                   "rate (its upper quarter carries 53-79 % of it); no noise level brings it clearly "
+                   "below the default's, and matching bone CV needs more noise (docs/real_hands.md)")
 def test_committed_realistic_preset_jitter_is_nearer_than_the_default(preset_and_default):
-    preset, default = preset_and_default
-    assert preset["jitter"] < default["jitter"], (preset["jitter"], default["jitter"])
+    preset, default, real = preset_and_default
+    d_preset, d_default = distance_to_real(preset, real), distance_to_real(default, real)
+    assert d_preset["jitter"] < d_default["jitter"], (d_preset["jitter"], d_default["jitter"])
 
 
 def test_same_seed_gives_identical_statistics():

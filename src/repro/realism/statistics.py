@@ -70,7 +70,7 @@ __all__ = [
     "STATISTICS", "SEQUENCE_STATISTICS", "GROUP_STATISTICS", "NOISE_STATISTICS", "HAND_SIZE_BONE",
     "FINGER_BONES", "PALM_BONES", "sequence_statistics", "anatomy_spread", "statistics_of", "bone_cv_per_bone",
     "hand_size", "image_coordinates", "retime", "retime_all", "compare", "summary", "missing_rate",
-    "tracked_segments",
+    "missing_rate_se", "tracked_segments",
 ]
 
 SEQUENCE_STATISTICS: tuple[str, ...] = (
@@ -358,6 +358,15 @@ def missing_rate(values: Mapping[str, np.ndarray]) -> float:
     v = np.asarray(values["dropout_rate"], dtype=float)
     v = v[np.isfinite(v) & (v < 1.0)]
     return float(v.mean()) if v.size else float("nan")
+
+
+def missing_rate_se(values: Mapping[str, np.ndarray]) -> float:
+    """Standard error of :func:`missing_rate`: the s.d. (ddof 1) of the per-clip rates of the clips
+    that show the hand over the square root of their number, NaN with fewer than 2. Clips, not
+    frames, are the independent units: a clip's missing frames come in runs at its ends."""
+    v = np.asarray(values["dropout_rate"], dtype=float)
+    v = v[np.isfinite(v) & (v < 1.0)]
+    return float(v.std(ddof=1) / np.sqrt(v.size)) if v.size > 1 else float("nan")
 
 
 def tracked_segments(track: np.ndarray, *, min_frames: int = 8) -> tuple[np.ndarray, np.ndarray]:
