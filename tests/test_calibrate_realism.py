@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 import yaml
 
@@ -143,3 +144,35 @@ def test_a_statistic_not_closer_installs_only_when_accepted_by_name(lexicon, tmp
         calibrate_to_realism(RealismCalibrationSettings(lexicon=str(lexicon), accept_not_closer=["wrist_travel"], **TINY),
                              tmp_path / "r3", conf=tmp_path)
     assert not (tmp_path / "r3").exists()
+
+
+def test_a_refinement_moves_only_its_knobs_from_the_base_and_is_judged_against_the_defaults(lexicon, tmp_path):
+    """realism.base=<preset> realism.knobs=[...]: the search starts from the preset's synth settings,
+    moves only the named knobs, keeps the preset's calibration seeds, says so in the header, and
+    compares with the generator's defaults (its "uncalibrated" distances are those of a plain fit
+    on the same seeds); an unknown knob or base is refused before any work."""
+    conf = tmp_path / "conf"
+    (conf / "data").mkdir(parents=True)
+    (conf / "data" / "start.yaml").write_text(yaml.safe_dump({
+        "calibration_seeds": [100000, 100001],
+        "synth": {"sensor": {"xy_noise_px": 0.5, "ar_noise_px": 2.0, "ar_coef": 0.5}}}))
+    settings = RealismCalibrationSettings(lexicon=str(lexicon), base="start", knobs=["edge_dropout"],
+                                          **{**TINY, "seed": SEARCH_SEED + 40})
+    report = calibrate_to_realism(settings, tmp_path / "r", conf=conf)
+    knobs = report["knobs"]
+    assert (knobs["xy_noise_px"], knobs["ar_noise_px"], knobs["ar_coef"]) == (0.5, 2.0, 0.5)
+    assert set(report["knob_ranges"]) == {"edge_dropout"} and report["base"] == "start"
+    assert {tuple(t["knobs"][k] for k in ("xy_noise_px", "ar_coef")) for t in report["trace"]} == {(0.5, 0.5)}
+    text = (tmp_path / "r" / "realistic.yaml").read_text()
+    assert "# Refined from data=start" in text and "['edge_dropout']" in text
+    preset = yaml.safe_load(text)
+    assert preset["calibration_seeds"] == [100000, 100001] + report["seeds"] + report["check_seeds"]
+    plain = calibrate_to_realism(RealismCalibrationSettings(lexicon=str(lexicon), **{**TINY, "seed": SEARCH_SEED + 40}),
+                                 tmp_path / "p", conf=conf)
+    for name, d in report["distances"].items():
+        np.testing.assert_equal(d["uncalibrated"], plain["distances"][name]["uncalibrated"], err_msg=name)
+    for bad, match in ((dict(knobs=["focal_px"]), "realism.knobs"), (dict(base="nope"), "realism.base")):
+        with pytest.raises(ConfigError, match=match) as err:
+            calibrate_to_realism(RealismCalibrationSettings(lexicon=str(lexicon), **bad, **TINY), tmp_path / "x", conf=conf)
+        assert "\n" not in str(err.value)
+    assert not (tmp_path / "x").exists()

@@ -17,8 +17,11 @@ from repro.store.atomic import write_json_atomic, write_text_atomic
 from repro.errors import ConfigError
 from repro.paths import project_root
 from repro.run.provenance import git_state
-from repro.realism.calibration import KNOB_RANGES, MATCHED, SEARCH_SEED, calibrate_realism, preset_text
+from repro.realism.calibration import (
+    KNOB_RANGES, MATCHED, SEARCH_SEED, apply_overrides, calibrate_realism, preset_text,
+)
 from repro.realism.evidence import json_ready, real_lexicon_statistics, realism_evidence
+from repro.synth.generate import GeneratorConfig
 
 __all__ = ["REALISTIC_PRESET", "REALISM_CALIBRATION_FILE", "calibrate_to_realism", "realistic_preset_path"]
 
@@ -32,6 +35,29 @@ REALISM_CALIBRATION_FILE = "realism_calibration.json"
 def realistic_preset_path(conf: str | Path) -> Path:
     """Where ``data=realistic`` lives under the project's ``conf/``."""
     return Path(conf) / "data" / REALISTIC_PRESET
+
+
+def _start(settings, conf: str | Path, ranges) -> tuple[Any, str, list[int]]:
+    """The search's start: ``None`` (the generator's defaults), or the ``synth`` settings of the
+    preset ``settings.base`` with a header line saying so and the seeds it was fitted on."""
+    if settings.base is None:
+        return None, "", []
+    import yaml
+
+    path = Path(conf) / "data" / f"{settings.base}.yaml"
+    if not path.is_file():
+        raise ConfigError(f"realism.base: no data preset {path}; expected a name under {Path(conf) / 'data'}, "
+                          "e.g. realistic")
+    body = yaml.safe_load(path.read_text()) or {}
+    if not isinstance(body.get("synth"), dict):
+        raise ConfigError(f"realism.base: {path} has no synth: settings to start from")
+    seeds = [int(x) for x in body.get("calibration_seeds") or []]
+    note = (f"Refined from data={settings.base} (as committed before this fit; its calibration seeds "
+            f"{seeds[0]}-{seeds[-1]} kept) over {list(ranges)}, the other knobs as there; judged "
+            f"against the generator's defaults." if seeds else
+            f"Refined from data={settings.base} over {list(ranges)}, the other knobs as there; judged against "
+            f"the generator's defaults.")
+    return apply_overrides(GeneratorConfig(), body["synth"]), note, seeds
 
 
 def calibrate_to_realism(settings, out_dir: str | Path, *, conf: str | Path) -> dict[str, Any]:
@@ -59,6 +85,11 @@ def calibrate_to_realism(settings, out_dir: str | Path, *, conf: str | Path) -> 
     unknown = sorted(set(settings.accept_not_closer) - set(MATCHED))
     if unknown:
         raise ConfigError(f"realism.accept_not_closer: {unknown} are not matched statistics; expected some of {list(MATCHED)}")
+    unknown = sorted(set(settings.knobs) - set(KNOB_RANGES))
+    if unknown:
+        raise ConfigError(f"realism.knobs: {unknown} are not realism knobs; expected some of {list(KNOB_RANGES)}")
+    ranges = {k: KNOB_RANGES[k] for k in settings.knobs} if settings.knobs else KNOB_RANGES
+    base, base_note, prior_seeds = _start(settings, conf, ranges)
     started = time.time()
     real, info = real_lexicon_statistics(settings.lexicon, hand=settings.hand)
     if real is None:
@@ -66,7 +97,8 @@ def calibrate_to_realism(settings, out_dir: str | Path, *, conf: str | Path) -> 
     factors = list(info.get("time_factors", {}).values()) or None
     result = calibrate_realism(real, seed=settings.seed, videos_per_gesture=settings.videos_per_gesture,
                                candidates=settings.candidates, rounds=settings.rounds, time_factors=factors,
-                               seeds_per_candidate=settings.seeds_per_candidate)
+                               seeds_per_candidate=settings.seeds_per_candidate, base=base, ranges=ranges,
+                               reference=GeneratorConfig() if base is not None else None)
     git = git_state()
     where = Path(info["path"])
     try:  # a preset names project files relative to the project, not to this machine
@@ -78,7 +110,8 @@ def calibrate_to_realism(settings, out_dir: str | Path, *, conf: str | Path) -> 
             + ("noise statistics on non-interpolated languages" if info["noise_certified"]
                else "noise statistics on all clips (interpolated languages not determinable)"))
     text = preset_text(result, accepted=list(settings.accept_not_closer), provenance=f"repro calibrate target=realism, {time.strftime('%Y-%m-%d')}, "
-                       f"commit {(git['commit'] or 'unknown')[:12]}{' (dirty)' if git['dirty'] else ''}.", real_note=note)
+                       f"commit {(git['commit'] or 'unknown')[:12]}{' (dirty)' if git['dirty'] else ''}.", real_note=note,
+                       base_note=base_note, prior_seeds=prior_seeds)
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     evidence = realism_evidence(result.config, real=real, real_info=info,
@@ -86,7 +119,8 @@ def calibrate_to_realism(settings, out_dir: str | Path, *, conf: str | Path) -> 
     report = {
         "target": "realism", "seed": result.seed, "seeds": list(result.seeds), "check_seeds": list(result.check_seeds),
         "real": info,
-        "knobs": result.knobs.as_dict(), "knob_ranges": {k: list(v) for k, v in KNOB_RANGES.items()},
+        "knobs": result.knobs.as_dict(), "knob_ranges": {k: list(v) for k, v in ranges.items()},
+        "base": settings.base,
         "consistent_ranges": {k: list(v) for k, v in result.consistent_ranges.items()},
         "time_factors": list(result.time_factors) if result.time_factors else None,
         "objective_search": result.objective, "objective_check": result.check_objective,

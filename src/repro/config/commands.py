@@ -168,6 +168,13 @@ class RealismCalibrationSettings:
     """Matched statistics the preset may be installed without being nearer the real hands than the
     default on (each named in the preset's header as accepted, with why); any other that is not
     nearer still blocks the install."""
+    base: Optional[str] = None
+    """A data preset (name under ``conf/data/``, e.g. ``realistic``) whose ``synth`` settings the
+    search starts from instead of the generator's defaults; the result is still judged against the
+    defaults. ``None``: the defaults."""
+    knobs: List[str] = field(default_factory=list)
+    """The realism knobs searched (names of ``repro.realism.calibration.KNOB_RANGES``), the others
+    kept at the start's values; empty: all."""
 
 
 @dataclass

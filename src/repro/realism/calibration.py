@@ -289,7 +289,7 @@ class RealismCalibration:
     check_objective: float
     """The same on the check seeds (fresh clips)."""
     baseline_objective: float
-    """The uncalibrated ``base`` on the check seeds."""
+    """The reference (the uncalibrated ``base`` unless given) on the check seeds."""
     distances: dict[str, dict[str, float]]
     """Per statistic: synthetic (calibrated, check seeds) vs real (:func:`distance_rows`;
     ``distance`` is the one compared)."""
@@ -342,6 +342,7 @@ def calibrate_realism(
     rounds: int = 2,
     time_factors: Sequence[float] | None = None,
     seeds_per_candidate: int = SEEDS_PER_CANDIDATE,
+    reference: GeneratorConfig | None = None,
 ) -> RealismCalibration:
     """Fit :class:`RealismKnobs` jointly to ``real``'s :data:`MATCHED` statistics.
 
@@ -369,6 +370,10 @@ def calibrate_realism(
         on each, so each counts first.)
     time_factors : sequence of float, optional
         The real clips' re-timing factors (:func:`synthetic_statistics`).
+    reference : GeneratorConfig, optional
+        What the result must be nearer the real hands than, in the search's ranking and on the
+        check seeds (default: ``base``). Refining some knobs of a fitted preset (``base``) keeps
+        the generator's defaults as the reference, so the preset is still judged against them.
 
     Returns
     -------
@@ -391,6 +396,11 @@ def calibrate_realism(
     trace: list[tuple[dict[str, float], float, dict[str, float]]] = []
     start = RealismKnobs.of(base)
     floor: dict[str, float] = {}
+    if reference is not None:  # else the start's distances, from its first evaluation below
+        d = distance_to_real(pooled_statistics(reference, seeds=search_seeds, gestures=gestures,
+                                               videos_per_gesture=videos_per_gesture, time_factors=factors),
+                             real, names=MATCHED)
+        floor.update({n: d[n] if np.isfinite(d[n]) else np.inf for n in MATCHED})
 
     def score(k: RealismKnobs) -> tuple[float, int]:
         """(objective, matched statistics not closer than the start's) on the search seeds."""
@@ -428,7 +438,7 @@ def calibrate_realism(
     cfg = apply_knobs(base, knobs)
     kw = dict(seeds=check_seeds, gestures=gestures, videos_per_gesture=videos_per_gesture, time_factors=factors)
     check = pooled_statistics(cfg, **kw)
-    before = pooled_statistics(base, **kw)
+    before = pooled_statistics(base if reference is None else reference, **kw)
     distances = distance_rows(check, real)
     baseline = distance_rows(before, real)
     not_closer = {}
@@ -459,10 +469,12 @@ def _seed_range(seeds: Sequence[int]) -> str:
     return f"{seeds[0]}-{seeds[-1]}" if len(seeds) > 1 else str(seeds[0]) if seeds else "-"
 
 
-def preset_text(result: RealismCalibration, *, provenance: str, real_note: str, accepted: Sequence[str] = ()) -> str:
+def preset_text(result: RealismCalibration, *, provenance: str, real_note: str, accepted: Sequence[str] = (),
+                base_note: str = "", prior_seeds: Sequence[int] = ()) -> str:
     """The ``conf/data/realistic.yaml`` preset: the knobs as ``synth`` overrides of the
     synthetic defaults, with matched statistics and real targets recorded as comments (the
-    data config's schema has no free-form keys)."""
+    data config's schema has no free-form keys). ``base_note`` says what a refinement started
+    from; ``prior_seeds``, the seeds that start was fitted on, stay calibration seeds."""
     import yaml  # PyYAML comes with Hydra; only the shell writes presets
 
     k = result.knobs
@@ -473,6 +485,7 @@ def preset_text(result: RealismCalibration, *, provenance: str, real_note: str, 
         "# Synthetic data whose hands match real MediaPipe hand statistics -- WRITTEN BY `repro calibrate",
         "# target=realism realism.install=true` (repro.realism.calibration.calibrate_realism); rerun, do not edit.",
         f"# {provenance}",
+        *([f"# {base_note}"] if base_note else []),
         f"# Real targets: {real_note}",
         f"# Search: seeds {_seed_range(result.seeds)} pooled per candidate (disjoint from reported seeds 0-99),",
         f"# {result.evaluations} candidates (Latin hypercube rounds), gestures {list(VIEW_MATCHED_GESTURES)} (palm",
@@ -510,7 +523,8 @@ def preset_text(result: RealismCalibration, *, provenance: str, real_note: str, 
         # save the realism evidence (realism.json) for the report
         "realism_evidence": True,
         # the search and check seeds: a run on one of them is refused (repro.run.replicates)
-        "calibration_seeds": [int(x) for x in (*result.seeds, *result.check_seeds)] or [int(result.seed)],
+        "calibration_seeds": sorted({int(x) for x in (*prior_seeds, *result.seeds, *result.check_seeds)})
+        or [int(result.seed)],
         "synth": {
             "sensor": {name: float(getattr(k, name)) for name in _SENSOR_KNOBS},
             "persons": {
