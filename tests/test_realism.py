@@ -362,36 +362,29 @@ def real_and_factors(real_hands):
 
 
 def _missing_rate_problem(preset, default, real):
-    """Why the preset's missing rate is not as near the real one as the default's, or None.
-
-    Their order against each other flips between sets of 160 fresh clips: both rates sit within
-    two standard errors of the real one and their distances differ by less than one
-    (docs/real_hands.md). "Nearer" is therefore judged with the errors of the sets at hand
-    (:func:`~repro.realism.statistics.missing_rate_se`): the preset's rate within two standard
-    errors of the real one, and its distance not above the default's by more than the standard
-    error of the two synthetic rates' difference."""
+    """Why the preset's missing rate is not near the real one, or None: within two standard errors
+    of it (:func:`~repro.realism.statistics.missing_rate_se`, from the clips at hand: a few clips
+    carry the whole rate) and nearer than the default's."""
     gap = abs(missing_rate(preset) - missing_rate(real))
     tolerance = 2.0 * np.hypot(missing_rate_se(preset), missing_rate_se(real))
     if not gap < tolerance:
         return f"missing rate {missing_rate(preset):.4g} is {gap:.4g} from the real one, over 2 SE ({tolerance:.4g})"
     d_preset = distance_to_real(preset, real, names=["dropout_rate"])["dropout_rate"]
     d_default = distance_to_real(default, real, names=["dropout_rate"])["dropout_rate"]
-    se = np.hypot(missing_rate_se(preset), missing_rate_se(default))
-    if not d_preset <= d_default + se:
-        return f"missing-rate distance {d_preset:.4g} exceeds the default's {d_default:.4g} + 1 SE ({se:.4g})"
+    if not d_preset < d_default:
+        return f"missing-rate distance {d_preset:.4g} is not below the default's {d_default:.4g}"
     return None
 
 
 def test_missing_rate_criterion_rejects_a_rate_off_by_its_errors():
-    """The slow test's missing-rate criterion can fail: a preset without dropouts, and one nearer
-    the real rate than two errors but farther than the default beyond one error."""
+    """The slow test's missing-rate criterion can fail: a preset without dropouts, and one within
+    two errors of the real rate but farther than the default."""
     real = {"dropout_rate": np.r_[np.zeros(90), np.full(10, 0.05)]}  # rate 0.005, SE 0.0015
-    default = {"dropout_rate": np.r_[np.zeros(90), np.full(10, 0.05)]}
-    assert _missing_rate_problem(default, default, real) is None
-    assert "over 2 SE" in _missing_rate_problem({"dropout_rate": np.zeros(100)}, default, real)
+    near = {"dropout_rate": np.r_[np.zeros(1000), np.full(105, 0.05)]}  # rate 0.0048
+    assert _missing_rate_problem(near, {"dropout_rate": np.zeros(100)}, real) is None
+    assert "over 2 SE" in _missing_rate_problem({"dropout_rate": np.zeros(100)}, near, real)
     far = {"dropout_rate": np.r_[np.zeros(1000), np.full(140, 0.05)]}  # rate 0.0061, SE 0.0005
-    exact = {"dropout_rate": np.r_[np.zeros(9000), np.full(1000, 0.05)]}  # rate 0.005, SE 0.00015
-    assert "exceeds the default" in _missing_rate_problem(far, exact, real)
+    assert "not below the default" in _missing_rate_problem(far, near, real)
 
 
 @pytest.fixture(scope="module")
@@ -412,9 +405,9 @@ def preset_and_default(real_and_factors):
 @pytest.mark.slow
 def test_committed_realistic_preset_is_near_the_real_hands_on_fresh_seeds(preset_and_default):
     """>= 500 real clips: bone CV, jitter, bone-length autocorrelation and missing rate each within
-    REAL_DISTANCE of the real hands; bone CV and autocorrelation nearer than the default's; the
-    missing rate as near as the default's within its standard errors (:func:`_missing_rate_problem`).
-    Jitter nearer: below (open)."""
+    REAL_DISTANCE of the real hands; bone CV, autocorrelation and missing rate nearer than the
+    default's, the missing rate also within two standard errors of the real one
+    (:func:`_missing_rate_problem`). Jitter nearer: below (open)."""
     preset, default, real = preset_and_default
     d_preset, d_default = distance_to_real(preset, real), distance_to_real(default, real)
     for name, bound in REAL_DISTANCE.items():
