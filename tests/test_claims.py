@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import yaml
 
-from repro.evaluation import stats
+from repro.evaluation import hypothesis_tests, predictive, stats
 from repro.claims import (
     CLASS_DOCS,
     EVIDENCE_CLASSES,
@@ -122,7 +122,7 @@ def test_the_predictive_check_does_not_get_stricter_with_more_replicates():
                      _reps(s=list(dist.rvs(2000, random_state=rng))))
     assert mean_rule["verdict"] == "not reproduced"
     for n in (40, 400):
-        rejected = [stats.predictive_check(dist.rvs(n, random_state=rng), float(dist.rvs(random_state=rng))).p_value
+        rejected = [predictive.predictive_check(dist.rvs(n, random_state=rng), float(dist.rvs(random_state=rng))).p_value
                     <= 0.05 for _ in range(400)]
         assert np.mean(rejected) <= 0.075, n  # nominal 0.05; binomial noise of 400 draws ~0.011
 
@@ -140,13 +140,13 @@ def test_a_value_far_outside_is_inconsistent_only_when_enough_replicates_can_say
 
 def test_predictive_interval_and_verdict_read_the_same_statistic():
     x = np.linspace(0.0, 1.0, 79)  # 79 replicates: p = 2 (1 + j) / 80 > 0.05 from j = 1 on
-    chk = stats.predictive_check(x, 0.5)
+    chk = predictive.predictive_check(x, 0.5)
     assert (chk.low, chk.high) == (x[1], x[-2])
     for value in (x[1], x[-2], 0.5):
-        assert stats.predictive_check(x, value).p_value > 0.05
+        assert predictive.predictive_check(x, value).p_value > 0.05
     for value in (x[0] + 1e-9, x[-1] - 1e-9):  # beyond the interval: one replicate on the near side
-        assert stats.predictive_check(x, value).p_value == pytest.approx(2 * 2 / 80)
-    assert stats.predictive_check(x, -1).p_value == pytest.approx(2 / 80)  # = 0.025 <= 0.05
+        assert predictive.predictive_check(x, value).p_value == pytest.approx(2 * 2 / 80)
+    assert predictive.predictive_check(x, -1).p_value == pytest.approx(2 / 80)  # = 0.025 <= 0.05
 
 
 # --------------------------------------------------------------------------- comparisons
@@ -174,8 +174,8 @@ def test_greater_above_and_below_zero():
 def test_greater_uses_the_statistics_module():
     a, b = [0.6, 0.7, 0.65, 0.62, 0.66], [0.61, 0.64, 0.66, 0.6, 0.6]
     v = _one(GREATER, _reps(a=a, b=b))
-    assert v["details"]["paired_difference"] == stats.paired_difference(a, b).to_dict()
-    assert v["details"]["comparison"] == stats.paired_comparison(a, b).to_dict()
+    assert v["details"]["paired_difference"] == hypothesis_tests.paired_difference(a, b).to_dict()
+    assert v["details"]["comparison"] == hypothesis_tests.paired_comparison(a, b).to_dict()
 
 
 def test_tied_pairs_stay_in_the_signed_rank_test():
@@ -267,12 +267,12 @@ def test_the_beta_binomial_fit_recovers_a_known_overdispersion():
     from scipy import stats as st
 
     k = st.betabinom.rvs(200, 30.0, 1.5, size=400, random_state=np.random.default_rng(5))
-    fit = stats.fit_betabinom(list(k), [200] * 400)
+    fit = predictive.fit_betabinom(list(k), [200] * 400)
     assert fit.mean == pytest.approx(30 / 31.5, abs=0.005)
     assert fit.rho == pytest.approx(1 / 32.5, rel=0.25)
-    assert stats.fit_betabinom([192] * 20, [200] * 20).method.startswith("pooled binomial")  # no spread at all
+    assert predictive.fit_betabinom([192] * 20, [200] * 20).method.startswith("pooled binomial")  # no spread at all
     homogeneous = list(st.binom.rvs(200, 0.96, size=20, random_state=np.random.default_rng(6)))
-    near = stats.count_predictive_check(homogeneous, [200] * 20, 48, 50)
+    near = predictive.count_predictive_check(homogeneous, [200] * 20, 48, 50)
     width = lambda iv: iv[1] - iv[0]  # noqa: E731
     assert width(near.binomial_interval) <= width(near.interval) <= width(near.binomial_interval) + 1
 
@@ -300,7 +300,7 @@ def test_holm_over_the_measured_claims_removes_a_marginal_verdict():
     assert m["p_holm"] == pytest.approx(max(3 * raw[0], 2 * raw[1]))  # Holm's step-down by hand
     assert apart["p_holm"] is None and apart["verdict_holm"] == apart["verdict"] == "not applicable"
     assert apart["holm_family"] is None and apart["tests"]["difference"]["p_holm"] is None
-    assert stats.holm([0.01, None, 0.04, 0.03]) == pytest.approx([0.03, None, 0.06, 0.06])
+    assert hypothesis_tests.holm([0.01, None, 0.04, 0.03]) == pytest.approx([0.03, None, 0.06, 0.06])
 
 
 # --------------------------------------------------------------------------- replicates

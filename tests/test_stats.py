@@ -1,11 +1,11 @@
-"""repro.evaluation.stats: the one statistics module (intervals and tests from scipy.stats)."""
+"""repro.evaluation.stats, hypothesis_tests, predictive and replicate_keys: intervals and tests from scipy.stats."""
 import math
 
 import numpy as np
 import pytest
 from scipy import stats as st
 
-from repro.evaluation import stats
+from repro.evaluation import hypothesis_tests, predictive, replicate_keys, stats
 
 
 def test_mean_interval_is_the_student_t_interval():
@@ -49,21 +49,21 @@ def test_paired_difference_centred_on_zero_is_not_significant():
     rng = np.random.default_rng(0)
     a = rng.normal(0.6, 0.05, 20)
     b = a + rng.normal(0, 0.01, 20) * np.where(np.arange(20) % 2, 1, -1)
-    d = stats.paired_difference(list(a), list(b))
+    d = hypothesis_tests.paired_difference(list(a), list(b))
     assert d.low < 0 < d.high and d.p_value > 0.05
-    shifted = stats.paired_difference(list(a + 0.05), list(a + rng.normal(0, 0.01, 20)))
+    shifted = hypothesis_tests.paired_difference(list(a + 0.05), list(a + rng.normal(0, 0.01, 20)))
     assert shifted.low > 0 and shifted.p_value < 0.001 and shifted.n_positive == 20
 
 
 def test_paired_difference_all_ties():
-    d = stats.paired_difference([0.5, 0.5, 0.5], [0.5, 0.5, 0.5])
+    d = hypothesis_tests.paired_difference([0.5, 0.5, 0.5], [0.5, 0.5, 0.5])
     assert d.n_ties == 3 and d.p_value == 1.0 and d.effect_size is None
 
 
 def test_predictive_interval_of_50_tests():
-    low, high = stats.binomial_predictive_interval(199, 200, 50)
+    low, high = predictive.binomial_predictive_interval(199, 200, 50)
     assert high == 50 and low >= 47
-    assert stats.binomial_predictive_interval(160, 200, 50)[1] < 48
+    assert predictive.binomial_predictive_interval(160, 200, 50)[1] < 48
 
 
 def test_cluster_bootstrap_is_wider_than_point_bootstrap_for_clustered_data():
@@ -77,12 +77,12 @@ def test_cluster_bootstrap_is_wider_than_point_bootstrap_for_clustered_data():
 
 
 def test_replicates_are_declared_patterns():
-    group, rep = stats.split_replicates(["seed=3", "model.seed=2", "features=std"])
+    group, rep = replicate_keys.split_replicates(["seed=3", "model.seed=2", "features=std"])
     assert group == ("features=std",) and rep == ("model.seed=2", "seed=3")
-    group, rep = stats.split_replicates(["data.path=a.csv", "features=std"], ("seed", "data.path"))
+    group, rep = replicate_keys.split_replicates(["data.path=a.csv", "features=std"], ("seed", "data.path"))
     assert group == ("features=std",) and rep == ("data.path=a.csv",)
-    assert stats.parse_override("+model.seed=4") == ("model.seed", "4")
-    assert stats.normalise_overrides("b=2 a=1") == ("a=1", "b=2")
+    assert replicate_keys.parse_override("+model.seed=4") == ("model.seed", "4")
+    assert replicate_keys.normalise_overrides("b=2 a=1") == ("a=1", "b=2")
 
 
 def test_two_sample_distance_is_scipys_on_finite_values():
@@ -98,29 +98,29 @@ def test_two_sample_distance_is_scipys_on_finite_values():
 
 def test_predictive_check_counts_with_the_small_sample_correction():
     x = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9]
-    chk = stats.predictive_check(x, 0.25)
+    chk = predictive.predictive_check(x, 0.25)
     assert (chk.n_at_or_below, chk.n_at_or_above, chk.n) == (2, 7, 9)
     assert chk.p_value == pytest.approx(2 * (1 + 2) / 10) and chk.p_floor == pytest.approx(0.2)
     assert (chk.low, chk.high) == (None, None)  # 9 replicates cannot reach p <= 0.05
-    tie = stats.predictive_check(x, 0.1)
+    tie = predictive.predictive_check(x, 0.1)
     assert (tie.n_at_or_below, tie.n_at_or_above) == (1, 9) and not tie.beyond_range
 
 
 def test_count_check_is_scipys_betabinom_tails():
-    c = stats.count_predictive_check([190, 170, 199, 181, 160, 195], [200] * 6, 44, 50)
+    c = predictive.count_predictive_check([190, 170, 199, 181, 160, 195], [200] * 6, 44, 50)
     dist = st.betabinom(50, c.fit.a, c.fit.b)
     assert c.p_value == pytest.approx(min(1, 2 * min(dist.cdf(44), dist.sf(43))))
     lo, hi = c.interval
     p = lambda j: min(1, 2 * min(dist.cdf(j), dist.sf(j - 1)))  # noqa: E731
     assert p(lo) > 0.05 and p(hi) > 0.05 and (lo == 0 or p(lo - 1) <= 0.05) and (hi == 50 or p(hi + 1) <= 0.05)
     with pytest.raises(ValueError, match="0 <= successes <= trials"):
-        stats.fit_betabinom([5], [4])
+        predictive.fit_betabinom([5], [4])
 
 
 def test_paired_comparison_tost_is_two_one_sided_signed_rank_tests():
     rng = np.random.default_rng(3)
     d = rng.normal(0.002, 0.01, 15)
-    c = stats.paired_comparison(list(d), [0.0] * 15, margin=0.02, delta=0.02)
+    c = hypothesis_tests.paired_comparison(list(d), [0.0] * 15, margin=0.02, delta=0.02)
     lo = st.wilcoxon(d + 0.02, zero_method="pratt", alternative="greater").pvalue
     hi = st.wilcoxon(d - 0.02, zero_method="pratt", alternative="less").pvalue
     assert c.p_equivalence == pytest.approx(max(lo, hi))
@@ -129,6 +129,6 @@ def test_paired_comparison_tost_is_two_one_sided_signed_rank_tests():
 
 
 def test_holm_step_down():
-    assert stats.holm([0.01, 0.04, 0.03, 0.2]) == pytest.approx([0.04, 0.09, 0.09, 0.2])
-    assert stats.holm([None, None]) == [None, None] and stats.holm([]) == []
-    assert stats.holm([0.5, 0.6]) == pytest.approx([1.0, 1.0])
+    assert hypothesis_tests.holm([0.01, 0.04, 0.03, 0.2]) == pytest.approx([0.04, 0.09, 0.09, 0.2])
+    assert hypothesis_tests.holm([None, None]) == [None, None] and hypothesis_tests.holm([]) == []
+    assert hypothesis_tests.holm([0.5, 0.6]) == pytest.approx([1.0, 1.0])

@@ -35,7 +35,7 @@ from repro.app.sweep_resume import (FINISHED_SWEEPER, completion, fingerprint, f
 from repro.app.sweep_summary import (AGGREGATE_FILE, AGGREGATE_LONG_FILE, SUMMARY_FILE, aggregate_rows, collect_jobs,
                                      outcome_of, sweep_params, write_summary)
 from repro.run.manifest import SWEEP_FILE
-from repro.evaluation.stats import DEFAULT_REPLICATE_KEYS
+from repro.config.stages import DEFAULT_REPLICATE_KEYS
 from repro.store.table_files import csv_text
 from repro.app.run_record import run_label, run_tags
 from repro.app import tracking, tracking_sweep

@@ -18,7 +18,9 @@ import yaml
 from repro.store.atomic import atomic_path
 from repro.app.job_record import read_json
 from repro.run.file_names import JOB_FILE, SUMMARY_FILE
-from repro.evaluation.stats import DEFAULT_REPLICATE_KEYS, is_replicate_key, mean_interval, metric_bounds, parse_override
+from repro.config.stages import DEFAULT_REPLICATE_KEYS
+from repro.evaluation.replicate_keys import is_replicate_key, parse_override
+from repro.evaluation.stats import mean_interval, metric_bounds
 from repro.store.table_files import csv_text
 
 __all__ = [

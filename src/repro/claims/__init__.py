@@ -6,7 +6,8 @@ is silent are in ``conf/paper/interpretations.yaml`` and claims that rest on one
 
 A reproduction is a set of replicates (seeds, or several imported recordings): each is one
 run's metrics dict, and :func:`judge_claims` gives every claim a verdict from their
-distribution. Every interval and test comes from :mod:`repro.evaluation.stats`.
+distribution. Every interval comes from :mod:`repro.evaluation.stats`, every test from
+:mod:`repro.evaluation.hypothesis_tests` and :mod:`repro.evaluation.predictive`.
 
 Evidence classes (:data:`CLASS_DOCS`)
 -------------------------------------

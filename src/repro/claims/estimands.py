@@ -10,7 +10,9 @@ does, which is why a mean-vs-tolerance rule ends up decided by its tolerance).
 Each rule returns an :class:`~repro.claims.outcome.Outcome` with ``tests`` (name -> p-value) and
 ``decide`` (the verdict as a function of those p-values), so a multiplicity adjustment
 (:mod:`repro.claims.multiplicity`) re-decides the same verdict from adjusted p-values with the
-same code. All statistics come from :mod:`repro.evaluation.stats`.
+same code. The statistics come from :mod:`repro.evaluation.stats` (intervals),
+:mod:`repro.evaluation.hypothesis_tests` (paired tests) and :mod:`repro.evaluation.predictive`
+(predictive checks).
 """
 from __future__ import annotations
 
@@ -18,7 +20,7 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from repro.evaluation import stats
+from repro.evaluation import hypothesis_tests, predictive, stats
 from repro.claims.outcome import Outcome, _ci_text, _mean_ci, _values, fmt
 
 __all__ = ["ALPHA", "ESTIMAND_DOCS", "rule_predictive", "rule_comparison", "rule_count", "deciding_test"]
@@ -61,7 +63,7 @@ def rule_predictive(spec, replicates) -> Outcome:
     metric, paper = spec["metric"], float(spec["paper_value"])
     values = _values(replicates, metric)
     m = _mean_ci(values, metric)
-    chk = stats.predictive_check(values, paper)
+    chk = predictive.predictive_check(values, paper)
     floor_blocks = chk.p_floor is not None and chk.p_floor > ALPHA
 
     def decide(tests: Mapping[str, float | None]) -> str:
@@ -99,8 +101,8 @@ def rule_comparison(spec, replicates) -> Outcome:
     margin = float(spec.get("paper_margin") or 0.0)
     tol = float(spec.get("tolerance") or 0.0)
     delta = tol if tol > 0 else (abs(margin) if margin else None)
-    c = stats.paired_comparison(a, b, margin=margin, delta=delta)
-    d = stats.paired_difference(a, b)
+    c = hypothesis_tests.paired_comparison(a, b, margin=margin, delta=delta)
+    d = hypothesis_tests.paired_difference(a, b)
     diffs = [None if x is None or y is None else x - y for x, y in zip(a, b)]
 
     def decide(tests: Mapping[str, float | None]) -> str:
@@ -144,7 +146,7 @@ def rule_count(spec, replicates) -> Outcome:
     if not pairs:
         return Outcome(verdict="inconclusive", check="not measured", values=rates, mean=None, ci=[None, None],
                        n=0, reason=f"no '{k_key}' / '{n_key}' in any replicate", details={})
-    chk = stats.count_predictive_check([p[0] for p in pairs], [p[1] for p in pairs], k_paper, n_paper)
+    chk = predictive.count_predictive_check([p[0] for p in pairs], [p[1] for p in pairs], k_paper, n_paper)
     fit = chk.fit
 
     def decide(tests: Mapping[str, float | None]) -> str:

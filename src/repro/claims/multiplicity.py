@@ -4,7 +4,7 @@ The family is every test a *measured* claim's verdict rests on (the predictive c
 value or a count; the difference and the equivalence test of a comparison), in the replicates
 judged together. Claims that are not evidence, claims below ``min_replicates`` and rules that
 rest on an interval rather than a test (``within``, ``dominant_axes``, ...) are not members. Each
-member's p-value is adjusted by :func:`repro.evaluation.stats.holm`, and the claim's verdict is decided
+member's p-value is adjusted by :func:`repro.evaluation.hypothesis_tests.holm`, and the claim's verdict is decided
 again from the adjusted values by the rule's own ``decide``: ``verdict_holm`` is the same rule
 at a family-wise 5 % level, never a second rule.
 """
@@ -12,8 +12,8 @@ from __future__ import annotations
 
 from typing import Any, Mapping, Sequence
 
-from repro.evaluation import stats
 from repro.claims.estimands import deciding_test
+from repro.evaluation.hypothesis_tests import holm
 
 __all__ = ["adjust_family"]
 
@@ -29,7 +29,7 @@ def adjust_family(records: Sequence[dict[str, Any]], outcomes: Sequence[Mapping[
     """
     keys = [(i, name) for i, (o, member) in enumerate(zip(outcomes, members)) if member
             for name, p in (o.get("tests") or {}).items() if p is not None]
-    adjusted = stats.holm([outcomes[i]["tests"][name] for i, name in keys])
+    adjusted = holm([outcomes[i]["tests"][name] for i, name in keys])
     by_claim: dict[int, dict[str, float]] = {}
     for (i, name), p in zip(keys, adjusted):
         by_claim.setdefault(i, {})[name] = p

@@ -2,8 +2,8 @@
 
 Each ``_rule_*`` takes a claim spec and the replicates (one metrics dict each) and returns an
 :class:`Outcome`: the measured verdict, whether the rule's check holds, the judged value per
-replicate, its mean and 95 % interval and the reason with the numbers. Every interval and test
-comes from :mod:`repro.evaluation.stats`.
+replicate, its mean and 95 % interval and the reason with the numbers. Every interval comes from
+:mod:`repro.evaluation.stats`.
 """
 from __future__ import annotations
 

@@ -23,7 +23,7 @@ __all__ = [
 
 DEFAULT_REPLICATE_KEYS: tuple[str, ...] = ("seed", "*.seed")
 """Override keys (fnmatch patterns) that repeat an experiment rather than change it: the seeds
-(:func:`repro.evaluation.stats.is_replicate_key`)."""
+(:func:`repro.evaluation.replicate_keys.is_replicate_key`)."""
 
 MAX_WORKERS = 256
 """Most worker processes a stage may start (a process pool's size must fit a C int; no machine this

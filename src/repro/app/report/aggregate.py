@@ -16,7 +16,8 @@ from typing import Any
 import pandas as pd
 
 from repro.app.report.load import Job, SweepData
-from repro.evaluation.stats import mean_interval, metric_bounds, normalise_overrides, parse_override
+from repro.evaluation.replicate_keys import normalise_overrides, parse_override
+from repro.evaluation.stats import mean_interval, metric_bounds
 
 __all__ = ["Group", "Stat", "group_jobs", "varying_axes", "axis_value"]
 

@@ -9,7 +9,7 @@ from repro.app.report.aggregate import axis_value
 from repro.app.report.figure_canvas import Figure, new_figure, render_png, use_report_style
 from repro.app.report.palette import SERIES_PALETTE
 from repro.app.run_index import HEADLINE_METRICS
-from repro.evaluation.stats import parse_override
+from repro.evaluation.replicate_keys import parse_override
 
 __all__ = ["axis_plot", "sweep_figures"]
 

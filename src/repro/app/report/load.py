@@ -28,7 +28,8 @@ from repro.run.manifest import (
     FEATURES_FILE, JOB_FILE, MODEL_FILE, NOISE_CURVE_FILE, REALISM_FILE, RESULTS_FILE, ROBOT_FILE, SENSITIVITY_FILE,
     SILHOUETTE_SAMPLES_FILE, SWEEP_FILE, run_dir_problem,
 )
-from repro.evaluation.stats import DEFAULT_REPLICATE_KEYS, split_replicates
+from repro.config.stages import DEFAULT_REPLICATE_KEYS
+from repro.evaluation.replicate_keys import split_replicates
 from repro.store.table_files import unescape_frame
 
 __all__ = ["ReportInputError", "Reader", "RunData", "SweepData", "RobotSweepData", "load"]
@@ -96,7 +97,7 @@ class _Grouped:
 
     @property
     def group_overrides(self) -> list[str]:
-        """The overrides except replicates (:func:`repro.evaluation.stats.split_replicates`), sorted."""
+        """The overrides except replicates (:func:`repro.evaluation.replicate_keys.split_replicates`), sorted."""
         return list(split_replicates(self.overrides, self.replicate_keys)[0])
 
 
