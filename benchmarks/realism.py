@@ -4,8 +4,8 @@ Prints every realism statistic (:mod:`repro.realism.statistics`) of the real fin
 (``make real-hands``; right hand, 2-D image coordinates) next to the default generator's and the
 committed realism-calibrated preset's (``conf/data/realistic.yaml``), both in the same space and
 at the same rate as the real clips (projected to the image, re-timed by the lexicon's
-per-language factors: :func:`repro.realism.calibration.synthetic_statistics`), with each
-synthetic set's distance to the real one (:func:`repro.realism.calibration.distance_to_real`: the
+per-language factors: :func:`repro.realism.distance.synthetic_statistics`), with each
+synthetic set's distance to the real one (:func:`repro.realism.distance.distance_to_real`: the
 Wasserstein-1 distance of the per-clip values, for the missing rate the difference of the rates
 within clips that show the hand), its Kolmogorov-Smirnov statistic, and whether the preset is the
 nearer. Synthetic sets: 20 clips per gesture of the view-matched gestures (wave, push) on each of
@@ -37,9 +37,8 @@ import numpy as np
 from repro.app.calibrate_realism import calibrate_to_realism, realistic_preset_path
 from repro.config import RealismCalibrationSettings
 from repro.realism.statistics import NOISE_STATISTICS, STATISTICS, compare, sequence_statistics, summary, tracked_segments
-from repro.realism.calibration import (
-    MATCHED, SEARCH_SEED, SEEDS_PER_CANDIDATE, apply_overrides, distance_to_real, objective, pooled_statistics,
-)
+from repro.realism.calibration import SEARCH_SEED, SEEDS_PER_CANDIDATE, apply_overrides
+from repro.realism.distance import MATCHED, distance_to_real, objective, pooled_statistics
 from repro.realism.evidence import real_lexicon_statistics
 from repro.synth.generate import GeneratorConfig
 

@@ -14,10 +14,13 @@ from repro.realism.statistics import (
     tracked_segments,
 )
 from repro.realism.calibration import (
-    KNOB_RANGES, MATCHED, SEARCH_SEED, SEEDS_PER_CANDIDATE, UNMATCHABLE, RealismKnobs, apply_knobs, apply_overrides,
-    calibrate_realism, distance_to_real, objective, pooled_statistics, preset_text, real_statistics,
-    synthetic_statistics,
+    KNOB_RANGES, SEARCH_SEED, SEEDS_PER_CANDIDATE, UNMATCHABLE, RealismKnobs, apply_knobs, apply_overrides,
+    calibrate_realism,
 )
+from repro.realism.distance import (
+    MATCHED, distance_to_real, objective, pooled_statistics, real_statistics, synthetic_statistics,
+)
+from repro.realism.preset import preset_text
 from repro.synth.generate import GeneratorConfig
 from repro.synth.persons import PersonDistribution
 from repro.synth.sensor import SensorConfig
@@ -329,7 +332,7 @@ def test_knob_ranges_cover_the_knobs_and_the_defaults():
 
 REAL_DISTANCE = {"bone_cv": 0.05, "bone_autocorr": 0.16, "jitter": 0.2, "dropout_rate": 0.004}
 """How far the committed ``data=realistic`` preset may be from the real hands on fresh seeds, per
-statistic (:func:`repro.realism.calibration.distance_to_real`, image coordinates, the lexicon's
+statistic (:func:`repro.realism.distance.distance_to_real`, image coordinates, the lexicon's
 rate): W1 of the per-clip values for bone CV (under a third of the real 10-90 % spread, 0.17),
 the bone-length autocorrelation (under half of it, 0.37) and jitter (under three quarters of it,
 0.28: the gestures' own motion at the lexicon's rate keeps the upper tail apart,
@@ -410,7 +413,8 @@ def test_realism_modules_stay_in_the_core():
     import sys
 
     code = (
-        "import sys, repro.realism.statistics, repro.realism.calibration, repro.data.pose, repro.data.lexicon\n"
+        "import sys, repro.realism.statistics, repro.realism.distance, repro.realism.calibration, repro.realism.preset,"
+        " repro.data.pose, repro.data.lexicon\n"
         "heavy = [m for m in ('hydra', 'omegaconf', 'mlflow', 'matplotlib', 'cv2', 'pose_format')"
         " if m in sys.modules]\n"
         "print(heavy)"

@@ -48,7 +48,7 @@ def test_realistic_run_saves_the_evidence_and_measured_classes(realistic_run):
     ev = json.loads((out / REALISM_FILE).read_text())
     assert set(ev["values"]) == {"uncalibrated", "calibrated"} and "make real-hands" in ev["real"]["missing"]
     # the calibrated set is the run's generator on the evidence seeds (pooled), the other the defaults
-    from repro.realism.calibration import pooled_statistics
+    from repro.realism.distance import pooled_statistics
 
     synth = compose("run", [*SMALL, "data=realistic", "notes.enabled=false"]).data.synth
     kw = dict(seeds=ev["seeds"], videos_per_gesture=ev["videos_per_gesture"], time_factors=ev["time_factors"])

@@ -17,7 +17,9 @@ from repro.store.atomic import write_json_atomic, write_text_atomic
 from repro.errors import ConfigError
 from repro.paths import project_root
 from repro.run.provenance import git_state
-from repro.realism.calibration import KNOB_RANGES, MATCHED, SEARCH_SEED, calibrate_realism, preset_text
+from repro.realism.calibration import KNOB_RANGES, SEARCH_SEED, calibrate_realism
+from repro.realism.distance import MATCHED
+from repro.realism.preset import preset_text
 from repro.realism.evidence import json_ready, real_lexicon_statistics, realism_evidence
 
 __all__ = ["REALISTIC_PRESET", "REALISM_CALIBRATION_FILE", "calibrate_to_realism", "realistic_preset_path"]

@@ -191,7 +191,8 @@ def screen(cfg: MultiverseConfig, knobs: Sequence[Knob], worlds: list[dict[str, 
     """Realism distance of every world to the real hand sequences, when they are fetched."""
     if not cfg.screen.enabled:
         return {"status": "off", "reason": "screen.enabled=false"}
-    from repro.realism.calibration import MATCHED, _spreads, apply_overrides, objective, synthetic_statistics
+    from repro.realism.calibration import apply_overrides
+    from repro.realism.distance import MATCHED, objective, real_spreads, synthetic_statistics
     from repro.realism.evidence import real_lexicon_statistics
     from repro.synth.generate import GeneratorConfig
 
@@ -199,7 +200,7 @@ def screen(cfg: MultiverseConfig, knobs: Sequence[Knob], worlds: list[dict[str, 
     if real is None:
         return {"status": "not screened", "reason": f"real hands not available: {info.get('missing')} (make real-hands)"}
     factors = list(info.get("time_factors", {}).values()) or None
-    spreads = _spreads(real, MATCHED)
+    spreads = real_spreads(real, MATCHED)
     started = time.perf_counter()
     distances = []
     for synth in synths:

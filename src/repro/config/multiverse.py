@@ -49,7 +49,7 @@ class KnobSpec:
 @dataclass
 class ScreenSpec:
     """Realism screening of the worlds against the real hand sequences (when they are fetched):
-    a world whose realism objective (:func:`repro.realism.calibration.objective`: sum over the
+    a world whose realism objective (:func:`repro.realism.distance.objective`: sum over the
     matched statistics of the Wasserstein distance / real 10-90 % spread) exceeds
     ``max_distance`` is listed as screened out and not used."""
 

@@ -7,22 +7,15 @@ refined in rounds around the best point, minimising the sum over :data:`MATCHED`
 statistic's distance to the real hands (:func:`distance_to_real`: the Wasserstein distance
 between synthetic and real per-clip values; for the missing rate the difference of the rates
 within clips that show the hand, :func:`repro.realism.statistics.missing_rate`), each divided by the real
-10-90 % spread (so that no statistic's unit dominates). It never computes a silhouette, a
-feature or an accuracy.
+10-90 % spread (so that no statistic's unit dominates; both in :mod:`repro.realism.distance`). It
+never computes a silhouette, a feature or an accuracy. The preset it writes is
+:func:`repro.realism.preset.preset_text`.
 
 **Enough clips per candidate.** A candidate is judged on :data:`SEEDS_PER_CANDIDATE` seeds
 pooled (160 clips of the two view-matched gestures, 8 anatomy groups), the same seeds for every
 candidate (common random numbers), and checked on as many fresh seeds: on one seed (40 clips)
 the jitter's distance moved by 0.05-0.15 from seed to seed and the missing rate's order against
 the default flipped.
-
-**Same space, same rate.** Synthetic clips are compared in the real clips' space and at their
-rate (:func:`synthetic_statistics`): their camera-frame points are projected to the image
-(:func:`repro.realism.statistics.image_coordinates`), as MediaPipe's landmarks are, and each clip is
-re-timed the way the lexicon's preprocessing re-timed the real clips
-(:func:`repro.realism.statistics.retime`, by the real languages' time factors, cycled over the synthetic
-clips). Re-timing interpolates through missing frames, so the synthetic dropout rate is
-measured after it too: frames missing at a clip's ends, as on the real side.
 
 Knobs (:class:`RealismKnobs`, searched within :data:`KNOB_RANGES`):
 
@@ -52,30 +45,23 @@ from __future__ import annotations
 import copy
 import dataclasses
 from dataclasses import dataclass, field
-from typing import Any, Iterable, Mapping, Sequence
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
 from repro.config.commands import SEARCH_SEED, SEEDS_PER_CANDIDATE  # the calibrate schema's defaults
-from repro.data.lexicon import INTERPOLATED_LANGUAGES
-from repro.data.table import LandmarkSet
 from repro.errors import ConfigError
-from repro.realism.statistics import (
-    NOISE_STATISTICS, STATISTICS, compare, image_coordinates, missing_rate, retime_all, statistics_of, summary,
+from repro.realism.distance import (
+    MATCHED, VIEW_MATCHED_GESTURES, distance_rows, distance_to_real, nearer, objective, pooled_statistics, real_spreads,
 )
-from repro.synth.generate import GeneratorConfig, SplitPlan, generate
+from repro.realism.statistics import STATISTICS, summary
+from repro.synth.generate import GeneratorConfig
 
 __all__ = [
-    "MATCHED", "UNMATCHABLE", "VIEW_MATCHED_GESTURES", "SEARCH_SEED", "SEEDS_PER_CANDIDATE", "KNOB_RANGES",
-    "RATE_STATISTICS", "RealismKnobs", "RealismCalibration", "real_statistics", "apply_knobs", "apply_overrides",
-    "synthetic_statistics", "pooled_statistics", "distance_to_real", "distance_rows", "objective", "calibrate_realism", "preset_text",
-    "nearer",
+    "UNMATCHABLE", "SEARCH_SEED", "SEEDS_PER_CANDIDATE", "KNOB_RANGES", "SENSOR_KNOBS", "PERSON_KNOBS",
+    "RealismKnobs", "RealismCalibration", "apply_knobs", "apply_overrides", "calibrate_realism",
 ]
 
-MATCHED: tuple[str, ...] = (
-    "bone_cv", "bone_autocorr", "jitter", "dropout_rate", "finger_spread", "finger_ratio_spread", "palm_ratio_spread",
-)
-"""Statistics the search matches; the others of :data:`repro.realism.statistics.STATISTICS` are reported."""
 UNMATCHABLE: dict[str, str] = {
     "wrist_travel": "motion, not sensor or anatomy: the four gestures' 5 s programs against ~1 s letters; no knob "
                     "of the search moves it",
@@ -91,14 +77,6 @@ _LIMITS: dict[str, str] = {
                     "the real missing rate is 0.0066, carried by 45 of 559 clips",
 }
 """What limits a matched statistic when the calibration could not bring it nearer than the default."""
-VIEW_MATCHED_GESTURES: tuple[str, ...] = ("wave", "push")
-"""Synthetic gestures compared with the real clips: their palm faces the camera, as a
-fingerspelling hand does. ``pick`` and ``stack`` hold the palm down, seen edge-on by the
-synthetic camera (2-D palm length 0.013 m against 0.085 m in 3-D), so any statistic divided by
-the 2-D hand size is inflated for them by the view, not by the sensor."""
-RATE_STATISTICS: dict[str, Any] = {"dropout_rate": missing_rate}
-"""Statistics compared by one rate of each set (their difference) rather than by the distance
-between per-clip distributions: the missing rate within clips that show the hand."""
 KNOB_RANGES: dict[str, tuple[float, float]] = {
     "xy_noise_px": (0.0, 6.0),
     "detector_jitter_m": (0.0, 0.003),
@@ -112,6 +90,7 @@ KNOB_RANGES: dict[str, tuple[float, float]] = {
     "palm_bone_spread": (0.0, 0.15),
 }
 """The box the design searches, per knob (the one place these bounds live)."""
+
 
 
 @dataclass(frozen=True)
@@ -139,18 +118,20 @@ class RealismKnobs:
         return {f.name: float(getattr(self, f.name)) for f in dataclasses.fields(self)}
 
 
-_SENSOR_KNOBS = ("xy_noise_px", "detector_jitter_m", "ar_noise_px", "ar_coef", "frame_dropout", "landmark_dropout",
+SENSOR_KNOBS = ("xy_noise_px", "detector_jitter_m", "ar_noise_px", "ar_coef", "frame_dropout", "landmark_dropout",
                  "edge_dropout")
-_PERSON_KNOBS = ("finger_bone_spread", "palm_bone_spread")
+"""The knobs that are ``synth.sensor`` fields."""
+PERSON_KNOBS = ("finger_bone_spread", "palm_bone_spread")
+"""The knobs that are ``synth.persons`` fields (``rest_curl``, a range, is set apart)."""
 
 
 def apply_knobs(base: GeneratorConfig, knobs: RealismKnobs) -> GeneratorConfig:
     """A copy of ``base`` with ``knobs`` set (``rest_curl``: the range moved to the new centre,
     width kept, clipped to [0, 1])."""
     cfg = copy.deepcopy(base)
-    for name in _SENSOR_KNOBS:
+    for name in SENSOR_KNOBS:
         setattr(cfg.sensor, name, float(getattr(knobs, name)))
-    for name in _PERSON_KNOBS:
+    for name in PERSON_KNOBS:
         setattr(cfg.persons, name, float(getattr(knobs, name)))
     rc = cfg.persons.rest_curl
     half = 0.5 * (rc.high - rc.low)
@@ -174,108 +155,6 @@ def apply_overrides(base: Any, overrides: Mapping[str, Any], prefix: str = "synt
             setattr(out, key, type(current)(value) if isinstance(current, (int, float)) else value)
     return out
 
-
-def real_statistics(
-    data: LandmarkSet, *, interpolated: Iterable[str] | None = INTERPOLATED_LANGUAGES
-) -> tuple[dict[str, np.ndarray], bool]:
-    """Realism statistics of real clips, noise statistics only where not re-interpolated.
-
-    Returns the statistics (:data:`~repro.realism.statistics.NOISE_STATISTICS` set to NaN for clips of
-    the ``interpolated`` languages, metadata column ``language``) and whether the noise
-    statistics are certified free of interpolation: ``False`` when ``interpolated`` is None,
-    i.e. unknown (the lexicon's case, :data:`repro.data.lexicon.INTERPOLATION_RULE`); they
-    are then computed on every clip, and the caller must say so (the synthetic side is then
-    re-timed like them, :func:`synthetic_statistics`).
-    """
-    stats = statistics_of(data)
-    if interpolated is None:
-        return stats, False
-    resampled = data.meta["language"].isin(set(interpolated)).to_numpy()
-    for name in NOISE_STATISTICS:
-        stats[name] = np.where(resampled, np.nan, stats[name])
-    return stats, True
-
-
-def _search_plan(base: GeneratorConfig, videos_per_gesture: int) -> GeneratorConfig:
-    cfg = copy.deepcopy(base)
-    cfg.splits = SplitPlan(
-        train_persons=max(1, videos_per_gesture // 2), train_videos_per_gesture=videos_per_gesture,
-        test_persons=0, test_videos_per_gesture=0, people_persons=0,
-    )
-    return cfg
-
-
-def synthetic_statistics(
-    cfg: GeneratorConfig, *, seed: int, gestures: Sequence[str] = VIEW_MATCHED_GESTURES,
-    videos_per_gesture: int = 20, time_factors: Sequence[float] | None = None,
-) -> dict[str, np.ndarray]:
-    """Realism statistics of ``videos_per_gesture`` synthetic clips per gesture of ``cfg``
-    (training-split plan, two clips per person), in image coordinates and, with
-    ``time_factors``, re-timed like the real clips (clip ``i`` by ``time_factors[i % len]``)."""
-    data = generate(_search_plan(cfg, videos_per_gesture), seed=seed, gestures=list(gestures))
-    points = image_coordinates(data.landmarks, cfg.sensor.focal_px)
-    lengths = None
-    if time_factors:
-        points, lengths = retime_all(points, fps=cfg.fps, factors=list(time_factors))
-    return statistics_of(data, landmarks=points, lengths=lengths)
-
-
-def pooled_statistics(cfg: GeneratorConfig, *, seeds: Sequence[int], **kw) -> dict[str, np.ndarray]:
-    """:func:`synthetic_statistics` of each seed, concatenated (per-clip and per-group values)."""
-    parts = [synthetic_statistics(cfg, seed=int(s), **kw) for s in seeds]
-    return {name: np.concatenate([p[name] for p in parts]) for name in parts[0]}
-
-
-def distance_to_real(synth: Mapping[str, np.ndarray], real: Mapping[str, np.ndarray], *,
-                     names: Sequence[str] = STATISTICS) -> dict[str, float]:
-    """Per statistic, how far the synthetic set is from the real one: the Wasserstein-1 distance
-    of their per-clip (per-group) values, or for :data:`RATE_STATISTICS` the absolute difference
-    of the two sets' rates. NaN when either side is undefined."""
-    out = {}
-    w = compare(synth, real, names=[n for n in names if n not in RATE_STATISTICS])
-    for name in names:
-        if name in RATE_STATISTICS:
-            out[name] = float(abs(RATE_STATISTICS[name](synth) - RATE_STATISTICS[name](real)))
-        else:
-            out[name] = float(w[name].wasserstein)
-    return out
-
-
-def distance_rows(synth, real) -> dict[str, dict[str, float]]:
-    """Per statistic, :func:`repro.realism.statistics.compare`'s two-sample distances plus ``distance``
-    (:func:`distance_to_real`) and, for rate statistics, both sets' ``rate``."""
-    rows = {k: v.to_dict() for k, v in compare(synth, real).items()}
-    for name, d in distance_to_real(synth, real).items():
-        rows[name]["distance"] = d
-        if name in RATE_STATISTICS:
-            rows[name]["rate"] = RATE_STATISTICS[name](synth)
-            rows[name]["rate_real"] = RATE_STATISTICS[name](real)
-    return rows
-
-
-def nearer(w_candidate: float, w_reference: float) -> bool:
-    """Whether a Wasserstein distance to the real hands is below the reference's (an undefined
-    candidate distance never is; an undefined reference one always is beaten by a defined one)."""
-    return bool(np.isfinite(w_candidate) and (not np.isfinite(w_reference) or w_candidate < w_reference))
-
-
-def _spreads(real: Mapping[str, np.ndarray], names: Sequence[str]) -> dict[str, float]:
-    out = {}
-    for name in names:
-        s = summary(real, names=[name])[name]
-        # A statistic that is (almost) constant on the real side, like the dropout rate
-        # (0 in 90 % of clips), is measured on an absolute floor instead of a zero spread.
-        out[name] = max(s["q90"] - s["q10"], 0.01)
-    return out
-
-
-def objective(real: Mapping[str, np.ndarray], synth: Mapping[str, np.ndarray], *,
-              names: Sequence[str] = MATCHED, spreads: Mapping[str, float] | None = None) -> float:
-    """Sum over ``names`` of :func:`distance_to_real` / real 10-90 % spread (a statistic
-    undefined on the synthetic side counts as its full spread, 1 per statistic)."""
-    spreads = spreads or _spreads(real, names)
-    d = distance_to_real(synth, real, names=names)
-    return float(sum(d[n] / spreads[n] if np.isfinite(d[n]) else 1.0 for n in names))
 
 
 @dataclass
@@ -386,7 +265,7 @@ def calibrate_realism(
     check_seeds = tuple(range(seed + seeds_per_candidate, seed + 2 * seeds_per_candidate))
     base = base or GeneratorConfig()
     factors = tuple(float(f) for f in time_factors) if time_factors else None
-    spreads = _spreads(real, MATCHED)
+    spreads = real_spreads(real, MATCHED)
     cache: dict[RealismKnobs, tuple[float, int]] = {}
     trace: list[tuple[dict[str, float], float, dict[str, float]]] = []
     start = RealismKnobs.of(base)
@@ -449,74 +328,3 @@ def calibrate_realism(
         evaluations=len(cache), seed=seed, time_factors=factors, not_closer=not_closer,
         consistent_ranges=consistent, trace=trace, seeds=search_seeds, check_seeds=check_seeds,
     )
-
-
-def _g(x: float) -> str:
-    return f"{x:.4g}"
-
-
-def _seed_range(seeds: Sequence[int]) -> str:
-    return f"{seeds[0]}-{seeds[-1]}" if len(seeds) > 1 else str(seeds[0]) if seeds else "-"
-
-
-def preset_text(result: RealismCalibration, *, provenance: str, real_note: str, accepted: Sequence[str] = ()) -> str:
-    """The ``conf/data/realistic.yaml`` preset: the knobs as ``synth`` overrides of the
-    synthetic defaults, with matched statistics and real targets recorded as comments (the
-    data config's schema has no free-form keys)."""
-    import yaml  # PyYAML comes with Hydra; only the shell writes presets
-
-    k = result.knobs
-    cfg = result.config
-    rate = ("re-timed like the real clips (factors " + ", ".join(_g(f) for f in sorted(set(result.time_factors)))
-            + ")") if result.time_factors else "at the generator's native rate"
-    lines = [
-        "# Synthetic data whose hands match real MediaPipe hand statistics -- WRITTEN BY `repro calibrate",
-        "# target=realism realism.install=true` (repro.realism.calibration.calibrate_realism); rerun, do not edit.",
-        f"# {provenance}",
-        f"# Real targets: {real_note}",
-        f"# Search: seeds {_seed_range(result.seeds)} pooled per candidate (disjoint from reported seeds 0-99),",
-        f"# {result.evaluations} candidates (Latin hypercube rounds), gestures {list(VIEW_MATCHED_GESTURES)} (palm",
-        f"# towards the camera); checked on seeds {_seed_range(result.check_seeds)}. Synthetic points in image",
-        f"# coordinates, {rate}.",
-        f"# Objective (sum of distance / real 10-90% spread over {list(MATCHED)}; distance: W1 of the",
-        "# per-clip values, for dropout_rate the difference of the missing rates within clips that show the hand):",
-        f"#   uncalibrated {_g(result.baseline_objective)} -> calibrated {_g(result.check_objective)}.",
-        "# statistic: real median [q10, q90] | calibrated median | distance calibrated (uncalibrated) | KS",
-    ]
-    for name in STATISTICS:
-        r, s = result.real_summary[name], result.synth_summary[name]
-        d, b = result.distances[name], result.baseline_distances[name]
-        tag = "matched" if name in MATCHED else "reported, not matched"
-        rate = (f" (missing rate {_g(d['rate'])} / {_g(b['rate'])}, real {_g(d['rate_real'])})"
-                if "rate" in d else "")
-        lines.append(
-            f"#   {name} ({tag}): {_g(r['median'])} [{_g(r['q10'])}, {_g(r['q90'])}] | {_g(s['median'])} | "
-            f"{_g(d['distance'])} ({_g(b['distance'])}){rate} | {_g(d['ks'])}"
-        )
-    if result.not_closer:
-        lines.append("# Not closer than the uncalibrated generator:")
-        lines += [f"#   {name}{' (accepted: realism.accept_not_closer)' if name in accepted else ''}: {why}"
-                  for name, why in result.not_closer.items()]
-    lines.append("# Knob ranges within 25 % of the best objective (realism-consistent):")
-    lines += [f"#   {name}: [{_g(lo)}, {_g(hi)}]" for name, (lo, hi) in result.consistent_ranges.items()]
-    lines += [
-        "# Depth noise (sensor.depth_noise_coeff) stays at the RealSense-class default: the real",
-        "# z is flat, nothing here measures it. Person hand size is not tuned",
-        "# (scale-free statistics cannot see it). No silhouette or accuracy was computed.",
-    ]
-    body = {
-        "defaults": ["synthetic", "_self_"],
-        # the preset matches hand statistics, not a claim: no calibrated_claims; runs on it
-        # save the realism evidence (realism.json) for the report
-        "realism_evidence": True,
-        # the search and check seeds: a run on one of them is refused (repro.run.replicates)
-        "calibration_seeds": [int(x) for x in (*result.seeds, *result.check_seeds)] or [int(result.seed)],
-        "synth": {
-            "sensor": {name: float(getattr(k, name)) for name in _SENSOR_KNOBS},
-            "persons": {
-                "rest_curl": {"low": cfg.persons.rest_curl.low, "high": cfg.persons.rest_curl.high},
-                **{name: float(getattr(k, name)) for name in _PERSON_KNOBS},
-            },
-        },
-    }
-    return "\n".join(lines) + "\n" + yaml.safe_dump(body, sort_keys=False)

@@ -9,12 +9,12 @@ A run on realism-calibrated data (``data.realism_evidence=true``, set by
 * ``real`` -- the fetched fingerspelling lexicon (right hand, 2-D; ``make real-hands``), or
   ``None`` with the reason when it is not fetched.
 
-Synthetic sets are the view-matched gestures (:data:`~repro.realism.calibration.VIEW_MATCHED_GESTURES`)
+Synthetic sets are the view-matched gestures (:data:`~repro.realism.distance.VIEW_MATCHED_GESTURES`)
 on the :data:`~repro.realism.calibration.SEEDS_PER_CANDIDATE` seeds from :data:`EVIDENCE_SEED`
 pooled, seeds of the search range (disjoint from the reported seeds 0-99 and from the search's
 own seeds), so the distances are out-of-sample for the calibration too. They
 are compared in image coordinates and re-timed like the real clips
-(:func:`lexicon_time_factors`; :func:`repro.realism.calibration.synthetic_statistics`).
+(:func:`lexicon_time_factors`; :func:`repro.realism.distance.synthetic_statistics`).
 """
 from __future__ import annotations
 
@@ -27,9 +27,9 @@ import numpy as np
 from repro.data.lexicon import INTERPOLATION_RULE, lexicon_dir
 from repro.data.pose import read_pose
 from repro.realism.statistics import STATISTICS, summary
-from repro.realism.calibration import (
-    MATCHED, SEARCH_SEED, SEEDS_PER_CANDIDATE, VIEW_MATCHED_GESTURES, distance_rows, nearer, objective,
-    pooled_statistics, real_statistics,
+from repro.realism.calibration import SEARCH_SEED, SEEDS_PER_CANDIDATE
+from repro.realism.distance import (
+    MATCHED, VIEW_MATCHED_GESTURES, distance_rows, nearer, objective, pooled_statistics, real_statistics,
 )
 from repro.synth.generate import GeneratorConfig
 
