@@ -194,7 +194,7 @@ def test_the_cli_refuses_a_directory_before_loading_the_report(tmp_path):
     (tmp_path / "junk" / "0").mkdir(parents=True)  # a numbered folder that is not a job
     (tmp_path / "run").mkdir()
     (tmp_path / "run" / "results.json").write_text("{}")
-    code = ("import sys; from repro.app.cli import report_main; from repro.app.report.kind import refusal; "
+    code = ("import sys; from repro.app.cli_tools import report_main; from repro.app.report.kind import refusal; "
             "rc = report_main([sys.argv[1]]); "
             "print(rc, [m for m in ('pandas', 'scipy', 'jinja2', 'matplotlib', 'mlflow') if m in sys.modules], "
             "refusal(sys.argv[2]))")
