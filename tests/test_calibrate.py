@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 import yaml
 
-from repro.app.calibrate import CALIBRATE_KEYS, _bisect, calibrate, training_silhouette, variability_overrides
+from repro.app.calibrate import CALIBRATE_KEYS, _bisect, calibrate, training_silhouette
+from repro.app.calibrate_preset import variability_overrides
 from repro.run.pipeline import run_pipeline
 from repro.synth.persons import PersonDistribution
 

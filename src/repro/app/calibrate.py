@@ -36,19 +36,18 @@ import json
 import logging
 import time
 from contextlib import contextmanager
-from dataclasses import fields
 from pathlib import Path
 from typing import Any, Callable, Iterator
 
 import numpy as np
 
+from repro.app.calibrate_preset import PRESET_NAME, preset_text, variability_overrides
 from repro.app.calibrate_realism import calibrate_to_realism
 from repro.app.progress import Progress
-from repro.store.atomic import write_text_atomic
 from repro.evaluation.stats import mean_interval
+from repro.store.atomic import write_text_atomic
 
-__all__ = ["CALIBRATE_KEYS", "MIN_SEEDS", "calibrate", "derived_tolerance", "variability_overrides",
-           "training_silhouette"]
+__all__ = ["CALIBRATE_KEYS", "MIN_SEEDS", "calibrate", "derived_tolerance", "training_silhouette"]
 
 CALIBRATE_KEYS = ("calibrate", "target", "realism")
 """Keys of the ``repro calibrate`` config that are the command's, not the calibrated run's."""
@@ -58,31 +57,6 @@ log = logging.getLogger("repro.app.calibrate")
 MIN_SEEDS = 20
 """Seeds a calibration needs at least: fewer give a mean whose standard error exceeds the
 differences the search resolves."""
-
-PRESET_NAME = "paper_calibrated.yaml"
-"""File name of the preset, in the run directory and (``calibrate.install=true``) in conf/data/."""
-
-_SCALED_SPREADS = ("style_deg", "tilt_deg", "repeat_jitter", "repeat_onset_s", "repeat_position_m")
-
-
-def variability_overrides(scale: float) -> dict[str, Any]:
-    """Person-distribution values with every spread multiplied by ``scale`` (centres kept).
-
-    Returns a nested dict for ``data.synth.persons`` (uniform traits as ``{low, high}``).
-    """
-    from repro.synth.persons import PersonDistribution, Uniform
-
-    default = PersonDistribution()
-    out: dict[str, Any] = {}
-    for f in fields(default):
-        value = getattr(default, f.name)
-        if isinstance(value, Uniform):
-            centre, half = (value.low + value.high) / 2, (value.high - value.low) / 2
-            out[f.name] = {"low": _round(centre - scale * half), "high": _round(centre + scale * half)}
-        elif f.name in _SCALED_SPREADS:
-            out[f.name] = _round(value * scale)
-    return out
-
 
 def derived_tolerance(per_seed: list[list[float]]) -> float:
     """Half-width of the 95 % t-interval of a mean over ``n`` seeds, from the seed-to-seed
@@ -102,10 +76,6 @@ def derived_tolerance(per_seed: list[list[float]]) -> float:
     df = sum(r.size - 1 for r in rows)
     var = sum(((r - r.mean()) ** 2).sum() for r in rows) / df
     return float(st.t.ppf(0.5 + CONFIDENCE / 2, df) * np.sqrt(var / n))
-
-
-def _round(x: float) -> float:
-    return float(f"{x:.6g}")
 
 
 def training_silhouette(run_cfg) -> float:
@@ -344,7 +314,7 @@ def _calibrate(cfg, out_dir: str | Path, *, conf: str | Path, bar) -> dict[str, 
             f"calibrate: the full pipeline gives mean silhouette_train {sil.mean():.4f} (95 % CI "
             f"[{verified.low:.4f}, {verified.high:.4f}]) at {knob}={value}, not within {tol:.4f} of {target}"
         )
-    preset = _preset_text(report, difficulty, variability, claims[:1], base)
+    preset = preset_text(report, difficulty, variability, claims[:1], base)
     write_text_atomic(preset, out_dir / PRESET_NAME)
     report["preset"] = str(out_dir / PRESET_NAME)
     if s.install:  # only on request: the installed preset is a committed file
@@ -358,60 +328,3 @@ def _calibrate(cfg, out_dir: str | Path, *, conf: str | Path, bar) -> dict[str, 
              f" and installed it as {report['installed']}" if s.install else
              " (calibrate.install=true installs it into conf/data/)")
     return report
-
-
-def _preset_text(report: dict, difficulty: float, variability: float | None, claims: list[str], base) -> str:
-    import yaml
-
-    from repro.app.run_record import git_state
-
-    git = git_state()
-    # the seeds measured here: a run on this preset refuses them (repro.run.replicates)
-    body: dict[str, Any] = {"calibration_seeds": [int(x) for x in report["seeds"]], "calibrated_claims": claims,
-                            "synth": {"difficulty": _round(difficulty)}}
-    if variability is not None:
-        body["synth"]["persons"] = variability_overrides(variability)
-    sil = report["verification"]
-    lines = [
-        "# Synthetic data calibrated to the paper's Table III -- WRITTEN BY `repro calibrate`, do not edit",
-        f"# by hand (rerun it). {time.strftime('%Y-%m-%d')}, commit {git['commit'][:12]}"
-        f"{' (dirty)' if git['dirty'] == 'true' else ''}.",
-        "#",
-        f"# Target: mean training silhouette {report['target']} +- {report['tolerance']:.4f} over seeds {report['seeds']}",
-        f"# (tolerance: {report['tolerance_rule']}).",
-    ]
-    if report.get("note"):
-        lines += ["# " + line for line in _wrap(report["note"])]
-    lines += [
-        f"# Knob: {report['knob']} = {report['value']:.6g}"
-        + (" (every person-to-person spread of the generator times this; 1 = defaults)" if report["knob"] == "variability" else ""),
-        f"# Full pipeline at this preset: silhouette_train mean {report['silhouette_train_mean']:.4f}, "
-        f"sd {report['silhouette_train_sd']:.4f}, 95 % CI [{report['silhouette_train_ci'][0]:.4f}, "
-        f"{report['silhouette_train_ci'][1]:.4f}] over {len(sil)} seeds;",
-        "#   per seed " + ", ".join(f"{v['silhouette_train']:.3f}" for v in sil) + ".",
-        "# Claims listed in calibrated_claims are labelled 'calibrated' (agreement by construction:",
-        "# they were measured on the data this search tuned); every other claim -- Table IV, the",
-        "# real-time accuracy, proposed-vs-baseline -- is an out-of-sample prediction.",
-        "defaults:",
-        f"  - {_data_option(base)}",
-        "  - _self_",
-        "",
-    ]
-    return "\n".join(lines) + yaml.safe_dump(body, sort_keys=False)
-
-
-def _data_option(base) -> str:
-    from hydra.core.hydra_config import HydraConfig
-
-    try:
-        choice = HydraConfig.get().runtime.choices.get("data", "synthetic")
-    except Exception:
-        return "synthetic"
-    # a preset calibrated from itself would include itself
-    return "synthetic" if choice == "paper_calibrated" else choice
-
-
-def _wrap(text: str, width: int = 96) -> list[str]:
-    import textwrap
-
-    return textwrap.wrap(text, width)

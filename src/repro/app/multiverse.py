@@ -114,7 +114,7 @@ def world_synth(knobs: Sequence[Knob], values: dict[str, float]) -> dict[str, An
     first scales every person spread; a ``scale`` knob then multiplies its target's default or the
     value an earlier knob set). Checked against the generator's schema: an unknown path is a
     :class:`ConfigError` naming it."""
-    from repro.app.calibrate import variability_overrides  # the one definition of the variability scale
+    from repro.app.calibrate_preset import variability_overrides  # the one definition of the variability scale
     from repro.realism.calibration import apply_overrides
     from repro.synth.generate import GeneratorConfig
 
