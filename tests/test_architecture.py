@@ -20,8 +20,8 @@ their own that the shell hands to the core (repro.run.extensions); the core neve
 they never import the shell. Everything else is the core, usable from a notebook without a config
 framework."""
 HEAVY = ("hydra", "omegaconf", "mlflow", "robosuite", "mujoco", "cv2", "jinja2", "matplotlib")
-PIPELINE_PACKAGES = ("data", "synth", "features", "model", "evaluation", "claims", "run", "store", "config",
-                     "realism")
+PIPELINE_PACKAGES = ("data", "synth", "features", "model", "evaluation", "claims", "multiverse", "run", "store",
+                     "config", "realism")
 """The core's subpackages and modules in the order of the pipeline (README's layout section)."""
 
 MODULES = sorted(m.name for m in pkgutil.walk_packages(repro.__path__, "repro."))
@@ -42,7 +42,7 @@ def test_the_layout_is_the_documented_map():
     assert "repro.app.cli" in MODULES and "repro.config.video" in CORE and "repro.robot.tasks" not in CORE
     # no flat prefix families left in the core's top level (cache_*, realism_*, ...)
     flat = [m for m in CORE if m.count(".") == 1 and m.split(".")[1] not in PIPELINE_PACKAGES]
-    assert sorted(flat) == ["repro.bounds", "repro.errors", "repro.feature_options", "repro.multiverse", "repro.paths", "repro.progress"]
+    assert sorted(flat) == ["repro.bounds", "repro.errors", "repro.feature_options", "repro.paths", "repro.progress"]
     readme = (SRC.parents[1] / "README.md").read_text()
     assert all(f"`{p}/`" in readme or f"`{p}.py`" in readme for p in PIPELINE_PACKAGES + ("app", "robot", "video"))
 

@@ -7,9 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from repro import multiverse as mv
 from repro.config import KnobSpec, MultiverseConfig
 from repro.errors import ConfigError
+from repro.multiverse import conditioning, design, verdicts
 from repro.realism.calibration import KNOB_RANGES
 
 
@@ -26,12 +26,12 @@ KNOBS = [KnobSpec(name="variability", target="variability", low=0.5, high=1.25),
 
 
 def test_design_is_seeded_within_ranges_and_integer_where_asked():
-    knobs = mv.knobs_of(_cfg(*KNOBS))
+    knobs = design.knobs_of(_cfg(*KNOBS))
     assert (knobs[2].low, knobs[2].high) == KNOB_RANGES["ar_coef"]  # one place for the realism ranges
-    a = mv.design(knobs, 64, seed=3)
-    assert a == mv.design(knobs, 64, seed=3)
-    assert a != mv.design(knobs, 64, seed=4)
-    assert a != mv.design(knobs, 64, method="lhs", seed=3)
+    a = design.design(knobs, 64, seed=3)
+    assert a == design.design(knobs, 64, seed=3)
+    assert a != design.design(knobs, 64, seed=4)
+    assert a != design.design(knobs, 64, method="lhs", seed=3)
     for w in a:
         assert 0.5 <= w["variability"] <= 1.25 and 0.0 <= w["ar_coef"] <= 0.95
         assert w["train_persons"] == int(w["train_persons"]) and 2 <= w["train_persons"] <= 8
@@ -51,16 +51,16 @@ def test_design_is_seeded_within_ranges_and_integer_where_asked():
 ])
 def test_bad_knobs_are_refused_with_the_field(knob, field):
     with pytest.raises(ConfigError, match=field) as err:
-        mv.knobs_of(_cfg(knob))
+        design.knobs_of(_cfg(knob))
     assert "knobs[0]" in str(err.value)
 
 
 def test_no_knob_and_duplicate_names_are_refused():
     with pytest.raises(ConfigError, match="knobs is empty"):
-        mv.knobs_of(_cfg())
+        design.knobs_of(_cfg())
     k = KnobSpec(name="x", target="difficulty", low=0, high=1)
     with pytest.raises(ConfigError, match="used twice"):
-        mv.knobs_of(_cfg(k, k))
+        design.knobs_of(_cfg(k, k))
 
 
 # --------------------------------------------------------------------------- conditioning
@@ -69,8 +69,8 @@ def test_no_knob_and_duplicate_names_are_refused():
 def test_paper_values_inside_the_worlds_predictive_spread_are_accepted_outside_rejected():
     rng = np.random.default_rng(0)
     world = rng.normal([0.62, 0.60], [0.03, 0.03], size=(20, 2))
-    assert mv.condition(world, [0.6244, 0.6081]).accepted
-    far = mv.condition(world, [0.75, 0.6081])
+    assert conditioning.condition(world, [0.6244, 0.6081]).accepted
+    far = conditioning.condition(world, [0.75, 0.6081])
     assert not far.accepted and far.p_value < 0.05 and far.statistic > far.critical
 
 
@@ -80,8 +80,8 @@ def test_the_tolerance_is_the_worlds_own_spread_not_a_fixed_one():
     z = (z - z.mean(0)) / z.std(0, ddof=1)
     centre = np.array([0.60, 0.60])
     paper = [0.64, 0.60]  # 0.04 from the centre in every world
-    assert mv.condition(centre + 0.04 * z, paper).accepted  # wide world: one sd away
-    assert not mv.condition(centre + 0.01 * z, paper).accepted  # narrow world: four sd away
+    assert conditioning.condition(centre + 0.04 * z, paper).accepted  # wide world: one sd away
+    assert not conditioning.condition(centre + 0.01 * z, paper).accepted  # narrow world: four sd away
 
 
 def test_the_prediction_region_covers_a_new_experiment_95_percent_of_the_time():
@@ -93,15 +93,15 @@ def test_the_prediction_region_covers_a_new_experiment_95_percent_of_the_time():
     sims = 3000
     for _ in range(sims):
         x = rng.multivariate_normal([0, 0], cov, size=9)
-        hits += mv.condition(x[:8], x[8]).accepted
+        hits += conditioning.condition(x[:8], x[8]).accepted
     assert 0.93 <= hits / sims <= 0.97
 
 
 def test_too_few_replicates_or_no_spread_never_accept_by_default():
-    assert not mv.condition(np.zeros((3, 2)) + [[0.1, 0.2], [0.2, 0.1], [0.15, 0.15]], [0.15, 0.15]).accepted
+    assert not conditioning.condition(np.zeros((3, 2)) + [[0.1, 0.2], [0.2, 0.1], [0.15, 0.15]], [0.15, 0.15]).accepted
     flat = np.tile([0.6, 0.6], (10, 1))
-    assert not mv.condition(flat, [0.61, 0.6]).accepted
-    assert mv.condition(flat, [0.6, 0.6]).accepted
+    assert not conditioning.condition(flat, [0.61, 0.6]).accepted
+    assert conditioning.condition(flat, [0.6, 0.6]).accepted
 
 
 # --------------------------------------------------------------------------- robust or world-dependent
@@ -109,19 +109,19 @@ def test_too_few_replicates_or_no_spread_never_accept_by_default():
 
 def test_ninety_percent_agreement_is_robust_less_depends_on_the_world():
     x = np.linspace(0, 1, 20)[:, None]
-    robust = mv.robustness(["supported"] * 18 + ["not robust"] * 2, x, ["k"])
+    robust = verdicts.robustness(["supported"] * 18 + ["not robust"] * 2, x, ["k"])
     assert robust["robust"] and robust["verdict"] == "supported" and robust["shares"]["supported"] == 0.9
-    split = mv.robustness(["supported"] * 17 + ["not robust"] * 3, x, ["k"])
-    assert not split["robust"] and split["verdict"] == mv.DEPENDS
+    split = verdicts.robustness(["supported"] * 17 + ["not robust"] * 3, x, ["k"])
+    assert not split["robust"] and split["verdict"] == verdicts.DEPENDS
     assert list(split["shares"]) == ["supported", "not robust"]
 
 
 def test_the_deciding_knob_is_the_one_that_separates_the_verdicts():
     rng = np.random.default_rng(3)
     x = rng.uniform(size=(40, 3))
-    verdicts = ["supported" if v > 0.6 else "not robust" for v in x[:, 1]]
-    out = mv.robustness(verdicts, x, ["noise_a", "amplitude", "noise_b"])
-    assert out["verdict"] == mv.DEPENDS and out["deciding_knob"] == "amplitude"
+    labels = ["supported" if v > 0.6 else "not robust" for v in x[:, 1]]
+    out = verdicts.robustness(labels, x, ["noise_a", "amplitude", "noise_b"])
+    assert out["verdict"] == verdicts.DEPENDS and out["deciding_knob"] == "amplitude"
     assert out["split"]["knob"] == "amplitude" and abs(out["split"]["threshold"] - 0.6) < 0.1
     assert out["split"]["above"] == "supported" and out["split"]["below"] == "not robust"
     assert out["tree_accuracy"] == 1.0
@@ -162,7 +162,7 @@ def test_judge_multiverse_uses_only_accepted_worlds_and_names_the_deciding_knob(
         worlds.append(_world(i, centre, 0.03 if amp > 0.45 else 0.0, rng, knobs={"noise": float(rng.uniform()),
                                                                                   "amp": amp}))
     worlds.append({"index": 12, "knobs": {"noise": 0.5, "amp": 0.5}, "status": "screened out"})
-    out = mv.judge_multiverse(SPECS, worlds, ["noise", "amp"])
+    out = verdicts.judge_multiverse(SPECS, worlds, ["noise", "amp"])
     c = out["counts"]
     assert (c["worlds"], c["run"], c["accepted"], c["rejected"], c["screened_out"]) == (13, 12, 10, 2, 1)
     assert c["pooled_replicates"] == 200
@@ -171,7 +171,7 @@ def test_judge_multiverse_uses_only_accepted_worlds_and_names_the_deciding_knob(
     assert by_id["t3_gmm"]["class"] == "conditioning" and "across_worlds" not in by_id["t3_gmm"]
     assert by_id["t3_gmm"]["pooled"]["verdict"] == "not applicable"
     beats = by_id["t4_beats"]["across_worlds"]
-    assert beats["n_worlds"] == 10 and beats["verdict"] == mv.DEPENDS and beats["deciding_knob"] == "amp"
+    assert beats["n_worlds"] == 10 and beats["verdict"] == verdicts.DEPENDS and beats["deciding_knob"] == "amp"
     assert beats["shares"] == {"equivalent": 0.5, "supported": 0.5}
     assert (beats["split"]["below"], beats["split"]["above"]) == ("equivalent", "supported")
     assert by_id["t4_gmm"]["across_worlds"]["robust"]
@@ -181,7 +181,7 @@ def test_judge_multiverse_uses_only_accepted_worlds_and_names_the_deciding_knob(
 def test_a_multiverse_without_conditioning_claims_is_refused():
     specs = [dict(s, evidence="measured") for s in SPECS]
     with pytest.raises(ConfigError, match="conditioning"):
-        mv.judge_multiverse(specs, [], ["k"])
+        verdicts.judge_multiverse(specs, [], ["k"])
 
 
 # --------------------------------------------------------------------------- the command
@@ -221,7 +221,7 @@ def test_repro_multiverse_runs_each_world_as_a_sweep_job_and_writes_the_record(t
     assert done.returncode == 0, done.stderr[-3000:]
     record = json.loads((sweep / "multiverse.json").read_text())
     cfg = load_multiverse("tiny")
-    worlds = mv.design(mv.knobs_of(cfg), cfg.n_worlds, method=cfg.design, seed=cfg.design_seed)
+    worlds = design.design(design.knobs_of(cfg), cfg.n_worlds, method=cfg.design, seed=cfg.design_seed)
     assert [w["knobs"] for w in record["worlds"]] == worlds
     assert record["counts"]["run"] == 3 and record["counts"]["failed"] == 0
     for w in record["worlds"]:  # each world ran with its own knobs, on the generator's defaults
@@ -260,7 +260,7 @@ def test_the_report_section_answers_per_claim_and_draws_a_specification_curve():
     rng = np.random.default_rng(4)
     worlds = [_world(i, 0.62 if i < 10 else 0.80, 0.03 if i / 11 > 0.45 else 0.0, rng,
                      knobs={"noise": float(rng.uniform()), "amp": i / 11}) for i in range(12)]
-    body = mv.judge_multiverse(SPECS, worlds, ["noise", "amp"])
+    body = verdicts.judge_multiverse(SPECS, worlds, ["noise", "amp"])
     record = {**body, "name": "t", "rule": "r", "screening": {"status": "not screened", "reason": "no real hands"},
               "cost": {"seconds_per_world_cell_median": 1.5, "cells_timed": 12, "sweep_wall_s": 30.0},
               "design": {"method": "sobol", "seed": 0, "n_worlds": 12, "n_seeds": 20, "first_seed": 1000,

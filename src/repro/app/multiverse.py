@@ -36,7 +36,8 @@ from repro.config.multiverse import MultiverseConfig
 from repro.errors import ConfigError, ReproError
 from repro.run.file_names import MULTIVERSE_FILE
 from repro.run.manifest import JOB_FILE, RESULTS_FILE
-from repro.multiverse import RULE_TEXT, ROBUST_SHARE, TREE_DEPTH, Knob, design, judge_multiverse, knobs_of
+from repro.multiverse.design import Knob, design, knobs_of
+from repro.multiverse.verdicts import RULE_TEXT, ROBUST_SHARE, TREE_DEPTH, judge_multiverse
 
 __all__ = ["MULTIVERSE_FILE", "SWEEP_PREFIX", "load_multiverse", "world_synth", "synth_override", "multiverse_main",
            "aggregate"]

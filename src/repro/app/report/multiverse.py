@@ -18,7 +18,7 @@ import numpy as np
 from repro.app.report.document import Cell, FigureBlock, Paragraph, Section, Table, fmt
 from repro.app.report.load import ReportInputError
 from repro.run.file_names import MULTIVERSE_FILE as MULTIVERSE_RECORD
-from repro.multiverse import TREE_DEPTH
+from repro.multiverse.verdicts import TREE_DEPTH
 
 __all__ = ["MULTIVERSE_RECORD", "MULTIVERSE_TITLE", "load_multiverse_record", "summary_table", "multiverse_section"]
 
