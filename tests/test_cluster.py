@@ -179,7 +179,7 @@ def test_sweep_through_sbatch_with_a_failing_job(tmp_path, cluster):
     status = {(r["seed"], r["data.synth.splits.train_videos_per_gesture"]): r for r in rows}
     assert {k: r["status"] for k, r in status.items()} == {
         ("1", "6"): "ok", ("2", "6"): "ok", ("1", "0"): "failed", ("2", "0"): "failed"}
-    assert all("train_videos_per_gesture must be >= 1" in status[(s, "0")]["error"] for s in "12")
+    assert all("train_videos_per_gesture=0 is not allowed: expected an integer >= 1" in status[(s, "0")]["error"] for s in "12")
     agg = {r["data.synth.splits.train_videos_per_gesture"]: r for r in _rows(sweep_dir / "aggregate.csv")}
     assert agg["6"]["accuracy_test_n"] == "2" and agg["0"]["n_failed"] == "2"
 

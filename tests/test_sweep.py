@@ -125,7 +125,7 @@ def test_multirun_with_mlflow_survives_a_failing_job(tmp_path, tracking_env):
     for r in rows:
         by_tv.setdefault(r["data.synth.splits.train_videos_per_gesture"], []).append(r)
     assert [r["status"] for r in by_tv["6"]] == ["ok", "ok"]
-    assert all(r["status"] == "failed" and "train_videos_per_gesture must be >= 1" in r["error"] for r in by_tv["0"])
+    assert all(r["status"] == "failed" and "train_videos_per_gesture=0 is not allowed: expected an integer >= 1" in r["error"] for r in by_tv["0"])
     # every metric of results.json is a column
     ok_dir = Path(by_tv["6"][0]["output_dir"])
     results = json.loads((ok_dir / "results.json").read_text())

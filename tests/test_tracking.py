@@ -94,7 +94,7 @@ def test_failed_run_is_failed_with_its_error(tmp_path, tracking_env):
         run_job(settings, tmp_path / "bad", overrides=["data.synth.splits.train_videos_per_gesture=0"])
     [run] = _runs(tracking_env)
     assert run.info.status == "FAILED"
-    assert "train_videos_per_gesture must be >= 1" in run.data.tags["repro.error"]
+    assert "train_videos_per_gesture=0 is not allowed: expected an integer >= 1" in run.data.tags["repro.error"]
     text = _client(tracking_env).download_artifacts(run.info.run_id, "error.txt", str(tmp_path))
     assert "ConfigError" in Path(text).read_text()
     assert not (tmp_path / "bad" / "results.json").exists()

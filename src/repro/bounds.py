@@ -21,8 +21,8 @@ from typing import Any, Callable, Iterable, Iterator, Mapping, Optional, Union, 
 
 from repro.errors import ConfigError
 
-__all__ = ["SEED_MAX", "BOUNDS_KEY", "OPTIONS_KEY", "Bounds", "bounded", "seed_field", "field_bounds", "field_options",
-           "numeric_fields", "check_values"]
+__all__ = ["SEED_MAX", "BOUNDS_KEY", "OPTIONS_KEY", "PROBABILITY_TEXT", "Bounds", "bounded", "probability", "seed_field",
+           "field_bounds", "field_options", "numeric_fields", "check_values"]
 
 SEED_MAX = 2**32 - 1
 """Largest seed numpy's ``RandomState`` and scikit-learn accept."""
@@ -74,6 +74,15 @@ def bounded(default: Any = dataclasses.MISSING, *, default_factory: Any = datacl
     if default is not dataclasses.MISSING:
         _check_default(default, metadata)
     return dataclasses.field(default=default, default_factory=default_factory, metadata=metadata)
+
+
+PROBABILITY_TEXT = "a probability in [0, 1]"
+"""How a probability field's bounds read in an error line."""
+
+
+def probability(default: Any) -> Any:
+    """A probability: a number from 0 to 1."""
+    return bounded(default, ge=0, le=1, text=PROBABILITY_TEXT)
 
 
 def seed_field(default: Any = 0) -> Any:

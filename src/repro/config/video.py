@@ -137,7 +137,7 @@ class MediaPipeConfig:
     python: str = ".venv-mediapipe/bin/python"
     """Interpreter of the MediaPipe environment (``make mediapipe-env``); relative paths are
     resolved against the project root."""
-    model_complexity: int = 1
+    model_complexity: int = bounded(1, ge=0, le=1)
     min_detection_confidence: float = bounded(0.5, ge=0, le=1)
     min_tracking_confidence: float = bounded(0.5, ge=0, le=1)
     static_image_mode: bool = False
@@ -173,9 +173,9 @@ class VideoConfig:
 
     def validate(self, prefix: str = "video") -> None:
         """What a field's bounds cannot say (those are checked by :mod:`repro.config.validation` from the
-        schema): colour boxes, the depth band's order, the downscale steps, MediaPipe's models."""
+        schema): colour boxes, the depth band's order, the downscale steps."""
         check_values(self, f"{prefix}.")  # the bounds beside each field, for direct callers
-        s, m = self.segment, self.mediapipe
+        s = self.segment
         for name in ("ycrcb_low", "ycrcb_high", "hsv_low", "hsv_high"):
             v = getattr(s, name)
             if len(v) != 3 or not all(0 <= int(x) <= 255 for x in v):
@@ -186,5 +186,3 @@ class VideoConfig:
             )
         if s.downscale not in (1, 2, 4):
             raise ConfigError(f"{prefix}.segment.downscale must be 1, 2 or 4, got {s.downscale}")
-        if m.model_complexity not in (0, 1):
-            raise ConfigError(f"{prefix}.mediapipe.model_complexity must be 0 or 1, got {m.model_complexity}")

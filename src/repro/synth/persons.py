@@ -10,10 +10,10 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
-from repro.bounds import bounded
+from repro.bounds import bounded, probability
 from repro.errors import ConfigError
 
-__all__ = ["Uniform", "PersonDistribution", "sample_persons", "sample_repetitions"]
+__all__ = ["Uniform", "PersonDistribution", "POSITIVE_TRAITS", "check_ranges", "sample_persons", "sample_repetitions"]
 
 
 @dataclass
@@ -42,16 +42,16 @@ class PersonDistribution:
     start_x: Uniform = field(default_factory=lambda: Uniform(-0.08, 0.08))
     start_y: Uniform = field(default_factory=lambda: Uniform(-0.06, 0.06))
     start_z: Uniform = field(default_factory=lambda: Uniform(0.45, 0.70))
-    left_handed_prob: float = 0.1
+    left_handed_prob: float = probability(0.1)
     tremor_m: Uniform = field(default_factory=lambda: Uniform(0.0001, 0.0006))
     tremor_hz: Uniform = field(default_factory=lambda: Uniform(8.0, 12.0))
     sway_m: Uniform = field(default_factory=lambda: Uniform(0.002, 0.006))
     wave_hz: Uniform = field(default_factory=lambda: Uniform(1.2, 2.2))
     rest_curl: Uniform = field(default_factory=lambda: Uniform(0.05, 0.25))
     grasp_curl: Uniform = field(default_factory=lambda: Uniform(0.65, 0.95))
-    style_deg: float = 8.0
+    style_deg: float = bounded(8.0, ge=0)
     """Spread of a person's personal tilt of the motion direction (normal s.d.)."""
-    tilt_deg: float = 8.0
+    tilt_deg: float = bounded(8.0, ge=0)
     """Spread of the hand's resting orientation around the gesture's base pose."""
     finger_bone_spread: float = bounded(0.0, ge=0, le=1)
     """Person-to-person anatomy of the fingers: s.d. of the log of each phalanx's length relative
@@ -63,27 +63,25 @@ class PersonDistribution:
     repeat_jitter: float = bounded(0.08, ge=0, le=1)
     """Relative s.d. of amplitude and tempo between repetitions of one person (the s.d. of a
     log-normal factor: at 1 a repetition already differs by a factor of e)."""
-    repeat_onset_s: float = 0.15
-    repeat_position_m: float = 0.01
+    repeat_onset_s: float = bounded(0.15, ge=0)
+    repeat_position_m: float = bounded(0.01, ge=0)
 
-    def validate(self, prefix: str = "persons") -> None:
-        for f in fields(self):
-            value = getattr(self, f.name)
-            if isinstance(value, Uniform):
-                if not value.low <= value.high:
-                    raise ConfigError(
-                        f"{prefix}.{f.name}: low ({value.low}) must not exceed high ({value.high})"
-                    )
-        positive = ("hand_scale", "amplitude", "tempo", "tremor_hz", "wave_hz")
-        for name in positive:
-            if getattr(self, name).low <= 0:
-                raise ConfigError(f"{prefix}.{name}.low must be > 0, got {getattr(self, name).low}")
-        if not 0.0 <= self.left_handed_prob <= 1.0:
-            raise ConfigError(f"{prefix}.left_handed_prob must be in [0, 1], got {self.left_handed_prob}")
-        for name in ("finger_bone_spread", "palm_bone_spread", "style_deg", "tilt_deg", "repeat_jitter",
-                     "repeat_onset_s", "repeat_position_m"):
-            if getattr(self, name) < 0:
-                raise ConfigError(f"{prefix}.{name} must be >= 0, got {getattr(self, name)}")
+
+POSITIVE_TRAITS = ("hand_scale", "amplitude", "tempo", "tremor_hz", "wave_hz")
+"""Traits whose range must lie above 0 (a scale, a rate): their ``low`` is > 0."""
+
+
+def check_ranges(dist: PersonDistribution, prefix: str = "persons") -> None:
+    """What the fields' bounds cannot say (those are declared beside each field and checked by
+    :func:`repro.bounds.check_values`): every range's ``low <= high``, and :data:`POSITIVE_TRAITS`
+    above 0."""
+    for f in fields(dist):
+        value = getattr(dist, f.name)
+        if isinstance(value, Uniform) and not value.low <= value.high:
+            raise ConfigError(f"{prefix}.{f.name}: low ({value.low}) must not exceed high ({value.high})")
+    for name in POSITIVE_TRAITS:
+        if getattr(dist, name).low <= 0:
+            raise ConfigError(f"{prefix}.{name}.low must be > 0, got {getattr(dist, name).low}")
 
 
 _PERSON_TRAITS = (

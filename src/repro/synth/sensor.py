@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from repro.bounds import bounded
+from repro.bounds import bounded, probability
 from repro.errors import ConfigError
 
 __all__ = ["SensorConfig", "apply_sensor", "draw_dropouts", "correlated_noise"]
@@ -32,39 +32,24 @@ __all__ = ["SensorConfig", "apply_sensor", "draw_dropouts", "correlated_noise"]
 class SensorConfig:
     """Noise model of the depth camera and landmark detector (see module docstring)."""
 
-    xy_noise_px: float = 1.5
-    ar_noise_px: float = 0.0
+    xy_noise_px: float = bounded(1.5, ge=0)
+    ar_noise_px: float = bounded(0.0, ge=0)
     """Stationary s.d. (pixels) of the correlated image-plane error (0 = none)."""
-    ar_coef: float = 0.0
+    ar_coef: float = bounded(0.0, ge=0, lt=1, text="a number in [0, 1)")
     """Lag-1 coefficient per frame of that error, in [0, 1)."""
-    focal_px: float = 615.0
-    depth_noise_coeff: float = 0.008
-    detector_jitter_m: float = 0.0015
-    frame_dropout: float = 0.01
-    landmark_dropout: float = 0.005
-    edge_dropout: float = 0.0
+    focal_px: float = bounded(615.0, gt=0)
+    depth_noise_coeff: float = bounded(0.008, ge=0)
+    detector_jitter_m: float = bounded(0.0015, ge=0)
+    frame_dropout: float = probability(0.01)
+    landmark_dropout: float = probability(0.005)
+    edge_dropout: float = probability(0.0)
     """Probability, per clip end, of a run of frames without the hand there (0 = none)."""
-    edge_dropout_frames: int = 3
+    edge_dropout_frames: int = bounded(3, ge=1)
     """Longest such run; its length is uniform on 1..edge_dropout_frames."""
-    outlier_prob: float = 0.0
-    outlier_scale_m: float = 0.05
+    outlier_prob: float = probability(0.0)
+    outlier_scale_m: float = bounded(0.05, ge=0)
     quantum_m: float = bounded(1e-5, ge=0, le=0.01)
     """Resolution of the reported coordinates (m); a centimetre or more would erase the hand's shape."""
-
-    def validate(self, prefix: str = "sensor") -> None:
-        for name in ("xy_noise_px", "ar_noise_px", "depth_noise_coeff", "detector_jitter_m", "outlier_scale_m",
-                     "quantum_m"):
-            if getattr(self, name) < 0:
-                raise ConfigError(f"{prefix}.{name} must be >= 0, got {getattr(self, name)}")
-        if not 0.0 <= self.ar_coef < 1.0:
-            raise ConfigError(f"{prefix}.ar_coef must be in [0, 1), got {self.ar_coef}")
-        if self.focal_px <= 0:
-            raise ConfigError(f"{prefix}.focal_px must be > 0, got {self.focal_px}")
-        if self.edge_dropout_frames < 1:
-            raise ConfigError(f"{prefix}.edge_dropout_frames must be >= 1, got {self.edge_dropout_frames}")
-        for name in ("frame_dropout", "landmark_dropout", "edge_dropout", "outlier_prob"):
-            if not 0.0 <= getattr(self, name) <= 1.0:
-                raise ConfigError(f"{prefix}.{name} must be a probability in [0, 1], got {getattr(self, name)}")
 
 
 def apply_sensor(

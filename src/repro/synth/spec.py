@@ -6,9 +6,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Sequence
 
+from repro.bounds import bounded, check_values
 from repro.errors import ConfigError
 from repro.synth.gestures import GESTURE_PROGRAMS
-from repro.synth.persons import PersonDistribution
+from repro.synth.persons import PersonDistribution, check_ranges
 from repro.synth.sensor import SensorConfig
 
 __all__ = ["SplitPlan", "GeneratorConfig"]
@@ -28,44 +29,32 @@ class SplitPlan:
     tests, 4 per person: clustered, not the paper's protocol).
     """
 
-    train_persons: int = 5
-    train_videos_per_gesture: int = 20
-    test_persons: int = 2
-    test_videos_per_gesture: int = 2
-    people_persons: int = 50
+    train_persons: int = bounded(5, ge=1)
+    train_videos_per_gesture: int = bounded(20, ge=1)
+    test_persons: int = bounded(2, ge=0)
+    test_videos_per_gesture: int = bounded(2, ge=0)
+    people_persons: int = bounded(50, ge=0)
     people_gestures_per_person: int = 1
-
-    def validate(self, n_gestures: int, prefix: str = "splits") -> None:
-        for name in ("train_persons", "train_videos_per_gesture"):
-            if getattr(self, name) < 1:
-                raise ConfigError(f"{prefix}.{name} must be >= 1, got {getattr(self, name)}")
-        for name in ("test_persons", "test_videos_per_gesture", "people_persons"):
-            if getattr(self, name) < 0:
-                raise ConfigError(f"{prefix}.{name} must be >= 0, got {getattr(self, name)}")
-        if self.test_videos_per_gesture and not self.test_persons:
-            raise ConfigError(f"{prefix}.test_persons must be >= 1 when test videos are requested")
-        if self.people_persons and not 1 <= self.people_gestures_per_person <= n_gestures:
-            raise ConfigError(
-                f"{prefix}.people_gestures_per_person must be in 1..{n_gestures}, "
-                f"got {self.people_gestures_per_person}"
-            )
 
 
 @dataclass
 class GeneratorConfig:
     """Everything that defines a synthetic dataset besides the gesture vocabulary and seed."""
 
-    n_frames: int = 150
-    fps: float = 30.0
-    difficulty: float = 1.0
+    n_frames: int = bounded(150, ge=2)
+    fps: float = bounded(30.0, gt=0)
+    difficulty: float = bounded(1.0, ge=0)
     """Common scale of all sensor noise levels and dropout/outlier probabilities."""
     splits: SplitPlan = field(default_factory=SplitPlan)
     persons: PersonDistribution = field(default_factory=PersonDistribution)
     sensor: SensorConfig = field(default_factory=SensorConfig)
-    chunk_size: int = 256
+    chunk_size: int = bounded(256, ge=1)
     """Videos per random stream and per vectorised batch; part of the dataset's identity."""
 
     def validate(self, gestures: Sequence[str], prefix: str = "synth") -> None:
+        """Every field's bounds (declared beside the field; :func:`repro.bounds.check_values`, for
+        direct callers: a composed config was checked already) and what they cannot say: the
+        gestures, the splits against them, the person ranges (:func:`repro.synth.persons.check_ranges`)."""
         unknown = [g for g in gestures if g not in GESTURE_PROGRAMS]
         if unknown:
             raise ConfigError(
@@ -74,14 +63,13 @@ class GeneratorConfig:
             )
         if len(set(gestures)) != len(gestures) or not gestures:
             raise ConfigError(f"gestures must be a non-empty list without repeats, got {list(gestures)}")
-        if self.n_frames < 2:
-            raise ConfigError(f"{prefix}.n_frames must be >= 2, got {self.n_frames}")
-        if self.fps <= 0:
-            raise ConfigError(f"{prefix}.fps must be > 0, got {self.fps}")
-        if self.difficulty < 0:
-            raise ConfigError(f"{prefix}.difficulty must be >= 0, got {self.difficulty}")
-        if self.chunk_size < 1:
-            raise ConfigError(f"{prefix}.chunk_size must be >= 1, got {self.chunk_size}")
-        self.splits.validate(len(gestures), f"{prefix}.splits")
-        self.persons.validate(f"{prefix}.persons")
-        self.sensor.validate(f"{prefix}.sensor")
+        check_values(self, f"{prefix}.")
+        s = self.splits
+        if s.test_videos_per_gesture and not s.test_persons:
+            raise ConfigError(f"{prefix}.splits.test_persons must be >= 1 when test videos are requested")
+        if s.people_persons and not 1 <= s.people_gestures_per_person <= len(gestures):
+            raise ConfigError(
+                f"{prefix}.splits.people_gestures_per_person must be in 1..{len(gestures)}, "
+                f"got {s.people_gestures_per_person}"
+            )
+        check_ranges(self.persons, f"{prefix}.persons")
