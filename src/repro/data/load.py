@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from repro import __version__
+from repro.bounds import check_values
 from repro.store.atomic import write_json_atomic
 from repro.store.cache import file_sha256
 from repro.config import DataConfig, DataSource, GenerateConfig, as_plain
@@ -70,8 +71,7 @@ def load_landmarks(cfg: DataConfig, *, seed: int, sections: Mapping[str, Any] | 
     extensions : Extensions, optional
         Sources besides the core's (:data:`CORE_SOURCES`), e.g. the shell's video clips.
     """
-    if cfg.min_valid_frames < 1:
-        raise ConfigError(f"data.min_valid_frames must be >= 1, got {cfg.min_valid_frames}")
+    check_values(cfg, "data.")  # the bounds beside each field, for direct callers (a composed config was checked)
     source = source_of(cfg.source.value, extensions)
     given = dict(sections or {})
     loaded = source.load(cfg, seed, {name: given.get(name) for name in source.sections})
