@@ -44,7 +44,6 @@ def signed_rank_p(x: Sequence[float], *, alternative: str = "two-sided") -> floa
     return float(_st.wilcoxon(x, zero_method=ZERO_METHOD, alternative=alternative).pvalue)
 
 
-
 # --------------------------------------------------------------------------- paired differences
 
 
@@ -93,7 +92,6 @@ def paired_difference(
         p = signed_rank_p(d)
     effect = None if not m.sd else float(m.mean / m.sd)
     return PairedDifference(m.mean, m.low, m.high, m.sd, m.n, pos, neg, ties, p, effect)
-
 
 
 @dataclass(frozen=True)

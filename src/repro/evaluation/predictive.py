@@ -44,7 +44,6 @@ def binomial_predictive_interval(
     return int(low), int(high)
 
 
-
 def _rank_p(n_low: int, n_high: int, n: int) -> float:
     """Two-sided rank p-value with the small-sample correction: 2 (1 + #{as extreme}) / (1 + n),
     capped at 1 (the new value counted as one more member of the sample)."""

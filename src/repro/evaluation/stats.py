@@ -43,7 +43,6 @@ CONFIDENCE = 0.95
 """Two-sided confidence of every interval the project reports."""
 
 
-
 # --------------------------------------------------------------------------- bounds
 
 
@@ -154,7 +153,6 @@ def fisher_two_proportions(k1: int, n1: int, k2: int, n2: int) -> float:
     """Two-sided p-value of Fisher's exact test that k1/n1 and k2/n2 share one proportion."""
     table = [[int(k1), int(n1) - int(k1)], [int(k2), int(n2) - int(k2)]]
     return float(_st.fisher_exact(table, alternative="two-sided").pvalue)
-
 
 
 # --------------------------------------------------------------------------- clustered bootstrap

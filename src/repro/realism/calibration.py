@@ -92,7 +92,6 @@ KNOB_RANGES: dict[str, tuple[float, float]] = {
 """The box the design searches, per knob (the one place these bounds live)."""
 
 
-
 @dataclass(frozen=True)
 class RealismKnobs:
     """The generator settings the search moves (see module docstring)."""
@@ -154,7 +153,6 @@ def apply_overrides(base: Any, overrides: Mapping[str, Any], prefix: str = "synt
         else:
             setattr(out, key, type(current)(value) if isinstance(current, (int, float)) else value)
     return out
-
 
 
 @dataclass
