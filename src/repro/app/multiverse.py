@@ -36,7 +36,8 @@ from repro.config.multiverse import MultiverseConfig
 from repro.errors import ConfigError, ReproError
 from repro.run.file_names import MULTIVERSE_FILE
 from repro.run.manifest import JOB_FILE, RESULTS_FILE
-from repro.multiverse import RULE_TEXT, ROBUST_SHARE, TREE_DEPTH, Knob, design, judge_multiverse, knobs_of
+from repro.multiverse.design import Knob, design, knobs_of
+from repro.multiverse.verdicts import RULE_TEXT, ROBUST_SHARE, TREE_DEPTH, judge_multiverse
 
 __all__ = ["MULTIVERSE_FILE", "SWEEP_PREFIX", "load_multiverse", "world_synth", "synth_override", "multiverse_main",
            "aggregate"]
@@ -114,7 +115,7 @@ def world_synth(knobs: Sequence[Knob], values: dict[str, float]) -> dict[str, An
     first scales every person spread; a ``scale`` knob then multiplies its target's default or the
     value an earlier knob set). Checked against the generator's schema: an unknown path is a
     :class:`ConfigError` naming it."""
-    from repro.app.calibrate import variability_overrides  # the one definition of the variability scale
+    from repro.app.calibrate_preset import variability_overrides  # the one definition of the variability scale
     from repro.realism.calibration import apply_overrides
     from repro.synth.generate import GeneratorConfig
 
@@ -191,7 +192,8 @@ def screen(cfg: MultiverseConfig, knobs: Sequence[Knob], worlds: list[dict[str, 
     """Realism distance of every world to the real hand sequences, when they are fetched."""
     if not cfg.screen.enabled:
         return {"status": "off", "reason": "screen.enabled=false"}
-    from repro.realism.calibration import MATCHED, _spreads, apply_overrides, objective, synthetic_statistics
+    from repro.realism.calibration import apply_overrides
+    from repro.realism.distance import MATCHED, objective, real_spreads, synthetic_statistics
     from repro.realism.evidence import real_lexicon_statistics
     from repro.synth.generate import GeneratorConfig
 
@@ -199,7 +201,7 @@ def screen(cfg: MultiverseConfig, knobs: Sequence[Knob], worlds: list[dict[str, 
     if real is None:
         return {"status": "not screened", "reason": f"real hands not available: {info.get('missing')} (make real-hands)"}
     factors = list(info.get("time_factors", {}).values()) or None
-    spreads = _spreads(real, MATCHED)
+    spreads = real_spreads(real, MATCHED)
     started = time.perf_counter()
     distances = []
     for synth in synths:
