@@ -36,7 +36,7 @@ SMALL = ["data.synth.n_frames=60", "data.synth.splits.train_persons=3", "data.sy
          "data.synth.splits.test_videos_per_gesture=2", "data.synth.splits.people_persons=6",
          "data.synth.splits.people_gestures_per_person=2", "data.min_valid_frames=20", "metrics.timing_repeats=1"]
 REPRODUCTION = ["experiment=paper_tables", "robot.enabled=false", "video.detection_probe=null", "cache.enabled=false"]
-MULTIVERSE = ["multiverse", "name=small", "cache.enabled=false"]
+MULTIVERSE = ["multiverse", "name=small", "cache.enabled=false", "sweep.resume=false"]
 
 
 def _children_cpu() -> float:
